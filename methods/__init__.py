@@ -1,0 +1,92 @@
+"""Interchangeable optimal-control methods behind one :func:`solve`.
+
+>>> import casadi as ca
+>>> from methods import OCP, solve
+>>> ocp = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+...           running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0,
+...           x_initial=[0, 0], x_final=[1, 0])
+>>> sol = solve(ocp, method="lgl", nodes=20)
+>>> round(sol.cost, 6), sol.verified
+(12.0, True)
+"""
+
+from __future__ import annotations
+
+from .base import DirectMethod, Method, Option
+from .ocp import OCP
+from .pseudospectral import CGL, LG, LGL, LGR
+from .solution import Solution, Verification, verify
+
+__all__ = [
+    "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
+    "METHODS", "available_methods", "get_method", "register", "solve", "verify",
+]
+
+#: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).
+METHODS: dict[str, type[Method]] = {}
+
+
+def register(cls: type[Method]) -> type[Method]:
+    """Add a :class:`Method` subclass to the registry under ``cls.name``."""
+    if not (isinstance(cls, type) and issubclass(cls, Method)) or not cls.name:
+        raise ValueError("`cls` must be a Method subclass with a non-empty `name`")
+    METHODS[cls.name] = cls
+    return cls
+
+
+for _cls in (LGL, LG, LGR, CGL):
+    register(_cls)
+
+
+def available_methods() -> list[str]:
+    """Names of the registered methods, sorted."""
+    return sorted(METHODS)
+
+
+def get_method(method) -> type[Method]:
+    """The Method class for a registry name (or a Method subclass, returned as is).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, listing the valid ones.
+    """
+    if isinstance(method, type) and issubclass(method, Method):
+        return method
+    if isinstance(method, str) and method in METHODS:
+        return METHODS[method]
+    raise ValueError(f"unknown method {method!r}; available methods: {available_methods()}")
+
+
+def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
+    """Solve an optimal control problem with a registered method.
+
+    Parameters
+    ----------
+    ocp : OCP
+        The problem.
+    method : str or Method subclass
+        Registry name (see :func:`available_methods`), default ``"lgl"``.
+    guess : Solution, (x(t), u(t)) callables, dict or None
+        Initial guess (default: straight lines, controls at zero).
+    **options
+        The method's options, e.g. ``nodes``, ``segments``, ``tol``, ``max_iter``.
+
+    Returns
+    -------
+    Solution
+        ``success`` says whether the solver converged, ``verified`` whether the
+        independent re-integration agrees as well.
+
+    Raises
+    ------
+    ValueError
+        Unknown method or option, or an invalid value, before any work is done.
+
+    Notes
+    -----
+    A direct method builds its NLP once per problem structure and option set and
+    re-solves it for every later call with the same structure, so a sweep that
+    changes only numbers (``ocp.replace(...)``) pays the build once.
+    """
+    return get_method(method)(**options).solve(ocp, guess=guess)

@@ -1,0 +1,507 @@
+"""The interface every method implements, and the shared machinery of direct methods.
+
+A method is a small class: a registry ``name``, its options (declared as data and
+validated in ``__init__``) and ``solve(ocp, guess=None) -> Solution``. The base
+class does validation, timing, verification and status, so a method file holds
+only its transcription.
+
+Direct methods subclass :class:`DirectMethod` and implement two hooks:
+``_transcribe`` declares variables, constraints and the objective on an
+:class:`NLPBuilder`; ``_unpack`` turns the optimal values into nodes and
+interpolants. The NLP is built once per problem structure (:attr:`OCP.structure_key`)
+and option set, then re-solved with new numbers: boundary values and bounds travel
+as variable bounds, the fixed final time and the OCP's parameters as NLP parameters.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+import time
+from typing import Any, Callable, ClassVar
+
+import casadi as ca
+import numpy as np
+
+from .ocp import OCP
+from .solution import Solution, verify
+
+__all__ = ["Option", "Method", "DirectMethod", "NLPBuilder", "Guess"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Option:
+    """A method option: default, type and the check its value must pass.
+
+    Attributes
+    ----------
+    default : object
+        Value when the option is not given.
+    kind : type or tuple of types
+        Accepted types (ints are accepted for floats).
+    check : callable or None
+        ``check(value) -> bool``; False raises ``ValueError``.
+    requirement : str
+        What ``check`` demands, for the error message ("an integer >= 2").
+    doc : str
+        One line for ``--help`` and the docs.
+    """
+
+    default: Any
+    kind: Any
+    check: Callable | None = None
+    requirement: str = ""
+    doc: str = ""
+
+    def validate(self, name: str, value):
+        kinds = self.kind if isinstance(self.kind, tuple) else (self.kind,)
+        if float in kinds and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            value = float(value)
+        if int in kinds and isinstance(value, np.integer):
+            value = int(value)
+        if (isinstance(value, bool) and bool not in kinds) or not isinstance(value, kinds):
+            raise ValueError(f"option `{name}` must be {self.requirement or kinds}, got {value!r}")
+        if isinstance(value, float) and math.isnan(value):
+            raise ValueError(f"option `{name}` must be {self.requirement or 'a number'}, got nan")
+        if self.check is not None and not self.check(value):
+            raise ValueError(f"option `{name}` must be {self.requirement}, got {value!r}")
+        return value
+
+
+def _positive_int(minimum):
+    return Option(None, int, lambda v: v >= minimum, f"an integer >= {minimum}")
+
+
+COMMON_OPTIONS = {
+    "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)",
+                  "solver tolerance (IPOPT `tol`)"),
+    "max_iter": Option(3000, int, lambda v: v >= 1, "an integer >= 1", "iteration limit"),
+    "verify_tol": Option(1e-6, float, lambda v: v > 0, "a positive number",
+                         "tolerance of the independent verification (state units, relative cost)"),
+    "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
+    "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
+}
+
+
+class Method:
+    """Base class of all methods.
+
+    Subclasses set ``name`` (the registry key), extend ``options`` (a dict of
+    :class:`Option`) and implement ``_solve(ocp, guess) -> Solution`` (without
+    verification; :meth:`solve` adds it and the timing).
+
+    Parameters
+    ----------
+    **options
+        Values for the names in ``options``; unknown names raise ``ValueError``
+        listing the valid ones.
+    """
+
+    name: ClassVar[str] = ""
+    options: ClassVar[dict] = COMMON_OPTIONS
+
+    def __init__(self, **options):
+        unknown = sorted(set(options) - set(self.options))
+        if unknown:
+            raise ValueError(
+                f"unknown option(s) {unknown} for method {self.name!r}; valid options: {sorted(self.options)}"
+            )
+        self.opts = {}
+        for key, spec in self.options.items():
+            value = options.get(key, spec.default)
+            self.opts[key] = value if value is None and key not in options else spec.validate(key, value)
+
+    @property
+    def structure_options(self) -> tuple:
+        """The options as a hashable key (a built NLP depends on them)."""
+        return tuple(sorted((k, repr(v)) for k, v in self.opts.items()))
+
+    def solve(self, ocp: OCP, guess=None) -> Solution:
+        """Solve ``ocp`` and verify the result independently.
+
+        Parameters
+        ----------
+        ocp : OCP
+        guess : Solution, tuple of callables ``(x(t), u(t))``, dict, or None
+            Initial guess; see :class:`Guess`. Default: straight lines between the
+            boundary values for the states, zero (clipped to the bounds) for the controls.
+
+        Returns
+        -------
+        Solution
+            Non-convergence is ``success=False`` with the solver's status, never an
+            exception.
+        """
+        if not isinstance(ocp, OCP):
+            raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+        guess = Guess.from_user(ocp, guess)
+        sol = self._solve(ocp, guess)
+        sol.stats.setdefault("method", self.name)
+        sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
+        if self.opts["verify"]:
+            t0 = time.perf_counter()
+            sol.verification = verify(sol, tol=self.opts["verify_tol"])
+            sol.stats["verify_time_s"] = time.perf_counter() - t0
+        return sol
+
+    def _solve(self, ocp: OCP, guess: "Guess") -> Solution:
+        raise NotImplementedError
+
+
+@dataclasses.dataclass
+class Guess:
+    """An initial guess as functions of time.
+
+    Attributes
+    ----------
+    x : callable
+        ``x(t) -> (len(t), n_x)`` for an array of times in s.
+    u : callable
+        ``u(t) -> (len(t), n_u)``.
+    t_final : float
+        Guess of the final time (the fixed one when it is fixed).
+    solution : Solution or None
+        The earlier solution the guess came from, if any (methods may reuse its
+        multipliers when it came from the same transcription).
+    """
+
+    x: Callable
+    u: Callable
+    t_final: float
+    solution: Solution | None = None
+
+    @classmethod
+    def from_user(cls, ocp: OCP, guess) -> "Guess":
+        """Accept a Solution, ``(x_fn, u_fn)``, ``{"x":, "u":, "t_final":}`` or None."""
+        t_final = ocp.t_final if ocp.t_final is not None else ocp.t_final_guess
+        line_x, zero_u = cls.straight_line(ocp, t_final)
+        if guess is None:
+            return cls(line_x, zero_u, t_final)
+        if isinstance(guess, Guess):
+            return guess
+        if isinstance(guess, Solution):
+            tf_g = guess.t_final
+            if ocp.t_final is None:
+                lo, hi = ocp.t_final_bounds
+                t_final = min(max(tf_g, lo), hi)
+            # Time is rescaled so a guess from another horizon still spans [0, t_final].
+            scale = tf_g / t_final
+            return cls(lambda t: guess.state_at(np.asarray(t) * scale),
+                       lambda t: guess.control_at(np.asarray(t) * scale), t_final, guess)
+        if isinstance(guess, dict):
+            unknown = sorted(set(guess) - {"x", "u", "t_final"})
+            if unknown:
+                raise ValueError(f"`guess` has unknown key(s) {unknown}; valid: ['t_final', 'u', 'x']")
+            xf, uf = guess.get("x"), guess.get("u")
+            if "t_final" in guess and ocp.t_final is None:
+                t_final = float(guess["t_final"])
+        elif isinstance(guess, (tuple, list)) and len(guess) == 2:
+            xf, uf = guess
+        else:
+            raise ValueError("`guess` must be a Solution, a pair of callables (x(t), u(t)), "
+                             "a dict with keys 'x', 'u', 't_final', or None")
+        for label, fn in (("x", xf), ("u", uf)):
+            if fn is not None and not callable(fn):
+                raise ValueError(f"`guess` {label} must be callable")
+        return cls(_vectorised(xf, ocp.n_x, "x") if xf else line_x,
+                   _vectorised(uf, ocp.n_u, "u") if uf else zero_u, t_final)
+
+    @staticmethod
+    def straight_line(ocp: OCP, t_final: float):
+        """States on the straight line between the boundary values, controls at 0.
+
+        A free boundary entry takes the other end's value (0 when both are free);
+        everything is clipped into the bounds.
+        """
+        x0 = np.array([a if a is not None else (b if b is not None else 0.0)
+                       for a, b in zip(ocp.x_initial, ocp.x_final)])
+        x1 = np.array([b if b is not None else (a if a is not None else 0.0)
+                       for a, b in zip(ocp.x_initial, ocp.x_final)])
+        xlo, xhi = (np.asarray(v, dtype=float) for v in ocp.x_bounds)
+        ulo, uhi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
+        u0 = np.clip(np.zeros(ocp.n_u), ulo, uhi)
+
+        def x(t):
+            s = np.atleast_1d(np.asarray(t, dtype=float))[:, None] / t_final
+            return np.clip(x0 + s * (x1 - x0), xlo, xhi)
+
+        def u(t):
+            return np.tile(u0, (np.atleast_1d(t).size, 1))
+
+        return x, u
+
+
+def _vectorised(fn, n, label):
+    """Wrap a user's ``fn(t)`` (scalar or vectorised) to return ``(len(t), n)``."""
+
+    def wrapped(t):
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        try:
+            out = np.asarray(fn(ts), dtype=float)
+            if out.shape == (ts.size, n) or (out.shape == (n, ts.size) and n != ts.size):
+                return out if out.shape == (ts.size, n) else out.T
+        except Exception:  # not vectorised: fall back to one call per time
+            pass
+        out = np.array([np.asarray(fn(ti), dtype=float).ravel() for ti in ts])
+        if out.shape != (ts.size, n):
+            raise ValueError(f"`guess` {label}(t) must return {n} values per time, got shape {out.shape[1:]}")
+        return out
+
+    return wrapped
+
+
+# ---------------------------------------------------------------------------------
+# Direct methods
+
+
+@dataclasses.dataclass
+class _Block:
+    name: str
+    sym: ca.SX  # shape (rows, cols)
+    kind: str  # "x", "u", "tf" or "free"
+    s: np.ndarray | None  # normalised times in [0, 1] of the rows ("x", "u")
+    initial: bool = False  # first row carries x_initial
+    final: bool = False  # last row carries x_final
+    guess: Any = None  # for "free": a constant (or callable(Guess) -> array)
+    lb: float = -math.inf
+    ub: float = math.inf
+    offset: int = 0
+
+
+class NLPBuilder:
+    """Collects the variables, constraints and objective of one transcription.
+
+    Symbols available to ``_transcribe``: ``tf`` (final time: a variable when free,
+    an NLP parameter when fixed), ``p`` (dict of the OCP's parameters as symbols),
+    ``pvec`` (the same as a vector), and ``fns`` (the OCP's CasADi functions).
+    Numeric bounds and guesses are computed at solve time from the OCP's values, so
+    one build serves every re-solve of the same structure.
+    """
+
+    def __init__(self, ocp: OCP):
+        self.ocp = ocp
+        self.fns = ocp.functions()
+        self.pvec = ca.SX.sym("p", len(ocp.parameters))
+        self.p = {k: self.pvec[i] for i, k in enumerate(ocp.parameters)}
+        self.blocks: list[_Block] = []
+        self.g: list[ca.SX] = []
+        self.g_bounds: list[tuple[np.ndarray, np.ndarray]] = []
+        self.g_names: list[tuple[str, int, int]] = []
+        self.objective = ca.SX(0)
+        self._n_w = 0
+        if ocp.free_final_time:
+            self.tf = self.variable("tf", 1, 1, "tf")[0]
+            self._tf_param = None
+        else:
+            self._tf_param = ca.SX.sym("tf")
+            self.tf = self._tf_param
+
+    def variable(self, name, rows, cols, kind, s=None, initial=False, final=False, guess=0.0,
+                 lb=-math.inf, ub=math.inf) -> ca.SX:
+        """Declare a block of decision variables and return its symbol (rows x cols).
+
+        ``kind="x"`` rows are states at normalised times ``s`` (bounds from
+        ``x_bounds``; ``initial``/``final`` pin the first/last row to the boundary
+        values); ``kind="u"`` rows are controls at ``s`` (bounds from ``u_bounds``);
+        ``kind="free"`` are other variables with constant bounds and guess.
+        """
+        sym = ca.SX.sym(name, rows, cols)
+        self.blocks.append(_Block(name, sym, kind, None if s is None else np.asarray(s, dtype=float),
+                                  initial, final, guess, lb, ub, self._n_w))
+        self._n_w += rows * cols
+        return sym
+
+    def constrain(self, expr, lb=0.0, ub=0.0, name="g"):
+        """Add ``lb <= expr <= ub`` (expr of any shape; bounds broadcast)."""
+        e = ca.vec(ca.SX(expr))
+        n = e.shape[0]
+        start = sum(len(b[0]) for b in self.g_bounds)
+        self.g.append(e)
+        self.g_bounds.append((np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
+                              np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
+        self.g_names.append((name, start, start + n))
+
+    def path(self, t, x, u):
+        """Add the OCP's path constraints ``g(t, x, u) >= 0`` at one point."""
+        if self.fns.n_g:
+            self.constrain(self.fns.g(t, x, u, self.pvec), 0.0, math.inf, name="path")
+
+    def add_cost(self, expr):
+        self.objective = self.objective + expr
+
+    def mayer(self, xf):
+        """Add the terminal cost at the final state ``xf``."""
+        self.add_cost(self.fns.M(self.tf, xf, self.pvec))
+
+    # -- after transcription -----------------------------------------------------
+
+    def nlp(self):
+        w = ca.vertcat(*[ca.vec(b.sym) for b in self.blocks])
+        params = ca.vertcat(self.pvec, self._tf_param if self._tf_param is not None else ca.SX(0, 1))
+        return {"x": w, "p": params, "f": self.objective, "g": ca.vertcat(*self.g) if self.g else ca.SX(0, 1)}
+
+    def constraint_rows(self, name):
+        """Index ranges of the constraints added under ``name`` (for multipliers)."""
+        return [(a, b) for n, a, b in self.g_names if n == name]
+
+    def numeric(self, ocp: OCP, guess: Guess):
+        """Bounds, guess and parameter vector for one solve of ``ocp``."""
+        tf_g = guess.t_final
+        lbw, ubw, w0 = [], [], []
+        xlo, xhi = (np.asarray(v, dtype=float) for v in ocp.x_bounds)
+        ulo, uhi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
+        for b in self.blocks:
+            shape = b.sym.shape
+            if b.kind == "tf":
+                lo, hi = ocp.t_final_bounds
+                lb, ub, g0 = np.array([lo]), np.array([hi]), np.array([tf_g])
+            elif b.kind == "x":
+                lb = np.tile(xlo, (shape[0], 1))
+                ub = np.tile(xhi, (shape[0], 1))
+                g0 = guess.x(b.s * tf_g)
+                for row, values, flag in ((0, ocp.x_initial, b.initial), (-1, ocp.x_final, b.final)):
+                    if flag:
+                        for i, v in enumerate(values):
+                            if v is not None:
+                                lb[row, i] = ub[row, i] = g0[row, i] = v
+                g0 = np.clip(g0, lb, ub)
+            elif b.kind == "u":
+                lb = np.tile(ulo, (shape[0], 1))
+                ub = np.tile(uhi, (shape[0], 1))
+                g0 = np.clip(guess.u(b.s * tf_g), lb, ub)
+            else:
+                lb = np.full(shape, b.lb)
+                ub = np.full(shape, b.ub)
+                g0 = np.broadcast_to(np.asarray(b.guess(guess) if callable(b.guess) else b.guess, dtype=float),
+                                     shape)
+            # CasADi's vec() is column-major.
+            for arr, out in ((lb, lbw), (ub, ubw), (g0, w0)):
+                out.append(np.asarray(arr, dtype=float).reshape(shape).ravel(order="F"))
+        p = np.concatenate([ocp.parameter_vector, [] if ocp.free_final_time else [ocp.t_final]])
+        lbg = np.concatenate([b[0] for b in self.g_bounds]) if self.g_bounds else np.zeros(0)
+        ubg = np.concatenate([b[1] for b in self.g_bounds]) if self.g_bounds else np.zeros(0)
+        return dict(lbx=np.concatenate(lbw), ubx=np.concatenate(ubw), x0=np.concatenate(w0),
+                    p=p, lbg=lbg, ubg=ubg)
+
+    def value(self, sym_or_name, w):
+        """Numeric value of a declared block (by name or symbol) from the vector ``w``."""
+        for b in self.blocks:
+            if b.name == sym_or_name or b.sym is sym_or_name:
+                r, c = b.sym.shape
+                return np.asarray(w[b.offset:b.offset + r * c]).reshape((r, c), order="F")
+        raise KeyError(sym_or_name)
+
+
+@dataclasses.dataclass
+class _Built:
+    builder: NLPBuilder
+    solver: ca.Function
+    layout: Any
+    build_time_s: float
+    owner: OCP  # keeps the structure key's callables alive
+
+
+class DirectMethod(Method):
+    """A method that transcribes the OCP into one NLP and solves it with IPOPT.
+
+    Subclasses implement:
+
+    ``_transcribe(b: NLPBuilder) -> layout``
+        Declare variables and constraints, add the objective; return anything
+        ``_unpack`` needs.
+    ``_unpack(b, layout, w, lam_g, tf) -> dict``
+        Keys ``t``, ``x``, ``u``, ``state_interpolant``, ``control_interpolant``,
+        ``breakpoints`` and optionally ``costate``.
+    """
+
+    options = {
+        **COMMON_OPTIONS,
+        "ipopt": Option(None, (dict, type(None)), None, "a dict of IPOPT options",
+                        "extra IPOPT options, passed through"),
+    }
+
+    # Built NLPs, shared across instances so a sweep through solve() builds once.
+    _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
+    _cache_size: ClassVar[int] = 32
+
+    def _solver_options(self) -> dict:
+        o = self.opts
+        ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,
+                 "sb": "yes", "hessian_approximation": "exact"}
+        ipopt.update(o["ipopt"] or {})
+        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": True, "error_on_fail": False,
+                "record_time": True}
+
+    def build(self, ocp: OCP) -> _Built:
+        """The NLP for this structure and these options, built on first use."""
+        key = (type(self), self.structure_options, ocp.structure_key)
+        built = self._cache.get(key)
+        if built is not None:
+            self._cache.move_to_end(key)
+            return built
+        t0 = time.perf_counter()
+        b = NLPBuilder(ocp)
+        layout = self._transcribe(b)
+        solver = ca.nlpsol(f"{self.name}_nlp", "ipopt", b.nlp(), self._solver_options())
+        built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
+        self._cache[key] = built
+        if len(self._cache) > self._cache_size:
+            self._cache.popitem(last=False)
+        return built
+
+    def _solve(self, ocp: OCP, guess: Guess) -> Solution:
+        fresh = (type(self), self.structure_options, ocp.structure_key) not in self._cache
+        built = self.build(ocp)
+        b = built.builder
+        args = b.numeric(ocp, guess)
+        prev = guess.solution
+        if prev is not None and prev.extras.get("nlp_key") == id(built.solver) and "w" in prev.extras:
+            # Same transcription: warm-start the multipliers too, not only the primal point.
+            args.update(lam_x0=prev.extras["lam_x"], lam_g0=prev.extras["lam_g"])
+        t0 = time.perf_counter()
+        res = built.solver(**args)
+        solve_time = time.perf_counter() - t0
+        st = built.solver.stats()
+        w = np.asarray(res["x"]).ravel()
+        lam_g = np.asarray(res["lam_g"]).ravel()
+        tf = float(b.value("tf", w)[0, 0]) if ocp.free_final_time else ocp.t_final
+        parts = self._unpack(b, built.layout, w, lam_g, tf)
+        n_w, n_g = w.size, lam_g.size
+        stats = {
+            "method": self.name,
+            "build_time_s": built.build_time_s if fresh else 0.0,
+            "solve_time_s": solve_time,
+            **_solver_times(st),
+            "iterations": int(st.get("iter_count", -1)),
+            "n_variables": n_w,
+            "n_constraints": n_g,
+        }
+        return Solution(
+            success=bool(st.get("success", False)),
+            status=str(st.get("return_status", "unknown")),
+            cost=float(res["f"]),
+            t=parts["t"], x=parts["x"], u=parts["u"], t_final=tf,
+            costate=parts.get("costate"),
+            stats=stats, method=self.name, ocp=ocp,
+            state_interpolant=parts["state_interpolant"],
+            control_interpolant=parts["control_interpolant"],
+            breakpoints=parts.get("breakpoints"),
+            extras={**parts.get("extras", {}), "nlp_key": id(built.solver), "w": w, "lam_g": lam_g,
+                    "lam_x": np.asarray(res["lam_x"]).ravel()},
+        )
+
+    def _transcribe(self, b: NLPBuilder):
+        raise NotImplementedError
+
+    def _unpack(self, b: NLPBuilder, layout, w, lam_g, tf) -> dict:
+        raise NotImplementedError
+
+
+def _solver_times(stats: dict) -> dict:
+    """The solver's own clock: ``solver_time_s`` (the whole nlpsol call as CasADi
+    records it) and ``function_time_s`` (of which in evaluating the NLP's functions),
+    so the time outside IPOPT and outside the model functions can be told apart."""
+    total = stats.get("t_wall_total")
+    funcs = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
+    return {"solver_time_s": float(total) if total is not None else None, "function_time_s": float(funcs)}

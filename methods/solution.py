@@ -1,0 +1,295 @@
+"""What every method returns: :class:`Solution`, and its independent :class:`Verification`."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+__all__ = ["Solution", "Verification", "verify"]
+
+#: Tolerances of the re-integration (scipy.integrate.solve_ivp), relative and absolute.
+REINTEGRATION_TOL = 1e-10
+
+
+@dataclasses.dataclass
+class Verification:
+    """An independent check of a solution by re-integrating its own control.
+
+    Attributes
+    ----------
+    terminal_error : float
+        ``max_i |x_reint(t_f) - x(t_f)|``: the re-integrated final state against the
+        method's final state (state units, e.g. rad).
+    boundary_error : float
+        ``max_i |x_reint(t_f) - x_final|`` over the fixed entries of ``x_final``
+        (0 when none is fixed).
+    max_state_deviation : float
+        Largest ``|x_reint(t) - state_at(t)|`` over the nodes and a dense grid.
+    cost_reintegrated : float
+        The objective recomputed along the re-integration (adaptive quadrature of the
+        running cost as an extra state, plus the terminal cost).
+    cost_error : float
+        ``|cost_reintegrated - cost| / max(1, |cost|)``.
+    invariant_drift : dict of str to float
+        Largest ``|residual|`` of each of the OCP's invariants along the
+        re-integration (for the hopper ``angular_momentum``: ``max |mu(t) - P0|`` in
+        kg m^2/s, computed from the absolute link velocities).
+    path_violation : float
+        Largest ``max(0, -g(t))`` of the path constraints along the re-integration.
+    control_bound_violation : float
+        Largest excursion of ``control_at`` outside the control bounds on the dense
+        grid (reported, not gated: polynomial interpolants may overshoot between nodes).
+    tol : float
+        The tolerance each gated figure is compared with.
+    passed : bool
+        All gated figures (terminal, boundary, deviation, cost, invariants, path) are
+        within ``tol`` and the integrator succeeded.
+    message : str
+        What failed, or ``"ok"``.
+    """
+
+    terminal_error: float
+    boundary_error: float
+    max_state_deviation: float
+    cost_reintegrated: float
+    cost_error: float
+    invariant_drift: dict
+    path_violation: float
+    control_bound_violation: float
+    tol: float
+    passed: bool
+    message: str
+
+    def as_dict(self) -> dict:
+        """Flat dict of the figures (invariants as ``drift_<name>``)."""
+        d = dataclasses.asdict(self)
+        drift = d.pop("invariant_drift")
+        d.update({f"drift_{k}": v for k, v in drift.items()})
+        return d
+
+
+@dataclasses.dataclass
+class Solution:
+    """The result of a solve, the same fields for every method.
+
+    Attributes
+    ----------
+    success : bool
+        The solver reports convergence to its tolerance.
+    status : str
+        The solver's own status text (e.g. IPOPT's ``Infeasible_Problem_Detected``).
+    cost : float
+        Objective value J of the discretised problem.
+    t : ndarray, shape (K,)
+        The method's own nodes in s.
+    x : ndarray, shape (K, n_x)
+        States at the nodes.
+    u : ndarray, shape (K, n_u)
+        Controls at the nodes (where a scheme defines no control at a node, such as the
+        non-collocated end of LG or LGR, the value of its own control interpolant).
+    t_final : float
+        Final time in s (fixed or solved for).
+    costate : ndarray, shape (K, n_x), or None
+        Costate estimate at the nodes where the method yields one, else None.
+    stats : dict
+        ``solve_time_s`` (the solver call only), ``build_time_s`` (0 when a built NLP
+        was reused), ``verify_time_s``, ``iterations``, ``n_variables``,
+        ``n_constraints``, ``method`` and ``options``, and where available the
+        solver's own time ``solver_time_s``.
+    verification : Verification or None
+        The independent check; None only when verification was switched off.
+    method : str
+        The registry name of the method.
+    extras : dict
+        Method-specific results, documented by each method.
+    ocp : OCP
+        The problem that was solved.
+    """
+
+    success: bool
+    status: str
+    cost: float
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    t_final: float
+    costate: np.ndarray | None
+    stats: dict
+    method: str
+    ocp: object
+    state_interpolant: Callable = dataclasses.field(repr=False)
+    control_interpolant: Callable = dataclasses.field(repr=False)
+    breakpoints: np.ndarray = dataclasses.field(default=None, repr=False)
+    verification: Verification | None = None
+    extras: dict = dataclasses.field(default_factory=dict, repr=False)
+
+    @property
+    def verified(self) -> bool:
+        """``success`` and the verification passed."""
+        return bool(self.success and self.verification is not None and self.verification.passed)
+
+    def state_at(self, t):
+        """The method's own state interpolant.
+
+        Parameters
+        ----------
+        t : float or array_like, s
+
+        Returns
+        -------
+        ndarray
+            Shape (n_x,) for a scalar ``t``, (len(t), n_x) otherwise.
+        """
+        return _evaluate(self.state_interpolant, t, self.t_final)
+
+    def control_at(self, t):
+        """The method's own control interpolant (shapes as :meth:`state_at`)."""
+        return _evaluate(self.control_interpolant, t, self.t_final)
+
+    def summary(self) -> str:
+        """A few lines for a terminal: status, cost, verification, timing."""
+        v = self.verification
+        lines = [
+            f"method        {self.method}  ({_options_text(self.stats.get('options', {}))})",
+            f"status        {self.status}  (success={self.success}, verified={self.verified})",
+            f"cost J        {self.cost:.10g}",
+            f"t_final       {self.t_final:.6g} s",
+        ]
+        if v is not None:
+            lines += [
+                f"verification  {v.message}",
+                f"  terminal error        {v.terminal_error:.3e}",
+                f"  boundary error        {v.boundary_error:.3e}",
+                f"  max state deviation   {v.max_state_deviation:.3e}",
+                f"  cost re-integrated    {v.cost_reintegrated:.10g}  (rel. error {v.cost_error:.3e})",
+            ]
+            lines += [f"  drift {k:<16s} {d:.3e}" for k, d in v.invariant_drift.items()]
+            if self.ocp.path_constraints is not None:
+                lines.append(f"  path violation        {v.path_violation:.3e}")
+        s = self.stats
+        lines.append(
+            f"time          build {s.get('build_time_s', 0):.3f} s, solve {s.get('solve_time_s', 0):.3f} s, "
+            f"verify {s.get('verify_time_s', 0):.3f} s, {s.get('iterations', '?')} iterations, "
+            f"{s.get('n_variables', '?')} variables, {s.get('n_constraints', '?')} constraints"
+        )
+        return "\n".join(lines)
+
+
+def _options_text(options: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in options.items())
+
+
+def _evaluate(fn, t, t_final):
+    scalar = np.ndim(t) == 0
+    ts = np.atleast_1d(np.asarray(t, dtype=float))
+    if ts.size and (ts.min() < -1e-12 * max(1.0, t_final) or ts.max() > t_final * (1 + 1e-12) + 1e-12):
+        raise ValueError(f"`t` must lie in [0, t_final] = [0, {t_final}] s")
+    out = np.asarray(fn(np.clip(ts, 0.0, t_final)), dtype=float).reshape(ts.size, -1)
+    return out[0] if scalar else out
+
+
+def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
+    """Re-integrate the dynamics with the solution's own control and compare.
+
+    Parameters
+    ----------
+    sol : Solution
+        Its ``control_at`` drives the re-integration; ``breakpoints`` (segment or
+        interval boundaries, where the control may jump) split the integration so
+        the integrator never steps across a discontinuity.
+    tol : float
+        Tolerance for the gated figures (see :class:`Verification`).
+    dense : int
+        Extra comparison points per piece between breakpoints.
+
+    Returns
+    -------
+    Verification
+
+    Notes
+    -----
+    The augmented system ``[dx/dt, dJ/dt] = [f(t, x, u(t)), L(t, x, u(t))]`` is
+    integrated by ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10) from
+    the method's initial state, so the cost is recomputed by adaptive quadrature.
+    """
+    ocp = sol.ocp
+    fns = ocp.functions()
+    p = ocp.parameter_vector
+    n_x = ocp.n_x
+    tf = sol.t_final
+    f, L = fns.f, fns.L
+
+    def rhs(t, z):
+        u = sol.control_at(t)
+        x = z[:n_x]
+        return np.concatenate([np.asarray(f(t, x, u, p)).ravel(), np.asarray(L(t, x, u, p)).ravel()])
+
+    bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
+    bps = bps[(bps >= 0) & (bps <= tf)]
+    z = np.concatenate([sol.x[0], [0.0]])
+    ok, why = True, ""
+    t_check, x_check = [], []
+    for a, b in zip(bps[:-1], bps[1:]):
+        if b - a <= 1e-14 * max(1.0, tf):
+            continue
+        # The nodes inside this piece are compared too, not only a dense grid.
+        inside = sol.t[(sol.t >= a) & (sol.t <= b)]
+        t_eval = np.unique(np.concatenate([np.linspace(a, b, dense + 2), inside]))
+        try:
+            r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=t_eval,
+                          rtol=REINTEGRATION_TOL, atol=REINTEGRATION_TOL)
+        except Exception as exc:  # a control interpolant that produced NaN, say
+            ok, why = False, f"re-integration failed: {exc}"
+            break
+        if not r.success or not np.all(np.isfinite(r.y)):
+            ok, why = False, f"re-integration failed: {r.message}"
+            break
+        z = r.y[:, -1]
+        t_check.append(r.t)
+        x_check.append(r.y.T)
+    if not ok or not t_check:
+        nan = math.nan
+        return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan,
+                            tol, False, why or "re-integration produced no points")
+
+    tt = np.concatenate(t_check)
+    zz = np.vstack(x_check)
+    xx = zz[:, :n_x]
+    uu = sol.control_at(tt)
+    x_end = zz[-1, :n_x]
+    terminal_error = float(np.max(np.abs(x_end - sol.x[-1])))
+    fixed = [i for i, v in enumerate(ocp.x_final) if v is not None]
+    boundary_error = float(max((abs(x_end[i] - ocp.x_final[i]) for i in fixed), default=0.0))
+    deviation = float(np.max(np.abs(xx - sol.state_at(tt))))
+    cost_re = float(zz[-1, n_x] + float(fns.M(tf, x_end, p)))
+    cost_error = abs(cost_re - sol.cost) / max(1.0, abs(sol.cost)) if math.isfinite(sol.cost) else math.inf
+
+    def along(fn):
+        # map() evaluates a CasADi function at all points in one call.
+        return np.asarray(fn.map(tt.size)(tt, xx.T, np.atleast_2d(uu.T) if ocp.n_u else np.zeros((0, tt.size)),
+                                           np.repeat(p[:, None], tt.size, axis=1)))
+
+    drift = {k: float(np.max(np.abs(along(fn)))) for k, fn in fns.invariants.items()}
+    path_violation = float(max(0.0, -np.min(along(fns.g)))) if fns.n_g else 0.0
+    lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
+    bound_violation = float(max(0.0, np.max(lo - uu, initial=0.0), np.max(uu - hi, initial=0.0))) if ocp.n_u else 0.0
+
+    gated = {
+        "terminal error": terminal_error,
+        "boundary error": boundary_error,
+        "state deviation": deviation,
+        "cost error": cost_error,
+        "path violation": path_violation,
+        **{f"{k} drift": d for k, d in drift.items()},
+    }
+    failed = [f"{k} {v:.2e} > {tol:.0e}" for k, v in gated.items() if not v <= tol]
+    return Verification(
+        terminal_error=terminal_error, boundary_error=boundary_error, max_state_deviation=deviation,
+        cost_reintegrated=cost_re, cost_error=cost_error, invariant_drift=drift,
+        path_violation=path_violation, control_bound_violation=bound_violation, tol=tol,
+        passed=not failed, message="ok" if not failed else "failed: " + "; ".join(failed),
+    )
