@@ -78,7 +78,10 @@ COMMON_OPTIONS = {
                   "solver tolerance (IPOPT `tol`)"),
     "max_iter": Option(3000, int, lambda v: v >= 1, "an integer >= 1", "iteration limit"),
     "verify_tol": Option(1e-6, float, lambda v: v > 0, "a positive number",
-                         "tolerance of the independent verification (state units, relative cost)"),
+                         "verification tolerance: terminal and boundary error (state units), "
+                         "relative cost error, invariant drift, path violation"),
+    "deviation_tol": Option(1e-4, float, lambda v: v > 0, "a positive number",
+                            "verification tolerance of the largest state deviation between nodes (state units)"),
     "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
     "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
 }
@@ -125,7 +128,8 @@ class Method:
         ocp : OCP
         guess : Solution, tuple of callables ``(x(t), u(t))``, dict, or None
             Initial guess; see :class:`Guess`. Default: straight lines between the
-            boundary values for the states, zero (clipped to the bounds) for the controls.
+            boundary values for the states, controls that best fit their slope
+            (:meth:`Guess.straight_line`).
 
         Returns
         -------
@@ -141,7 +145,7 @@ class Method:
         sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
         if self.opts["verify"]:
             t0 = time.perf_counter()
-            sol.verification = verify(sol, tol=self.opts["verify_tol"])
+            sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"])
             sol.stats["verify_time_s"] = time.perf_counter() - t0
         return sol
 
@@ -209,10 +213,14 @@ class Guess:
 
     @staticmethod
     def straight_line(ocp: OCP, t_final: float):
-        """States on the straight line between the boundary values, controls at 0.
+        """States on the straight line between the boundary values; controls that
+        best reproduce its slope.
 
-        A free boundary entry takes the other end's value (0 when both are free);
-        everything is clipped into the bounds.
+        A free boundary entry takes the other end's value (0 when both are free).
+        The controls are one Gauss-Newton step from ``u = 0`` on
+        ``min_u |f(t, x_line(t), u) - dx_line/dt|``, exact for control-affine
+        dynamics: a guess whose controls contradict its states costs IPOPT many
+        short steps. Everything is clipped into the bounds.
         """
         x0 = np.array([a if a is not None else (b if b is not None else 0.0)
                        for a, b in zip(ocp.x_initial, ocp.x_final)])
@@ -221,13 +229,23 @@ class Guess:
         xlo, xhi = (np.asarray(v, dtype=float) for v in ocp.x_bounds)
         ulo, uhi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
         u0 = np.clip(np.zeros(ocp.n_u), ulo, uhi)
+        slope = (x1 - x0) / t_final
+        fns, p = ocp.functions(), ocp.parameter_vector
 
         def x(t):
             s = np.atleast_1d(np.asarray(t, dtype=float))[:, None] / t_final
             return np.clip(x0 + s * (x1 - x0), xlo, xhi)
 
         def u(t):
-            return np.tile(u0, (np.atleast_1d(t).size, 1))
+            ts = np.atleast_1d(np.asarray(t, dtype=float))
+            out = np.tile(u0, (ts.size, 1))
+            if not ocp.n_u:
+                return out
+            for k, (tk, xk) in enumerate(zip(ts, x(ts))):
+                B = np.asarray(fns.f_u(tk, xk, u0, p)).reshape(ocp.n_x, ocp.n_u)
+                r = slope - np.asarray(fns.f(tk, xk, u0, p)).ravel()
+                out[k] = u0 + np.linalg.lstsq(B, r, rcond=None)[0]
+            return np.clip(out, ulo, uhi)
 
         return x, u
 

@@ -335,6 +335,11 @@ class OCPFunctions:
         ``M(tf, xf, p) -> terminal cost``.
     g : casadi.Function
         ``g(t, x, u, p) -> path constraint vector`` (``>= 0``).
+    fL : casadi.Function
+        ``fL(t, x, u, p) -> [dx/dt; L]`` in one call (Python-side calls dominate
+        the cost of re-integration).
+    f_u : casadi.Function
+        ``f_u(t, x, u, p) -> df/du``, shape (n_x, n_u).
     invariants : dict of str to casadi.Function
         ``h(t, x, u, p) -> residual``.
     n_g : int
@@ -383,6 +388,8 @@ class OCPFunctions:
         self.L = ca.Function("L", args, [Lx], names, ["L"])
         self.M = ca.Function("M", [tf, x, p], [Mx], ["tf", "x", "p"], ["M"])
         self.g = ca.Function("g", args, [gx], names, ["g"])
+        self.fL = ca.Function("fL", args, [ca.vertcat(fx, Lx)], names, ["xdot_L"])
+        self.f_u = ca.Function("f_u", args, [ca.jacobian(fx, u)], names, ["df_du"])
         self.invariants = {
             k: ca.Function(f"inv_{k}", args, [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)], names, ["r"])
             for k, fn in ocp.invariants.items()

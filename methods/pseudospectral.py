@@ -33,7 +33,6 @@ from typing import Callable, ClassVar
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import BarycentricInterpolator
 
 from . import nodes as nodes_mod
 from .base import DirectMethod, NLPBuilder, Option
@@ -100,30 +99,51 @@ class PiecewisePolynomial:
 
     Notes
     -----
-    Evaluation uses scipy's barycentric interpolation, stable for the high degrees
-    pseudospectral methods use. At a join the right segment is used (the left one
-    at ``t_f``).
+    Evaluation uses the second (true) barycentric formula [5], stable for the high
+    degrees pseudospectral methods use; it is written out here rather than through
+    ``scipy.interpolate.BarycentricInterpolator`` because re-integration calls it
+    once per integrator stage with a single time, where scipy's per-call overhead
+    dominated the whole verification. At a join the right segment is used (the left
+    one at ``t_f``).
+
+    References
+    ----------
+    .. [5] J.-P. Berrut, L. N. Trefethen, "Barycentric Lagrange interpolation",
+       SIAM Review 46(3), 2004.
     """
 
     def __init__(self, t_final, tau, values):
         self.t_final = float(t_final)
         self.K = len(tau)
         self.n = np.asarray(values[0]).shape[1]
-        self._parts = [BarycentricInterpolator(tk, np.asarray(vk, dtype=float)) if self.n else None
-                       for tk, vk in zip(tau, values)]
+        self._tau = [np.asarray(tk, dtype=float) for tk in tau]
+        self._v = [nodes_mod.barycentric_weights(tk) for tk in self._tau]
+        self._y = [np.asarray(vk, dtype=float) for vk in values]
 
     def __call__(self, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.empty((t.size, self.n))
-        if not self.n:
-            return out
-        s = t / self.t_final * self.K
-        k = np.clip(np.floor(s).astype(int), 0, self.K - 1)
+        s = t * (self.K / self.t_final)
+        k = np.minimum(s.astype(int), self.K - 1)
         tau = 2.0 * (s - k) - 1.0
+        if t.size == 1:  # the integrator's case: skip the grouping
+            return self._segment(int(k[0]), tau)
+        out = np.empty((t.size, self.n))
         for j in np.unique(k):
             m = k == j
-            out[m] = self._parts[j](tau[m])
+            out[m] = self._segment(j, tau[m])
         return out
+
+    def _segment(self, j, tau):
+        diff = tau[:, None] - self._tau[j][None, :]
+        exact = diff == 0.0
+        if exact.any():  # at a node the formula is 0/0; take the value
+            hit = exact.any(axis=1)
+            diff[exact] = 1.0
+            c = self._v[j] / diff
+            c[hit] = exact[hit]
+        else:
+            c = self._v[j] / diff
+        return (c @ self._y[j]) / c.sum(axis=1, keepdims=True)
 
 
 class Pseudospectral(DirectMethod):

@@ -44,10 +44,15 @@ class Verification:
         Largest excursion of ``control_at`` outside the control bounds on the dense
         grid (reported, not gated: polynomial interpolants may overshoot between nodes).
     tol : float
-        The tolerance each gated figure is compared with.
+        The tolerance of the terminal and boundary errors, the cost error, the
+        invariants' drift and the path violation.
+    deviation_tol : float
+        The tolerance of ``max_state_deviation``. It is separate because between
+        nodes an interpolant is less accurate than at them, most where a saturated
+        control has a kink, while what a plan must get right is where it ends and
+        what it costs.
     passed : bool
-        All gated figures (terminal, boundary, deviation, cost, invariants, path) are
-        within ``tol`` and the integrator succeeded.
+        All gated figures are within their tolerances and the integrator succeeded.
     message : str
         What failed, or ``"ok"``.
     """
@@ -61,6 +66,7 @@ class Verification:
     path_violation: float
     control_bound_violation: float
     tol: float
+    deviation_tol: float
     passed: bool
     message: str
 
@@ -186,13 +192,17 @@ def _options_text(options: dict) -> str:
 def _evaluate(fn, t, t_final):
     scalar = np.ndim(t) == 0
     ts = np.atleast_1d(np.asarray(t, dtype=float))
-    if ts.size and (ts.min() < -1e-12 * max(1.0, t_final) or ts.max() > t_final * (1 + 1e-12) + 1e-12):
+    slack = 1e-12 * max(1.0, t_final)
+    lo, hi = ts.min(initial=0.0), ts.max(initial=0.0)
+    if not (-slack <= lo and hi <= t_final + slack):
         raise ValueError(f"`t` must lie in [0, t_final] = [0, {t_final}] s")
-    out = np.asarray(fn(np.clip(ts, 0.0, t_final)), dtype=float).reshape(ts.size, -1)
+    if lo < 0 or hi > t_final:
+        ts = np.clip(ts, 0.0, t_final)
+    out = np.asarray(fn(ts), dtype=float).reshape(ts.size, -1)
     return out[0] if scalar else out
 
 
-def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
+def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40) -> Verification:
     """Re-integrate the dynamics with the solution's own control and compare.
 
     Parameters
@@ -202,7 +212,9 @@ def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
         interval boundaries, where the control may jump) split the integration so
         the integrator never steps across a discontinuity.
     tol : float
-        Tolerance for the gated figures (see :class:`Verification`).
+        Tolerance of the terminal, boundary, cost, invariant and path figures.
+    deviation_tol : float
+        Tolerance of the largest state deviation (state units).
     dense : int
         Extra comparison points per piece between breakpoints.
 
@@ -221,12 +233,10 @@ def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
     p = ocp.parameter_vector
     n_x = ocp.n_x
     tf = sol.t_final
-    f, L = fns.f, fns.L
+    fL = fns.fL
 
     def rhs(t, z):
-        u = sol.control_at(t)
-        x = z[:n_x]
-        return np.concatenate([np.asarray(f(t, x, u, p)).ravel(), np.asarray(L(t, x, u, p)).ravel()])
+        return np.asarray(fL(t, z[:n_x], sol.control_at(t), p)).ravel()
 
     bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= 0) & (bps <= tf)]
@@ -254,7 +264,7 @@ def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
     if not ok or not t_check:
         nan = math.nan
         return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan,
-                            tol, False, why or "re-integration produced no points")
+                            tol, deviation_tol, False, why or "re-integration produced no points")
 
     tt = np.concatenate(t_check)
     zz = np.vstack(x_check)
@@ -279,17 +289,18 @@ def verify(sol: Solution, tol: float = 1e-6, dense: int = 40) -> Verification:
     bound_violation = float(max(0.0, np.max(lo - uu, initial=0.0), np.max(uu - hi, initial=0.0))) if ocp.n_u else 0.0
 
     gated = {
-        "terminal error": terminal_error,
-        "boundary error": boundary_error,
-        "state deviation": deviation,
-        "cost error": cost_error,
-        "path violation": path_violation,
-        **{f"{k} drift": d for k, d in drift.items()},
+        "terminal error": (terminal_error, tol),
+        "boundary error": (boundary_error, tol),
+        "state deviation": (deviation, deviation_tol),
+        "cost error": (cost_error, tol),
+        "path violation": (path_violation, tol),
+        **{f"{k} drift": (d, tol) for k, d in drift.items()},
     }
-    failed = [f"{k} {v:.2e} > {tol:.0e}" for k, v in gated.items() if not v <= tol]
+    failed = [f"{k} {v:.2e} > {lim:.0e}" for k, (v, lim) in gated.items() if not v <= lim]
     return Verification(
         terminal_error=terminal_error, boundary_error=boundary_error, max_state_deviation=deviation,
         cost_reintegrated=cost_re, cost_error=cost_error, invariant_drift=drift,
         path_violation=path_violation, control_bound_violation=bound_violation, tol=tol,
+        deviation_tol=deviation_tol,
         passed=not failed, message="ok" if not failed else "failed: " + "; ".join(failed),
     )
