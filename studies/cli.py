@@ -1,0 +1,243 @@
+"""The ``hopstudy`` command line.
+
+Exit status: 0 for a verified solution, 1 for a solve that did not converge or did
+not verify (what the solver said is still printed), 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+__all__ = ["main", "parse_scenario_value", "parse_option_value"]
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad input with exit status 2 and the usage line."""
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _floats(text: str, key: str, n: int) -> tuple:
+    parts = [p for p in text.replace(" ", "").split(",") if p]
+    if len(parts) != n:
+        raise ValueError(f"`{key}` takes {n} comma-separated numbers, got {text!r}")
+    try:
+        return tuple(float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"`{key}` takes {n} comma-separated numbers, got {text!r}") from None
+
+
+def parse_scenario_value(key: str, text: str):
+    """Turn ``--set KEY=VALUE`` text into a value for ``Scenario.replace``.
+
+    Postures take three comma-separated degrees (``x0_deg=-5,-25,-18``), ``T`` takes
+    ``none`` for a free flight time, ``u_max`` takes ``inf`` for unbounded,
+    ``T_bounds`` two numbers, ``toe_clearance`` true/false, ``params.NAME`` a
+    physical parameter (``params.m1=4.0``).
+    """
+    from hopmodel import HopperParams, Scenario
+
+    if key.startswith("params."):
+        name = key.split(".", 1)[1]
+        if name not in HopperParams.fields():
+            raise ValueError(f"unknown --set key {key!r}; physical parameters: "
+                             f"{['params.' + f for f in HopperParams.fields()]}")
+        return _number(text, key)
+    if key not in Scenario.fields() or key == "params":
+        valid = [f for f in Scenario.fields() if f != "params"] + ["params.NAME"]
+        raise ValueError(f"unknown --set key {key!r}; valid keys: {valid}")
+    if key in ("x0_deg", "xT_deg"):
+        return _floats(text, key, 3)
+    if key == "T_bounds":
+        return _floats(text, key, 2)
+    if key == "T" and text.strip().lower() == "none":
+        return None
+    if key == "toe_clearance":
+        return _boolean(text, key)
+    return _number(text, key)
+
+
+def _number(text: str, key: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"`{key}` must be a number, got {text!r}") from None
+    if math.isnan(v):
+        raise ValueError(f"`{key}` must be a number, got NaN")
+    return v
+
+
+def _boolean(text: str, key: str) -> bool:
+    t = text.strip().lower()
+    if t in ("1", "true", "yes", "on"):
+        return True
+    if t in ("0", "false", "no", "off"):
+        return False
+    raise ValueError(f"`{key}` must be true or false, got {text!r}")
+
+
+def parse_option_value(text: str):
+    """Turn ``--option KEY=VALUE`` text into an int, float, bool or string."""
+    t = text.strip()
+    if t.lower() in ("true", "false"):
+        return t.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(t)
+        except ValueError:
+            pass
+    return t
+
+
+def _pairs(items, flag):
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"{flag} takes KEY=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _solve_command(args) -> int:
+    import hopmodel
+    from methods import get_method
+
+    try:
+        sc = hopmodel.paper_scenario(args.scenario)
+        sets = _pairs(args.set, "--set")
+        scen = {k: parse_scenario_value(k, v) for k, v in sets.items() if not k.startswith("params.")}
+        phys = {k.split(".", 1)[1]: parse_scenario_value(k, v) for k, v in sets.items() if k.startswith("params.")}
+        if phys:
+            scen["params"] = sc.params.replace(**phys)
+        sc = sc.replace(**scen)
+        options = {k: parse_option_value(v) for k, v in _pairs(args.option, "--option").items()}
+        if args.nodes is not None:
+            options["nodes"] = args.nodes
+        if args.segments is not None:
+            options["segments"] = args.segments
+        method_cls = get_method(args.method)
+        method = method_cls(**options)  # validates every option before any work
+        ocp = hopmodel.flight_ocp(sc, name=args.scenario)
+    except ValueError as exc:
+        print(f"hopstudy solve: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    if not args.json:
+        print(f"solving {args.scenario} with {args.method} ...", file=sys.stderr, flush=True)
+    sol = method.solve(ocp)
+    if args.plot:
+        from reports.figures import solution_figure
+
+        solution_figure(sol, sc, args.plot)
+    if args.json:
+        print(json.dumps(_solution_record(args.scenario, sc, sol), indent=2, default=_json_default))
+    else:
+        print(f"scenario      {args.scenario}: {_scenario_text(sc)}")
+        print(sol.summary())
+        if args.plot:
+            print(f"plot          {args.plot}")
+        if not sol.success:
+            print(f"result        the solver did not converge: {sol.status}")
+        elif not sol.verified:
+            print(f"result        converged but did NOT pass verification: {sol.verification.message}")
+    return EXIT_OK if sol.verified else EXIT_FAILED
+
+
+def _scenario_text(sc) -> str:
+    T = "free" if sc.T is None else f"{sc.T:g} s"
+    return (f"x0 = {list(sc.x0_deg)} deg, xT = {list(sc.xT_deg)} deg, T = {T}, "
+            f"P0 = {sc.P0:g} kg m^2/s, u_max = {sc.u_max:g} rad/s")
+
+
+def _solution_record(name, sc, sol) -> dict:
+    v = sol.verification
+    return {
+        "scenario": name,
+        "scenario_fields": {k: val for k, val in sc.as_dict().items()},
+        "method": sol.method,
+        "success": sol.success,
+        "status": sol.status,
+        "verified": sol.verified,
+        "cost": sol.cost,
+        "t_final": sol.t_final,
+        "verification": v.as_dict() if v is not None else None,
+        "stats": sol.stats,
+    }
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="hopstudy", description="Compare optimal-control methods on the flight phase "
+                                             "of a three-link hopping robot.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    s = sub.add_parser("solve", help="solve one scenario with one method and verify it",
+                       description="Solve one scenario with one method, verify it by re-integration, and "
+                                   "print cost, solver status, verification figures and timing. Exit status: "
+                                   "0 verified, 1 not converged or not verified, 2 bad input.")
+    s.add_argument("scenario", help="a paper scenario: seed, seed-umax15, seed-T1")
+    s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
+    s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
+    s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="change a scenario field, e.g. --set u_max=15 --set T=1.0 --set x0_deg=-5,-25,-18")
+    s.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="a method option, e.g. --option tol=1e-10 --option max_iter=500")
+    s.add_argument("--plot", metavar="FILE.png", help="write joint angles, joint rates and postures")
+    s.add_argument("--json", action="store_true", help="print the result as JSON")
+    s.set_defaults(func=_solve_command)
+    m = sub.add_parser("methods", help="list the registered methods and their options")
+    m.set_defaults(func=_methods_command)
+    sc = sub.add_parser("scenarios", help="list the paper scenarios")
+    sc.set_defaults(func=_scenarios_command)
+    return p
+
+
+def _methods_command(args) -> int:
+    from methods import METHODS, available_methods
+
+    for name in available_methods():
+        cls = METHODS[name]
+        doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+        print(f"{name:<20s} {doc}")
+        for key, opt in cls.options.items():
+            print(f"    {key:<18s} default {opt.default!r:<10s} {opt.doc}")
+    return EXIT_OK
+
+
+def _scenarios_command(args) -> int:
+    import hopmodel
+
+    for name in hopmodel.paper_scenarios():
+        print(f"{name:<14s} {_scenario_text(hopmodel.paper_scenario(name))}")
+    return EXIT_OK
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``hopstudy`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
