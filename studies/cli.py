@@ -202,11 +202,42 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="FILE.png", help="write joint angles, joint rates and postures")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
     s.set_defaults(func=_solve_command)
+    r = sub.add_parser("run", help="run a study (paper, methods or a TOML file) into the results store",
+                       description="Run a study: every case is solved, verified and stored; finished cases "
+                                   "are skipped on a rerun (resume). Exit status: 0 when every case ran "
+                                   "(infeasible cases are results, not errors), 2 for a malformed study file "
+                                   "or bad arguments.")
+    r.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
+    r.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://HOST:PORT")
+    r.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
+    r.add_argument("--force", action="store_true", help="solve again the cases already stored")
+    r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=_run_command)
     m = sub.add_parser("methods", help="list the registered methods and their options")
     m.set_defaults(func=_methods_command)
     sc = sub.add_parser("scenarios", help="list the paper scenarios")
     sc.set_defaults(func=_scenarios_command)
     return p
+
+
+def _run_command(args) -> int:
+    from studies import run
+
+    try:
+        res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
+                  force=args.force, only=args.only, quiet=args.quiet)
+    except ValueError as exc:
+        print(f"hopstudy run: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    t = res.table
+    n_ok = int(t["verified"].astype(bool).sum()) if len(t) else 0
+    errors = int((t["error"].astype(str) != "").sum()) if "error" in t else 0
+    print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
+          f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors or timeouts")
+    print(f"results: {res.store.path}")
+    return EXIT_OK
 
 
 def _methods_command(args) -> int:

@@ -1,0 +1,510 @@
+"""Running a study: cases in chains, serially, on a process pool or on a Dask cluster.
+
+A chain is the cases of one group and method along the first sweep key. Its cases
+run in order in one process, each warm-started from the last solved neighbour
+(continuation), and they share one built NLP per problem structure (the methods'
+build cache), since a sweep changes only numbers. Chains are independent, so
+they are what is distributed.
+
+Each finished case is written to the store at once (atomically), so a run that is
+killed resumes with the missing cases; a case that fails, diverges or runs past
+``case_timeout_s`` is stored as failed with its reason and the study goes on.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import fnmatch
+import math
+import os
+import platform
+import signal
+import statistics
+import sys
+import threading
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .spec import Case, Study, load_study
+from .store import Store
+
+__all__ = ["run", "StudyResult", "run_case", "versions"]
+
+#: Points of the dense trajectory sample kept for reports.
+DENSE_POINTS = 201
+
+
+def versions() -> dict:
+    """Software versions recorded with every row."""
+    import casadi
+    import scipy
+
+    import methods
+
+    return {"hopstudy": methods.__version__, "casadi": casadi.__version__, "numpy": np.__version__,
+            "scipy": scipy.__version__, "python": platform.python_version()}
+
+
+@dataclasses.dataclass
+class StudyResult:
+    """What :func:`run` returns.
+
+    Attributes
+    ----------
+    study : Study
+    table : pandas.DataFrame
+        One row a case of this run's selection, from the store.
+    store : Store
+    keys : dict
+        ``case_id -> store key``.
+    ran, skipped : int
+        Cases solved in this run, and cases found finished in the store.
+    """
+
+    study: Study
+    table: pd.DataFrame
+    store: Store
+    keys: dict
+    ran: int
+    skipped: int
+
+    def trajectory(self, case_id: str) -> dict | None:
+        """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
+        ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), and ``costate``
+        where the method gives one; None for a case without a trajectory."""
+        if case_id not in self.keys:
+            raise KeyError(f"no case {case_id!r} in this study run")
+        return self.store.trajectory(self.keys[case_id])
+
+    def row(self, case_id: str) -> pd.Series:
+        return self.table.set_index("case").loc[case_id]
+
+    @property
+    def failed(self) -> pd.DataFrame:
+        """Rows that did not verify (infeasible, not converged, errors, timeouts)."""
+        return self.table[~self.table["verified"].astype(bool)]
+
+
+class CaseTimeout(Exception):
+    """A case ran past ``case_timeout_s``."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    """Raise CaseTimeout after ``seconds`` (where signals work: a main thread);
+    elsewhere IPOPT's own ``max_wall_time`` is the limit."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def handler(signum, frame):
+        raise CaseTimeout(f"timed out after {seconds:g} s (case_timeout_s)")
+
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _runtime_options(case: Case, timeout_s: float) -> dict:
+    """Options added at run time (not part of the case's identity)."""
+    from methods import DirectMethod, get_method
+
+    if issubclass(get_method(case.method), DirectMethod):
+        return {"ipopt": {**(case.options.get("ipopt") or {}), "max_wall_time": float(timeout_s)}}
+    return {}
+
+
+def _guess_from_arrays(traj: dict):
+    """A warm start from stored arrays (a resumed chain's last solved neighbour)."""
+    t = traj["t_dense"]
+    T = float(t[-1])
+
+    def make(values):
+        def fn(tq, T_new):
+            s = np.clip(np.asarray(tq, dtype=float) / T_new * T, 0, T)
+            return np.column_stack([np.interp(s, t, values[:, i]) for i in range(values.shape[1])])
+        return fn
+
+    return {"x": make(traj["x_dense"]), "u": make(traj["u_dense"]), "T": T}
+
+
+def _as_guess(prev, ocp):
+    """Turn the previous case's result into a ``guess`` for ``ocp``."""
+    if prev is None:
+        return None
+    if isinstance(prev, dict):  # from stored arrays
+        T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
+        return {"x": lambda t: prev["x"](t, T_new), "u": lambda t: prev["u"](t, T_new),
+                **({"t_final": prev["T"]} if ocp.t_final is None else {})}
+    return prev
+
+
+def _toe_metrics(sc, sol) -> dict:
+    """Lowest toe height and ground penetration (depth, duration) inside the flight."""
+    import hopmodel
+
+    t = np.linspace(0.0, sol.t_final, 2001)
+    h = hopmodel.toe_height_from_states(sc, t, sol.state_at(t), sol.t_final)
+    inner = h[1:-1]  # the toe is on the ground at both ends by construction
+    below = inner < -1e-9
+    dt = t[1] - t[0]
+    return {"toe_min_m": float(inner.min()), "penetration_depth_m": float(max(0.0, -inner.min())),
+            "penetration_duration_s": float(below.sum() * dt)}
+
+
+def _solution_fields(sol, prefix="") -> dict:
+    v = sol.verification
+    s = sol.stats
+    d = {
+        "success": bool(sol.success), "status": sol.status, "verified": bool(sol.verified),
+        "cost": float(sol.cost), "t_final": float(sol.t_final),
+        "solve_time_s": s.get("solve_time_s"), "build_time_s": s.get("build_time_s"),
+        "verify_time_s": s.get("verify_time_s"), "solver_time_s": s.get("solver_time_s"),
+        "iterations": s.get("iterations"), "n_variables": s.get("n_variables"),
+        "n_constraints": s.get("n_constraints"),
+    }
+    if v is not None:
+        d.update({k: v2 for k, v2 in v.as_dict().items() if k not in ("tol", "deviation_tol", "passed")})
+        d["verification_message"] = d.pop("message")
+    return {prefix + k: val for k, val in d.items()}
+
+
+def _trajectory(sc, sol) -> dict:
+    import hopmodel
+
+    td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
+    xd = sol.state_at(td)
+    out = {"t": sol.t, "x": sol.x, "u": sol.u, "t_dense": td, "x_dense": xd, "u_dense": sol.control_at(td),
+           "toe_dense": hopmodel.toe_height_from_states(sc, td, xd, sol.t_final)}
+    if sol.costate is not None:
+        out["costate"] = sol.costate
+    return out
+
+
+def _perturbed_guess(ocp, rng, amplitude=1.0):
+    """Straight line plus a random smooth bump vanishing at both ends (rad)."""
+    from methods.base import Guess
+
+    tf = ocp.t_final if ocp.t_final is not None else ocp.t_final_guess
+    line_x, _ = Guess.straight_line(ocp, tf)
+    coef = rng.normal(scale=amplitude, size=(3, ocp.n_x))
+
+    def x(t):
+        s = np.atleast_1d(np.asarray(t, dtype=float)) / tf
+        bumps = np.column_stack([np.sin((k + 1) * np.pi * s) for k in range(3)])
+        return line_x(t) + bumps @ coef
+
+    def u(t):
+        # Joint rates consistent with the perturbed joint angles (controls = d th12/dt, d th23/dt).
+        s = np.atleast_1d(np.asarray(t, dtype=float)) / tf
+        dbumps = np.column_stack([(k + 1) * np.pi / tf * np.cos((k + 1) * np.pi * s) for k in range(3)])
+        slope = (np.array(ocp.x_final, dtype=float) - np.array(ocp.x_initial, dtype=float)) / tf
+        return (slope + dbumps @ coef)[:, 1:]
+
+    return {"x": x, "u": u}
+
+
+def _solve_case(case: Case, sc, prev, runtime):
+    import hopmodel
+    from methods import get_method
+
+    ocp = hopmodel.flight_ocp(sc, name=case.group)
+    method = get_method(case.method)(**case.options, **runtime)
+    guess = _as_guess(prev, ocp)
+    sols = [method.solve(ocp, guess=guess) for _ in range(case.repeats)]
+    sol = sols[0]
+    times = [s.stats["solve_time_s"] for s in sols]
+    extra = {"solve_time_median_s": statistics.median(times),
+             "solve_time_min_s": min(times), "solve_time_max_s": max(times), "repeats": case.repeats}
+    if case.multistart:
+        rng = np.random.default_rng(int(case.key("")[:8], 16))
+        starts = [sol] + [method.solve(ocp, guess=_perturbed_guess(ocp, rng)) for _ in range(case.multistart)]
+        good = sorted((s for s in starts if s.verified), key=lambda s: s.cost)
+        optima = []
+        for s in good:
+            if not any(abs(s.cost - c) <= 1e-5 * max(1.0, abs(c)) for c in optima):
+                optima.append(s.cost)
+        extra.update({"multistart": case.multistart, "distinct_optima": len(optima),
+                      "multistart_costs": [float(s.cost) for s in starts]})
+        if good:
+            sol = good[0]
+    row = {**_solution_fields(sol), **extra, **_toe_metrics(sc, sol)}
+    return row, _trajectory(sc, sol), sol
+
+
+def _bound_case(case: Case, sc, runtime):
+    from .feasibility import min_control_bound
+
+    res = min_control_bound(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    row = {**res.as_dict(), **_solution_fields(res.solution)}
+    row["success"], row["verified"] = bool(res.success), bool(res.success)
+    return row, (_trajectory(sc, res.solution) if res.solution is not None else None)
+
+
+def _window_case(case: Case, sc, runtime):
+    from .feasibility import flight_time_window
+
+    res = flight_time_window(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    row = res.as_dict()
+    traj = {}
+    for which, sol in (res.solutions or {}).items():
+        if sol is not None:
+            row.update(_solution_fields(sol, prefix=f"{which}_"))
+            traj.update({f"{which}_{k}": v for k, v in _trajectory(sc.replace(T=sol.t_final), sol).items()})
+    row["success"] = row["verified"] = bool(res.feasible)
+    row["status"] = "feasible" if res.feasible else "no feasible flight time"
+    return row, traj or None
+
+
+def run_case(case: Case, prev=None, timeout_s: float = 600.0):
+    """Solve one case; never raises for a failure of the case itself.
+
+    Returns
+    -------
+    row : dict
+        The table row (``error`` holds an exception's text or a timeout).
+    trajectories : dict or None
+    solution : methods.Solution or None
+        For continuation of the next case in the chain (``solve`` cases only).
+    """
+    import hopmodel
+
+    row = {"study": case.study, "group": case.group, "case": case.case_id, "kind": case.kind,
+           "method": case.method, "options": _options_text(case.options), **_scenario_columns(case.scenario),
+           **{f"sweep_{k}": v for k, v in case.sweep.items()}, **versions(), "error": ""}
+    t0 = time.perf_counter()
+    traj = sol = None
+    try:
+        sc = hopmodel.Scenario.from_dict(case.scenario)
+        runtime = _runtime_options(case, timeout_s)
+        with _time_limit(timeout_s):
+            if case.kind == "solve":
+                result, traj, sol = _solve_case(case, sc, prev, runtime)
+            elif case.kind == "min_control_bound":
+                result, traj = _bound_case(case, sc, runtime)
+            else:
+                result, traj = _window_case(case, sc, runtime)
+        row.update(result)
+    except CaseTimeout as exc:
+        row.update(success=False, verified=False, status="timeout", error=str(exc))
+    except Exception as exc:  # a case's failure is a result; the study goes on
+        row.update(success=False, verified=False, status="error",
+                   error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}")
+    row["wall_time_s"] = time.perf_counter() - t0
+    row.setdefault("cost", math.nan)
+    return row, traj, sol
+
+
+def _options_text(options: dict) -> str:
+    import json
+
+    return json.dumps(options, sort_keys=True, default=str)
+
+
+def _scenario_columns(d: dict) -> dict:
+    out = {}
+    for k, v in d.items():
+        if k == "params":
+            out.update({f"param_{pk}": pv for pk, pv in v.items()})
+        elif isinstance(v, (list, tuple)):
+            out[k] = ",".join(f"{x:g}" for x in v)
+        else:
+            out[k] = v
+    return out
+
+
+def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None):
+    """Run one chain in order (continuation), writing each case as it finishes.
+
+    ``store_root=None`` returns the rows instead of writing them (a Dask worker
+    may not see the client's disk). ``events`` (a queue) receives one message a
+    case, for the progress bar.
+    """
+    store = Store(store_root, study_name) if store_root is not None else None
+    prev, out = start_guess, []
+    for case in cases:
+        row, traj, sol = run_case(case, prev, timeout_s)
+        key = case.key(version)
+        row["key"] = key
+        if store is not None:
+            store.write_case(key, row, traj)
+        else:
+            out.append((key, row, traj))
+        if sol is not None and sol.verified:
+            prev = sol  # a failed case is no warm start for its neighbour
+        if events is not None:
+            events.put((case.case_id, bool(row.get("verified"))))
+    return out
+
+
+class _Progress:
+    """A progress bar with counts, failures so far and an ETA (tqdm), quiet when
+    asked or when stderr is not a terminal."""
+
+    def __init__(self, total, quiet):
+        from tqdm import tqdm
+
+        self.failures = 0
+        self.bar = tqdm(total=total, unit="case", disable=quiet or not sys.stderr.isatty(), file=sys.stderr,
+                        dynamic_ncols=True)
+
+    def update(self, n=1, failed=0):
+        self.failures += failed
+        self.bar.set_postfix_str(f"failed {self.failures}", refresh=False)
+        self.bar.update(n)
+
+    def close(self):
+        self.bar.close()
+
+
+def _default_store(study: Study, given) -> Path:
+    if given is not None:
+        return Path(given)
+    if study.path.parent == Path(__file__).parent:  # a study shipped inside the package
+        return Path.cwd() / "results"
+    return study.path.parent / "results"
+
+
+def run(name_or_path, *, workers: int | None = None, scheduler: str | None = None, store=None,
+        force: bool = False, only: str | None = None, quiet: bool = False) -> StudyResult:
+    """Run a study (a built-in name ``paper``/``methods`` or a TOML file).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    workers : int, optional
+        Local worker processes (default: the number of cores); 1 runs in this process.
+    scheduler : str, optional
+        Address of a running Dask distributed scheduler (``tcp://HOST:PORT``);
+        needs the ``dask`` extra. Overrides ``workers``.
+    store : str or Path, optional
+        Results folder (default ``results/`` beside the study file, or in the
+        current folder for the built-in studies).
+    force : bool
+        Solve again cases that are already stored.
+    only : str, optional
+        A glob on case ids (``"fig6/*"``); only matching cases run and are returned.
+    quiet : bool
+        No progress bar.
+
+    Returns
+    -------
+    StudyResult
+
+    Raises
+    ------
+    ValueError
+        A malformed study file (:class:`~studies.spec.StudyFileError`), a bad
+        argument, or an ``only`` pattern matching no case; nothing has run then.
+    """
+    study = load_study(name_or_path)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
+    if scheduler is not None and not (isinstance(scheduler, str) and "://" in scheduler):
+        raise ValueError(f"`scheduler` must be an address like tcp://HOST:PORT, got {scheduler!r}")
+    cases = study.cases
+    if only:
+        cases = [c for c in cases if fnmatch.fnmatchcase(c.case_id, only)]
+        if not cases:
+            raise ValueError(f"`only` = {only!r} matches no case of study {study.name!r}")
+    version = versions()["hopstudy"]
+    st = Store(_default_store(study, store), study.name)
+    keys = {c.case_id: c.key(version) for c in cases}
+    done = set() if force else st.keys()
+    chains: dict[str, list[Case]] = {}
+    for c in cases:
+        chains.setdefault(c.chain, []).append(c)
+    jobs = []  # (cases to run, warm start from the stored neighbour)
+    for chain in chains.values():
+        chain.sort(key=lambda c: c.position)
+        todo = [c for c in chain if keys[c.case_id] not in done]
+        if not todo:
+            continue
+        before = [c for c in chain if c.position < todo[0].position and keys[c.case_id] in done]
+        start = None
+        for c in reversed(before):
+            r = st.row(keys[c.case_id])
+            traj = st.trajectory(keys[c.case_id])
+            if r.get("verified") and traj is not None and "t_dense" in traj:
+                start = _guess_from_arrays(traj)
+                break
+        jobs.append((todo, start))
+    n_todo = sum(len(j[0]) for j in jobs)
+    st.path.mkdir(parents=True, exist_ok=True)
+    st.write_study_file(study.text)
+    progress = _Progress(n_todo, quiet)
+    try:
+        if n_todo:
+            if scheduler is not None:
+                _run_dask(jobs, scheduler, st, study, version, progress)
+            elif (workers or os.cpu_count() or 1) == 1 or len(jobs) == 1:
+                for todo, start in jobs:
+                    run_chain(todo, st.root, study.name, version, study.case_timeout_s, start,
+                              events=_DirectEvents(progress))
+            else:
+                _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress)
+    finally:
+        progress.close()
+    table = st.table(set(keys.values()))
+    if not table.empty:
+        order = {k: i for i, k in enumerate(keys.values())}
+        table = table.sort_values("key", key=lambda s: s.map(order)).reset_index(drop=True)
+    st.write_table(st.table())
+    return StudyResult(study, table, st, keys, ran=n_todo, skipped=len(cases) - n_todo)
+
+
+class _DirectEvents:
+    def __init__(self, progress):
+        self.progress = progress
+
+    def put(self, event):
+        self.progress.update(1, failed=0 if event[1] else 1)
+
+
+def _run_pool(jobs, workers, st, study, version, progress):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn, not fork: a parent that has solved anything holds OpenMP threads (MUMPS).
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
+        events = manager.Queue()
+        futures = [ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start, events)
+                   for todo, start in jobs]
+        pending = set(futures)
+        while pending:
+            while not events.empty():
+                _, ok = events.get()
+                progress.update(1, failed=0 if ok else 1)
+            finished = {f for f in pending if f.done()}
+            for f in finished:
+                f.result()  # a crash of the worker itself surfaces here
+            pending -= finished
+            if pending:
+                time.sleep(0.05)
+        while not events.empty():
+            _, ok = events.get()
+            progress.update(1, failed=0 if ok else 1)
+
+
+def _run_dask(jobs, scheduler, st, study, version, progress):
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ValueError("`scheduler` needs Dask: pip install 'hopstudy[dask]'") from None
+    with Client(scheduler) as client:
+        futures = [client.submit(run_chain, todo, None, study.name, version, study.case_timeout_s, start,
+                                 pure=False) for todo, start in jobs]
+        for fut in as_completed(futures):
+            for key, row, traj in fut.result():
+                st.write_case(key, row, traj)
+                progress.update(1, failed=0 if row.get("verified") else 1)

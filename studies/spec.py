@@ -1,0 +1,415 @@
+"""Study files: the declarative format, its validation, and the expansion into cases.
+
+A study file is TOML. Everything is checked before any case runs; an error names
+the file, the key and what was expected (:class:`StudyFileError`, a ``ValueError``).
+
+Format (every key, its unit and default)::
+
+    [study]
+    name = "paper"              # str, required: the results folder's name
+    title = "..."               # str, default "": for reports
+    case_timeout_s = 300.0      # float s > 0, default 600: a case running longer is failed
+    verify_tol = 1e-6           # float > 0, optional: passed to every method
+
+    [scenarios.NAME]            # named scenarios (at least one)
+    base = "seed"               # str: a hopmodel.paper_scenario name, default "seed"
+    T = 0.5                     # any Scenario field: T (s, or "free"), P0 (kg m^2/s),
+    u_max = 6.0                 # u_max (rad/s, inf for unbounded), vx0 (m/s),
+    x0_deg = [-5, -25, -18]     # x0_deg/xT_deg (deg), T_bounds (s), toe_clearance (bool),
+    params = { m1 = 4.24 }      # params: HopperParams fields (SI)
+
+    [[group]]                   # one or more
+    id = "fig6"                 # str, required, unique; letters, digits, - and _
+    kind = "solve"              # "solve" (default) | "min_control_bound" | "flight_time_window"
+    scenario = "seed"           # str, required: a [scenarios] name
+    set = { u_max = inf }       # table, default {}: Scenario overrides for this group
+    methods = [ { method = "lgl", nodes = 40 } ]   # required, non-empty: method + its options
+    sweep = { P0 = { start = -0.1, stop = 0.2, num = 31 } }
+                                # table, default {}: a grid over Scenario fields or method
+                                # options; each a non-empty list or {start, stop, num}
+    continuation = true         # bool, default true: warm-start each case from its solved
+                                # neighbour along the first sweep key
+    multistart = 0              # int >= 0, default 0: perturbed extra starts, best verified kept
+    repeats = 1                 # int >= 1, default 1: solves of the same case (median time)
+    T_cap = 10.0                # flight_time_window only: s, default 10
+    margin = 0.01               # min_control_bound only: default 0.01
+
+Cases are the product of the group's methods and its sweep grid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_study_path", "BUILTIN_STUDIES"]
+
+KINDS = ("solve", "min_control_bound", "flight_time_window")
+BUILTIN_STUDIES = ("paper", "methods")
+_STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float}
+_GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
+               "repeats", "T_cap", "margin"}
+_KIND_KEYS = {"flight_time_window": {"T_cap"}, "min_control_bound": {"margin"}, "solve": set()}
+
+
+class StudyFileError(ValueError):
+    """A malformed study file; the message names the file, the key and what was expected."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One solve (or analysis) of a study.
+
+    Attributes
+    ----------
+    study, group, kind : str
+    case_id : str
+        Readable and unique within the study: ``group/method[options]/sweep values``.
+    scenario : dict
+        The scenario as plain data (``Scenario.as_dict()``).
+    method : str
+    options : dict
+        Method options (JSON-serialisable).
+    kind_args : dict
+        ``T_cap`` or ``margin`` where the kind takes one.
+    multistart, repeats : int
+    chain : str
+        Cases with the same chain are solved in order, each warm-started from the
+        previous solved one (continuation); a chain of one is a cold solve.
+    position : int
+        Order within the chain.
+    sweep : dict
+        The sweep values of this case (field -> value).
+    """
+
+    study: str
+    group: str
+    kind: str
+    case_id: str
+    scenario: dict
+    method: str
+    options: dict
+    kind_args: dict
+    multistart: int
+    repeats: int
+    chain: str
+    position: int
+    sweep: dict
+
+    def key(self, version: str) -> str:
+        """Store key: a hash of what determines the result, and the package version."""
+        payload = json.dumps([self.kind, self.scenario, self.method, self.options, self.kind_args,
+                              self.multistart, version], sort_keys=True, default=str)
+        return hashlib.sha256(payload.encode()).hexdigest()[:20]
+
+
+@dataclasses.dataclass(frozen=True)
+class Group:
+    id: str
+    kind: str
+    cases: tuple
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """A validated study: its settings and its cases."""
+
+    name: str
+    title: str
+    path: Path
+    case_timeout_s: float
+    groups: tuple
+    text: str
+
+    @property
+    def cases(self) -> list[Case]:
+        return [c for g in self.groups for c in g.cases]
+
+
+def builtin_study_path(name: str) -> Path:
+    """Path of a study shipped with the package (``paper``, ``methods``)."""
+    return Path(__file__).with_name(f"{name}.toml")
+
+
+def _err(path, key, expected, got=None):
+    got_text = "" if got is None else f", got {got!r}"
+    return StudyFileError(f"{path}: `{key}`: expected {expected}{got_text}")
+
+
+def _number(path, key, v, *, positive=False, allow_inf=False):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise _err(path, key, "a number", v)
+    v = float(v)
+    if math.isnan(v) or (math.isinf(v) and not allow_inf):
+        raise _err(path, key, "a finite number", v)
+    if positive and not v > 0:
+        raise _err(path, key, "a number > 0", v)
+    return v
+
+
+def _scenario_value(path, key, field, v):
+    """Convert a TOML value for a Scenario field (``T = "free"`` means None)."""
+    if field == "T" and v == "free":
+        return None
+    if field in ("x0_deg", "xT_deg", "T_bounds"):
+        n = 2 if field == "T_bounds" else 3
+        if not isinstance(v, list) or len(v) != n:
+            raise _err(path, key, f"a list of {n} numbers", v)
+        return tuple(_number(path, f"{key}[{i}]", x) for i, x in enumerate(v))
+    if field == "toe_clearance":
+        if not isinstance(v, bool):
+            raise _err(path, key, "true or false", v)
+        return v
+    return _number(path, key, v, allow_inf=(field == "u_max"))
+
+
+def _scenario(path, key, table, base_scenario=None):
+    import hopmodel
+
+    if not isinstance(table, dict):
+        raise _err(path, key, "a table of Scenario fields", table)
+    if base_scenario is None:
+        base = table.get("base", "seed")
+        if base not in hopmodel.paper_scenarios():
+            raise _err(path, f"{key}.base", f"one of {hopmodel.paper_scenarios()}", base)
+        base_scenario = hopmodel.paper_scenario(base)
+    fields = [f for f in hopmodel.Scenario.fields()]
+    changes = {}
+    for k, v in table.items():
+        if k == "base" and key.startswith("scenarios."):
+            continue
+        if k == "params":
+            if not isinstance(v, dict):
+                raise _err(path, f"{key}.params", "a table of HopperParams fields", v)
+            bad = sorted(set(v) - set(hopmodel.HopperParams.fields()))
+            if bad:
+                raise _err(path, f"{key}.params.{bad[0]}", f"one of {list(hopmodel.HopperParams.fields())}")
+            try:
+                changes["params"] = base_scenario.params.replace(
+                    **{pk: _number(path, f"{key}.params.{pk}", pv) for pk, pv in v.items()})
+            except ValueError as exc:
+                if isinstance(exc, StudyFileError):
+                    raise
+                raise StudyFileError(f"{path}: `{key}.params`: {exc}") from None
+            continue
+        if k not in fields:
+            raise _err(path, f"{key}.{k}", f"a Scenario field {[f for f in fields]}")
+        changes[k] = _scenario_value(path, f"{key}.{k}", k, v)
+    try:
+        return base_scenario.replace(**changes)
+    except ValueError as exc:
+        raise StudyFileError(f"{path}: `{key}`: {exc}") from None
+
+
+def _grid(path, key, spec):
+    if isinstance(spec, list):
+        if not spec:
+            raise _err(path, key, "a non-empty list of values (empty grid)")
+        return list(spec)
+    if isinstance(spec, dict):
+        bad = sorted(set(spec) - {"start", "stop", "num"})
+        if bad or set(spec) != {"start", "stop", "num"}:
+            raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
+        start = _number(path, f"{key}.start", spec["start"])
+        stop = _number(path, f"{key}.stop", spec["stop"])
+        num = spec["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise _err(path, f"{key}.num", "an integer >= 1 (empty grid otherwise)", num)
+        return [float(v) for v in np.linspace(start, stop, num)]
+    raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
+
+
+def _method_entry(path, key, entry, verify_tol):
+    from methods import get_method
+
+    if not isinstance(entry, dict) or "method" not in entry:
+        raise _err(path, key, 'a table with `method` and its options, e.g. { method = "lgl", nodes = 40 }', entry)
+    name = entry["method"]
+    try:
+        cls = get_method(name)
+    except ValueError as exc:
+        raise StudyFileError(f"{path}: `{key}.method`: {exc}") from None
+    options = {k: v for k, v in entry.items() if k != "method"}
+    if verify_tol is not None and "verify_tol" in cls.options:
+        options.setdefault("verify_tol", verify_tol)
+    try:
+        cls(**options)  # validates names and values
+    except ValueError as exc:
+        raise StudyFileError(f"{path}: `{key}`: {exc}") from None
+    return name, options
+
+
+def load_study(name_or_path) -> Study:
+    """Read and validate a study (a built-in name or a path to a TOML file).
+
+    Raises
+    ------
+    StudyFileError
+        For a missing file, bad TOML, an unknown key, a wrong type, an empty grid,
+        an unknown method or option; nothing has run when it is raised.
+    """
+    import hopmodel
+
+    path = Path(name_or_path)
+    if str(name_or_path) in BUILTIN_STUDIES and not path.is_file():
+        path = builtin_study_path(str(name_or_path))
+    if not path.is_file():
+        raise StudyFileError(f"{path}: no such study file (built-in studies: {list(BUILTIN_STUDIES)})")
+    text = path.read_text()
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyFileError(f"{path}: not valid TOML: {exc}") from None
+    bad = sorted(set(doc) - {"study", "scenarios", "group"})
+    if bad:
+        raise _err(path, bad[0], "one of the sections [study], [scenarios.NAME], [[group]]")
+
+    st = doc.get("study")
+    if not isinstance(st, dict):
+        raise _err(path, "study", "a [study] table with at least `name`")
+    for k in st:
+        if k not in _STUDY_KEYS:
+            raise _err(path, f"study.{k}", f"one of {sorted(_STUDY_KEYS)}")
+    name = st.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise _err(path, "study.name", "a non-empty name of letters, digits, '.', '-', '_'", name)
+    title = st.get("title", "")
+    if not isinstance(title, str):
+        raise _err(path, "study.title", "a string", title)
+    timeout = _number(path, "study.case_timeout_s", st.get("case_timeout_s", 600.0), positive=True)
+    verify_tol = st.get("verify_tol")
+    if verify_tol is not None:
+        verify_tol = _number(path, "study.verify_tol", verify_tol, positive=True)
+
+    scen_tables = doc.get("scenarios")
+    if not isinstance(scen_tables, dict) or not scen_tables:
+        raise _err(path, "scenarios", "at least one [scenarios.NAME] table")
+    scenarios = {k: _scenario(path, f"scenarios.{k}", v) for k, v in scen_tables.items()}
+
+    groups_doc = doc.get("group")
+    if not isinstance(groups_doc, list) or not groups_doc:
+        raise _err(path, "group", "at least one [[group]] table")
+    groups, seen = [], set()
+    for gi, g in enumerate(groups_doc):
+        gkey = f"group[{gi}]"
+        if not isinstance(g, dict):
+            raise _err(path, gkey, "a table", g)
+        for k in g:
+            if k not in _GROUP_KEYS:
+                raise _err(path, f"{gkey}.{k}", f"one of {sorted(_GROUP_KEYS)}")
+        gid = g.get("id")
+        if not isinstance(gid, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", gid):
+            raise _err(path, f"{gkey}.id", "a name of letters, digits, '-', '_'", gid)
+        if gid in seen:
+            raise _err(path, f"{gkey}.id", "a unique group id", gid)
+        seen.add(gid)
+        gkey = f"group[{gid}]"
+        kind = g.get("kind", "solve")
+        if kind not in KINDS:
+            raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
+        for k in ("T_cap", "margin"):
+            if k in g and k not in _KIND_KEYS[kind]:
+                raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
+        kind_args = {}
+        if kind == "flight_time_window":
+            kind_args["T_cap"] = _number(path, f"{gkey}.T_cap", g.get("T_cap", 10.0), positive=True)
+        if kind == "min_control_bound":
+            m = _number(path, f"{gkey}.margin", g.get("margin", 0.01), positive=True)
+            if not m < 0.5:
+                raise _err(path, f"{gkey}.margin", "a number in (0, 0.5)", m)
+            kind_args["margin"] = m
+        sname = g.get("scenario")
+        if sname not in scenarios:
+            raise _err(path, f"{gkey}.scenario", f"one of the [scenarios] names {sorted(scenarios)}", sname)
+        base = _scenario(path, f"{gkey}.set", g.get("set", {}), scenarios[sname])
+        methods_doc = g.get("methods")
+        if not isinstance(methods_doc, list) or not methods_doc:
+            raise _err(path, f"{gkey}.methods", "a non-empty list of { method = ..., options... }", methods_doc)
+        entries = [_method_entry(path, f"{gkey}.methods[{i}]", e, verify_tol)
+                   for i, e in enumerate(methods_doc)]
+        sweep_doc = g.get("sweep", {})
+        if not isinstance(sweep_doc, dict):
+            raise _err(path, f"{gkey}.sweep", "a table of field = values", sweep_doc)
+        grid = {k: _grid(path, f"{gkey}.sweep.{k}", v) for k, v in sweep_doc.items()}
+        for k in grid:
+            if k not in hopmodel.Scenario.fields() and not all(k in _method_options(m) for m, _ in entries):
+                raise _err(path, f"{gkey}.sweep.{k}",
+                           "a Scenario field or an option every method of the group takes")
+        flags = {}
+        for k, default in (("continuation", True),):
+            v = g.get(k, default)
+            if not isinstance(v, bool):
+                raise _err(path, f"{gkey}.{k}", "true or false", v)
+            flags[k] = v
+        for k, default, lo in (("multistart", 0, 0), ("repeats", 1, 1)):
+            v = g.get(k, default)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise _err(path, f"{gkey}.{k}", f"an integer >= {lo}", v)
+            flags[k] = v
+        groups.append(Group(gid, kind, tuple(_expand(path, name, gid, kind, base, entries, grid, kind_args,
+                                                     flags))))
+    ids = [c.case_id for g in groups for c in g.cases]
+    if len(set(ids)) != len(ids):
+        dup = next(i for i in ids if ids.count(i) > 1)
+        raise StudyFileError(f"{path}: case {dup!r} appears twice (a method listed twice in one group?)")
+    return Study(name, title, path, timeout, tuple(groups), text)
+
+
+def _method_options(name):
+    from methods import get_method
+
+    return get_method(name).options
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return ",".join(_fmt(x) for x in v)
+    return str(v)
+
+
+def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags):
+    import hopmodel
+
+    keys = list(grid)
+    scen_keys = [k for k in keys if k in hopmodel.Scenario.fields()]
+    for mi, (method, options) in enumerate(entries):
+        label = method + "".join(f"[{k}={_fmt(v)}]" for k, v in options.items() if k != "verify_tol")
+        combos = list(itertools.product(*[grid[k] for k in keys])) or [()]
+        for pos, combo in enumerate(combos):
+            values = dict(zip(keys, combo))
+            try:
+                sc = base.replace(**{k: _scenario_value(path, f"group[{gid}].sweep.{k}", k, values[k])
+                                     for k in scen_keys})
+            except ValueError as exc:
+                if isinstance(exc, StudyFileError):
+                    raise
+                raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
+            opts = {**options, **{k: v for k, v in values.items() if k not in scen_keys}}
+            if any(k not in scen_keys for k in values):
+                from methods import get_method
+
+                try:
+                    get_method(method)(**opts)
+                except ValueError as exc:
+                    raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
+            # Continuation runs along the first sweep key; the other keys start new chains.
+            rest = tuple(v for k, v in values.items() if keys and k != keys[0])
+            chain = f"{gid}/{mi}/{rest}" if flags["continuation"] and keys else f"{gid}/{mi}/{pos}"
+            sweep_label = "/".join(f"{k}={_fmt(v)}" for k, v in values.items())
+            yield Case(
+                study=study, group=gid, kind=kind,
+                case_id=f"{gid}/{label}" + (f"/{sweep_label}" if sweep_label else ""),
+                scenario=sc.as_dict(), method=method, options=opts, kind_args=dict(kind_args),
+                multistart=flags["multistart"], repeats=flags["repeats"], chain=chain, position=pos,
+                sweep=values,
+            )
