@@ -418,6 +418,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
             raise ValueError(f"`only` = {only!r} matches no case of study {study.name!r}")
     version = versions()["hopstudy"]
     st = Store(_default_store(study, store), study.name)
+    st.clean_temporaries()
     keys = {c.case_id: c.key(version) for c in cases}
     done = set() if force else st.keys()
     chains: dict[str, list[Case]] = {}

@@ -60,6 +60,16 @@ class Store:
         self.cases_dir = self.path / "cases"
         self.traj_dir = self.path / "traj"
 
+    def clean_temporaries(self) -> int:
+        """Remove temporary files a killed run left behind; returns how many."""
+        n = 0
+        for d in (self.cases_dir, self.traj_dir):
+            if d.is_dir():
+                for p in d.glob(".*.tmp"):
+                    p.unlink(missing_ok=True)
+                    n += 1
+        return n
+
     def has(self, key: str) -> bool:
         return (self.cases_dir / f"{key}.json").is_file()
 

@@ -1,0 +1,250 @@
+"""Study files, the runner and the store: validation before any work, equal results
+serially, on a process pool and on Dask, kill-and-resume, continuation, failures as
+results."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from studies import StudyFileError, load_study, run
+
+SMALL = """
+[study]
+name = "small"
+case_timeout_s = 120
+
+[scenarios.s15]
+base = "seed-umax15"
+
+[[group]]
+id = "p0"
+scenario = "s15"
+sweep = {{ P0 = [0.015, 0.02, 0.025] }}
+methods = [{{ method = "lgl", nodes = 16 }}, {{ method = "lgr", nodes = 16 }}]
+continuation = {continuation}
+"""
+
+COMPARED = ["case", "success", "status", "verified", "cost", "t_final", "iterations"]
+
+
+def write(tmp_path, text, name="study.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    d = tmp_path_factory.mktemp("serial")
+    p = write(d, SMALL.format(continuation="true"))
+    return run(p, workers=1, quiet=True)
+
+
+def test_serial_run_table_and_trajectories(serial):
+    t = serial.table
+    assert len(t) == 6 and t["case"].is_unique
+    assert serial.ran == 6 and serial.skipped == 0
+    for col in ("study", "case", "method", "options", "P0", "T", "u_max", "success", "status", "verified",
+                "cost", "terminal_error", "max_state_deviation", "cost_error", "drift_angular_momentum",
+                "t_final", "solve_time_s", "build_time_s", "iterations", "n_variables", "n_constraints",
+                "hopstudy", "casadi", "numpy", "scipy", "python"):
+        assert col in t.columns, col
+    # Every case of this sweep is feasible at u_max = 15 and solved to the same
+    # optimum by both methods; the saturated controls have kinks, so at 16 nodes
+    # the two transcriptions agree to about 4e-3 only (measured).
+    assert t["success"].all()
+    for P0 in (0.015, 0.02, 0.025):
+        c = t[t["P0"] == P0]["cost"].to_numpy()
+        assert abs(c[0] - c[1]) / c[0] < 1e-2
+    tr = serial.trajectory("p0/lgl[nodes=16]/P0=0.02")
+    assert tr["x"].shape == (16, 3) and tr["x_dense"].shape[1] == 3
+    assert abs(tr["toe_dense"][0]) < 1e-9  # toe on the ground at take-off
+    assert (serial.store.path / "table.parquet").is_file()
+
+
+def test_rerun_skips_finished_cases_and_force_redoes_them(serial):
+    again = run(serial.study.path, workers=1, quiet=True)
+    assert again.ran == 0 and again.skipped == 6
+    assert np.allclose(again.table["cost"], serial.table["cost"])
+    only = run(serial.study.path, workers=1, quiet=True, force=True, only="p0/lgr*/P0=0.02")
+    assert only.ran == 1 and list(only.table["case"]) == ["p0/lgr[nodes=16]/P0=0.02"]
+
+
+def test_continuation_reaches_the_cold_optimum(serial, tmp_path):
+    cold = run(write(tmp_path, SMALL.format(continuation="false")), workers=1, quiet=True)
+    a = serial.table.set_index("case")["cost"]
+    b = cold.table.set_index("case")["cost"]
+    assert np.allclose(a.loc[b.index], b, rtol=1e-6)
+    # Continuation saved work somewhere along the chain.
+    it_warm = serial.table["iterations"].sum()
+    it_cold = cold.table["iterations"].sum()
+    assert it_warm <= it_cold
+
+
+def _same(t1, t2):
+    a = t1.set_index("case").sort_index()[COMPARED[1:]]
+    b = t2.set_index("case").sort_index()[COMPARED[1:]]
+    assert list(a.index) == list(b.index)
+    assert (a[["success", "status", "verified"]] == b[["success", "status", "verified"]]).all().all()
+    assert np.allclose(a["cost"], b["cost"], rtol=1e-9)
+
+
+def test_process_pool_equals_serial(serial, tmp_path):
+    pooled = run(write(tmp_path, SMALL.format(continuation="true")), workers=2, quiet=True)
+    _same(serial.table, pooled.table)
+
+
+def test_dask_local_cluster_equals_serial(serial, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        res = run(write(tmp_path, SMALL.format(continuation="true")), scheduler=cluster.scheduler_address,
+                  quiet=True)
+    _same(serial.table, res.table)
+
+
+def test_infeasible_seed_is_a_result_not_an_error(tmp_path):
+    p = write(tmp_path, """
+        [study]
+        name = "seed"
+        [scenarios.seed]
+        base = "seed"
+        [[group]]
+        id = "seed"
+        scenario = "seed"
+        methods = [{ method = "lgl", nodes = 20 }]
+    """)
+    res = run(p, workers=1, quiet=True)
+    row = res.table.iloc[0]
+    assert not row["success"] and not row["verified"]
+    assert row["status"] not in ("Solve_Succeeded", "error", "timeout")
+    assert row["error"] == ""
+
+
+def test_a_failing_case_does_not_stop_the_study(tmp_path):
+    # max_iter = 1 cannot converge: that case fails, its neighbour still solves.
+    p = write(tmp_path, """
+        [study]
+        name = "mixed"
+        [scenarios.s15]
+        base = "seed-umax15"
+        [[group]]
+        id = "g"
+        scenario = "s15"
+        sweep = { max_iter = [1, 500] }
+        methods = [{ method = "lgl", nodes = 16 }]
+        continuation = false
+    """)
+    res = run(p, workers=1, quiet=True)
+    t = res.table.set_index("case")
+    assert t.loc["g/lgl[nodes=16]/max_iter=1", "status"] == "Maximum_Iterations_Exceeded"
+    assert not t.loc["g/lgl[nodes=16]/max_iter=1", "verified"]
+    assert t.loc["g/lgl[nodes=16]/max_iter=500", "success"]
+
+
+def test_kill_and_resume_leaves_every_case_once(tmp_path):
+    text = SMALL.format(continuation="true").replace('name = "small"', 'name = "killed"')
+    p = write(tmp_path, text)
+    store = tmp_path / "store"
+    cmd = [sys.executable, "-m", "studies.cli", "run", str(p), "--workers", "1", "--store", str(store), "--quiet"]
+    env = {**os.environ, "PYTHONPATH": os.getcwd()}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cases = store / "killed" / "cases"
+    deadline = time.time() + 240
+    while time.time() < deadline and (not cases.is_dir() or len(list(cases.glob("*.json"))) < 2):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = len(list(cases.glob("*.json")))
+    assert 2 <= n_before < 6, "the run should have been killed mid-way"
+    res = run(p, workers=1, quiet=True, store=store)
+    assert res.skipped == n_before and res.ran == 6 - n_before
+    assert len(res.table) == 6 and res.table["case"].is_unique
+    assert len(list(cases.glob("*.json"))) == 6
+    assert res.table["success"].all()
+    assert not list(cases.glob(".*.tmp"))  # a killed write leaves no temporary behind the next run
+
+
+BAD = [
+    ("[study]\nname = 'x'\n[bogus]\n", "bogus"),
+    ("[study]\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n", "study.name"),
+    ("[study]\nname='x'\nfoo=1\n[scenarios.s]\n", "study.foo"),
+    ("[study]\nname='x'\n[scenarios.s]\nbase='nope'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+     "scenarios.s.base"),
+    ("[study]\nname='x'\n[scenarios.s]\nu_max='fast'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+     "scenarios.s.u_max"),
+    ("[study]\nname='x'\n[scenarios.s]\nu_max=-1.0\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+     "u_max"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='nope'}]\n", "nope"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', nodes='many'}]\n",
+     "nodes"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', bogus=1}]\n",
+     "bogus"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={P0=[]}\n",
+     "empty grid"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
+     "sweep={P0={start=0, stop=1, num=0}}\n", "num"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={zz=[1]}\n",
+     "sweep.zz"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='t'\nmethods=[{method='lgl'}]\n", "scenario"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[]\n", "methods"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nwhat=1\n",
+     "group\\[0\\].what"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nkind='fly'\nmethods=[{method='lgl'}]\n",
+     "kind"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nT_cap=3.0\nmethods=[{method='lgl'}]\n",
+     "T_cap"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmultistart=-1\nmethods=[{method='lgl'}]\n",
+     "multistart"),
+    ("[study\nname='x'\n", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, key", BAD)
+def test_malformed_study_files_are_rejected_before_any_case(tmp_path, text, key):
+    p = write(tmp_path, text)
+    with pytest.raises(StudyFileError, match=key) as e:
+        run(p, workers=1, quiet=True)
+    assert str(p) in str(e.value)
+    assert not (tmp_path / "results").exists()
+
+
+def test_missing_study_and_bad_arguments(tmp_path):
+    with pytest.raises(StudyFileError, match="no such study"):
+        load_study(tmp_path / "absent.toml")
+    p = write(tmp_path, SMALL.format(continuation="true"))
+    with pytest.raises(ValueError, match="`workers`"):
+        run(p, workers=0)
+    with pytest.raises(ValueError, match="`only`"):
+        run(p, workers=1, only="nothing/*")
+    with pytest.raises(ValueError, match="`scheduler`"):
+        run(p, scheduler="localhost")
+
+
+def test_builtin_studies_load_and_cover_the_paper():
+    paper = load_study("paper")
+    groups = {g.id: g for g in paper.groups}
+    assert {"seed", "seed-bound", "seed-window", "variants", "variants-T1", "fig5", "fig6", "fig7",
+            "fig8"} <= set(groups)
+    assert len(groups["fig5"].cases) >= 31
+    p0 = sorted({c.scenario["P0"] for c in groups["fig6"].cases})
+    assert len(p0) >= 31 and p0[0] == pytest.approx(-0.1) and p0[-1] == pytest.approx(0.2)
+    assert {c.scenario["u_max"] for c in groups["fig6"].cases} == {6.0, float("inf")}
+    methods = load_study("methods")
+    from methods import available_methods
+
+    assert {c.method for c in methods.cases} >= set(available_methods()) - {"python-control"}
+
+
+def test_cli_run_reports_bad_study_with_exit_2(tmp_path, capsys):
+    from studies.cli import main
+
+    p = write(tmp_path, BAD[0][0])
+    assert main(["run", str(p), "--quiet"]) == 2
+    assert "bogus" in capsys.readouterr().err
