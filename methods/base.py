@@ -428,9 +428,11 @@ class DirectMethod(Method):
     ``_transcribe(b: NLPBuilder) -> layout``
         Declare variables and constraints, add the objective; return anything
         ``_unpack`` needs.
-    ``_unpack(b, layout, w, lam_g, tf) -> dict``
+    ``_unpack(b, layout, w, lam_g, tf, p) -> dict``
         Keys ``t``, ``x``, ``u``, ``state_interpolant``, ``control_interpolant``,
-        ``breakpoints`` and optionally ``costate``.
+        ``breakpoints`` and optionally ``costate``. ``p`` is this solve's parameter
+        vector: ``b.ocp`` is the problem the NLP was first built for, whose
+        parameter values may be stale.
     """
 
     options = {
@@ -461,7 +463,8 @@ class DirectMethod(Method):
         t0 = time.perf_counter()
         b = NLPBuilder(ocp)
         layout = self._transcribe(b)
-        solver = ca.nlpsol(f"{self.name}_nlp", "ipopt", b.nlp(), self._solver_options())
+        # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
+        solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(), self._solver_options())
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
         self._cache[key] = built
         if len(self._cache) > self._cache_size:
@@ -484,7 +487,7 @@ class DirectMethod(Method):
         w = np.asarray(res["x"]).ravel()
         lam_g = np.asarray(res["lam_g"]).ravel()
         tf = float(b.value("tf", w)[0, 0]) if ocp.free_final_time else ocp.t_final
-        parts = self._unpack(b, built.layout, w, lam_g, tf)
+        parts = self._unpack(b, built.layout, w, lam_g, tf, ocp.parameter_vector)
         n_w, n_g = w.size, lam_g.size
         stats = {
             "method": self.name,
@@ -512,7 +515,7 @@ class DirectMethod(Method):
     def _transcribe(self, b: NLPBuilder):
         raise NotImplementedError
 
-    def _unpack(self, b: NLPBuilder, layout, w, lam_g, tf) -> dict:
+    def _unpack(self, b: NLPBuilder, layout, w, lam_g, tf, p) -> dict:
         raise NotImplementedError
 
 

@@ -211,7 +211,7 @@ class Pseudospectral(DirectMethod):
         b.mayer(X[-1, :].T)
         return {"seg": seg, "K": K, "m": m, "s": s, "s_u": s_u}
 
-    def _unpack(self, b, layout, w, lam_g, tf):
+    def _unpack(self, b, layout, w, lam_g, tf, p):
         seg, K, m = layout["seg"], layout["K"], layout["m"]
         pts, colloc, poly = seg["pts"], seg["colloc"], seg["poly"]
         X, U = b.value("X", w), b.value("U", w)
@@ -298,8 +298,16 @@ class LGR(Pseudospectral):
 
 class CGL(Pseudospectral):
     """Chebyshev-Gauss-Lobatto pseudospectral method: collocation at ``nodes`` CGL
-    points with Clenshaw-Curtis quadrature weights. No costate estimate (there is no
-    published mapping for the Clenshaw-Curtis weighted collocation used here)."""
+    points with Clenshaw-Curtis quadrature weights.
+
+    No costate estimate: the KKT conditions of this transcription discretise the
+    costate equation with the operator ``-(w_i / w_j) D_ji``, which with
+    Clenshaw-Curtis weights is inconsistent (its error falls like 1/N, against
+    machine precision for LGL), so there is no mapping to publish. The same
+    inconsistency makes the controls converge only algebraically (about N^-2) on
+    smooth problems, while the cost still converges fast (tests/test_convergence.py
+    records both).
+    """
 
     name = "cgl"
     scheme = Scheme(nodes_mod.cgl, min_nodes=2)

@@ -235,8 +235,10 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     tf = sol.t_final
     fL = fns.fL
 
-    def rhs(t, z):
-        return np.asarray(fL(t, z[:n_x], sol.control_at(t), p)).ravel()
+    def rhs(t, z, end):
+        # The control's left limit at the piece's end: DOP853's last stage sits on the
+        # breakpoint, where a jumping control already holds the next piece's value.
+        return np.asarray(fL(t, z[:n_x], sol.control_at(min(t, end)), p)).ravel()
 
     bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= 0) & (bps <= tf)]
@@ -250,7 +252,7 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
         inside = sol.t[(sol.t >= a) & (sol.t <= b)]
         t_eval = np.unique(np.concatenate([np.linspace(a, b, dense + 2), inside]))
         try:
-            r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=t_eval,
+            r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=t_eval, args=(np.nextafter(b, a),),
                           rtol=REINTEGRATION_TOL, atol=REINTEGRATION_TOL)
         except Exception as exc:  # a control interpolant that produced NaN, say
             ok, why = False, f"re-integration failed: {exc}"
