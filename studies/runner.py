@@ -178,13 +178,17 @@ def _solution_fields(sol, prefix="") -> dict:
     return {prefix + k: val for k, val in d.items()}
 
 
-def _trajectory(sc, sol) -> dict:
+def _toe(sc, t, x, T):
     import hopmodel
 
+    return hopmodel.toe_height_from_states(sc, t, x, T)
+
+
+def _trajectory(sc, sol) -> dict:
     td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
     xd = sol.state_at(td)
     out = {"t": sol.t, "x": sol.x, "u": sol.u, "t_dense": td, "x_dense": xd, "u_dense": sol.control_at(td),
-           "toe_dense": hopmodel.toe_height_from_states(sc, td, xd, sol.t_final)}
+           "toe_dense": _toe(sc, td, xd, sol.t_final)}
     if sol.costate is not None:
         out["costate"] = sol.costate
     return out
@@ -245,23 +249,38 @@ def _bound_case(case: Case, sc, runtime):
     from .feasibility import min_control_bound
 
     res = min_control_bound(sc, method=case.method, **case.options, **runtime, **case.kind_args)
-    row = {**res.as_dict(), **_solution_fields(res.solution)}
-    row["success"], row["verified"] = bool(res.success), bool(res.success)
-    return row, (_trajectory(sc, res.solution) if res.solution is not None else None)
+    d = res.as_dict()
+    # The scenario's own u_max is a column already; the analysis's result is the bound.
+    row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
+    if res.solution is not None:
+        row.update(_solution_fields(res.solution))
+    row.update(success=bool(res.success), verified=bool(res.success), status=res.status)
+    if res.solution is None:
+        return row, None
+    # The min-max problem carries the bound s as a fourth state; store the hopper's own.
+    sol = res.solution
+    td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
+    xd = sol.state_at(td)[:, :3]
+    traj = {"t": sol.t, "x": sol.x[:, :3], "u": res.control_at(sol.t), "t_dense": td, "x_dense": xd,
+            "u_dense": res.control_at(td), "toe_dense": _toe(sc, td, xd, sol.t_final)}
+    return row, traj
 
 
 def _window_case(case: Case, sc, runtime):
     from .feasibility import flight_time_window
 
     res = flight_time_window(sc, method=case.method, **case.options, **runtime, **case.kind_args)
-    row = res.as_dict()
+    d = res.as_dict()
+    row = {k: d.pop(k) for k in ("T_min", "T_max", "T_max_capped", "feasible")}
+    row.update({f"window_{k}": v for k, v in d.items() if k not in ("method", "u_max")})
     traj = {}
-    for which, sol in (res.solutions or {}).items():
+    for which in ("min", "max"):
+        sol = (res.solutions or {}).get(which)
         if sol is not None:
             row.update(_solution_fields(sol, prefix=f"{which}_"))
             traj.update({f"{which}_{k}": v for k, v in _trajectory(sc.replace(T=sol.t_final), sol).items()})
-    row["success"] = row["verified"] = bool(res.feasible)
-    row["status"] = "feasible" if res.feasible else "no feasible flight time"
+    row.update(success=bool(res.feasible), verified=bool(res.feasible),
+               status="feasible" if res.feasible else "no feasible flight time")
     return row, traj or None
 
 

@@ -1,0 +1,757 @@
+"""Feasibility analysis: the smallest feasible control bound and the feasible flight times.
+
+The paper's seed scenario (T = 0.5 s, P0 = 0.02 kg m^2/s, u_max = 6 rad/s) has no
+solution under the model of ``model.md``. The model, bounds and tolerances are never
+relaxed to make it pass (model.md); instead this module measures how far it is from
+feasible, with two generic optimal control problems solved by any registered direct
+method through :func:`methods.solve`:
+
+- :func:`min_control_bound`: the smallest ``u_max`` for which the fixed-time flight is
+  feasible, as a min-max problem (:func:`min_max_control_ocp`), confirmed by the
+  energy-optimal problem just above (feasible) and just below (infeasible) it;
+- :func:`flight_time_window`: the shortest and the longest feasible flight time at the
+  scenario's ``u_max`` (free-final-time problems, :func:`time_extremal_ocp`).
+
+Both transformations take any :class:`methods.OCP`, so they are tested on problems
+with closed-form answers (``tests/test_feasibility.py``) before the hopper.
+
+Notes
+-----
+Default discretisation. The solutions these analyses produce are bang-bang (the
+smallest bound saturates both joints with several switches; minimum time is
+bang-bang by Pontryagin), and a global polynomial does not re-integrate to the
+verification tolerance across a jump: measured on the seed at ``lgl``, 40 nodes on
+one segment, terminal error 1.1e-5 rad (min-max) and 2.2e-6 rad (minimum time),
+against the gate 1e-6. Piecewise polynomials do: a switch then spoils one short
+segment only. So for methods with a ``segments`` option the defaults are
+``nodes=10, segments=16`` (:data:`SEGMENTED_DEFAULTS`; measured on the seed with
+``lgl`` and ``lg``: the min-max, minimum-time, evidence and cap solutions all verify,
+see the tests), and ``nodes=40`` for the others. Given options are passed through
+unchanged, and the verification tolerances are never changed here: a figure whose
+solution does not verify is reported with its status and message, not hidden.
+
+Local solver. Every figure is a local optimum or a local infeasibility verdict of
+IPOPT from the starts described in each function. The hopper has several local
+optima (different joint windings reach the same landing posture), so a window in
+particular can depend on the start; studies that need more add multistarts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import numbers
+import time
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+import methods
+from hopmodel import Scenario, flight_ocp
+from methods import OCP, Solution
+
+__all__ = [
+    "MinControlBound", "FlightTimeWindow", "min_control_bound", "flight_time_window",
+    "control_bound", "time_window", "min_max_control_ocp", "time_extremal_ocp",
+    "solve_min_max", "solve_time_extremal",
+    "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
+]
+
+#: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
+FORMULATIONS = ("scaled", "path")
+#: Discretisation defaults for methods with a ``segments`` option (module Notes).
+SEGMENTED_DEFAULTS = {"nodes": 10, "segments": 16}
+#: Discretisation defaults for the other methods.
+OTHER_DEFAULTS = {"nodes": 40}
+#: Relative distance of the energy-problem checks from the bound (1 %).
+DEFAULT_MARGIN = 1e-2
+#: Lower bound of a free flight time in s (see :func:`flight_time_window`).
+DEFAULT_T_LO = 1e-3
+
+_INF = math.inf
+
+
+# ---------------------------------------------------------------------------------
+# Generic transformations of an OCP
+
+
+@functools.lru_cache(maxsize=128)
+def _min_max_callables(f, g, invariants: tuple, n_x: int, n_u: int, formulation: str) -> dict:
+    """The min-max problem's callables, one set per original set of callables.
+
+    The cache is keyed on the original callables' identity; for the hopper they come
+    from ``hopmodel.scenarios._flight_callables``, cached per ``HopperParams``, so every
+    scenario with the same parameters maps to the same min-max callables and a method
+    reuses its built NLP (a sweep over ``P0`` or ``T`` builds once). Holding the
+    originals here also keeps their ids from being reused.
+    """
+    n = n_x
+
+    if formulation == "scaled":
+        def control(x, v):
+            return x[n] * v
+
+        def path(t, x, v, *p):
+            return g(t, x[:n], control(x, v), *p)
+    else:
+        def control(x, u):
+            return u
+
+        def path(t, x, u, *p):
+            s = x[n]
+            parts = [s - u, s + u]
+            if g is not None:
+                parts.append(g(t, x[:n], u, *p))
+            return ca.vertcat(*parts)
+
+    def dynamics(t, x, w, *p):
+        return ca.vertcat(f(t, x[:n], control(x, w), *p), 0)
+
+    def bound(tf, xf, *p):
+        return xf[n]
+
+    def wrap(fn):
+        return lambda t, x, w, *p: fn(t, x[:n], control(x, w), *p)
+
+    return {
+        "dynamics": dynamics,
+        "terminal_cost": bound,
+        "path_constraints": path if (formulation == "path" or g is not None) else None,
+        "invariants": {k: wrap(fn) for k, fn in invariants},
+    }
+
+
+def min_max_control_ocp(ocp: OCP, formulation: str = "scaled", name: str | None = None) -> OCP:
+    """The problem of the smallest common control bound: minimise ``s`` with ``|u_i| <= s``.
+
+    Parameters
+    ----------
+    ocp : OCP
+        Any problem with at least one control. Its dynamics, boundary values, state
+        bounds, times, path constraints, parameters and invariants are kept; its costs
+        and control bounds are dropped (the bound is what is sought).
+    formulation : {"scaled", "path"}
+        How ``|u_i| <= s`` is written (see Notes). Default ``"scaled"``.
+    name : str, optional
+        Label; default ``"min-max <ocp.name>"``.
+
+    Returns
+    -------
+    OCP
+        States ``[x, s]`` (``s`` in the controls' unit, ``ds/dt = 0``, ``s(0)`` and
+        ``s(t_f)`` free, ``s >= 0``), terminal cost ``s(t_f)``. Controls: ``"scaled"``:
+        ``v = u / s`` (dimensionless) in ``[-1, 1]``; ``"path"``: ``u`` unbounded with the
+        path constraints ``s - u_i >= 0`` and ``s + u_i >= 0`` (first ``2 n_u`` rows,
+        before the original path constraints).
+
+    Raises
+    ------
+    ValueError
+        ``ocp`` not an OCP, no controls, or an unknown ``formulation``.
+
+    Notes
+    -----
+    Both formulations have the same optimum ``s* = min over feasible u of max_i,t |u_i(t)|``:
+    ``u = s v`` maps one feasible set onto the other for ``s > 0``. They differ in how
+    verification sees the control between nodes. A polynomial control interpolant
+    overshoots the bound between the nodes where the optimal control switches (measured
+    on the seed at ``lgl``: by 0.6-1.5 rad/s at ``s* = 13.5`` rad/s). ``"path"`` gates that
+    overshoot as a path violation, so its solutions never verify; ``"scaled"`` makes the
+    bound a control box, whose between-node overshoot :class:`methods.Verification`
+    reports as ``control_bound_violation`` without gating, exactly as for the
+    energy-optimal problem at ``u_max = s*``. With ``"scaled"`` the solution's controls
+    are ``v``; :meth:`MinControlBound.control_at` returns ``u = s v`` in the controls'
+    unit. The original cost is irrelevant here and dropped; no regularisation is added
+    (it would move ``s``).
+    """
+    if not isinstance(ocp, OCP):
+        raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+    if ocp.n_u < 1:
+        raise ValueError("`ocp` has no controls: there is no control bound to minimise")
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"`formulation` must be one of {list(FORMULATIONS)}, got {formulation!r}")
+    c = _min_max_callables(ocp.dynamics, ocp.path_constraints, tuple(ocp.invariants.items()),
+                           ocp.n_x, ocp.n_u, formulation)
+    xlo, xhi = ocp.x_bounds
+    scaled = formulation == "scaled"
+    return OCP(
+        n_x=ocp.n_x + 1, n_u=ocp.n_u,
+        dynamics=c["dynamics"], terminal_cost=c["terminal_cost"], path_constraints=c["path_constraints"],
+        t_final=ocp.t_final, t_final_bounds=ocp.t_final_bounds, t_final_guess=ocp.t_final_guess,
+        x_initial=[*ocp.x_initial, None], x_final=[*ocp.x_final, None],
+        x_bounds=((*xlo, 0.0), (*xhi, _INF)),
+        u_bounds=(([-1.0] * ocp.n_u, [1.0] * ocp.n_u) if scaled else None),
+        state_names=[*ocp.state_names, "u_bound"],
+        control_names=[f"{k}/u_bound" for k in ocp.control_names] if scaled else list(ocp.control_names),
+        parameters=ocp.parameters, invariants=c["invariants"],
+        name=name or f"min-max {ocp.name or 'ocp'}",
+    )
+
+
+def _final_time(tf, xf, *p):
+    return tf
+
+
+def _negative_final_time(tf, xf, *p):
+    return -tf
+
+
+def time_extremal_ocp(ocp: OCP, sense: str, t_final_bounds: tuple, t_final_guess: float | None = None) -> OCP:
+    """The same constraints with a free final time, minimising (``"min"``) or
+    maximising (``"max"``) it.
+
+    Parameters
+    ----------
+    ocp : OCP
+        Any problem; dynamics, boundary values, bounds, path constraints, parameters and
+        invariants are kept, its costs replaced.
+    sense : {"min", "max"}
+    t_final_bounds : (float, float)
+        ``(T_lo, T_hi)`` in s, ``0 < T_lo <= T_hi``.
+    t_final_guess : float, optional
+        Initial guess in s (default: the midpoint).
+
+    Returns
+    -------
+    OCP
+        Terminal cost ``t_f`` (``"min"``) or ``-t_f`` (``"max"``), no running cost. The
+        cost callables are module-level functions, so the NLP is built once per
+        structure and sense.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``sense``, invalid bounds or guess.
+    """
+    if not isinstance(ocp, OCP):
+        raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+    if sense not in ("min", "max"):
+        raise ValueError(f"`sense` must be 'min' or 'max', got {sense!r}")
+    return ocp.replace(running_cost=None,
+                       terminal_cost=_final_time if sense == "min" else _negative_final_time,
+                       t_final=None, t_final_bounds=tuple(t_final_bounds), t_final_guess=t_final_guess)
+
+
+# ---------------------------------------------------------------------------------
+# Solving them
+
+
+def _resolve_options(method, nodes, options: dict) -> tuple[str, dict]:
+    """Validate the method and its options before any work; fill in the defaults."""
+    cls = methods.get_method(method)  # ValueError listing the methods for an unknown name
+    if not issubclass(cls, methods.DirectMethod):
+        raise ValueError(f"`method` must be a direct method (one NLP per problem), got {cls.name!r}")
+    if nodes is not None and (isinstance(nodes, bool) or not isinstance(nodes, numbers.Integral) or nodes < 2):
+        raise ValueError(f"`nodes` must be an integer >= 2, got {nodes!r}")
+    if "guess" in options:
+        raise ValueError("`guess` is not an option here: the analyses build their own initial guesses")
+    segmented = "segments" in cls.options
+    defaults = SEGMENTED_DEFAULTS if segmented else OTHER_DEFAULTS
+    opts = {**{k: v for k, v in defaults.items() if k != "nodes"}, **options}
+    opts["nodes"] = int(nodes) if nodes is not None else defaults["nodes"]
+    cls(**opts)  # unknown or invalid option -> ValueError now, not after a first solve
+    return cls.name, opts
+
+
+def solve_min_max(ocp: OCP, method: str = "lgl", formulation: str = "scaled",
+                  start: Solution | None = None, **options) -> Solution:
+    """Solve :func:`min_max_control_ocp` of ``ocp``.
+
+    Parameters
+    ----------
+    ocp : OCP
+        The original problem (with its own cost and bounds).
+    method : str
+        A registered direct method.
+    formulation : {"scaled", "path"}
+    start : Solution, optional
+        A solution of ``ocp``'s dynamics to start from: ``s`` starts at its largest
+        ``|u_i|`` over the nodes and the controls at its own, so the start satisfies
+        the bound at the nodes. Default: ``ocp`` solved with its control bounds
+        removed (same method and options), which for an energy-optimal problem is a
+        smooth problem IPOPT solves in a few iterations.
+    **options
+        The method's options.
+
+    Returns
+    -------
+    Solution
+        Of the min-max problem; ``cost`` is ``s*``, ``extras["start"]`` the start.
+
+    Notes
+    -----
+    The start matters for the ``"scaled"`` formulation: at ``s = 0`` the dynamics do not
+    depend on ``v`` and the straight-line guess (``s = 0``) is a degenerate point.
+    """
+    if start is None:
+        start = methods.solve(ocp.replace(u_bounds=None), method=method, **options)
+    mm = min_max_control_ocp(ocp, formulation)
+    s0 = max(float(np.max(np.abs(start.u))), 1e-6) if ocp.n_u else 1.0
+    xs, us = _vectorised(start.state_at, ocp.n_x), _vectorised(start.control_at, ocp.n_u)
+    if formulation == "scaled":
+        u_guess = lambda t: np.clip(us(t) / s0, -1.0, 1.0)  # noqa: E731
+    else:
+        u_guess = us
+    guess = {"x": lambda t: np.hstack([xs(t), np.full((np.size(t), 1), s0)]), "u": u_guess}
+    if mm.free_final_time:
+        lo, hi = mm.t_final_bounds
+        guess["t_final"] = min(max(start.t_final, lo), hi)
+    sol = methods.solve(mm, method=method, guess=_stretch(guess, start.t_final), **options)
+    sol.extras["start"] = start
+    return sol
+
+
+def _vectorised(fn, n):
+    """``fn(t)`` of a Solution as ``(len(t), n)`` for scalar or array ``t``."""
+    return lambda t: np.asarray(fn(np.atleast_1d(np.asarray(t, dtype=float))), dtype=float).reshape(-1, n)
+
+
+def _stretch(guess: dict, t_from: float) -> dict:
+    """Rescale a guess on ``[0, t_from]`` to the guess's own final time (if it has one)."""
+    t_to = guess.get("t_final")
+    if t_to is None or t_to == t_from:
+        return guess
+    k = t_from / t_to
+    return {**guess, "x": (lambda t, f=guess["x"]: f(np.asarray(t) * k)),
+            "u": (lambda t, f=guess["u"]: f(np.asarray(t) * k))}
+
+
+def solve_time_extremal(ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl",
+                        start: Solution | None = None, **options) -> Solution:
+    """Solve :func:`time_extremal_ocp` of ``ocp`` (``sense`` ``"min"`` or ``"max"``).
+
+    ``start`` (a solution of the same dynamics, any horizon) is the initial guess, its
+    time axis stretched onto its own final time clipped into the bounds; default: the
+    straight lines of :class:`methods.base.Guess` with the final time at ``ocp``'s own
+    (fixed) final time if it lies in the bounds, else their midpoint.
+    """
+    lo, hi = t_final_bounds
+    if start is not None:
+        t0 = min(max(start.t_final, lo), hi)
+    elif ocp.t_final is not None and lo <= ocp.t_final <= hi:
+        t0 = ocp.t_final
+    else:
+        t0 = None
+    prob = time_extremal_ocp(ocp, sense, t_final_bounds, t_final_guess=t0)
+    return methods.solve(prob, method=method, guess=start, **options)
+
+
+# ---------------------------------------------------------------------------------
+# Results
+
+
+def _check(sol: Solution | None) -> dict:
+    """The scalar record of one solve (for evidence and statuses)."""
+    if sol is None:
+        return {"success": False, "verified": False, "status": "not solved", "message": "not solved",
+                "cost": None, "t_final": None}
+    v = sol.verification
+    return {"success": bool(sol.success), "verified": bool(sol.verified), "status": str(sol.status),
+            "message": v.message if v is not None else "not verified", "cost": _num(sol.cost),
+            "t_final": _num(sol.t_final)}
+
+
+def _num(v) -> float | None:
+    return float(v) if v is not None and math.isfinite(float(v)) else None
+
+
+def _flat(prefix: str, d: dict) -> dict:
+    return {f"{prefix}_{k}": v for k, v in d.items() if isinstance(v, (bool, int, float, str, type(None)))}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MinControlBound:
+    """The smallest control bound at which a fixed-time flight is feasible.
+
+    Attributes
+    ----------
+    u_max : float or None
+        ``s*`` in rad/s: the optimum of the min-max problem, or None when the solve did
+        not converge.
+    success : bool
+        The min-max solve converged and its solution verified.
+    solution : methods.Solution or None
+        The min-max solution (states ``[th1, th12, th23, s]``; with ``formulation``
+        ``"scaled"`` its controls are ``v = u / s``, see :meth:`control_at`).
+    evidence : dict
+        ``"margin"`` (relative), and ``"above"`` / ``"below"``: the energy-optimal problem
+        (``hopmodel.flight_ocp``) at ``u_max * (1 + margin)`` (expected feasible) and
+        ``u_max * (1 - margin)`` (expected infeasible), each a dict with ``u_max``
+        (rad/s), ``success``, ``verified``, ``status``, ``message``, ``cost``
+        (rad^2/s) and ``solution``. Both None when ``u_max`` is None.
+    status : str
+        The min-max solve's solver status.
+    message : str
+        Its verification message (``"ok"`` or what failed).
+    method : str
+    options : dict
+        The method options used (defaults filled in).
+    formulation : str
+        ``"scaled"`` or ``"path"`` (:func:`min_max_control_ocp`).
+    control_overshoot : float or None
+        Largest excursion of the control interpolant beyond ``u_max`` between nodes,
+        rad/s (reported, not gated, as for any control bound).
+    time_s : float
+        Wall time of the whole analysis, s.
+    """
+
+    u_max: float | None
+    success: bool
+    solution: Solution | None
+    evidence: dict
+    status: str
+    message: str
+    method: str
+    options: dict
+    formulation: str
+    control_overshoot: float | None
+    time_s: float
+
+    @property
+    def bracketed(self) -> bool:
+        """The energy problem verifies just above the bound and fails just below it."""
+        above, below = self.evidence.get("above"), self.evidence.get("below")
+        return bool(above and below and above["verified"] and not below["success"])
+
+    def control_at(self, t):
+        """The min-max control ``u(t)`` in rad/s (``s v(t)`` for ``"scaled"``)."""
+        if self.solution is None:
+            raise ValueError("no solution: the min-max solve failed")
+        u = self.solution.control_at(t)
+        return u * self.solution.x[0, -1] if self.formulation == "scaled" else u
+
+    def as_dict(self) -> dict:
+        """One row of a results table: floats, None, bools and strings only."""
+        d = {"u_max": self.u_max, "success": self.success, "bracketed": self.bracketed,
+             "status": self.status, "message": self.message, "method": self.method,
+             "nodes": self.options.get("nodes"), "segments": self.options.get("segments"),
+             "formulation": self.formulation, "control_overshoot": self.control_overshoot,
+             "margin": self.evidence.get("margin"), "time_s": self.time_s}
+        if self.solution is not None:
+            st = self.solution.stats
+            d.update(iterations=st.get("iterations"), solve_time_s=st.get("solve_time_s"),
+                     build_time_s=st.get("build_time_s"))
+        for side in ("above", "below"):
+            e = self.evidence.get(side)
+            d.update(_flat(f"{side}", e) if e else {f"{side}_u_max": None, f"{side}_verified": None})
+        return d
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FlightTimeWindow:
+    """The shortest and longest feasible flight times at a scenario's control bound.
+
+    Attributes
+    ----------
+    T_min : float or None
+        Shortest flight time in s: the verified minimum-time solution's final time;
+        None when none verified.
+    T_max : float or None
+        Longest flight time in s found, at most ``T_cap``; None when none verified.
+    T_max_capped : bool
+        The longest feasible flight time reached ``T_cap``: "at least ``T_cap``".
+    feasible : bool
+        Some flight time is feasible (``T_min`` or ``T_max`` is not None).
+    solutions : dict
+        ``"min"``, ``"max"``: the :class:`methods.Solution` behind ``T_min`` and ``T_max``
+        (for a capped ``T_max``, the energy-optimal solution at ``T = T_cap`` when the
+        maximum-time solution itself did not verify, see :func:`flight_time_window`);
+        ``"max_time"``: the maximum-time solution itself.
+    statuses : dict
+        ``"min"``, ``"max"`` (and ``"cap"`` when the cap check ran): ``success``,
+        ``verified``, ``status``, ``message``, ``t_final`` of each solve.
+    u_max : float
+        The control bound, rad/s.
+    T_cap, T_lo : float
+        The bounds of the free flight time, s.
+    method : str
+    options : dict
+    time_s : float
+        Wall time of the whole analysis, s.
+    """
+
+    T_min: float | None
+    T_max: float | None
+    T_max_capped: bool
+    feasible: bool
+    solutions: dict
+    statuses: dict
+    u_max: float
+    T_cap: float
+    T_lo: float
+    method: str
+    options: dict
+    time_s: float
+
+    def as_dict(self) -> dict:
+        """One row of a results table: floats, None, bools and strings only."""
+        d = {"T_min": self.T_min, "T_max": self.T_max, "T_max_capped": self.T_max_capped,
+             "feasible": self.feasible, "u_max": self.u_max, "T_cap": self.T_cap, "T_lo": self.T_lo,
+             "method": self.method, "nodes": self.options.get("nodes"),
+             "segments": self.options.get("segments"), "time_s": self.time_s}
+        for k, rec in self.statuses.items():
+            d.update(_flat(k, rec))
+        return d
+
+
+# ---------------------------------------------------------------------------------
+# The analyses
+
+
+def _check_scenario(scenario):
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"`scenario` must be a hopmodel.Scenario, got {type(scenario).__name__}")
+
+
+def _positive_finite(name, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"`{name}` must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
+                  margin: float = DEFAULT_MARGIN, formulation: str = "scaled", **options) -> MinControlBound:
+    """The smallest common bound ``|u_i| <= s`` for which ``ocp``'s constraints are feasible.
+
+    The generic analysis behind :func:`min_control_bound` (which documents the
+    parameters); ``ocp`` is any :class:`methods.OCP` with a running cost, whose own
+    control bounds are ignored. The evidence solves ``ocp`` with ``|u_i| <= s* (1 +-
+    margin)``.
+
+    Raises
+    ------
+    ValueError
+        Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``margin``
+        outside (0, 0.5), an unknown method, formulation or option.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(ocp, OCP):
+        raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+    if isinstance(margin, bool) or not isinstance(margin, numbers.Real) or not 0 < margin < 0.5:
+        raise ValueError(f"`margin` must be a number in (0, 0.5), got {margin!r}")
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"`formulation` must be one of {list(FORMULATIONS)}, got {formulation!r}")
+    name, opts = _resolve_options(method, nodes, options)
+
+    sol = solve_min_max(ocp, name, formulation, **opts)
+    u_max = _num(sol.cost) if sol.success else None
+    evidence: dict[str, Any] = {"margin": float(margin), "above": None, "below": None}
+    if u_max is not None:
+        n = ocp.n_u
+        xs, us = _vectorised(sol.state_at, ocp.n_x + 1), _vectorised(sol.control_at, n)
+        s = sol.x[0, -1]
+        phys = (lambda t: us(t) * s) if formulation == "scaled" else us
+        for side, factor in (("above", 1 + margin), ("below", 1 - margin)):
+            b = u_max * factor
+            guess = {"x": lambda t: xs(t)[:, :-1], "u": lambda t, b=b: np.clip(phys(t), -b, b)}
+            if ocp.free_final_time:
+                guess["t_final"] = sol.t_final
+            e_sol = methods.solve(ocp.replace(u_bounds=([-b] * n, [b] * n)), method=name, guess=guess, **opts)
+            evidence[side] = {"u_max": b, **_check(e_sol), "solution": e_sol}
+    v = sol.verification
+    overshoot = None
+    if v is not None and u_max is not None:
+        overshoot = float(v.control_bound_violation * u_max if formulation == "scaled" else v.path_violation)
+    return MinControlBound(
+        u_max=u_max, success=bool(sol.verified), solution=sol, evidence=evidence,
+        status=str(sol.status), message=v.message if v is not None else "not verified",
+        method=name, options=opts, formulation=formulation, control_overshoot=overshoot,
+        time_s=time.perf_counter() - t_start,
+    )
+
+
+def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: float = 10.0,
+                T_lo: float = DEFAULT_T_LO, **options) -> FlightTimeWindow:
+    """The shortest and longest final time for which ``ocp``'s constraints are feasible.
+
+    The generic analysis behind :func:`flight_time_window` (which documents the
+    parameters and the method); ``ocp`` is any :class:`methods.OCP` with a running cost.
+    The minimum-time solve starts from ``ocp``'s own final time (if fixed and within the
+    bounds) and, when that does not verify, once more from the middle of the bounds
+    (``statuses["min"]["attempts"]``); the cap check solves ``ocp`` at ``t_final = T_cap``.
+
+    Raises
+    ------
+    ValueError
+        Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``T_cap``
+        or ``T_lo`` not positive and finite, ``T_lo >= T_cap``, an unknown method or
+        option.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(ocp, OCP):
+        raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+    T_cap = _positive_finite("T_cap", T_cap)
+    T_lo = _positive_finite("T_lo", T_lo)
+    if not T_lo < T_cap:
+        raise ValueError(f"`T_lo` must be < `T_cap`, got T_lo={T_lo}, T_cap={T_cap}")
+    name, opts = _resolve_options(method, nodes, options)
+
+    bounds = (T_lo, T_cap)
+    # Minimum time from ocp's own final time, and if that does not verify once more
+    # from the middle of the bounds: a local solver's "infeasible" depends on its start.
+    starts = [ocp.t_final] if ocp.t_final is not None and T_lo <= ocp.t_final <= T_cap else []
+    starts.append(0.5 * (T_lo + T_cap))
+    for attempt, T0 in enumerate(starts, start=1):
+        sol_min = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
+        if sol_min.verified:
+            break
+    sol_max = solve_time_extremal(ocp, "max", bounds, name, start=sol_min if sol_min.success else None, **opts)
+    statuses = {"min": {**_check(sol_min), "attempts": attempt}, "max": _check(sol_max)}
+    solutions = {"min": sol_min, "max": sol_max, "max_time": sol_max}
+
+    T_min = float(sol_min.t_final) if sol_min.verified else None
+    # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
+    at_cap = bool(sol_max.success and sol_max.t_final >= T_cap * (1 - 1e-6))
+    T_max, capped = None, False
+    if sol_max.verified:
+        T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
+    elif at_cap:
+        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=sol_max, **opts)
+        statuses["cap"] = {"T": T_cap, **_check(cap)}
+        if cap.verified:
+            T_max, capped = T_cap, True
+            solutions["max"] = cap
+    u_hi = ocp.u_bounds[1]
+    return FlightTimeWindow(
+        T_min=T_min, T_max=T_max, T_max_capped=capped, feasible=T_min is not None or T_max is not None,
+        solutions=solutions, statuses=statuses, u_max=float(max(u_hi)) if u_hi else math.nan,
+        T_cap=T_cap, T_lo=T_lo, method=name, options=opts, time_s=time.perf_counter() - t_start,
+    )
+
+
+def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
+                      margin: float = DEFAULT_MARGIN, formulation: str = "scaled",
+                      **options) -> MinControlBound:
+    """The smallest ``u_max`` for which the scenario's fixed-time flight is feasible.
+
+    Parameters
+    ----------
+    scenario : hopmodel.Scenario
+        Its postures, ``T``, ``P0``, ``params`` and ``toe_clearance`` are used; its
+        ``u_max`` is not (it is what is sought). A free ``T`` gives the smallest bound
+        over ``T`` in ``T_bounds``.
+    method : str
+        A registered direct method (default ``"lgl"``).
+    nodes : int, optional
+        ``nodes`` option of the method (>= 2). Default: :data:`SEGMENTED_DEFAULTS` for
+        methods with ``segments``, else :data:`OTHER_DEFAULTS` (module Notes).
+    margin : float
+        Relative distance of the two energy-problem checks from the bound, in (0, 0.5);
+        default 1e-2.
+    formulation : {"scaled", "path"}
+        See :func:`min_max_control_ocp`; default ``"scaled"``.
+    **options
+        Further method options (``segments``, ``tol``, ``verify_tol``, ...), passed to
+        every solve unchanged.
+
+    Returns
+    -------
+    MinControlBound
+        ``u_max`` in rad/s.
+
+    Raises
+    ------
+    ValueError
+        Before any solve: not a Scenario, ``nodes`` not an integer >= 2, ``margin``
+        outside (0, 0.5), an unknown method, formulation or option.
+
+    Notes
+    -----
+    The min-max problem (:func:`min_max_control_ocp` of ``flight_ocp(scenario)``)::
+
+        minimise s   subject to   x' = f(x, u; P0),  s' = 0,  |u_i(t)| <= s,
+                                  x(0) = x0, x(T) = xT,  s(0), s(T) free,
+
+    so ``s*`` is the smallest bound on both joint rates that still reaches the landing
+    posture, with the angular-momentum invariant checked as for ``flight_ocp``. It
+    starts from the energy-optimal solution without control bounds (``s`` at its
+    largest ``|u_i|``). Its optimal controls are bang-bang on the seed (both joints
+    saturated, with switches); ``s*`` is what is reported. The evidence then solves
+    the energy-optimal problem at ``s* (1 +- margin)``, each started from the min-max
+    trajectory: feasible just above, infeasible just below. IPOPT's infeasibility is
+    local: it is evidence, not a proof; the min-max optimum is the primary figure and
+    the spread across methods and meshes is what a report should quote.
+
+    The NLP is cached: all scenarios with the same ``params`` and ``toe_clearance`` share
+    the min-max callables (``_min_max_callables`` on the cached flight callables), so a
+    second call re-solves the NLP built by the first (``build_time_s == 0``).
+    """
+    _check_scenario(scenario)
+    return control_bound(flight_ocp(scenario), method, nodes, margin, formulation, **options)
+
+
+def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
+                       T_cap: float = 10.0, T_lo: float = DEFAULT_T_LO, **options) -> FlightTimeWindow:
+    """The shortest and the longest feasible flight time at the scenario's ``u_max``.
+
+    Parameters
+    ----------
+    scenario : hopmodel.Scenario
+        Postures, ``P0``, ``u_max`` and ``params`` are used; ``T`` only as the initial
+        guess of the minimum-time solve. ``toe_clearance`` is not supported (the
+        take-off velocity it needs depends on ``T``).
+    method : str
+        A registered direct method (default ``"lgl"``).
+    nodes : int, optional
+        As for :func:`min_control_bound`.
+    T_cap : float
+        Upper bound of the flight time in s (default 10): a longest time at the cap
+        means "at least ``T_cap``".
+    T_lo : float
+        Lower bound of the flight time in s, in (0, ``T_cap``); default 1e-3 (see Notes).
+    **options
+        Further method options, passed to every solve unchanged.
+
+    Returns
+    -------
+    FlightTimeWindow
+        Times in s.
+
+    Raises
+    ------
+    ValueError
+        Before any solve: not a Scenario, ``toe_clearance`` set, ``nodes`` not an
+        integer >= 2, ``T_cap`` or ``T_lo`` not positive and finite, ``T_lo >= T_cap``,
+        an unknown method or option.
+
+    Notes
+    -----
+    Two free-final-time problems with the energy problem's constraints
+    (:func:`time_extremal_ocp` of ``flight_ocp(scenario)``), ``T`` in ``[T_lo, T_cap]``:
+    minimise ``T`` (bang-bang, by Pontryagin; started at the scenario's ``T``, and
+    again at the middle of the bounds if that does not verify) and maximise ``T``
+    (started from the minimum-time solution). ``T_lo`` only keeps the transcription's
+    time scaling away from ``T = 0``, where every defect is trivially satisfied and the
+    NLP degenerates
+    (``OCP`` also requires a positive bound); it lies far below any feasible time when
+    the postures differ, since ``T >= max_j |xT_j - x0_j| / u_max`` over the joints
+    (0.29 s for the seed at 6 rad/s). A minimum time at ``T_lo`` is reported as it is.
+
+    When the maximum time reaches the cap, ``T`` sits at its bound and the objective no
+    longer determines the controls, so IPOPT may return any feasible, possibly poorly
+    resolved, control. If that solution does not verify, the energy-optimal problem at
+    ``T = T_cap`` is solved from it (``statuses["cap"]``); a verified solution of either
+    proves feasibility at the cap.
+
+    The model has no joint-angle limits, so a long flight can be made feasible by
+    winding the joints (full turns of the hip), whose geometric phase cancels the
+    drift ``P0 / D1`` of the body angle; the energy-optimal solution at ``T = 10`` s of
+    the seed does exactly that (about three and a half hip turns). Measured at
+    ``u_max = 6``: P0 = 0 and 0.02 reach the 10 s cap, P0 = 0.05 stops at a local
+    maximum of 1.04 s. The flight times between ``T_min`` and ``T_max`` are not proven
+    feasible here (the feasible set need not be an interval); the tests sample it.
+    """
+    _check_scenario(scenario)
+    if scenario.toe_clearance:
+        raise ValueError("`scenario.toe_clearance` is not supported by flight_time_window: the "
+                         "take-off velocity vy0 of the toe-clearance constraint depends on T")
+    T_cap = _positive_finite("T_cap", T_cap)
+    T_lo = _positive_finite("T_lo", T_lo)
+    if not T_lo < T_cap:
+        raise ValueError(f"`T_lo` must be < `T_cap`, got T_lo={T_lo}, T_cap={T_cap}")
+    ocp = flight_ocp(scenario.replace(T=scenario.T if scenario.T is not None else 0.5 * (T_lo + T_cap)))
+    if not T_lo <= ocp.t_final <= T_cap:
+        ocp = ocp.replace(t_final=0.5 * (T_lo + T_cap))
+    return time_window(ocp, method, nodes, T_cap, T_lo, **options)

@@ -1,0 +1,280 @@
+"""Feasibility analyses: the min-max and time-extremal transformations against closed
+forms, then the paper's seed (infeasible at u_max = 6 rad/s) through two methods and a
+node refinement.
+
+Measured on the seed (T = 0.5 s, P0 = 0.02 kg m^2/s), defaults nodes=10, segments=16:
+smallest bound 13.456127 rad/s (lgl), 13.454832 (lg), 13.462427 (lgl, 8 segments),
+13.454829 (lgl, 32 segments); so methods agree to 1e-4 and the 8 -> 16 segment
+refinement moves the bound by 4.7e-4 (bang-bang controls converge algebraically, not
+spectrally). Shortest flight at 6 rad/s: 0.877884 s (lgl), 0.877726 s (lg), 1.8e-4
+apart; the longest reaches the 10 s cap.
+"""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import methods
+from hopmodel import dynamics, flight_ocp, paper_scenario
+from methods import OCP, solve
+from studies import feasibility
+from studies.feasibility import (
+    control_bound, flight_time_window, min_control_bound, min_max_control_ocp, solve_min_max, time_window,
+)
+
+SEED = paper_scenario("seed")
+BOUND_AGREEMENT = 1e-3  # relative, between methods and under refinement (measured <= 4.7e-4)
+WINDOW_AGREEMENT = 1e-3  # relative, T_min between methods (measured 1.8e-4)
+
+
+# -- closed forms: x'' = u, rest to rest over a distance d ---------------------------
+
+
+def _di_dynamics(t, x, u):
+    return ca.vertcat(x[1], u[0])
+
+
+def _energy(t, x, u):
+    return u[0] ** 2
+
+
+def _double_integrator(T=1.0, d=1.0, u_max=math.inf):
+    return OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=T,
+               x_initial=[0.0, 0.0], x_final=[d, 0.0], u_bounds=([-u_max], [u_max]), name="di")
+
+
+def test_min_max_ocp_structure():
+    ocp = _double_integrator()
+    mm = min_max_control_ocp(ocp)
+    assert (mm.n_x, mm.n_u) == (3, 1)
+    assert mm.x_initial == (0.0, 0.0, None) and mm.x_final == (1.0, 0.0, None)
+    assert mm.x_bounds[0][-1] == 0.0 and mm.u_bounds == ((-1.0,), (1.0,))
+    assert mm.running_cost is None
+    # Same callables for every horizon: a sweep re-solves one NLP.
+    assert mm.structure_key == min_max_control_ocp(ocp.replace(t_final=2.0)).structure_key
+    path = min_max_control_ocp(ocp, "path")
+    assert path.u_bounds == ((-math.inf,), (math.inf,))
+    g = path.functions().g(0.0, [0.0, 0.0, 3.0], [1.0], [])
+    np.testing.assert_allclose(np.asarray(g).ravel(), [2.0, 4.0])  # s - u, s + u
+
+
+@pytest.mark.parametrize("method", ["lgl", "lg"])
+@pytest.mark.parametrize("T", [1.0, 2.0])
+def test_min_max_double_integrator_is_4_over_T_squared(method, T):
+    # Bang-bang +a, -a switching at T/2: d = a T^2 / 4, so a* = 4 d / T^2. The default
+    # 16 segments put the switch on a segment boundary, hence the tight tolerance.
+    r = control_bound(_double_integrator(T), method)
+    assert r.success, r.message
+    assert r.u_max == pytest.approx(4.0 / T**2, rel=1e-6)
+    assert r.bracketed
+    assert r.evidence["above"]["verified"] and not r.evidence["below"]["success"]
+    np.testing.assert_allclose(np.abs(r.control_at(np.array([0.1, 0.4]) * T)), 4.0 / T**2, rtol=1e-5)
+
+
+def test_min_max_formulations_agree_on_double_integrator():
+    scaled = control_bound(_double_integrator(), "lgl", formulation="scaled")
+    path = control_bound(_double_integrator(), "lgl", formulation="path")
+    assert path.success and scaled.success
+    assert path.u_max == pytest.approx(scaled.u_max, rel=1e-6)
+
+
+def test_min_max_unreachable_target_is_infeasible_not_an_error():
+    # x' = 1 reaches 1 at t = 1, never 2, whatever the control.
+    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: 1 + 0 * u[0], running_cost=_energy, t_final=1.0,
+              x_initial=[0.0], x_final=[2.0])
+    r = control_bound(ocp, "lgl", nodes=5, segments=2)
+    assert r.success is False and r.u_max is None
+    assert r.status and r.status != "Solve_Succeeded"
+    assert r.evidence["above"] is None and r.evidence["below"] is None
+    assert r.as_dict()["u_max"] is None
+
+
+@pytest.mark.parametrize("d", [1.0, 0.25])
+def test_time_window_double_integrator(d):
+    # |u| <= 1: T_min = 2 sqrt(d) (bang-bang); any longer time is feasible (coast).
+    w = time_window(_double_integrator(d=d, u_max=1.0), "lgl", T_cap=10.0)
+    assert w.T_min == pytest.approx(2 * math.sqrt(d), rel=1e-6)
+    assert w.T_max == 10.0 and w.T_max_capped and w.feasible
+    assert w.solutions["min"].verified and w.solutions["max"].verified
+
+
+def test_time_window_below_the_shortest_time_is_empty():
+    w = time_window(_double_integrator(d=1.0, u_max=1.0), "lgl", T_cap=1.5)  # T_min = 2 > 1.5
+    assert w.T_min is None and w.T_max is None
+    assert not w.feasible and not w.T_max_capped
+    assert w.statuses["min"]["status"] != "Solve_Succeeded" or not w.statuses["min"]["verified"]
+    assert w.statuses["min"]["attempts"] == 2
+
+
+# -- the seed: smallest feasible control bound ---------------------------------------
+
+
+@pytest.fixture(scope="module")
+def seed_bound():
+    return {"lgl": min_control_bound(SEED, "lgl"), "lg": min_control_bound(SEED, "lg")}
+
+
+def test_seed_is_infeasible_at_its_bound():
+    sol = solve(flight_ocp(SEED), "lgl", nodes=10, segments=16)
+    assert sol.success is False and not sol.verified
+    assert sol.status == "Infeasible_Problem_Detected"
+
+
+def test_seed_bound_above_6_and_bracketed(seed_bound):
+    for key, r in seed_bound.items():
+        assert r.success, r.message
+        assert r.u_max > 6.0
+        above, below = r.evidence["above"], r.evidence["below"]
+        assert above["verified"], above["message"]  # feasible 1 % above
+        assert not below["success"]  # infeasible 1 % below
+        assert r.bracketed
+        assert above["u_max"] == pytest.approx(r.u_max * 1.01) and below["u_max"] == pytest.approx(r.u_max * 0.99)
+        sol = r.solution
+        assert sol.verification.invariant_drift["angular_momentum"] < 1e-9  # kg m^2/s
+        if key.startswith("lgl"):
+            # Every LGL node is collocated (LG's segment ends are not: their controls
+            # are extrapolations). The bound holds there and is active for both joints.
+            u = r.control_at(sol.t)
+            assert np.max(np.abs(u)) <= r.u_max * (1 + 1e-7)
+            assert np.all(np.max(np.abs(u), axis=0) > r.u_max * (1 - 1e-6))
+
+
+def test_seed_bound_agrees_between_methods_and_under_refinement(seed_bound):
+    lgl, lg = seed_bound["lgl"].u_max, seed_bound["lg"].u_max
+    assert abs(lgl - lg) / lgl < BOUND_AGREEMENT
+    # Half the segments (the min-max solve alone; its evidence is tested above).
+    coarse = solve_min_max(flight_ocp(SEED), "lgl", nodes=10, segments=8)
+    assert coarse.verified, coarse.verification.message
+    assert abs(lgl - coarse.cost) / lgl < BOUND_AGREEMENT
+
+
+def test_seed_bound_formulations_agree(seed_bound):
+    path = solve_min_max(flight_ocp(SEED), "lgl", "path", **seed_bound["lgl"].options)
+    assert path.success
+    # The path form converges to the same s*, but its interpolant's overshoot between
+    # nodes is gated as a path violation, so it never verifies (min_max_control_ocp).
+    assert path.cost == pytest.approx(seed_bound["lgl"].u_max, rel=1e-6)
+    assert not path.verified and "path violation" in path.verification.message
+
+
+def test_second_call_reuses_the_nlp(seed_bound):
+    r = min_control_bound(SEED.replace(P0=0.03), "lgl")
+    assert r.solution.stats["build_time_s"] == 0.0
+    assert r.evidence["above"]["solution"].stats["build_time_s"] == 0.0
+    assert r.success and r.u_max != pytest.approx(seed_bound["lgl"].u_max, rel=1e-3)
+
+
+def test_bound_as_dict_is_plain(seed_bound):
+    d = seed_bound["lgl"].as_dict()
+    assert d["u_max"] == seed_bound["lgl"].u_max and d["bracketed"] is True
+    assert {"above_verified", "below_status", "control_overshoot", "nodes", "segments"} <= set(d)
+    assert all(v is None or isinstance(v, (bool, int, float, str)) for v in d.values())
+
+
+# -- the seed: flight-time window at u_max = 6 ---------------------------------------
+
+
+@pytest.fixture(scope="module")
+def seed_window():
+    return {"lgl": flight_time_window(SEED, "lgl"), "lg": flight_time_window(SEED, "lg")}
+
+
+def test_seed_window(seed_window):
+    for w in seed_window.values():
+        assert w.feasible and w.T_min is not None
+        assert 0.5 < w.T_min < 1.0  # the seed's T = 0.5 s is too short at 6 rad/s
+        # The model has no joint limits: winding the hip cancels the drift P0/D1, and
+        # the 10 s cap is reached (energy-optimal solution at T_cap, verified).
+        assert w.T_max_capped and w.T_max == 10.0
+        assert w.solutions["min"].verified and w.solutions["max"].verified
+        assert w.solutions["max"].t_final == pytest.approx(10.0)
+    u = seed_window["lgl"].solutions["min"].u  # every LGL node is collocated
+    assert np.max(np.abs(u)) <= 6.0 + 1e-6 and np.all(np.max(np.abs(u), axis=0) > 6.0 - 1e-4)
+    lgl, lg = seed_window["lgl"].T_min, seed_window["lg"].T_min
+    assert abs(lgl - lg) / lgl < WINDOW_AGREEMENT
+
+
+def test_seed_window_is_consistent_with_fixed_time_solves(seed_window):
+    w = seed_window["lgl"]
+    opts = w.options
+    inside = [w.T_min * 1.01, 2.0]
+    for T in inside:
+        sol = solve(flight_ocp(SEED.replace(T=T)), "lgl", **opts)
+        assert sol.verified, (T, sol.verification.message)
+    outside = solve(flight_ocp(SEED.replace(T=w.T_min * 0.99)), "lgl", **opts)
+    assert not outside.success
+
+
+def test_zero_momentum_flight_time_is_free():
+    # With P0 = 0 a resting robot (u = 0) does not rotate (dth1/dt = P0 / D1 = 0), so
+    # any flight longer than the shortest one is feasible: reach xT, then wait.
+    assert np.allclose(np.asarray(dynamics(SEED.xT, [0.0, 0.0], 0.0)), 0.0, atol=1e-15)
+    assert abs(float(np.asarray(dynamics(SEED.xT, [0.0, 0.0], 0.02))[0])) > 0.1  # rad/s drift otherwise
+    w = flight_time_window(SEED.replace(P0=0.0), "lgl")
+    assert w.T_max_capped and w.T_max == 10.0
+    assert w.T_min is not None and w.solutions["min"].verified
+    d = w.as_dict()
+    assert all(v is None or isinstance(v, (bool, int, float, str)) for v in d.values())
+
+
+# -- validation before any work ------------------------------------------------------
+
+
+@pytest.fixture
+def no_solve(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("a solve ran before validation")
+
+    monkeypatch.setattr(methods, "solve", boom)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"scenario": "seed"}, "`scenario` must be a hopmodel.Scenario"),
+    ({"nodes": 1}, "`nodes` must be an integer >= 2"),
+    ({"nodes": 2.5}, "`nodes` must be an integer >= 2"),
+    ({"nodes": True}, "`nodes` must be an integer >= 2"),
+    ({"margin": 0.0}, "`margin` must be a number in \\(0, 0.5\\)"),
+    ({"margin": 0.5}, "`margin`"),
+    ({"margin": float("nan")}, "`margin`"),
+    ({"method": "nope"}, "unknown method 'nope'"),
+    ({"method": "indirect"}, "direct method"),
+    ({"bogus": 1}, "unknown option"),
+    ({"tol": -1.0}, "option `tol`"),
+    ({"formulation": "box"}, "`formulation`"),
+    ({"guess": None}, "`guess`"),
+])
+def test_min_control_bound_validation(no_solve, kwargs, match):
+    kwargs = {"scenario": SEED, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        min_control_bound(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"scenario": 3}, "`scenario` must be a hopmodel.Scenario"),
+    ({"scenario": SEED.replace(toe_clearance=True)}, "toe_clearance"),
+    ({"nodes": 0}, "`nodes`"),
+    ({"T_cap": 0.0}, "`T_cap` must be a positive finite number"),
+    ({"T_cap": -1.0}, "`T_cap`"),
+    ({"T_cap": float("inf")}, "`T_cap`"),
+    ({"T_cap": float("nan")}, "`T_cap`"),
+    ({"T_lo": 0.0}, "`T_lo`"),
+    ({"T_lo": 20.0}, "`T_lo` must be < `T_cap`"),
+    ({"method": "nope"}, "unknown method"),
+    ({"segments": 0}, "option `segments`"),
+])
+def test_flight_time_window_validation(no_solve, kwargs, match):
+    kwargs = {"scenario": SEED, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        flight_time_window(**kwargs)
+
+
+def test_generic_validation(no_solve):
+    with pytest.raises(ValueError, match="`ocp` must be a methods.OCP"):
+        control_bound("di")
+    with pytest.raises(ValueError, match="no controls"):
+        min_max_control_ocp(OCP(n_x=1, n_u=0, dynamics=lambda t, x, u: -x[0],
+                                terminal_cost=lambda tf, xf: xf[0], x_initial=[1.0]))
+    with pytest.raises(ValueError, match="`sense`"):
+        feasibility.time_extremal_ocp(_double_integrator(), "longest", (0.1, 1.0))
