@@ -12,9 +12,15 @@
 
 from __future__ import annotations
 
+__version__ = "0.1.0"
+
 from .base import DirectMethod, Method, Option
+from .collocation import HermiteSimpson, Trapezoid
+from .indirect import Indirect
 from .ocp import OCP
+from .peers import PythonControl
 from .pseudospectral import CGL, LG, LGL, LGR
+from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
@@ -34,7 +40,7 @@ def register(cls: type[Method]) -> type[Method]:
     return cls
 
 
-for _cls in (LGL, LG, LGR, CGL):
+for _cls in (LGL, LG, LGR, CGL, Trapezoid, HermiteSimpson, MultipleShooting, Indirect, PythonControl):
     register(_cls)
 
 

@@ -276,7 +276,7 @@ def _vectorised(fn, n, label):
 @dataclasses.dataclass
 class _Block:
     name: str
-    sym: ca.SX  # shape (rows, cols)
+    sym: Any  # casadi MX or SX, shape (rows, cols)
     kind: str  # "x", "u", "tf" or "free"
     s: np.ndarray | None  # normalised times in [0, 1] of the rows ("x", "u")
     initial: bool = False  # first row carries x_initial
@@ -297,26 +297,27 @@ class NLPBuilder:
     one build serves every re-solve of the same structure.
     """
 
-    def __init__(self, ocp: OCP):
+    def __init__(self, ocp: OCP, sym=ca.MX):
         self.ocp = ocp
         self.fns = ocp.functions()
-        self.pvec = ca.SX.sym("p", len(ocp.parameters))
+        self.sym = sym
+        self.pvec = sym.sym("p", len(ocp.parameters))
         self.p = {k: self.pvec[i] for i, k in enumerate(ocp.parameters)}
         self.blocks: list[_Block] = []
-        self.g: list[ca.SX] = []
+        self.g: list = []
         self.g_bounds: list[tuple[np.ndarray, np.ndarray]] = []
         self.g_names: list[tuple[str, int, int]] = []
-        self.objective = ca.SX(0)
+        self.objective = sym(0)
         self._n_w = 0
         if ocp.free_final_time:
             self.tf = self.variable("tf", 1, 1, "tf")[0]
             self._tf_param = None
         else:
-            self._tf_param = ca.SX.sym("tf")
+            self._tf_param = sym.sym("tf")
             self.tf = self._tf_param
 
     def variable(self, name, rows, cols, kind, s=None, initial=False, final=False, guess=0.0,
-                 lb=-math.inf, ub=math.inf) -> ca.SX:
+                 lb=-math.inf, ub=math.inf):
         """Declare a block of decision variables and return its symbol (rows x cols).
 
         ``kind="x"`` rows are states at normalised times ``s`` (bounds from
@@ -324,7 +325,7 @@ class NLPBuilder:
         values); ``kind="u"`` rows are controls at ``s`` (bounds from ``u_bounds``);
         ``kind="free"`` are other variables with constant bounds and guess.
         """
-        sym = ca.SX.sym(name, rows, cols)
+        sym = self.sym.sym(name, rows, cols)
         self.blocks.append(_Block(name, sym, kind, None if s is None else np.asarray(s, dtype=float),
                                   initial, final, guess, lb, ub, self._n_w))
         self._n_w += rows * cols
@@ -332,7 +333,7 @@ class NLPBuilder:
 
     def constrain(self, expr, lb=0.0, ub=0.0, name="g"):
         """Add ``lb <= expr <= ub`` (expr of any shape; bounds broadcast)."""
-        e = ca.vec(ca.SX(expr))
+        e = ca.vec(self.sym(expr))
         n = e.shape[0]
         start = sum(len(b[0]) for b in self.g_bounds)
         self.g.append(e)
@@ -356,8 +357,8 @@ class NLPBuilder:
 
     def nlp(self):
         w = ca.vertcat(*[ca.vec(b.sym) for b in self.blocks])
-        params = ca.vertcat(self.pvec, self._tf_param if self._tf_param is not None else ca.SX(0, 1))
-        return {"x": w, "p": params, "f": self.objective, "g": ca.vertcat(*self.g) if self.g else ca.SX(0, 1)}
+        params = ca.vertcat(self.pvec, self._tf_param if self._tf_param is not None else self.sym(0, 1))
+        return {"x": w, "p": params, "f": self.objective, "g": ca.vertcat(*self.g) if self.g else self.sym(0, 1)}
 
     def constraint_rows(self, name):
         """Index ranges of the constraints added under ``name`` (for multipliers)."""
@@ -439,6 +440,10 @@ class DirectMethod(Method):
         **COMMON_OPTIONS,
         "ipopt": Option(None, (dict, type(None)), None, "a dict of IPOPT options",
                         "extra IPOPT options, passed through"),
+        "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
+                           'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
+                           'sweeps that re-solve it) or "mx" (SX model functions mapped in an MX graph: '
+                           'about 10x faster to build, 1.5x slower to solve)'),
     }
 
     # Built NLPs, shared across instances so a sweep through solve() builds once.
@@ -450,8 +455,8 @@ class DirectMethod(Method):
         ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,
                  "sb": "yes", "hessian_approximation": "exact"}
         ipopt.update(o["ipopt"] or {})
-        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": True, "error_on_fail": False,
-                "record_time": True}
+        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": o["symbolic"] == "sx",
+                "error_on_fail": False, "record_time": True}
 
     def build(self, ocp: OCP) -> _Built:
         """The NLP for this structure and these options, built on first use."""
@@ -461,7 +466,7 @@ class DirectMethod(Method):
             self._cache.move_to_end(key)
             return built
         t0 = time.perf_counter()
-        b = NLPBuilder(ocp)
+        b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(), self._solver_options())

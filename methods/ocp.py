@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-__all__ = ["OCP"]
+__all__ = ["OCP", "OCPFunctions", "NumericFunction"]
 
 _INF = float("inf")
 
@@ -394,6 +394,35 @@ class OCPFunctions:
             k: ca.Function(f"inv_{k}", args, [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)], names, ["r"])
             for k, fn in ocp.invariants.items()
         }
+
+
+class NumericFunction:
+    """A CasADi function called with numbers through its buffer interface.
+
+    An ordinary call from Python converts every argument and result (about 100 us
+    here); the buffer skips that (about 2 us remain), which matters where a solver
+    calls the model once per step: re-integration, SLSQP's finite differences.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Called with as many array-likes as it has inputs; returns its first output
+        as a flat ndarray (a copy).
+    """
+
+    def __init__(self, fn: ca.Function):
+        self._buffer, self._eval = fn.buffer()
+        self._args = [np.zeros(fn.numel_in(i)) for i in range(fn.n_in())]
+        self._out = np.zeros(fn.numel_out(0))
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        self._buffer.set_res(0, memoryview(self._out))
+
+    def __call__(self, *args) -> np.ndarray:
+        for buf, a in zip(self._args, args):
+            buf[:] = np.ravel(a)
+        self._eval()
+        return self._out.copy()
 
 
 # Least-recently-used: sweeps reuse a handful of structures, a long session may create many.

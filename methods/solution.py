@@ -9,6 +9,8 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .ocp import NumericFunction
+
 __all__ = ["Solution", "Verification", "verify"]
 
 #: Tolerances of the re-integration (scipy.integrate.solve_ivp), relative and absolute.
@@ -233,12 +235,12 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     p = ocp.parameter_vector
     n_x = ocp.n_x
     tf = sol.t_final
-    fL = fns.fL
+    fL = NumericFunction(fns.fL)
 
     def rhs(t, z, end):
         # The control's left limit at the piece's end: DOP853's last stage sits on the
         # breakpoint, where a jumping control already holds the next piece's value.
-        return np.asarray(fL(t, z[:n_x], sol.control_at(min(t, end)), p)).ravel()
+        return fL(t, z[:n_x], sol.control_at(min(t, end)), p)
 
     bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= 0) & (bps <= tf)]

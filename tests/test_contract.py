@@ -1,0 +1,225 @@
+"""The Solution contract of api.md, held by every registered method.
+
+One module-scoped fixture solves one problem per method in
+``methods.available_methods()`` (collected at import, so a new method is checked
+the moment it is registered). The problem has ``n_x = 2 != n_u = 1`` and a
+non-polynomial solution, so transposed arrays and interpolants that only happen
+to be exact on polynomials both show.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import methods
+from methods import OCP, Solution, Verification, solve
+
+ALL = methods.available_methods()
+
+#: Methods whose docs promise a costate estimate, and those whose docs say "no costate".
+WITH_COSTATE = {"lgl", "lg", "lgr", "indirect"}
+WITHOUT_COSTATE = {"cgl", "trapezoid", "hermite-simpson", "multiple-shooting", "python-control"}
+
+#: Small meshes: the contract does not depend on accuracy.
+OPTIONS = {"lgl": {"nodes": 8}, "lg": {"nodes": 8}, "lgr": {"nodes": 8}, "cgl": {"nodes": 8},
+           "trapezoid": {"nodes": 10}, "hermite-simpson": {"nodes": 6}, "multiple-shooting": {"nodes": 5},
+           "python-control": {"nodes": 10}}
+
+STATS_KEYS = {"solve_time_s", "build_time_s", "iterations", "n_variables", "n_constraints", "method", "options"}
+VERIFICATION_FIELDS = {"terminal_error", "boundary_error", "max_state_deviation", "cost_reintegrated",
+                       "cost_error", "invariant_drift", "path_violation", "control_bound_violation",
+                       "tol", "passed", "message"}
+
+
+def oscillator():
+    """``x1' = x2``, ``x2' = -x1 + u``, ``J = int_0^1 (x1^2 + x2^2 + u^2) dt``, ``x(0) = (1, 0)``,
+    ``x(1)`` free: smooth, unconstrained, non-polynomial, so every method accepts it."""
+    return OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], -x[0] + u[0]),
+               running_cost=lambda t, x, u: x[0] ** 2 + x[1] ** 2 + u[0] ** 2,
+               t_final=1.0, x_initial=[1.0, 0.0], x_final=[None, None], name="oscillator")
+
+
+@pytest.fixture(scope="module", params=ALL)
+def solved(request):
+    method = request.param
+    ocp = oscillator()
+    options = OPTIONS.get(method, {})
+    return method, options, ocp, solve(ocp, method=method, **options)
+
+
+def test_fields_and_types(solved):
+    method, _, ocp, sol = solved
+    assert isinstance(sol, Solution)
+    assert isinstance(sol.success, bool) and isinstance(sol.status, str) and sol.status
+    assert isinstance(sol.cost, float) and math.isfinite(sol.cost)
+    assert sol.method == method
+    assert sol.ocp is ocp
+    assert sol.t_final == ocp.t_final
+    assert isinstance(sol.extras, dict)
+    assert method in sol.summary() and sol.status in sol.summary()
+
+
+def test_node_arrays_have_the_documented_shapes(solved):
+    _, _, ocp, sol = solved
+    K = sol.t.shape[0]
+    assert K >= 2
+    assert sol.t.shape == (K,)
+    assert sol.x.shape == (K, ocp.n_x)
+    assert sol.u.shape == (K, ocp.n_u)
+    for a in (sol.t, sol.x, sol.u):
+        assert a.dtype == float and np.all(np.isfinite(a))
+    # The nodes span the horizon, in order, and start at the fixed initial state.
+    assert sol.t[0] == 0.0
+    assert sol.t[-1] == pytest.approx(sol.t_final, rel=1e-14)
+    assert np.all(np.diff(sol.t) > 0)
+    np.testing.assert_allclose(sol.x[0], [1.0, 0.0], atol=1e-12)
+
+
+def test_costate_shape_and_content(solved):
+    method, _, ocp, sol = solved
+    if method in WITH_COSTATE:
+        assert sol.costate is not None, f"{method} documents a costate estimate"
+    if method in WITHOUT_COSTATE:
+        assert sol.costate is None, f"{method} documents no costate estimate"
+    if sol.costate is None:
+        return
+    assert sol.costate.shape == (sol.t.size, ocp.n_x)
+    assert np.all(np.isfinite(sol.costate))
+    assert not np.all(sol.costate == 0.0)
+    # x(1) free and no terminal cost: lam(1) = dM/dx = 0 (transversality), while
+    # lam(0) = dJ*/dx0 is not zero for this problem. 1e-4: LGL's end costates are its
+    # least accurate (the discrete transversality holds only approximately; measured
+    # 1.4e-5 at 8 nodes, lg/lgr/indirect below 1e-9).
+    np.testing.assert_allclose(sol.costate[-1], 0.0, atol=1e-4)
+    assert np.max(np.abs(sol.costate[0])) > 0.1
+
+
+def test_stats(solved):
+    method, options, _, sol = solved
+    assert STATS_KEYS <= set(sol.stats)
+    s = sol.stats
+    assert s["method"] == method
+    assert isinstance(s["solve_time_s"], float) and s["solve_time_s"] > 0
+    assert isinstance(s["build_time_s"], float) and s["build_time_s"] >= 0
+    assert isinstance(s["iterations"], int) and s["iterations"] >= 0
+    assert isinstance(s["n_variables"], int) and s["n_variables"] >= sol.x.size
+    assert isinstance(s["n_constraints"], int) and s["n_constraints"] > 0
+    assert isinstance(s["options"], dict)
+    for k, v in options.items():  # the options given are reported as used
+        assert s["options"][k] == v
+
+
+def test_verification_fields(solved):
+    _, _, _, sol = solved
+    v = sol.verification
+    assert isinstance(v, Verification)
+    assert VERIFICATION_FIELDS <= {f.name for f in dataclasses.fields(v)}
+    assert v.tol == 1e-6  # the default verify_tol
+    assert isinstance(v.passed, bool) and isinstance(v.message, str)
+    assert (v.message == "ok") == v.passed
+    for name in VERIFICATION_FIELDS - {"invariant_drift", "passed", "message"}:
+        assert math.isfinite(getattr(v, name)), name
+    assert v.invariant_drift == {}  # the oscillator declares no invariants
+    assert v.boundary_error == 0.0  # no fixed final state
+    flat = v.as_dict()
+    assert "invariant_drift" not in flat and flat["cost_error"] == v.cost_error
+
+
+def test_verified_implies_success(solved):
+    _, _, _, sol = solved
+    if sol.verified:
+        assert sol.success
+        # ... and verified means the re-integrated cost is the reported one.
+        assert abs(sol.verification.cost_reintegrated - sol.cost) <= sol.verification.tol * max(1, abs(sol.cost))
+    assert sol.success, sol.status  # an easy problem: every method converges
+
+
+def test_interpolants_accept_scalar_and_array_times(solved):
+    _, _, ocp, sol = solved
+    assert sol.state_at(0.3).shape == (ocp.n_x,)
+    assert sol.control_at(0.3).shape == (ocp.n_u,)
+    assert sol.state_at(np.float64(0.3)).shape == (ocp.n_x,)
+    t = np.linspace(0.0, sol.t_final, 7)
+    assert sol.state_at(t).shape == (7, ocp.n_x)
+    assert sol.control_at(t).shape == (7, ocp.n_u)
+    assert sol.state_at([0.1, 0.2]).shape == (2, ocp.n_x)
+    # A scalar gives the same numbers as a one-element array.
+    np.testing.assert_array_equal(sol.state_at(0.3), sol.state_at(np.array([0.3]))[0])
+    np.testing.assert_array_equal(sol.control_at(0.3), sol.control_at([0.3])[0])
+    # Unsorted input is evaluated point by point, not sorted behind the caller's back.
+    ts = np.array([0.9, 0.1, 0.5])
+    np.testing.assert_allclose(sol.state_at(ts), np.vstack([sol.state_at(ti) for ti in ts]), atol=1e-12)
+
+
+def test_state_interpolant_reproduces_the_nodes(solved):
+    method, _, _, sol = solved
+    at_nodes = sol.state_at(sol.t)
+    if method == "lg":
+        # Gauss: the end state is X_0 + h sum w_i f_i (quadrature), not a point of the
+        # state polynomial (which is built on -1 and the interior Gauss points), so
+        # state_at(t_f) is the polynomial's extrapolation and agrees with x(t_f) only
+        # to the discretisation error; every other node is on the polynomial.
+        np.testing.assert_allclose(at_nodes[:-1], sol.x[:-1], rtol=0, atol=1e-12)
+        assert np.max(np.abs(at_nodes[-1] - sol.x[-1])) < 1e-6
+    elif method == "hermite-simpson":
+        # Grid points lie on the cubic Hermite spline by construction, midpoints by the
+        # Hermite constraint (to solver tolerance).
+        np.testing.assert_allclose(at_nodes[::2], sol.x[::2], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(at_nodes[1::2], sol.x[1::2], rtol=0, atol=1e-8)
+    else:
+        np.testing.assert_allclose(at_nodes, sol.x, rtol=0, atol=1e-10)
+
+
+def test_control_interpolant_reproduces_the_nodes(solved):
+    # For every method the node controls are values of its control interpolant (for
+    # non-collocated ends of LG / LGR and the last shooting node that is the documented
+    # definition; elsewhere the interpolant passes through the NLP's controls).
+    _, _, _, sol = solved
+    np.testing.assert_allclose(sol.control_at(sol.t), sol.u, rtol=0, atol=1e-10)
+
+
+def test_interpolants_are_close_to_a_reference(solved):
+    # Independent of the method's own mesh: compare with a fine LGL solution, whose
+    # error is ~1e-13 at 30 nodes for this smooth problem; each method's own mesh
+    # error bounds the agreement (trapezoid O(h^2) with h = 0.1 is the loosest).
+    method, _, ocp, sol = solved
+    ref = _reference(ocp)
+    t = np.linspace(0.0, 1.0, 37)
+    tol = {"trapezoid": 5e-3, "python-control": 5e-3, "multiple-shooting": 5e-2, "cgl": 1e-3}.get(method, 1e-4)
+    assert np.max(np.abs(sol.state_at(t) - ref.state_at(t))) < tol
+    assert abs(sol.cost - ref.cost) < tol
+
+
+_REF = {}
+
+
+def _reference(ocp):
+    if "ref" not in _REF:
+        _REF["ref"] = solve(ocp, method="lgl", nodes=30, verify=False)
+    return _REF["ref"]
+
+
+def test_initial_costate_is_the_cost_sensitivity(solved):
+    # lam(0) = dJ*/dx(0) (the costate is the gradient of the optimal cost-to-go). The
+    # oscillator is linear-quadratic, so J*(x0) is a quadratic form and a central
+    # difference of the method's own optimal costs is exact up to solver tolerance.
+    method, options, ocp, sol = solved
+    if sol.costate is None:
+        pytest.skip(f"{method} yields no costate")
+    eps = 1e-2
+    grad = []
+    for i in range(ocp.n_x):
+        J = []
+        for sign in (1, -1):
+            x0 = np.array(ocp.x_initial, dtype=float)
+            x0[i] += sign * eps
+            J.append(solve(ocp.replace(x_initial=list(x0)), method=method, verify=False, **options).cost)
+        grad.append((J[0] - J[1]) / (2 * eps))
+    # LGL's end costates carry the discrete transversality error (1.4e-5 at 8 nodes,
+    # as at t_f above); measured lg 3e-14, lgr 4e-8, indirect 2e-11.
+    np.testing.assert_allclose(sol.costate[0], grad, rtol=0, atol=1e-4 if method == "lgl" else 1e-6)
