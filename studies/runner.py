@@ -63,7 +63,8 @@ class StudyResult:
     keys : dict
         ``case_id -> store key``.
     ran, skipped : int
-        Cases solved in this run, and cases found finished in the store.
+        Problems solved in this run (cases of different groups that are the same
+        problem, by store key, are solved once), and cases found in the store.
     """
 
     study: Study
@@ -238,7 +239,8 @@ def _solve_case(case: Case, sc, prev, runtime):
             if not any(abs(s.cost - c) <= 1e-5 * max(1.0, abs(c)) for c in optima):
                 optima.append(s.cost)
         extra.update({"multistart": case.multistart, "distinct_optima": len(optima),
-                      "multistart_costs": [float(s.cost) for s in starts]})
+                      "multistart_costs": [float(s.cost) for s in starts],
+                      "multistart_verified": [bool(s.verified) for s in starts]})
         if good:
             sol = good[0]
     row = {**_solution_fields(sol), **extra, **_toe_metrics(sc, sol)}
@@ -444,9 +446,14 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     for c in cases:
         chains.setdefault(c.chain, []).append(c)
     jobs = []  # (cases to run, warm start from the stored neighbour)
+    scheduled = set(done)  # cases of different groups may be the same problem: solve it once
     for chain in chains.values():
         chain.sort(key=lambda c: c.position)
-        todo = [c for c in chain if keys[c.case_id] not in done]
+        todo = []
+        for c in chain:
+            if keys[c.case_id] not in scheduled:
+                scheduled.add(keys[c.case_id])
+                todo.append(c)
         if not todo:
             continue
         before = [c for c in chain if c.position < todo[0].position and keys[c.case_id] in done]
@@ -459,6 +466,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                 break
         jobs.append((todo, start))
     n_todo = sum(len(j[0]) for j in jobs)
+    n_skipped = sum(1 for c in cases if keys[c.case_id] in done)
     st.path.mkdir(parents=True, exist_ok=True)
     st.write_study_file(study.text)
     progress = _Progress(n_todo, quiet)
@@ -474,12 +482,22 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                 _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress)
     finally:
         progress.close()
-    table = st.table(set(keys.values()))
-    if not table.empty:
-        order = {k: i for i, k in enumerate(keys.values())}
-        table = table.sort_values("key", key=lambda s: s.map(order)).reset_index(drop=True)
-    st.write_table(st.table())
-    return StudyResult(study, table, st, keys, ran=n_todo, skipped=len(cases) - n_todo)
+    table = _case_table(st, cases, keys)
+    st.write_table(table if not only else _case_table(st, study.cases, {c.case_id: c.key(version)
+                                                                       for c in study.cases}))
+    return StudyResult(study, table, st, keys, ran=n_todo, skipped=n_skipped)
+
+
+def _case_table(st: Store, cases, keys) -> pd.DataFrame:
+    """One row per case (in study order) from the store; a stored problem shared by
+    several cases appears under each case's own id, group and sweep values."""
+    rows = []
+    for c in cases:
+        key = keys[c.case_id]
+        if st.has(key):
+            rows.append({**st.row(key), "case": c.case_id, "group": c.group,
+                         **{f"sweep_{k}": v for k, v in c.sweep.items()}})
+    return pd.DataFrame(rows)
 
 
 class _DirectEvents:

@@ -248,3 +248,48 @@ def test_cli_run_reports_bad_study_with_exit_2(tmp_path, capsys):
     p = write(tmp_path, BAD[0][0])
     assert main(["run", str(p), "--quiet"]) == 2
     assert "bogus" in capsys.readouterr().err
+
+
+def test_the_same_problem_in_two_groups_is_solved_once(tmp_path):
+    p = write(tmp_path, """
+        [study]
+        name = "dup"
+        [scenarios.s15]
+        base = "seed-umax15"
+        [[group]]
+        id = "a"
+        scenario = "s15"
+        methods = [{ method = "lgl", nodes = 16 }]
+        [[group]]
+        id = "b"
+        scenario = "s15"
+        sweep = { u_max = [15.0] }
+        methods = [{ method = "lgl", nodes = 16 }]
+    """)
+    res = run(p, workers=1, quiet=True)
+    assert res.ran == 1
+    assert list(res.table["case"]) == ["a/lgl[nodes=16]", "b/lgl[nodes=16]/u_max=15"]
+    assert list(res.table["group"]) == ["a", "b"]
+    assert res.table["cost"].iloc[0] == res.table["cost"].iloc[1]
+
+
+def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
+    p = write(tmp_path, """
+        [study]
+        name = "ms"
+        [scenarios.s15]
+        base = "seed-umax15"
+        [[group]]
+        id = "m"
+        scenario = "s15"
+        methods = [{ method = "lgl", nodes = 30 }]
+        multistart = 2
+    """)
+    first = run(p, workers=1, quiet=True).table.iloc[0]
+    again = run(p, workers=1, quiet=True, force=True).table.iloc[0]
+    costs = list(first["multistart_costs"])
+    assert len(costs) == 3 and list(again["multistart_costs"]) == costs  # reproducible starts
+    assert first["distinct_optima"] >= 1
+    assert first["verified"]
+    verified_costs = [c for c, ok in zip(costs, first["multistart_verified"]) if ok]
+    assert first["cost"] == min(verified_costs)
