@@ -86,10 +86,7 @@ class HopperParams:
             For an unknown field name (the message lists the valid ones) or an
             invalid value.
         """
-        unknown = sorted(set(changes) - set(self.fields()))
-        if unknown:
-            raise ValueError(f"unknown HopperParams field(s) {unknown}; valid fields: {list(self.fields())}")
-        return dataclasses.replace(self, **changes)
+        return replace_checked(self, changes)
 
     @property
     def l(self) -> tuple[float, float, float]:
@@ -115,3 +112,12 @@ class HopperParams:
     def total_mass(self) -> float:
         """``m1 + m2 + m3`` in kg."""
         return self.m1 + self.m2 + self.m3
+
+
+def replace_checked(obj, changes: dict):
+    """``dataclasses.replace`` that names unknown fields and lists the valid ones."""
+    fields = [f.name for f in dataclasses.fields(obj)]
+    unknown = sorted(set(changes) - set(fields))
+    if unknown:
+        raise ValueError(f"unknown {type(obj).__name__} field(s) {unknown}; valid fields: {fields}")
+    return dataclasses.replace(obj, **changes)

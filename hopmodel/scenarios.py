@@ -11,7 +11,7 @@ import numpy as np
 
 from .ballistics import toe_height_expression, vy0, yG0
 from .momentum import angular_momentum, dynamics
-from .params import HopperParams
+from .params import HopperParams, replace_checked
 
 __all__ = ["Scenario", "paper_scenario", "paper_scenarios", "flight_ocp"]
 
@@ -121,10 +121,7 @@ class Scenario:
             For an unknown field name (the message lists the valid ones) or an
             invalid value.
         """
-        unknown = sorted(set(changes) - set(self.fields()))
-        if unknown:
-            raise ValueError(f"unknown Scenario field(s) {unknown}; valid fields: {list(self.fields())}")
-        return dataclasses.replace(self, **changes)
+        return replace_checked(self, changes)
 
     @property
     def x0(self) -> np.ndarray:

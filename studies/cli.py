@@ -215,6 +215,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run_command)
+    rp = sub.add_parser("report", help="build a study's report as HTML and PDF (runs what is missing)",
+                        description="Build OUT/NAME.html and OUT/NAME.pdf for a study, running the cases "
+                                    "missing from its store first. Exit status 0 when the report was "
+                                    "written, 2 for a malformed study file or bad arguments.")
+    rp.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
+    rp.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
+    rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
+    rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.set_defaults(func=_report_command)
     m = sub.add_parser("methods", help="list the registered methods and their options")
     m.set_defaults(func=_methods_command)
     sc = sub.add_parser("scenarios", help="list the paper scenarios")
@@ -237,6 +247,19 @@ def _run_command(args) -> int:
     print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
           f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors or timeouts")
     print(f"results: {res.store.path}")
+    return EXIT_OK
+
+
+def _report_command(args) -> int:
+    from reports import build
+
+    try:
+        paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet)
+    except ValueError as exc:
+        print(f"hopstudy report: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"report: {paths['html']}")
+    print(f"        {paths['pdf']}")
     return EXIT_OK
 
 

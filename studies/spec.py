@@ -10,6 +10,8 @@ Format (every key, its unit and default)::
     title = "..."               # str, default "": for reports
     case_timeout_s = 300.0      # float s > 0, default 600: a case running longer is failed
     verify_tol = 1e-6           # float > 0, optional: passed to every method
+    report = "methods"          # "paper" | "methods": which report `hopstudy report` builds
+                                # (default "paper" for a study named paper, else "methods")
 
     [scenarios.NAME]            # named scenarios (at least one)
     base = "seed"               # str: a hopmodel.paper_scenario name, default "seed"
@@ -54,7 +56,8 @@ __all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_st
 
 KINDS = ("solve", "min_control_bound", "flight_time_window")
 BUILTIN_STUDIES = ("paper", "methods")
-_STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float}
+_STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
+REPORTS = ("paper", "methods")
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
                "repeats", "T_cap", "margin"}
 _KIND_KEYS = {"flight_time_window": {"T_cap"}, "min_control_bound": {"margin"}, "solve": set()}
@@ -128,6 +131,7 @@ class Study:
     case_timeout_s: float
     groups: tuple
     text: str
+    report: str
 
     @property
     def cases(self) -> list[Case]:
@@ -285,6 +289,9 @@ def load_study(name_or_path) -> Study:
     if not isinstance(title, str):
         raise _err(path, "study.title", "a string", title)
     timeout = _number(path, "study.case_timeout_s", st.get("case_timeout_s", 600.0), positive=True)
+    report = st.get("report", "paper" if name == "paper" else "methods")
+    if report not in REPORTS:
+        raise _err(path, "study.report", f"one of {list(REPORTS)}", report)
     verify_tol = st.get("verify_tol")
     if verify_tol is not None:
         verify_tol = _number(path, "study.verify_tol", verify_tol, positive=True)
@@ -360,7 +367,7 @@ def load_study(name_or_path) -> Study:
     if len(set(ids)) != len(ids):
         dup = next(i for i in ids if ids.count(i) > 1)
         raise StudyFileError(f"{path}: case {dup!r} appears twice (a method listed twice in one group?)")
-    return Study(name, title, path, timeout, tuple(groups), text)
+    return Study(name, title, path, timeout, tuple(groups), text, report)
 
 
 def _method_options(name):

@@ -1,0 +1,76 @@
+"""Building a report: run what is missing of the study, then render its sections."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+__all__ = ["build", "REPORT_KINDS"]
+
+#: Report kind -> (module with ``sections(result, figdir)``, title, abstract).
+REPORT_KINDS = {
+    "paper": ("reports.paper", "Reproducing Ni & Meng: energy-optimal flight of a three-link hopper",
+              "Every figure and checkable claim of the paper's Sections 4 and 5, recomputed under the "
+              "model of shared/spec/model.md with independently verified solutions; where the model "
+              "makes a scenario infeasible, the evidence and the nearest feasible variants."),
+    "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
+                "Every registered method on the same scenarios: cost, accuracy against the finest "
+                "verified solution, independent verification, runtime and NLP size."),
+}
+
+
+def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
+    """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study.
+
+    Parameters
+    ----------
+    name : str or Path
+        ``paper``, ``methods`` or a study file; its ``[study] report`` key (default:
+        ``paper`` for the paper study, else ``methods``) picks the report.
+    out : str or Path
+        Output folder (created); figures go to ``out/NAME_files/``.
+    store, workers, quiet
+        As for :func:`studies.run`, which runs the cases missing from the store.
+
+    Returns
+    -------
+    dict
+        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`).
+
+    Notes
+    -----
+    Everything is rendered into a temporary folder beside ``out`` first and moved in
+    place at the end, so a failed build leaves an earlier report as it was.
+    """
+    import importlib
+
+    from studies import load_study, run
+
+    from .document import Document, render, reproducibility
+
+    study = load_study(name)
+    result = run(name, store=store, workers=workers, quiet=quiet)
+    module, title, abstract = REPORT_KINDS[study.report]
+    out = Path(out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{study.name}-", dir=out))
+    try:
+        figdir = stage / f"{study.name}_files"
+        figdir.mkdir()
+        sections = importlib.import_module(module).sections(result, figdir)
+        versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
+                    if k in result.table and len(result.table)}
+        doc = Document(study.name, study.title or title, abstract, sections,
+                       reproducibility(study.path, versions))
+        html_path, pdf_path = render(doc, stage)
+        final_files = out / figdir.name
+        if final_files.exists():
+            shutil.rmtree(final_files)
+        os.replace(figdir, final_files)
+        os.replace(html_path, out / html_path.name)
+        os.replace(pdf_path, out / pdf_path.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}

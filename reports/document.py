@@ -1,0 +1,145 @@
+"""The report document: sections rendered by one Jinja2 template into HTML, and the
+same HTML into PDF by WeasyPrint, so the two always agree."""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import html
+import platform
+import subprocess
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["Figure", "Section", "Document", "table_html", "render"]
+
+TEMPLATES = Path(__file__).with_name("templates")
+
+
+@dataclasses.dataclass
+class Figure:
+    """An image written beside the HTML.
+
+    Attributes
+    ----------
+    path : Path
+        The image file (inside the report's ``NAME_files`` folder).
+    caption : str
+        Plain text (escaped when rendered).
+    id : str
+        Anchor for links (``#fig-...``).
+    """
+
+    path: Path
+    caption: str
+    id: str
+
+
+@dataclasses.dataclass
+class Section:
+    """One section of a report.
+
+    Attributes
+    ----------
+    id : str
+        Anchor (``#id``).
+    title : str
+        Plain text.
+    paragraphs : list of str
+        Plain text, escaped when rendered.
+    tables : list of str
+        HTML made by :func:`table_html` (already escaped).
+    figures : list of Figure
+    links : list of (str, str)
+        ``(text, relative href)`` pairs, e.g. an animation beside the report.
+    """
+
+    id: str
+    title: str
+    paragraphs: list = dataclasses.field(default_factory=list)
+    tables: list = dataclasses.field(default_factory=list)
+    figures: list = dataclasses.field(default_factory=list)
+    links: list = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class Document:
+    """A whole report: title, abstract, sections and the reproducibility facts."""
+
+    name: str
+    title: str
+    abstract: str
+    sections: list
+    reproducibility: dict
+
+
+def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", classes: str = "data",
+               row_classes=None, float_format="{:.6g}".format, links: dict | None = None) -> str:
+    """An escaped HTML table.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Cell values are escaped; floats formatted with ``float_format``.
+    row_classes : sequence of str, optional
+        A CSS class per row (``"failed"`` marks failed or infeasible cases).
+    links : dict, optional
+        ``column -> list of hrefs``: that column's cells become links.
+    """
+    def cell(v):
+        if isinstance(v, float):
+            return html.escape(float_format(v)) if pd.notna(v) else "&ndash;"
+        if v is None or (not isinstance(v, (list, tuple, dict)) and pd.isna(v)):
+            return "&ndash;"
+        return html.escape(str(v))
+
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    rows = []
+    for i, (_, r) in enumerate(df.iterrows()):
+        cls = f' class="{html.escape(row_classes[i])}"' if row_classes is not None and row_classes[i] else ""
+        cells = []
+        for c in df.columns:
+            text = cell(r[c])
+            if links and c in links and links[c][i]:
+                text = f'<a href="{html.escape(links[c][i])}">{text}</a>'
+            cells.append(f"<td>{text}</td>")
+        rows.append(f"<tr{cls}>{''.join(cells)}</tr>")
+    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    tid = f' id="{html.escape(table_id)}"' if table_id else ""
+    return f'<table class="{classes}"{tid}>{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
+
+
+def reproducibility(study_path: Path, versions: dict) -> dict:
+    """Software versions, git commit, study file, date and machine."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
+                                cwd=Path(__file__).parent).stdout.strip() or "unknown (not a git checkout)"
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown (git not available)"
+    return {
+        **{f"version of {k}": v for k, v in versions.items()},
+        "git commit": commit,
+        "study file": str(study_path),
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "machine": f"{platform.node()} ({platform.machine()}, {platform.system()} {platform.release()})",
+    }
+
+
+def render(doc: Document, out: Path) -> tuple[Path, Path]:
+    """Write ``out/NAME.html`` and ``out/NAME.pdf`` from the one template.
+
+    Figures must already lie in ``out``'s ``NAME_files`` folder; links are relative,
+    so the folder can be moved and opened with no network.
+    """
+    import jinja2
+    import weasyprint
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
+                             undefined=jinja2.StrictUndefined)
+    page = env.get_template("report.html.j2").render(doc=doc, rel=lambda p: Path(p).relative_to(out).as_posix())
+    html_path = out / f"{doc.name}.html"
+    pdf_path = out / f"{doc.name}.pdf"
+    html_path.write_text(page, encoding="utf-8")
+    weasyprint.HTML(filename=str(html_path), base_url=str(out)).write_pdf(str(pdf_path))
+    return html_path, pdf_path
