@@ -293,3 +293,21 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
     assert first["verified"]
     verified_costs = [c for c, ok in zip(costs, first["multistart_verified"]) if ok]
     assert first["cost"] == min(verified_costs)
+
+
+def test_a_case_past_its_time_limit_is_recorded_as_failed(tmp_path):
+    p = write(tmp_path, """
+        [study]
+        name = "slow"
+        case_timeout_s = 0.02
+        [scenarios.s15]
+        base = "seed-umax15"
+        [[group]]
+        id = "g"
+        scenario = "s15"
+        methods = [{ method = "lgl", nodes = 30 }]
+    """)
+    row = run(p, workers=1, quiet=True).table.iloc[0]
+    assert not row["verified"]
+    # Whichever limit fires first: IPOPT's max_wall_time or the case's own alarm.
+    assert row["status"] in ("timeout", "Maximum_WallTime_Exceeded"), row["status"]
