@@ -25,7 +25,7 @@ from .solution import Solution, Verification, verify
 
 __all__ = [
     "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
-    "METHODS", "available_methods", "get_method", "register", "solve", "verify",
+    "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
 ]
 
 #: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).
@@ -42,6 +42,11 @@ def register(cls: type[Method]) -> type[Method]:
 
 for _cls in (LGL, LG, LGR, CGL, Trapezoid, HermiteSimpson, MultipleShooting, Indirect, PythonControl):
     register(_cls)
+
+
+def clear_build_cache() -> None:
+    """Forget every built NLP, so the next solve builds again (:meth:`DirectMethod.clear_cache`)."""
+    DirectMethod.clear_cache()
 
 
 def available_methods() -> list[str]:

@@ -450,6 +450,15 @@ class DirectMethod(Method):
     _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
     _cache_size: ClassVar[int] = 32
 
+    @classmethod
+    def clear_cache(cls) -> None:
+        """Forget every built NLP (and the OCPs' traced CasADi functions), so the next
+        solve of any structure builds again: for benchmarks that time a cold build."""
+        from .ocp import clear_function_cache
+
+        DirectMethod._cache.clear()
+        clear_function_cache()
+
     def _solver_options(self) -> dict:
         o = self.opts
         ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,

@@ -428,3 +428,8 @@ class NumericFunction:
 # Least-recently-used: sweeps reuse a handful of structures, a long session may create many.
 _FUNCTION_CACHE: "collections.OrderedDict[tuple, OCPFunctions]" = collections.OrderedDict()
 _FUNCTION_CACHE_SIZE = 64
+
+
+def clear_function_cache() -> None:
+    """Empty the cache of traced :class:`OCPFunctions` (see :meth:`OCP.functions`)."""
+    _FUNCTION_CACHE.clear()

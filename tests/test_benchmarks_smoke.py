@@ -1,0 +1,59 @@
+"""The benchmark scripts still run (quick mode): their tables are written, one row a tool.
+
+Their timings are not checked (timed tests are not used, issue 6); the full runs are
+commands in benchmarks/README.md. A peer that is not installed (CI installs only
+``.[test]``) is still a row, saying so.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BENCH = ROOT / "benchmarks"
+#: Whole-script limits (s): together about a minute on the 2-core machine.
+PEERS_BUDGET_S, PAPER_BUDGET_S = 150, 90
+
+
+def _run(args, timeout):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_peers_quick_writes_one_row_per_tool(tmp_path):
+    sys.path.insert(0, str(BENCH))
+    try:
+        import peers
+    finally:
+        sys.path.remove(str(BENCH))
+    proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (tmp_path / "peers.md").is_file()
+    rows = _rows(tmp_path / "peers.csv")
+    assert [r["tool"] for r in rows] == list(peers.TOOLS)
+    assert {r["scenario"] for r in rows} == {"seed-umax15"}
+    # hopstudy itself always runs; its rows carry a verdict of the verification.
+    ours = [r for r in rows if r["tool"].startswith("hopstudy:")]
+    assert all(r["verified"] in ("True", "False") for r in ours), ours
+
+
+def test_bench_paper_quick_cold_and_warm(tmp_path):
+    proc = _run([str(BENCH / "bench_paper.py"), "--quick", "--out", str(tmp_path)], PAPER_BUDGET_S)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert (tmp_path / "bench_paper.md").is_file()
+    rows = _rows(tmp_path / "bench_paper.csv")
+    assert [r["run"] for r in rows] == ["cold", "warm"]
+    cold, warm = rows
+    assert int(cold["solved_now"]) == int(cold["cases"]) > 0
+    assert int(warm["from_store"]) == int(cold["cases"]) and int(warm["solved_now"]) == 0
+    assert float(cold["wall_s"]) > 0 and float(cold["peak_rss_single_MiB"]) > 0
