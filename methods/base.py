@@ -166,8 +166,8 @@ class Guess:
     t_final : float
         Guess of the final time (the fixed one when it is fixed).
     solution : Solution or None
-        The earlier solution the guess came from, if any (methods may reuse its
-        multipliers when it came from the same transcription).
+        The earlier solution the guess came from, if any (``indirect`` reuses its
+        costate).
     """
 
     x: Callable
@@ -490,10 +490,6 @@ class DirectMethod(Method):
         built = self.build(ocp)
         b = built.builder
         args = b.numeric(ocp, guess)
-        prev = guess.solution
-        if prev is not None and prev.extras.get("nlp_key") == id(built.solver) and "w" in prev.extras:
-            # Same transcription: warm-start the multipliers too, not only the primal point.
-            args.update(lam_x0=prev.extras["lam_x"], lam_g0=prev.extras["lam_g"])
         t0 = time.perf_counter()
         res = built.solver(**args)
         solve_time = time.perf_counter() - t0
@@ -522,8 +518,7 @@ class DirectMethod(Method):
             state_interpolant=parts["state_interpolant"],
             control_interpolant=parts["control_interpolant"],
             breakpoints=parts.get("breakpoints"),
-            extras={**parts.get("extras", {}), "nlp_key": id(built.solver), "w": w, "lam_g": lam_g,
-                    "lam_x": np.asarray(res["lam_x"]).ravel()},
+            extras=parts.get("extras", {}),
         )
 
     def _transcribe(self, b: NLPBuilder):

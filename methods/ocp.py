@@ -230,11 +230,6 @@ class OCP:
 
     # -- values that may change between solves without rebuilding -------------------
 
-    _VALUE_FIELDS = (
-        "t_final", "x_initial", "x_final", "u_bounds", "x_bounds",
-        "t_final_bounds", "t_final_guess", "parameters", "name",
-    )
-
     def replace(self, **changes) -> "OCP":
         """Return a validated copy with some fields changed.
 

@@ -5,6 +5,7 @@
 >>> res.table[["case", "verified", "cost"]]   # doctest: +SKIP
 """
 
+from .feasibility import flight_time_window, min_control_bound
 from .runner import StudyResult, run
 from .spec import Study, StudyFileError, load_study
 from .store import Store
@@ -12,11 +13,3 @@ from .store import Store
 __all__ = ["run", "StudyResult", "load_study", "Study", "StudyFileError", "Store",
            "min_control_bound", "flight_time_window"]
 
-
-def __getattr__(name):
-    # The feasibility analyses import the methods; load them on first use.
-    if name in ("min_control_bound", "flight_time_window"):
-        from . import feasibility
-
-        return getattr(feasibility, name)
-    raise AttributeError(name)

@@ -97,12 +97,6 @@ class Store:
         with np.load(p) as z:
             return {k: z[k] for k in z.files}
 
-    def table(self, keys=None) -> pd.DataFrame:
-        """Rows of the given keys (default: all stored), one row a case."""
-        keys = sorted(self.keys() if keys is None else keys)
-        rows = [self.row(k) for k in keys if self.has(k)]
-        return pd.DataFrame(rows)
-
     def write_table(self, df: pd.DataFrame) -> Path:
         """Write the table as parquet (atomically) and return its path."""
         p = self.path / "table.parquet"
