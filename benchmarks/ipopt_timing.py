@@ -37,6 +37,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--method", default="lgl")
     ap.add_argument("--nodes", type=int, default=40)
+    ap.add_argument("--segments", type=int, default=None)
     ap.add_argument("--scenario", default="seed-umax15")
     ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args(argv)
@@ -46,7 +47,8 @@ def main(argv=None) -> int:
     extra = {k: _value(v) for k, v in extra.items()}
     sc, ocp = problem(args.scenario)
     guess = straight_line_guess(sc)
-    loud = get_method(args.method)(nodes=args.nodes, verify=False,
+    seg = {} if args.segments is None else {"segments": args.segments}
+    loud = get_method(args.method)(nodes=args.nodes, verify=False, **seg,
                                    ipopt={**extra, "print_level": 5, "print_timing_statistics": "yes"})
     loud.solve(ocp, guess=guess)  # builds the NLP (and prints a first log, ignore it)
     print("\n==== the re-solve ====\n", flush=True)

@@ -446,6 +446,10 @@ class DirectMethod(Method):
                            'about 10x faster to build, 1.5x slower to solve)'),
     }
 
+    #: IPOPT options of this problem class, under the user's ``ipopt`` option (each
+    #: subclass documents why its own differ from IPOPT's defaults).
+    ipopt_defaults: ClassVar[dict] = {}
+
     # Built NLPs, shared across instances so a sweep through solve() builds once.
     _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
     _cache_size: ClassVar[int] = 32
@@ -462,7 +466,7 @@ class DirectMethod(Method):
     def _solver_options(self) -> dict:
         o = self.opts
         ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,
-                 "sb": "yes", "hessian_approximation": "exact"}
+                 "sb": "yes", "hessian_approximation": "exact", **self.ipopt_defaults}
         ipopt.update(o["ipopt"] or {})
         return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": o["symbolic"] == "sx",
                 "error_on_fail": False, "record_time": True}

@@ -161,6 +161,13 @@ class Pseudospectral(DirectMethod):
 
     Notes
     -----
+    IPOPT runs with ``mumps_scaling=0``: a global differentiation matrix makes the
+    KKT system nearly dense, and MUMPS's automatic scaling (its default, 77) then
+    costs as much as the factorisation itself at every iteration. Off, a 40-node
+    re-solve takes half the time with the same iterates (``benchmarks/ipopt_timing.py
+    --ipopt mumps_scaling=77`` shows the difference); the sparse transcriptions keep
+    IPOPT's default, where scaling off gains nothing.
+
     Extras: ``extras["defect_multipliers"]`` (the NLP multipliers of the defects,
     shape (K, n_colloc, n_x)).
     """
@@ -169,6 +176,7 @@ class Pseudospectral(DirectMethod):
     #: ``lambda_i = -nu_i / w_i`` maps defect multipliers to the costate (derivation in
     #: :meth:`_costate`); schemes without a published mapping set this False.
     has_costate: ClassVar[bool] = True
+    ipopt_defaults = {"mumps_scaling": 0}
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
