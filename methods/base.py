@@ -115,10 +115,14 @@ class Method:
             value = options.get(key, spec.default)
             self.opts[key] = value if value is None and key not in options else spec.validate(key, value)
 
+    #: Options that act after the solve (or choose between solvers of one NLP), so
+    #: they are not part of :attr:`structure_options`.
+    solve_time_options: ClassVar[frozenset] = frozenset({"verify", "verify_tol", "deviation_tol"})
+
     @property
     def structure_options(self) -> tuple:
-        """The options as a hashable key (a built NLP depends on them)."""
-        return tuple(sorted((k, repr(v)) for k, v in self.opts.items()))
+        """The options a built NLP depends on, as a hashable key."""
+        return tuple(sorted((k, repr(v)) for k, v in self.opts.items() if k not in self.solve_time_options))
 
     def solve(self, ocp: OCP, guess=None) -> Solution:
         """Solve ``ocp`` and verify the result independently.
@@ -419,6 +423,7 @@ class _Built:
     layout: Any
     build_time_s: float
     owner: OCP  # keeps the structure key's callables alive
+    warm_solver: ca.Function | None = None  # made on the first warm start
 
 
 class DirectMethod(Method):
@@ -440,6 +445,9 @@ class DirectMethod(Method):
         **COMMON_OPTIONS,
         "ipopt": Option(None, (dict, type(None)), None, "a dict of IPOPT options",
                         "extra IPOPT options, passed through"),
+        "dual_warm_start": Option(True, bool, None, "True or False",
+                                  "when the guess is a converged solution of the same NLP (a sweep's "
+                                  "neighbour), start IPOPT from its multipliers too"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
                            'sweeps that re-solve it) or "mx" (SX model functions mapped in an MX graph: '
@@ -449,6 +457,15 @@ class DirectMethod(Method):
     #: IPOPT options of this problem class, under the user's ``ipopt`` option (each
     #: subclass documents why its own differ from IPOPT's defaults).
     ipopt_defaults: ClassVar[dict] = {}
+
+    solve_time_options = Method.solve_time_options | {"dual_warm_start"}
+
+    #: IPOPT options of a warm start (option ``dual_warm_start``): start from the given
+    #: multipliers, push the start only slightly into the bounds, and begin with a
+    #: small barrier parameter so the start is not pulled back to the central path.
+    warm_start_ipopt: ClassVar[dict] = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-6,
+                                        "warm_start_slack_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
+                                        "mu_init": 1e-4}
 
     # Built NLPs, shared across instances so a sweep through solve() builds once.
     _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
@@ -471,9 +488,12 @@ class DirectMethod(Method):
         return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": o["symbolic"] == "sx",
                 "error_on_fail": False, "record_time": True}
 
+    def _key(self, ocp: OCP) -> tuple:
+        return (type(self), self.structure_options, ocp.structure_key)
+
     def build(self, ocp: OCP) -> _Built:
         """The NLP for this structure and these options, built on first use."""
-        key = (type(self), self.structure_options, ocp.structure_key)
+        key = self._key(ocp)
         built = self._cache.get(key)
         if built is not None:
             self._cache.move_to_end(key)
@@ -489,15 +509,41 @@ class DirectMethod(Method):
             self._cache.popitem(last=False)
         return built
 
+    @staticmethod
+    def _warm_solver(built: _Built, options: dict) -> ca.Function:
+        """The same NLP with IPOPT's warm-start options. It reuses the built solver's
+        derivative functions, so it costs a fraction of the first build."""
+        if built.warm_solver is None:
+            cold = built.solver
+            opts = {**options, "ipopt": {**options["ipopt"], **DirectMethod.warm_start_ipopt},
+                    "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
+                    "hess_lag": cold.get_function("nlp_hess_l")}
+            built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(), opts)
+        return built.warm_solver
+
     def _solve(self, ocp: OCP, guess: Guess) -> Solution:
-        fresh = (type(self), self.structure_options, ocp.structure_key) not in self._cache
+        key = self._key(ocp)
+        fresh = key not in self._cache
         built = self.build(ocp)
         b = built.builder
         args = b.numeric(ocp, guess)
+        # A converged solution of this very NLP carries its multipliers: a sweep's
+        # neighbour is then a warm start of the whole primal-dual point.
+        prior = guess.solution.extras.get("nlp_point") if guess.solution is not None else None
+        warm = bool(self.opts["dual_warm_start"] and prior is not None and prior["key"] == key
+                    and guess.solution.success)
+        solver = built.solver
+        if warm:
+            t0 = time.perf_counter()
+            first_warm = built.warm_solver is None
+            solver = self._warm_solver(built, self._solver_options())
+            warm_build = time.perf_counter() - t0 if first_warm else 0.0
+            args.update(x0=np.clip(prior["w"], args["lbx"], args["ubx"]),
+                        lam_x0=prior["lam_x"], lam_g0=prior["lam_g"])
         t0 = time.perf_counter()
-        res = built.solver(**args)
+        res = solver(**args)
         solve_time = time.perf_counter() - t0
-        st = built.solver.stats()
+        st = solver.stats()
         w = np.asarray(res["x"]).ravel()
         lam_g = np.asarray(res["lam_g"]).ravel()
         tf = float(b.value("tf", w)[0, 0]) if ocp.free_final_time else ocp.t_final
@@ -506,9 +552,12 @@ class DirectMethod(Method):
         stats = {
             "method": self.name,
             "build_time_s": built.build_time_s if fresh else 0.0,
+            "dual_warm_start": warm,
+            "dual_warm_start_build_time_s": warm_build if warm else 0.0,
             "solve_time_s": solve_time,
             **_solver_times(st),
-            "iterations": int(st.get("iter_count", -1)),
+            # IPOPT leaves iter_count unset when it never started (a bad option, say).
+            "iterations": it if 0 <= (it := int(st.get("iter_count", -1))) <= self.opts["max_iter"] else -1,
             "n_variables": n_w,
             "n_constraints": n_g,
         }
@@ -522,7 +571,8 @@ class DirectMethod(Method):
             state_interpolant=parts["state_interpolant"],
             control_interpolant=parts["control_interpolant"],
             breakpoints=parts.get("breakpoints"),
-            extras=parts.get("extras", {}),
+            extras={**parts.get("extras", {}),
+                    "nlp_point": {"key": key, "w": w, "lam_x": np.asarray(res["lam_x"]).ravel(), "lam_g": lam_g}},
         )
 
     def _transcribe(self, b: NLPBuilder):

@@ -458,3 +458,27 @@ def test_build_once_then_reuse_for_new_numbers(method):
         assert sol.success, (changes, sol.status)
         assert sol.cost == pytest.approx(base * factor, rel=1e-8), changes
         assert sol.t_final == pytest.approx(changes.get("t_final", 1.0))
+
+
+@pytest.mark.parametrize("method", [m for m in ALL if issubclass(methods.get_method(m), DirectMethod)])
+def test_warm_start_from_a_neighbour_of_the_same_nlp(method):
+    # |u| <= 5 is active (the unbounded optimum is u = 6 - 12 t): the bound
+    # multipliers matter. The weight c scales the cost and every multiplier but not
+    # the optimal trajectory, so a warm start from c = 1 for c = 1.5 is exact in the
+    # primal and off by 50 % in the duals.
+    ocp = parametric_double_integrator().replace(u_bounds=([-5.0], [5.0]))
+    options = {**di_case(method).options, "verify": False}
+    first = solve(ocp, method=method, **options)
+    assert first.success, first.status
+    assert first.stats["dual_warm_start"] is False
+    nb = ocp.replace(parameters={"c": 1.5})
+    warm = solve(nb, method=method, guess=first, **options)
+    cold = solve(nb, method=method, guess=first, dual_warm_start=False, **options)
+    assert warm.stats["dual_warm_start"] is True and cold.stats["dual_warm_start"] is False
+    assert warm.success and cold.success, (warm.status, cold.status)
+    assert warm.cost == pytest.approx(1.5 * first.cost, rel=1e-7)
+    assert warm.cost == pytest.approx(cold.cost, rel=1e-7)
+    assert warm.stats["iterations"] < cold.stats["iterations"]
+    # Another structure (another mesh) is a primal guess only.
+    other = solve(nb, method=method, guess=first, **{**options, "nodes": options.get("nodes", 40) + 2})
+    assert other.stats["dual_warm_start"] is False and other.success
