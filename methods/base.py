@@ -309,6 +309,7 @@ class NLPBuilder:
         self.p = {k: self.pvec[i] for i, k in enumerate(ocp.parameters)}
         self.blocks: list[_Block] = []
         self.g: list = []
+        self.g_linear: list = []  # the constraints' parts linear in the variables
         self.g_bounds: list[tuple[np.ndarray, np.ndarray]] = []
         self.g_names: list[tuple[str, int, int]] = []
         self.objective = sym(0)
@@ -335,12 +336,21 @@ class NLPBuilder:
         self._n_w += rows * cols
         return sym
 
-    def constrain(self, expr, lb=0.0, ub=0.0, name="g"):
-        """Add ``lb <= expr <= ub`` (expr of any shape; bounds broadcast)."""
+    def constrain(self, expr, lb=0.0, ub=0.0, name="g", linear=None):
+        """Add ``lb <= linear + expr <= ub`` (any shape; bounds broadcast).
+
+        ``linear``, if given, must be linear in the decision variables, without
+        parameters or a constant term (a differentiation matrix times the states):
+        its Jacobian is then taken numerically once instead of by symbolic AD,
+        which for a dense matrix is most of the build time (:meth:`derivatives`).
+        """
         e = ca.vec(self.sym(expr))
         n = e.shape[0]
         start = sum(len(b[0]) for b in self.g_bounds)
         self.g.append(e)
+        self.g_linear.append(self.sym.zeros(n, 1) if linear is None else ca.vec(self.sym(linear)))
+        if self.g_linear[-1].shape[0] != n:
+            raise ValueError(f"constraint {name!r}: `linear` has {self.g_linear[-1].shape[0]} rows, `expr` {n}")
         self.g_bounds.append((np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
                               np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
         self.g_names.append((name, start, start + n))
@@ -362,7 +372,38 @@ class NLPBuilder:
     def nlp(self):
         w = ca.vertcat(*[ca.vec(b.sym) for b in self.blocks])
         params = ca.vertcat(self.pvec, self._tf_param if self._tf_param is not None else self.sym(0, 1))
-        return {"x": w, "p": params, "f": self.objective, "g": ca.vertcat(*self.g) if self.g else self.sym(0, 1)}
+        g = ca.vertcat(*self.g) + ca.vertcat(*self.g_linear) if self.g else self.sym(0, 1)
+        return {"x": w, "p": params, "f": self.objective, "g": g}
+
+    def derivatives(self) -> dict:
+        """IPOPT's constraint Jacobian and Lagrangian Hessian as ``nlpsol`` options,
+        when some constraints have a ``linear`` part (else ``{}``: CasADi derives
+        both).
+
+        The linear part ``A w`` contributes the constant ``A`` to the Jacobian and
+        nothing to the Hessian. ``A`` is evaluated numerically, one column per
+        variable in a single mapped call; symbolic AD through a dense ``A`` would
+        build one derivative graph per colour of its columns.
+        """
+        if not any(lin.nnz() for lin in self.g_linear):
+            return {}
+        nlp = self.nlp()
+        w, p, f = nlp["x"], nlp["p"], nlp["f"]
+        g_nl, g_lin = ca.vertcat(*self.g), ca.vertcat(*self.g_linear)
+        if ca.depends_on(g_lin, p):
+            raise ValueError("a constraint's `linear` part depends on the NLP parameters")
+        lin = ca.Function("g_linear", [w], [g_lin])
+        n_w = w.shape[0]
+        A = ca.sparsify(lin.map(n_w)(ca.DM.eye(n_w)))
+        if ca.norm_inf(lin(ca.DM.zeros(n_w))) != 0:
+            raise ValueError("a constraint's `linear` part has a constant term")
+        jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], self.sym(A) + ca.jacobian(g_nl, w)],
+                          ["x", "p"], ["g", "jac_g_x"])
+        lam_f, lam_g = self.sym.sym("lam_f"), self.sym.sym("lam_g", g_nl.shape[0])
+        hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g_nl), w)[0])
+        hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
+                               ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        return {"jac_g": jac, "hess_lag": hess_lag}
 
     def constraint_rows(self, name):
         """Index ranges of the constraints added under ``name`` (for multipliers)."""
@@ -502,7 +543,8 @@ class DirectMethod(Method):
         b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
-        solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(), self._solver_options())
+        solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
+                           {**self._solver_options(), **b.derivatives()})
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
         self._cache[key] = built
         if len(self._cache) > self._cache_size:
