@@ -209,7 +209,7 @@ class Pseudospectral(DirectMethod):
             Xc = Xk[colloc.tolist(), :]
             tk = b.tf * ca.DM(s_u[k * nc:(k + 1) * nc]).T
             F = f_map(tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))  # (n_x, nc)
-            b.constrain(Dm @ Xk[poly.tolist(), :] - h * F.T, name="defect")
+            b.constrain(-h * F.T, linear=Dm @ Xk[poly.tolist(), :], name="defect")
             cost = cost + h * (L_map(tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc)) @ ca.DM(w))
             if self.scheme.end_by_quadrature:
                 b.constrain(Xk[-1, :].T - Xk[0, :].T - h * (F @ ca.DM(w)), name="end")
