@@ -133,6 +133,19 @@ class PiecewisePolynomial:
             out[m] = self._segment(j, tau[m])
         return out
 
+    def point(self, t: float) -> np.ndarray:
+        """The value at one time ``t`` in s, shape (n,): the same formula without the
+        array bookkeeping, for re-integration (``Solution.state_at`` and
+        ``control_at`` use it for a scalar time)."""
+        s = t * self.K / self.t_final
+        j = min(int(s), self.K - 1)
+        diff = (2.0 * (s - j) - 1.0) - self._tau[j]
+        hit = np.flatnonzero(diff == 0.0)
+        if hit.size:
+            return self._y[j][hit[0]].copy()
+        c = self._v[j] / diff
+        return (c @ self._y[j]) / c.sum()
+
     def _segment(self, j, tau):
         diff = tau[:, None] - self._tau[j][None, :]
         exact = diff == 0.0

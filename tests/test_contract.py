@@ -148,9 +148,12 @@ def test_interpolants_accept_scalar_and_array_times(solved):
     assert sol.state_at(t).shape == (7, ocp.n_x)
     assert sol.control_at(t).shape == (7, ocp.n_u)
     assert sol.state_at([0.1, 0.2]).shape == (2, ocp.n_x)
-    # A scalar gives the same numbers as a one-element array.
-    np.testing.assert_array_equal(sol.state_at(0.3), sol.state_at(np.array([0.3]))[0])
-    np.testing.assert_array_equal(sol.control_at(0.3), sol.control_at([0.3])[0])
+    # A scalar gives the same numbers as an array (scalars may take a faster path),
+    # at the nodes and segment joins too.
+    ts = np.concatenate([[0.3], sol.t, np.linspace(0.0, sol.t_final, 13)])
+    for at in (sol.state_at, sol.control_at):
+        np.testing.assert_allclose(np.vstack([at(float(ti)) for ti in ts]), at(ts), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(at(0.3), at(np.array([0.3]))[0], rtol=0, atol=1e-12)
     # Unsorted input is evaluated point by point, not sorted behind the caller's back.
     ts = np.array([0.9, 0.1, 0.5])
     np.testing.assert_allclose(sol.state_at(ts), np.vstack([sol.state_at(ti) for ti in ts]), atol=1e-12)
