@@ -13,6 +13,7 @@ and about 40 intervals (``--intervals``):
 
 ==============================  ==========================================================
 ``hopstudy:<method>``           every direct method at ``nodes = intervals`` (IPOPT, MUMPS)
+``hopstudy:lgl/K``, ``lgr/K``   on ``K`` equal segments of ``intervals / K`` nodes (K = 2, 4)
 ``rockit:MultipleShooting``     ``MultipleShooting(N=intervals, intg="rk")`` (RK4), IPOPT
 ``rockit:DirectCollocation``    ``DirectCollocation(N=intervals)`` (rockit's default:
                                 degree 4, Radau points), IPOPT
@@ -69,7 +70,10 @@ from _common import (RESULTS, ROOT, SCENARIOS, CpuSteal, median_spread, problem,
                      straight_line_guess, write_tables)
 
 HOPSTUDY_METHODS = ("lgl", "lgr", "lg", "cgl", "trapezoid", "hermite-simpson", "multiple-shooting")
-TOOLS = tuple(f"hopstudy:{m}" for m in HOPSTUDY_METHODS) + (
+#: Pseudospectral methods also on K equal segments of intervals / K nodes each
+#: (``hopstudy:lgl/2``): the same number of nodes, a sparser KKT system.
+HOPSTUDY_SEGMENTED = ("lgl/2", "lgr/2", "lgl/4", "lgr/4")
+TOOLS = tuple(f"hopstudy:{m}" for m in HOPSTUDY_METHODS + HOPSTUDY_SEGMENTED) + (
     "rockit:MultipleShooting", "rockit:DirectCollocation", "pycollo:Radau",
     "dymos:GaussLobatto", "dymos:Radau", "python-control:collocation",
 )
@@ -81,8 +85,11 @@ QUICK_SLSQP_MAXITER = 15
 SLSQP_MAXITER = 3000
 TOL = 1e-10
 COLUMNS = ["scenario", "tool", "intervals", "nodes", "build_s", "solve_s", "solve_min_s", "solve_max_s",
-           "repeats", "solver_s", "ratio", "iterations", "cost", "cost_reintegrated", "cost_error",
-           "terminal_error", "boundary_error", "verified", "success", "status", "note"]
+           "repeats", "solver_s", "ratio", "iterations", "cost", "cost_vs_reference", "cost_reintegrated",
+           "cost_error", "terminal_error", "boundary_error", "verified", "success", "status", "note"]
+#: The reference optimum of each scenario: hopstudy's indirect method (the exact
+#: multi-arc boundary-value problem, switching times as unknowns).
+REFERENCE_METHOD = "indirect"
 
 
 # ---------------------------------------------------------------------------------
@@ -179,7 +186,10 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
     from methods import clear_build_cache, get_method
 
     guess = straight_line_guess(sc)
-    m = get_method(method)(nodes=intervals, tol=TOL, verify=False)
+    method, _, k = method.partition("/")
+    segments = int(k) if k else 1
+    mesh = {"nodes": intervals // segments, "segments": segments} if k else {"nodes": intervals}
+    m = get_method(method)(**mesh, tol=TOL, verify=False)
     clear_build_cache()  # the first call pays the build, whatever ran before in this process
     first = time.perf_counter()
     sol = m.solve(ocp, guess=guess)
@@ -193,7 +203,7 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
         solver.append(s.stats.get("solver_time_s"))
     return {"build_s": build, "first_call_s": first, "times": times,
             "solver_s": median_spread(solver)[0], "iterations": sol.stats.get("iterations"),
-            "nodes": sol.t.size, "note": f"nodes={intervals}; IPOPT via CasADi"}, sol
+            "nodes": sol.t.size, "note": ", ".join(f"{a}={b}" for a, b in mesh.items()) + "; IPOPT via CasADi"}, sol
 
 
 def run_rockit(kind, sc, ocp, intervals, repeats):
@@ -520,6 +530,39 @@ def run_tool(tool, sc_name, intervals, repeats):
 # The driver: one subprocess per package and scenario.
 
 
+def _reference_cost(sc_name):
+    """The scenario's reference optimum (None if it does not verify)."""
+    from methods import solve
+
+    _, ocp = problem(sc_name)
+    ref = solve(ocp, method=REFERENCE_METHOD)
+    return float(ref.cost) if ref.verified else None
+
+
+def _target_line(rows, sc_name, ref) -> str:
+    """Issue 6's solve-time target read off this run: lgl and lgr (any mesh of
+    ``intervals`` nodes) against the fastest verified peer and rockit's
+    DirectCollocation."""
+    mine = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
+            and r["tool"].split(":")[1].split("/")[0] in ("lgl", "lgr")]
+    peers = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
+             and not r["tool"].startswith("hopstudy:")]
+    dc = next((r for r in rows if r["scenario"] == sc_name and r["tool"] == "rockit:DirectCollocation"
+               and r.get("solve_s")), None)
+    if not mine:
+        return f"{sc_name}: no verified lgl/lgr row."
+    best = min(mine, key=lambda r: r["solve_s"])
+    text = f"{sc_name}: fastest verified lgl/lgr is {best['tool']} at {best['solve_s'] * 1e3:.1f} ms"
+    if ref is not None:
+        text += f" (cost {best['cost_vs_reference']:.1e} from J_ref = {ref:.10g})"
+    if peers:
+        fp = min(peers, key=lambda r: r["solve_s"])
+        text += f"; fastest verified peer {fp['tool']} {fp['solve_s'] * 1e3:.1f} ms (ratio {best['solve_s'] / fp['solve_s']:.2f}, target <= 0.2)"
+    if dc:
+        text += f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms (ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)"
+    return text + "."
+
+
 def _worker(tools, sc_name, intervals, repeats) -> int:
     for tool in tools:
         row = run_tool(tool, sc_name, intervals, repeats)
@@ -589,7 +632,13 @@ def main(argv=None) -> int:
         results = list(pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick), groups))
     rows = [r for group in results for r in group]
     steal = steal.stop()
+    targets = []
     for sc_name in scenarios:
+        ref = _reference_cost(sc_name)
+        for r in rows:
+            if r["scenario"] == sc_name and r.get("cost") is not None and ref is not None:
+                r["cost_vs_reference"] = abs(r["cost"] - ref) / abs(ref)
+        targets.append(_target_line(rows, sc_name, ref))
         ours = [r for r in rows if r["scenario"] == sc_name and r["tool"].startswith("hopstudy:")
                 and r.get("verified") and r.get("solve_s")]
         best = min(ours, key=lambda r: r["solve_s"]) if ours else None
@@ -611,6 +660,9 @@ def main(argv=None) -> int:
              "ratio: solve_s / solve_s of hopstudy's fastest verified method on the same scenario.",
              "verified: hopstudy's verification (methods.solution.verify: re-integration of the tool's own "
              "control by DOP853 at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
+             f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
+             "(exact multi-arc boundary-value problem) on the same scenario.",
+             *targets,
              "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")]
     csv_path, md_path = write_tables(rows, COLUMNS, args.out, "peers",
                                      "hopstudy and the peer tools on the hopper's flight phase", notes, steal)
