@@ -364,6 +364,12 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             prev = sol  # a failed case is no warm start for its neighbour
         if events is not None:
             events.put((case.case_id, bool(row.get("verified"))))
+    # The chain's NLPs go with it: a worker then holds one chain's graphs at a time
+    # (the paper study's peak memory falls by a third), and the next chain of the
+    # same structure pays one build, about 0.2 s.
+    from methods import clear_build_cache
+
+    clear_build_cache()
     return out
 
 
@@ -465,6 +471,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                 start = _guess_from_arrays(traj)
                 break
         jobs.append((todo, start))
+    # Longest first, so no long chain starts last while the other workers idle: the
+    # analyses (several NLPs a case) before plain solves, then by length.
+    jobs.sort(key=lambda j: (j[0][0].kind == "solve", -len(j[0])))
     n_todo = sum(len(j[0]) for j in jobs)
     n_skipped = sum(1 for c in cases if keys[c.case_id] in done)
     st.path.mkdir(parents=True, exist_ok=True)
