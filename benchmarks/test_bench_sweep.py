@@ -7,8 +7,8 @@ Run::
     HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py  # 31 values, both settings below
 
 The grid is ``studies/paper.toml``'s fig6 group: P0 from -0.1 to 0.2 kg m^2/s in 31
-values, at (T = 0.5 s, u_max = inf) and at (T = 1.0 s, u_max = 6 rad/s), solved by
-``lgl`` at 40 nodes.
+values, at (T = 0.5 s, u_max = inf) and at (T = 1.0 s, u_max = 6 rad/s), solved as
+that group is: ``lgl`` on 2 segments of 20 nodes.
 
 - ``reuse``: the build cache is emptied once, then every case is solved in grid
   order with the one NLP built for the first, warm-started (primal and dual) from
@@ -33,12 +33,12 @@ import pytest
 
 from _common import full_mode
 
-NODES = 40
+MESH = {"nodes": 20, "segments": 2}  # studies/paper.toml, group fig6
 SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
 REL_TOL = 1e-6
 COLUMNS = ["setting", "arm", "cases", "wall_s", "build_s", "solver_s", "per_case_ms", "verified", "iterations",
            "ratio", "agree", "disagree", "only_one_verified", "note"]
-NOTES = ["reuse: one NLP (lgl, 40 nodes) for the whole sweep, each case warm-started from the last verified "
+NOTES = ["reuse: one NLP (lgl, 2 segments of 20 nodes, as the paper study's fig6) for the whole sweep, each case warm-started from the last verified "
          "solution; rebuild: build cache emptied before every case, straight-line guess.",
          "wall_s: the solve calls only (builds included), verification outside; ratio = rebuild wall_s / reuse "
          "wall_s (issue 6's target: >= 5).",
@@ -78,7 +78,7 @@ def _sweep(setting: str, arm: str, P0s) -> dict:
             clear_build_cache()
         guess = prev if arm == "reuse" else None
         t0 = time.perf_counter()
-        sol = solve(ocp, method="lgl", nodes=NODES, guess=guess, verify=False)
+        sol = solve(ocp, method="lgl", **MESH, guess=guess, verify=False)
         timed += time.perf_counter() - t0
         st = sol.stats
         builds += st.get("build_time_s") or 0.0
