@@ -177,9 +177,9 @@ class Pseudospectral(DirectMethod):
     IPOPT runs with ``mumps_scaling=0``: a global differentiation matrix makes the
     KKT system nearly dense, and MUMPS's automatic scaling (its default, 77) then
     costs as much as the factorisation itself at every iteration. Off, a 40-node
-    re-solve takes half the time with the same iterates (``benchmarks/ipopt_timing.py
-    --ipopt mumps_scaling=77`` shows the difference); the sparse transcriptions keep
-    IPOPT's default, where scaling off gains nothing.
+    re-solve of the hopper takes about 40 % less time with the same iterates
+    (``benchmarks/ipopt_timing.py --ipopt mumps_scaling=77`` shows the difference);
+    the sparse transcriptions keep IPOPT's default, where scaling off gains nothing.
 
     Extras: ``extras["defect_multipliers"]`` (the NLP multipliers of the defects,
     shape (K, n_colloc, n_x)).
