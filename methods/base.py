@@ -480,6 +480,12 @@ class DirectMethod(Method):
         ``breakpoints`` and optionally ``costate``. ``p`` is this solve's parameter
         vector: ``b.ocp`` is the problem the NLP was first built for, whose
         parameter values may be stale.
+
+    Every solution of a direct method carries ``extras["nlp_point"]`` (dict: ``key``
+    of the built NLP, its solution ``w`` and multipliers ``lam_x``, ``lam_g``), which
+    a later solve of the same NLP given this solution as ``guess`` starts from, and
+    ``stats["dual_warm_start"]`` (whether this solve did) with
+    ``stats["dual_warm_start_build_time_s"]`` (the warm-start solver's one-off build).
     """
 
     options = {
