@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -539,20 +540,27 @@ def _reference_cost(sc_name):
     return float(ref.cost) if ref.verified else None
 
 
+#: Issue 6's accuracy condition on the timed lgl/lgr rows: cost within this of J_ref.
+TARGET_COST_REL = 1e-6
+
+
 def _target_line(rows, sc_name, ref) -> str:
-    """Issue 6's solve-time target read off this run: lgl and lgr (any mesh of
-    ``intervals`` nodes) against the fastest verified peer and rockit's
+    """Issue 6's solve-time target read off this run: the fastest lgl or lgr row (any
+    mesh of ``intervals`` nodes) that is verified and within ``TARGET_COST_REL`` of
+    the reference cost, against the fastest verified peer and rockit's
     DirectCollocation."""
     mine = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
-            and r["tool"].split(":")[1].split("/")[0] in ("lgl", "lgr")]
+            and r["tool"].split(":")[1].split("/")[0] in ("lgl", "lgr")
+            and (r.get("cost_vs_reference") or math.inf) <= TARGET_COST_REL]
     peers = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
              and not r["tool"].startswith("hopstudy:")]
     dc = next((r for r in rows if r["scenario"] == sc_name and r["tool"] == "rockit:DirectCollocation"
                and r.get("solve_s")), None)
     if not mine:
-        return f"{sc_name}: no verified lgl/lgr row."
+        return f"{sc_name}: no lgl/lgr row is verified and within {TARGET_COST_REL:g} of the reference cost."
     best = min(mine, key=lambda r: r["solve_s"])
-    text = f"{sc_name}: fastest verified lgl/lgr is {best['tool']} at {best['solve_s'] * 1e3:.1f} ms"
+    text = (f"{sc_name}: fastest lgl/lgr row verified and within {TARGET_COST_REL:g} of J_ref is {best['tool']} "
+            f"at {best['solve_s'] * 1e3:.1f} ms")
     if ref is not None:
         text += f" (cost {best['cost_vs_reference']:.1e} from J_ref = {ref:.10g})"
     if peers:
