@@ -415,7 +415,10 @@ class NumericFunction:
 
     def __call__(self, *args) -> np.ndarray:
         for buf, a in zip(self._args, args):
-            buf[:] = np.ravel(a)
+            try:
+                buf[:] = a  # a flat array or a scalar: no copy through ravel
+            except ValueError:
+                buf[:] = np.ravel(a)
         self._eval()
         return self._out.copy()
 

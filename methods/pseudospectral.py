@@ -140,9 +140,9 @@ class PiecewisePolynomial:
         s = t * self.K / self.t_final
         j = min(int(s), self.K - 1)
         diff = (2.0 * (s - j) - 1.0) - self._tau[j]
-        hit = np.flatnonzero(diff == 0.0)
-        if hit.size:
-            return self._y[j][hit[0]].copy()
+        k = np.abs(diff).argmin()
+        if diff[k] == 0.0:  # at a node the formula is 0/0; take the value
+            return self._y[j][k].copy()
         c = self._v[j] / diff
         return (c @ self._y[j]) / c.sum()
 
