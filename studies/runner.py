@@ -351,6 +351,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     case, for the progress bar.
     """
     store = Store(store_root, study_name) if store_root is not None else None
+    _hold_nlps_of(cases)
     prev, out = start_guess, []
     for case in cases:
         row, traj, sol = run_case(case, prev, timeout_s)
@@ -364,13 +365,27 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             prev = sol  # a failed case is no warm start for its neighbour
         if events is not None:
             events.put((case.case_id, bool(row.get("verified"))))
-    # The chain's NLPs go with it: a worker then holds one chain's graphs at a time
-    # (the paper study's peak memory falls by a third), and the next chain of the
-    # same structure pays one build, about 0.2 s.
+    return out
+
+
+#: The group and method entry (``"gid/mi"``) whose built NLPs this process holds.
+_HELD: str | None = None
+
+
+def _hold_nlps_of(cases) -> None:
+    """Free the built NLPs when this process moves on to another group or method.
+
+    The chains of one sweep share their NLP structures, so a worker keeps them while
+    it runs that sweep's chains (each built once) and holds one sweep's graphs at a
+    time: the paper study's peak memory falls by a third.
+    """
+    global _HELD
     from methods import clear_build_cache
 
-    clear_build_cache()
-    return out
+    owner = "/".join(cases[0].chain.split("/", 2)[:2])
+    if _HELD is not None and owner != _HELD:
+        clear_build_cache()
+    _HELD = owner
 
 
 class _Progress:
