@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, ROOT, CpuSteal, write_tables  # noqa: E402
 
 QUICK_ONLY = "seed/*"
-COLUMNS = ["run", "only", "workers", "exit", "wall_s", "cases", "solved_now", "from_store",
+COLUMNS = ["run", "only", "workers", "exit", "wall_s", "cpu_s", "cases", "solved_now", "from_store",
            "verified", "peak_rss_single_MiB", "peak_pss_tree_MiB", "error"]
 
 
@@ -133,6 +133,9 @@ def run_once(store: Path, only: str | None, workers: int | None, timeout_s: floa
     return {
         "only": only or "(all)", "workers": workers or os.cpu_count(), "exit": proc.returncode,
         "wall_s": wall,
+        # The CLI's own CPU plus that of the workers it waited for: the work done,
+        # which the hypervisor's steal inflates much less than the wall time.
+        "cpu_s": usage.ru_utime + usage.ru_stime if usage else None,
         "cases": int(m.group(1)) if m else None, "solved_now": int(m.group(2)) if m else None,
         "from_store": int(m.group(3)) if m else None, "verified": int(m.group(4)) if m else None,
         "peak_rss_single_MiB": usage.ru_maxrss / 1024 if usage else None,
@@ -158,11 +161,13 @@ def main(argv=None) -> int:
             r = run_once(store, only, args.workers, args.timeout)
             r["run"] = label
             rows.append(r)
-            print(f"{label}: {r['wall_s']:.2f} s, exit {r['exit']}, cases {r['cases']} "
+            print(f"{label}: {r['wall_s']:.2f} s ({r['cpu_s'] or 0:.1f} s CPU), exit {r['exit']}, cases {r['cases']} "
                   f"({r['solved_now']} solved, {r['from_store']} from the store), "
                   f"peak RSS {r['peak_rss_single_MiB'] or 0:.0f} MiB single / "
                   f"{r['peak_pss_tree_MiB'] or 0:.0f} MiB tree (PSS)" + (f"  [{r['error']}]" if r["error"] else ""))
     notes = ["cold: empty store; warm: the same store again, every case cached.",
+             "cpu_s: user + system CPU time of the CLI and the workers it waited for (os.wait4), the work "
+             "done: steadier than wall_s when the hypervisor steals CPU.",
              "peak_rss_single_MiB: ru_maxrss (os.wait4) of the largest single process of the run; "
              "peak_pss_tree_MiB: peak of the summed PSS (shared pages counted once) of the CLI and its "
              "workers, sampled every 50 ms.",
