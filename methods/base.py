@@ -557,13 +557,12 @@ class DirectMethod(Method):
             self._cache.popitem(last=False)
         return built
 
-    @staticmethod
-    def _warm_solver(built: _Built, options: dict) -> ca.Function:
+    def _warm_solver(self, built: _Built) -> ca.Function:
         """The same NLP with IPOPT's warm-start options. It reuses the built solver's
         derivative functions, so it costs a fraction of the first build."""
         if built.warm_solver is None:
-            cold = built.solver
-            opts = {**options, "ipopt": {**options["ipopt"], **DirectMethod.warm_start_ipopt},
+            cold, options = built.solver, self._solver_options()
+            opts = {**options, "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
                     "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
                     "hess_lag": cold.get_function("nlp_hess_l")}
             built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(), opts)
@@ -584,7 +583,7 @@ class DirectMethod(Method):
         if warm:
             t0 = time.perf_counter()
             first_warm = built.warm_solver is None
-            solver = self._warm_solver(built, self._solver_options())
+            solver = self._warm_solver(built)
             warm_build = time.perf_counter() - t0 if first_warm else 0.0
             args.update(x0=np.clip(prior["w"], args["lbx"], args["ubx"]),
                         lam_x0=prior["lam_x"], lam_g0=prior["lam_g"])
