@@ -18,6 +18,9 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import os
+import shutil
+import tempfile
 import time
 from typing import Any, Callable, ClassVar
 
@@ -375,10 +378,11 @@ class NLPBuilder:
         g = ca.vertcat(*self.g) + ca.vertcat(*self.g_linear) if self.g else self.sym(0, 1)
         return {"x": w, "p": params, "f": self.objective, "g": g}
 
-    def derivatives(self) -> dict:
+    def derivatives(self, function_options: dict | None = None) -> dict:
         """IPOPT's constraint Jacobian and Lagrangian Hessian as ``nlpsol`` options,
         when some constraints have a ``linear`` part (else ``{}``: CasADi derives
-        both).
+        both). ``function_options`` are given to both functions (the JIT options
+        of ``compile=True``).
 
         The linear part ``A w`` contributes the constant ``A`` to the Jacobian and
         nothing to the Hessian. ``A`` is evaluated numerically, one column per
@@ -397,12 +401,13 @@ class NLPBuilder:
         A = ca.sparsify(lin.map(n_w)(ca.DM.eye(n_w)))
         if ca.norm_inf(lin(ca.DM.zeros(n_w))) != 0:
             raise ValueError("a constraint's `linear` part has a constant term")
+        fopts = function_options or {}
         jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], self.sym(A) + ca.jacobian(g_nl, w)],
-                          ["x", "p"], ["g", "jac_g_x"])
+                          ["x", "p"], ["g", "jac_g_x"], fopts)
         lam_f, lam_g = self.sym.sym("lam_f"), self.sym.sym("lam_g", g_nl.shape[0])
         hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g_nl), w)[0])
         hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
-                               ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+                               ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"], fopts)
         return {"jac_g": jac, "hess_lag": hess_lag}
 
     def constraint_rows(self, name):
@@ -467,6 +472,10 @@ class _Built:
     warm_solver: ca.Function | None = None  # made on the first warm start
 
 
+#: The C compiler of ``compile=True``.
+JIT_COMPILER = "gcc"
+
+
 class DirectMethod(Method):
     """A method that transcribes the OCP into one NLP and solves it with IPOPT.
 
@@ -495,6 +504,11 @@ class DirectMethod(Method):
         "dual_warm_start": Option(True, bool, None, "True or False",
                                   "when the guess is a converged solution of the same NLP (a sweep's "
                                   "neighbour), start IPOPT from its multipliers too"),
+        "compile": Option(False, bool, None, "True or False",
+                          "generate C code for the NLP's functions and compile it with the system C "
+                          "compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
+                          "3.5x and re-solves 1.2-1.35x faster, but compiling takes 20-35 s (see "
+                          "benchmarks/README.md), so it pays only for thousands of re-solves"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
                            'sweeps that re-solve it) or "mx" (SX model functions mapped in an MX graph: '
@@ -535,6 +549,22 @@ class DirectMethod(Method):
         return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": o["symbolic"] == "sx",
                 "error_on_fail": False, "record_time": True}
 
+    def __init__(self, **options):
+        super().__init__(**options)
+        if self.opts["compile"] and shutil.which(JIT_COMPILER) is None:
+            raise ValueError(f"option `compile` needs the C compiler {JIT_COMPILER!r} on the PATH")
+
+    def _jit(self) -> dict:
+        """CasADi's JIT options for ``compile=True`` (else ``{}``). Sources and
+        libraries get unique names in the temporary folder, and CasADi removes them
+        when their functions are freed."""
+        if not self.opts["compile"]:
+            return {}
+        return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
+                "jit_name": "hopstudy_jit",
+                "jit_options": {"compiler": JIT_COMPILER, "flags": ["-O1"], "verbose": False,
+                                "directory": tempfile.gettempdir() + os.sep}}
+
     def _key(self, ocp: OCP) -> tuple:
         return (type(self), self.structure_options, ocp.structure_key)
 
@@ -549,8 +579,9 @@ class DirectMethod(Method):
         b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
+        jit = self._jit()
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
-                           {**self._solver_options(), **b.derivatives()})
+                           {**self._solver_options(), **jit, **b.derivatives(jit)})
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
         self._cache[key] = built
         if len(self._cache) > self._cache_size:
@@ -565,7 +596,8 @@ class DirectMethod(Method):
             opts = {**options, "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
                     "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
                     "hess_lag": cold.get_function("nlp_hess_l")}
-            built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(), opts)
+            built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(),
+                                          {**opts, **self._jit()})
         return built.warm_solver
 
     def _solve(self, ocp: OCP, guess: Guess) -> Solution:

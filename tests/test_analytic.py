@@ -482,3 +482,17 @@ def test_warm_start_from_a_neighbour_of_the_same_nlp(method):
     # Another structure (another mesh) is a primal guess only.
     other = solve(nb, method=method, guess=first, **{**options, "nodes": options.get("nodes", 40) + 2})
     assert other.stats["dual_warm_start"] is False and other.success
+
+
+@pytest.mark.parametrize("method", ["lgl", "multiple-shooting"])
+def test_compiled_nlp_gives_the_same_optimum(method):
+    # compile=True evaluates the same NLP through C code compiled by gcc: the iterates,
+    # and so the optimum, equal those of CasADi's virtual machine to rounding.
+    ocp = parametric_double_integrator().replace(u_bounds=([-5.0], [5.0]))
+    options = {**di_case(method).options, "verify": False}
+    compiled = solve(ocp, method=method, compile=True, **options)
+    plain = solve(ocp, method=method, **options)
+    assert compiled.success and plain.success
+    assert compiled.stats["iterations"] == plain.stats["iterations"]
+    assert compiled.cost == pytest.approx(plain.cost, rel=1e-12)
+    np.testing.assert_allclose(compiled.x, plain.x, rtol=0, atol=1e-10)
