@@ -379,36 +379,40 @@ class NLPBuilder:
         return {"x": w, "p": params, "f": self.objective, "g": g}
 
     def derivatives(self, function_options: dict | None = None) -> dict:
-        """IPOPT's constraint Jacobian and Lagrangian Hessian as ``nlpsol`` options,
-        when some constraints have a ``linear`` part (else ``{}``: CasADi derives
-        both). ``function_options`` are given to both functions (the JIT options
-        of ``compile=True``).
+        """The objective gradient, constraint Jacobian and Lagrangian Hessian as
+        ``nlpsol`` options, built here when some constraints have a ``linear`` part or
+        ``function_options`` are given (the JIT options of ``compile=True``, for the
+        three functions IPOPT evaluates most); else ``{}`` and CasADi derives them.
 
         The linear part ``A w`` contributes the constant ``A`` to the Jacobian and
         nothing to the Hessian. ``A`` is evaluated numerically, one column per
         variable in a single mapped call; symbolic AD through a dense ``A`` would
         build one derivative graph per colour of its columns.
         """
-        if not any(lin.nnz() for lin in self.g_linear):
+        linear = any(lin.nnz() for lin in self.g_linear)
+        if not linear and not function_options:
             return {}
         nlp = self.nlp()
         w, p, f = nlp["x"], nlp["p"], nlp["f"]
-        g_nl, g_lin = ca.vertcat(*self.g), ca.vertcat(*self.g_linear)
-        if ca.depends_on(g_lin, p):
-            raise ValueError("a constraint's `linear` part depends on the NLP parameters")
-        lin = ca.Function("g_linear", [w], [g_lin])
-        n_w = w.shape[0]
-        A = ca.sparsify(lin.map(n_w)(ca.DM.eye(n_w)))
-        if ca.norm_inf(lin(ca.DM.zeros(n_w))) != 0:
-            raise ValueError("a constraint's `linear` part has a constant term")
+        g_nl = ca.vertcat(*self.g) if self.g else self.sym(0, 1)
+        jac_g = ca.jacobian(g_nl, w)
+        if linear:
+            g_lin = ca.vertcat(*self.g_linear)
+            if ca.depends_on(g_lin, p):
+                raise ValueError("a constraint's `linear` part depends on the NLP parameters")
+            lin = ca.Function("g_linear", [w], [g_lin])
+            n_w = w.shape[0]
+            if ca.norm_inf(lin(ca.DM.zeros(n_w))) != 0:
+                raise ValueError("a constraint's `linear` part has a constant term")
+            jac_g = self.sym(ca.sparsify(lin.map(n_w)(ca.DM.eye(n_w)))) + jac_g
         fopts = function_options or {}
-        jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], self.sym(A) + ca.jacobian(g_nl, w)],
-                          ["x", "p"], ["g", "jac_g_x"], fopts)
+        grad_f = ca.Function("nlp_grad_f", [w, p], [f, ca.gradient(f, w)], ["x", "p"], ["f", "grad_f_x"], fopts)
+        jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], jac_g], ["x", "p"], ["g", "jac_g_x"], fopts)
         lam_f, lam_g = self.sym.sym("lam_f"), self.sym.sym("lam_g", g_nl.shape[0])
         hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g_nl), w)[0])
         hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"], fopts)
-        return {"jac_g": jac, "hess_lag": hess_lag}
+        return {"grad_f": grad_f, "jac_g": jac, "hess_lag": hess_lag}
 
     def constraint_rows(self, name):
         """Index ranges of the constraints added under ``name`` (for multipliers)."""
@@ -507,7 +511,7 @@ class DirectMethod(Method):
         "compile": Option(False, bool, None, "True or False",
                           "generate C code for the NLP's functions and compile it with the system C "
                           "compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
-                          "3.5x and re-solves 1.2-1.35x faster, but compiling takes 20-35 s (see "
+                          "2.5-3.5x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s (see "
                           "benchmarks/README.md), so it pays only for thousands of re-solves"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
@@ -555,9 +559,11 @@ class DirectMethod(Method):
             raise ValueError(f"option `compile` needs the C compiler {JIT_COMPILER!r} on the PATH")
 
     def _jit(self) -> dict:
-        """CasADi's JIT options for ``compile=True`` (else ``{}``). Sources and
+        """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's
+        gradient, Jacobian and Hessian (:meth:`NLPBuilder.derivatives`). Sources and
         libraries get unique names in the temporary folder, and CasADi removes them
-        when their functions are freed."""
+        when their functions are freed. (Given to ``nlpsol`` itself, the JIT leaves a
+        source file of the objective and constraints in the working folder.)"""
         if not self.opts["compile"]:
             return {}
         return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
@@ -579,9 +585,8 @@ class DirectMethod(Method):
         b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
-        jit = self._jit()
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
-                           {**self._solver_options(), **jit, **b.derivatives(jit)})
+                           {**self._solver_options(), **b.derivatives(self._jit())})
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
         self._cache[key] = built
         if len(self._cache) > self._cache_size:
@@ -596,8 +601,7 @@ class DirectMethod(Method):
             opts = {**options, "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
                     "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
                     "hess_lag": cold.get_function("nlp_hess_l")}
-            built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(),
-                                          {**opts, **self._jit()})
+            built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(), opts)
         return built.warm_solver
 
     def _solve(self, ocp: OCP, guess: Guess) -> Solution:

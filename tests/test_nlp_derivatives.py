@@ -25,11 +25,12 @@ def test_supplied_jacobian_and_hessian_equal_automatic_ones(method, nodes, segme
     b = NLPBuilder(ocp, ca.SX if symbolic == "sx" else ca.MX)
     m._transcribe(b)
     d = b.derivatives()
-    assert set(d) == {"jac_g", "hess_lag"}
+    assert set(d) == {"grad_f", "jac_g", "hess_lag"}
     nlp = b.nlp()
     w, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam_f, lam_g = b.sym.sym("lf"), b.sym.sym("lg", g.shape[0])
     jac_ad = ca.Function("j", [w, p], [g, ca.jacobian(g, w)])
+    grad_ad = ca.Function("gf", [w, p], [f, ca.gradient(f, w)])
     hess_ad = ca.Function("h", [w, p, lam_f, lam_g], [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), w)[0])])
     rng = np.random.default_rng(7)
     for _ in range(3):
@@ -39,6 +40,8 @@ def test_supplied_jacobian_and_hessian_equal_automatic_ones(method, nodes, segme
         g2, J2 = jac_ad(wv, pv)
         np.testing.assert_allclose(np.asarray(g1), np.asarray(g2), rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(np.asarray(ca.densify(J1)), np.asarray(ca.densify(J2)), rtol=1e-12, atol=1e-9)
+        for a, b_ in zip(d["grad_f"](wv, pv), grad_ad(wv, pv)):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b_), rtol=1e-12, atol=1e-9)
         H1 = d["hess_lag"](wv, pv, lf, lg)
         H2 = hess_ad(wv, pv, lf, lg)
         np.testing.assert_allclose(np.asarray(ca.densify(H1)), np.asarray(ca.densify(H2)), rtol=1e-10, atol=1e-8)
