@@ -511,7 +511,7 @@ class DirectMethod(Method):
         "compile": Option(False, bool, None, "True or False",
                           "generate C code for the NLP's functions and compile it with the system C "
                           "compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
-                          "2.5-3.5x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s (see "
+                          "2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s (see "
                           "benchmarks/README.md), so it pays only for thousands of re-solves"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
