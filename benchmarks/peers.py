@@ -565,9 +565,11 @@ def _target_line(rows, sc_name, ref) -> str:
         text += f" (cost {best['cost_vs_reference']:.1e} from J_ref = {ref:.10g})"
     if peers:
         fp = min(peers, key=lambda r: r["solve_s"])
-        text += f"; fastest verified peer {fp['tool']} {fp['solve_s'] * 1e3:.1f} ms (ratio {best['solve_s'] / fp['solve_s']:.2f}, target <= 0.2)"
+        text += (f"; fastest verified peer {fp['tool']} {fp['solve_s'] * 1e3:.1f} ms "
+                 f"(ratio {best['solve_s'] / fp['solve_s']:.2f}, target <= 0.2)")
     if dc:
-        text += f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms (ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)"
+        text += (f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms "
+                 f"(ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)")
     return text + "."
 
 

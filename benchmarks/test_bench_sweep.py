@@ -38,8 +38,9 @@ SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T1.0-umax6": {"T":
 REL_TOL = 1e-6
 COLUMNS = ["setting", "arm", "cases", "wall_s", "build_s", "solver_s", "per_case_ms", "verified", "iterations",
            "ratio", "agree", "disagree", "only_one_verified", "note"]
-NOTES = ["reuse: one NLP (lgl, 2 segments of 20 nodes, as the paper study's fig6) for the whole sweep, each case warm-started from the last verified "
-         "solution; rebuild: build cache emptied before every case, straight-line guess.",
+NOTES = ["reuse: one NLP (lgl, 2 segments of 20 nodes, as the paper study's fig6) for the whole sweep, each case "
+         "warm-started from the last verified solution; rebuild: build cache emptied before every case, straight-line "
+         "guess.",
          "wall_s: the solve calls only (builds included), verification outside; ratio = rebuild wall_s / reuse "
          "wall_s (issue 6's target: >= 5).",
          "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py"]

@@ -509,8 +509,8 @@ class DirectMethod(Method):
                                   "when the guess is a converged solution of the same NLP (a sweep's "
                                   "neighbour), start IPOPT from its multipliers too"),
         "compile": Option(False, bool, None, "True or False",
-                          "generate C code for the NLP's gradient, Jacobian and Hessian and compile it with the system C "
-                          "compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
+                          "generate C code for the NLP's gradient, Jacobian and Hessian and compile it "
+                          "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
                           "2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s (see "
                           "benchmarks/README.md), so it pays only for thousands of re-solves"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',

@@ -47,7 +47,8 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
     assert all(r["verified"] in ("True", "False") for r in ours), ours
     # Each cost is compared with the indirect optimum of the same scenario: even at 10
     # nodes every direct method is within 10 % of it.
-    assert all(0 <= float(r["cost_vs_reference"]) < 0.1 for r in ours), [(r["tool"], r["cost_vs_reference"]) for r in ours]
+    far = [(r["tool"], r["cost_vs_reference"]) for r in ours if not 0 <= float(r["cost_vs_reference"]) < 0.1]
+    assert not far, far
 
 
 def test_bench_paper_quick_cold_and_warm(tmp_path):
