@@ -510,9 +510,9 @@ class DirectMethod(Method):
                                   "neighbour), start IPOPT from its multipliers too"),
         "compile": Option(False, bool, None, "True or False",
                           "generate C code for the NLP's gradient, Jacobian and Hessian and compile it "
-                          "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes the functions run "
-                          "2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s (see "
-                          "benchmarks/README.md), so it pays only for thousands of re-solves"),
+                          "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes "
+                          "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
+                          "(see benchmarks/README.md), so it pays only for thousands of re-solves"),
         "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
                            'sweeps that re-solve it) or "mx" (SX model functions mapped in an MX graph: '
