@@ -3,8 +3,9 @@
 A chain is the cases of one group and method along the first sweep key. Its cases
 run in order in one process, each warm-started from the last solved neighbour
 (continuation), and they share one built NLP per problem structure (the methods'
-build cache), since a sweep changes only numbers. Chains are independent, so
-they are what is distributed.
+build cache), since a sweep changes only numbers; a process frees its built NLPs
+when it moves on to another group or method. Chains are independent, so they are
+what is distributed, longest first.
 
 Each finished case is written to the store at once (atomically), so a run that is
 killed resumes with the missing cases; a case that fails, diverges or runs past
