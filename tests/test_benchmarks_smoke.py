@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "benchmarks"
 #: Whole-script limits (s): together about a minute on the 2-core machine.
-PEERS_BUDGET_S, PAPER_BUDGET_S = 150, 90
+PEERS_BUDGET_S, PAPER_BUDGET_S, SUITES_BUDGET_S = 150, 90, 180
 
 
 def _run(args, timeout):
@@ -61,3 +61,20 @@ def test_bench_paper_quick_cold_and_warm(tmp_path):
     assert int(cold["solved_now"]) == int(cold["cases"]) > 0
     assert int(warm["from_store"]) == int(cold["cases"]) and int(warm["solved_now"]) == 0
     assert float(cold["wall_s"]) > 0 and float(cold["peak_rss_single_MiB"]) > 0
+
+
+def test_benchmark_suites_quick_write_their_tables(tmp_path):
+    # The pytest-benchmark suites in quick mode, each benchmark run once.
+    env = {**os.environ, "HOPSTUDY_BENCH_OUT": str(tmp_path)}
+    env.pop("HOPSTUDY_BENCH_FULL", None)
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--benchmark-disable",
+                           str(BENCH)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=SUITES_BUDGET_S)
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    methods_rows = _rows(tmp_path / "methods.csv")
+    assert {r["method"] for r in methods_rows} >= {"lgl", "lgr", "trapezoid", "multiple-shooting"}
+    sweep = {r["arm"]: r for r in _rows(tmp_path / "sweep.csv")}
+    assert {"reuse", "rebuild", "comparison"} <= set(sweep)
+    # On the quick grid (7 P0 values, T = 0.5 s, unbounded), starting each case from
+    # its verified neighbour, primal and dual, takes fewer IPOPT iterations than
+    # starting every case cold (about half, when this was written).
+    assert int(sweep["reuse"]["iterations"]) < int(sweep["rebuild"]["iterations"])
