@@ -193,18 +193,18 @@ def _options_text(options: dict) -> str:
 
 def _evaluate(fn, t, t_final):
     scalar = np.ndim(t) == 0
+    slack = 1e-12 * max(1.0, t_final)
+    outside = f"`t` must lie in [0, t_final] = [0, {t_final}] s"
     point = getattr(fn, "point", None)
     if scalar and point is not None:  # re-integration's case: one time per call
         tt = float(t)
-        slack = 1e-12 * max(1.0, t_final)
         if not -slack <= tt <= t_final + slack:
-            raise ValueError(f"`t` must lie in [0, t_final] = [0, {t_final}] s")
+            raise ValueError(outside)
         return point(min(max(tt, 0.0), t_final))
     ts = np.atleast_1d(np.asarray(t, dtype=float))
-    slack = 1e-12 * max(1.0, t_final)
     lo, hi = ts.min(initial=0.0), ts.max(initial=0.0)
     if not (-slack <= lo and hi <= t_final + slack):
-        raise ValueError(f"`t` must lie in [0, t_final] = [0, {t_final}] s")
+        raise ValueError(outside)
     if lo < 0 or hi > t_final:
         ts = np.clip(ts, 0.0, t_final)
     out = np.asarray(fn(ts), dtype=float).reshape(ts.size, -1)
