@@ -3,12 +3,13 @@ against rebuilding and cold-starting every case.
 
 Run::
 
-    pytest benchmarks/test_bench_sweep.py                        # quick: 7 of the 31 P0 values, T = 0.5
-    HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py  # 31 values, both settings below
+    pytest benchmarks/test_bench_sweep.py                        # quick: 7 of the 31 P0 values, T = 0.5, unbounded
+    HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py  # the whole grid: 31 values, the four settings
 
 The grid is ``studies/paper.toml``'s fig6 group: P0 from -0.1 to 0.2 kg m^2/s in 31
-values, at (T = 0.5 s, u_max = inf) and at (T = 1.0 s, u_max = 6 rad/s), solved as
-that group is: ``lgl`` on 2 segments of 20 nodes.
+values, at each of T = 0.5 and 1.0 s with u_max = 6 rad/s and unbounded, solved as
+that group is: ``lgl`` on 2 segments of 20 nodes. Each setting is one continuation
+chain (the study runner's unit of work); a last ``whole grid`` row sums the four.
 
 - ``reuse``: the build cache is emptied once, then every case is solved in grid
   order with the one NLP built for the first, warm-started (primal and dual) from
@@ -34,7 +35,9 @@ import pytest
 from _common import full_mode
 
 MESH = {"nodes": 20, "segments": 2}  # studies/paper.toml, group fig6
-SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
+SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T0.5-umax6": {"T": 0.5, "u_max": 6.0},
+            "T1.0-unbounded": {"T": 1.0, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
+WHOLE = "whole grid"
 REL_TOL = 1e-6
 COLUMNS = ["setting", "arm", "cases", "wall_s", "build_s", "solver_s", "per_case_ms", "verified", "iterations",
            "ratio", "agree", "disagree", "only_one_verified", "note"]
@@ -42,7 +45,9 @@ NOTES = ["reuse: one NLP (lgl, 2 segments of 20 nodes, as the paper study's fig6
          "warm-started from the last verified solution; rebuild: build cache emptied before every case, straight-line "
          "guess.",
          "wall_s: the solve calls only (builds included), verification outside; ratio = rebuild wall_s / reuse "
-         "wall_s (issue 6's target: >= 5).",
+         "wall_s (issue 6's target: >= 5); whole grid: the four settings' sums.",
+         "An infeasible case costs both arms about the same: IPOPT needs 40-110 iterations to declare it "
+         "infeasible from either start, so settings that are mostly infeasible gain only the builds.",
          "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py"]
 
 _RESULTS: dict = {}
@@ -133,3 +138,21 @@ def test_sweep_agreement(bench_tables, setting):
                      NOTES)
     print(f"{setting}: rebuild/reuse = {ratio:.2f}x; {agree} agree, {len(disagree)} disagree, "
           f"{len(one)} verified by one arm only")
+
+
+def test_sweep_whole_grid(bench_tables, bench_full):
+    settings = _settings(bench_full)
+    runs = {(s, arm): _RESULTS.get((s, arm)) for s in settings for arm in ("reuse", "rebuild")}
+    if len(settings) < 2 or not all(runs.values()):
+        pytest.skip("needs both arms of every setting of the full grid in the same session")
+    total = {arm: {k: sum(runs[(s, arm)][k] for s in settings) for k in ("wall_s", "build_s", "solver_s", "iterations")}
+             for arm in ("reuse", "rebuild")}
+    n = sum(len(runs[(s, "reuse")]["P0"]) for s in settings)
+    for arm, t in total.items():
+        bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS,
+                         {"setting": WHOLE, "arm": arm, "cases": n, **t, "per_case_ms": 1e3 * t["wall_s"] / n,
+                          "verified": sum(sum(runs[(s, arm)]["verified"]) for s in settings)}, NOTES)
+    ratio = total["rebuild"]["wall_s"] / total["reuse"]["wall_s"]
+    bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS,
+                     {"setting": WHOLE, "arm": "comparison", "cases": n, "ratio": ratio}, NOTES)
+    print(f"whole grid: rebuild/reuse = {ratio:.2f}x over {n} cases")
