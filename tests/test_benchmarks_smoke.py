@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "benchmarks"
 #: Whole-script limits (s): together about a minute on the 2-core machine.
@@ -78,3 +80,18 @@ def test_benchmark_suites_quick_write_their_tables(tmp_path):
     # its verified neighbour, primal and dual, takes fewer IPOPT iterations than
     # starting every case cold (about half, when this was written).
     assert int(sweep["reuse"]["iterations"]) < int(sweep["rebuild"]["iterations"])
+
+
+def test_ipopt_floor_quick_writes_its_rows(tmp_path):
+    proc = _run([str(BENCH / "ipopt_floor.py"), "--quick", "--out", str(tmp_path),
+                 "--peers", str(tmp_path / "no-peers.csv")], PAPER_BUDGET_S)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    rows = {r["case"]: r for r in _rows(tmp_path / "ipopt_floor.csv")}
+    assert set(rows) == {"trivial:2", "lgl"}
+    assert all(r["status"] == "Solve_Succeeded" for r in rows.values()), rows
+    # The hopper's iteration costs more than the trivial NLP's, and its floor is the
+    # trivial cost times its own iteration count; no peers table, so no target.
+    trivial, lgl = rows["trivial:2"], rows["lgl"]
+    assert float(lgl["ms_per_iteration"]) > float(trivial["ms_per_iteration"]) > 0
+    assert float(lgl["floor_ms"]) == pytest.approx(int(lgl["iterations"]) * float(trivial["ms_per_iteration"]))
+    assert lgl["target_ms"] == ""
