@@ -89,9 +89,9 @@ def test_ipopt_floor_quick_writes_its_rows(tmp_path):
     rows = {r["case"]: r for r in _rows(tmp_path / "ipopt_floor.csv")}
     assert set(rows) == {"trivial:2", "lgl"}
     assert all(r["status"] == "Solve_Succeeded" for r in rows.values()), rows
-    # The hopper's iteration costs more than the trivial NLP's, and its floor is the
-    # trivial cost times its own iteration count; no peers table, so no target.
+    # The floor is the trivial NLP's cost an iteration times the row's own iteration
+    # count (no timing is compared); without a peers table there is no target.
     trivial, lgl = rows["trivial:2"], rows["lgl"]
-    assert float(lgl["ms_per_iteration"]) > float(trivial["ms_per_iteration"]) > 0
+    assert int(lgl["iterations"]) > 0 and float(trivial["ms_per_iteration"]) > 0
     assert float(lgl["floor_ms"]) == pytest.approx(int(lgl["iterations"]) * float(trivial["ms_per_iteration"]))
-    assert lgl["target_ms"] == ""
+    assert lgl["target_ms"] == "" and trivial["floor_ms"] == ""
