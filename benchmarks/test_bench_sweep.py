@@ -38,6 +38,7 @@ MESH = {"nodes": 20, "segments": 2}  # studies/paper.toml, group fig6
 SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T0.5-umax6": {"T": 0.5, "u_max": 6.0},
             "T1.0-unbounded": {"T": 1.0, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
 WHOLE = "whole grid"
+TITLE = "P0 sweep: build once + continuation against rebuild + cold start"
 REL_TOL = 1e-6
 COLUMNS = ["setting", "arm", "cases", "wall_s", "build_s", "solver_s", "per_case_ms", "verified", "iterations",
            "ratio", "agree", "disagree", "only_one_verified", "note"]
@@ -113,8 +114,7 @@ def test_sweep(benchmark, bench_tables, bench_full, setting, arm):
            "solver_s": out["solver_s"], "per_case_ms": 1e3 * out["wall_s"] / n, "verified": sum(out["verified"]),
            "iterations": out["iterations"]}
     benchmark.extra_info.update({k: v for k, v in row.items() if k not in ("setting", "arm")})
-    bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS, row,
-                     NOTES)
+    bench_tables.add("sweep", TITLE, COLUMNS, row, NOTES)
 
 
 def test_sweep_agreement(bench_tables, setting):
@@ -132,7 +132,7 @@ def test_sweep_agreement(bench_tables, setting):
             one.append(f"P0={P0:+.3f}: verified by {'reuse' if va else 'rebuild'} only")
     ratio = b["wall_s"] / a["wall_s"] if a["wall_s"] else math.nan
     note = "; ".join(disagree + one) or "all optima agree"
-    bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS,
+    bench_tables.add("sweep", TITLE, COLUMNS,
                      {"setting": setting, "arm": "comparison", "cases": len(a["P0"]), "ratio": ratio,
                       "agree": agree, "disagree": len(disagree), "only_one_verified": len(one), "note": note},
                      NOTES)
@@ -149,10 +149,10 @@ def test_sweep_whole_grid(bench_tables, bench_full):
              for arm in ("reuse", "rebuild")}
     n = sum(len(runs[(s, "reuse")]["P0"]) for s in settings)
     for arm, t in total.items():
-        bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS,
+        bench_tables.add("sweep", TITLE, COLUMNS,
                          {"setting": WHOLE, "arm": arm, "cases": n, **t, "per_case_ms": 1e3 * t["wall_s"] / n,
                           "verified": sum(sum(runs[(s, arm)]["verified"]) for s in settings)}, NOTES)
     ratio = total["rebuild"]["wall_s"] / total["reuse"]["wall_s"]
-    bench_tables.add("sweep", "P0 sweep: build once + continuation against rebuild + cold start", COLUMNS,
-                     {"setting": WHOLE, "arm": "comparison", "cases": n, "ratio": ratio}, NOTES)
+    bench_tables.add("sweep", TITLE, COLUMNS, {"setting": WHOLE, "arm": "comparison", "cases": n, "ratio": ratio},
+                     NOTES)
     print(f"whole grid: rebuild/reuse = {ratio:.2f}x over {n} cases")
