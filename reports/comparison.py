@@ -574,13 +574,19 @@ def _convergence_figure(sc: _Scenario, colours: dict, path: Path) -> int:
             _failed_points(ax, g["nodes"][np.isfinite(g["nodes"])], colours[method])
         _node_ticks(ax, pd.concat([solved["nodes"], failed["nodes"]]))
         ax.set_xlabel("nodes (collocation points, mesh intervals or shooting intervals)")
-        ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
-        ax.set_title(f"{sc.label}\nreference: {_short_reference(sc)}", fontsize=9)
-        _marker_legend(ax, colours, list(dict.fromkeys(pd.concat([solved, failed])["method"])))
-        fig.tight_layout()
-        fig.savefig(path)
-        plt.close(fig)
+        _finish_error_figure(fig, ax, sc, colours, [solved, failed], path)
     return int((~np.isfinite(solved["nodes"])).sum() + (~np.isfinite(failed["nodes"])).sum())
+
+
+def _finish_error_figure(fig, ax, sc: _Scenario, colours: dict, frames: list, path: Path) -> None:
+    """The cost-error axis label, the scenario's title, the legend of the methods drawn
+    in ``frames``; then write the figure to ``path`` and free it."""
+    ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
+    ax.set_title(f"{sc.label}\nreference: {_short_reference(sc)}", fontsize=9)
+    _marker_legend(ax, colours, list(dict.fromkeys(pd.concat(frames)["method"])))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 def _short_reference(sc: _Scenario) -> str:
@@ -632,12 +638,7 @@ def _pareto_figure(sc: _Scenario, colours: dict, path: Path) -> tuple[int, pd.Da
                         xytext=(-3, 0), textcoords="offset points", rotation=90, ha="right", va="top", fontsize=7)
         ax.set_xscale("log")
         ax.set_xlabel("median solve time (s)")
-        ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
-        ax.set_title(f"{sc.label}\nreference: {_short_reference(sc)}", fontsize=9)
-        _marker_legend(ax, colours, list(dict.fromkeys(pd.concat([timed, failed])["method"])))
-        fig.tight_layout()
-        fig.savefig(path)
-        plt.close(fig)
+        _finish_error_figure(fig, ax, sc, colours, [timed, failed], path)
     undrawn = int(len(solved) - len(timed) + (~np.isfinite(failed["t_med"])).sum())
     return undrawn, front
 
