@@ -1,6 +1,6 @@
 """The three-link hopper in its flight phase: parameters, kinematics, momentum, scenarios.
 
-The model is ``/work/shared/spec/model.md``; the paper is Ni and Meng, "Optimal
+The model is ``docs/model.md``; the paper is Ni and Meng, "Optimal
 motion planning of hopping robot based on pseudospectral method during flight
 phase". Angles are in rad inside the code (scenarios also hold degrees, named
 ``*_deg``); everything else is SI.

@@ -13,7 +13,7 @@ __all__ = ["build", "REPORT_KINDS"]
 REPORT_KINDS = {
     "paper": ("reports.paper", "Reproducing Ni & Meng: energy-optimal flight of a three-link hopper",
               "Every figure and checkable claim of the paper's Sections 4 and 5, recomputed under the "
-              "model of shared/spec/model.md with independently verified solutions; where the model "
+              "model of docs/model.md with independently verified solutions; where the model "
               "makes a scenario infeasible, the evidence and the nearest feasible variants."),
     "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
                 "Every registered method on the same scenarios: cost, accuracy against the finest "

@@ -7,7 +7,7 @@ converged without verifying is shown, marked, and counted as not solved. Any
 group of ``studies/paper.toml`` may be missing from the study (a small test
 study has a few): its section says so and its claims are "not evaluated".
 
-Angles follow ``shared/spec/model.md`` (absolute body angle ``th1``, relative hip
+Angles follow ``docs/model.md`` (absolute body angle ``th1``, relative hip
 ``th12 = th1 - th2`` and ankle ``th23 = th2 - th3``, counter-clockwise from +x),
 shown in degrees.
 """
@@ -877,7 +877,7 @@ def _fig9(st: _Study, rows: pd.DataFrame, figdir: Path, sec: Section) -> None:
 
 def _errata_section(st: _Study) -> Section:
     sec = Section("errata", "Errata")
-    sec.paragraphs.append("The paper's misprints (shared/spec/model.md), and what the code does instead.")
+    sec.paragraphs.append("The paper's misprints (docs/model.md), and what the code does instead.")
     misprints = [
         ("Eq. (4): drift of the body angle", "d th1/dt = (-P0 - D2 u1 - D3 u2) / D1",
          "d th1/dt = (+P0 - D2 u1 - D3 u2) / D1, which is what Eq. (3) with mu = P0 gives (hopmodel.dynamics)."),
