@@ -41,13 +41,20 @@ class Verification:
         re-integration (for the hopper ``angular_momentum``: ``max |mu(t) - P0|`` in
         kg m^2/s, computed from the absolute link velocities).
     path_violation : float
-        Largest ``max(0, -g(t))`` of the path constraints along the re-integration.
-    control_bound_violation : float
-        Largest excursion of ``control_at`` outside the control bounds on the dense
-        grid (reported, not gated: polynomial interpolants may overshoot between nodes).
+        Largest ``max(0, -g(t))`` of the path constraints along the re-integration,
+        with the applied control (units of ``g``, absolute).
+    state_bound_violation : float
+        Largest excursion of the re-integrated state outside ``x_bounds``, each divided
+        by ``max(1, |bound|)``: absolute for bounds up to 1 in magnitude, relative to
+        the bound above.
+    control_overshoot : float
+        Largest excursion of the method's own ``control_at`` outside ``u_bounds`` on
+        the dense grid, divided by ``max(1, |bound|)`` (reported, not gated: the
+        re-integration applies the clipped control, so what an overshoot costs shows in
+        the terminal, boundary, deviation and cost figures).
     tol : float
         The tolerance of the terminal and boundary errors, the cost error, the
-        invariants' drift and the path violation.
+        invariants' drift, the path violation and the state-bound violation.
     deviation_tol : float
         The tolerance of ``max_state_deviation``. It is separate because between
         nodes an interpolant is less accurate than at them, most where a saturated
@@ -66,7 +73,8 @@ class Verification:
     cost_error: float
     invariant_drift: dict
     path_violation: float
-    control_bound_violation: float
+    state_bound_violation: float
+    control_overshoot: float
     tol: float
     deviation_tol: float
     passed: bool
@@ -178,6 +186,9 @@ class Solution:
             lines += [f"  drift {k:<16s} {d:.3e}" for k, d in v.invariant_drift.items()]
             if self.ocp.path_constraints is not None:
                 lines.append(f"  path violation        {v.path_violation:.3e}")
+            lines += [f"  state bound violation {v.state_bound_violation:.3e}",
+                      f"  control overshoot     {v.control_overshoot:.3e}  (of control_at; the applied "
+                      "control is clipped)"]
         s = self.stats
         lines.append(
             f"time          build {s.get('build_time_s', 0):.3f} s, solve {s.get('solve_time_s', 0):.3f} s, "
@@ -212,20 +223,24 @@ def _evaluate(fn, t, t_final):
 
 
 def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40) -> Verification:
-    """Re-integrate the dynamics with the solution's own control and compare.
+    """Re-integrate the dynamics with the control an actuator would apply, and compare.
 
     Parameters
     ----------
     sol : Solution
-        Its ``control_at`` drives the re-integration; ``breakpoints`` (segment or
-        interval boundaries, where the control may jump) split the integration so
-        the integrator never steps across a discontinuity.
+        Its ``control_at``, clipped to the OCP's ``u_bounds`` (the applied control),
+        drives the re-integration; ``breakpoints`` (segment or interval boundaries,
+        where the control may jump) split the integration so the integrator never
+        steps across a discontinuity.
     tol : float
-        Tolerance of the terminal, boundary, cost, invariant and path figures.
+        Tolerance of the terminal, boundary, cost, invariant, path and state-bound
+        figures (see :class:`Verification` for each one's scale).
     deviation_tol : float
         Tolerance of the largest state deviation (state units).
     dense : int
-        Extra comparison points per piece between breakpoints.
+        Comparison points per piece between breakpoints, at least; three more are
+        added between each pair of the method's nodes, so the bounds are checked
+        between nodes too.
 
     Returns
     -------
@@ -236,6 +251,11 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     The augmented system ``[dx/dt, dJ/dt] = [f(t, x, u(t)), L(t, x, u(t))]`` is
     integrated by ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10) from
     the method's initial state, so the cost is recomputed by adaptive quadrature.
+    A polynomial control (the pseudospectral family, Hermite-Simpson) can overshoot
+    its bound between nodes where the optimal control saturates; clipping it changes
+    the trajectory, and the solution then verifies only if the change stays within
+    the tolerances. Segment breaks at the switching times, which ``mesh="adaptive"``
+    places, remove the overshoot.
     """
     ocp = sol.ocp
     fns = ocp.functions()
@@ -243,11 +263,15 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     n_x = ocp.n_x
     tf = sol.t_final
     fL = NumericFunction(fns.fL)
+    ulo, uhi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
+
+    def applied(t):
+        return np.clip(sol.control_at(t), ulo, uhi)
 
     def rhs(t, z, end):
         # The control's left limit at the piece's end: DOP853's last stage sits on the
         # breakpoint, where a jumping control already holds the next piece's value.
-        return fL(t, z[:n_x], sol.control_at(min(t, end)), p)
+        return fL(t, z[:n_x], applied(min(t, end)), p)
 
     bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= 0) & (bps <= tf)]
@@ -257,9 +281,7 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     for a, b in zip(bps[:-1], bps[1:]):
         if b - a <= 1e-14 * max(1.0, tf):
             continue
-        # The nodes inside this piece are compared too, not only a dense grid.
-        inside = sol.t[(sol.t >= a) & (sol.t <= b)]
-        t_eval = np.unique(np.concatenate([np.linspace(a, b, dense + 2), inside]))
+        t_eval = _comparison_grid(a, b, sol.t, dense)
         try:
             r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=t_eval, args=(np.nextafter(b, a),),
                           rtol=REINTEGRATION_TOL, atol=REINTEGRATION_TOL)
@@ -274,13 +296,14 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
         x_check.append(r.y.T)
     if not ok or not t_check:
         nan = math.nan
-        return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan,
+        return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan, nan,
                             tol, deviation_tol, False, why or "re-integration produced no points")
 
     tt = np.concatenate(t_check)
     zz = np.vstack(x_check)
     xx = zz[:, :n_x]
-    uu = sol.control_at(tt)
+    u_own = sol.control_at(tt)
+    uu = np.clip(u_own, ulo, uhi)
     x_end = zz[-1, :n_x]
     terminal_error = float(np.max(np.abs(x_end - sol.x[-1])))
     fixed = [i for i, v in enumerate(ocp.x_final) if v is not None]
@@ -296,8 +319,9 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
 
     drift = {k: float(np.max(np.abs(along(fn)))) for k, fn in fns.invariants.items()}
     path_violation = float(max(0.0, -np.min(along(fns.g)))) if fns.n_g else 0.0
-    lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
-    bound_violation = float(max(0.0, np.max(lo - uu, initial=0.0), np.max(uu - hi, initial=0.0))) if ocp.n_u else 0.0
+    xlo, xhi = (np.asarray(b, dtype=float) for b in ocp.x_bounds)
+    state_bound_violation = _bound_excursion(xx, xlo, xhi)
+    overshoot = _bound_excursion(u_own, ulo, uhi) if ocp.n_u else 0.0
 
     gated = {
         "terminal error": (terminal_error, tol),
@@ -305,13 +329,33 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
         "state deviation": (deviation, deviation_tol),
         "cost error": (cost_error, tol),
         "path violation": (path_violation, tol),
+        "state bound violation": (state_bound_violation, tol),
         **{f"{k} drift": (d, tol) for k, d in drift.items()},
     }
     failed = [f"{k} {v:.2e} > {lim:.0e}" for k, (v, lim) in gated.items() if not v <= lim]
     return Verification(
         terminal_error=terminal_error, boundary_error=boundary_error, max_state_deviation=deviation,
         cost_reintegrated=cost_re, cost_error=cost_error, invariant_drift=drift,
-        path_violation=path_violation, control_bound_violation=bound_violation, tol=tol,
-        deviation_tol=deviation_tol,
+        path_violation=path_violation, state_bound_violation=state_bound_violation,
+        control_overshoot=overshoot, tol=tol, deviation_tol=deviation_tol,
         passed=not failed, message="ok" if not failed else "failed: " + "; ".join(failed),
     )
+
+
+def _comparison_grid(a: float, b: float, nodes: np.ndarray, dense: int) -> np.ndarray:
+    """Times in [a, b] where the re-integration is compared with the solution: an even
+    grid of ``dense + 2`` points, the method's nodes inside, and three points between
+    each pair of those nodes (where an interpolant overshoots, if it does)."""
+    inside = nodes[(nodes >= a) & (nodes <= b)]
+    knots = np.unique(np.concatenate([[a, b], inside]))
+    between = (knots[:-1, None] + np.diff(knots)[:, None] * np.array([0.25, 0.5, 0.75])).ravel()
+    return np.unique(np.concatenate([np.linspace(a, b, dense + 2), knots, between]))
+
+
+def _bound_excursion(values: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Largest ``max(lo - v, v - hi, 0)`` over rows and columns, each column's divided
+    by ``max(1, |bound|)`` (infinite bounds never bind)."""
+    with np.errstate(invalid="ignore"):
+        below = np.where(np.isfinite(lo), (lo - values) / np.maximum(1.0, np.abs(lo)), 0.0)
+        above = np.where(np.isfinite(hi), (values - hi) / np.maximum(1.0, np.abs(hi)), 0.0)
+    return float(max(0.0, np.max(below, initial=0.0), np.max(above, initial=0.0)))

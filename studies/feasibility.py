@@ -160,7 +160,7 @@ def min_max_control_ocp(ocp: OCP, formulation: str = "scaled", name: str | None 
     on the seed at ``lgl``: by 0.6-1.5 rad/s at ``s* = 13.5`` rad/s). ``"path"`` gates that
     overshoot as a path violation, so its solutions never verify; ``"scaled"`` makes the
     bound a control box, whose between-node overshoot :class:`methods.Verification`
-    reports as ``control_bound_violation`` without gating, exactly as for the
+    reports as ``control_overshoot`` without gating, exactly as for the
     energy-optimal problem at ``u_max = s*``. With ``"scaled"`` the solution's controls
     are ``v``; :meth:`MinControlBound.control_at` returns ``u = s v`` in the controls'
     unit. The original cost is irrelevant here and dropped; no regularisation is added
@@ -553,7 +553,7 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
     v = sol.verification
     overshoot = None
     if v is not None and u_max is not None:
-        overshoot = float(v.control_bound_violation * u_max if formulation == "scaled" else v.path_violation)
+        overshoot = float(v.control_overshoot * u_max if formulation == "scaled" else v.path_violation)
     return MinControlBound(
         u_max=u_max, success=bool(sol.verified), solution=sol, evidence=evidence,
         status=str(sol.status), message=v.message if v is not None else "not verified",

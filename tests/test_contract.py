@@ -32,7 +32,7 @@ OPTIONS = {"lgl": {"nodes": 8}, "lg": {"nodes": 8}, "lgr": {"nodes": 8}, "cgl": 
 
 STATS_KEYS = {"solve_time_s", "build_time_s", "iterations", "n_variables", "n_constraints", "method", "options"}
 VERIFICATION_FIELDS = {"terminal_error", "boundary_error", "max_state_deviation", "cost_reintegrated",
-                       "cost_error", "invariant_drift", "path_violation", "control_bound_violation",
+                       "cost_error", "invariant_drift", "path_violation", "state_bound_violation", "control_overshoot",
                        "tol", "passed", "message"}
 
 
