@@ -27,6 +27,7 @@ from typing import Any, Callable, ClassVar
 import casadi as ca
 import numpy as np
 
+from .mesh import Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .solution import Solution, verify
 
@@ -88,6 +89,39 @@ COMMON_OPTIONS = {
     "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
     "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
 }
+
+
+def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
+    """The mesh options of a method with segments (:mod:`methods.mesh`).
+
+    Names follow GPOPS-II's mesh settings (tolerance, maximum iterations, points per
+    interval between a minimum and a maximum) as dymos spells refinement options.
+    """
+    from .mesh import _sequence_or
+
+    return {
+        "nodes": Option(default_nodes, (int, list, tuple), _sequence_or(int, min_nodes),
+                        f"an integer >= {min_nodes} or a list of them (one per segment)",
+                        f"{nodes_doc}, or one count per segment"),
+        "segments": Option(1, (int, list, tuple), _sequence_or(float, 1),
+                           "an integer >= 1 or a list of breakpoints in [0, 1]",
+                           "equal mesh segments, or their breakpoints as fractions of the final time"),
+        "mesh": Option("fixed", str, lambda v: v in ("fixed", "adaptive"), 'one of "fixed", "adaptive"',
+                       '"adaptive": refine the mesh from the one above until every segment\'s '
+                       "relative error estimate is below mesh_tol, with breaks at the control switches"),
+        "mesh_tol": Option(1e-7, float, lambda v: 0 < v < 1, "a number in (0, 1)",
+                           "adaptive mesh: target of each segment's relative state error estimate"),
+        "max_mesh_iterations": Option(10, int, lambda v: v >= 0, "an integer >= 0",
+                                      "adaptive mesh: refinements after the first solve, at most"),
+        "mesh_min_nodes": Option(6, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
+                                 "adaptive mesh: nodes of a segment made by splitting"),
+        "mesh_max_nodes": Option(20, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
+                                 "adaptive mesh (pseudospectral): the highest degree before a segment splits"),
+    }
+
+
+#: Options that only steer the adaptive mesh, not one NLP.
+MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes"})
 
 
 class Method:
@@ -523,7 +557,16 @@ class DirectMethod(Method):
     #: subclass documents why its own differ from IPOPT's defaults).
     ipopt_defaults: ClassVar[dict] = {}
 
-    solve_time_options = Method.solve_time_options | {"dual_warm_start"}
+    solve_time_options = Method.solve_time_options | {"dual_warm_start"} | MESH_STEERING
+
+    #: Whether the method's costate estimate converges, so adaptive meshes locate
+    #: switches from it (else from :func:`methods.mesh.adjoint_costate`).
+    smooth_costate: ClassVar[bool] = False
+    #: The smallest ``nodes`` of a segment (methods with a mesh).
+    min_nodes: ClassVar[int] = 1
+    #: The order of a local scheme for the h rule of :func:`methods.mesh.refine`; None
+    #: for the pseudospectral ph rule.
+    mesh_order: ClassVar[int | None] = None
 
     #: IPOPT options of a warm start (option ``dual_warm_start``): start from the given
     #: multipliers, push the start only slightly into the bounds, and begin with a
@@ -557,6 +600,88 @@ class DirectMethod(Method):
         super().__init__(**options)
         if self.opts["compile"] and shutil.which(JIT_COMPILER) is None:
             raise ValueError(f"option `compile` needs the C compiler {JIT_COMPILER!r} on the PATH")
+        if "segments" in self.options:
+            self.mesh = Mesh.from_options(self.opts["nodes"], self.opts["segments"], self.min_nodes)
+            # One spelling per mesh, so equal meshes share one built NLP.
+            self.opts["nodes"] = list(self.mesh.nodes) if len(set(self.mesh.nodes)) > 1 else self.mesh.nodes[0]
+            equal = np.allclose(self.mesh.widths, 1.0 / self.mesh.segments, rtol=0, atol=1e-15)
+            self.opts["segments"] = self.mesh.segments if equal else list(self.mesh.breaks)
+
+    @property
+    def adaptive(self) -> bool:
+        return self.opts.get("mesh") == "adaptive"
+
+    def solve(self, ocp: OCP, guess=None) -> Solution:
+        if not self.adaptive:
+            return super().solve(ocp, guess)
+        return self._solve_adaptive(ocp, guess)
+
+    def _on_mesh(self, mesh: Mesh) -> "DirectMethod":
+        """This method with the same options on a fixed ``mesh``, unverified."""
+        opts = {k: v for k, v in self.opts.items() if v is not None}
+        opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed", verify=False)
+        if "control_bounds_between" in self.options and opts.get("control_bounds_between") is None:
+            opts["control_bounds_between"] = True
+        return type(self)(**opts)
+
+    def _solve_adaptive(self, ocp: OCP, guess) -> Solution:
+        """``mesh="adaptive"``: solve, estimate, refine, re-solve warm-started from the
+        last solution, until every segment's error estimate is within ``mesh_tol`` or
+        ``max_mesh_iterations`` refinements are spent (:mod:`methods.mesh`)."""
+        o = self.opts
+        t_start = time.perf_counter()
+        mesh = self.mesh
+        if self.mesh_order is not None:  # local schemes refine interval by interval
+            grid = mesh.interval_grid()
+            mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
+        history, totals = [], {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
+        g = Guess.from_user(ocp, guess) if not isinstance(guess, Guess) else guess
+        status = ""
+        # A break misplaced by d (a fraction of t_f) from a switch costs about d^2 in
+        # the objective, so the breaks must sit within sqrt(mesh_tol) of the switches.
+        switch_tol = math.sqrt(10 * o["mesh_tol"])
+        for it in range(o["max_mesh_iterations"] + 1):
+            t0 = time.perf_counter()
+            sol = self._on_mesh(mesh)._solve(ocp, g)
+            for k in totals:
+                totals[k] += max(0, sol.stats.get(k) or 0)
+            errors = segment_errors(sol, mesh) if sol.success else np.full(mesh.segments, np.nan)
+            worst = float(np.max(errors))
+            history.append({"iteration": it, "mesh": mesh.as_dict(), "segments": mesh.segments,
+                            "total_nodes": mesh.total_nodes, "max_error": worst,
+                            "errors": [float(e) for e in errors], "success": bool(sol.success),
+                            "ipopt_iterations": sol.stats.get("iterations"),
+                            "time_s": time.perf_counter() - t0})
+            if not sol.success:
+                status = f"stopped: the NLP failed on mesh iteration {it} ({sol.status})"
+                break
+            switches = switch_times(sol, own_costate=self.smooth_costate)
+            residual = switch_residual(mesh, switches, sol.t_final)
+            history[-1]["switch_residual"] = residual
+            if worst <= o["mesh_tol"] and residual <= switch_tol:
+                status = (f"converged: max error estimate {worst:.2e} <= mesh_tol {o['mesh_tol']:.0e}, "
+                          f"switch breaks within {residual:.1e} of the switches, at iteration {it}")
+                break
+            if it == o["max_mesh_iterations"]:
+                status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimate "
+                          f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}), switch residual {residual:.1e} "
+                          f"(tolerance {switch_tol:.0e})")
+                break
+            refined = refine(mesh, errors, o["mesh_tol"], min_nodes=o["mesh_min_nodes"],
+                             max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+            mesh = place_switches(refined, switches, sol.t_final,
+                                  default_nodes=1 if self.mesh_order is not None else None)
+            g = Guess.from_user(ocp, sol)
+        sol.stats.update(totals)
+        sol.stats.update(mesh=mesh.as_dict(), mesh_history=history, mesh_status=status,
+                         mesh_converged=status.startswith("converged"), mesh_time_s=time.perf_counter() - t_start)
+        sol.stats["method"] = self.name
+        sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
+        if o["verify"]:
+            t0 = time.perf_counter()
+            sol.verification = verify(sol, tol=o["verify_tol"], deviation_tol=o["deviation_tol"])
+            sol.stats["verify_time_s"] = time.perf_counter() - t0
+        return sol
 
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's

@@ -1,7 +1,8 @@
-"""Local direct collocation on a uniform mesh: trapezoidal and Hermite-Simpson.
+"""Local direct collocation: trapezoidal and Hermite-Simpson.
 
-``[0, t_f]`` is split into ``N`` equal intervals of length ``h = t_f / N`` with grid
-points ``t_k = k h``. States and controls are decision variables at the grid points
+``[0, t_f]`` is split into intervals ``[t_k, t_{k+1}]`` of length ``h_k``: ``N`` equal
+ones by default, or each mesh segment (option ``segments``) cut into its ``nodes``
+equal intervals. States and controls are decision variables at the grid points
 (and, for Hermite-Simpson, at the interval midpoints); the dynamics are imposed by
 one implicit Runge-Kutta step per interval. With a free final time ``h`` is
 symbolic, so the grid stretches with ``t_f``.
@@ -20,7 +21,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PPoly
 
-from .base import DirectMethod, NLPBuilder, Option
+from .base import DirectMethod, NLPBuilder, mesh_options
 
 __all__ = ["Trapezoid", "HermiteSimpson"]
 
@@ -37,12 +38,14 @@ def _at_points(b: NLPBuilder, s, X, U):
 
 
 class _LocalCollocation(DirectMethod):
-    """What the two schemes share: the ``nodes`` option and ``f`` at the nodes."""
+    """What the two schemes share: the mesh options and ``f`` at the nodes.
 
-    options = {
-        **DirectMethod.options,
-        "nodes": Option(40, int, lambda v: v >= 1, "an integer >= 1", "mesh intervals N"),
-    }
+    ``mesh="adaptive"`` refines interval by interval (the h rule of
+    :func:`methods.mesh.refine` with the scheme's order), with grid points at the
+    control switches.
+    """
+
+    options = {**DirectMethod.options, **mesh_options(1, 40, "mesh intervals N")}
 
     @staticmethod
     def _f_numeric(b, t, X, U, p):
@@ -56,8 +59,10 @@ class Trapezoid(_LocalCollocation):
 
     Options
     -------
-    nodes : int
-        Mesh intervals ``N`` (default 40, at least 1); the NLP has ``N + 1`` points.
+    nodes : int or list of int
+        Mesh intervals ``N`` (default 40, at least 1), or intervals per segment; the
+        NLP has ``N + 1`` points.
+    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.base.mesh_options`
 
     Plus the common options (``tol``, ``max_iter``, ``verify_tol``, ``verify``,
     ``verbose``, ``ipopt``).
@@ -88,16 +93,18 @@ class Trapezoid(_LocalCollocation):
     """
 
     name = "trapezoid"
+    mesh_order = 2
 
     def _transcribe(self, b):
-        ocp, N = b.ocp, self.opts["nodes"]
-        s = np.linspace(0.0, 1.0, N + 1)
-        X = b.variable("X", N + 1, ocp.n_x, "x", s=s, initial=True, final=True)
-        U = b.variable("U", N + 1, ocp.n_u, "u", s=s)
+        ocp = b.ocp
+        s = self.mesh.interval_grid()
+        X = b.variable("X", s.size, ocp.n_x, "x", s=s, initial=True, final=True)
+        U = b.variable("U", s.size, ocp.n_u, "u", s=s)
         F, L, G = _at_points(b, s, X, U)
-        h = b.tf / N
-        b.constrain(X[1:, :] - X[:-1, :] - h / 2 * (F[:, :-1] + F[:, 1:]).T, name="defect")
-        b.add_cost(h / 2 * ca.sum2(L[:, :-1] + L[:, 1:]))
+        h = b.tf * ca.DM(np.diff(s)).T  # (1, N): interval lengths
+        b.constrain(X[1:, :] - X[:-1, :] - (ca.repmat(h, ocp.n_x, 1) / 2 * (F[:, :-1] + F[:, 1:])).T,
+                    name="defect")
+        b.add_cost(ca.sum2(h / 2 * (L[:, :-1] + L[:, 1:])))
         if b.fns.n_g:
             b.constrain(G, 0.0, math.inf, name="path")
         b.mayer(X[-1, :].T)
@@ -120,9 +127,11 @@ class HermiteSimpson(_LocalCollocation):
 
     Options
     -------
-    nodes : int
-        Mesh intervals ``N`` (default 40, at least 1); states and controls are
-        variables at the ``N + 1`` grid points and the ``N`` midpoints.
+    nodes : int or list of int
+        Mesh intervals ``N`` (default 40, at least 1), or intervals per segment;
+        states and controls are variables at the ``N + 1`` grid points and the ``N``
+        midpoints.
+    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.base.mesh_options`
 
     Plus the common options (``tol``, ``max_iter``, ``verify_tol``, ``verify``,
     ``verbose``, ``ipopt``).
@@ -155,20 +164,25 @@ class HermiteSimpson(_LocalCollocation):
     """
 
     name = "hermite-simpson"
+    mesh_order = 3
 
     def _transcribe(self, b):
-        ocp, N = b.ocp, self.opts["nodes"]
+        ocp = b.ocp
+        grid = self.mesh.interval_grid()
+        N = grid.size - 1
         # Grid points and midpoints interleaved: even rows are t_k, odd rows t_k + h/2.
-        s = np.linspace(0.0, 1.0, 2 * N + 1)
+        s = np.empty(2 * N + 1)
+        s[::2], s[1::2] = grid, 0.5 * (grid[:-1] + grid[1:])
         X = b.variable("X", 2 * N + 1, ocp.n_x, "x", s=s, initial=True, final=True)
         U = b.variable("U", 2 * N + 1, ocp.n_u, "u", s=s)
         F, L, G = _at_points(b, s, X, U)
         k, m, k1 = list(range(0, 2 * N, 2)), list(range(1, 2 * N, 2)), list(range(2, 2 * N + 1, 2))
         XT = X.T
-        h = b.tf / N
-        b.constrain(XT[:, m] - (XT[:, k] + XT[:, k1]) / 2 - h / 8 * (F[:, k] - F[:, k1]), name="hermite")
-        b.constrain(XT[:, k1] - XT[:, k] - h / 6 * (F[:, k] + 4 * F[:, m] + F[:, k1]), name="simpson")
-        b.add_cost(h / 6 * ca.sum2(L[:, k] + 4 * L[:, m] + L[:, k1]))
+        h = b.tf * ca.DM(np.diff(grid)).T  # (1, N): interval lengths
+        hx = ca.repmat(h, ocp.n_x, 1)
+        b.constrain(XT[:, m] - (XT[:, k] + XT[:, k1]) / 2 - hx / 8 * (F[:, k] - F[:, k1]), name="hermite")
+        b.constrain(XT[:, k1] - XT[:, k] - hx / 6 * (F[:, k] + 4 * F[:, m] + F[:, k1]), name="simpson")
+        b.add_cost(ca.sum2(h / 6 * (L[:, k] + 4 * L[:, m] + L[:, k1])))
         if b.fns.n_g:
             b.constrain(G, 0.0, math.inf, name="path")
         b.mayer(X[-1, :].T)

@@ -406,6 +406,11 @@ class NumericFunction:
     """
 
     def __init__(self, fn: ca.Function):
+        if not fn.sparsity_out(0).is_dense():
+            # The buffer holds the output's nonzeros only; a structural zero (a
+            # constant 0 in the dynamics, say) would shift every later entry.
+            args = fn.mx_in()
+            fn = ca.Function(fn.name(), args, [ca.densify(fn(*args)[0] if fn.n_out() > 1 else fn(*args))])
         self._buffer, self._eval = fn.buffer()
         self._args = [np.zeros(fn.numel_in(i)) for i in range(fn.n_in())]
         self._out = np.zeros(fn.numel_out(0))

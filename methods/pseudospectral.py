@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from . import nodes as nodes_mod
-from .base import DirectMethod, NLPBuilder, Option
+from .base import DirectMethod, NLPBuilder, Option, mesh_options
 
 __all__ = ["Scheme", "Pseudospectral", "LGL", "LG", "LGR", "CGL", "PiecewisePolynomial"]
 
@@ -86,7 +86,7 @@ class Scheme:
 
 
 class PiecewisePolynomial:
-    """Lagrange interpolation on each of ``K`` equal segments of ``[0, t_f]``.
+    """Lagrange interpolation on each segment of ``[0, t_f]``.
 
     Parameters
     ----------
@@ -96,6 +96,9 @@ class PiecewisePolynomial:
         Interpolation points on [-1, 1], one array per segment.
     values : list of ndarray
         Values at those points, shape (len(tau_k), n), one per segment.
+    breaks : array_like, optional
+        Segment boundaries as fractions of ``t_final`` (from 0 to 1, one more than
+        segments); default equal segments.
 
     Notes
     -----
@@ -112,19 +115,24 @@ class PiecewisePolynomial:
        SIAM Review 46(3), 2004.
     """
 
-    def __init__(self, t_final, tau, values):
+    def __init__(self, t_final, tau, values, breaks=None):
         self.t_final = float(t_final)
         self.K = len(tau)
         self.n = np.asarray(values[0]).shape[1]
+        fractions = np.linspace(0.0, 1.0, self.K + 1) if breaks is None else np.asarray(breaks, dtype=float)
+        self._t = fractions * self.t_final
+        self._scale = 2.0 / np.diff(self._t)
         self._tau = [np.asarray(tk, dtype=float) for tk in tau]
         self._v = [nodes_mod.barycentric_weights(tk) for tk in self._tau]
         self._y = [np.asarray(vk, dtype=float) for vk in values]
 
+    def _where(self, t):
+        k = np.clip(np.searchsorted(self._t, t, side="right") - 1, 0, self.K - 1)
+        return k, (t - self._t[k]) * self._scale[k] - 1.0
+
     def __call__(self, t):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        s = t * (self.K / self.t_final)
-        k = np.minimum(s.astype(int), self.K - 1)
-        tau = 2.0 * (s - k) - 1.0
+        k, tau = self._where(t)
         if t.size == 1:  # the integrator's case: skip the grouping
             return self._segment(int(k[0]), tau)
         out = np.empty((t.size, self.n))
@@ -137,9 +145,9 @@ class PiecewisePolynomial:
         """The value at one time ``t`` in s, shape (n,): the same formula without the
         array bookkeeping, for re-integration (``Solution.state_at`` and
         ``control_at`` use it for a scalar time)."""
-        s = t * self.K / self.t_final
-        j = min(int(s), self.K - 1)
-        diff = (2.0 * (s - j) - 1.0) - self._tau[j]
+        j, tau = self._where(t)
+        j = int(j)
+        diff = tau - self._tau[j]
         k = np.abs(diff).argmin()
         if diff[k] == 0.0:  # at a node the formula is 0/0; take the value
             return self._y[j][k].copy()
@@ -164,13 +172,21 @@ class Pseudospectral(DirectMethod):
 
     Options
     -------
-    nodes : int
-        Collocation points per segment (default 40).
-    segments : int
-        Equal mesh intervals (default 1: a global polynomial).
+    nodes : int or list of int
+        Collocation points per segment (default 40), or one count per segment.
+    segments : int or list of float
+        Equal mesh intervals (default 1: a global polynomial), or the breakpoints
+        in [0, 1] (fractions of the final time, from 0 to 1).
+    mesh : {"fixed", "adaptive"}
+        ``"adaptive"``: hp refinement from the mesh above (:mod:`methods.mesh`).
+    control_bounds_between : bool or None
+        Bound the control polynomial also midway between its points and at the
+        segment ends (extra variables tied to it by linear constraints). Default
+        None: on adaptive meshes, off on fixed ones (the published transcriptions).
 
     Plus the common options (``tol``, ``max_iter``, ``verify_tol``, ``verify``,
-    ``verbose``, ``ipopt``).
+    ``verbose``, ``ipopt``) and the refinement's (``mesh_tol``, ``max_mesh_iterations``,
+    ``mesh_min_nodes``, ``mesh_max_nodes``).
 
     Notes
     -----
@@ -181,8 +197,15 @@ class Pseudospectral(DirectMethod):
     (``benchmarks/ipopt_timing.py --ipopt mumps_scaling=77`` shows the difference);
     the sparse transcriptions keep IPOPT's default, where scaling off gains nothing.
 
-    Extras: ``extras["defect_multipliers"]`` (the NLP multipliers of the defects,
-    shape (K, n_colloc, n_x)).
+    The control is one polynomial per segment through its collocation points, so
+    where the optimal control saturates it overshoots the bound between nodes, and
+    the clipped control that verification applies then misses the end state (on the
+    hopper at ``u_max = 15``: by about 1e-3 rad on one 40-node polynomial). Such a
+    problem verifies with segment breaks at the switching times, which
+    ``mesh="adaptive"`` places.
+
+    Extras: ``extras["defect_multipliers"]`` (the NLP multipliers of the defects, one
+    array (n_colloc_k, n_x) per segment).
     """
 
     scheme: ClassVar[Scheme]
@@ -190,75 +213,107 @@ class Pseudospectral(DirectMethod):
     #: :meth:`_costate`); schemes without a published mapping set this False.
     has_costate: ClassVar[bool] = True
     ipopt_defaults = {"mumps_scaling": 0}
+    mesh_order = None  # the ph rule of methods.mesh.refine
+
+    @property
+    def bounds_between_nodes(self) -> bool:
+        """Option ``control_bounds_between``, whose default (None) means: on adaptive meshes."""
+        v = self.opts["control_bounds_between"]
+        return self.adaptive if v is None else v
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
         if "scheme" in cls.__dict__:
             m = cls.scheme.min_nodes
+            cls.min_nodes = m
             cls.options = {
-                **DirectMethod.options,
-                "nodes": Option(40, int, lambda v: v >= m, f"an integer >= {m}", "collocation points per segment"),
-                "segments": Option(1, int, lambda v: v >= 1, "an integer >= 1", "mesh intervals"),
+                **DirectMethod.options, **mesh_options(m, 40, "collocation points per segment"),
+                "control_bounds_between": Option(
+                    None, (bool, type(None)), None, "True, False or None",
+                    "also bound the control polynomial midway between its points and at the segment ends "
+                    "(None: on adaptive meshes only), so it cannot overshoot a bound there"),
             }
 
     def _transcribe(self, b: NLPBuilder):
         ocp, fns = b.ocp, b.fns
-        n, K = self.opts["nodes"], self.opts["segments"]
-        seg = self.scheme.segment(n)
-        pts, colloc, poly, w, D = seg["pts"], seg["colloc"], seg["poly"], seg["w"], seg["D"]
-        m = len(pts) - 1  # state rows each segment adds (its end is the next one's start)
-        s = np.concatenate([(k + (pts[:-1] + 1) / 2) / K for k in range(K)] + [[1.0]])
-        X = b.variable("X", K * m + 1, ocp.n_x, "x", s=s, initial=True, final=True)
-        s_u = np.concatenate([(k + (pts[colloc] + 1) / 2) / K for k in range(K)])
-        U = b.variable("U", K * len(colloc), ocp.n_u, "u", s=s_u)
-        h = b.tf / (2 * K)
-        nc = len(colloc)
-        f_map, L_map, g_map = (fn.map(nc) for fn in (fns.f, fns.L, fns.g))
-        Dm = ca.DM(D)
+        mesh = self.mesh
+        segs = [self.scheme.segment(n) for n in mesh.nodes]
+        breaks = np.asarray(mesh.breaks)
+        s, s_u = _node_fractions(segs, breaks)
+        X = b.variable("X", s.size, ocp.n_x, "x", s=s, initial=True, final=True)
+        U = b.variable("U", sum(len(v) for v in s_u), ocp.n_u, "u", s=np.concatenate(s_u))
         cost = 0
-        for k in range(K):
-            Xk = X[k * m:(k + 1) * m + 1, :]
-            Uk = U[k * nc:(k + 1) * nc, :]
+        x0 = u0 = 0
+        for k, sg in enumerate(segs):
+            colloc, poly, w = sg["colloc"], sg["poly"], sg["w"]
+            m, nc = len(sg["pts"]) - 1, len(colloc)
+            Xk = X[x0:x0 + m + 1, :]
+            Uk = U[u0:u0 + nc, :]
+            x0, u0 = x0 + m, u0 + nc
             Xc = Xk[colloc.tolist(), :]
-            tk = b.tf * ca.DM(s_u[k * nc:(k + 1) * nc]).T
-            F = f_map(tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))  # (n_x, nc)
-            b.constrain(-h * F.T, linear=Dm @ Xk[poly.tolist(), :], name="defect")
-            cost = cost + h * (L_map(tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc)) @ ca.DM(w))
+            h = b.tf * (breaks[k + 1] - breaks[k]) / 2
+            tk = b.tf * ca.DM(s_u[k]).T
+            args = (tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))
+            F = fns.f.map(nc)(*args)  # (n_x, nc)
+            b.constrain(-h * F.T, linear=ca.DM(sg["D"]) @ Xk[poly.tolist(), :], name="defect")
+            cost = cost + h * (fns.L.map(nc)(*args) @ ca.DM(w))
             if self.scheme.end_by_quadrature:
                 b.constrain(Xk[-1, :].T - Xk[0, :].T - h * (F @ ca.DM(w)), name="end")
             if fns.n_g:
-                b.constrain(g_map(tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc)), 0.0, np.inf, name="path")
+                b.constrain(fns.g.map(nc)(*args), 0.0, np.inf, name="path")
+            if self.bounds_between_nodes and ocp.n_u:
+                # The control polynomial at the points between the collocation points
+                # (and the segment's ends), as variables that carry the control bounds.
+                pts_u = sg["pts"][colloc]
+                knots = np.unique(np.concatenate([[-1.0], pts_u, [1.0]]))
+                check = np.setdiff1d(np.concatenate([0.5 * (knots[:-1] + knots[1:]), knots]), pts_u)
+                V = b.variable(f"U_between_{k}", check.size, ocp.n_u, "u",
+                               s=breaks[k] + (check + 1) / 2 * (breaks[k + 1] - breaks[k]))
+                b.constrain(-V, linear=ca.DM(nodes_mod.interpolation_matrix(pts_u, check)) @ Uk,
+                            name="control_between")
         b.add_cost(cost)
         b.mayer(X[-1, :].T)
-        return {"seg": seg, "K": K, "m": m, "s": s, "s_u": s_u}
+        return {"segs": segs}
 
     def _unpack(self, b, layout, w, lam_g, tf, p):
-        seg, K, m = layout["seg"], layout["K"], layout["m"]
-        pts, colloc, poly = seg["pts"], seg["colloc"], seg["poly"]
+        segs, mesh = layout["segs"], self.mesh
         X, U = b.value("X", w), b.value("U", w)
-        nc = len(colloc)
-        t = layout["s"] * tf
-        Xs = [X[k * m:(k + 1) * m + 1] for k in range(K)]
-        Us = [U[k * nc:(k + 1) * nc] for k in range(K)]
-        state = PiecewisePolynomial(tf, [pts[poly]] * K, [Xk[poly] for Xk in Xs])
-        control = PiecewisePolynomial(tf, [pts[colloc]] * K, Us)
-        u_nodes = control(t)
+        breaks = np.asarray(mesh.breaks)
+        t = _node_fractions(segs, breaks)[0] * tf
+        Xs, Us, u_nodes = [], [], []
+        x0 = u0 = 0
+        for sg in segs:
+            m, nc = len(sg["pts"]) - 1, len(sg["colloc"])
+            Xs.append(X[x0:x0 + m + 1])
+            Us.append(U[u0:u0 + nc])
+            x0, u0 = x0 + m, u0 + nc
+        state = PiecewisePolynomial(tf, [sg["pts"][sg["poly"]] for sg in segs],
+                                    [Xk[sg["poly"]] for Xk, sg in zip(Xs, segs)], breaks)
+        control = PiecewisePolynomial(tf, [sg["pts"][sg["colloc"]] for sg in segs], Us, breaks)
         # Where a node is collocated, report the NLP's own control, not the interpolant's.
-        for k in range(K):
-            u_nodes[k * m + colloc[colloc < m]] = Us[k][colloc < m]
-        if m in colloc:  # the last point of the last segment (LGL, CGL)
-            u_nodes[-1] = Us[-1][-1]
-        nu = np.stack([lam_g[a:b_].reshape(b.ocp.n_x, nc).T for a, b_ in b.constraint_rows("defect")])
+        row = 0
+        for k, (sg, Uk) in enumerate(zip(segs, Us)):
+            m, colloc = len(sg["pts"]) - 1, sg["colloc"]
+            uk = control(t[row:row + m])
+            uk[colloc[colloc < m]] = Uk[colloc < m]
+            u_nodes.append(uk)
+            row += m
+        last = control(t[-1:])
+        if len(segs[-1]["pts"]) - 1 in segs[-1]["colloc"]:  # the last point of the last segment (LGL, CGL)
+            last = Us[-1][-1:]
+        u_nodes = np.vstack(u_nodes + [last])
+        n_x = b.ocp.n_x
+        nu = [lam_g[a:b_].reshape(n_x, (b_ - a) // n_x).T for a, b_ in b.constraint_rows("defect")]
         nu_end = [lam_g[a:b_] for a, b_ in b.constraint_rows("end")]
-        costate = self._costate(seg, nu, nu_end, K, m) if self.has_costate else None
+        costate = self._costate(segs, nu, nu_end, X.shape[0]) if self.has_costate else None
         return {
             "t": t, "x": X, "u": u_nodes, "costate": costate,
             "state_interpolant": state, "control_interpolant": control,
-            "breakpoints": np.linspace(0.0, tf, K + 1),
+            "breakpoints": breaks * tf,
             "extras": {"defect_multipliers": nu},
         }
 
-    def _costate(self, seg, nu, nu_end, K, m):
+    def _costate(self, segs, nu, nu_end, rows):
         """Costate at the state nodes from the defect multipliers.
 
         With the NLP Lagrangian ``J + sum_i nu_i^T (sum_j D_ij X_j - h f_i)``,
@@ -269,22 +324,35 @@ class Pseudospectral(DirectMethod):
         ``lambda(t_0) = D_{:,0}^T nu - nu_f`` [2]. Non-collocated ends of Radau use
         ``lambda(t_f) = -D_{:,end}^T nu`` [3].
         """
-        colloc, w, D = seg["colloc"], seg["w"], seg["D"]
-        n_x = nu.shape[2]
-        lam = np.full((K * m + 1, n_x), np.nan)
-        for k in range(K):
+        K = len(segs)
+        n_x = nu[0].shape[1]
+        lam = np.full((rows, n_x), np.nan)
+        start = 0
+        for k, sg in enumerate(segs):
+            colloc, w, D = sg["colloc"], sg["w"], sg["D"]
+            m = len(sg["pts"]) - 1
             lk = -nu[k] / w[:, None]
             if self.scheme.end_by_quadrature:
                 lk = lk - nu_end[k][None, :]
-                lam[k * m] = D[:, 0] @ nu[k] - nu_end[k]
+                lam[start] = D[:, 0] @ nu[k] - nu_end[k]
                 if k == K - 1:
                     lam[-1] = -nu_end[k]
-            rows = k * m + colloc
-            keep = rows < (k + 1) * m if k < K - 1 else np.ones_like(rows, dtype=bool)
-            lam[rows[keep]] = lk[keep]
+            rows_k = start + colloc
+            keep = rows_k < start + m if k < K - 1 else np.ones_like(rows_k, dtype=bool)
+            lam[rows_k[keep]] = lk[keep]
             if k == K - 1 and self.scheme.append_end and not self.scheme.end_by_quadrature:
                 lam[-1] = -D[:, -1] @ nu[k]
+            start += m
         return lam
+
+
+def _node_fractions(segs, breaks):
+    """Normalised times of the state rows (each segment adds all its points but the
+    last, which is the next segment's first) and, per segment, of its control rows."""
+    s = np.concatenate([breaks[k] + (sg["pts"][:-1] + 1) / 2 * (breaks[k + 1] - breaks[k])
+                        for k, sg in enumerate(segs)] + [[1.0]])
+    s_u = [breaks[k] + (sg["pts"][sg["colloc"]] + 1) / 2 * (breaks[k + 1] - breaks[k]) for k, sg in enumerate(segs)]
+    return s, s_u
 
 
 class LGL(Pseudospectral):
@@ -305,6 +373,7 @@ class LG(Pseudospectral):
     quadrature of the dynamics [2]."""
 
     name = "lg"
+    smooth_costate = True
     scheme = Scheme(nodes_mod.lg, prepend_start=True, append_end=True, end_by_quadrature=True, min_nodes=2)
 
 
@@ -314,6 +383,7 @@ class LGR(Pseudospectral):
     collocated [3]."""
 
     name = "lgr"
+    smooth_costate = True
     scheme = Scheme(nodes_mod.lgr, append_end=True, min_nodes=2)
 
 

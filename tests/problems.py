@@ -23,7 +23,8 @@ from methods import OCP
 __all__ = [
     "trapezoid_double_integrator_cost", "trapezoid_double_integrator_control",
     "multiple_shooting_double_integrator_cost", "mayer_discrete_cost",
-    "Known", "double_integrator", "lq_scalar", "min_time_double_integrator",
+    "Known", "double_integrator", "bounded_double_integrator", "lq_scalar", "min_time_double_integrator",
+    "min_time_asymmetric",
     "smooth_free_time", "smooth_problem", "mayer_problem", "infeasible_problem",
     "DIRECT_FAMILIES", "PSEUDOSPECTRAL",
 ]
@@ -97,6 +98,50 @@ def double_integrator(T: float = 1.0):
         lam=_cols(lambda t: -24.0 / T**3 + 0 * t, lambda t: -12 / T**2 + 24 * t / T**3),
     )
     return ocp, known
+
+
+def bounded_double_integrator(u_max: float = 5.0):
+    """:func:`double_integrator` (T = 1) with ``|u| <= u_max``, ``4 < u_max < 6``: two
+    bound arcs.
+
+    Notes
+    -----
+    ``H = u^2 + lam1 x2 + lam2 u`` still makes ``lam2`` linear, so ``u = sat(-lam2 / 2)``:
+    ``u_max`` on ``[0, a]``, linear through zero at ``t = 1/2``, ``-u_max`` on
+    ``[1 - a, 1]`` (odd about ``t = 1/2``, so ``v(1) = 0``). With ``c = 1/2 - a``,
+    ``x(1) = int_0^1 (1 - t) u dt = u_max (1/4 - c^2 / 3) = 1`` gives
+    ``c = sqrt(3/4 - 3/u_max)``, and ``J* = u_max^2 (2a + 2c/3)``. For ``u_max = 5``:
+    ``a = 0.11270``, ``J* = 25 (1 - 4c/3) = 12.090064``. The switches at ``a`` and
+    ``1 - a`` are not on any equal mesh.
+    """
+    if not 4.0 < u_max < 6.0:
+        raise ValueError("u_max must lie in (4, 6): at 6 the bound is inactive, at 4 infeasible")
+    c = math.sqrt(0.75 - 3.0 / u_max)
+    a = 0.5 - c
+    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_u_squared, t_final=1.0,
+              x_initial=[0.0, 0.0], x_final=[1.0, 0.0], u_bounds=([-u_max], [u_max]),
+              name="bounded double integrator")
+    known = Known(cost=u_max**2 * (2 * a + 2 * c / 3), t_final=1.0,
+                  u=_cols(lambda t: np.clip(u_max * (1 - 2 * t) / (1 - 2 * a), -u_max, u_max)))
+    return ocp, known, (a, 1.0 - a)
+
+
+def min_time_asymmetric():
+    """Minimum time, ``x'' = u``, ``|u| <= 1``, from rest at 0 to ``x = 1`` with
+    speed 1/2.
+
+    Notes
+    -----
+    Bang-bang, ``+1`` until ``t1`` then ``-1``: ``v(tf) = 2 t1 - tf = 1/2`` and
+    ``x(tf) = t1^2 - 1/8 = 1``, so ``t1 = sqrt(9/8)`` and ``tf* = 2 t1 - 1/2 =
+    1.62132``; the switch at ``t1 / tf = 0.6542`` is on no equal mesh.
+    """
+    t1 = math.sqrt(9.0 / 8.0)
+    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, terminal_cost=lambda tf, xf: tf,
+              t_final=None, t_final_bounds=(0.1, 10.0), x_initial=[0.0, 0.0], x_final=[1.0, 0.5],
+              u_bounds=([-1.0], [1.0]), name="asymmetric min-time double integrator")
+    known = Known(cost=2 * t1 - 0.5, t_final=2 * t1 - 0.5, u=_cols(lambda t: np.where(t < t1, 1.0, -1.0)))
+    return ocp, known, t1
 
 
 # -- scalar LQ with a terminal cost: Riccati ------------------------------------------

@@ -15,9 +15,12 @@ from studies.cli import main
 
 @pytest.fixture(scope="module")
 def umax15():
+    # The bound saturates in six arcs; a fixed polynomial mesh overshoots it between
+    # nodes and misses xT with the clipped control (tests/test_trust.py), so adaptive.
     sc = paper_scenario("seed").replace(u_max=15)
     ocp = flight_ocp(sc)
-    return sc, solve(ocp, method="lgl", nodes=40), solve(ocp, method="lgl", nodes=80)
+    return (sc, solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive"),
+            solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-9))
 
 
 def test_seed_umax15_solves_and_verifies(umax15):
@@ -34,10 +37,11 @@ def test_seed_umax15_solves_and_verifies(umax15):
     assert v.invariant_drift["angular_momentum"] < 1e-9  # kg m^2/s, along the re-integration
 
 
-def test_node_refinement_changes_cost_little(umax15):
-    _, s40, s80 = umax15
-    assert s80.verified
-    assert abs(s80.cost - s40.cost) / s80.cost < 1e-3
+def test_mesh_refinement_changes_cost_little(umax15):
+    _, coarse, fine = umax15
+    assert fine.verified
+    assert fine.stats["mesh"]["nodes"] != coarse.stats["mesh"]["nodes"]
+    assert abs(fine.cost - coarse.cost) / fine.cost < 1e-7
 
 
 def test_seed_is_a_failed_result_not_an_exception():
