@@ -4,43 +4,97 @@ Layout of ``STORE/NAME/``::
 
     cases/KEY.json    the case's row (scalars), written last: its presence means "done"
     traj/KEY.npz      its trajectories (nodes, and a dense sample of the interpolants)
+    locks/KEY.lock    held (flock) by the process computing or writing that case
+    corrupt/          records that failed their checks, moved aside for inspection
     table.parquet     every row, rebuilt from cases/ after each run
     study.toml        the study file of the last run
 
-Every file is written to a temporary name in the same folder and moved into place
-with :func:`os.replace` (atomic on POSIX), so a run killed at any moment leaves
-only complete files, and the next run resumes with the cases that are missing.
+Guarantees
+----------
+- Every file is written to a temporary name in the same folder and moved into place
+  with :func:`os.replace` (atomic on POSIX), so a run killed at any moment leaves only
+  complete files. A temporary's name carries its writer's host and pid; it is removed
+  only once that process is dead, so a second run never deletes a first run's file.
+- A record counts as done only if it parses, has the fields and types of
+  :data:`RECORD_FIELDS`, names its own key, and its trajectory file (when it has one)
+  is the very file it was written with (SHA-256). Anything else is moved to
+  ``corrupt/``, reported in one line that names the file, and treated as missing.
+- A case's files are written under its lock (``fcntl.flock``, released by the kernel
+  when the holder dies), so two runs on one store never interleave a case's files.
+- Files are created with mode ``0666`` less the umask (``0644`` usually).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import hashlib
+import io
 import json
 import os
-import tempfile
+import secrets
+import socket
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["Store"]
+__all__ = ["Store", "StoreError", "RECORD_FIELDS"]
+
+#: Fields every stored row has, with their types: what "matches the schema" means.
+RECORD_FIELDS = {"key": (str,), "case": (str,), "status": (str,), "verified": (bool,), "success": (bool,),
+                 "cost": (int, float), "traj_sha256": (str, type(None))}
+
+_HOST = socket.gethostname().replace(".", "_")
 
 
-def _atomic_write(path: Path, write) -> None:
-    """Write via ``write(file_object)`` to a temporary file, then rename over ``path``."""
+class StoreError(ValueError):
+    """The store cannot be used: a file where a folder should be, or not writable."""
+
+
+def _temp_name(path: Path) -> Path:
+    return path.with_name(f".{path.name}.{_HOST}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+
+
+def _temp_owner(p: Path):
+    """``(host, pid)`` of a temporary's writer, or None for a name not made by :func:`_temp_name`."""
+    parts = p.name.rsplit(".", 4)
+    if len(parts) != 5 or parts[-1] != "tmp" or not parts[2].isdigit():
+        return None
+    return parts[1], int(parts[2])
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = _temp_name(path)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
     try:
         with os.fdopen(fd, "wb") as fh:
-            write(fh)
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        except FileNotFoundError:
-            pass
         raise
+
+
+def _default_report(message: str) -> None:
+    print(f"hopstudy: {message}", file=sys.stderr, flush=True)
 
 
 class Store:
@@ -52,59 +106,204 @@ class Store:
         The store folder (``results/`` by default); the study's files go in
         ``root/study_name``.
     study_name : str
+    report : callable, optional
+        Receives one line for each record moved aside (default: printed to stderr).
     """
 
-    def __init__(self, root, study_name: str):
+    def __init__(self, root, study_name: str, report=None):
         self.root = Path(root)
         self.path = self.root / study_name
         self.cases_dir = self.path / "cases"
         self.traj_dir = self.path / "traj"
+        self.locks_dir = self.path / "locks"
+        self.corrupt_dir = self.path / "corrupt"
+        self.report = report or _default_report
+        self._held: set[str] = set()
+
+    # -- checks before any work ------------------------------------------------
+
+    def check(self, write: bool) -> None:
+        """Raise :class:`StoreError` when the store cannot be read (or written, if ``write``).
+
+        A folder that does not exist yet is fine when its nearest existing parent is writable.
+        """
+        for p in (self.root, self.path, self.cases_dir, self.traj_dir):
+            if p.exists() and not p.is_dir():
+                raise StoreError(f"store {p} is a file, not a folder")
+        if not write:
+            return
+        p = self.path
+        while not p.exists():
+            p = p.parent
+        for q in (p, *(d for d in (self.cases_dir, self.traj_dir, self.locks_dir) if d.exists())):
+            if not os.access(q, os.W_OK | os.X_OK):
+                raise StoreError(f"store {q} is not writable")
+
+    # -- temporaries and locks -------------------------------------------------
 
     def clean_temporaries(self) -> int:
-        """Remove temporary files a killed run left behind; returns how many."""
+        """Remove temporaries whose writer (a process of this host) is dead; returns how many."""
         n = 0
-        for d in (self.cases_dir, self.traj_dir):
-            if d.is_dir():
-                for p in d.glob(".*.tmp"):
-                    p.unlink(missing_ok=True)
+        for d in (self.cases_dir, self.traj_dir, self.path):
+            if not d.is_dir():
+                continue
+            for p in d.glob(".*.tmp"):
+                owner = _temp_owner(p)
+                if owner is not None and owner[0] == _HOST and not _alive(owner[1]):
+                    with contextlib.suppress(FileNotFoundError):
+                        p.unlink()
                     n += 1
         return n
 
+    @contextlib.contextmanager
+    def lock(self, key: str):
+        """Hold the case's lock (blocking) for the duration of the block.
+
+        The lock file is never removed, so every process locks the same inode; the
+        kernel releases the lock when its holder exits, however it exits.
+        """
+        if key in self._held:  # this process holds it already (a claim around a write)
+            yield
+            return
+        self.locks_dir.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.locks_dir / f"{key}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            self._held.add(key)
+            try:
+                yield
+            finally:
+                self._held.discard(key)
+                fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
+
+    # -- reading, with checks ----------------------------------------------------
+
+    def _problem(self, key: str):
+        """``(row, None)`` for a good record, ``(None, None)`` for none, ``(None, reason)`` for a bad one."""
+        p = self.cases_dir / f"{key}.json"
+        try:
+            data = p.read_bytes()
+        except FileNotFoundError:
+            return None, None
+        try:
+            row = json.loads(data.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as exc:
+            return None, f"not valid JSON ({exc})"
+        if not isinstance(row, dict):
+            return None, f"a JSON {type(row).__name__}, not a record"
+        for field, types in RECORD_FIELDS.items():
+            if field not in row:
+                return None, f"no field `{field}`"
+            v = row[field]
+            if not isinstance(v, types) or (bool not in types and isinstance(v, bool)):
+                return None, f"field `{field}` is {v!r}"
+        if row["key"] != key:
+            return None, f"its key is {row['key']!r}, not {key!r}"
+        if row["traj_sha256"] is not None:
+            t = self.traj_dir / f"{key}.npz"
+            try:
+                digest = hashlib.sha256(t.read_bytes()).hexdigest()
+            except FileNotFoundError:
+                return None, f"its trajectory {t.relative_to(self.path)} is missing"
+            if digest != row["traj_sha256"]:
+                return None, f"its trajectory {t.relative_to(self.path)} is not the one it was written with"
+        return row, None
+
+    def load(self, key: str) -> dict | None:
+        """The case's row if its record passes every check, else None.
+
+        A record that fails is moved to ``corrupt/`` (after re-checking under the
+        case's lock, so a record being written is not mistaken for a bad one) and
+        reported in one line; the case then counts as missing.
+        """
+        row, reason = self._problem(key)
+        if reason is None:
+            return row
+        try:
+            with self.lock(key):
+                row, reason = self._problem(key)
+                if reason is None:
+                    return row
+                self._quarantine(key, reason)
+        except OSError as exc:  # a read-only store: report, and count the case as missing
+            self.report(f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}) "
+                        f"and cannot be moved aside: {exc.strerror or exc}")
+        return None
+
+    def _quarantine(self, key: str, reason: str) -> None:
+        self.corrupt_dir.mkdir(parents=True, exist_ok=True)
+        stamp = time.strftime("%Y%m%dT%H%M%S")
+        for p in (self.cases_dir / f"{key}.json", self.traj_dir / f"{key}.npz"):
+            if p.exists():
+                dest = self.corrupt_dir / f"{p.stem}.{stamp}.{secrets.token_hex(2)}{p.suffix}"
+                os.replace(p, dest)
+        self.report(f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}); "
+                    f"moved to {self.corrupt_dir}, the case will be recomputed")
+
     def has(self, key: str) -> bool:
-        return (self.cases_dir / f"{key}.json").is_file()
+        return self.load(key) is not None
 
     def keys(self) -> set[str]:
+        """Keys of every record in ``cases/`` that passes the checks."""
         if not self.cases_dir.is_dir():
             return set()
-        return {p.stem for p in self.cases_dir.glob("*.json")}
-
-    def write_case(self, key: str, row: dict, trajectories: dict | None) -> None:
-        """Store one finished case: trajectories first, the row last."""
-        if trajectories:
-            arrays = {k: np.asarray(v) for k, v in trajectories.items() if v is not None}
-            _atomic_write(self.traj_dir / f"{key}.npz", lambda fh: np.savez_compressed(fh, **arrays))
-        data = json.dumps(row, default=_json_default, sort_keys=True).encode()
-        _atomic_write(self.cases_dir / f"{key}.json", lambda fh: fh.write(data))
+        return {p.stem for p in self.cases_dir.glob("*.json") if self.load(p.stem) is not None}
 
     def row(self, key: str) -> dict:
-        return json.loads((self.cases_dir / f"{key}.json").read_text())
+        row = self.load(key)
+        if row is None:
+            raise KeyError(f"no finished case {key!r} in {self.path}")
+        return row
 
     def trajectory(self, key: str) -> dict | None:
-        """The stored arrays of a case, or None when it has none (a failed analysis)."""
+        """The stored arrays of a case, or None when it has none (a failed analysis)
+        or its file cannot be read (then the record is moved aside)."""
         p = self.traj_dir / f"{key}.npz"
         if not p.is_file():
             return None
-        with np.load(p) as z:
-            return {k: z[k] for k in z.files}
+        try:
+            with np.load(p) as z:
+                return {k: z[k] for k in z.files}
+        except Exception as exc:  # zipfile.BadZipFile, a truncated member, ...: the record is bad
+            with contextlib.suppress(OSError), self.lock(key):
+                self._quarantine(key, f"its trajectory does not load: {type(exc).__name__}: {exc}")
+            return None
+
+    # -- writing -----------------------------------------------------------------
+
+    def write_case(self, key: str, row: dict, trajectories: dict | None) -> None:
+        """Store one finished case under its lock: trajectories first, the row last."""
+        with self.lock(key):
+            digest = None
+            if trajectories:
+                arrays = {k: np.asarray(v) for k, v in trajectories.items() if v is not None}
+                buf = io.BytesIO()
+                np.savez_compressed(buf, **arrays)
+                data = buf.getvalue()
+                digest = hashlib.sha256(data).hexdigest()
+                _atomic_write(self.traj_dir / f"{key}.npz", data)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    (self.traj_dir / f"{key}.npz").unlink()  # no stale arrays beside a new row
+            record = {**row, "key": key, "traj_sha256": digest}
+            _atomic_write(self.cases_dir / f"{key}.json",
+                          json.dumps(record, default=_json_default, sort_keys=True).encode())
 
     def write_table(self, df: pd.DataFrame) -> Path:
         """Write the table as parquet (atomically) and return its path."""
         p = self.path / "table.parquet"
-        _atomic_write(p, lambda fh: df.to_parquet(fh, index=False))
+        buf = io.BytesIO()
+        df.to_parquet(buf, index=False)
+        _atomic_write(p, buf.getvalue())
         return p
 
     def write_study_file(self, text: str) -> None:
-        _atomic_write(self.path / "study.toml", lambda fh: fh.write(text.encode()))
+        p = self.path / "study.toml"
+        if p.is_file() and p.read_text(errors="replace") == text:
+            return  # unchanged: a complete store may be read-only
+        _atomic_write(p, text.encode())
 
 
 def _json_default(o):
