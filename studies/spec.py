@@ -110,7 +110,7 @@ class Case:
     def key(self, version: str) -> str:
         """Store key: a hash of what determines the result, and the package version."""
         payload = json.dumps([self.kind, self.scenario, self.method, self.options, self.kind_args,
-                              self.multistart, version], sort_keys=True, default=str)
+                              self.multistart, self.repeats, version], sort_keys=True, default=str)
         return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
@@ -213,7 +213,7 @@ def _scenario(path, key, table, base_scenario=None):
         raise StudyFileError(f"{path}: `{key}`: {exc}") from None
 
 
-def _grid(path, key, spec):
+def _grid(path, key, spec, max_cases):
     if isinstance(spec, list):
         if not spec:
             raise _err(path, key, "a non-empty list of values (empty grid)")
@@ -227,6 +227,9 @@ def _grid(path, key, spec):
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise _err(path, f"{key}.num", "an integer >= 1 (empty grid otherwise)", num)
+        if num > max_cases:
+            raise _err(path, f"{key}.num", f"at most {max_cases} points (the case limit; raise it with "
+                                           f"--max-cases)", num)
         return [float(v) for v in np.linspace(start, stop, num)]
     raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
 
@@ -251,23 +254,46 @@ def _method_entry(path, key, entry, verify_tol):
     return name, options
 
 
-def load_study(name_or_path) -> Study:
+def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: float | None = None) -> Study:
     """Read and validate a study (a built-in name or a path to a TOML file).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    max_cases : int, optional
+        The most cases the study may have (default :data:`studies.limits.MAX_CASES`),
+        checked before the grid is expanded.
+    max_memory_bytes : float, optional
+        The most memory one case's NLP may need by :func:`studies.limits.nlp_memory_bytes`
+        (default: this machine's RAM).
 
     Raises
     ------
     StudyFileError
-        For a missing file, bad TOML, an unknown key, a wrong type, an empty grid,
-        an unknown method or option; nothing has run when it is raised.
+        For a missing file, a file that is not UTF-8, bad TOML, an unknown key, a wrong
+        type, an empty grid, an unknown method or option, a name that is not a plain
+        folder name, more cases than ``max_cases``, a mesh that would not fit in
+        memory; nothing has run when it is raised.
     """
     import hopmodel
+
+    from .limits import MAX_CASES
+
+    max_cases = MAX_CASES if max_cases is None else max_cases
+    if isinstance(max_cases, bool) or not isinstance(max_cases, int) or max_cases < 1:
+        raise ValueError(f"`max_cases` must be an integer >= 1, got {max_cases!r}")
 
     path = Path(name_or_path)
     if str(name_or_path) in BUILTIN_STUDIES and not path.is_file():
         path = builtin_study_path(str(name_or_path))
     if not path.is_file():
         raise StudyFileError(f"{path}: no such study file (built-in studies: {list(BUILTIN_STUDIES)})")
-    text = path.read_text()
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise StudyFileError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise StudyFileError(f"{path}: cannot be read: {exc.strerror or exc}") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -283,8 +309,11 @@ def load_study(name_or_path) -> Study:
         if k not in _STUDY_KEYS:
             raise _err(path, f"study.{k}", f"one of {sorted(_STUDY_KEYS)}")
     name = st.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise _err(path, "study.name", "a non-empty name of letters, digits, '.', '-', '_'", name)
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.startswith("."):
+        # The name is a folder of the store: no separator, and not "." or ".." (which
+        # would write into the store's root or its parent) nor any hidden name.
+        raise _err(path, "study.name", "a folder name of letters, digits, '.', '-', '_', not starting "
+                                       "with '.'", name)
     title = st.get("title", "")
     if not isinstance(title, str):
         raise _err(path, "study.title", "a string", title)
@@ -304,7 +333,7 @@ def load_study(name_or_path) -> Study:
     groups_doc = doc.get("group")
     if not isinstance(groups_doc, list) or not groups_doc:
         raise _err(path, "group", "at least one [[group]] table")
-    groups, seen = [], set()
+    groups, seen, n_cases = [], set(), 0
     for gi, g in enumerate(groups_doc):
         gkey = f"group[{gi}]"
         if not isinstance(g, dict):
@@ -345,7 +374,11 @@ def load_study(name_or_path) -> Study:
         sweep_doc = g.get("sweep", {})
         if not isinstance(sweep_doc, dict):
             raise _err(path, f"{gkey}.sweep", "a table of field = values", sweep_doc)
-        grid = {k: _grid(path, f"{gkey}.sweep.{k}", v) for k, v in sweep_doc.items()}
+        grid = {k: _grid(path, f"{gkey}.sweep.{k}", v, max_cases) for k, v in sweep_doc.items()}
+        n_cases += len(entries) * math.prod(len(v) for v in grid.values())
+        if n_cases > max_cases:
+            raise StudyFileError(f"{path}: `{gkey}`: the study has {n_cases} cases or more, over the limit of "
+                                 f"{max_cases} (raise it with --max-cases)")
         for k in grid:
             if k not in hopmodel.Scenario.fields() and not all(k in _method_options(m) for m, _ in entries):
                 raise _err(path, f"{gkey}.sweep.{k}",
@@ -362,7 +395,7 @@ def load_study(name_or_path) -> Study:
                 raise _err(path, f"{gkey}.{k}", f"an integer >= {lo}", v)
             flags[k] = v
         groups.append(Group(gid, kind, tuple(_expand(path, name, gid, kind, base, entries, grid, kind_args,
-                                                     flags))))
+                                                     flags, max_memory_bytes))))
     ids = [c.case_id for g in groups for c in g.cases]
     if len(set(ids)) != len(ids):
         dup = next(i for i in ids if ids.count(i) > 1)
@@ -384,8 +417,10 @@ def _fmt(v):
     return str(v)
 
 
-def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags):
+def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_memory_bytes):
     import hopmodel
+
+    from .limits import check_nlp_memory
 
     keys = list(grid)
     scen_keys = [k for k in keys if k in hopmodel.Scenario.fields()]
@@ -409,6 +444,11 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags):
                     get_method(method)(**opts)
                 except ValueError as exc:
                     raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
+            if pos == 0 or any(k not in scen_keys for k in values):
+                try:
+                    check_nlp_memory(method, opts, max_memory_bytes)
+                except ValueError as exc:
+                    raise StudyFileError(f"{path}: `group[{gid}].methods[{mi}]`: {exc}") from None
             # Continuation runs along the first sweep key; the other keys start new chains.
             rest = tuple(v for k, v in values.items() if keys and k != keys[0])
             chain = f"{gid}/{mi}/{rest}" if flags["continuation"] and keys else f"{gid}/{mi}/{pos}"
