@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import socket
 import tempfile
 from pathlib import Path
 
@@ -21,7 +22,8 @@ REPORT_KINDS = {
 }
 
 
-def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
+def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=None,
+          max_memory_bytes=None) -> dict:
     """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study.
 
     Parameters
@@ -31,7 +33,7 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
         ``paper`` for the paper study, else ``methods``) picks the report.
     out : str or Path
         Output folder (created); figures go to ``out/NAME_files/``.
-    store, workers, quiet
+    store, workers, quiet, max_cases, max_memory_bytes
         As for :func:`studies.run`, which runs the cases missing from the store.
 
     Returns
@@ -42,7 +44,9 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
     Notes
     -----
     Everything is rendered into a temporary folder beside ``out`` first and moved in
-    place at the end, so a failed build leaves an earlier report as it was.
+    place at the end, so a failed build leaves an earlier report as it was. The
+    folder's name carries the builder's host and pid; a build removes the folders
+    left by builders that were killed (whose pid is dead).
     """
     import importlib
 
@@ -50,12 +54,14 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
 
     from .document import Document, render, reproducibility
 
-    study = load_study(name)
-    result = run(name, store=store, workers=workers, quiet=quiet)
-    module, title, abstract = REPORT_KINDS[study.report]
+    study = load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{study.name}-", dir=out))
+    _clean_stale_stages(out)
+    result = run(name, store=store, workers=workers, quiet=quiet, max_cases=max_cases,
+                 max_memory_bytes=max_memory_bytes)
+    module, title, abstract = REPORT_KINDS[study.report]
+    stage = Path(tempfile.mkdtemp(prefix=f".{study.name}-stage-{_HOST}-{os.getpid()}-", dir=out))
     try:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
@@ -74,3 +80,20 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
+
+
+_HOST = socket.gethostname().replace("-", "_")
+
+
+def _clean_stale_stages(out: Path) -> None:
+    """Remove the stage folders of builds that were killed (their pid is dead on this host)."""
+    for p in out.glob(".*-stage-*-*-*"):
+        parts = p.name.rsplit("-", 3)  # ".NAME-stage", host, pid, random
+        if len(parts) != 4 or parts[1] != _HOST or not parts[2].isdigit() or not p.is_dir():
+            continue
+        try:
+            os.kill(int(parts[2]), 0)
+        except ProcessLookupError:
+            shutil.rmtree(p, ignore_errors=True)
+        except PermissionError:
+            pass

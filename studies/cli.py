@@ -1,7 +1,10 @@
 """The ``hopstudy`` command line.
 
 Exit status: 0 for a verified solution, 1 for a solve that did not converge or did
-not verify (what the solver said is still printed), 2 for bad input.
+not verify (what the solver said is still printed) or a study run in which a case
+raised an error, 2 for bad input or an environment the command cannot use (a store
+or output folder that is a file or is read-only, an unreachable Dask scheduler).
+Errors are one line on stderr; ``--debug`` shows the traceback instead.
 """
 
 from __future__ import annotations
@@ -110,6 +113,7 @@ def _pairs(items, flag):
 def _solve_command(args) -> int:
     import hopmodel
     from methods import get_method
+    from studies.limits import check_nlp_memory
 
     try:
         sc = hopmodel.paper_scenario(args.scenario)
@@ -126,7 +130,10 @@ def _solve_command(args) -> int:
             options["segments"] = args.segments
         method_cls = get_method(args.method)
         method = method_cls(**options)  # validates every option before any work
+        check_nlp_memory(args.method, options, _gib(args.max_memory))
         ocp = hopmodel.flight_ocp(sc, name=args.scenario)
+        if args.plot:
+            _check_output_file(args.plot, "--plot")
     except ValueError as exc:
         print(f"hopstudy solve: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -150,6 +157,38 @@ def _solve_command(args) -> int:
         elif not sol.verified:
             print(f"result        converged but did NOT pass verification: {sol.verification.message}")
     return EXIT_OK if sol.verified else EXIT_FAILED
+
+
+def _gib(value):
+    return None if value is None else value * 2**30
+
+
+def _check_output_file(path, flag) -> None:
+    """A file about to be written: its folder exists and is writable, and it is no folder."""
+    from pathlib import Path
+
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise ValueError(f"{flag} {path}: is a folder, not a file")
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {path}: no folder {parent}")
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ValueError(f"{flag} {path}: not writable")
+
+
+def _check_output_folder(path, flag) -> None:
+    """A folder about to be written into (created if missing): no file, writable."""
+    from pathlib import Path
+
+    p = Path(path)
+    q = p
+    while not q.exists():
+        q = q.parent
+    if not q.is_dir():
+        raise ValueError(f"{flag} {path}: {q} is a file, not a folder")
+    if not os.access(q, os.W_OK | os.X_OK):
+        raise ValueError(f"{flag} {path}: {q} is not writable")
 
 
 def _scenario_text(sc) -> str:
@@ -187,6 +226,7 @@ def _json_default(o):
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hopstudy", description="Compare optimal-control methods on the flight phase "
                                              "of a three-link hopping robot.")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     s = sub.add_parser("solve", help="solve one scenario with one method and verify it",
                        description="Solve one scenario with one method, verify it by re-integration, and "
@@ -202,6 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a method option, e.g. --option tol=1e-10 --option max_iter=500")
     s.add_argument("--plot", metavar="FILE.png", help="write joint angles, joint rates and postures")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
+    s.add_argument("--max-memory", type=float, metavar="GIB", default=None,
+                   help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
     s.set_defaults(func=_solve_command)
     r = sub.add_parser("run", help="run a study (paper, methods or a TOML file) into the results store",
                        description="Run a study: every case is solved, verified and stored; finished cases "
@@ -215,6 +257,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="solve again the cases already stored")
     r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--retry-failed", action="store_true",
+                   help="solve again the stored cases that did not verify (failed, timed out, errors)")
+    _limit_arguments(r)
+    r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
+                   help="seconds a Dask scheduler may take to answer, or go without workers (default 30)")
     r.set_defaults(func=_run_command)
     rp = sub.add_parser("report", help="build a study's report as HTML and PDF (runs what is missing)",
                         description="Build OUT/NAME.html and OUT/NAME.pdf for a study, running the cases "
@@ -225,7 +272,11 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    _limit_arguments(rp)
     rp.set_defaults(func=_report_command)
+    for sp in (s, r, rp):  # also after the command; SUPPRESS keeps a --debug given before it
+        sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of an error")
     m = sub.add_parser("methods", help="list the registered methods and their options")
     m.set_defaults(func=_methods_command)
     sc = sub.add_parser("scenarios", help="list the paper scenarios")
@@ -233,32 +284,45 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _limit_arguments(p) -> None:
+    from studies.limits import MAX_CASES
+
+    p.add_argument("--max-cases", type=int, default=None, metavar="N",
+                   help=f"refuse a study with more cases (default {MAX_CASES})")
+    p.add_argument("--max-memory", type=float, default=None, metavar="GIB",
+                   help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
+
+
 def _run_command(args) -> int:
     from studies import run
 
-    try:
-        res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
-                  force=args.force, only=args.only, quiet=args.quiet)
-    except ValueError as exc:
-        print(f"hopstudy run: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
+              force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
+              max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
+              cluster_timeout_s=args.cluster_timeout)
     t = res.table
     n_ok = int(t["verified"].astype(bool).sum()) if len(t) else 0
-    errors = int((t["error"].astype(str) != "").sum()) if "error" in t else 0
+    status = t["status"].astype(str) if "status" in t else None
+    errors = int((status == "error").sum()) if status is not None else 0
+    timeouts = int(status.isin(["timeout", "Maximum_WallTime_Exceeded"]).sum()) if status is not None else 0
     print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
-          f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors or timeouts")
+          f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors, {timeouts} timeouts")
     print(f"results: {res.store.path}")
+    if errors:
+        # An error is the code or the study failing, not a result of the problem: say so in the status.
+        first = t[status == "error"].iloc[0]
+        print(f"hopstudy run: {errors} cases raised an error; the first, {first['case']}: "
+              f"{str(first['error']).splitlines()[0]}", file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
 
 
 def _report_command(args) -> int:
     from reports import build
 
-    try:
-        paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet)
-    except ValueError as exc:
-        print(f"hopstudy report: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    _check_output_folder(args.out, "--out")
+    paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
+                  max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
     print(f"report: {paths['html']}")
     print(f"        {paths['pdf']}")
     return EXIT_OK
@@ -297,6 +361,28 @@ def main(argv=None) -> int:
         # Output piped into `head` and the like: stop quietly, as Unix tools do.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    except (ValueError, OSError, RuntimeError, MemoryError) as exc:
+        # Bad input (ValueError), a store or folder the command cannot use (OSError),
+        # a lost cluster or pool (RuntimeError): one line, unless --debug asks for more.
+        if args.debug:
+            raise
+        print(f"hopstudy {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # a bug: still one line, with the way to see more
+        if args.debug:
+            raise
+        print(f"hopstudy {args.command}: internal error: {_one_line(exc)} (rerun with --debug for the "
+              f"traceback)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or text}"
+    elif not isinstance(exc, ValueError):
+        text = f"{type(exc).__name__}: {text}"
+    return text
 
 
 if __name__ == "__main__":

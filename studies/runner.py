@@ -34,7 +34,7 @@ import pandas as pd
 from .spec import Case, Study, load_study
 from .store import Store
 
-__all__ = ["run", "StudyResult", "run_case", "versions"]
+__all__ = ["run", "StudyResult", "run_case", "versions", "Reuse", "ClusterError"]
 
 #: Points of the dense trajectory sample kept for reports.
 DENSE_POINTS = 201
@@ -92,8 +92,12 @@ class StudyResult:
         return self.table[~self.table["verified"].astype(bool)]
 
 
-class CaseTimeout(Exception):
-    """A case ran past ``case_timeout_s``."""
+class CaseTimeout(BaseException):
+    """A case ran past ``case_timeout_s``.
+
+    A BaseException, so that no ``except Exception`` inside a method or an analysis
+    (a verification that records what went wrong, say) swallows it.
+    """
 
 
 @contextlib.contextmanager
@@ -117,12 +121,15 @@ def _time_limit(seconds: float):
 
 
 def _runtime_options(case: Case, timeout_s: float) -> dict:
-    """Options added at run time (not part of the case's identity)."""
+    """The case's method options with those added at run time (IPOPT's wall-time
+    limit, not part of the case's identity) merged in: one dict, so that an
+    ``ipopt`` table of the study file and the run's own are never passed twice."""
     from methods import DirectMethod, get_method
 
     if issubclass(get_method(case.method), DirectMethod):
-        return {"ipopt": {**(case.options.get("ipopt") or {}), "max_wall_time": float(timeout_s)}}
-    return {}
+        return {**case.options,
+                "ipopt": {**(case.options.get("ipopt") or {}), "max_wall_time": float(timeout_s)}}
+    return dict(case.options)
 
 
 def _guess_from_arrays(traj: dict):
@@ -224,7 +231,7 @@ def _solve_case(case: Case, sc, prev, runtime):
     from methods import get_method
 
     ocp = hopmodel.flight_ocp(sc, name=case.group)
-    method = get_method(case.method)(**case.options, **runtime)
+    method = get_method(case.method)(**runtime)
     guess = _as_guess(prev, ocp)
     sols = [method.solve(ocp, guess=guess) for _ in range(case.repeats)]
     sol = sols[0]
@@ -251,7 +258,7 @@ def _solve_case(case: Case, sc, prev, runtime):
 def _bound_case(case: Case, sc, runtime):
     from .feasibility import min_control_bound
 
-    res = min_control_bound(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    res = min_control_bound(sc, method=case.method, **runtime, **case.kind_args)
     d = res.as_dict()
     # The scenario's own u_max is a column already; the analysis's result is the bound.
     row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
@@ -272,7 +279,7 @@ def _bound_case(case: Case, sc, runtime):
 def _window_case(case: Case, sc, runtime):
     from .feasibility import flight_time_window
 
-    res = flight_time_window(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    res = flight_time_window(sc, method=case.method, **runtime, **case.kind_args)
     d = res.as_dict()
     row = {k: d.pop(k) for k in ("T_min", "T_max", "T_max_capped", "feasible")}
     row.update({f"window_{k}": v for k, v in d.items() if k not in ("method", "u_max")})
@@ -300,9 +307,7 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0):
     """
     import hopmodel
 
-    row = {"study": case.study, "group": case.group, "case": case.case_id, "kind": case.kind,
-           "method": case.method, "options": _options_text(case.options), **_scenario_columns(case.scenario),
-           **{f"sweep_{k}": v for k, v in case.sweep.items()}, **versions(), "error": ""}
+    row = _row_head(case, timeout_s)
     t0 = time.perf_counter()
     traj = sol = None
     try:
@@ -322,8 +327,51 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0):
         row.update(success=False, verified=False, status="error",
                    error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}")
     row["wall_time_s"] = time.perf_counter() - t0
+    if row["wall_time_s"] > timeout_s and row["status"] != "timeout":
+        # The alarm cannot interrupt compiled code (IPOPT): a case whose last solve
+        # ended past the limit is a timeout all the same, its result discarded.
+        row.update(success=False, verified=False, status="timeout", cost=math.nan,
+                   error=f"timed out after {timeout_s:g} s (case_timeout_s): ran {row['wall_time_s']:.3g} s")
+        traj = sol = None
     row.setdefault("cost", math.nan)
     return row, traj, sol
+
+
+def _row_head(case: Case, timeout_s: float) -> dict:
+    """The columns of a case's row known before it runs (identity, scenario, limits)."""
+    return {"study": case.study, "group": case.group, "case": case.case_id, "kind": case.kind,
+            "method": case.method, "options": _options_text(case.options), **_scenario_columns(case.scenario),
+            **{f"sweep_{k}": v for k, v in case.sweep.items()}, **versions(), "error": "",
+            "case_timeout_s": float(timeout_s)}
+
+
+#: Statuses that mean "ran out of time" (the case's own limit, or IPOPT's wall-time limit).
+TIMEOUT_STATUSES = ("timeout", "Maximum_WallTime_Exceeded")
+
+
+@dataclasses.dataclass(frozen=True)
+class Reuse:
+    """Which stored records a run keeps (the others are computed again).
+
+    A verified record is kept; an unverified one (failed, infeasible, timed out,
+    an error) is kept unless ``retry_failed``, or unless this run's
+    ``case_timeout_s`` is larger than the one it ran under (a limit it may have
+    died of). ``force`` keeps nothing. Every other limit (``max_iter``, ``tol``,
+    ...) is a method option, so part of the store key already.
+    """
+
+    timeout_s: float
+    force: bool = False
+    retry_failed: bool = False
+
+    def keeps(self, row: dict | None) -> bool:
+        if row is None or self.force:
+            return False
+        if row["verified"]:
+            return True
+        if self.retry_failed:
+            return False
+        return not self.timeout_s > float(row.get("case_timeout_s", math.inf))
 
 
 def _options_text(options: dict) -> str:
@@ -344,29 +392,107 @@ def _scenario_columns(d: dict) -> dict:
     return out
 
 
-def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None):
+def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None,
+              reuse: Reuse | None = None, sink=None):
     """Run one chain in order (continuation), writing each case as it finishes.
 
-    ``store_root=None`` returns the rows instead of writing them (a Dask worker
-    may not see the client's disk). ``events`` (a queue) receives one message a
-    case, for the progress bar.
+    With a store, each case is computed under its lock: a case another run is
+    computing is waited for, then taken from the store if ``reuse`` keeps it
+    (two runs on one store share the work, and neither loses or doubles a record).
+    ``store_root=None`` hands each case to ``sink(key, row, traj)`` instead (a Dask
+    worker may not see the client's disk), or returns them all when there is no
+    sink. ``events`` (a queue) receives one message a case, for the progress bar.
     """
     store = Store(store_root, study_name) if store_root is not None else None
+    events = events if events is not None else _WORKER.events
+    reuse = reuse or Reuse(timeout_s)
     _hold_nlps_of(cases)
     prev, out = start_guess, []
     for case in cases:
-        row, traj, sol = run_case(case, prev, timeout_s)
         key = case.key(version)
-        row["key"] = key
-        if store is not None:
-            store.write_case(key, row, traj)
-        else:
-            out.append((key, row, traj))
-        if sol is not None and sol.verified:
-            prev = sol  # a failed case is no warm start for its neighbour
+        with store.lock(key) if store is not None else contextlib.nullcontext():
+            stored = store.load(key) if store is not None else None
+            if reuse.keeps(stored):  # finished by a concurrent run meanwhile
+                traj = store.trajectory(key) if stored["verified"] else None
+                if traj is not None and "t_dense" in traj:
+                    prev = _guess_from_arrays(traj)
+                row = stored
+            else:
+                if events is not None:
+                    events.put(("start", case.case_id, case.chain))
+                _WORKER.watch(store, case, key, timeout_s)
+                row, traj, sol = run_case(case, prev, timeout_s)
+                _WORKER.watch(None)
+                row["key"] = key
+                if store is not None:
+                    store.write_case(key, row, traj)
+                elif sink is not None:
+                    sink(key, row, traj)
+                else:
+                    out.append((key, row, traj))
+                if sol is not None and sol.verified:
+                    prev = sol  # a failed case is no warm start for its neighbour
         if events is not None:
-            events.put((case.case_id, bool(row.get("verified"))))
+            events.put(("done", case.case_id, bool(row.get("verified"))))
     return out
+
+
+class _WorkerState:
+    """What a pool worker process knows of its run: the parent to outlive, the
+    progress queue, and the case it is on (for the hard time limit).
+
+    A watchdog thread ends the process (``os._exit``) when its parent is gone (a
+    killed CLI leaves no worker computing and writing), and when a case runs past
+    ``case_timeout_s`` plus a grace period: compiled code (IPOPT, MUMPS) cannot be
+    interrupted from Python, so the worker first records the case as timed out and
+    then exits; the parent's pool starts a new worker for the rest of the chain.
+    """
+
+    #: Seconds past ``case_timeout_s`` before a worker is killed: IPOPT's own
+    #: ``max_wall_time`` and the alarm get this long to stop the case cleanly.
+    GRACE_S = 2.0
+
+    def __init__(self):
+        self.events = None
+        self._lock = threading.Lock()
+        self._current = None
+
+    def start(self, parent_pid: int, events) -> None:
+        self.events = events
+        threading.Thread(target=self._watch_loop, args=(parent_pid,), daemon=True).start()
+
+    def watch(self, store, case=None, key=None, timeout_s=None) -> None:
+        with self._lock:
+            self._current = None if store is None else (store, case, key, timeout_s,
+                                                        time.monotonic() + timeout_s + self.GRACE_S
+                                                        + 0.1 * timeout_s)
+
+    def _watch_loop(self, parent_pid: int) -> None:
+        while True:
+            time.sleep(0.2)
+            if os.getppid() != parent_pid:
+                os._exit(3)
+            with self._lock:
+                cur = self._current
+                if cur is None or time.monotonic() < cur[4]:
+                    continue
+                store, case, key, timeout_s, _ = cur
+                row = {**_row_head(case, timeout_s), "key": key, "success": False, "verified": False,
+                       "status": "timeout", "cost": math.nan, "wall_time_s": timeout_s,
+                       "error": f"timed out after {timeout_s:g} s (case_timeout_s): the worker was stopped"}
+                with contextlib.suppress(Exception):
+                    store.write_case(key, row, None)
+                    if self.events is not None:
+                        self.events.put(("done", case.case_id, False))
+                os._exit(4)
+
+
+#: This process's worker state (inactive outside pool workers: no watchdog runs).
+_WORKER = _WorkerState()
+
+
+def _worker_init(parent_pid: int, events) -> None:
+    _WORKER.start(parent_pid, events)
 
 
 #: The group and method entry (``"gid/mi"``) whose built NLPs this process holds.
@@ -418,7 +544,9 @@ def _default_store(study: Study, given) -> Path:
 
 
 def run(name_or_path, *, workers: int | None = None, scheduler: str | None = None, store=None,
-        force: bool = False, only: str | None = None, quiet: bool = False) -> StudyResult:
+        force: bool = False, only: str | None = None, quiet: bool = False, retry_failed: bool = False,
+        max_cases: int | None = None, max_memory_bytes: float | None = None,
+        cluster_timeout_s: float = 30.0) -> StudyResult:
     """Run a study (a built-in name ``paper``/``methods`` or a TOML file).
 
     Parameters
@@ -434,10 +562,21 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         current folder for the built-in studies).
     force : bool
         Solve again cases that are already stored.
+    retry_failed : bool
+        Solve again the stored cases that did not verify (failed, infeasible,
+        timed out, errors); without it they are solved again only when the
+        study's ``case_timeout_s`` grew past the one they ran under.
     only : str, optional
         A glob on case ids (``"fig6/*"``); only matching cases run and are returned.
     quiet : bool
         No progress bar.
+    max_cases : int, optional
+        The most cases a study may have (default :data:`studies.limits.MAX_CASES`).
+    max_memory_bytes : float, optional
+        The most memory one case's NLP may need (default: this machine's RAM).
+    cluster_timeout_s : float
+        How long (s) a Dask scheduler may take to answer, and a cluster may go
+        without a worker, before the run stops with :class:`ClusterError`.
 
     Returns
     -------
@@ -447,9 +586,13 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     ------
     ValueError
         A malformed study file (:class:`~studies.spec.StudyFileError`), a bad
-        argument, or an ``only`` pattern matching no case; nothing has run then.
+        argument, an ``only`` pattern matching no case, or a store that is a file
+        or is not writable while cases are missing (:class:`~studies.store.StoreError`);
+        nothing has run then.
+    RuntimeError
+        A Dask cluster that lost every worker, or a pool that kept losing workers.
     """
-    study = load_study(name_or_path)
+    study = load_study(name_or_path, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
     if scheduler is not None and not (isinstance(scheduler, str) and "://" in scheduler):
@@ -461,9 +604,10 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
             raise ValueError(f"`only` = {only!r} matches no case of study {study.name!r}")
     version = versions()["hopstudy"]
     st = Store(_default_store(study, store), study.name)
-    st.clean_temporaries()
+    st.check(write=False)
     keys = {c.case_id: c.key(version) for c in cases}
-    done = set() if force else st.keys()
+    reuse = Reuse(study.case_timeout_s, force=force, retry_failed=retry_failed)
+    done = {k for k in set(keys.values()) if reuse.keeps(st.load(k))}
     chains: dict[str, list[Case]] = {}
     for c in cases:
         chains.setdefault(c.chain, []).append(c)
@@ -492,24 +636,32 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     jobs.sort(key=lambda j: (j[0][0].kind == "solve", -len(j[0])))
     n_todo = sum(len(j[0]) for j in jobs)
     n_skipped = sum(1 for c in cases if keys[c.case_id] in done)
-    st.path.mkdir(parents=True, exist_ok=True)
-    st.write_study_file(study.text)
+    if n_todo:  # a complete store is only read (it may be read-only)
+        st.check(write=True)
+        st.clean_temporaries()
+        st.path.mkdir(parents=True, exist_ok=True)
+        st.write_study_file(study.text)
     progress = _Progress(n_todo, quiet)
     try:
         if n_todo:
             if scheduler is not None:
-                _run_dask(jobs, scheduler, st, study, version, progress)
+                _run_dask(jobs, scheduler, st, study, version, progress, reuse, cluster_timeout_s)
             elif (workers or os.cpu_count() or 1) == 1 or len(jobs) == 1:
                 for todo, start in jobs:
                     run_chain(todo, st.root, study.name, version, study.case_timeout_s, start,
-                              events=_DirectEvents(progress))
+                              events=_DirectEvents(progress), reuse=reuse)
             else:
-                _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress)
+                _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress, reuse)
     finally:
         progress.close()
     table = _case_table(st, cases, keys)
-    st.write_table(table if not only else _case_table(st, study.cases, {c.case_id: c.key(version)
-                                                                       for c in study.cases}))
+    if n_todo or not (st.path / "table.parquet").is_file():
+        try:
+            st.write_table(table if not only else _case_table(st, study.cases, {c.case_id: c.key(version)
+                                                                               for c in study.cases}))
+        except OSError:
+            if n_todo:
+                raise  # else a complete, read-only store: its cases are the result
     return StudyResult(study, table, st, keys, ran=n_todo, skipped=n_skipped)
 
 
@@ -518,9 +670,9 @@ def _case_table(st: Store, cases, keys) -> pd.DataFrame:
     several cases appears under each case's own id, group and sweep values."""
     rows = []
     for c in cases:
-        key = keys[c.case_id]
-        if st.has(key):
-            rows.append({**st.row(key), "case": c.case_id, "group": c.group,
+        row = st.load(keys[c.case_id])
+        if row is not None:
+            rows.append({**row, "case": c.case_id, "group": c.group,
                          **{f"sweep_{k}": v for k, v in c.sweep.items()}})
     return pd.DataFrame(rows)
 
@@ -530,44 +682,179 @@ class _DirectEvents:
         self.progress = progress
 
     def put(self, event):
-        self.progress.update(1, failed=0 if event[1] else 1)
+        if event[0] == "done":
+            self.progress.update(1, failed=0 if event[2] else 1)
 
 
-def _run_pool(jobs, workers, st, study, version, progress):
+#: Pool breaks a case may be in progress during before it is recorded as failed
+#: (a case that kills its worker, by memory say, must not stop the study).
+MAX_WORKER_DEATHS = 2
+
+
+def _stored_start(st: Store, chain: list, version: str):
+    """A warm start from the last verified stored case of ``chain`` (or None)."""
+    for c in reversed(chain):
+        row = st.load(c.key(version))
+        if row is not None and row["verified"]:
+            traj = st.trajectory(c.key(version))
+            if traj is not None and "t_dense" in traj:
+                return _guess_from_arrays(traj)
+    return None
+
+
+def _failed_row(case: Case, key: str, timeout_s: float, error: str) -> dict:
+    return {**_row_head(case, timeout_s), "key": key, "success": False, "verified": False, "status": "error",
+            "cost": math.nan, "error": error}
+
+
+def _run_pool(jobs, workers, st, study, version, progress, reuse):
+    """Run the chains on local processes, starting a new pool when a worker dies.
+
+    A dead worker breaks the whole pool (``BrokenProcessPool``): the chains that did
+    not finish are submitted again, from their first case without a record of this
+    run, warm-started from the stored neighbour; a case in progress during
+    :data:`MAX_WORKER_DEATHS` breaks is recorded as failed instead.
+    """
     import multiprocessing as mp
+    import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
 
     # spawn, not fork: a parent that has solved anything holds OpenMP threads (MUMPS).
     ctx = mp.get_context("spawn")
-    with ctx.Manager() as manager, ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
-        events = manager.Queue()
-        futures = [ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start, events)
-                   for todo, start in jobs]
-        pending = set(futures)
-        while pending:
-            while not events.empty():
-                _, ok = events.get()
-                progress.update(1, failed=0 if ok else 1)
-            finished = {f for f in pending if f.done()}
-            for f in finished:
-                f.result()  # a crash of the worker itself surfaces here
-            pending -= finished
-            if pending:
-                time.sleep(0.05)
-        while not events.empty():
-            _, ok = events.get()
-            progress.update(1, failed=0 if ok else 1)
+    deaths: dict[str, int] = {}
+    done: set[str] = set()  # case ids finished in this run
+    pending, fruitless = list(jobs), 0
+    while pending:
+        events = ctx.Queue()  # a fresh queue: a worker killed mid-put may leave the old one locked
+        running: dict[str, str] = {}  # chain -> case id in progress
+
+        def drain():
+            while True:
+                try:
+                    ev = events.get_nowait()
+                except (queue_mod.Empty, OSError, EOFError, ValueError):
+                    return
+                if ev[0] == "start":
+                    running[ev[2]] = ev[1]
+                elif ev[1] not in done:
+                    done.add(ev[1])
+                    progress.update(1, failed=0 if ev[2] else 1)
+
+        n_done_before = len(done)
+        broken = []
+        with ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
+                                 initializer=_worker_init, initargs=(os.getpid(), events)) as ex:
+            futures = {ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start,
+                                 None, reuse): todo for todo, start in pending}
+            live = set(futures)
+            while live:
+                drain()
+                for f in [f for f in live if f.done()]:
+                    live.discard(f)
+                    exc = f.exception()
+                    if isinstance(exc, BrokenProcessPool):
+                        broken.append(futures[f])
+                    elif exc is not None:
+                        raise exc
+                if live:
+                    time.sleep(0.05)
+        time.sleep(0.1)
+        drain()
+        events.close()
+        fruitless = 0 if len(done) > n_done_before else fruitless + 1
+        if broken and fruitless >= 3:
+            raise RuntimeError("the process pool lost its workers 3 times in a row without finishing a case")
+        pending = []
+        for todo in broken:
+            left = [c for c in todo if c.case_id not in done]
+            if not left:
+                continue
+            chain = left[0].chain
+            if running.get(chain) == left[0].case_id:
+                deaths[left[0].case_id] = deaths.get(left[0].case_id, 0) + 1
+                if deaths[left[0].case_id] >= MAX_WORKER_DEATHS:
+                    c = left.pop(0)
+                    st.write_case(c.key(version), _failed_row(
+                        c, c.key(version), study.case_timeout_s,
+                        f"the worker process died while computing this case ({MAX_WORKER_DEATHS} times)"), None)
+                    done.add(c.case_id)
+                    progress.update(1, failed=1)
+            if left:
+                before = [c for c in todo if c.position < left[0].position]
+                pending.append((left, _stored_start(st, before, version)))
 
 
-def _run_dask(jobs, scheduler, st, study, version, progress):
+class _DaskSink:
+    """Sends each finished case from a Dask worker to the client (a distributed Queue)."""
+
+    def __init__(self, name):
+        self.name = name
+
+    def __call__(self, key, row, traj):
+        from distributed import Queue
+
+        Queue(self.name).put((key, row, traj))
+
+
+class ClusterError(RuntimeError):
+    """The Dask scheduler cannot be reached, or the cluster lost every worker."""
+
+
+def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30.0):
+    """Run the chains on a Dask cluster; each case is stored as it arrives.
+
+    A chain streams its cases back through a distributed Queue, so a client that
+    dies keeps every case it received. A chain whose task fails (a worker killed
+    more often than the scheduler retries) has its missing cases recorded as
+    failed; a cluster without workers for ``timeout_s`` is a :class:`ClusterError`.
+    """
     try:
-        from distributed import Client, as_completed
+        from distributed import Client, Queue
     except ImportError:
         raise ValueError("`scheduler` needs Dask: pip install 'hopstudy[dask]'") from None
-    with Client(scheduler) as client:
-        futures = [client.submit(run_chain, todo, None, study.name, version, study.case_timeout_s, start,
-                                 pure=False) for todo, start in jobs]
-        for fut in as_completed(futures):
-            for key, row, traj in fut.result():
+    import uuid
+
+    try:
+        client = Client(scheduler, timeout=timeout_s)
+    except (OSError, TimeoutError) as exc:
+        raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} within {timeout_s:g} s "
+                           f"({type(exc).__name__})") from None
+    with client:
+        name = f"hopstudy-{uuid.uuid4().hex}"
+        q = Queue(name, client=client)
+        futures = {client.submit(run_chain, todo, None, study.name, version, study.case_timeout_s, start, None,
+                                 reuse, _DaskSink(name), pure=False): todo for todo, start in jobs}
+        received: set[str] = set()
+        live, alone_since = set(futures), None
+
+        def take(items):
+            for key, row, traj in items:
                 st.write_case(key, row, traj)
-                progress.update(1, failed=0 if row.get("verified") else 1)
+                if row["case"] not in received:
+                    received.add(row["case"])
+                    progress.update(1, failed=0 if row.get("verified") else 1)
+
+        while live:
+            take(q.get(batch=True))
+            for f in [f for f in live if f.done()]:
+                live.discard(f)
+                if f.status == "error":  # KilledWorker and the like: what did not arrive failed
+                    take(q.get(batch=True))
+                    exc = f.exception()
+                    for c in futures[f]:
+                        if c.case_id not in received:
+                            key = c.key(version)
+                            take([(key, _failed_row(c, key, study.case_timeout_s,
+                                                    f"the Dask task failed: {type(exc).__name__}: {exc}"), None)])
+            if not client.scheduler_info().get("workers"):
+                alone_since = alone_since or time.monotonic()
+                if time.monotonic() - alone_since > timeout_s:
+                    raise ClusterError(f"the Dask cluster at {scheduler} has had no worker for {timeout_s:g} s; "
+                                       f"{len(received)} cases were stored, rerun to resume")
+            else:
+                alone_since = None
+            if live:
+                time.sleep(0.2)
+        time.sleep(0.2)
+        take(q.get(batch=True))
