@@ -419,10 +419,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
                 row = stored
             else:
                 if events is not None:
-                    events.put(("start", case.case_id, case.chain))
-                _WORKER.watch(store, case, key, timeout_s)
+                    events.put(("start", case.case_id, case.chain, os.getpid()))
                 row, traj, sol = run_case(case, prev, timeout_s)
-                _WORKER.watch(None)
                 row["key"] = key
                 if store is not None:
                     store.write_case(key, row, traj)
@@ -438,53 +436,26 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
 
 
 class _WorkerState:
-    """What a pool worker process knows of its run: the parent to outlive, the
-    progress queue, and the case it is on (for the hard time limit).
+    """What a pool worker process knows of its run: the parent to outlive and the
+    progress queue.
 
-    A watchdog thread ends the process (``os._exit``) when its parent is gone (a
-    killed CLI leaves no worker computing and writing), and when a case runs past
-    ``case_timeout_s`` plus a grace period: compiled code (IPOPT, MUMPS) cannot be
-    interrupted from Python, so the worker first records the case as timed out and
-    then exits; the parent's pool starts a new worker for the rest of the chain.
+    A watchdog thread ends the process (``os._exit``) when its parent is gone, so a
+    killed CLI leaves no worker computing and writing. (The hard time limit is the
+    parent's: see :func:`_run_pool`.)
     """
-
-    #: Seconds past ``case_timeout_s`` before a worker is killed: IPOPT's own
-    #: ``max_wall_time`` and the alarm get this long to stop the case cleanly.
-    GRACE_S = 2.0
 
     def __init__(self):
         self.events = None
-        self._lock = threading.Lock()
-        self._current = None
 
     def start(self, parent_pid: int, events) -> None:
         self.events = events
-        threading.Thread(target=self._watch_loop, args=(parent_pid,), daemon=True).start()
+        threading.Thread(target=self._watch_parent, args=(parent_pid,), daemon=True).start()
 
-    def watch(self, store, case=None, key=None, timeout_s=None) -> None:
-        with self._lock:
-            self._current = None if store is None else (store, case, key, timeout_s,
-                                                        time.monotonic() + timeout_s + self.GRACE_S
-                                                        + 0.1 * timeout_s)
-
-    def _watch_loop(self, parent_pid: int) -> None:
-        while True:
+    @staticmethod
+    def _watch_parent(parent_pid: int) -> None:
+        while os.getppid() == parent_pid:
             time.sleep(0.2)
-            if os.getppid() != parent_pid:
-                os._exit(3)
-            with self._lock:
-                cur = self._current
-                if cur is None or time.monotonic() < cur[4]:
-                    continue
-                store, case, key, timeout_s, _ = cur
-                row = {**_row_head(case, timeout_s), "key": key, "success": False, "verified": False,
-                       "status": "timeout", "cost": math.nan, "wall_time_s": timeout_s,
-                       "error": f"timed out after {timeout_s:g} s (case_timeout_s): the worker was stopped"}
-                with contextlib.suppress(Exception):
-                    store.write_case(key, row, None)
-                    if self.events is not None:
-                        self.events.put(("done", case.case_id, False))
-                os._exit(4)
+        os._exit(3)
 
 
 #: This process's worker state (inactive outside pool workers: no watchdog runs).
@@ -690,6 +661,11 @@ class _DirectEvents:
 #: (a case that kills its worker, by memory say, must not stop the study).
 MAX_WORKER_DEATHS = 2
 
+#: Seconds past ``case_timeout_s`` (plus a tenth of it) before the worker computing
+#: a case is killed: IPOPT's own ``max_wall_time`` and the alarm get this long to
+#: stop it cleanly first.
+HARD_LIMIT_GRACE_S = 2.0
+
 
 def _stored_start(st: Store, chain: list, version: str):
     """A warm start from the last verified stored case of ``chain`` (or None)."""
@@ -714,6 +690,11 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
     not finish are submitted again, from their first case without a record of this
     run, warm-started from the stored neighbour; a case in progress during
     :data:`MAX_WORKER_DEATHS` breaks is recorded as failed instead.
+
+    The hard time limit is kept here: a case still running :data:`HARD_LIMIT_GRACE_S`
+    (plus a tenth of the limit) past ``case_timeout_s`` has its worker killed
+    (SIGKILL, so compiled code that never returns to Python is stopped too) and is
+    recorded as timed out; the rest of its chain goes on in a new pool.
     """
     import multiprocessing as mp
     import queue as queue_mod
@@ -722,12 +703,14 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
 
     # spawn, not fork: a parent that has solved anything holds OpenMP threads (MUMPS).
     ctx = mp.get_context("spawn")
+    by_id = {c.case_id: c for todo, _ in jobs for c in todo}
+    hard_limit = study.case_timeout_s * 1.1 + HARD_LIMIT_GRACE_S
     deaths: dict[str, int] = {}
     done: set[str] = set()  # case ids finished in this run
     pending, fruitless = list(jobs), 0
     while pending:
         events = ctx.Queue()  # a fresh queue: a worker killed mid-put may leave the old one locked
-        running: dict[str, str] = {}  # chain -> case id in progress
+        running: dict[str, tuple] = {}  # chain -> (case id in progress, worker pid, start time)
 
         def drain():
             while True:
@@ -736,7 +719,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                 except (queue_mod.Empty, OSError, EOFError, ValueError):
                     return
                 if ev[0] == "start":
-                    running[ev[2]] = ev[1]
+                    running[ev[2]] = (ev[1], ev[3], time.monotonic())
                 elif ev[1] not in done:
                     done.add(ev[1])
                     progress.update(1, failed=0 if ev[2] else 1)
@@ -750,6 +733,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
             live = set(futures)
             while live:
                 drain()
+                _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress)
                 for f in [f for f in live if f.done()]:
                     live.discard(f)
                     exc = f.exception()
@@ -771,7 +755,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
             if not left:
                 continue
             chain = left[0].chain
-            if running.get(chain) == left[0].case_id:
+            if running.get(chain, ("",))[0] == left[0].case_id:
                 deaths[left[0].case_id] = deaths.get(left[0].case_id, 0) + 1
                 if deaths[left[0].case_id] >= MAX_WORKER_DEATHS:
                     c = left.pop(0)
@@ -783,6 +767,25 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
             if left:
                 before = [c for c in todo if c.position < left[0].position]
                 pending.append((left, _stored_start(st, before, version)))
+
+
+def _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress) -> None:
+    """Kill the workers of cases past the hard limit, and record those cases as timed out."""
+    now = time.monotonic()
+    for case_id, pid, t0 in list(running.values()):
+        if case_id in done or now - t0 < hard_limit:
+            continue
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+        c = by_id[case_id]
+        key = c.key(version)
+        row = {**_row_head(c, study.case_timeout_s), "key": key, "success": False, "verified": False,
+               "status": "timeout", "cost": math.nan, "wall_time_s": now - t0,
+               "error": f"timed out after {study.case_timeout_s:g} s (case_timeout_s): its worker was killed "
+                        f"after {now - t0:.3g} s"}
+        st.write_case(key, row, None)  # the lock is released as the worker dies
+        done.add(case_id)
+        progress.update(1, failed=1)
 
 
 class _DaskSink:

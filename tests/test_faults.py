@@ -345,16 +345,43 @@ def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
     assert "raised an error" in res.stderr
 
 
-def test_hard_time_limit_stops_a_worker_inside_compiled_code(tmp_path):
-    # Building a 300-node pseudospectral NLP is seconds of CasADi's C++ code, past
-    # IPOPT's reach (max_wall_time counts the solve only): the worker is stopped.
+def test_a_case_past_its_limit_is_a_timeout_whatever_it_is_made_of(tmp_path):
+    # Building a 300-node pseudospectral NLP takes seconds outside IPOPT (whose
+    # max_wall_time counts the solve only): the case is still stopped and recorded
+    # as timed out, on the pool and in-process.
     text = STUDY.format(name="slow", timeout=0.5, repeats=1).replace("nodes = 16", "nodes = 300").replace(
         "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "[0.01, 0.02]")
-    p, store = study_file(tmp_path, name="slow", text=text), tmp_path / "store"
-    res = cli("run", p, "--store", store, "--workers", "2", "--quiet")
-    assert res.returncode == 0, res.stderr
-    got = records(store, "slow")
-    assert len(got) == 2 and all(s == "timeout" for _, _, s in got.values())
+    p = study_file(tmp_path, name="slow", text=text)
+    for workers in ("2", "1"):
+        store = tmp_path / f"store{workers}"
+        res = cli("run", p, "--store", store, "--workers", workers, "--quiet")
+        assert res.returncode == 0, res.stderr
+        got = records(store, "slow")
+        assert len(got) == 2 and all(s == "timeout" for _, _, s in got.values())
+
+
+def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
+    # What the pool's parent does with a case past case_timeout_s plus the grace:
+    # the worker (here a process stuck in a C call that ignores signals' Python
+    # handlers) is killed, and the case is recorded as timed out.
+    from studies import load_study
+    from studies.runner import _stop_overdue, versions
+
+    study = load_study(study_file(tmp_path, timeout=0.5))
+    case = study.cases[0]
+    stuck = subprocess.Popen([sys.executable, "-c", "import signal, time; signal.signal(signal.SIGALRM, "
+                              "signal.SIG_IGN); time.sleep(600)"])
+
+    class Progress:
+        def update(self, n, failed):
+            self.failed = failed
+
+    st, done, progress = Store(tmp_path / "store", study.name), set(), Progress()
+    running = {case.chain: (case.case_id, stuck.pid, time.monotonic() - 10.0)}
+    _stop_overdue(running, done, {case.case_id: case}, 3.0, st, study, versions()["hopstudy"], progress)
+    assert stuck.wait(timeout=10) == -signal.SIGKILL
+    row = st.load(case.key(versions()["hopstudy"]))
+    assert row["status"] == "timeout" and not row["verified"] and done == {case.case_id}
 
 
 # -- bad input: one line, exit status 2, before any work -------------------------------------
