@@ -203,7 +203,10 @@ def test_kill_9_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after)
     deadline = time.time() + 30
     while group_members(proc.pid) and time.time() < deadline:
         time.sleep(0.1)
-    assert not group_members(proc.pid), "the CLI's children outlived it"
+    orphans = group_members(proc.pid)
+    for pid in orphans:  # leave nothing running, whatever the outcome
+        os.kill(pid, signal.SIGKILL)
+    assert not orphans, "the CLI's children outlived it"
     partial = records(store)
     assert after <= len(partial) < N_CASES
     assert_same(partial, reference, complete=False)
@@ -285,6 +288,18 @@ def test_dask_streams_cases_so_a_killed_cli_keeps_them(tmp_path, reference, dask
         assert status == reference[case][2] and verified == reference[case][1]
         # warm-started from the neighbour, not cold: the same optimum to IPOPT's tolerance
         assert cost == pytest.approx(reference[case][0], rel=1e-6)
+
+
+def test_kill_9_of_a_dask_worker_mid_run(tmp_path, reference, dask_cluster):
+    address, add_worker = dask_cluster
+    doomed, _ = add_worker(), add_worker()
+    p, store = study_file(tmp_path), tmp_path / "store"
+    proc = start("run", p, "--store", store, "--scheduler", address, "--quiet", "--cluster-timeout", "60")
+    wait_for_records(store, 2, proc)
+    os.killpg(doomed.pid, signal.SIGKILL)  # the scheduler gives its chains to the other worker
+    out, err = proc.communicate(timeout=240)
+    assert proc.returncode == 0, err
+    assert_same(records(store), reference)
 
 
 def test_dask_cluster_that_loses_every_worker_is_a_clear_error(tmp_path, dask_cluster):
