@@ -261,7 +261,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
     _limit_arguments(r)
     r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
-                   help="seconds a Dask scheduler may take to answer, or go without workers (default 30)")
+                   help="seconds a Dask cluster may go without workers (default 30); a scheduler must "
+                        "answer within this or 10 s")
     r.set_defaults(func=_run_command)
     rp = sub.add_parser("report", help="build a study's report as HTML and PDF (runs what is missing)",
                         description="Build OUT/NAME.html and OUT/NAME.pdf for a study, running the cases "
@@ -295,6 +296,7 @@ def _limit_arguments(p) -> None:
 
 def _run_command(args) -> int:
     from studies import run
+    from studies.runner import TIMEOUT_STATUSES
 
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
@@ -304,7 +306,7 @@ def _run_command(args) -> int:
     n_ok = int(t["verified"].astype(bool).sum()) if len(t) else 0
     status = t["status"].astype(str) if "status" in t else None
     errors = int((status == "error").sum()) if status is not None else 0
-    timeouts = int(status.isin(["timeout", "Maximum_WallTime_Exceeded"]).sum()) if status is not None else 0
+    timeouts = int(status.isin(TIMEOUT_STATUSES).sum()) if status is not None else 0
     print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
           f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors, {timeouts} timeouts")
     print(f"results: {res.store.path}")
@@ -361,6 +363,12 @@ def main(argv=None) -> int:
         # Output piped into `head` and the like: stop quietly, as Unix tools do.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"hopstudy {args.command}: interrupted (finished cases are stored; a rerun resumes)",
+              file=sys.stderr)
+        return 130
     except (ValueError, OSError, RuntimeError, MemoryError) as exc:
         # Bad input (ValueError), a store or folder the command cannot use (OSError),
         # a lost cluster or pool (RuntimeError): one line, unless --debug asks for more.

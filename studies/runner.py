@@ -546,8 +546,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     max_memory_bytes : float, optional
         The most memory one case's NLP may need (default: this machine's RAM).
     cluster_timeout_s : float
-        How long (s) a Dask scheduler may take to answer, and a cluster may go
-        without a worker, before the run stops with :class:`ClusterError`.
+        How long (s) a Dask cluster may go without a worker before the run stops
+        with :class:`ClusterError`; a scheduler that does not answer within this
+        or :data:`DASK_CONNECT_TIMEOUT_S`, whichever is shorter, is one too.
 
     Returns
     -------
@@ -800,6 +801,10 @@ class _DaskSink:
         Queue(self.name).put((key, row, traj))
 
 
+#: Seconds a Dask scheduler may take to answer the client's first call.
+DASK_CONNECT_TIMEOUT_S = 10.0
+
+
 class ClusterError(RuntimeError):
     """The Dask scheduler cannot be reached, or the cluster lost every worker."""
 
@@ -818,10 +823,11 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
         raise ValueError("`scheduler` needs Dask: pip install 'hopstudy[dask]'") from None
     import uuid
 
+    connect_s = min(timeout_s, DASK_CONNECT_TIMEOUT_S)
     try:
-        client = Client(scheduler, timeout=timeout_s)
+        client = Client(scheduler, timeout=connect_s)
     except (OSError, TimeoutError) as exc:
-        raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} within {timeout_s:g} s "
+        raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} within {connect_s:g} s "
                            f"({type(exc).__name__})") from None
     with client:
         name = f"hopstudy-{uuid.uuid4().hex}"

@@ -210,7 +210,7 @@ def test_kill_9_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after)
     partial = records(store)
     assert after <= len(partial) < N_CASES
     assert_same(partial, reference, complete=False)
-    res = cli("run", p, "--store", store, "--workers", "2", "--quiet")
+    res = cli("run", p, "--store", store, "--workers", "1", "--quiet")
     assert res.returncode == 0, res.stderr
     assert_same(records(store), reference)
 
@@ -361,10 +361,10 @@ def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
 
 
 def test_a_case_past_its_limit_is_a_timeout_whatever_it_is_made_of(tmp_path):
-    # Building a 300-node pseudospectral NLP takes seconds outside IPOPT (whose
+    # Building a 200-node pseudospectral NLP takes seconds outside IPOPT (whose
     # max_wall_time counts the solve only): the case is still stopped and recorded
     # as timed out, on the pool and in-process.
-    text = STUDY.format(name="slow", timeout=0.5, repeats=1).replace("nodes = 16", "nodes = 300").replace(
+    text = STUDY.format(name="slow", timeout=0.3, repeats=1).replace("nodes = 16", "nodes = 200").replace(
         "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "[0.01, 0.02]")
     p = study_file(tmp_path, name="slow", text=text)
     for workers in ("2", "1"):
