@@ -766,7 +766,8 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                     done.add(c.case_id)
                     progress.update(1, failed=1)
             if left:
-                before = [c for c in todo if c.position < left[0].position]
+                # The chain's own order (not position): a chain may run a sweep from either end.
+                before = todo[:todo.index(left[0])]
                 pending.append((left, _stored_start(st, before, version)))
 
 

@@ -436,6 +436,29 @@ def test_bad_files_and_folders_are_one_line_errors(tmp_path):
     assert str(latin1) in line and "UTF-8" in line
 
 
+def test_a_complete_store_is_only_read(tmp_path, reference):
+    # What lets a report be built from a read-only store (testable as root too):
+    # a run with nothing to do creates, changes and removes no file.
+    p, store = study_file(tmp_path), tmp_path / "store"
+    shutil.copytree(reference.store, store)
+    before = {f: f.stat().st_mtime_ns for f in store.rglob("*")}
+    res = cli("run", p, "--store", store, "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert "0 solved now" in res.stdout
+    assert {f: f.stat().st_mtime_ns for f in store.rglob("*")} == before
+
+
+def test_a_store_that_cannot_be_written_is_refused_before_any_work(tmp_path, monkeypatch):
+    from studies.store import StoreError
+
+    st = Store(tmp_path / "store", "s")
+    (tmp_path / "store").mkdir()
+    monkeypatch.setattr(os, "access", lambda path, mode: False)  # what a read-only folder answers
+    with pytest.raises(StoreError, match="not writable"):
+        st.check(write=True)
+    st.check(write=False)  # reading is fine
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
 def test_read_only_store(tmp_path, reference):
     p, store = study_file(tmp_path), tmp_path / "store"
