@@ -730,7 +730,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
         with ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
                                  initializer=_worker_init, initargs=(os.getpid(), events)) as ex:
             futures = {ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start,
-                                 None, reuse): todo for todo, start in pending}
+                                 None, reuse): (todo, start) for todo, start in pending}
             live = set(futures)
             while live:
                 drain()
@@ -751,7 +751,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
         if broken and fruitless >= 3:
             raise RuntimeError("the process pool lost its workers 3 times in a row without finishing a case")
         pending = []
-        for todo in broken:
+        for todo, start in broken:
             left = [c for c in todo if c.case_id not in done]
             if not left:
                 continue
@@ -768,7 +768,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
             if left:
                 # The chain's own order (not position): a chain may run a sweep from either end.
                 before = todo[:todo.index(left[0])]
-                pending.append((left, _stored_start(st, before, version)))
+                pending.append((left, _stored_start(st, before, version) or start))
 
 
 def _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress) -> None:
