@@ -248,8 +248,9 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a study (paper, methods or a TOML file) into the results store",
                        description="Run a study: every case is solved, verified and stored; finished cases "
                                    "are skipped on a rerun (resume). Exit status: 0 when every case ran "
-                                   "(infeasible cases are results, not errors), 2 for a malformed study file "
-                                   "or bad arguments.")
+                                   "(infeasible and timed-out cases are results), 1 when a case raised an "
+                                   "error, 2 for a malformed study file, bad arguments, or a store or "
+                                   "cluster that cannot be used.")
     r.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
     r.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     r.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://HOST:PORT")

@@ -569,6 +569,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
     if scheduler is not None and not (isinstance(scheduler, str) and "://" in scheduler):
         raise ValueError(f"`scheduler` must be an address like tcp://HOST:PORT, got {scheduler!r}")
+    if isinstance(cluster_timeout_s, bool) or not isinstance(cluster_timeout_s, (int, float)) \
+            or not cluster_timeout_s > 0:
+        raise ValueError(f"`cluster_timeout_s` must be a number of seconds > 0, got {cluster_timeout_s!r}")
     cases = study.cases
     if only:
         cases = [c for c in cases if fnmatch.fnmatchcase(c.case_id, only)]

@@ -417,6 +417,8 @@ def test_size_limits_are_checked_before_any_work(tmp_path):
     assert "num" in line and "--max-cases" in line
     line = one_line_error(cli("run", study_file(tmp_path), "--store", tmp_path / "store", "--max-cases", "4"))
     assert "8 cases" in line and "--max-cases" in line
+    assert "`max_cases`" in one_line_error(cli("run", study_file(tmp_path), "--max-cases", "0"))
+    assert "`cluster_timeout_s`" in one_line_error(cli("run", study_file(tmp_path), "--cluster-timeout", "-1"))
     line = one_line_error(cli("solve", "seed-umax15", "--nodes", "100000", timeout=60))
     assert "GiB" in line and "nodes" in line
     assert not (tmp_path / "store").exists()
