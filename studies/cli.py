@@ -13,7 +13,9 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
+import threading
 
 __all__ = ["main", "parse_scenario_value", "parse_option_value"]
 
@@ -358,6 +360,20 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_BAD_INPUT
+    # SIGTERM (a batch system, `kill`) ends a command as Ctrl-C does: finished cases
+    # stay stored, workers are stopped, and the message is one line.
+    on_main_thread = threading.current_thread() is threading.main_thread()
+    old_term = signal.signal(signal.SIGTERM, signal.default_int_handler) if on_main_thread else None
+    try:
+        return _guarded(args)
+    finally:
+        if on_main_thread:
+            signal.signal(signal.SIGTERM, old_term)
+
+
+def _guarded(args) -> int:
+    """Run the command; every error becomes one line and an exit status (or a
+    traceback with ``--debug``)."""
     try:
         return args.func(args)
     except BrokenPipeError:

@@ -735,18 +735,27 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
             futures = {ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start,
                                  None, reuse): (todo, start) for todo, start in pending}
             live = set(futures)
-            while live:
-                drain()
-                _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress)
-                for f in [f for f in live if f.done()]:
-                    live.discard(f)
-                    exc = f.exception()
-                    if isinstance(exc, BrokenProcessPool):
-                        broken.append(futures[f])
-                    elif exc is not None:
-                        raise exc
-                if live:
-                    time.sleep(0.05)
+            try:
+                while live:
+                    drain()
+                    _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress)
+                    for f in [f for f in live if f.done()]:
+                        live.discard(f)
+                        exc = f.exception()
+                        if isinstance(exc, BrokenProcessPool):
+                            broken.append(futures[f])
+                        elif exc is not None:
+                            raise exc
+                    if live:
+                        time.sleep(0.05)
+            except BaseException:
+                # Ctrl-C, SIGTERM or an error: stop the workers now rather than wait
+                # (the pool's exit would let every running chain finish first).
+                for proc in list(getattr(ex, "_processes", {}).values()):
+                    with contextlib.suppress(Exception):
+                        proc.kill()
+                ex.shutdown(wait=False, cancel_futures=True)
+                raise
         time.sleep(0.1)
         drain()
         events.close()

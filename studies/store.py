@@ -142,14 +142,22 @@ class Store:
     # -- temporaries and locks -------------------------------------------------
 
     def clean_temporaries(self) -> int:
-        """Remove temporaries whose writer (a process of this host) is dead; returns how many."""
+        """Remove temporaries whose writer (a process of this host) is dead; returns how many.
+
+        A temporary without an owner in its name (written before names carried one)
+        is removed once it is a day old: a write takes milliseconds.
+        """
         n = 0
         for d in (self.cases_dir, self.traj_dir, self.path):
             if not d.is_dir():
                 continue
             for p in d.glob(".*.tmp"):
                 owner = _temp_owner(p)
-                if owner is not None and owner[0] == _HOST and not _alive(owner[1]):
+                if owner is None:
+                    stale = time.time() - p.stat().st_mtime > 86400
+                else:
+                    stale = owner[0] == _HOST and not _alive(owner[1])
+                if stale:
                     with contextlib.suppress(FileNotFoundError):
                         p.unlink()
                     n += 1

@@ -192,13 +192,15 @@ def test_store_files_respect_the_umask_and_temporaries_of_live_writers_stay(tmp_
 # -- kill -9 of the command line and of a worker ---------------------------------------------
 
 
-@pytest.mark.parametrize("after", [1, 4])
-def test_kill_9_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after):
+@pytest.mark.parametrize("after, sig", [(1, signal.SIGKILL), (4, signal.SIGKILL), (2, signal.SIGTERM)])
+def test_kill_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after, sig):
     p, store = study_file(tmp_path), tmp_path / "store"
     proc = start("run", p, "--store", store, "--workers", "2", "--quiet")
     wait_for_records(store, after, proc)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    os.kill(proc.pid, sig)
+    _, err = proc.communicate(timeout=60)
+    if sig == signal.SIGTERM:  # stopped at once, in one line
+        assert "interrupted" in err and "Traceback" not in err
     # The pool's workers notice their parent is gone and stop (no orphan keeps writing).
     deadline = time.time() + 30
     while group_members(proc.pid) and time.time() < deadline:
