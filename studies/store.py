@@ -154,7 +154,10 @@ class Store:
             for p in d.glob(".*.tmp"):
                 owner = _temp_owner(p)
                 if owner is None:
-                    stale = time.time() - p.stat().st_mtime > 86400
+                    try:
+                        stale = time.time() - p.stat().st_mtime > 86400
+                    except FileNotFoundError:  # renamed into place meanwhile
+                        continue
                 else:
                     stale = owner[0] == _HOST and not _alive(owner[1])
                 if stale:
@@ -206,7 +209,7 @@ class Store:
                 return None, f"no field `{field}`"
             v = row[field]
             if not isinstance(v, types) or (bool not in types and isinstance(v, bool)):
-                return None, f"field `{field}` is {v!r}"
+                return None, f"field `{field}` is {repr(v)[:60]}"
         if row["key"] != key:
             return None, f"its key is {row['key']!r}, not {key!r}"
         if row["traj_sha256"] is not None:
