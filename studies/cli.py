@@ -134,6 +134,7 @@ def _solve_command(args) -> int:
         method = method_cls(**options)  # validates every option before any work
         check_nlp_memory(args.method, options, _gib(args.max_memory))
         ocp = hopmodel.flight_ocp(sc, name=args.scenario)
+        _check_finite_dynamics(ocp)
         if args.plot:
             _check_output_file(args.plot, "--plot")
     except ValueError as exc:
@@ -159,6 +160,20 @@ def _solve_command(args) -> int:
         elif not sol.verified:
             print(f"result        converged but did NOT pass verification: {sol.verification.message}")
     return EXIT_OK if sol.verified else EXIT_FAILED
+
+
+def _check_finite_dynamics(ocp) -> None:
+    """Refuse a scenario whose dynamics are NaN or infinite at its end postures (physical
+    parameters so extreme they overflow), which would fail deep in the solver."""
+    import numpy as np
+
+    for which, x in (("initial", ocp.x_initial), ("final", ocp.x_final)):
+        with np.errstate(all="ignore"):
+            xdot = np.asarray(ocp.f(0.0, np.asarray(x, dtype=float), np.zeros(ocp.n_u), ocp.parameters),
+                              dtype=float)
+        if not np.all(np.isfinite(xdot)):
+            raise ValueError(f"the scenario's dynamics are not finite at its {which} posture (xdot = "
+                             f"{xdot.tolist()}): check the --set values (physical parameters in SI units)")
 
 
 def _gib(value):

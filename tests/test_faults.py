@@ -434,6 +434,8 @@ def test_bad_files_and_folders_are_one_line_errors(tmp_path):
     assert "is a file" in one_line_error(cli("report", p, "--out", a_file, "--store", tmp_path / "s"))
     line = one_line_error(cli("solve", "seed-umax15", "--nodes", "12", "--plot", tmp_path / "no" / "x.png"))
     assert "no folder" in line  # refused before the solve, so no result is lost
+    line = one_line_error(cli("solve", "seed-umax15", "--set", "params.lS1=1e308"))
+    assert "dynamics are not finite" in line  # was "SVD did not converge", a traceback
     latin1 = tmp_path / "latin1.toml"
     latin1.write_bytes(b"[study]\nname = 'caf\xe9'\n")
     line = one_line_error(cli("run", latin1))
