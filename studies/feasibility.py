@@ -52,11 +52,14 @@ import methods
 from hopmodel import Scenario, flight_ocp
 from methods import OCP, Solution
 
+from .starts import perturbed_guess
+
 __all__ = [
     "MinControlBound", "FlightTimeWindow", "min_control_bound", "flight_time_window",
     "control_bound", "time_window", "min_max_control_ocp", "time_extremal_ocp",
     "solve_min_max", "solve_time_extremal",
     "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
+    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "DISTINCT_REL", "start_times",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -69,6 +72,16 @@ OTHER_DEFAULTS = {"nodes": 40}
 DEFAULT_MARGIN = 1e-2
 #: Lower bound of a free flight time in s (see :func:`flight_time_window`).
 DEFAULT_T_LO = 1e-3
+#: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
+GLOBAL_TIME_STARTS = 3
+#: Perturbed starts of the bound's global search (``global_search=True``).
+GLOBAL_BOUND_STARTS = 2
+#: Relative steps above a converged, unverified minimum time at which an energy-optimal
+#: solve is tried as the proof of a feasible flight time (first verified one kept).
+CONFIRM_MARGINS = (1e-3, 1e-2)
+#: Two optima are the same when their costs agree to this (relative; with an absolute
+#: floor of the same size below a cost of 1).
+DISTINCT_REL = 1e-5
 
 _INF = math.inf
 
@@ -395,6 +408,11 @@ class MinControlBound:
         rad/s (reported, not gated, as for any control bound).
     time_s : float
         Wall time of the whole analysis, s.
+    searches : list of dict
+        One a start of the min-max problem, in order: ``start`` (its label), and
+        ``success``, ``verified``, ``status``, ``message``, ``cost`` (the bound, rad/s),
+        ``t_final`` of its solve, or ``skipped`` with the reason (an energy optimum
+        that did not converge or was reached by an earlier start).
     """
 
     u_max: float | None
@@ -408,6 +426,7 @@ class MinControlBound:
     formulation: str
     control_overshoot: float | None
     time_s: float
+    searches: list = dataclasses.field(default_factory=list)
 
     @property
     def bracketed(self) -> bool:
@@ -461,7 +480,12 @@ class FlightTimeWindow:
         ``"max_time"``: the maximum-time solution itself.
     statuses : dict
         ``"min"``, ``"max"`` (and ``"cap"`` when the cap check ran): ``success``,
-        ``verified``, ``status``, ``message``, ``t_final`` of each solve.
+        ``verified``, ``status``, ``message``, ``t_final`` of the solve behind each
+        figure, and ``attempts`` (starts tried); ``"min"`` also ``source``:
+        ``"minimum time"`` (the minimum-time solution verified), ``"energy"`` (the
+        shortest converged minimum-time solution did not verify, an energy-optimal
+        solve at ``T_min`` just above it did; ``candidate_t_final`` is its time) or
+        ``"none"``.
     u_max : float
         The control bound, rad/s.
     T_cap, T_lo : float
@@ -470,6 +494,10 @@ class FlightTimeWindow:
     options : dict
     time_s : float
         Wall time of the whole analysis, s.
+    searches : dict
+        ``"min"``, ``"max"``: one dict a solve of the search, in order: ``start`` (its
+        label: the start flight time, a perturbed start, or the energy-optimal proof)
+        and ``success``, ``verified``, ``status``, ``message``, ``cost``, ``t_final``.
     """
 
     T_min: float | None
@@ -484,6 +512,7 @@ class FlightTimeWindow:
     method: str
     options: dict
     time_s: float
+    searches: dict = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
         """One row of a results table: floats, None, bools and strings only."""
@@ -512,19 +541,21 @@ def _positive_finite(name, value) -> float:
 
 
 def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
-                  margin: float = DEFAULT_MARGIN, formulation: str = "scaled", **options) -> MinControlBound:
+                  margin: float = DEFAULT_MARGIN, formulation: str = "scaled", global_search: bool | int = True,
+                  multistart: int = 0, seed: int = 0, **options) -> MinControlBound:
     """The smallest common bound ``|u_i| <= s`` for which ``ocp``'s constraints are feasible.
 
     The generic analysis behind :func:`min_control_bound` (which documents the
-    parameters); ``ocp`` is any :class:`methods.OCP` with a running cost, whose own
-    control bounds are ignored. The evidence solves ``ocp`` with ``|u_i| <= s* (1 +-
-    margin)``.
+    parameters and the search); ``ocp`` is any :class:`methods.OCP` with a running
+    cost, whose own control bounds are ignored. The evidence solves ``ocp`` with
+    ``|u_i| <= s* (1 +- margin)``.
 
     Raises
     ------
     ValueError
         Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``margin``
-        outside (0, 0.5), an unknown method, formulation or option.
+        outside (0, 0.5), ``global_search``, ``multistart`` or ``seed`` not as
+        documented, an unknown method, formulation or option.
     """
     t_start = time.perf_counter()
     if not isinstance(ocp, OCP):
@@ -533,9 +564,29 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
         raise ValueError(f"`margin` must be a number in (0, 0.5), got {margin!r}")
     if formulation not in FORMULATIONS:
         raise ValueError(f"`formulation` must be one of {list(FORMULATIONS)}, got {formulation!r}")
+    n_random = _search_count(global_search, GLOBAL_BOUND_STARTS) + _multistart_count(multistart)
+    rng = np.random.default_rng(_seed(seed))
     name, opts = _resolve_options(method, nodes, options)
 
-    sol = solve_min_max(ocp, name, formulation, **opts)
+    # The local search starts the min-max problem from the energy optimum without
+    # control bounds; the global search also from the energy optima reached from
+    # perturbed starts (other windings of the joints), each distinct one once.
+    free = ocp.replace(u_bounds=None)
+    starts = [methods.solve(free, method=name, **opts)]
+    for _ in range(n_random):
+        starts.append(methods.solve(free, method=name, guess=perturbed_guess(free, rng), **opts))
+    seen, candidates, searches = [], [], []
+    for k, start in enumerate(starts):
+        label = "energy optimum" if k == 0 else f"random-{k}"
+        if k and (not start.success or any(abs(start.cost - c) <= DISTINCT_REL * max(1.0, abs(c)) for c in seen)):
+            searches.append({"start": label, "skipped": "start did not converge" if not start.success
+                             else "same energy optimum as an earlier start"})
+            continue
+        seen.append(float(start.cost))
+        mm = solve_min_max(ocp, name, formulation, start=start, **opts)
+        candidates.append(mm)
+        searches.append({"start": label, **_check(mm)})
+    sol = _best(candidates, key=lambda s: s.cost) or candidates[0]
     u_max = _num(sol.cost) if sol.success else None
     evidence: dict[str, Any] = {"margin": float(margin), "above": None, "below": None}
     if u_max is not None:
@@ -558,26 +609,72 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
         u_max=u_max, success=bool(sol.verified), solution=sol, evidence=evidence,
         status=str(sol.status), message=v.message if v is not None else "not verified",
         method=name, options=opts, formulation=formulation, control_overshoot=overshoot,
-        time_s=time.perf_counter() - t_start,
+        time_s=time.perf_counter() - t_start, searches=searches,
     )
 
 
+def _search_count(value, default: int) -> int:
+    """``global_search`` as a number of starts (True: ``default``, False: none)."""
+    if isinstance(value, bool):
+        return default if value else 0
+    if not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(f"`global_search` must be true, false or an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def _multistart_count(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(f"`multistart` must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def _seed(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(f"`seed` must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def start_times(T_lo: float, T_cap: float, n: int) -> list[float]:
+    """The ``n`` start flight times of the global search, s: spaced geometrically
+    from ``max(T_lo, T_cap / 10)`` to ``T_cap`` (``n = 1``: the lower end only)."""
+    lo = max(T_lo, T_cap / 10.0)
+    if n <= 0:
+        return []
+    if n == 1:
+        return [lo]
+    return [float(v) for v in np.geomspace(lo, T_cap, n)]
+
+
+def _record(label, sol) -> dict:
+    """One start's outcome, for ``FlightTimeWindow.searches``."""
+    return {"start": label, **_check(sol)}
+
+
+def _best(sols, key):
+    """The verified solution with the smallest ``key``, or None."""
+    good = [s for s in sols if s.verified]
+    return min(good, key=key) if good else None
+
+
+def _better(a: float, b: float | None, rel: float = 1e-6) -> bool:
+    """``a`` is smaller than ``b`` by more than ``rel`` (relative); any number beats None."""
+    return b is None or a < b - rel * abs(b)
+
+
 def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: float = 10.0,
-                T_lo: float = DEFAULT_T_LO, **options) -> FlightTimeWindow:
+                T_lo: float = DEFAULT_T_LO, global_search: bool | int = True, multistart: int = 0,
+                seed: int = 0, **options) -> FlightTimeWindow:
     """The shortest and longest final time for which ``ocp``'s constraints are feasible.
 
     The generic analysis behind :func:`flight_time_window` (which documents the
-    parameters and the method); ``ocp`` is any :class:`methods.OCP` with a running cost.
-    The minimum-time solve starts from ``ocp``'s own final time (if fixed and within the
-    bounds) and, when that does not verify, once more from the middle of the bounds
-    (``statuses["min"]["attempts"]``); the cap check solves ``ocp`` at ``t_final = T_cap``.
+    parameters and the search); ``ocp`` is any :class:`methods.OCP` with a running cost.
 
     Raises
     ------
     ValueError
         Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``T_cap``
-        or ``T_lo`` not positive and finite, ``T_lo >= T_cap``, an unknown method or
-        option.
+        or ``T_lo`` not positive and finite, ``T_lo >= T_cap``, ``global_search``,
+        ``multistart`` or ``seed`` not as documented, an unknown method or option.
     """
     t_start = time.perf_counter()
     if not isinstance(ocp, OCP):
@@ -586,38 +683,92 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     T_lo = _positive_finite("T_lo", T_lo)
     if not T_lo < T_cap:
         raise ValueError(f"`T_lo` must be < `T_cap`, got T_lo={T_lo}, T_cap={T_cap}")
+    n_spread, n_random = _search_count(global_search, GLOBAL_TIME_STARTS), _multistart_count(multistart)
+    rng = np.random.default_rng(_seed(seed))
     name, opts = _resolve_options(method, nodes, options)
-
     bounds = (T_lo, T_cap)
-    # Minimum time from ocp's own final time, and if that does not verify once more
-    # from the middle of the bounds: a local solver's "infeasible" depends on its start.
-    starts = [ocp.t_final] if ocp.t_final is not None and T_lo <= ocp.t_final <= T_cap else []
-    starts.append(0.5 * (T_lo + T_cap))
-    for attempt, T0 in enumerate(starts, start=1):
-        sol_min = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
-        if sol_min.verified:
-            break
-    sol_max = solve_time_extremal(ocp, "max", bounds, name, start=sol_min if sol_min.success else None, **opts)
-    statuses = {"min": {**_check(sol_min), "attempts": attempt}, "max": _check(sol_max)}
-    solutions = {"min": sol_min, "max": sol_max, "max_time": sol_max}
+    searches: dict[str, list] = {"min": [], "max": []}
 
-    T_min = float(sol_min.t_final) if sol_min.verified else None
+    # Minimum time. The local search: from ocp's own final time, and once more from
+    # the middle of the bounds if that does not verify (a local solver's
+    # "infeasible" depends on its start). The global search: from every start time
+    # of the spread and every perturbed start, keeping the shortest verified one.
+    own = [ocp.t_final] if ocp.t_final is not None and T_lo <= ocp.t_final <= T_cap else []
+    spread = start_times(T_lo, T_cap, n_spread) if n_spread else [0.5 * (T_lo + T_cap)]
+    mins = []
+    for T0 in own + spread:
+        sol = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
+        mins.append(sol)
+        searches["min"].append(_record(f"T={T0:.6g}", sol))
+        if not n_spread and sol.verified:
+            break
+    for k in range(n_random):
+        T0 = (spread + own)[k % len(spread + own)]
+        guess = perturbed_guess(ocp.replace(t_final=T0), rng)
+        prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=T0)
+        sol = methods.solve(prob, method=name, guess=guess, **opts)
+        mins.append(sol)
+        searches["min"].append(_record(f"random-{k + 1} T={T0:.6g}", sol))
+    sol_min = _best(mins, key=lambda s: s.t_final)
+    T_min = float(sol_min.t_final) if sol_min is not None else None
+    statuses = {"min": {**_check(sol_min if sol_min is not None else mins[0]), "attempts": len(mins),
+                        "source": "minimum time" if sol_min is not None else "none"}}
+    # A converged but unverified minimum-time solution shorter than every verified one
+    # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
+    # above its time proves that flight time feasible.
+    conv = [s for s in mins if s.success and not s.verified]
+    if n_spread and conv:
+        cand = min(conv, key=lambda s: s.t_final)
+        if _better(cand.t_final, T_min):
+            for m in CONFIRM_MARGINS:
+                T = min(cand.t_final * (1 + m), T_cap)
+                if not _better(T, T_min):
+                    break
+                e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **opts)
+                searches["min"].append(_record(f"energy at T={T:.6g}", e))
+                if e.verified:
+                    sol_min, T_min = e, float(T)
+                    statuses["min"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
+                    break
+
+    # Maximum time: from the shortest converged flight (verified or not), then, in the
+    # global search and when the minimum-time search converged at all, from the
+    # straight line at T_cap, unless the first start reached the cap already. (A
+    # converged flight at the cap is proved or disproved by the cap check below.)
+    first = min((s for s in mins if s.success), key=lambda s: s.t_final, default=None)
+    maxs = [solve_time_extremal(ocp, "max", bounds, name, start=first, **opts)]
+    searches["max"].append(_record("shortest flight", maxs[0]))
+    if n_spread and first is not None and not (maxs[0].success and maxs[0].t_final >= T_cap * (1 - 1e-6)):
+        maxs.append(solve_time_extremal(ocp.replace(t_final=T_cap), "max", bounds, name, **opts))
+        searches["max"].append(_record(f"T={T_cap:.6g}", maxs[-1]))
     # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
-    at_cap = bool(sol_max.success and sol_max.t_final >= T_cap * (1 - 1e-6))
+    sol_max = _best(maxs, key=lambda s: -s.t_final)
     T_max, capped = None, False
-    if sol_max.verified:
+    solutions = {"min": sol_min if sol_min is not None else mins[0]}
+    if sol_max is not None:
+        at_cap = sol_max.t_final >= T_cap * (1 - 1e-6)
         T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
-    elif at_cap:
-        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=sol_max, **opts)
+    statuses["max"] = {**_check(sol_max if sol_max is not None else maxs[0]), "attempts": len(maxs)}
+    solutions["max"] = solutions["max_time"] = sol_max if sol_max is not None else maxs[0]
+    # When the maximum time reaches the cap, T sits at its bound and the controls are
+    # not determined; an energy-optimal solve at the cap from that solution proves it.
+    conv = [s for s in maxs if s.success and not s.verified]
+    cand = max(conv, key=lambda s: s.t_final, default=None)
+    if cand is not None and not capped and cand.t_final >= T_cap * (1 - 1e-6):
+        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=cand, **opts)
         statuses["cap"] = {"T": T_cap, **_check(cap)}
+        searches["max"].append(_record(f"energy at T={T_cap:.6g}", cap))
         if cap.verified:
             T_max, capped = T_cap, True
             solutions["max"] = cap
+    if T_min is not None:
+        solutions["min"] = sol_min
     u_hi = ocp.u_bounds[1]
     return FlightTimeWindow(
         T_min=T_min, T_max=T_max, T_max_capped=capped, feasible=T_min is not None or T_max is not None,
         solutions=solutions, statuses=statuses, u_max=float(max(u_hi)) if u_hi else math.nan,
         T_cap=T_cap, T_lo=T_lo, method=name, options=opts, time_s=time.perf_counter() - t_start,
+        searches=searches,
     )
 
 

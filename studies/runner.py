@@ -32,9 +32,10 @@ import numpy as np
 import pandas as pd
 
 from .spec import Case, Study, load_study
+from .starts import perturbed_guess
 from .store import Store
 
-__all__ = ["run", "StudyResult", "run_case", "versions"]
+__all__ = ["run", "StudyResult", "run_case", "run_chain", "distinct_optima", "versions"]
 
 #: Points of the dense trajectory sample kept for reports.
 DENSE_POINTS = 201
@@ -196,30 +197,21 @@ def _trajectory(sc, sol) -> dict:
     return out
 
 
-def _perturbed_guess(ocp, rng, amplitude=1.0):
-    """Straight line plus a random smooth bump vanishing at both ends (rad)."""
-    from methods.base import Guess
-
-    tf = ocp.t_final if ocp.t_final is not None else ocp.t_final_guess
-    line_x, _ = Guess.straight_line(ocp, tf)
-    coef = rng.normal(scale=amplitude, size=(3, ocp.n_x))
-
-    def x(t):
-        s = np.atleast_1d(np.asarray(t, dtype=float)) / tf
-        bumps = np.column_stack([np.sin((k + 1) * np.pi * s) for k in range(3)])
-        return line_x(t) + bumps @ coef
-
-    def u(t):
-        # Joint rates consistent with the perturbed joint angles (controls = d th12/dt, d th23/dt).
-        s = np.atleast_1d(np.asarray(t, dtype=float)) / tf
-        dbumps = np.column_stack([(k + 1) * np.pi / tf * np.cos((k + 1) * np.pi * s) for k in range(3)])
-        slope = (np.array(ocp.x_final, dtype=float) - np.array(ocp.x_initial, dtype=float)) / tf
-        return (slope + dbumps @ coef)[:, 1:]
-
-    return {"x": x, "u": u}
+#: Labels of the starts of a sweep case (``start_labels``): the forward pass's
+#: continuation (or the cold start of a chain's first case), the backward pass's
+#: re-solve from the right neighbour, and the seeded perturbed starts.
+FORWARD, BACKWARD = "forward", "backward"
+#: The kept optimum changed branch when its cost is below the forward one's by more
+#: than this (relative).
+BRANCH_REL = 1e-6
 
 
 def _solve_case(case: Case, sc, prev, runtime):
+    """The forward solve of a case (timed ``repeats`` times) and its perturbed starts.
+
+    Returns the starts as ``[(label, Solution)]``, forward first, and the timing
+    columns of the forward solve.
+    """
     import hopmodel
     from methods import get_method
 
@@ -227,37 +219,79 @@ def _solve_case(case: Case, sc, prev, runtime):
     method = get_method(case.method)(**case.options, **runtime)
     guess = _as_guess(prev, ocp)
     sols = [method.solve(ocp, guess=guess) for _ in range(case.repeats)]
-    sol = sols[0]
     times = [s.stats["solve_time_s"] for s in sols]
     extra = {"solve_time_median_s": statistics.median(times),
-             "solve_time_min_s": min(times), "solve_time_max_s": max(times), "repeats": case.repeats}
-    if case.multistart:
-        rng = np.random.default_rng(int(case.key("")[:8], 16))
-        starts = [sol] + [method.solve(ocp, guess=_perturbed_guess(ocp, rng)) for _ in range(case.multistart)]
-        good = sorted((s for s in starts if s.verified), key=lambda s: s.cost)
-        optima = []
-        for s in good:
-            if not any(abs(s.cost - c) <= 1e-5 * max(1.0, abs(c)) for c in optima):
-                optima.append(s.cost)
-        extra.update({"multistart": case.multistart, "distinct_optima": len(optima),
-                      "multistart_costs": [float(s.cost) for s in starts],
-                      "multistart_verified": [bool(s.verified) for s in starts]})
-        if good:
-            sol = good[0]
-    row = {**_solution_fields(sol), **extra, **_toe_metrics(sc, sol)}
+             "solve_time_min_s": min(times), "solve_time_max_s": max(times), "repeats": case.repeats,
+             "multistart": case.multistart}
+    starts = [(FORWARD, sols[0])]
+    rng = np.random.default_rng(case.seed)
+    starts += [(f"random-{k + 1}", method.solve(ocp, guess=perturbed_guess(ocp, rng)))
+               for k in range(case.multistart)]
+    return starts, extra
+
+
+def _backward_solve(case: Case, sc, neighbour, runtime):
+    """The case solved once more, from its right neighbour's kept solution."""
+    import hopmodel
+    from methods import get_method
+
+    ocp = hopmodel.flight_ocp(sc, name=case.group)
+    return get_method(case.method)(**case.options, **runtime).solve(ocp, guess=_as_guess(neighbour, ocp))
+
+
+def distinct_optima(costs, rel: float | None = None) -> int:
+    """The number of different values among ``costs`` (equal within ``rel``, relative,
+    with an absolute floor of ``rel`` below 1; default :data:`studies.feasibility.DISTINCT_REL`)."""
+    from .feasibility import DISTINCT_REL
+
+    rel = DISTINCT_REL if rel is None else rel
+    optima: list[float] = []
+    for c in sorted(costs):
+        if not any(abs(c - o) <= rel * max(1.0, abs(o)) for o in optima):
+            optima.append(c)
+    return len(optima)
+
+
+def _kept(case: Case, sc, starts, extra):
+    """The row, trajectory and solution of the best verified start (the forward one when
+    none verified), with what every start found."""
+    good = [(label, s) for label, s in starts if s is not None and s.verified]
+    label, sol = min(good, key=lambda ls: ls[1].cost) if good else starts[0]
+    fwd = starts[0][1]
+    changed = bool(label != FORWARD and fwd is not None and fwd.verified and sol.verified
+                   and sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost))
+    row = {**_solution_fields(sol), **extra,
+           "start_labels": [lb for lb, _ in starts],
+           "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
+           "start_verified": [bool(s is not None and s.verified) for _, s in starts],
+           "distinct_optima": distinct_optima([s.cost for _, s in good]),
+           "kept_start": label, "branch_changed": changed,
+           **_toe_metrics(sc, sol)}
     return row, _trajectory(sc, sol), sol
+
+
+def _search_columns(searches, value: str) -> dict:
+    """Per start of an analysis's search: its label, its ``value`` (the bound in rad/s
+    or the flight time in s; NaN for a skipped start) and whether it verified; and the
+    number of distinct verified values."""
+    vals = [r.get(value) if r.get(value) is not None else math.nan for r in searches]
+    ok = [bool(r.get("verified")) for r in searches]
+    return {"start_labels": [r["start"] for r in searches], "start_costs" if value == "cost" else "start_t_finals": vals,
+            "start_verified": ok, "distinct_optima": distinct_optima([v for v, g in zip(vals, ok) if g])}
 
 
 def _bound_case(case: Case, sc, runtime):
     from .feasibility import min_control_bound
 
-    res = min_control_bound(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    res = min_control_bound(sc, method=case.method, **case.options, **runtime, **case.kind_args,
+                            multistart=case.multistart, seed=case.seed)
     d = res.as_dict()
     # The scenario's own u_max is a column already; the analysis's result is the bound.
     row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
     if res.solution is not None:
         row.update(_solution_fields(res.solution))
-    row.update(success=bool(res.success), verified=bool(res.success), status=res.status)
+    row.update(success=bool(res.success), verified=bool(res.success), status=res.status,
+               **_search_columns(res.searches, "cost"))
     if res.solution is None:
         return row, None
     # The min-max problem carries the bound s as a fourth state; store the hopper's own.
@@ -272,7 +306,8 @@ def _bound_case(case: Case, sc, runtime):
 def _window_case(case: Case, sc, runtime):
     from .feasibility import flight_time_window
 
-    res = flight_time_window(sc, method=case.method, **case.options, **runtime, **case.kind_args)
+    res = flight_time_window(sc, method=case.method, **case.options, **runtime, **case.kind_args,
+                             multistart=case.multistart, seed=case.seed)
     d = res.as_dict()
     row = {k: d.pop(k) for k in ("T_min", "T_max", "T_max_capped", "feasible")}
     row.update({f"window_{k}": v for k, v in d.items() if k not in ("method", "u_max")})
@@ -282,13 +317,28 @@ def _window_case(case: Case, sc, runtime):
         if sol is not None:
             row.update(_solution_fields(sol, prefix=f"{which}_"))
             traj.update({f"{which}_{k}": v for k, v in _trajectory(sc.replace(T=sol.t_final), sol).items()})
+    for which in ("min", "max"):
+        row.update({f"{which}_{k}": v for k, v in _search_columns(res.searches[which], "t_final").items()})
     row.update(success=bool(res.feasible), verified=bool(res.feasible),
                status="feasible" if res.feasible else "no feasible flight time")
     return row, traj or None
 
 
-def run_case(case: Case, prev=None, timeout_s: float = 600.0):
+def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
     """Solve one case; never raises for a failure of the case itself.
+
+    Parameters
+    ----------
+    case : Case
+    prev : methods.Solution or dict, optional
+        The warm start: the chain's last verified neighbour (or its stored arrays).
+    timeout_s : float
+        Limit of each solve call, s (``case_timeout_s``).
+    earlier : (dict, list), optional
+        For the backward pass of a sweep (``solve`` cases): the case's row and starts
+        from the forward pass. The case is then solved once more from ``prev`` (its
+        right neighbour) and the best verified start is kept; a failure of that solve
+        is recorded (``backward_error``), the forward result stands.
 
     Returns
     -------
@@ -296,7 +346,9 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0):
         The table row (``error`` holds an exception's text or a timeout).
     trajectories : dict or None
     solution : methods.Solution or None
-        For continuation of the next case in the chain (``solve`` cases only).
+        The kept solution, for continuation (``solve`` cases only).
+    starts : list of (str, Solution or None)
+        The starts of a ``solve`` case (``start_labels``); empty otherwise.
     """
     import hopmodel
 
@@ -305,16 +357,30 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0):
            **{f"sweep_{k}": v for k, v in case.sweep.items()}, **versions(), "error": ""}
     t0 = time.perf_counter()
     traj = sol = None
+    starts = []
     try:
         sc = hopmodel.Scenario.from_dict(case.scenario)
         runtime = _runtime_options(case, timeout_s)
-        with _time_limit(timeout_s):
-            if case.kind == "solve":
-                result, traj, sol = _solve_case(case, sc, prev, runtime)
-            elif case.kind == "min_control_bound":
-                result, traj = _bound_case(case, sc, runtime)
-            else:
-                result, traj = _window_case(case, sc, runtime)
+        if case.kind == "solve" and earlier is not None:
+            prev_row, starts = earlier
+            extra = {k: prev_row[k] for k in _FORWARD_COLUMNS}
+            t0 -= prev_row["wall_time_s"]
+            try:
+                with _time_limit(timeout_s):
+                    new = _backward_solve(case, sc, prev, runtime)
+            except Exception as exc:  # CaseTimeout included: the forward result stands
+                new, extra["backward_error"] = None, f"{type(exc).__name__}: {exc}"
+            starts = [*starts, (BACKWARD, new)]
+            result, traj, sol = _kept(case, sc, starts, extra)
+        else:
+            with _time_limit(timeout_s):
+                if case.kind == "solve":
+                    starts, extra = _solve_case(case, sc, prev, runtime)
+                    result, traj, sol = _kept(case, sc, starts, extra)
+                elif case.kind == "min_control_bound":
+                    result, traj = _bound_case(case, sc, runtime)
+                else:
+                    result, traj = _window_case(case, sc, runtime)
         row.update(result)
     except CaseTimeout as exc:
         row.update(success=False, verified=False, status="timeout", error=str(exc))
@@ -323,7 +389,11 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0):
                    error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}")
     row["wall_time_s"] = time.perf_counter() - t0
     row.setdefault("cost", math.nan)
-    return row, traj, sol
+    return row, traj, sol, starts
+
+
+#: Columns of the forward solve that a backward re-solve keeps.
+_FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart")
 
 
 def _options_text(options: dict) -> str:
@@ -345,7 +415,15 @@ def _scenario_columns(d: dict) -> dict:
 
 
 def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None):
-    """Run one chain in order (continuation), writing each case as it finishes.
+    """Run one chain: continuation from both ends, each case written once final.
+
+    A forward pass solves the cases in order, each from the last verified solution
+    before it (``start_guess`` for the first: a stored neighbour, or None). For a
+    chain of ``solve`` cases a backward pass then re-solves each case, right to left,
+    from its right neighbour's kept solution when that one verified (an infeasible
+    stretch costs no second verdict), and keeps per case the best verified of its
+    starts (:func:`_kept`). A case is written when it is final: at once for the
+    analyses, in the backward pass for a sweep.
 
     ``store_root=None`` returns the rows instead of writing them (a Dask worker
     may not see the client's disk). ``events`` (a queue) receives one message a
@@ -353,19 +431,35 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     """
     store = Store(store_root, study_name) if store_root is not None else None
     _hold_nlps_of(cases)
-    prev, out = start_guess, []
-    for case in cases:
-        row, traj, sol = run_case(case, prev, timeout_s)
+    out = []
+    backward = len(cases) > 1 and cases[0].kind == "solve"
+
+    def finish(case, row, traj):
         key = case.key(version)
         row["key"] = key
         if store is not None:
             store.write_case(key, row, traj)
         else:
             out.append((key, row, traj))
-        if sol is not None and sol.verified:
-            prev = sol  # a failed case is no warm start for its neighbour
         if events is not None:
             events.put((case.case_id, bool(row.get("verified"))))
+
+    prev, results = start_guess, []
+    for case in cases:
+        result = run_case(case, prev, timeout_s)
+        sol = result[2]
+        if sol is not None and sol.verified:
+            prev = sol  # a failed case is no warm start for its neighbour
+        if backward:
+            results.append(result)
+        else:
+            finish(case, result[0], result[1])
+    for i in reversed(range(len(results))):
+        row, traj, sol, starts = results[i]
+        right = results[i + 1][2] if i + 1 < len(results) else None
+        if starts and right is not None and right.verified:
+            row, traj, sol, starts = results[i] = run_case(cases[i], right, timeout_s, earlier=(row, starts))
+        finish(cases[i], row, traj)
     return out
 
 

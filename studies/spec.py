@@ -29,12 +29,20 @@ Format (every key, its unit and default)::
     sweep = { P0 = { start = -0.1, stop = 0.2, num = 31 } }
                                 # table, default {}: a grid over Scenario fields or method
                                 # options; each a non-empty list or {start, stop, num}
-    continuation = true         # bool, default true: warm-start each case from its solved
-                                # neighbour along the first sweep key
-    multistart = 0              # int >= 0, default 0: perturbed extra starts, best verified kept
+    continuation = true         # bool, default true: continuation along the first sweep key,
+                                # from both ends (solve groups: a forward pass from the left
+                                # neighbour, a backward pass from the right one; the best
+                                # verified optimum of a case is kept)
+    multistart = 0              # int >= 0, default 0: seeded perturbed extra starts, for every
+                                # kind (sweeps, plain solves and analyses); best verified kept,
+                                # distinct optima counted
     repeats = 1                 # int >= 1, default 1: solves of the same case (median time)
     T_cap = 10.0                # flight_time_window only: s, default 10
     margin = 0.01               # min_control_bound only: default 0.01
+    global_search = true        # analyses only: true (default), false, or a number of starts
+                                # (studies.feasibility: flight times spread over the bracket
+                                # for flight_time_window, perturbed starts for
+                                # min_control_bound); false is the local search
 
 Cases are the product of the group's methods and its sweep grid.
 """
@@ -59,8 +67,9 @@ BUILTIN_STUDIES = ("paper", "methods")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 REPORTS = ("paper", "methods")
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin"}
-_KIND_KEYS = {"flight_time_window": {"T_cap"}, "min_control_bound": {"margin"}, "solve": set()}
+               "repeats", "T_cap", "margin", "global_search"}
+_KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
+              "solve": set()}
 
 
 class StudyFileError(ValueError):
@@ -82,7 +91,7 @@ class Case:
     options : dict
         Method options (JSON-serialisable).
     kind_args : dict
-        ``T_cap`` or ``margin`` where the kind takes one.
+        The analysis's own arguments: ``T_cap`` or ``margin``, and ``global_search``.
     multistart, repeats : int
     chain : str
         Cases with the same chain are solved in order, each warm-started from the
@@ -106,6 +115,11 @@ class Case:
     chain: str
     position: int
     sweep: dict
+
+    @property
+    def seed(self) -> int:
+        """Seed of the case's perturbed starts, from its identity: a rerun draws the same."""
+        return int(self.key("")[:8], 16)
 
     def key(self, version: str) -> str:
         """Store key: a hash of what determines the result, and the package version."""
@@ -322,7 +336,7 @@ def load_study(name_or_path) -> Study:
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin"):
+        for k in ("T_cap", "margin", "global_search"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -333,6 +347,11 @@ def load_study(name_or_path) -> Study:
             if not m < 0.5:
                 raise _err(path, f"{gkey}.margin", "a number in (0, 0.5)", m)
             kind_args["margin"] = m
+        if kind != "solve":
+            gs = g.get("global_search", True)
+            if not isinstance(gs, (bool, int)) or (not isinstance(gs, bool) and gs < 0):
+                raise _err(path, f"{gkey}.global_search", "true, false or an integer >= 0 (starts)", gs)
+            kind_args["global_search"] = gs
         sname = g.get("scenario")
         if sname not in scenarios:
             raise _err(path, f"{gkey}.scenario", f"one of the [scenarios] names {sorted(scenarios)}", sname)

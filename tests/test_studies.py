@@ -287,11 +287,12 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
     """)
     first = run(p, workers=1, quiet=True).table.iloc[0]
     again = run(p, workers=1, quiet=True, force=True).table.iloc[0]
-    costs = list(first["multistart_costs"])
-    assert len(costs) == 3 and list(again["multistart_costs"]) == costs  # reproducible starts
+    costs = list(first["start_costs"])
+    assert len(costs) == 3 and list(again["start_costs"]) == costs  # reproducible starts
+    assert list(first["start_labels"]) == ["forward", "random-1", "random-2"]
     assert first["distinct_optima"] >= 1
     assert first["verified"]
-    verified_costs = [c for c, ok in zip(costs, first["multistart_verified"]) if ok]
+    verified_costs = [c for c, ok in zip(costs, first["start_verified"]) if ok]
     assert first["cost"] == min(verified_costs)
 
 
