@@ -258,8 +258,11 @@ def _kept(case: Case, sc, starts, extra):
     good = [(label, s) for label, s in starts if s is not None and s.verified]
     label, sol = min(good, key=lambda ls: ls[1].cost) if good else starts[0]
     fwd = starts[0][1]
-    changed = bool(label != FORWARD and fwd is not None and fwd.verified and sol.verified
-                   and sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost))
+    # The forward solution stays unless another start is lower by more than BRANCH_REL:
+    # a tie is the same optimum, and its neighbours continue from the forward one.
+    if fwd.verified and not sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost):
+        label, sol = starts[0]
+    changed = bool(label != FORWARD and fwd.verified)
     row = {**_solution_fields(sol), **extra,
            "start_labels": [lb for lb, _ in starts],
            "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],

@@ -105,7 +105,30 @@ def test_time_window_below_the_shortest_time_is_empty():
     assert w.T_min is None and w.T_max is None
     assert not w.feasible and not w.T_max_capped
     assert w.statuses["min"]["status"] != "Solve_Succeeded" or not w.statuses["min"]["verified"]
-    assert w.statuses["min"]["attempts"] == 2
+    # The global search: the problem's own T, then the spread of start times.
+    assert w.statuses["min"]["attempts"] == 1 + feasibility.GLOBAL_TIME_STARTS
+    assert [r["start"] for r in w.searches["min"]][0] == "T=1"
+    local = time_window(_double_integrator(d=1.0, u_max=1.0), "lgl", T_cap=1.5, global_search=False)
+    assert local.T_min is None and local.statuses["min"]["attempts"] == 2  # own T, then the midpoint
+
+
+def test_time_window_multistart_is_seeded():
+    ocp = _double_integrator(d=1.0, u_max=1.0)
+    a = time_window(ocp, "lgl", nodes=8, segments=4, T_cap=5.0, global_search=1, multistart=2, seed=7)
+    b = time_window(ocp, "lgl", nodes=8, segments=4, T_cap=5.0, global_search=1, multistart=2, seed=7)
+    labels = [r["start"] for r in a.searches["min"]]
+    assert labels[:2] == ["T=1", "T=0.5"] and labels[2].startswith("random-1") and len(labels) == 4
+    assert [r["t_final"] for r in a.searches["min"]] == [r["t_final"] for r in b.searches["min"]]
+    assert a.T_min == pytest.approx(2.0, rel=1e-6)  # 2 sqrt(d), every start
+
+
+def test_bound_global_search_starts_from_distinct_energy_optima():
+    r = control_bound(_double_integrator(2.0), "lgl")
+    assert r.u_max == pytest.approx(1.0, rel=1e-6)  # 4 d / T^2
+    # The energy problem of the double integrator is convex: every perturbed start
+    # reaches the same optimum, so the min-max problem is solved once.
+    assert len(r.searches) == 1 + feasibility.GLOBAL_BOUND_STARTS
+    assert [("skipped" in e) for e in r.searches] == [False] + [True] * feasibility.GLOBAL_BOUND_STARTS
 
 
 # -- the seed: smallest feasible control bound ---------------------------------------
@@ -207,6 +230,24 @@ def test_seed_window_is_consistent_with_fixed_time_solves(seed_window):
     assert not outside.success
 
 
+def test_window_global_search_finds_the_shorter_flight_at_negative_momentum():
+    # Issue 11: at P0 = -0.01 the local search (from the scenario's T = 0.5 s) verifies
+    # a local minimum of 2.98 s. Started from longer flights IPOPT converges to about
+    # 2.796 s, which does not verify on 10 x 16 nodes (bang-bang switches inside
+    # segments), and the energy-optimal flight just above it verifies: a shorter
+    # feasible flight time, found with the study's options (the defaults).
+    sc = SEED.replace(P0=-0.01)
+    local = flight_time_window(sc, "lgl", global_search=False)
+    assert local.T_min == pytest.approx(2.98, abs=0.01)
+    w = flight_time_window(sc, "lgl")
+    assert 2.75 < w.T_min < 2.86
+    sol = w.solutions["min"]
+    assert sol.verified and sol.t_final == pytest.approx(w.T_min, rel=1e-12)
+    assert w.statuses["min"]["source"] == "energy"
+    assert w.statuses["min"]["candidate_t_final"] < w.T_min
+    assert w.T_max_capped and w.T_max == 10.0
+
+
 def test_zero_momentum_flight_time_is_free():
     # With P0 = 0 a resting robot (u = 0) does not rotate (dth1/dt = P0 / D1 = 0), so
     # any flight longer than the shortest one is feasible: reach xT, then wait.
@@ -244,6 +285,8 @@ def no_solve(monkeypatch):
     ({"tol": -1.0}, "option `tol`"),
     ({"formulation": "box"}, "`formulation`"),
     ({"guess": None}, "`guess`"),
+    ({"global_search": "yes"}, "`global_search`"),
+    ({"multistart": 0.5}, "`multistart`"),
 ])
 def test_min_control_bound_validation(no_solve, kwargs, match):
     kwargs = {"scenario": SEED, **kwargs}
@@ -263,6 +306,10 @@ def test_min_control_bound_validation(no_solve, kwargs, match):
     ({"T_lo": 20.0}, "`T_lo` must be < `T_cap`"),
     ({"method": "nope"}, "unknown method"),
     ({"segments": 0}, "option `segments`"),
+    ({"global_search": -1}, "`global_search`"),
+    ({"global_search": 1.5}, "`global_search`"),
+    ({"multistart": -1}, "`multistart`"),
+    ({"seed": True}, "`seed`"),
 ])
 def test_flight_time_window_validation(no_solve, kwargs, match):
     kwargs = {"scenario": SEED, **kwargs}

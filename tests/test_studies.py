@@ -62,6 +62,17 @@ def test_serial_run_table_and_trajectories(serial):
     for P0 in (0.015, 0.02, 0.025):
         c = t[t["P0"] == P0]["cost"].to_numpy()
         assert abs(c[0] - c[1]) / c[0] < 1e-2
+    # Continuation from both ends: a case is re-solved from its right neighbour exactly
+    # when that one verified (at 16 nodes none does: the saturated kinks); the kept
+    # optimum is the best verified start.
+    for _, chain in t.groupby("method"):
+        rows = chain.sort_values("P0").to_dict("records")
+        for r, right in zip(rows, rows[1:] + [None]):
+            back = right is not None and right["verified"]
+            assert list(r["start_labels"]) == (["forward", "backward"] if back else ["forward"])
+            ok = [c for c, v in zip(r["start_costs"], r["start_verified"]) if v]
+            assert r["cost"] == (min(ok) if ok else r["start_costs"][0])
+            assert r["distinct_optima"] == len(ok[:1]) and not r["branch_changed"]
     tr = serial.trajectory("p0/lgl[nodes=16]/P0=0.02")
     assert tr["x"].shape == (16, 3) and tr["x_dense"].shape[1] == 3
     assert abs(tr["toe_dense"][0]) < 1e-9  # toe on the ground at take-off
@@ -203,6 +214,12 @@ BAD = [
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmultistart=-1\nmethods=[{method='lgl'}]\n",
      "multistart"),
     ("[study\nname='x'\n", "not valid TOML"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nglobal_search=true\nmethods=[{method='lgl'}]\n",
+     "global_search"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+     "global_search=-2\nmethods=[{method='lgl'}]\n", "global_search"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='min_control_bound'\nscenario='s'\n"
+     "global_search='all'\nmethods=[{method='lgl'}]\n", "global_search"),
 ]
 
 
@@ -273,6 +290,35 @@ def test_the_same_problem_in_two_groups_is_solved_once(tmp_path):
     assert res.table["cost"].iloc[0] == res.table["cost"].iloc[1]
 
 
+def test_backward_pass_keeps_the_lower_optimum_the_forward_pass_missed(tmp_path):
+    # Issue 11: continuation from one neighbour settles on higher local optima. Measured
+    # at T = 1.5 s, unbounded rates, lgl on 2 x 20: continuing from P0 = 0 (J = 80.4)
+    # reaches J = 29.3 at P0 = 0.02; P0 = 0.04 lands on another branch (J = 66.2), and
+    # continuing back from it finds J = 10.47 at P0 = 0.02, verified. P0 = 0.06 does not
+    # verify, so P0 = 0.04 is not re-solved from it.
+    p = write(tmp_path, """
+        [study]
+        name = "branches"
+        [scenarios.seed]
+        base = "seed"
+        [[group]]
+        id = "b"
+        scenario = "seed"
+        set = { u_max = inf, T = 1.5 }
+        sweep = { P0 = [0.0, 0.02, 0.04, 0.06] }
+        methods = [{ method = "lgl", nodes = 20, segments = 2 }]
+    """)
+    t = run(p, workers=1, quiet=True).table.set_index("P0")
+    row = t.loc[0.02]
+    assert row["verified"] and row["branch_changed"] and row["kept_start"] == "backward"
+    forward, backward = row["start_costs"]
+    assert all(row["start_verified"]) and row["distinct_optima"] == 2
+    assert row["cost"] == backward < 0.5 * forward
+    assert not t.loc[0.06, "verified"]
+    assert list(t.loc[0.04, "start_labels"]) == ["forward"]  # no second verdict after an unverified neighbour
+    assert t["branch_changed"].sum() >= 1
+
+
 def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
     p = write(tmp_path, """
         [study]
@@ -293,7 +339,8 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
     assert first["distinct_optima"] >= 1
     assert first["verified"]
     verified_costs = [c for c, ok in zip(costs, first["start_verified"]) if ok]
-    assert first["cost"] == min(verified_costs)
+    # The best verified, the forward start on a tie (within 1e-6, relative).
+    assert first["cost"] in verified_costs and first["cost"] <= min(verified_costs) * (1 + 1e-6)
 
 
 def test_a_case_past_its_time_limit_is_recorded_as_failed(tmp_path):
