@@ -29,10 +29,10 @@ Format (every key, its unit and default)::
     sweep = { P0 = { start = -0.1, stop = 0.2, num = 31 } }
                                 # table, default {}: a grid over Scenario fields or method
                                 # options; each a non-empty list or {start, stop, num}
-    continuation = true         # bool, default true: continuation along the first sweep key,
-                                # from both ends (solve groups: a forward pass from the left
+    continuation = true         # bool, default true: solve groups continue along the first
+                                # sweep key from both ends (a forward pass from the left
                                 # neighbour, a backward pass from the right one; the best
-                                # verified optimum of a case is kept)
+                                # verified optimum of a case is kept); analyses never do
     multistart = 0              # int >= 0, default 0: seeded perturbed extra starts, for every
                                 # kind (sweeps, plain solves and analyses); best verified kept,
                                 # distinct optima counted
@@ -94,8 +94,9 @@ class Case:
         The analysis's own arguments: ``T_cap`` or ``margin``, and ``global_search``.
     multistart, repeats : int
     chain : str
-        Cases with the same chain are solved in order, each warm-started from the
-        previous solved one (continuation); a chain of one is a cold solve.
+        Cases with the same chain are solved together by continuation, from both
+        ends (:func:`studies.runner.run_chain`); a chain of one is a cold solve. An
+        analysis case is always a chain of one.
     position : int
         Order within the chain.
     sweep : dict
@@ -429,8 +430,11 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags):
                 except ValueError as exc:
                     raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
             # Continuation runs along the first sweep key; the other keys start new chains.
+            # An analysis searches on its own (no warm start from a neighbour), so each of
+            # its cases is a chain of one and a sweep of analyses spreads over the pool.
             rest = tuple(v for k, v in values.items() if keys and k != keys[0])
-            chain = f"{gid}/{mi}/{rest}" if flags["continuation"] and keys else f"{gid}/{mi}/{pos}"
+            continued = flags["continuation"] and keys and kind == "solve"
+            chain = f"{gid}/{mi}/{rest}" if continued else f"{gid}/{mi}/{pos}"
             sweep_label = "/".join(f"{k}={_fmt(v)}" for k, v in values.items())
             yield Case(
                 study=study, group=gid, kind=kind,
