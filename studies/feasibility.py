@@ -30,10 +30,15 @@ see the tests), and ``nodes=40`` for the others. Given options are passed throug
 unchanged, and the verification tolerances are never changed here: a figure whose
 solution does not verify is reported with its status and message, not hidden.
 
-Local solver. Every figure is a local optimum or a local infeasibility verdict of
-IPOPT from the starts described in each function. The hopper has several local
-optima (different joint windings reach the same landing posture), so a window in
-particular can depend on the start; studies that need more add multistarts.
+Global search. Every figure is a local optimum or a local infeasibility verdict of
+IPOPT from some start, and the hopper has several local optima (different joint
+windings reach the same landing posture), so one start can report a local extreme:
+at P0 = -0.01 kg m^2/s the minimum-time solve started at T = 0.5 s verifies 2.98 s,
+started at 1 s or longer it converges to 2.796 s. So both analyses search from
+several starts by default (``global_search=True``) and keep the best verified
+extreme, and take ``multistart`` seeded perturbed starts on top
+(:func:`studies.starts.perturbed_guess`); ``global_search=False`` is the local
+search. It is a search, not a proof of global optimality.
 """
 
 from __future__ import annotations
@@ -73,7 +78,7 @@ DEFAULT_MARGIN = 1e-2
 #: Lower bound of a free flight time in s (see :func:`flight_time_window`).
 DEFAULT_T_LO = 1e-3
 #: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
-GLOBAL_TIME_STARTS = 3
+GLOBAL_TIME_STARTS = 2
 #: Perturbed starts of the bound's global search (``global_search=True``).
 GLOBAL_BOUND_STARTS = 2
 #: Relative steps above a converged, unverified minimum time at which an energy-optimal
@@ -695,6 +700,7 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     # of the spread and every perturbed start, keeping the shortest verified one.
     own = [ocp.t_final] if ocp.t_final is not None and T_lo <= ocp.t_final <= T_cap else []
     spread = start_times(T_lo, T_cap, n_spread) if n_spread else [0.5 * (T_lo + T_cap)]
+    spread = [T for T in spread if not any(math.isclose(T, o, rel_tol=1e-9) for o in own)]
     mins = []
     for T0 in own + spread:
         sol = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
@@ -741,11 +747,11 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     if n_spread and first is not None and not (maxs[0].success and maxs[0].t_final >= T_cap * (1 - 1e-6)):
         maxs.append(solve_time_extremal(ocp.replace(t_final=T_cap), "max", bounds, name, **opts))
         searches["max"].append(_record(f"T={T_cap:.6g}", maxs[-1]))
-    # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
     sol_max = _best(maxs, key=lambda s: -s.t_final)
     T_max, capped = None, False
     solutions = {"min": sol_min if sol_min is not None else mins[0]}
     if sol_max is not None:
+        # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
         at_cap = sol_max.t_final >= T_cap * (1 - 1e-6)
         T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
     statuses["max"] = {**_check(sol_max if sol_max is not None else maxs[0]), "attempts": len(maxs)}
@@ -761,8 +767,6 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
         if cap.verified:
             T_max, capped = T_cap, True
             solutions["max"] = cap
-    if T_min is not None:
-        solutions["min"] = sol_min
     u_hi = ocp.u_bounds[1]
     return FlightTimeWindow(
         T_min=T_min, T_max=T_max, T_max_capped=capped, feasible=T_min is not None or T_max is not None,
@@ -774,6 +778,7 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
 
 def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
                       margin: float = DEFAULT_MARGIN, formulation: str = "scaled",
+                      global_search: bool | int = True, multistart: int = 0, seed: int = 0,
                       **options) -> MinControlBound:
     """The smallest ``u_max`` for which the scenario's fixed-time flight is feasible.
 
@@ -793,6 +798,14 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
         default 1e-2.
     formulation : {"scaled", "path"}
         See :func:`min_max_control_ocp`; default ``"scaled"``.
+    global_search : bool or int
+        True (default): the min-max problem is also started from the energy optima
+        reached from :data:`GLOBAL_BOUND_STARTS` perturbed starts; an integer: that
+        many perturbed starts; False: from the unbounded energy optimum only.
+    multistart : int
+        Further perturbed starts (default 0).
+    seed : int
+        Seed of the perturbed starts (default 0): the same seed draws the same starts.
     **options
         Further method options (``segments``, ``tol``, ``verify_tol``, ...), passed to
         every solve unchanged.
@@ -800,13 +813,14 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
     Returns
     -------
     MinControlBound
-        ``u_max`` in rad/s.
+        ``u_max`` in rad/s; ``searches`` lists every start.
 
     Raises
     ------
     ValueError
         Before any solve: not a Scenario, ``nodes`` not an integer >= 2, ``margin``
-        outside (0, 0.5), an unknown method, formulation or option.
+        outside (0, 0.5), ``global_search``, ``multistart`` or ``seed`` invalid, an
+        unknown method, formulation or option.
 
     Notes
     -----
@@ -818,7 +832,9 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
     so ``s*`` is the smallest bound on both joint rates that still reaches the landing
     posture, with the angular-momentum invariant checked as for ``flight_ocp``. It
     starts from the energy-optimal solution without control bounds (``s`` at its
-    largest ``|u_i|``). Its optimal controls are bang-bang on the seed (both joints
+    largest ``|u_i|``) and, in the global search, from every distinct energy optimum
+    the perturbed starts reach (an energy optimum within :data:`DISTINCT_REL` of an
+    earlier one is skipped); the lowest verified bound is kept. Its optimal controls are bang-bang on the seed (both joints
     saturated, with switches); ``s*`` is what is reported. The evidence then solves
     the energy-optimal problem at ``s* (1 +- margin)``, each started from the min-max
     trajectory: feasible just above, infeasible just below. IPOPT's infeasibility is
@@ -830,11 +846,13 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
     second call re-solves the NLP built by the first (``build_time_s == 0``).
     """
     _check_scenario(scenario)
-    return control_bound(flight_ocp(scenario), method, nodes, margin, formulation, **options)
+    return control_bound(flight_ocp(scenario), method, nodes, margin, formulation, global_search, multistart,
+                         seed, **options)
 
 
 def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
-                       T_cap: float = 10.0, T_lo: float = DEFAULT_T_LO, **options) -> FlightTimeWindow:
+                       T_cap: float = 10.0, T_lo: float = DEFAULT_T_LO, global_search: bool | int = True,
+                       multistart: int = 0, seed: int = 0, **options) -> FlightTimeWindow:
     """The shortest and the longest feasible flight time at the scenario's ``u_max``.
 
     Parameters
@@ -852,28 +870,53 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
         means "at least ``T_cap``".
     T_lo : float
         Lower bound of the flight time in s, in (0, ``T_cap``); default 1e-3 (see Notes).
+    global_search : bool or int
+        True (default): the search of the Notes, from :data:`GLOBAL_TIME_STARTS` start
+        flight times; an integer: from that many; False: the local search (see Notes).
+    multistart : int
+        Further perturbed starts of the minimum-time problem (default 0), at the start
+        flight times in turn.
+    seed : int
+        Seed of the perturbed starts (default 0).
     **options
         Further method options, passed to every solve unchanged.
 
     Returns
     -------
     FlightTimeWindow
-        Times in s.
+        Times in s; ``searches`` lists every solve of the search.
 
     Raises
     ------
     ValueError
         Before any solve: not a Scenario, ``toe_clearance`` set, ``nodes`` not an
         integer >= 2, ``T_cap`` or ``T_lo`` not positive and finite, ``T_lo >= T_cap``,
-        an unknown method or option.
+        ``global_search``, ``multistart`` or ``seed`` invalid, an unknown method or
+        option.
 
     Notes
     -----
     Two free-final-time problems with the energy problem's constraints
     (:func:`time_extremal_ocp` of ``flight_ocp(scenario)``), ``T`` in ``[T_lo, T_cap]``:
-    minimise ``T`` (bang-bang, by Pontryagin; started at the scenario's ``T``, and
-    again at the middle of the bounds if that does not verify) and maximise ``T``
-    (started from the minimum-time solution). ``T_lo`` only keeps the transcription's
+    minimise ``T`` (bang-bang, by Pontryagin) and maximise ``T``.
+
+    The global search (default) starts the minimum-time problem at the scenario's
+    ``T`` and at each of :func:`start_times` (geometric over ``[T_cap / 10, T_cap]``)
+    and keeps the shortest verified time. A converged minimum-time solution that is
+    shorter still but does not verify (its switches fall between fixed nodes; measured
+    at P0 = -0.01: 2.796 s, terminal error 2.4e-5 rad on 10 x 16 nodes) is no figure;
+    the energy-optimal problem at a fixed ``T`` just above it (:data:`CONFIRM_MARGINS`)
+    is solved from it, and a verified solution proves that ``T`` feasible: it is then
+    ``T_min`` (``statuses["min"]["source"] == "energy"``), an upper bound on the true
+    shortest time within 0.1-1 % of the unverified optimum. The maximum-time problem
+    starts from the shortest converged flight and, unless that reached ``T_cap``, from
+    the straight line at ``T_cap``; the longest verified time is kept. The local
+    search (``global_search=False``) starts the minimum time at the scenario's ``T``
+    and, if that does not verify, at the middle of the bounds, and the maximum time
+    from the minimum-time solution only. When no minimum-time start converges, the
+    maximum time is started once (no second search of an empty window).
+
+    ``T_lo`` only keeps the transcription's
     time scaling away from ``T = 0``, where every defect is trivially satisfied and the
     NLP degenerates
     (``OCP`` also requires a positive bound); it lies far below any feasible time when
@@ -905,4 +948,4 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
     ocp = flight_ocp(scenario.replace(T=scenario.T if scenario.T is not None else 0.5 * (T_lo + T_cap)))
     if not T_lo <= ocp.t_final <= T_cap:
         ocp = ocp.replace(t_final=0.5 * (T_lo + T_cap))
-    return time_window(ocp, method, nodes, T_cap, T_lo, **options)
+    return time_window(ocp, method, nodes, T_cap, T_lo, global_search, multistart, seed, **options)

@@ -1,15 +1,19 @@
 """Running a study: cases in chains, serially, on a process pool or on a Dask cluster.
 
-A chain is the cases of one group and method along the first sweep key. Its cases
-run in order in one process, each warm-started from the last solved neighbour
-(continuation), and they share one built NLP per problem structure (the methods'
-build cache), since a sweep changes only numbers; a process frees its built NLPs
-when it moves on to another group or method. Chains are independent, so they are
-what is distributed, longest first.
+A chain is the cases of one solve group and method along the first sweep key (an
+analysis case is a chain of one). Its cases run in one process by continuation from
+both ends: a forward pass, each case warm-started from the last verified one before
+it, then a backward pass, each case re-solved from its right neighbour's kept
+solution when that one verified; per case the best verified of these starts and of
+its seeded perturbed starts (``multistart``) is kept (:func:`run_chain`). The cases
+of a chain share one built NLP per problem structure (the methods' build cache),
+since a sweep changes only numbers; a process frees its built NLPs when it moves on
+to another group or method. Chains are independent, so they are what is
+distributed, longest first.
 
-Each finished case is written to the store at once (atomically), so a run that is
-killed resumes with the missing cases; a case that fails, diverges or runs past
-``case_timeout_s`` is stored as failed with its reason and the study goes on.
+Each case is written to the store (atomically) as soon as it is final, so a run
+that is killed resumes with the missing cases; a case that fails, diverges or runs
+past ``case_timeout_s`` is stored as failed with its reason and the study goes on.
 """
 
 from __future__ import annotations

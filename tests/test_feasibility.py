@@ -112,6 +112,21 @@ def test_time_window_below_the_shortest_time_is_empty():
     assert local.T_min is None and local.statuses["min"]["attempts"] == 2  # own T, then the midpoint
 
 
+def test_perturbed_guess_keeps_the_boundary_values_and_matches_its_controls():
+    from studies.starts import perturbed_guess
+
+    ocp = _double_integrator(T=2.0, d=1.0)
+    g = perturbed_guess(ocp, np.random.default_rng(3))
+    t = np.linspace(0.0, 2.0, 2001)
+    x = g["x"](t)
+    np.testing.assert_allclose(x[[0, -1]], [[0.0, 0.0], [1.0, 0.0]], atol=1e-12)  # the bumps vanish there
+    assert np.ptp(x[:, 1]) > 1e-3  # and are there in between
+    # x'' = u: the control is the slope of the perturbed velocity (exact for control-affine dynamics).
+    np.testing.assert_allclose(g["u"](t)[1:-1, 0], np.gradient(x[:, 1], t)[1:-1], atol=1e-3)
+    again = perturbed_guess(ocp, np.random.default_rng(3))
+    np.testing.assert_array_equal(again["x"](t), x)
+
+
 def test_time_window_multistart_is_seeded():
     ocp = _double_integrator(d=1.0, u_max=1.0)
     a = time_window(ocp, "lgl", nodes=8, segments=4, T_cap=5.0, global_search=1, multistart=2, seed=7)
