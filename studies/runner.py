@@ -283,8 +283,9 @@ def _search_columns(searches, value: str) -> dict:
     number of distinct verified values."""
     vals = [r.get(value) if r.get(value) is not None else math.nan for r in searches]
     ok = [bool(r.get("verified")) for r in searches]
-    return {"start_labels": [r["start"] for r in searches], "start_costs" if value == "cost" else "start_t_finals": vals,
-            "start_verified": ok, "distinct_optima": distinct_optima([v for v, g in zip(vals, ok) if g])}
+    return {"start_labels": [r["start"] for r in searches],
+            "start_costs" if value == "cost" else "start_t_finals": vals, "start_verified": ok,
+            "distinct_optima": distinct_optima([v for v, g in zip(vals, ok) if g])}
 
 
 def _bound_case(case: Case, sc, runtime):

@@ -214,8 +214,8 @@ BAD = [
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmultistart=-1\nmethods=[{method='lgl'}]\n",
      "multistart"),
     ("[study\nname='x'\n", "not valid TOML"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nglobal_search=true\nmethods=[{method='lgl'}]\n",
-     "global_search"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nglobal_search=true\n"
+     "methods=[{method='lgl'}]\n", "global_search"),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
      "global_search=-2\nmethods=[{method='lgl'}]\n", "global_search"),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='min_control_bound'\nscenario='s'\n"
