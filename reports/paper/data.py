@@ -1,0 +1,347 @@
+"""The paper report's data: the study's rows and trajectories, read without failing on a missing
+group, column or trajectory, and the analyses the claims and figures share (bounds, windows,
+variants, joint ranges, series)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+
+import hopmodel
+
+
+REPRODUCED = "reproduced"
+NOT_REPRODUCED = "not reproduced"
+NOT_COMPARABLE = "not comparable under the stated model"
+NOT_EVALUATED = "not evaluated"
+
+#: The paper's Fig. 3 numbers (deg), in its own, unstated, angle convention.
+PAPER_ANKLE_DEG = (48.0, 205.0)
+PAPER_BODY_DEG = (-16.0, 5.0)
+#: Tolerances of the verdicts (each stated in the claims table).
+BODY_TOL_DEG = 3.0
+WIDTH_TOL = 0.10
+SATURATION_TOL = 1e-3
+SATURATION_NODES = 2
+STRIKE_WINDOW_S = 0.02
+STRIKE_DEPTH_M = 1e-6
+LINEAR_R2 = 0.9
+SHARP_RATIO = 3.0
+T_SPLIT_S = 0.5
+VY0_TOL = 1e-3
+SHORTEST_PAPER_T_S = 0.1
+#: A sweep's P0 = 0 arrives as a rounding residue of linspace (1e-17).
+P0_ZERO = 1e-9
+
+#: Groups of the nearest feasible variants and the paper scenario each solves.
+VARIANTS = (("variants", "seed-umax15"), ("variants-T1", "seed-T1"))
+
+
+class _Study:
+    """The study's rows by group and its trajectories, never failing on a missing group,
+    column or trajectory."""
+
+    def __init__(self, result):
+        self.result = result
+        self.table = result.table
+        self.cases = {c.case_id: c for g in result.study.groups for c in g.cases}
+
+    def group(self, gid: str) -> pd.DataFrame:
+        t = self.table
+        if t.empty or "group" not in t:
+            return t.iloc[0:0]
+        return t[t["group"] == gid].reset_index(drop=True)
+
+    def trajectory(self, case_id: str):
+        try:
+            return self.result.trajectory(case_id)
+        except KeyError:
+            return None
+
+    def scenario(self, case_id: str) -> hopmodel.Scenario:
+        return hopmodel.Scenario.from_dict(self.cases[case_id].scenario)
+
+
+def _col(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
+    return df[name] if name in df else pd.Series(default, index=df.index, dtype=object)
+
+
+def _true(v) -> bool:
+    """A stored flag: missing (None, NaN) is False; bool(nan) alone would be True."""
+    return v is not None and not (isinstance(v, float) and math.isnan(v)) and bool(v)
+
+
+def _flag(df: pd.DataFrame, name: str) -> pd.Series:
+    """A boolean column with missing values (and missing columns) as False."""
+    if name not in df:
+        return pd.Series(False, index=df.index)
+    return df[name].map(_true).astype(bool)
+
+
+def _num(v) -> float:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def _options(row) -> dict:
+    try:
+        return json.loads(row.get("options") or "{}")
+    except (TypeError, ValueError):
+        return {}
+
+
+def _mesh(row, prefix: str = "") -> str:
+    """``nodes x segments`` of a row: the analyses store the mesh they used as columns."""
+    opts = _options(row)
+    nodes, segs = _num(row.get(f"{prefix}nodes")), _num(row.get(f"{prefix}segments"))
+    if not prefix or math.isnan(nodes):
+        nodes, segs = _num(opts.get("nodes")), _num(opts.get("segments"))
+    text = f"{nodes:g} nodes" if not math.isnan(nodes) else "default mesh"
+    return text + (f" x {segs:g} segments" if not math.isnan(segs) else "")
+
+
+def _p0(v) -> float:
+    v = _num(v)
+    return 0.0 if abs(v) < P0_ZERO else v
+
+
+def _g(v, digits: int = 4) -> str:
+    v = _num(v)
+    return "–" if math.isnan(v) else f"{v:.{digits}g}"
+
+
+def _umax_text(u) -> str:
+    u = _num(u)
+    return "unbounded" if math.isinf(u) else f"{u:g} rad/s"
+
+
+def _state(row) -> str:
+    """verified / converged, not verified / the failure, as the tables and figures show it."""
+    if _true(row.get("verified")):
+        return "verified"
+    if row.get("kind") == "solve" and _true(row.get("success")):
+        return "converged, NOT verified"
+    return str(row.get("status") or "failed")
+
+
+def _row_class(row) -> str:
+    return "" if _state(row) == "verified" else ("warn" if _state(row).startswith("converged") else "failed")
+
+
+def _cap_text(T_max, capped, cap) -> str:
+    if _true(capped):
+        return f"≥ {_g(cap if not math.isnan(_num(cap)) else T_max)} s (cap)"
+    return f"{_g(T_max)} s" if not math.isnan(_num(T_max)) else "none"
+
+
+def _missing(gid: str, what: str) -> str:
+    return f"Group {gid} ({what}) is not in this study, so nothing is shown here."
+
+
+def _runs(grid, chosen) -> str:
+    """``chosen`` values of a sorted sweep ``grid`` as runs of neighbours: "-0.1 to -0.02, 0.16 to 0.2"."""
+    grid = sorted(set(float(g) for g in grid))
+    chosen = {float(c) for c in chosen}
+    runs, cur = [], []
+    for g in grid:
+        if g in chosen:
+            cur.append(g)
+        elif cur:
+            runs.append(cur)
+            cur = []
+    if cur:
+        runs.append(cur)
+    return ", ".join(f"{r[0]:g}" if len(r) == 1 else f"{r[0]:g} to {r[-1]:g}" for r in runs)
+
+
+def _fit_line(x, y):
+    """Least-squares line ``y = a + b x``: (b, a, R²)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    b, a = np.polyfit(x, y, 1)
+    ss = ((y - y.mean()) ** 2).sum()
+    r2 = 1.0 - ((y - (a + b * x)) ** 2).sum() / ss if ss > 0 else 1.0
+    return b, a, r2
+
+
+def _bound_summary(st: _Study) -> dict | None:
+    """The minimum control bound of the seed over its confirming (verified) rows."""
+    rows = st.group("seed-bound")
+    if rows.empty:
+        return None
+    ok = rows[_flag(rows, "verified") & _col(rows, "u_max_min").map(_num).notna()]
+    s = ok["u_max_min"].astype(float) if not ok.empty else pd.Series(dtype=float)
+    return {"rows": rows, "n": len(ok), "n_rows": len(rows),
+            "min": s.min() if len(s) else math.nan, "max": s.max() if len(s) else math.nan,
+            "spread_rel": (s.max() - s.min()) / s.min() if len(s) else math.nan,
+            "bracketed": int(_flag(ok, "bound_bracketed").sum()),
+            "methods": sorted(set(ok["method"])) if len(ok) else []}
+
+
+def _window_summary(rows: pd.DataFrame) -> dict | None:
+    """Flight-time window over the feasible rows of a window group (times in s)."""
+    if rows.empty:
+        return None
+    ok = rows[_flag(rows, "feasible") & _flag(rows, "verified")]
+    tmin = _col(ok, "T_min").map(_num).dropna()
+    tmax = _col(ok, "T_max").map(_num).dropna()
+    capped = _flag(ok, "T_max_capped")
+    cap = _col(ok, "window_T_cap").map(_num).max() if len(ok) else math.nan
+    return {"rows": rows, "n": len(ok), "n_rows": len(rows),
+            "T_min_lo": tmin.min() if len(tmin) else math.nan, "T_min_hi": tmin.max() if len(tmin) else math.nan,
+            "T_min_spread_rel": (tmin.max() - tmin.min()) / tmin.min() if len(tmin) else math.nan,
+            "all_capped": bool(len(ok)) and bool(capped.all()), "cap": cap,
+            "T_max_lo": tmax.min() if len(tmax) else math.nan,
+            "methods": sorted(set(ok["method"])) if len(ok) else []}
+
+
+def _window_text(w: dict) -> str:
+    """One line on a :func:`_window_summary`."""
+    u = _umax_text(w["rows"]["u_max"].iloc[0])
+    if w["n"] == 0:
+        return f"no feasible flight time found at {u}"
+    tmax = f"≥ {_g(w['cap'])} s (cap)" if w["all_capped"] else f"{_g(w['T_max_lo'])} s"
+    return (f"window at {u}: T from {_g(w['T_min_lo'])} s (spread {_g(100 * w['T_min_spread_rel'], 2)} % "
+            f"over {w['n']} rows) to {tmax}")
+
+
+def _variant(st: _Study, gid: str):
+    """The finest verified lgl row of a variant group (else the finest verified row of any
+    method): (row, trajectory, scenario) or None."""
+    rows = st.group(gid)
+    if rows.empty:
+        return None
+    ok = rows[_flag(rows, "verified")].copy()
+    if ok.empty:
+        return None
+    ok["_nodes"] = [_num(_options(r).get("nodes", 0)) for _, r in ok.iterrows()]
+    ok["_lgl"] = ok["method"] == "lgl"
+    row = ok.sort_values(["_lgl", "_nodes"], ascending=False).iloc[0]
+    traj = st.trajectory(row["case"])
+    if traj is None:
+        return None
+    return row, traj, st.scenario(row["case"])
+
+
+def _ranges(traj) -> dict:
+    """Per joint: min, max and width in degrees over the dense path."""
+    x = np.degrees(np.asarray(traj["x_dense"], dtype=float))
+    names = ("body", "hip", "ankle")
+    return {n: (x[:, i].min(), x[:, i].max(), np.ptp(x[:, i])) for i, n in enumerate(names)}
+
+
+def _saturation(traj, u_max: float) -> list[int]:
+    """Nodes at which each control is at its bound (within SATURATION_TOL, relative)."""
+    u = np.abs(np.asarray(traj["u"], dtype=float))
+    return [int((u[:, i] >= (1 - SATURATION_TOL) * u_max).sum()) for i in range(u.shape[1])]
+
+
+def _winding(st: _Study) -> str:
+    """Evidence of joint winding: the hip turns of the seed's longest verified flight, as
+    a clause to append ("" when the store shows no full turn)."""
+    for _, r in st.group("seed-window").iterrows():
+        if _true(r.get("max_verified")) or _true(r.get("window_cap_verified")):
+            traj = st.trajectory(r["case"])
+            if traj is not None and "max_x_dense" in traj:
+                turns = float(np.ptp(np.asarray(traj["max_x_dense"])[:, 1]) / (2 * np.pi))
+                if turns >= 1:
+                    return (f"; the seed's longest verified flight (T = {float(traj['max_t_dense'][-1]):g} s) "
+                            f"turns the hip {turns:.1f} times")
+    return ""
+
+
+def _straight_path_balance(sc: hopmodel.Scenario) -> tuple[float, float]:
+    """Body rotation (deg) of the straight joint path from x0 to xT at P0 = 0, and the
+    ``P0 T`` (kg m^2) whose drift cancels it along that path (closed form, from D(x)).
+
+    On ``th12, th23`` linear in time, ``d th1 = (P0 dt - D2 d th12 - D3 d th23) / D1``,
+    so the drift over the flight is ``P0 T mean(1/D1)``.
+    """
+    s = np.linspace(0.0, 1.0, 2001)
+    x = sc.x0 + np.outer(s, sc.xT - sc.x0)
+    D1, D2, D3 = hopmodel.Delta(x, sc.params)
+    step = sc.xT - sc.x0
+    reaction = float(np.trapezoid(-(D2 * step[1] + D3 * step[2]) / D1, s))
+    return math.degrees(reaction), -reaction / float(np.trapezoid(1.0 / D1, s))
+
+
+def _series(rows: pd.DataFrame, key: str, by: list[str]):
+    """Rows split by ``by`` values, each sorted along ``key``, with the states."""
+    out = []
+    if rows.empty:
+        return out
+    for vals, g in rows.groupby(by, sort=True):
+        g = g.copy()
+        g["_x"] = g[key].map(_p0 if key == "P0" else _num)
+        g = g.sort_values("_x")
+        g["_state"] = [_state(r) for _, r in g.iterrows()]
+        out.append((vals if isinstance(vals, tuple) else (vals,), g))
+    return out
+
+
+def _seed_infeasibility(st: _Study) -> list[str]:
+    """Evidence that the seed as stated is infeasible: the minimum bound above its u_max,
+    the shortest feasible flight at its u_max longer than its T (empty when neither)."""
+    bound, window = _bound_summary(st), _window_summary(st.group("seed-window"))
+    evidence = []
+    if bound is not None and bound["n"]:
+        u, T = _num(bound["rows"]["u_max"].iloc[0]), _num(bound["rows"]["T"].iloc[0])
+        if bound["min"] > u:
+            evidence.append(f"the smallest common bound on the joint rates that reaches xT in {T:g} s is "
+                            f"{_g(bound['min'], 5)} rad/s, above the stated {u:g} rad/s")
+    if window is not None and window["n"]:
+        u, T = _num(window["rows"]["u_max"].iloc[0]), _num(window["rows"]["T"].iloc[0])
+        if window["T_min_lo"] > T:
+            evidence.append(f"at {u:g} rad/s the shortest feasible flight is {_g(window['T_min_lo'])} s, longer "
+                            f"than {T:g} s")
+    return evidence
+
+
+def _fig6_series(st: _Study):
+    rows = st.group("fig6")
+    return _series(rows, "P0", ["T", "u_max"]) if not rows.empty else []
+
+
+def _p0_window(st: _Study):
+    """The fig5 row at P0 = 0 (u_max = 6), or None."""
+    rows = st.group("fig5")
+    if rows.empty:
+        return None
+    z = rows[rows["P0"].map(_p0) == 0.0]
+    return z.iloc[0] if len(z) else None
+
+
+def _fig8_rows(st: _Study) -> pd.DataFrame:
+    rows = st.group("fig8")
+    if rows.empty:
+        return rows
+    rows = rows.copy()
+    rows["_T"] = rows["T"].map(_num)
+    rows["_clear"] = _flag(rows, "toe_clearance")
+    return rows.sort_values(["_clear", "_T"]).reset_index(drop=True)
+
+
+def _variant_ranges(st: _Study):
+    out = []
+    for gid, name in VARIANTS:
+        ch = _variant(st, gid)
+        if ch is not None:
+            out.append((name, _ranges(ch[1])))
+    return out
+
+
+def _fig5_points(st):
+    rows = st.group("fig5")
+    if rows.empty:
+        return None
+    rows = rows.copy()
+    rows["_P0"] = rows["P0"].map(_p0)
+    rows["T_min"], rows["T_max"] = _col(rows, "T_min").map(_num), _col(rows, "T_max").map(_num)
+    rows["_ok"] = _flag(rows, "feasible") & _flag(rows, "verified")
+    rows["_capped"] = _flag(rows, "T_max_capped")
+    return rows.sort_values("_P0")
