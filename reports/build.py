@@ -13,7 +13,7 @@ __all__ = ["build", "REPORT_KINDS"]
 REPORT_KINDS = {
     "paper": ("reports.paper", "Reproducing Ni & Meng: energy-optimal flight of a three-link hopper",
               "Every figure and checkable claim of the paper's Sections 4 and 5, recomputed under the "
-              "model of shared/spec/model.md with independently verified solutions; where the model "
+              "model of docs/model.md with independently verified solutions; where the model "
               "makes a scenario infeasible, the evidence and the nearest feasible variants."),
     "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
                 "Every registered method on the same scenarios: cost, accuracy against the finest "
@@ -37,7 +37,8 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
     Returns
     -------
     dict
-        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`).
+        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`). The
+        paper report also writes ``out/NAME_claims.json`` and ``out/NAME_claims.csv``.
 
     Notes
     -----
@@ -69,8 +70,10 @@ def build(name, out="reports", store=None, workers=None, quiet=False) -> dict:
         if final_files.exists():
             shutil.rmtree(final_files)
         os.replace(figdir, final_files)
-        os.replace(html_path, out / html_path.name)
-        os.replace(pdf_path, out / pdf_path.name)
+        # The HTML, the PDF and any data files the sections wrote (the paper's claims).
+        for f in stage.iterdir():
+            if f.is_file():
+                os.replace(f, out / f.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}

@@ -36,6 +36,14 @@ Format (every key, its unit and default)::
     T_cap = 10.0                # flight_time_window only: s, default 10
     margin = 0.01               # min_control_bound only: default 0.01
 
+    [readings.p0-as-printed]    # optional: the paper's open conventions, read by the paper report
+    P0_sign = -1.0              # the paper's P0 is P0_sign times the model's
+    stand_in = { seed = "seed-p0" }   # group id -> the group that solves it under this reading
+    [readings.absolute-angles]
+    angles = "absolute"         # Fig. 3 in absolute link angles th1, th2, th3
+    [readings.unbounded]
+    u_max = inf                 # rad/s: the bound the figures' flights are read with
+
 Cases are the product of the group's methods and its sweep grid.
 """
 
@@ -61,6 +69,8 @@ REPORTS = ("paper", "methods")
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
                "repeats", "T_cap", "margin"}
 _KIND_KEYS = {"flight_time_window": {"T_cap"}, "min_control_bound": {"margin"}, "solve": set()}
+#: The readings a study may declare, and the keys of each.
+READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
 
 class StudyFileError(ValueError):
@@ -132,6 +142,7 @@ class Study:
     groups: tuple
     text: str
     report: str
+    readings: dict = dataclasses.field(default_factory=dict)
 
     @property
     def cases(self) -> list[Case]:
@@ -272,9 +283,9 @@ def load_study(name_or_path) -> Study:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(f"{path}: not valid TOML: {exc}") from None
-    bad = sorted(set(doc) - {"study", "scenarios", "group"})
+    bad = sorted(set(doc) - {"study", "scenarios", "group", "readings"})
     if bad:
-        raise _err(path, bad[0], "one of the sections [study], [scenarios.NAME], [[group]]")
+        raise _err(path, bad[0], "one of the sections [study], [scenarios.NAME], [[group]], [readings.NAME]")
 
     st = doc.get("study")
     if not isinstance(st, dict):
@@ -367,7 +378,43 @@ def load_study(name_or_path) -> Study:
     if len(set(ids)) != len(ids):
         dup = next(i for i in ids if ids.count(i) > 1)
         raise StudyFileError(f"{path}: case {dup!r} appears twice (a method listed twice in one group?)")
-    return Study(name, title, path, timeout, tuple(groups), text, report)
+    readings = _readings(path, doc.get("readings", {}), {g.id for g in groups})
+    return Study(name, title, path, timeout, tuple(groups), text, report, readings)
+
+
+def _readings(path, doc, group_ids) -> dict:
+    """The ``[readings.NAME]`` tables, checked: known names and keys, a non-zero ``P0_sign``,
+    ``angles = "absolute"``, ``u_max > 0`` (rad/s, inf allowed), stand-ins between existing groups."""
+    if not isinstance(doc, dict):
+        raise _err(path, "readings", "[readings.NAME] tables", doc)
+    out = {}
+    for name, table in doc.items():
+        key = f"readings.{name}"
+        if name not in READINGS:
+            raise _err(path, key, f"one of {sorted(READINGS)}")
+        if not isinstance(table, dict):
+            raise _err(path, key, "a table", table)
+        for k in table:
+            if k not in READINGS[name]:
+                raise _err(path, f"{key}.{k}", f"one of {sorted(READINGS[name])}")
+        r = dict(table)
+        if "P0_sign" in r:
+            r["P0_sign"] = _number(path, f"{key}.P0_sign", r["P0_sign"])
+            if r["P0_sign"] not in (-1.0, 1.0):
+                raise _err(path, f"{key}.P0_sign", "-1 or 1", r["P0_sign"])
+        if "u_max" in r:
+            r["u_max"] = _number(path, f"{key}.u_max", r["u_max"], positive=True, allow_inf=True)
+        if "angles" in r and r["angles"] != "absolute":
+            raise _err(path, f"{key}.angles", '"absolute"', r["angles"])
+        stand_in = r.get("stand_in", {})
+        if not isinstance(stand_in, dict):
+            raise _err(path, f"{key}.stand_in", "a table of group id = group id", stand_in)
+        for a, b in stand_in.items():
+            for k, gid in ((f"{key}.stand_in", a), (f"{key}.stand_in.{a}", b)):
+                if gid not in group_ids:
+                    raise _err(path, k, f"a group id of this study ({sorted(group_ids)})", gid)
+        out[name] = r
+    return out
 
 
 def _method_options(name):

@@ -7,7 +7,7 @@ converged without verifying is shown, marked, and counted as not solved. Any
 group of ``studies/paper.toml`` may be missing from the study (a small test
 study has a few): its section says so and its claims are "not evaluated".
 
-Angles follow ``shared/spec/model.md`` (absolute body angle ``th1``, relative hip
+Angles follow ``docs/model.md`` (absolute body angle ``th1``, relative hip
 ``th12 = th1 - th2`` and ankle ``th23 = th2 - th3``, counter-clockwise from +x),
 shown in degrees.
 

@@ -15,7 +15,7 @@ import hopmodel
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
-NOT_COMPARABLE = "not comparable under the stated model"
+NOT_COMPARABLE = "not comparable"
 NOT_EVALUATED = "not evaluated"
 
 #: The paper's Fig. 3 numbers (deg), in its own, unstated, angle convention.
@@ -36,8 +36,11 @@ SHORTEST_PAPER_T_S = 0.1
 #: A sweep's P0 = 0 arrives as a rounding residue of linspace (1e-17).
 P0_ZERO = 1e-9
 
-#: Groups of the nearest feasible variants and the paper scenario each solves.
-VARIANTS = (("variants", "seed-umax15"), ("variants-T1", "seed-T1"))
+#: Groups of the nearest feasible variants under the model reading; a reading's stand-ins
+#: replace them (:class:`.readings.Reading`).
+VARIANT_GROUPS = ("variants", "variants-T1")
+#: Turns of a curve smaller than this (deg) are not counted as turning points.
+TURN_TOL_DEG = 1.0
 
 
 class _Study:
@@ -63,6 +66,53 @@ class _Study:
 
     def scenario(self, case_id: str) -> hopmodel.Scenario:
         return hopmodel.Scenario.from_dict(self.cases[case_id].scenario)
+
+    @property
+    def readings(self) -> dict:
+        """The study's declared readings (``[readings.NAME]``; empty: the model reading only)."""
+        return getattr(self.result.study, "readings", {}) or {}
+
+    def stated(self) -> hopmodel.Scenario:
+        """The paper's seed as this study states it: the scenario of group ``seed``, else the
+        model's paper seed."""
+        g = next((g for g in self.result.study.groups if g.id == "seed" and g.cases), None)
+        return hopmodel.Scenario.from_dict(g.cases[0].scenario) if g else hopmodel.paper_scenario("seed")
+
+    def reading_group(self, gid: str, rd) -> pd.DataFrame:
+        """Rows of ``gid`` under reading ``rd``: its stand-in's, kept only where the paper's P0
+        read from the row is the stated seed's (so a model-P0 group is not used under the
+        printed sign, and a stand-in not under the model)."""
+        rows = self.group(rd.group(gid))
+        if rows.empty:
+            return rows
+        want = self.stated().P0
+        keep = [abs(rd.paper_P0(_num(p)) - want) <= P0_ZERO for p in rows["P0"]]
+        return rows[keep].reset_index(drop=True)
+
+    def variant_groups(self, rd=None) -> list[str]:
+        """The variant groups under reading ``rd`` (all that the study has, stand-ins too, when None)."""
+        gids = list(VARIANT_GROUPS)
+        if rd is None:
+            for table in self.readings.values():
+                gids += [b for a, b in table.get("stand_in", {}).items() if a in VARIANT_GROUPS]
+            return [g for g in dict.fromkeys(gids) if not self.group(g).empty]
+        return [g for g in dict.fromkeys(rd.group(g) for g in gids) if not self.reading_group(g, rd).empty]
+
+    def variant_name(self, gid: str) -> str:
+        """A variant's name from how its scenario differs from the stated seed: "seed-umax15",
+        "seed-T1", "seed-P0-0.02-umax30"."""
+        rows = self.group(gid)
+        if rows.empty:
+            return gid
+        sc, base = self.scenario(rows["case"].iloc[0]), self.stated()
+        name = "seed"
+        if abs(sc.P0 - base.P0) > P0_ZERO:
+            name += f"-P0{sc.P0:g}"
+        if sc.u_max != base.u_max:
+            name += "-unbounded" if math.isinf(sc.u_max) else f"-umax{sc.u_max:g}"
+        if sc.T != base.T:
+            name += f"-T{sc.T:g}"
+        return name
 
 
 def _col(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
@@ -169,9 +219,14 @@ def _fit_line(x, y):
     return b, a, r2
 
 
-def _bound_summary(st: _Study) -> dict | None:
+def _rows(st: _Study, gid: str, rd=None) -> pd.DataFrame:
+    """A group's rows, under reading ``rd`` when given (:meth:`_Study.reading_group`)."""
+    return st.group(gid) if rd is None else st.reading_group(gid, rd)
+
+
+def _bound_summary(st: _Study, rd=None) -> dict | None:
     """The minimum control bound of the seed over its confirming (verified) rows."""
-    rows = st.group("seed-bound")
+    rows = _rows(st, "seed-bound", rd)
     if rows.empty:
         return None
     ok = rows[_flag(rows, "verified") & _col(rows, "u_max_min").map(_num).notna()]
@@ -210,10 +265,11 @@ def _window_text(w: dict) -> str:
             f"over {w['n']} rows) to {tmax}")
 
 
-def _variant(st: _Study, gid: str):
+def _variant(st: _Study, gid: str, rd=None):
     """The finest verified lgl row of a variant group (else the finest verified row of any
-    method): (row, trajectory, scenario) or None."""
-    rows = st.group(gid)
+    method), under reading ``rd`` when given (:meth:`_Study.reading_group`): (row,
+    trajectory, scenario) or None."""
+    rows = st.group(gid) if rd is None else st.reading_group(gid, rd)
     if rows.empty:
         return None
     ok = rows[_flag(rows, "verified")].copy()
@@ -228,11 +284,46 @@ def _variant(st: _Study, gid: str):
     return row, traj, st.scenario(row["case"])
 
 
-def _ranges(traj) -> dict:
-    """Per joint: min, max and width in degrees over the dense path."""
+ANGLE_NAMES = {False: ("body th1", "hip th12", "ankle th23"), True: ("body th1", "leg th2", "foot th3")}
+
+
+def _angles_deg(traj, absolute: bool = False) -> np.ndarray:
+    """The dense path's three curves in degrees: th1, th12, th23 (model.md), or with
+    ``absolute`` the link angles th1, th2 = th1 - th12, th3 = th2 - th23."""
     x = np.degrees(np.asarray(traj["x_dense"], dtype=float))
-    names = ("body", "hip", "ankle")
-    return {n: (x[:, i].min(), x[:, i].max(), np.ptp(x[:, i])) for i, n in enumerate(names)}
+    if absolute:
+        th2 = x[:, 0] - x[:, 1]
+        x = np.column_stack([x[:, 0], th2, th2 - x[:, 2]])
+    return x
+
+
+def _ranges(traj, absolute: bool = False) -> dict:
+    """Per curve (``ANGLE_NAMES``; model.md's joints, or the absolute link angles): min, max
+    and width in degrees over the dense path, in the order body, second, third."""
+    x = _angles_deg(traj, absolute)
+    return {n: (x[:, i].min(), x[:, i].max(), np.ptp(x[:, i])) for i, n in enumerate(ANGLE_NAMES[absolute])}
+
+
+def _turns(y, tol: float = TURN_TOL_DEG) -> list[tuple[int, str]]:
+    """Interior turning points of a curve, ignoring reversals smaller than ``tol`` (a zigzag
+    filter): (index, "max" or "min") each, in order."""
+    y = np.asarray(y, dtype=float)
+    out, lo, hi, ext, direction = [], 0, 0, 0, 0
+    for i in range(1, len(y)):
+        if direction == 0:
+            lo, hi = (i if y[i] < y[lo] else lo), (i if y[i] > y[hi] else hi)
+            if y[i] - y[lo] > tol:
+                out += [(lo, "min")] if lo > 0 else []
+                direction, ext = 1, i
+            elif y[hi] - y[i] > tol:
+                out += [(hi, "max")] if hi > 0 else []
+                direction, ext = -1, i
+        elif direction * (y[i] - y[ext]) > 0:
+            ext = i
+        elif direction * (y[ext] - y[i]) > tol:
+            out.append((ext, "max" if direction > 0 else "min"))
+            direction, ext = -direction, i
+    return out
 
 
 def _saturation(traj, u_max: float) -> list[int]:
@@ -284,10 +375,11 @@ def _series(rows: pd.DataFrame, key: str, by: list[str]):
     return out
 
 
-def _seed_infeasibility(st: _Study) -> list[str]:
-    """Evidence that the seed as stated is infeasible: the minimum bound above its u_max,
-    the shortest feasible flight at its u_max longer than its T (empty when neither)."""
-    bound, window = _bound_summary(st), _window_summary(st.group("seed-window"))
+def _seed_infeasibility(st: _Study, rd=None) -> list[str]:
+    """Evidence that the seed as stated is infeasible (under reading ``rd`` when given): the
+    minimum bound above its u_max, the shortest feasible flight at its u_max longer than its
+    T (empty when neither)."""
+    bound, window = _bound_summary(st, rd), _window_summary(_rows(st, "seed-window", rd))
     evidence = []
     if bound is not None and bound["n"]:
         u, T = _num(bound["rows"]["u_max"].iloc[0]), _num(bound["rows"]["T"].iloc[0])
@@ -326,22 +418,44 @@ def _fig8_rows(st: _Study) -> pd.DataFrame:
     return rows.sort_values(["_clear", "_T"]).reset_index(drop=True)
 
 
-def _variant_ranges(st: _Study):
+def _variant_ranges(st: _Study, rd=None):
+    """(name, :func:`_ranges`) of each verified variant, under reading ``rd`` when given."""
     out = []
-    for gid, name in VARIANTS:
-        ch = _variant(st, gid)
+    for gid in st.variant_groups(rd):
+        ch = _variant(st, gid, rd)
         if ch is not None:
-            out.append((name, _ranges(ch[1])))
+            out.append((st.variant_name(gid), _ranges(ch[1], bool(rd and rd.absolute))))
     return out
 
 
-def _fig5_points(st):
+def _fig5_points(st, rd=None):
+    """The fig5 rows sorted by ``_P0``, the paper's P0 under reading ``rd`` (the model's without)."""
     rows = st.group("fig5")
     if rows.empty:
         return None
     rows = rows.copy()
-    rows["_P0"] = rows["P0"].map(_p0)
+    sign = rd.P0_sign if rd is not None else 1.0
+    rows["_P0"] = rows["P0"].map(lambda p: _p0(sign * _num(p)))
     rows["T_min"], rows["T_max"] = _col(rows, "T_min").map(_num), _col(rows, "T_max").map(_num)
     rows["_ok"] = _flag(rows, "feasible") & _flag(rows, "verified")
     rows["_capped"] = _flag(rows, "T_max_capped")
     return rows.sort_values("_P0")
+
+
+def _branch_text(rows: pd.DataFrame, figure: str) -> str:
+    """How many of a figure's points changed branch (``branch_changed``: the sweep's
+    continuation ended on another local optimum than a cold or multistart solve), with the
+    distinct optima found; rows without the column count as unknown."""
+    n = len(rows)
+    known = rows["branch_changed"].map(lambda v: v is not None and not (isinstance(v, float) and math.isnan(v))) \
+        if "branch_changed" in rows else pd.Series(False, index=rows.index)
+    if not known.any():
+        return f"{figure}: whether its {n} points changed branch is unknown (the store does not record it)."
+    changed = int(rows.loc[known, "branch_changed"].map(_true).sum())
+    text = f"{figure}: {changed} of {int(known.sum())} points changed branch"
+    if (~known).any():
+        text += f" ({int((~known).sum())} of {n} unknown)"
+    optima = _col(rows, "distinct_optima").map(_num).dropna()
+    if len(optima):
+        text += f"; up to {int(optima.max())} distinct optima at a point"
+    return text + "."

@@ -12,7 +12,7 @@ import pandas as pd
 from ..document import Figure, Section, table_html
 from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
-    PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, VARIANTS, _Study, _col, _true, _flag,
+    PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _col, _true, _flag, _branch_text,
     _num, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges, _saturation,
     _series, _fig6_series, _p0_window, _fig8_rows,
 )
@@ -56,13 +56,14 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
         return
     row, traj, sc = chosen
     T = float(traj["t_dense"][-1])
-    r = _ranges(traj)
+    r, ra = _ranges(traj), _ranges(traj, absolute=True)
     with plt.rc_context(STYLE):
         fig = plt.figure(figsize=(11, 4.6))
         gs = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.25])
         ax_x, ax_s = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[:, 1])
         ax_u = fig.add_subplot(gs[1, 0], sharex=ax_x)
-        ax_x.axhspan(*PAPER_BODY_DEG, color="tab:blue", alpha=0.12, label="paper: body -16 to 5 deg")
+        ax_x.axhspan(*PAPER_BODY_DEG, color="tab:blue", alpha=0.12,
+                     label=f"paper: body {PAPER_BODY_DEG[0]:g} to {PAPER_BODY_DEG[1]:g} deg")
         joint_angle_axes(ax_x, traj["t_dense"], traj["x_dense"], traj["t"], traj["x"])
         ax_x.set_title("joint angles (Fig. 3 analogue)")
         joint_rate_axes(ax_u, traj["t_dense"], traj["u_dense"], sc.u_max, traj["t"], traj["u"])
@@ -72,17 +73,18 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
         fig.suptitle(f"{name} ({row['case']}): T = {T:g} s, P0 = {_p0(row['P0']):g} kg m$^2$/s, "
                      f"u_max = {_umax_text(sc.u_max)}, J = {_num(row['cost']):.5g} rad$^2$/s, verified")
         path = _save(fig, figdir / f"fig-{name}.png")
-    sec.figures.append(Figure(path, f"{name}: joint angles (deg; model.md convention), joint rates with the bounds "
+    sec.figures.append(Figure(path, f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the bounds "
                                     f"+-{_umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
                                     f"centre-of-mass path, the toe path and the ground; from the stored {row['case']} "
                                     "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}"))
     sat = _saturation(traj, sc.u_max) if math.isfinite(sc.u_max) else [0, 0]
+    ranges = lambda rr: ", ".join(f"{n} {v[0]:.1f} to {v[1]:.1f} deg (width {v[2]:.1f})"  # noqa: E731
+                                  for n, v in rr.items())
     sec.paragraphs.append(
-        f"{name}, from {row['case']} ({len(traj['t'])} nodes, J = {_num(row['cost']):.6g} rad^2/s): body "
-        f"{r['body'][0]:.1f} to {r['body'][1]:.1f} deg (width {r['body'][2]:.1f}), hip {r['hip'][0]:.1f} to "
-        f"{r['hip'][1]:.1f} deg (width {r['hip'][2]:.1f}), ankle {r['ankle'][0]:.1f} to {r['ankle'][1]:.1f} deg "
-        f"(width {r['ankle'][2]:.1f}). Nodes at the bound: hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])}. "
-        f"Lowest toe height inside the flight {1000 * _num(row.get('toe_min_m')):.2f} mm.")
+        f"{name}, from {row['case']} ({len(traj['t'])} nodes, J = {_num(row['cost']):.6g} rad^2/s): {ranges(r)}; "
+        f"in absolute link angles {ranges({k: v for k, v in ra.items() if 'th1' not in k})}. Nodes at the bound: "
+        f"hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])}. Lowest toe height inside the flight "
+        f"{1000 * _num(row.get('toe_min_m')):.2f} mm.")
     gif = figdir / f"{name}.gif"
     posture_animation(sc, traj["t_dense"], traj["x_dense"], T, gif, frames=40, title=name)
     sec.links.append((f"Animation of the posture over the flight: {name} (GIF)", f"{figdir.name}/{gif.name}"))
@@ -90,14 +92,17 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
 
 def _posture_section(st: _Study, figdir: Path) -> Section:
     sec = Section("figures-2-4", "Figures 2-4: posture, joint angles and controls of the nearest feasible variants")
+    gids = st.variant_groups()
     sec.paragraphs.append(
-        "The paper's seed has no feasible solution under the stated model (see the feasibility section), so "
-        "Figures 2-4 are redrawn for the two nearest feasible variants from their stored dense trajectories "
-        "(201 points; the finest verified lgl row of each group). Angles are model.md's: th1 the absolute body "
-        "angle, th12 = th1 - th2 the hip, th23 = th2 - th3 the ankle, counter-clockwise from the forward "
-        "horizontal; the paper does not state the convention of its Fig. 3.")
-    for gid, name in VARIANTS:
-        _variant_figure(st, gid, name, figdir, sec)
+        f"Figures 2-4 are redrawn for the {len(gids)} nearest feasible variant(s) of the seed (its feasibility is "
+        "in the feasibility section) from their stored dense trajectories (the finest verified lgl row of each "
+        "group); a variant solved at the model's -P0 stands in for the paper's seed under the printed sign of "
+        "Eq. (4) (reading p0-as-printed). Angles drawn are docs/model.md's: th1 the absolute body angle, "
+        "th12 = th1 - th2 the hip, th23 = th2 - th3 the ankle, counter-clockwise from the forward horizontal. The "
+        "paper does not state the convention of its Fig. 3, so the claims also read it in absolute link angles "
+        "th2 = th1 - th12, th3 = th2 - th23 (reading absolute-angles); each variant's ranges are given in both.")
+    for gid in gids:
+        _variant_figure(st, gid, st.variant_name(gid), figdir, sec)
     return sec
 
 
@@ -139,8 +144,9 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
             ax.plot(e["_P0"], [0.03] * len(e), "x", color=_FAILED_COLOUR, ms=7, mew=1.5,
                     transform=ax.get_xaxis_transform(), clip_on=False, label="no feasible flight time")
         # The paper's seed flight time, for reading off whether it lies inside the window.
-        ax.axhline(0.5, color="0.3", ls=":", lw=1)
-        ax.text(rows["_P0"].min(), 0.5, "seed T = 0.5 s", va="bottom", ha="left", fontsize=8, color="0.3")
+        T_seed = st.stated().T
+        ax.axhline(T_seed, color="0.3", ls=":", lw=1)
+        ax.text(rows["_P0"].min(), T_seed, f"seed T = {T_seed:g} s", va="bottom", ha="left", fontsize=8, color="0.3")
         ax.set_yscale("log")
         ax.set_ylim(top=cap * 3)
         _plain_log(ax.yaxis)
@@ -166,6 +172,7 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
         "joints (whole turns of the hip) whose geometric phase cancels the body's drift P0/D1; where that works "
         "the longest flight is unbounded and only the cap is reported.")
+    sec.paragraphs.append(_branch_text(rows, "Figure 5"))
     return sec
 
 
@@ -252,6 +259,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
     sec.paragraphs.append(
         "Only verified points count. The series are swept by continuation (each case started from its solved "
         "neighbour) without multistart, so a jump between neighbouring points can be a switch between local optima.")
+    sec.paragraphs.append(_branch_text(st.group("fig6"), "Figure 6"))
     return sec
 
 
@@ -313,6 +321,7 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
         sec.paragraphs.append(text + ".")
     sec.tables.append(table_html(df, caption="J against T at P0 = 0", table_id="tab-fig7",
                                  row_classes=[_row_class(rows.iloc[i]) for i in order]))
+    sec.paragraphs.append(_branch_text(rows, "Figure 7"))
     return sec
 
 
@@ -376,6 +385,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
                                  "(lowest toe height inside the flight, from 2001 points)", table_id="tab-fig8",
                                  row_classes=classes))
     _fig9(st, rows, figdir, sec)
+    sec.paragraphs.append(_branch_text(rows, "Figures 8-9"))
     return sec
 
 

@@ -3,6 +3,7 @@ and :func:`sections`, which assembles the whole report."""
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -11,19 +12,14 @@ import pandas as pd
 
 from ..document import Section, table_html
 from .data import (
-    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED, P0_ZERO, VARIANTS, _Study, _col, _true, _flag,
-    _num, _mesh, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _runs, _bound_summary,
-    _window_summary, _window_text, _winding, _straight_path_balance, _seed_infeasibility, _fig6_series,
-    _p0_window, _variant_ranges,
+    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, _Study, _col, _true, _flag, _num, _mesh, _g, _state,
+    _row_class, _cap_text, _missing, _bound_summary, _window_summary, _window_text, _seed_infeasibility,
 )
 from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
-from .claims import (
-    _claim_seed, _claim_saturation, _claims_ranges, _claims_fig5, _claim_arbitrary, _claims_fig6, _claim_fig7,
-    _strike, _claims_fig8,
-)
+from .claims import evaluate, summary, _seed_words
 
 
-def _feasibility_section(st: _Study) -> Section:
+def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
     sec = Section("feasibility", "Feasibility of the seed")
     seed, bound, window = st.group("seed"), _bound_summary(st), _window_summary(st.group("seed-window"))
     if seed.empty:
@@ -32,9 +28,8 @@ def _feasibility_section(st: _Study) -> Section:
         T, u = _num(seed["T"].iloc[0]), _num(seed["u_max"].iloc[0])
         n_ok = int(_flag(seed, "verified").sum())
         sec.paragraphs.append(
-            f"The seed as stated (x0 = [-5, -25, -18] deg, xT = [-5, -125, -35] deg, T = {T:g} s, "
-            f"P0 = {_p0(seed['P0'].iloc[0]):g} kg m^2/s, u_max = {_umax_text(u)}) was solved by "
-            f"{len(seed)} method(s); {n_ok} verified.")
+            f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} "
+            "verified.")
         df = pd.DataFrame({
             "case": seed["case"], "method": seed["method"], "mesh": [_mesh(r) for _, r in seed.iterrows()],
             "solver status": seed["status"], "state": [_state(r) for _, r in seed.iterrows()],
@@ -92,6 +87,9 @@ def _feasibility_section(st: _Study) -> Section:
         sec.paragraphs.append(f"Flight-time window: {_window_text(window)}. A capped T_max means the longest "
                               f"flight reached the search cap; it is at least that long.")
     sec.paragraphs.append(_seed_verdict_text(st, seed))
+    for r in claim_rows:
+        if r["id"] == 1 and r["reading"] != "model":
+            sec.paragraphs.append(f"Under the reading {r['reading']}: the seed is {r['verdict']} ({r['value']}).")
     _variants_table(st, sec)
     return sec
 
@@ -108,11 +106,8 @@ def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
 
 def _variants_table(st: _Study, sec: Section) -> None:
     frames, classes = [], []
-    for gid, name in VARIANTS:
-        rows = st.group(gid)
-        if rows.empty:
-            sec.paragraphs.append(_missing(gid, f"the variant {name}"))
-            continue
+    for gid in st.variant_groups():
+        rows, name = st.group(gid), st.variant_name(gid)
         costs = _col(rows, "multistart_costs", None)
         verified_flags = _col(rows, "multistart_verified", None)
         starts = []
@@ -135,7 +130,7 @@ def _variants_table(st: _Study, sec: Section) -> None:
         return
     table = pd.concat(frames, ignore_index=True)
     sec.tables.append(table_html(table, table_id="tab-variants", row_classes=classes,
-                                 caption="Nearest feasible variants: the seed with u_max = 15 rad/s, and with T = 1 s"))
+                                 caption="Nearest feasible variants: " + ", ".join(table["variant"].unique())))
     if (table["multistart final costs"] != "–").any():
         sec.paragraphs.append(
             "Multistart: each variant row also solved from perturbed starts; the best verified solution is kept and "
@@ -144,9 +139,10 @@ def _variants_table(st: _Study, sec: Section) -> None:
             "a higher cost that is not counted among the optima did not verify.")
 
 
-def _errata_section(st: _Study) -> Section:
+def _errata_section(st: _Study, rows: list[dict]) -> Section:
     sec = Section("errata", "Errata")
-    sec.paragraphs.append("The paper's misprints (shared/spec/model.md), and what the code does instead.")
+    sec.paragraphs.append("The paper's misprints (docs/model.md), and what the code does instead. The printed sign "
+                          "of Eq. (4) is also read as printed: the claims' 'p0-as-printed' reading.")
     misprints = [
         ("Eq. (4): drift of the body angle", "d th1/dt = (-P0 - D2 u1 - D3 u2) / D1",
          "d th1/dt = (+P0 - D2 u1 - D3 u2) / D1, which is what Eq. (3) with mu = P0 gives (hopmodel.dynamics)."),
@@ -163,82 +159,86 @@ def _errata_section(st: _Study) -> Section:
     ]
     sec.tables.append(table_html(pd.DataFrame(misprints, columns=["where", "the paper", "the code"]),
                                  caption="Misprints in the paper", table_id="tab-errata"))
-    sec.tables.append(table_html(pd.DataFrame(_findings(st), columns=["finding of this study", "evidence"]),
-                                 caption="Findings that contradict the paper", table_id="tab-findings"))
+    against, depends = _findings(rows)
+    if not against:
+        against = [("–", "none", "no claim is not reproduced under every reading that affects it")]
+    sec.tables.append(table_html(pd.DataFrame(against, columns=["claim", "finding of this study", "evidence"]),
+                                 caption="Findings that contradict the paper (under every reading)",
+                                 table_id="tab-findings"))
+    if depends:
+        sec.tables.append(table_html(
+            pd.DataFrame(depends, columns=["claim", "the paper says", "not reproduced under", "elsewhere"]),
+            caption="Findings that depend on the reading", table_id="tab-findings-reading"))
     return sec
 
 
-def _findings(st: _Study) -> list[tuple[str, str]]:
-    """(finding, evidence) rows of this study that contradict the paper."""
-    out = []
-    evidence = _seed_infeasibility(st)
-    seed = st.group("seed")
-    if evidence and not (not seed.empty and _flag(seed, "verified").any()):
-        bound = _bound_summary(st)
-        spread = (f" (over {bound['n']} methods and meshes, spread {_g(100 * bound['spread_rel'], 2)} %)"
-                  if bound and bound["n"] else "")
-        out.append(("The paper's seed (T = 0.5 s, u_max = 6 rad/s) is infeasible under the stated model.",
-                    "; ".join(evidence) + spread + "."))
-    f5 = st.group("fig5")
-    if not f5.empty and _flag(f5, "T_max_capped").any():
-        capped = sorted(_p0(p) for p in f5[_flag(f5, "T_max_capped")]["P0"])
-        out.append(("The longest flight is unbounded for small P0: the model has no joint limits, so the joints can "
-                    "wind (whole turns) to cancel the body's drift.",
-                    f"T_max reaches the cap for P0 = {_runs(f5['P0'].map(_p0), capped)} kg m^2/s" + _winding(st) + "."))
-    p0w = _p0_window(st)
-    if p0w is not None and _true(p0w.get("feasible")):
-        out.append(("At P0 = 0 the flight time cannot be chosen arbitrarily with u_max = 6 rad/s.",
-                    f"shortest feasible flight {_g(p0w['T_min'])} s at P0 = 0 (Fig. 5 group)."))
-    minima = []
-    for vals, g in _fig6_series(st):
-        v = g[g["_state"] == "verified"]
-        if len(v) >= 3:
-            best = v.loc[v["cost"].astype(float).idxmin()]
-            if abs(best["_x"]) > P0_ZERO:
-                minima.append(f"T = {vals[0]:g} s, u_max = {_umax_text(vals[1])}: {_num(best['cost']):.4g} rad^2/s "
-                              f"at P0 = {best['_x']:g} kg m^2/s")
-    if minima:
-        react, p0t = _straight_path_balance(st.scenario(_fig6_series(st)[0][1]["case"].iloc[0]))
-        out.append(("J is neither monotone in P0 nor smallest at P0 = 0: a positive P0 lets the body's drift cancel "
-                    "the rotation the joint swing causes.",
-                    "verified minima: " + "; ".join(minima) + f". The straight joint path from x0 to xT turns the body "
-                    f"by {react:.1f} deg at P0 = 0; a drift of P0 T = {p0t:.3g} kg m^2 cancels it."))
-    strike = _strike(st)
-    if strike is not None and strike["verdict"] == NOT_REPRODUCED:
-        out.append(("The toe does not strike the ground at T = 0.1 s.", strike["value"]))
-    for name, r in _variant_ranges(st):
-        if r["hip"][2] > r["ankle"][2]:
-            out.append((f"The hip, not the ankle, has the largest joint range ({name}).",
-                        f"hip width {r['hip'][2]:.0f} deg, ankle {r['ankle'][2]:.0f} deg."))
-    if not out:
-        out.append(("none evaluated", "the groups that would show them are not in this study"))
-    return out
+def _verdict_text(r: dict) -> str:
+    return r["verdict"] + (f" {r['scope']}" if r["scope"] else "")
 
 
-def _claims_section(st: _Study, anchors: set[str]) -> Section:
-    claims = [_claim_seed(st), _claim_saturation(st), *_claims_ranges(st), *_claims_fig5(st), _claim_arbitrary(st),
-              *_claims_fig6(st), _claim_fig7(st), *_claims_fig8(st)]
-    targets = [next((x for x in c["anchors"] if x in anchors), c["section"]) for c in claims]
-    links = [f"#{t}" for t in targets]
+def _findings(rows: list[dict]) -> tuple[list, list]:
+    """Claims not reproduced under every reading that affects them (findings against the
+    paper), and claims whose verdict depends on the reading, each naming its readings."""
+    against, depends = [], []
+    for cid in dict.fromkeys(r["id"] for r in rows):
+        rs = [r for r in rows if r["id"] == cid]
+        judged = [r for r in rs if r["verdict"] in (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE)]
+        bad = [r for r in judged if r["verdict"] == NOT_REPRODUCED]
+        if not bad:
+            continue
+        if len(bad) == len(judged):
+            against.append((cid, f"Not reproduced: {rs[0]['claim']}",
+                            "under " + ", ".join(r["reading"] for r in bad) + ": " + bad[0]["value"]))
+        else:
+            others = [r for r in judged if r["verdict"] != NOT_REPRODUCED]
+            depends.append((cid, rs[0]["claim"], ", ".join(r["reading"] for r in bad),
+                            "; ".join(f"{r['reading']}: {_verdict_text(r)}" for r in others)))
+    return against, depends
+
+
+def _claims_files(rows: list[dict], out: Path, name: str) -> list[Path]:
+    """``NAME_claims.json`` and ``NAME_claims.csv`` in ``out``, from the claims rows."""
+    keep = ["id", "claim", "reading", "verdict", "scope", "value", "rule"]
+    records = [{k: r[k] for k in keep} for r in rows]
+    json_path, csv_path = out / f"{name}_claims.json", out / f"{name}_claims.csv"
+    json_path.write_text(json.dumps(records, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    pd.DataFrame(records, columns=keep).to_csv(csv_path, index=False)
+    return [json_path, csv_path]
+
+
+def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
+    targets = [next((x for x in r["anchors"] if x in anchors), r["section"]) for r in rows]
     kinds = {"fig": "figure", "tab": "table"}
-    df = pd.DataFrame({"#": range(1, len(claims) + 1), "claim of the paper": [c["claim"] for c in claims],
-                       "reproduced value": [c["value"] for c in claims], "verdict": [c["verdict"] for c in claims],
-                       "rule": [c["rule"] for c in claims],
+    df = pd.DataFrame({"#": [r["id"] for r in rows], "claim of the paper": [r["claim"] for r in rows],
+                       "reading": [r["reading"] for r in rows],
+                       "reproduced value": [r["value"] for r in rows],
+                       "verdict": [_verdict_text(r) for r in rows], "rule": [r["rule"] for r in rows],
                        "shown in": [f"{kinds[t[:3]]} {t[4:]}" if t[3:4] == "-" and t[:3] in kinds else f"section {t}"
                                     for t in targets]})
-    classes = ["" if c["verdict"] == REPRODUCED else ("failed" if c["verdict"] == NOT_REPRODUCED else "warn")
-               for c in claims]
-    counts = pd.Series([c["verdict"] for c in claims]).value_counts()
+    classes = ["" if r["verdict"] == REPRODUCED else ("failed" if r["verdict"] == NOT_REPRODUCED else "warn")
+               for r in rows]
+    n = len({r["id"] for r in rows})
     sec = Section("claims", "Claims of the paper's Sections 4 and 5")
     sec.paragraphs.append(
-        f"{len(claims)} checkable claims; " + ", ".join(f"{counts.get(v, 0)} {v}" for v in
-                                                        (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED))
-        + ". Only verified solutions (independently re-integrated, within tolerance) count as solved; a case that "
-          "converged without verifying counts as not solved. Angles are in model.md's convention (th1 body, "
-          "th12 = th1 - th2 hip, th23 = th2 - th3 ankle, counter-clockwise from the forward horizontal). "
-          "'Not evaluated' means the study holds no group (or no verified case) to check the claim.")
-    sec.tables.append(table_html(df, caption="Claims, reproduced values and verdicts", table_id="tab-claims",
-                                 row_classes=classes, links={"shown in": links}))
+        f"{n} checkable claims, each judged under every reading of the paper's open conventions that affects it "
+        f"({len(rows)} rows). The readings: 'model' is docs/model.md as is; 'p0-as-printed' reads Eq. (4) with its "
+        "printed drift -P0/D1, so the paper's P0 is the model's -P0; 'absolute-angles' reads Fig. 3 in the absolute "
+        "link angles th1, th2, th3 instead of th1, th12 = th1 - th2, th23 = th2 - th3; 'unbounded' reads Figs. 6-9 "
+        "and the claims at P0 = 0 with unbounded joint rates instead of the seed's bound as stated; '+' joins them. "
+        "One rule per claim, applied the same way under each reading; a verdict with a scope holds there only. "
+        "Only verified solutions (independently re-integrated, within tolerance) count as solved. 'Not evaluated' "
+        "means the study holds no group (or no verified case) to check the claim under that reading. The same rows "
+        f"are in {st.result.study.name}_claims.json and {st.result.study.name}_claims.csv beside this report.")
+    summ = summary(st, rows)
+    best = max(summ, key=lambda s: s[REPRODUCED]) if summ else None
+    if best is not None:
+        ties = [s["reading"] for s in summ if s[REPRODUCED] == best[REPRODUCED]]
+        sec.paragraphs.append(
+            f"Under each full reading (every convention fixed), {n} claims: the reading that reproduces most is "
+            + " and ".join(ties) + f", with {best[REPRODUCED]} of {n} reproduced.")
+        sec.tables.append(table_html(pd.DataFrame(summ), caption="Claims per reading", table_id="tab-readings"))
+    sec.tables.append(table_html(df, caption="Claims, readings, reproduced values and verdicts", table_id="tab-claims",
+                                 row_classes=classes, links={"shown in": [f"#{t}" for t in targets]}))
     return sec
 
 
@@ -264,6 +264,11 @@ def sections(result, figdir: Path) -> list[Section]:
 
     Notes
     -----
+    The claims rows (:func:`.claims.evaluate`) are also written beside ``figdir``, as
+    ``NAME_claims.json`` (a list of objects: ``id``, ``claim``, ``reading``, ``verdict``,
+    ``scope``, ``value``, ``rule``) and ``NAME_claims.csv`` (the same columns), NAME the
+    study's; the claims table is rendered from the same rows.
+
     Nothing is solved: every value is read from the stored rows and trajectories,
     or follows from them in closed form (the ballistic centre-of-mass path, a line
     fit). The claims table links each claim to the first of its figures or tables
@@ -272,8 +277,11 @@ def sections(result, figdir: Path) -> list[Section]:
     figdir = Path(figdir)
     figdir.mkdir(parents=True, exist_ok=True)
     st = _Study(result)
-    body = [_feasibility_section(st), _posture_section(st, figdir), _fig5_section(st, figdir),
-            _fig6_section(st, figdir), _fig7_section(st, figdir), _fig8_section(st, figdir), _errata_section(st)]
+    rows = evaluate(st)
+    _claims_files(rows, figdir.parent, result.study.name)
+    body = [_feasibility_section(st, rows), _posture_section(st, figdir), _fig5_section(st, figdir),
+            _fig6_section(st, figdir), _fig7_section(st, figdir), _fig8_section(st, figdir),
+            _errata_section(st, rows)]
     anchors = {s.id for s in body} | {f.id for s in body for f in s.figures}
     anchors |= {m for s in body for t in s.tables for m in re.findall(r'<table[^>]* id="([^"]+)"', t)}
-    return [_claims_section(st, anchors), *body]
+    return [_claims_section(st, rows, anchors), *body]
