@@ -1,7 +1,12 @@
 """Both reports build from small studies: HTML and PDF agree, every section and the
 claims table are in the PDF's text, every figure is a real image, no link is broken,
-and all text is escaped."""
+and all text is escaped. The paper report is built from a variant of the paper study
+(another posture and P0 range), so its text must come from the study, and its claims
+files must agree with its claims table."""
 
+import csv
+import html
+import json
 import re
 import textwrap
 from html.parser import HTMLParser
@@ -23,9 +28,17 @@ report = "paper"
 
 [scenarios.seed]
 base = "seed"
+x0_deg = [-4, -21, -16]
 
 [scenarios.seed-umax15]
 base = "seed-umax15"
+x0_deg = [-4, -21, -16]
+
+[readings.absolute-angles]
+angles = "absolute"
+
+[readings.unbounded]
+u_max = inf
 
 [[group]]
 id = "seed"
@@ -40,7 +53,7 @@ methods = [{ method = "lgl", nodes = 20 }]
 [[group]]
 id = "fig6"
 scenario = "seed"
-sweep = { P0 = [0.02, 0.05], T = [0.5], u_max = [inf] }
+sweep = { P0 = [-0.03, 0.0, 0.07], T = [0.5], u_max = [inf] }
 methods = [{ method = "lgl", nodes = 16 }]
 
 [[group]]
@@ -147,6 +160,58 @@ def test_paper_report(paper):
     assert "Errata" in refs.h2 and "Reproducibility" in refs.h2
     # The infeasible seed is shown as such, not as a solution.
     assert "Infeasible_Problem_Detected" in text or "infeasible" in text.lower()
+
+
+READING_KEY = re.compile(r"^(model|(p0-as-printed)?(\+?absolute-angles)?(\+?unbounded)?)$")
+
+
+def _claims_json(paths):
+    return json.loads((Path(paths["html"]).parent / "tinypaper_claims.json").read_text())
+
+
+def test_paper_report_is_written_from_the_study(paper):
+    page = html.unescape(Path(paper["html"]).read_text())
+    assert "x0 = [-4, -21, -16] deg" in page  # the variant's posture, in the seed's words
+    assert "x0 = [-5, -25, -18]" not in page
+    assert "P0 swept from -0.03 to 0.07 kg m^2/s (3 values)" in page
+
+
+def test_paper_claims_json_schema(paper):
+    rows = _claims_json(paper)
+    assert isinstance(rows, list) and rows
+    for r in rows:
+        assert {"id", "claim", "reading", "verdict", "value", "rule"} <= set(r)
+        assert isinstance(r["id"], int) and r["claim"] and r["rule"] and isinstance(r["value"], str)
+        assert r["verdict"] in ("reproduced", "not reproduced", "not comparable", "not evaluated")
+        assert READING_KEY.match(r["reading"]) and not r["reading"].startswith("+"), r["reading"]
+    ids = [r["id"] for r in rows]
+    assert sorted(set(ids)) == list(range(1, max(ids) + 1))
+    # Each claim is judged under the model reading and, where the reading affects it, the declared others;
+    # this study declares no p0 reading.
+    assert all(r["reading"] != "p0-as-printed" for r in rows)
+    by_id = {i: [r["reading"] for r in rows if r["id"] == i] for i in set(ids)}
+    assert all(rs[0] == "model" and len(set(rs)) == len(rs) for rs in by_id.values())
+    assert "unbounded" in by_id[9] and "absolute-angles" in by_id[3]
+
+
+def test_paper_claims_table_csv_and_json_agree(paper):
+    rows = _claims_json(paper)
+    page = Path(paper["html"]).read_text()
+    table = re.search(r'<table[^>]*id="tab-claims".*?</table>', page, re.S).group(0)
+    head = [html.unescape(h) for h in re.findall(r"<th>(.*?)</th>", table)]
+    cells = [[html.unescape(re.sub("<.*?>", "", c)) for c in re.findall(r"<td>(.*?)</td>", tr, re.S)]
+             for tr in re.findall(r"<tr[^>]*>(.*?)</tr>", table, re.S)[1:]]
+    col = {h: i for i, h in enumerate(head)}
+    assert len(cells) == len(rows)
+    for c, r in zip(cells, rows):
+        assert int(c[col["#"]]) == r["id"] and c[col["reading"]] == r["reading"]
+        assert c[col["verdict"]] == (r["verdict"] + (f" {r['scope']}" if r["scope"] else ""))
+        assert c[col["reproduced value"]] == r["value"] and c[col["rule"]] == r["rule"]
+        assert c[col["claim of the paper"]] == r["claim"]
+    with open(Path(paper["html"]).parent / "tinypaper_claims.csv", newline="") as fh:
+        from_csv = list(csv.DictReader(fh))
+    assert [(int(r["id"]), r["reading"], r["verdict"], r["value"]) for r in from_csv] == \
+        [(r["id"], r["reading"], r["verdict"], r["value"]) for r in rows]
 
 
 def test_method_comparison_report(comparison):

@@ -3,6 +3,7 @@ serially, on a process pool and on Dask, kill-and-resume, continuation, failures
 results."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -234,12 +235,35 @@ def test_builtin_studies_load_and_cover_the_paper():
             "fig8"} <= set(groups)
     assert len(groups["fig5"].cases) >= 31
     p0 = sorted({c.scenario["P0"] for c in groups["fig6"].cases})
-    assert len(p0) >= 31 and p0[0] == pytest.approx(-0.1) and p0[-1] == pytest.approx(0.2)
+    # Both signs of P0 alike, so that either reading of Eq. (4)'s sign has the paper's P0 >= 0.
+    assert len(p0) >= 31 and p0[0] == pytest.approx(-0.2) and p0[-1] == pytest.approx(0.2)
     assert {c.scenario["u_max"] for c in groups["fig6"].cases} == {6.0, float("inf")}
+    assert set(paper.readings) == {"p0-as-printed", "absolute-angles", "unbounded"}
+    stand_in = paper.readings["p0-as-printed"]["stand_in"]
+    seed_P0 = groups["seed"].cases[0].scenario["P0"]
+    for gid, sub in stand_in.items():
+        # A stand-in solves its group's problem at the model's -P0.
+        assert {c.scenario["P0"] for c in groups[sub].cases} == {-seed_P0}, (gid, sub)
     methods = load_study("methods")
     from methods import available_methods
 
     assert {c.method for c in methods.cases} >= set(available_methods()) - {"python-control"}
+
+
+@pytest.mark.parametrize("readings, key", [
+    ('[readings.sideways]\nangles = "absolute"', "readings.sideways"),
+    ('[readings.absolute-angles]\nangles = "relative"', "readings.absolute-angles.angles"),
+    ('[readings.unbounded]\nu_max = -1.0', "readings.unbounded.u_max"),
+    ('[readings.p0-as-printed]\nP0_sign = 2.0', "readings.p0-as-printed.P0_sign"),
+    ('[readings.p0-as-printed]\nstand_in = { g = "nowhere" }', "readings.p0-as-printed.stand_in.g"),
+    ('[readings.p0-as-printed]\nsign = -1.0', "readings.p0-as-printed.sign"),
+])
+def test_bad_readings_are_rejected_naming_the_key(tmp_path, readings, key):
+    p = tmp_path / "r.toml"
+    p.write_text("[study]\nname='r'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
+                 + readings + "\n")
+    with pytest.raises(ValueError, match=re.escape(f"`{key}`")):
+        load_study(p)
 
 
 def test_cli_run_reports_bad_study_with_exit_2(tmp_path, capsys):

@@ -32,7 +32,7 @@ __all__ = ["CLAIMS", "evaluate", "summary", "VERDICTS"]
 
 VERDICTS = (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED)
 #: Points of the dense T grid on which the ballistic claims are judged.
-BALLISTIC_POINTS = 2000
+BALLISTIC_POINTS = 4000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -457,16 +457,22 @@ def _lift(sc: hopmodel.Scenario) -> float:
     return d0 - dT
 
 
+def _ballistics(sc: hopmodel.Scenario, T: np.ndarray):
+    """Over flight times ``T`` (s): vy0 (m/s), the highest centre-of-mass point above take-off
+    (m) and the horizontal distance (m), in closed form (docs/model.md: vy0 = lift / T + g T / 2,
+    y_G - y_G(0) = vy0 t - g t^2 / 2, x distance vx0 T); :func:`hopmodel.vy0` on a grid."""
+    g = sc.params.g
+    vy = _lift(sc) / T + g * T / 2
+    rise = np.where(vy / g <= T, vy ** 2 / (2 * g), vy * T - g * T ** 2 / 2)
+    return vy, rise, sc.vx0 * T
+
+
 def _judge_height(st, rd):
     T = _ballistic_grid(st)
     if T is None:
         return "groups fig8 and fig7 not in this study", NOT_EVALUATED, ""
     sc = st.stated()
-    rise, dist = [], []
-    for Ti in T:
-        G = hopmodel.com_trajectory(sc, np.linspace(0.0, Ti, 201), Ti)
-        rise.append(G[:, 1].max() - G[0, 1])
-        dist.append(G[-1, 0] - G[0, 0])
+    _, rise, dist = _ballistics(sc, T)
     ok = (np.diff(rise) >= -1e-12) & (np.diff(dist) >= -1e-12)
     verdict, scope = _scope_runs(T, ok)
     lift = _lift(sc)
@@ -483,7 +489,7 @@ def _judge_vy0(st, rd):
     if T is None:
         return "groups fig8 and fig7 not in this study", NOT_EVALUATED, ""
     sc = st.stated()
-    vy = np.array([hopmodel.vy0(sc, Ti) for Ti in T])
+    vy = _ballistics(sc, T)[0]
     verdict, scope = _scope_runs(T, np.diff(vy) >= 0)
     lift = _lift(sc)
     value = f"vy0 {vy[0]:.3f} m/s at T = {T[0]:g} s to {vy[-1]:.3f} m/s at {T[-1]:g} s"

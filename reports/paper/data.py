@@ -400,7 +400,7 @@ def _fig6_series(st: _Study):
 
 
 def _p0_window(st: _Study):
-    """The fig5 row at P0 = 0 (u_max = 6), or None."""
+    """The fig5 row at P0 = 0 (at the fig5 group's bound), or None."""
     rows = st.group("fig5")
     if rows.empty:
         return None
@@ -447,11 +447,10 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
     continuation ended on another local optimum than a cold or multistart solve), with the
     distinct optima found; rows without the column count as unknown."""
     n = len(rows)
-    known = rows["branch_changed"].map(lambda v: v is not None and not (isinstance(v, float) and math.isnan(v))) \
-        if "branch_changed" in rows else pd.Series(False, index=rows.index)
+    known = rows["branch_changed"].notna() if "branch_changed" in rows else pd.Series(False, index=rows.index)
     if not known.any():
         return f"{figure}: whether its {n} points changed branch is unknown (the store does not record it)."
-    changed = int(rows.loc[known, "branch_changed"].map(_true).sum())
+    changed = int(rows.loc[known, "branch_changed"].astype(bool).sum())
     text = f"{figure}: {changed} of {int(known.sum())} points changed branch"
     if (~known).any():
         text += f" ({int((~known).sum())} of {n} unknown)"

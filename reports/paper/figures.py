@@ -229,6 +229,9 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
         sec.paragraphs.append(_missing("fig6", "J against P0"))
         return sec
     Ts = sorted({vals[0] for vals, _ in series})
+    p0 = st.group("fig6")["P0"].map(_p0)
+    sec.paragraphs.append(f"P0 swept from {p0.min():g} to {p0.max():g} kg m^2/s ({p0.nunique()} values) at T = "
+                          + ", ".join(f"{T:g}" for T in Ts) + " s; the claims read P0 with either sign of Eq. (4).")
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(1, len(Ts), figsize=(max(5.2 * len(Ts), 8), 4.6), squeeze=False)
         for ax, T in zip(axes[0], Ts):

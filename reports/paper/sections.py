@@ -190,7 +190,7 @@ def _findings(rows: list[dict]) -> tuple[list, list]:
             against.append((cid, f"Not reproduced: {rs[0]['claim']}",
                             "under " + ", ".join(r["reading"] for r in bad) + ": " + bad[0]["value"]))
         else:
-            others = [r for r in judged if r["verdict"] != NOT_REPRODUCED]
+            others = [r for r in rs if r["verdict"] != NOT_REPRODUCED]
             depends.append((cid, rs[0]["claim"], ", ".join(r["reading"] for r in bad),
                             "; ".join(f"{r['reading']}: {_verdict_text(r)}" for r in others)))
     return against, depends

@@ -1,0 +1,272 @@
+"""The paper report's claim rules on synthetic rows: each rule gives "reproduced", "not
+reproduced" and (where the rule has it) "not comparable" on rows built to have that
+property; one rule read under two readings gives each reading's verdict; scoped verdicts
+name where they hold."""
+
+import types
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import hopmodel
+from reports.paper import claims as C
+from reports.paper.data import _Study, _turns
+from reports.paper.readings import Reading, full_readings, readings
+
+SEED = hopmodel.paper_scenario("seed")
+DECLARED = {"p0-as-printed": {"P0_sign": -1.0, "stand_in": {}}, "absolute-angles": {"angles": "absolute"},
+            "unbounded": {"u_max": float("inf")}}
+MODEL = Reading(frozenset())
+PRINTED = Reading(frozenset({"p0"}), P0_sign=-1.0)
+ABSOLUTE = Reading(frozenset({"angles"}), absolute=True)
+UNBOUNDED = Reading(frozenset({"bound"}), u_max=float("inf"))
+
+
+def _study(groups: dict, trajs: dict | None = None, readings_=None):
+    """A stand-in for studies.StudyResult: ``groups`` maps a group id to row dicts (each
+    with at least ``case``; scenario fields default to the seed's)."""
+    rows, gobjs = [], []
+    for gid, rs in groups.items():
+        cases = []
+        for r in rs:
+            sc = SEED.replace(**{k: r[k] for k in ("T", "P0", "u_max") if k in r})
+            row = {"group": gid, "kind": "solve", "T": sc.T, "P0": sc.P0, "u_max": sc.u_max, "status": "ok",
+                   "success": r.get("verified", True), **r}
+            rows.append(row)
+            cases.append(types.SimpleNamespace(case_id=r["case"], scenario=sc.as_dict()))
+        gobjs.append(types.SimpleNamespace(id=gid, cases=cases))
+    trajs = trajs or {}
+    study = types.SimpleNamespace(groups=gobjs, readings=readings_ or {}, name="synthetic")
+    result = types.SimpleNamespace(table=pd.DataFrame(rows), study=study,
+                                   trajectory=lambda cid: trajs[cid] if cid in trajs else None)
+    return _Study(result)
+
+
+def _verdict(judge, st, rd=MODEL):
+    return judge(st, rd)[1]
+
+
+# --------------------------------------------------------------------------- readings
+
+
+def test_reading_keys_are_the_documented_combinations():
+    keys = [r.key for r in full_readings(DECLARED)]
+    assert keys == ["model", "p0-as-printed", "absolute-angles", "unbounded", "p0-as-printed+absolute-angles",
+                    "p0-as-printed+unbounded", "absolute-angles+unbounded", "p0-as-printed+absolute-angles+unbounded"]
+    # A claim is judged under the readings of what affects it only.
+    assert [r.key for r in readings(DECLARED, ("bound",))] == ["model", "unbounded"]
+    assert [r.key for r in readings({}, ("p0", "bound"))] == ["model"]
+
+
+# --------------------------------------------------------------------------- Fig. 5 (claims 7, 8)
+
+
+def _fig5(P0s, Tmax, capped=None):
+    capped = capped or [False] * len(P0s)
+    return {"fig5": [{"case": f"w{i}", "kind": "flight_time_window", "P0": p, "verified": True, "feasible": True,
+                      "T_min": 0.3, "T_max": t, "T_max_capped": c, "window_T_cap": 10.0}
+                     for i, (p, t, c) in enumerate(zip(P0s, Tmax, capped))]}
+
+
+def test_fig5_falls():
+    p = [-0.02, -0.01, 0.0, 0.01, 0.02]
+    falling = _study(_fig5(p, [9.0, 7.0, 5.0, 3.0, 1.0]))
+    assert _verdict(C._judge_fig5_falls, falling) == C.REPRODUCED
+    # The same rows read with the printed sign: the paper's P0 >= 0 is the rising side.
+    assert _verdict(C._judge_fig5_falls, falling, PRINTED) == C.NOT_REPRODUCED
+    assert _verdict(C._judge_fig5_falls, _study({"seed": [{"case": "s"}]})) == C.NOT_EVALUATED
+
+
+def test_fig5_exponential():
+    p = [0.0, 0.0025, 0.005, 0.0075, 0.01]
+    assert _verdict(C._judge_fig5_exp, _study(_fig5(p, list(5 * np.exp(-60 * np.array(p)))))) == C.REPRODUCED
+    assert _verdict(C._judge_fig5_exp, _study(_fig5(p, [1.0, 2.0, 3.0, 4.0, 5.0]))) == C.NOT_REPRODUCED
+    capped = _study(_fig5(p, [10.0, 10.0, 4.0, 3.0, 2.0], [True, True, False, False, False]))
+    assert _verdict(C._judge_fig5_exp, capped) == C.NOT_COMPARABLE
+
+
+# --------------------------------------------------------------------------- Fig. 6 (claims 10, 11)
+
+
+def _fig6(P0s, J, T=0.5, u_max=float("inf")):
+    return [{"case": f"f6-{T}-{u_max}-{i}", "P0": p, "T": T, "u_max": u_max, "verified": True, "cost": j}
+            for i, (p, j) in enumerate(zip(P0s, J))]
+
+
+def test_fig6_line_and_minimum_under_both_signs():
+    p = np.linspace(-0.04, 0.04, 9)
+    v_shape = _study({"fig6": _fig6(p, 100 + 1000 * np.abs(p))})
+    for judge in (C._judge_fig6_line, C._judge_fig6_zero):
+        assert _verdict(judge, v_shape, UNBOUNDED) == C.REPRODUCED
+    # Rising to one side only: reproduced with the model's sign, not with the printed one.
+    rising = _study({"fig6": _fig6(p, 100 + 1000 * p)})
+    assert _verdict(C._judge_fig6_line, rising, UNBOUNDED) == C.REPRODUCED
+    both = Reading(frozenset({"p0", "bound"}), P0_sign=-1.0, u_max=float("inf"))
+    assert _verdict(C._judge_fig6_line, rising, both) == C.NOT_REPRODUCED
+    assert _verdict(C._judge_fig6_zero, rising, both) == C.NOT_REPRODUCED
+    # The model reading reads the bounded series, which this study does not have.
+    assert _verdict(C._judge_fig6_line, rising, MODEL) == C.NOT_EVALUATED
+
+
+def test_fig6_scoped_to_the_series_where_it_holds():
+    p = np.linspace(0.0, 0.04, 5)
+    st = _study({"fig6": _fig6(p, 100 + 1000 * p, T=0.5) + _fig6(p, 100 - 1000 * p, T=1.0)})
+    value, verdict, scope = C._judge_fig6_line(st, UNBOUNDED)
+    assert verdict == C.REPRODUCED and scope == "on T = 0.5 s; not on T = 1 s"
+
+
+# --------------------------------------------------------------------------- Fig. 7 and P0 = 0 (claims 9, 12)
+
+
+def _fig7(Ts, J, u_max, verified=None):
+    verified = verified or [True] * len(Ts)
+    return [{"case": f"f7-{u_max}-{t}", "P0": 0.0, "T": t, "u_max": u_max, "verified": v, "cost": j,
+             "status": "ok" if v else "Infeasible_Problem_Detected"} for t, j, v in zip(Ts, J, verified)]
+
+
+def test_fig7_falls_sharply():
+    T = np.array([0.1, 0.2, 0.5, 1.0, 2.0])
+    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 120 / T, float("inf"))}), UNBOUNDED) == C.REPRODUCED
+    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 10 * T, float("inf"))}), UNBOUNDED) == C.NOT_REPRODUCED
+    # Falling, but evenly: not sharply below 0.5 s.
+    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 100 - 10 * T, float("inf"))}),
+                    UNBOUNDED) == C.NOT_REPRODUCED
+    # Only long flights verify at the bound: reproduced, scoped to them.
+    st = _study({"fig7": _fig7(T, 120 / T, 6.0, [False, False, False, True, True])})
+    value, verdict, scope = C._judge_fig7(st, MODEL)
+    assert verdict == C.REPRODUCED and scope.startswith("for T >= 1 s")
+
+
+def test_arbitrary_flight_time():
+    T = [0.1, 0.5, 2.0]
+    st = _study({"fig7": _fig7(T, [1, 1, 1], float("inf")) + _fig7(T, [1, 1, 1], 6.0, [False, True, True])})
+    assert _verdict(C._judge_arbitrary, st, UNBOUNDED) == C.REPRODUCED
+    assert _verdict(C._judge_arbitrary, st, MODEL) == C.NOT_REPRODUCED
+
+
+# --------------------------------------------------------------------------- Figs. 8-9, ballistics (13-15)
+
+
+def _toe_traj(h):
+    t = np.linspace(0.0, 0.1, len(h))
+    return {"t_dense": t, "toe_dense": np.asarray(h)}
+
+
+def test_toe_strike():
+    row = {"case": "f8", "T": 0.1, "P0": 0.0, "u_max": float("inf"), "verified": True, "toe_clearance": False,
+           "toe_min_m": -0.001}
+    t = np.linspace(0.0, 0.1, 201)
+    dips = _study({"fig8": [row]}, {"f8": _toe_traj(-0.01 * np.sin(np.pi * t / 0.02) * (t < 0.02) + 5 * t * (0.1 - t))})
+    assert _verdict(C._strike, dips, UNBOUNDED) == C.REPRODUCED
+    clear = _study({"fig8": [row]}, {"f8": _toe_traj(5 * t * (0.1 - t))})
+    assert _verdict(C._strike, clear, UNBOUNDED) == C.NOT_REPRODUCED
+    infeasible = _study({"fig7": _fig7([0.1], [1.0], 6.0, [False])})
+    assert _verdict(C._strike, infeasible, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(C._strike, infeasible, UNBOUNDED) == C.NOT_EVALUATED
+
+
+def test_vy0_scoped_at_its_minimum():
+    """vy0 = lift / T + g T / 2 falls, then rises: reproduced for T >= sqrt(2 lift / g) only."""
+    st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.1, 0.2, 1.0)]})
+    value, verdict, scope = C._judge_vy0(st, MODEL)
+    lift = C._lift(SEED)
+    T_star = np.sqrt(2 * lift / SEED.params.g)
+    assert verdict == C.REPRODUCED and scope.startswith("for T >= ")
+    assert float(scope.split(">= ")[1].split()[0]) == pytest.approx(T_star, abs=2e-3)
+    # Above the minimum only: reproduced without a scope.
+    st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.2, 1.0)]})
+    assert C._judge_vy0(st, MODEL)[1:] == (C.REPRODUCED, "")
+    st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.05, 0.12)]})
+    assert C._judge_vy0(st, MODEL)[1] == C.NOT_REPRODUCED
+
+
+def test_ballistics_match_the_model():
+    T = np.array([0.1, 0.5, 2.0])
+    vy, rise, dist = C._ballistics(SEED, T)
+    assert vy == pytest.approx([hopmodel.vy0(SEED, t) for t in T], rel=1e-12)
+    for t, r, d in zip(T, rise, dist):
+        G = hopmodel.com_trajectory(SEED, np.linspace(0.0, t, 20001), t)
+        assert r == pytest.approx(G[:, 1].max() - G[0, 1], abs=1e-8)
+        assert d == pytest.approx(G[-1, 0] - G[0, 0], rel=1e-12)
+
+
+def test_scope_runs():
+    x = np.arange(6.0)
+    assert C._scope_runs(x, [True] * 5) == (C.REPRODUCED, "")
+    assert C._scope_runs(x, [False] * 5) == (C.NOT_REPRODUCED, "")
+    assert C._scope_runs(x, [False, False, True, True, True]) == (C.REPRODUCED, "for T >= 2 s")
+    assert C._scope_runs(x, [True, True, False, False, False]) == (C.REPRODUCED, "for T <= 2 s")
+
+
+# --------------------------------------------------------------------------- Figs. 2-4 on the variants (2-6)
+
+
+def _variant_traj(th12, th23, th1=None, u=None):
+    n = len(th12)
+    th1 = np.full(n, np.radians(-5.0)) if th1 is None else th1
+    x = np.column_stack([th1, th12, th23])
+    return {"t_dense": np.linspace(0.0, 0.5, n), "x_dense": x, "t": np.linspace(0.0, 0.5, 5),
+            "u": np.zeros((5, 2)) if u is None else u}
+
+
+def _variants(traj, u_max=15.0):
+    return _study({"seed": [{"case": "s", "verified": False}],
+                   "variants": [{"case": "v", "u_max": u_max, "verified": True, "method": "lgl",
+                                 "options": '{"nodes": 5}', "cost": 1.0}]}, {"v": traj})
+
+
+def test_turning_points():
+    s = np.sin(np.linspace(0.0, np.pi, 101)) * 50
+    assert [k for _, k in _turns(s)] == ["max"]
+    assert [k for _, k in _turns(-s)] == ["min"]
+    assert _turns(np.linspace(0, 10, 50)) == []
+    assert [k for _, k in _turns(np.sin(np.linspace(0, 3 * np.pi, 301)) * 50)] == ["max", "min", "max"]
+
+
+def test_rise_fall_and_ranges_under_both_angle_readings():
+    s = np.sin(np.linspace(0.0, np.pi, 101))
+    # th23 falls to a minimum; with th12 constant, th3 = th1 - th12 - th23 then rises to a maximum.
+    traj = _variant_traj(np.full(101, np.radians(-25.0)), np.radians(-18.0 - 150.0 * s))
+    st = _variants(traj)
+    assert _verdict(C._judge_rise_fall, st, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(C._judge_rise_fall, st, ABSOLUTE) == C.REPRODUCED
+    # Ankle 150 deg wide, hip 0, body 0: the largest range, and within 10 % of 157 deg.
+    assert _verdict(C._judge_largest, st, MODEL) == C.REPRODUCED
+    assert _verdict(C._judge_width, st, MODEL) == C.REPRODUCED
+    wide_hip = _variants(_variant_traj(np.radians(-25.0 - 200.0 * s), np.radians(-18.0 - 30.0 * s)))
+    assert _verdict(C._judge_largest, wide_hip, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(C._judge_width, wide_hip, MODEL) == C.NOT_REPRODUCED
+
+
+def test_body_range_and_saturation():
+    s = np.sin(np.linspace(0.0, np.pi, 101))
+    body = np.radians(5.0 - 21.0 * s)  # from 5 down to -16 deg
+    at_bound = np.array([[15.0, 0.0], [15.0, 1.0], [3.0, 2.0], [0.0, 0.0], [1.0, 0.0]])
+    st = _variants(_variant_traj(np.zeros(101), np.zeros(101), th1=body, u=at_bound))
+    assert _verdict(C._judge_body, st) == C.REPRODUCED
+    assert _verdict(C._judge_saturation, st) == C.REPRODUCED
+    st = _variants(_variant_traj(np.zeros(101), np.zeros(101), th1=body / 3, u=at_bound / 2))
+    assert _verdict(C._judge_body, st) == C.NOT_REPRODUCED
+    assert _verdict(C._judge_saturation, st) == C.NOT_REPRODUCED
+
+
+# --------------------------------------------------------------------------- the seed (1)
+
+
+def test_seed_claim():
+    assert _verdict(C._judge_seed, _study({"seed": [{"case": "s", "verified": True}]})) == C.REPRODUCED
+    infeasible = {"seed": [{"case": "s", "verified": False, "status": "Infeasible_Problem_Detected"}]}
+    assert _verdict(C._judge_seed, _study(infeasible)) == C.NOT_REPRODUCED
+    # Under the printed sign the model-P0 seed is not the paper's seed, and no stand-in solves it.
+    assert _verdict(C._judge_seed, _study(infeasible), PRINTED) == C.NOT_EVALUATED
+
+
+def test_branch_changes_counted_where_known():
+    from reports.paper.data import _branch_text
+
+    rows = pd.DataFrame({"branch_changed": pd.array([True, False, None, True], dtype="boolean"),
+                         "distinct_optima": pd.array([2, 1, None, 3], dtype="Int64")})
+    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 points changed branch (1 of 4 unknown); up to 3 "
+                                              "distinct optima at a point.")
+    assert "unknown" in _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7")
