@@ -30,7 +30,7 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
     for gid, rs in groups.items():
         cases = []
         for r in rs:
-            sc = SEED.replace(**{k: r[k] for k in ("T", "P0", "u_max") if k in r})
+            sc = SEED.replace(**{k: r[k] for k in ("T", "P0", "u_max", "vx0") if k in r})
             row = {"group": gid, "kind": "solve", "T": sc.T, "P0": sc.P0, "u_max": sc.u_max, "status": "ok",
                    "success": r.get("verified", True), **r}
             rows.append(row)
@@ -179,6 +179,14 @@ def test_vy0_scoped_at_its_minimum():
     assert C._judge_vy0(st, MODEL)[1:] == (C.REPRODUCED, "")
     st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.05, 0.12)]})
     assert C._judge_vy0(st, MODEL)[1] == C.NOT_REPRODUCED
+
+
+def test_height_and_distance():
+    fig8 = [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.1, 1.0)]
+    assert C._judge_height(_study({"seed": [{"case": "s"}], "fig8": fig8}), MODEL)[1:] == (C.REPRODUCED, "")
+    # Flying backwards, the horizontal distance shrinks as the flight lengthens.
+    backwards = _study({"seed": [{"case": "s", "vx0": -1.0}], "fig8": fig8})
+    assert C._judge_height(backwards, MODEL)[1] == C.NOT_REPRODUCED
 
 
 def test_ballistics_match_the_model():

@@ -7,13 +7,18 @@ converged without verifying is shown, marked, and counted as not solved. Any
 group of ``studies/paper.toml`` may be missing from the study (a small test
 study has a few): its section says so and its claims are "not evaluated".
 
-Angles follow ``docs/model.md`` (absolute body angle ``th1``, relative hip
+Angles drawn follow ``docs/model.md`` (absolute body angle ``th1``, relative hip
 ``th12 = th1 - th2`` and ankle ``th23 = th2 - th3``, counter-clockwise from +x),
 shown in degrees.
 
-Layout: :mod:`.data` reads the rows and holds the shared analyses, :mod:`.claims`
-judges the claims, :mod:`.figures` draws Figures 2-9 with their tables, and
-:mod:`.sections` writes the text sections and assembles the report.
+Every claim is judged under each reading of the paper's open conventions that affects
+it (:mod:`.readings`: the sign of P0, the angles of Fig. 3, the control bound of the
+figures), as the study declares them in ``[readings.NAME]``.
+
+Layout: :mod:`.data` reads the rows and holds the shared analyses, :mod:`.readings`
+the readings, :mod:`.claims` the claims and their rules, :mod:`.figures` draws Figures
+2-9 with their tables, and :mod:`.sections` writes the text sections (claims table,
+feasibility, errata and findings), the claims files, and assembles the report.
 """
 
 from .sections import sections

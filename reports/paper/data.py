@@ -31,7 +31,6 @@ STRIKE_DEPTH_M = 1e-6
 LINEAR_R2 = 0.9
 SHARP_RATIO = 3.0
 T_SPLIT_S = 0.5
-VY0_TOL = 1e-3
 SHORTEST_PAPER_T_S = 0.1
 #: A sweep's P0 = 0 arrives as a rounding residue of linspace (1e-17).
 P0_ZERO = 1e-9
@@ -416,16 +415,6 @@ def _fig8_rows(st: _Study) -> pd.DataFrame:
     rows["_T"] = rows["T"].map(_num)
     rows["_clear"] = _flag(rows, "toe_clearance")
     return rows.sort_values(["_clear", "_T"]).reset_index(drop=True)
-
-
-def _variant_ranges(st: _Study, rd=None):
-    """(name, :func:`_ranges`) of each verified variant, under reading ``rd`` when given."""
-    out = []
-    for gid in st.variant_groups(rd):
-        ch = _variant(st, gid, rd)
-        if ch is not None:
-            out.append((st.variant_name(gid), _ranges(ch[1], bool(rd and rd.absolute))))
-    return out
 
 
 def _fig5_points(st, rd=None):

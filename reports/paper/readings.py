@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
-__all__ = ["Reading", "CONVENTIONS", "readings", "full_readings"]
+__all__ = ["Reading", "CONVENTIONS", "readings", "full_readings", "project"]
 
 #: Convention -> the name of its non-model way (a ``[readings.NAME]`` key).
 CONVENTIONS = {"p0": "p0-as-printed", "angles": "absolute-angles", "bound": "unbounded"}
@@ -72,6 +72,7 @@ class Reading:
         return stated if self.u_max is None else self.u_max
 
     def group(self, gid: str) -> str:
+        """The group that solves group ``gid`` under this reading (its stand-in, or itself)."""
         return self.stand_in.get(gid, gid)
 
 
