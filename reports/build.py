@@ -39,7 +39,8 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     Returns
     -------
     dict
-        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`).
+        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`). The
+        paper report also writes ``out/NAME_claims.json`` and ``out/NAME_claims.csv``.
 
     Notes
     -----
@@ -75,8 +76,10 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
         if final_files.exists():
             shutil.rmtree(final_files)
         os.replace(figdir, final_files)
-        os.replace(html_path, out / html_path.name)
-        os.replace(pdf_path, out / pdf_path.name)
+        # The HTML, the PDF and any data files the sections wrote (the paper's claims).
+        for f in stage.iterdir():
+            if f.is_file():
+                os.replace(f, out / f.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}

@@ -1,0 +1,287 @@
+"""The paper report's text sections (claims table, feasibility of the seed, errata and findings)
+and :func:`sections`, which assembles the whole report."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import pandas as pd
+
+from ..document import Section, table_html
+from .data import (
+    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, _Study, _col, _true, _flag, _num, _mesh, _g, _state,
+    _row_class, _cap_text, _missing, _bound_summary, _window_summary, _window_text, _seed_infeasibility,
+)
+from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
+from .claims import evaluate, summary, _seed_words
+
+
+def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
+    sec = Section("feasibility", "Feasibility of the seed")
+    seed, bound, window = st.group("seed"), _bound_summary(st), _window_summary(st.group("seed-window"))
+    if seed.empty:
+        sec.paragraphs.append(_missing("seed", "the seed solved as stated"))
+    else:
+        T, u = _num(seed["T"].iloc[0]), _num(seed["u_max"].iloc[0])
+        n_ok = int(_flag(seed, "verified").sum())
+        sec.paragraphs.append(
+            f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} "
+            "verified.")
+        df = pd.DataFrame({
+            "case": seed["case"], "method": seed["method"], "mesh": [_mesh(r) for _, r in seed.iterrows()],
+            "solver status": seed["status"], "state": [_state(r) for _, r in seed.iterrows()],
+            "terminal error (rad)": _col(seed, "terminal_error").map(_num),
+            "J (rad^2/s), verified only": [_num(r["cost"]) if _true(r["verified"]) else math.nan
+                                           for _, r in seed.iterrows()],
+            "verification": _col(seed, "verification_message", "")})
+        sec.tables.append(table_html(df, caption="The seed solved as stated", table_id="tab-seed",
+                                     row_classes=[_row_class(r) for _, r in seed.iterrows()]))
+    if bound is None:
+        sec.paragraphs.append(_missing("seed-bound", "minimum control bound"))
+    else:
+        rows = bound["rows"]
+        df = pd.DataFrame({
+            "case": rows["case"], "method": rows["method"],
+            "mesh": [_mesh(r, "bound_") for _, r in rows.iterrows()],
+            "minimum bound s* (rad/s)": _col(rows, "u_max_min").map(_num),
+            "state": [_state(r) for _, r in rows.iterrows()],
+            "bracketed": ["yes" if b else "no" for b in _flag(rows, "bound_bracketed")],
+            "at s*(1+margin)": [_state({"verified": r.get("bound_above_verified"), "kind": "solve",
+                                        "success": r.get("bound_above_success"),
+                                        "status": r.get("bound_above_status")}) for _, r in rows.iterrows()],
+            "at s*(1-margin)": _col(rows, "bound_below_status", ""),
+            "margin": _col(rows, "bound_margin").map(_num)})
+        sec.tables.append(table_html(df, caption="Minimum common bound on both joint rates at T = "
+                                     f"{_num(rows['T'].iloc[0]):g} s",
+                                     table_id="tab-seed-bound",
+                                     row_classes=[_row_class(r) for _, r in rows.iterrows()]))
+        if bound["n"]:
+            sec.paragraphs.append(
+                f"Minimum control bound: s* = {_g(bound['min'], 6)} to {_g(bound['max'], 6)} rad/s over "
+                f"{bound['n']} confirming rows ({', '.join(bound['methods'])}); spread (max - min) / min = "
+                f"{_g(100 * bound['spread_rel'], 2)} %. Bracketed (feasible at s*(1 + margin), infeasible at "
+                f"s*(1 - margin)) on {bound['bracketed']} of {bound['n']}. IPOPT's infeasibility below s* is "
+                f"local evidence, not a proof; the agreement of methods and meshes is the evidence.")
+        else:
+            sec.paragraphs.append("No minimum-bound row verified, so no bound is quoted.")
+    if window is None:
+        sec.paragraphs.append(_missing("seed-window", "flight-time window"))
+    else:
+        rows = window["rows"]
+        df = pd.DataFrame({
+            "case": rows["case"], "method": rows["method"],
+            "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
+            "T_min (s)": _col(rows, "T_min").map(_num),
+            "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
+                      for _, r in rows.iterrows()],
+            "state": [_state(r) for _, r in rows.iterrows()],
+            "min-time solve": _col(rows, "window_min_status", ""),
+            "max-time solve": _col(rows, "window_max_status", ""),
+            "solve at the cap": _col(rows, "window_cap_status", "")})
+        sec.tables.append(table_html(df, caption="Feasible flight-time window at the seed's u_max",
+                                     table_id="tab-seed-window",
+                                     row_classes=[_row_class(r) for _, r in rows.iterrows()]))
+        sec.paragraphs.append(f"Flight-time window: {_window_text(window)}. A capped T_max means the longest "
+                              f"flight reached the search cap; it is at least that long.")
+    sec.paragraphs.append(_seed_verdict_text(st, seed))
+    for r in claim_rows:
+        if r["id"] == 1 and r["reading"] != "model":
+            sec.paragraphs.append(f"Under the reading {r['reading']}: the seed is {r['verdict']} ({r['value']}).")
+    _variants_table(st, sec)
+    return sec
+
+
+def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
+    if not seed.empty and _flag(seed, "verified").any():
+        return "At least one method verified a solution of the seed as stated."
+    evidence = _seed_infeasibility(st)
+    if evidence:
+        return ("Under the stated model the paper's seed is infeasible: no method verifies it, "
+                + "; ".join(evidence) + ". The nearest feasible variants follow.")
+    return "No method verified the seed; this study holds no bound or window evidence that it is infeasible."
+
+
+def _variants_table(st: _Study, sec: Section) -> None:
+    frames, classes = [], []
+    for gid in st.variant_groups():
+        rows, name = st.group(gid), st.variant_name(gid)
+        costs = _col(rows, "multistart_costs", None)
+        verified_flags = _col(rows, "multistart_verified", None)
+        starts = []
+        for c, v in zip(costs, verified_flags):
+            if not isinstance(c, (list, tuple)):
+                starts.append("–")
+                continue
+            marks = v if isinstance(v, (list, tuple)) else [None] * len(c)
+            starts.append(", ".join(_g(ci, 6) + ("" if m is None else (" (v)" if m else " (not verified)"))
+                                    for ci, m in zip(c, marks)))
+        frames.append(pd.DataFrame({
+            "variant": name, "case": rows["case"], "method": rows["method"],
+            "mesh": [_mesh(r) for _, r in rows.iterrows()], "T (s)": rows["T"].map(_num),
+            "u_max (rad/s)": rows["u_max"].map(_num), "state": [_state(r) for _, r in rows.iterrows()],
+            "J (rad^2/s)": [_num(r["cost"]) if _true(r["verified"]) else math.nan for _, r in rows.iterrows()],
+            "distinct verified optima": _col(rows, "distinct_optima").map(_num),
+            "multistart final costs": starts}))
+        classes += [_row_class(r) for _, r in rows.iterrows()]
+    if not frames:
+        return
+    table = pd.concat(frames, ignore_index=True)
+    sec.tables.append(table_html(table, table_id="tab-variants", row_classes=classes,
+                                 caption="Nearest feasible variants: " + ", ".join(table["variant"].unique())))
+    if (table["multistart final costs"] != "–").any():
+        sec.paragraphs.append(
+            "Multistart: each variant row also solved from perturbed starts; the best verified solution is kept and "
+            "the number of distinct verified optima (costs equal within 1e-5, relative) is counted. Final costs of "
+            "the starts are listed (where the store records it, each marked verified (v) or not); a start ending at "
+            "a higher cost that is not counted among the optima did not verify.")
+
+
+def _errata_section(st: _Study, rows: list[dict]) -> Section:
+    sec = Section("errata", "Errata")
+    sec.paragraphs.append("The paper's misprints (docs/model.md), and what the code does instead. The printed sign "
+                          "of Eq. (4) is also read as printed: the claims' 'p0-as-printed' reading.")
+    misprints = [
+        ("Eq. (4): drift of the body angle", "d th1/dt = (-P0 - D2 u1 - D3 u2) / D1",
+         "d th1/dt = (+P0 - D2 u1 - D3 u2) / D1, which is what Eq. (3) with mu = P0 gives (hopmodel.dynamics)."),
+        ("Eq. (15): LGL differentiation matrix", "misprinted corner entries D00, DNN",
+         "D00 = -N(N+1)/4 and DNN = +N(N+1)/4 (methods.nodes, tested against the closed forms)."),
+        ("Eq. (13), (21): basis functions and the sum", "basis formula misprinted; the state sum runs i = 0..3",
+         "Lagrange basis on the N+1 LGL nodes, summed over i = 0..N."),
+        ("Eq. (23): the NLP's controls", "counts three controls", "two controls, u1 = d th12/dt and u2 = d th23/dt."),
+        ("Table 1 against the text", "l_S1 = l_1 = 0.11 m, so a_1 = 1, while the text says 0 < a_i < 1",
+         "Table 1 is used as printed: the body's centroid lies 0.11 m from the hip, a_1 = 1."),
+        ("Abstract and conclusion: the method's name", "'Gaussian pseudospectral'",
+         "Section 3 describes the Legendre-Gauss-Lobatto (LGL) pseudospectral method; the code names it lgl and "
+         "also has the Gauss (lg) and Radau (lgr) variants."),
+    ]
+    sec.tables.append(table_html(pd.DataFrame(misprints, columns=["where", "the paper", "the code"]),
+                                 caption="Misprints in the paper", table_id="tab-errata"))
+    against, depends = _findings(rows)
+    if not against:
+        against = [("–", "none", "no claim is not reproduced under every reading that affects it")]
+    sec.tables.append(table_html(pd.DataFrame(against, columns=["claim", "finding of this study", "evidence"]),
+                                 caption="Findings that contradict the paper (under every reading)",
+                                 table_id="tab-findings"))
+    if depends:
+        sec.tables.append(table_html(
+            pd.DataFrame(depends, columns=["claim", "the paper says", "not reproduced under", "elsewhere"]),
+            caption="Findings that depend on the reading", table_id="tab-findings-reading"))
+    return sec
+
+
+def _verdict_text(r: dict) -> str:
+    return r["verdict"] + (f" {r['scope']}" if r["scope"] else "")
+
+
+def _findings(rows: list[dict]) -> tuple[list, list]:
+    """Claims not reproduced under every reading that affects them (findings against the
+    paper), and claims whose verdict depends on the reading, each naming its readings."""
+    against, depends = [], []
+    for cid in dict.fromkeys(r["id"] for r in rows):
+        rs = [r for r in rows if r["id"] == cid]
+        judged = [r for r in rs if r["verdict"] in (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE)]
+        bad = [r for r in judged if r["verdict"] == NOT_REPRODUCED]
+        if not bad:
+            continue
+        if len(bad) == len(judged):
+            against.append((cid, f"Not reproduced: {rs[0]['claim']}",
+                            "under " + ", ".join(r["reading"] for r in bad) + ": " + bad[0]["value"]))
+        else:
+            others = [r for r in rs if r["verdict"] != NOT_REPRODUCED]
+            depends.append((cid, rs[0]["claim"], ", ".join(r["reading"] for r in bad),
+                            "; ".join(f"{r['reading']}: {_verdict_text(r)}" for r in others)))
+    return against, depends
+
+
+def _claims_files(rows: list[dict], out: Path, name: str) -> list[Path]:
+    """``NAME_claims.json`` and ``NAME_claims.csv`` in ``out``, from the claims rows."""
+    keep = ["id", "claim", "reading", "verdict", "scope", "value", "rule"]
+    records = [{k: r[k] for k in keep} for r in rows]
+    json_path, csv_path = out / f"{name}_claims.json", out / f"{name}_claims.csv"
+    json_path.write_text(json.dumps(records, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    pd.DataFrame(records, columns=keep).to_csv(csv_path, index=False)
+    return [json_path, csv_path]
+
+
+def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
+    targets = [next((x for x in r["anchors"] if x in anchors), r["section"]) for r in rows]
+    kinds = {"fig": "figure", "tab": "table"}
+    df = pd.DataFrame({"#": [r["id"] for r in rows], "claim of the paper": [r["claim"] for r in rows],
+                       "reading": [r["reading"] for r in rows],
+                       "reproduced value": [r["value"] for r in rows],
+                       "verdict": [_verdict_text(r) for r in rows], "rule": [r["rule"] for r in rows],
+                       "shown in": [f"{kinds[t[:3]]} {t[4:]}" if t[3:4] == "-" and t[:3] in kinds else f"section {t}"
+                                    for t in targets]})
+    classes = ["" if r["verdict"] == REPRODUCED else ("failed" if r["verdict"] == NOT_REPRODUCED else "warn")
+               for r in rows]
+    n = len({r["id"] for r in rows})
+    sec = Section("claims", "Claims of the paper's Sections 4 and 5")
+    sec.paragraphs.append(
+        f"{n} checkable claims, each judged under every reading of the paper's open conventions that affects it "
+        f"({len(rows)} rows). The readings: 'model' is docs/model.md as is; 'p0-as-printed' reads Eq. (4) with its "
+        "printed drift -P0/D1, so the paper's P0 is the model's -P0; 'absolute-angles' reads Fig. 3 in the absolute "
+        "link angles th1, th2, th3 instead of th1, th12 = th1 - th2, th23 = th2 - th3; 'unbounded' reads Figs. 6-9 "
+        "and the claims at P0 = 0 with unbounded joint rates instead of the seed's bound as stated; '+' joins them. "
+        "One rule per claim, applied the same way under each reading; a verdict with a scope holds there only. "
+        "Only verified solutions (independently re-integrated, within tolerance) count as solved. 'Not evaluated' "
+        "means the study holds no group (or no verified case) to check the claim under that reading. The same rows "
+        f"are in {st.result.study.name}_claims.json and {st.result.study.name}_claims.csv beside this report.")
+    summ = summary(st, rows)
+    best = max(summ, key=lambda s: s[REPRODUCED]) if summ else None
+    if best is not None:
+        ties = [s["reading"] for s in summ if s[REPRODUCED] == best[REPRODUCED]]
+        sec.paragraphs.append(
+            f"Under each full reading (every convention fixed), {n} claims: the reading that reproduces most is "
+            + " and ".join(ties) + f", with {best[REPRODUCED]} of {n} reproduced.")
+        sec.tables.append(table_html(pd.DataFrame(summ), caption="Claims per reading", table_id="tab-readings"))
+    sec.tables.append(table_html(df, caption="Claims, readings, reproduced values and verdicts", table_id="tab-claims",
+                                 row_classes=classes, links={"shown in": [f"#{t}" for t in targets]}))
+    return sec
+
+
+def sections(result, figdir: Path) -> list[Section]:
+    """The paper report's sections, from a study's stored results.
+
+    Parameters
+    ----------
+    result : studies.StudyResult
+        A run of the paper study or of any study with some of its groups (``seed``,
+        ``seed-bound``, ``seed-window``, ``variants``, ``variants-T1``, ``fig5`` to
+        ``fig8``); a missing group is reported as such and its claims are "not
+        evaluated".
+    figdir : Path
+        Folder for the figures (PNG) and animations (GIF); created if missing. Links
+        to the animations are relative, ``figdir.name/FILE``, so the folder is to lie
+        beside the report.
+
+    Returns
+    -------
+    list of Section
+        Claims (first), feasibility of the seed, Figures 2-4, 5, 6, 7, 8-9, errata.
+
+    Notes
+    -----
+    The claims rows (:func:`.claims.evaluate`) are also written beside ``figdir``, as
+    ``NAME_claims.json`` (a list of objects: ``id``, ``claim``, ``reading``, ``verdict``,
+    ``scope``, ``value``, ``rule``) and ``NAME_claims.csv`` (the same columns), NAME the
+    study's; the claims table is rendered from the same rows.
+
+    Nothing is solved: every value is read from the stored rows and trajectories,
+    or follows from them in closed form (the ballistic centre-of-mass path, a line
+    fit). The claims table links each claim to the first of its figures or tables
+    that this study produced, else to the section that says it is missing.
+    """
+    figdir = Path(figdir)
+    figdir.mkdir(parents=True, exist_ok=True)
+    st = _Study(result)
+    rows = evaluate(st)
+    _claims_files(rows, figdir.parent, result.study.name)
+    body = [_feasibility_section(st, rows), _posture_section(st, figdir), _fig5_section(st, figdir),
+            _fig6_section(st, figdir), _fig7_section(st, figdir), _fig8_section(st, figdir),
+            _errata_section(st, rows)]
+    anchors = {s.id for s in body} | {f.id for s in body for f in s.figures}
+    anchors |= {m for s in body for t in s.tables for m in re.findall(r'<table[^>]* id="([^"]+)"', t)}
+    return [_claims_section(st, rows, anchors), *body]
