@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/peers.py [--quick] [--out DIR] [--repeats N] [--intervals N]
                                [--tools NAME,...] [--scenarios NAME,...] [--timeout S]
+                               [--python PATH]
 
 Each tool solves the same problems: the paper scenarios ``seed-umax15`` (T = 0.5 s,
 |u| <= 15 rad/s) and ``seed-T1`` (T = 1 s, |u| <= 6 rad/s), with the same boundary
@@ -14,6 +15,8 @@ and about 40 intervals (``--intervals``):
 ==============================  ==========================================================
 ``hopstudy:<method>``           every direct method at ``nodes = intervals`` (IPOPT, MUMPS)
 ``hopstudy:lgl/K``, ``lgr/K``   on ``K`` equal segments of ``intervals / K`` nodes (K = 2, 4)
+``hopstudy:lgr/adaptive``,      ``mesh="adaptive", mesh_tol=1e-8``: hopstudy's own mesh
+``lgl/adaptive``                refinement from the method's default mesh
 ``rockit:MultipleShooting``     ``MultipleShooting(N=intervals, intg="rk")`` (RK4), IPOPT
 ``rockit:DirectCollocation``    ``DirectCollocation(N=intervals)`` (rockit's default:
                                 degree 4, Radau points), IPOPT
@@ -25,12 +28,34 @@ and about 40 intervals (``--intervals``):
 ``python-control:collocation``  ``solve_ocp(trajectory_method="collocation")`` with
                                 ``intervals + 1`` time points, SLSQP (hopstudy's
                                 ``python-control`` method)
+``yapss:LG``, ``LGR``, ``LGL``  YAPSS 0.2.3, ``intervals`` collocation points; ``/K``
+                                (K = 2, 4): ``K`` equal segments of ``intervals / K``;
+                                CasADi derivatives (``"auto"``), IPOPT through YAPSS's
+                                own binding, YAPSS's defaults otherwise
+``mpopt:LGR``, ``LGL``          MPOPT 1.0.2, one polynomial of degree ``intervals``;
+                                ``/K``: ``K`` segments of degree ``intervals / K``;
+                                MPOPT's defaults otherwise (``midu = 1`` bounds the
+                                control at the midpoints between nodes too)
+``mpopt:LG``                    the same, LG (recorded: it fails at build)
+``mpopt:ph-adaptive``           ``mpopt_ph_adaptive`` (LGR) from 4 segments of degree
+                                ``intervals / 4``, ``max_residual=1e-6``, 10 iterations
 ==============================  ==========================================================
 
 Every answer becomes a ``methods.Solution`` (the tool's nodes, its control as the
-tool represents it: piecewise constant for rockit, piecewise polynomials on the
-segments for pycollo and dymos) and goes through ``methods.solution.verify``, so a
-fast but wrong answer shows as ``verified = no`` with the reason.
+tool represents it) and goes through ``methods.solution.verify``, so a fast but wrong
+answer shows as ``verified = no`` with the reason. Controls between nodes: rockit's
+are piecewise constant; for every pseudospectral tool (hopstudy's, YAPSS, MPOPT,
+pycollo, dymos) the control on a segment is the Lagrange polynomial through that
+segment's control nodes (YAPSS's LGR and LG have none at the segment's end: the
+polynomial is extended to it, as hopstudy's own). YAPSS's LGL adds one unknown per
+segment to its derivative matrix (a zero mode), so its nodes are not hopstudy's LGL.
+A tool that crashes is a row ``status = error`` with the tool's own exception
+message; nothing inside a peer is patched.
+
+MPOPT needs Python >= 3.12. ``--python PATH`` runs it in that interpreter (which
+needs only mpopt, CasADi and numpy: the dynamics go to it as a serialized CasADi
+function, see ``_mpopt_peer.py``), and its answer comes back to be verified here;
+without ``--python``, on an older interpreter its rows are ``skipped`` with that reason.
 
 Columns: ``build_s`` (problem set-up until the first solve could start; for
 hopstudy and rockit, the first call's time outside IPOPT), ``solve_s`` (median wall
@@ -42,8 +67,8 @@ scenario), the tool's reported ``cost``, the re-integrated cost, ``terminal_erro
 xT), ``verified`` and ``success`` (the tool's own word). A tool that cannot be
 imported, fails or runs past ``--timeout`` is a row that says why.
 
-Each tool runs in its own subprocess (one per package and scenario), so a crash or a
-hang costs one row. ``--quick`` (CI): one scenario, 10 intervals, one repeat, the
+Each tool runs in its own subprocess (one per package and scenario, one per mesh
+refinement), so a crash or a hang costs one row. ``--quick`` (CI): one scenario, 10 intervals, one repeat, the
 SLSQP-based tools stopped after 15 iterations, two subprocesses at a time; its
 times and answers mean nothing, it shows that every adapter still runs.
 Output: ``DIR/peers.csv`` and ``DIR/peers.md`` (default ``benchmarks/results``).
@@ -74,12 +99,23 @@ HOPSTUDY_METHODS = ("lgl", "lgr", "lg", "cgl", "trapezoid", "hermite-simpson", "
 #: Pseudospectral methods also on K equal segments of intervals / K nodes each
 #: (``hopstudy:lgl/2``): the same number of nodes, a sparser KKT system.
 HOPSTUDY_SEGMENTED = ("lgl/2", "lgr/2", "lgl/4", "lgr/4")
-TOOLS = tuple(f"hopstudy:{m}" for m in HOPSTUDY_METHODS + HOPSTUDY_SEGMENTED) + (
+#: hopstudy's own mesh refinement (``mesh="adaptive"``) to ``ADAPTIVE_MESH_TOL``,
+#: from the method's default mesh.
+HOPSTUDY_ADAPTIVE = ("lgr/adaptive", "lgl/adaptive")
+ADAPTIVE_MESH_TOL = 1e-8
+#: YAPSS's three schemes and MPOPT's two that run, on 1, 2 and 4 equal segments
+#: (``yapss:LGR/2``: 2 segments of intervals / 2 collocation points).
+SEGMENTS = ("", "/2", "/4")
+TOOLS = tuple(f"hopstudy:{m}" for m in HOPSTUDY_METHODS + HOPSTUDY_SEGMENTED + HOPSTUDY_ADAPTIVE) + (
     "rockit:MultipleShooting", "rockit:DirectCollocation", "pycollo:Radau",
     "dymos:GaussLobatto", "dymos:Radau", "python-control:collocation",
+    *(f"yapss:{s}{k}" for s in ("LG", "LGR", "LGL") for k in SEGMENTS),
+    *(f"mpopt:{s}{k}" for s in ("LGR", "LGL") for k in SEGMENTS), "mpopt:LG", "mpopt:ph-adaptive",
 )
-#: Repeats are capped for the slow SLSQP-based tools (minutes each otherwise).
-MAX_REPEATS = {"dymos": 1, "python-control": 1}
+#: Repeats are capped for the slow SLSQP-based tools (minutes each otherwise) and
+#: for the mesh refinements (a whole loop is one repeat).
+MAX_REPEATS = {"dymos": 1, "python-control": 1, "mpopt:ph-adaptive": 1,
+               **{f"hopstudy:{m}": 1 for m in HOPSTUDY_ADAPTIVE}}
 #: In --quick mode the SLSQP-based tools stop after this many iterations (CI only
 #: shows that the adapters and the verification still run).
 QUICK_SLSQP_MAXITER = 15
@@ -100,12 +136,14 @@ REFERENCE_METHOD = "indirect"
 class PiecewiseLagrange:
     """Piecewise polynomials: on each segment the Lagrange polynomial through that
     segment's nodes (how pseudospectral tools such as pycollo and dymos represent
-    states and controls). ``segments`` is a list of ``(t_nodes, values)``."""
+    states and controls). ``segments`` is a list of ``(t_nodes, values)``; ``ends``
+    the segments' right ends in s (default: each one's last node; a Radau or Gauss
+    control has no node at its segment's end)."""
 
-    def __init__(self, segments):
+    def __init__(self, segments, ends=None):
         from scipy.interpolate import BarycentricInterpolator
 
-        self.ends = np.array([seg[0][-1] for seg in segments])
+        self.ends = np.array([seg[0][-1] for seg in segments] if ends is None else ends, dtype=float)
         self.polys = [BarycentricInterpolator(t, v, axis=0) for t, v in segments]
 
     def __call__(self, t):
@@ -188,8 +226,11 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
 
     guess = straight_line_guess(sc)
     method, _, k = method.partition("/")
-    segments = int(k) if k else 1
-    mesh = {"nodes": intervals // segments, "segments": segments} if k else {"nodes": intervals}
+    if k == "adaptive":
+        mesh = {"mesh": "adaptive", "mesh_tol": ADAPTIVE_MESH_TOL}
+    else:
+        segments = int(k) if k else 1
+        mesh = {"nodes": intervals // segments, "segments": segments} if k else {"nodes": intervals}
     m = get_method(method)(**mesh, tol=TOL, verify=False)
     clear_build_cache()  # the first call pays the build, whatever ran before in this process
     first = time.perf_counter()
@@ -202,9 +243,12 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
         s = m.solve(ocp, guess=guess)
         times.append(time.perf_counter() - t0)
         solver.append(s.stats.get("solver_time_s"))
+    note = ", ".join(f"{a}={b}" for a, b in mesh.items()) + "; IPOPT via CasADi"
+    if k == "adaptive":
+        note += f"; {sol.stats.get('mesh_status')}; solve_s is the whole refinement"
     return {"build_s": build, "first_call_s": first, "times": times,
             "solver_s": median_spread(solver)[0], "iterations": sol.stats.get("iterations"),
-            "nodes": sol.t.size, "note": ", ".join(f"{a}={b}" for a, b in mesh.items()) + "; IPOPT via CasADi"}, sol
+            "nodes": sol.t.size, "note": note}, sol
 
 
 def run_rockit(kind, sc, ocp, intervals, repeats):
@@ -265,20 +309,15 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
             "iterations": st.get("iter_count"), "nodes": tg.size, "note": note}, ps
 
 
-def sx_to_sympy(fn, inputs):
-    """The outputs of a CasADi SX function as sympy expressions, by replaying its
-    instructions (pycollo takes its problem as sympy)."""
+def replay_sx(fn, inputs, binary, unary, constant=float):
+    """The outputs of a CasADi SX function rebuilt in another algebra, by replaying
+    its instructions (pycollo takes its problem as sympy, YAPSS traces its callbacks
+    with its own symbols): ``binary`` and ``unary`` map CasADi operation codes to that
+    algebra's functions, ``constant`` makes its constants."""
     import casadi as ca
-    import sympy as sp
 
-    binary = {ca.OP_ADD: lambda a, b: a + b, ca.OP_SUB: lambda a, b: a - b, ca.OP_MUL: lambda a, b: a * b,
-              ca.OP_DIV: lambda a, b: a / b, ca.OP_POW: lambda a, b: a ** b, ca.OP_ATAN2: sp.atan2}
-    unary = {ca.OP_NEG: lambda a: -a, ca.OP_SIN: sp.sin, ca.OP_COS: sp.cos, ca.OP_TAN: sp.tan,
-             ca.OP_SQ: lambda a: a ** 2, ca.OP_SQRT: sp.sqrt, ca.OP_EXP: sp.exp, ca.OP_LOG: sp.log,
-             ca.OP_TWICE: lambda a: 2 * a, ca.OP_INV: lambda a: 1 / a, ca.OP_ASSIGN: lambda a: a,
-             ca.OP_FABS: sp.Abs}
     work = {}
-    outs = [[sp.Integer(0)] * fn.nnz_out(i) for i in range(fn.n_out())]
+    outs = [[constant(0.0)] * fn.nnz_out(i) for i in range(fn.n_out())]
     for k in range(fn.n_instructions()):
         op, i_in, i_out = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
         if op == ca.OP_INPUT:
@@ -286,24 +325,67 @@ def sx_to_sympy(fn, inputs):
         elif op == ca.OP_OUTPUT:
             outs[i_out[0]][i_out[1]] = work[i_in[0]]
         elif op == ca.OP_CONST:
-            work[i_out[0]] = sp.Float(fn.instruction_constant(k), 17)
+            work[i_out[0]] = constant(fn.instruction_constant(k))
         elif op in binary:
             work[i_out[0]] = binary[op](work[i_in[0]], work[i_in[1]])
         elif op in unary:
             work[i_out[0]] = unary[op](work[i_in[0]])
         else:
-            raise ValueError(f"CasADi operation {op} has no sympy translation here")
+            raise ValueError(f"CasADi operation {op} has no translation here")
     return outs
 
 
-def run_pycollo(sc, ocp, intervals, repeats):
+def _arithmetic():
+    """CasADi's arithmetic operation codes, the same in every algebra."""
     import casadi as ca
+
+    binary = {ca.OP_ADD: lambda a, b: a + b, ca.OP_SUB: lambda a, b: a - b, ca.OP_MUL: lambda a, b: a * b,
+              ca.OP_DIV: lambda a, b: a / b, ca.OP_POW: lambda a, b: a ** b}
+    unary = {ca.OP_NEG: lambda a: -a, ca.OP_SQ: lambda a: a * a, ca.OP_TWICE: lambda a: 2 * a,
+             ca.OP_INV: lambda a: 1 / a, ca.OP_ASSIGN: lambda a: a}
+    return binary, unary
+
+
+def sx_to_sympy(fn, inputs):
+    """The outputs of a CasADi SX function as sympy expressions."""
+    import casadi as ca
+    import sympy as sp
+
+    binary, unary = _arithmetic()
+    binary[ca.OP_ATAN2] = sp.atan2
+    unary.update({ca.OP_SIN: sp.sin, ca.OP_COS: sp.cos, ca.OP_TAN: sp.tan, ca.OP_SQRT: sp.sqrt,
+                  ca.OP_EXP: sp.exp, ca.OP_LOG: sp.log, ca.OP_FABS: sp.Abs})
+    return replay_sx(fn, inputs, binary, unary, constant=lambda v: sp.Float(v, 17))
+
+
+def sx_to_numpy(fn, inputs):
+    """The outputs of a CasADi SX function through numpy's functions, which YAPSS's
+    traced symbols support (``yapss.math.arctan2`` for the two-argument one)."""
+    import casadi as ca
+    from yapss.math import arctan2
+
+    binary, unary = _arithmetic()
+    binary[ca.OP_ATAN2] = arctan2
+    unary.update({ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_SQRT: np.sqrt,
+                  ca.OP_EXP: np.exp, ca.OP_LOG: np.log, ca.OP_FABS: np.abs})
+    return replay_sx(fn, inputs, binary, unary)
+
+
+def hopper_rhs(ocp):
+    """``F(x, u) -> dx/dt`` (rad/s): the flight dynamics as a CasADi SX function of
+    the states and controls alone, the form every peer takes them in."""
+    import casadi as ca
+
+    xs, us = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
+    return ca.Function("F", [xs, us], [ocp.functions().f(0, xs, us, ocp.parameter_vector)])
+
+
+def run_pycollo(sc, ocp, intervals, repeats):
     import pycollo
     import sympy as sp
 
     t_start = time.perf_counter()
-    xs, us = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
-    F = ca.Function("F", [xs, us], [ocp.functions().f(0, xs, us, ocp.parameter_vector)])
+    F = hopper_rhs(ocp)
     X, U = sp.symbols("th1 th12 th23"), sp.symbols("u1 u2")
     rhs = sx_to_sympy(F, [X, U])[0]
     prob = pycollo.OptimalControlProblem(name="hopper")
@@ -478,13 +560,146 @@ def run_python_control(sc, ocp, intervals, repeats):
             "note": f"hopstudy's python-control method, {intervals + 1} time points, SLSQP ftol={TOL:g}"}, sol
 
 
+def _scheme_and_segments(kind):
+    """``"LGR/2"`` -> ``("LGR", 2)``; no ``/K`` is one segment."""
+    scheme, _, k = kind.partition("/")
+    return scheme, int(k) if k else 1
+
+
+def run_yapss(kind, sc, ocp, intervals, repeats):
+    import yapss
+
+    scheme, K = _scheme_and_segments(kind)
+    n = intervals // K
+    F = hopper_rhs(ocp)
+    u_line = (sc.xT - sc.x0)[1:] / sc.T
+    t_start = time.perf_counter()
+    p = yapss.Problem(name="hopper", nx=[3], nu=[2], nq=[1])
+
+    def objective(arg):
+        arg.objective = arg.phase[0].integral[0]
+
+    def continuous(arg):
+        x, u = arg.phase[0].state, arg.phase[0].control
+        arg.phase[0].dynamics[:] = sx_to_numpy(F, [x, u])[0]
+        arg.phase[0].integrand[:] = (u[0] * u[0] + u[1] * u[1],)
+
+    p.functions.objective, p.functions.continuous = objective, continuous
+    b = p.bounds.phase[0]
+    b.initial_time.lower = b.initial_time.upper = 0.0
+    b.final_time.lower = b.final_time.upper = float(sc.T)
+    b.initial_state.lower[:] = b.initial_state.upper[:] = sc.x0
+    b.final_state.lower[:] = b.final_state.upper[:] = sc.xT
+    b.control.lower[:], b.control.upper[:] = -sc.u_max, sc.u_max
+    g = p.guess.phase[0]
+    g.time = (0.0, float(sc.T))
+    g.state = tuple((float(a), float(c)) for a, c in zip(sc.x0, sc.xT))
+    g.control = tuple((float(v), float(v)) for v in u_line)
+    g.integral = (float(u_line @ u_line * sc.T),)
+    p.mesh.phase[0].collocation_points = K * [n]
+    p.mesh.phase[0].fraction = K * [1 / K]
+    p.spectral_method = scheme.lower()
+    p.derivatives.method = "auto"  # CasADi's derivatives (YAPSS's default, said once)
+    p.ipopt_options.tol = TOL
+    p.ipopt_options.print_level = 0
+    p.ipopt_options.sb = "yes"
+    sol = p.solve()
+    first = time.perf_counter() - t_start
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        p.solve()  # YAPSS builds its NLP anew in every solve()
+        times.append(time.perf_counter() - t0)
+    ph = sol.phase[0]
+    t, x = np.asarray(ph.time, dtype=float), np.asarray(ph.state, dtype=float).T
+    tc, uc = np.asarray(ph.time_c, dtype=float), np.asarray(ph.control, dtype=float).T
+    # Each segment's support points (YAPSS's layout): LGL shares the segment ends; LGR
+    # collocates the start, not the end; LG neither (its end state comes by quadrature).
+    stride, count = {"LGL": (n - 1, n), "LGR": (n, n + 1), "LG": (n + 1, n + 1)}[scheme]
+    x_seg = [(t[k * stride:k * stride + count], x[k * stride:k * stride + count]) for k in range(K)]
+    mc = n - 1 if scheme == "LGL" else n
+    u_seg = [(tc[k * mc:k * mc + n], uc[k * mc:k * mc + n]) for k in range(K)]
+    breaks = np.linspace(0.0, float(sc.T), K + 1)
+    control = PiecewiseLagrange(u_seg, ends=breaks[1:])
+    u = control(t)
+    own = np.isin(t, tc)  # where a state node is a control node, the tool's own value
+    u[own] = uc[np.searchsorted(tc, t[own])]
+    status = int(sol.nlp_info.ipopt_status)
+    ps = peer_solution(ocp, f"yapss:{kind}", t, x, u, float(sol.objective), status == 0,
+                       sol.nlp_info.ipopt_status_message, PiecewiseLagrange(x_seg), control, breaks)
+    return {"build_s": None, "first_call_s": first, "times": times, "solver_s": None, "iterations": None,
+            "nodes": t.size, "note": f"{scheme.lower()}, {K} x {n} collocation points, derivatives 'auto' "
+                                     "(CasADi), IPOPT through YAPSS's own binding; solve_s includes the NLP "
+                                     "build, which every solve() repeats"}, ps
+
+
+class PeerError(RuntimeError):
+    """A peer that ran in another interpreter and failed there: its own message."""
+
+
+class PeerSkipped(RuntimeError):
+    """A peer this interpreter cannot run (the reason is the message)."""
+
+
+#: MPOPT's ph-adaptive refinement: its residual target and iterations (its own
+#: measure, a relative state residual at Gauss quadrature points).
+MPOPT_MAX_RESIDUAL, MPOPT_MAX_ITER = 1e-6, 10
+#: The interpreter for the MPOPT peer (``--python``); None runs it in this one.
+PEER_PYTHON = None
+#: A run's --timeout, for the MPOPT subprocess too (s).
+PEER_TIMEOUT_S = 1800.0
+
+
+def run_mpopt(kind, sc, ocp, intervals, repeats):
+    K = 4 if kind == "ph-adaptive" else _scheme_and_segments(kind)[1]
+    scheme = "LGR" if kind == "ph-adaptive" else _scheme_and_segments(kind)[0]
+    adaptive = {"max_residual": MPOPT_MAX_RESIDUAL, "max_iter": MPOPT_MAX_ITER} if kind == "ph-adaptive" else None
+    pr = {"F": hopper_rhs(ocp).serialize(), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
+          "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K,
+          "degree": intervals // K, "tol": TOL, "repeats": repeats, "adaptive": adaptive}
+    if PEER_PYTHON:
+        proc = subprocess.run([PEER_PYTHON, str(Path(__file__).resolve().parent / "_mpopt_peer.py")],
+                              input=json.dumps(pr), capture_output=True, text=True, timeout=PEER_TIMEOUT_S)
+        if proc.returncode != 0 or not proc.stdout.strip():
+            raise PeerError(f"{PEER_PYTHON} exited with {proc.returncode}: "
+                            f"{(proc.stderr.strip().splitlines() or [''])[-1][:200]}")
+        ans = json.loads(proc.stdout)
+    elif sys.version_info < (3, 12):
+        raise PeerSkipped(f"MPOPT needs Python >= 3.12, this is {sys.version.split()[0]}: "
+                          "pass --python PATH to an interpreter with mpopt")
+    else:
+        import _mpopt_peer
+        ans = _mpopt_peer.solve(pr)
+    if "error" in ans:
+        if ans["error"].startswith("ModuleNotFoundError"):
+            raise ImportError(ans["error"])
+        raise PeerError(ans["error"])
+    t, x, u = (np.asarray(ans[k], dtype=float) for k in ("t", "x", "u"))
+    # MPOPT's layout: segment j holds degree_j + 1 nodes and shares its ends with its
+    # neighbours; states and controls are the Lagrange polynomials through them.
+    starts = np.concatenate([[0], np.cumsum(ans["degrees"])])
+    ends = [(a, b + 1) for a, b in zip(starts[:-1], starts[1:])]
+    x_seg, u_seg = _segments_from(t, x, u, ends)
+    ps = peer_solution(ocp, f"mpopt:{kind}", t, x, u, ans["cost"], ans["success"], ans["status"],
+                       PiecewiseLagrange(x_seg), PiecewiseLagrange(u_seg), t[starts])
+    mesh = (f"{len(ans['degrees'])} segments of degrees {ans['degrees']}" if adaptive
+            else f"{K} x degree {intervals // K}")
+    note = (f"{scheme}, {mesh}, MPOPT's defaults (control bounds also at the midpoints, midu = 1); "
+            f"Python {ans['python']}, CasADi {ans['casadi']}")
+    if adaptive:
+        note = (f"mpopt_ph_adaptive from 4 x degree {intervals // 4}, max_residual {MPOPT_MAX_RESIDUAL:g}, "
+                f"max_iter {MPOPT_MAX_ITER}; solve_s is the whole refinement; " + note)
+    return {"build_s": ans["build_s"], "first_call_s": None, "times": ans["times"], "solver_s": ans["solver_s"],
+            "iterations": ans["iterations"], "nodes": int(np.unique(t).size), "note": note}, ps
+
+
 def run_tool(tool, sc_name, intervals, repeats):
     """One tool on one scenario: a row (never raises)."""
     from methods.solution import verify
 
     row = {"scenario": sc_name, "tool": tool, "intervals": intervals}
     package, _, kind = tool.partition(":")
-    repeats = min(repeats, MAX_REPEATS.get(package, repeats))
+    repeats = min(repeats, MAX_REPEATS.get(tool, MAX_REPEATS.get(package, repeats)))
     try:
         sc, ocp = problem(sc_name)
         with warnings.catch_warnings():
@@ -499,10 +714,20 @@ def run_tool(tool, sc_name, intervals, repeats):
                 timing, sol = run_dymos(kind, sc, ocp, intervals, repeats)
             elif package == "python-control":
                 timing, sol = run_python_control(sc, ocp, intervals, repeats)
+            elif package == "yapss":
+                timing, sol = run_yapss(kind, sc, ocp, intervals, repeats)
+            elif package == "mpopt":
+                timing, sol = run_mpopt(kind, sc, ocp, intervals, repeats)
             else:
                 raise ValueError(f"unknown tool {tool!r}; tools: {list(TOOLS)}")
     except ImportError as exc:
         row.update(status="not installed", note=f"not installed: {exc} (pip install '.[peers]')")
+        return row
+    except PeerSkipped as exc:
+        row.update(status="skipped", note=str(exc))
+        return row
+    except PeerError as exc:  # the peer's own message, from its interpreter
+        row.update(status="error", note=str(exc)[:300])
         return row
     except Exception as exc:  # a peer failing is a result, not a crash
         row.update(status="error", note=f"{type(exc).__name__}: {exc}"[:300],
@@ -580,9 +805,10 @@ def _worker(tools, sc_name, intervals, repeats) -> int:
     return 0
 
 
-def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick) -> list[dict]:
+def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick, python=None) -> list[dict]:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", ",".join(tools), "--scenarios", sc_name,
-           "--intervals", str(intervals), "--repeats", str(repeats)] + (["--quick"] if quick else [])
+           "--intervals", str(intervals), "--repeats", str(repeats), "--timeout", str(timeout_s)]
+    cmd += (["--quick"] if quick else []) + (["--python", python] if python else [])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     timed_out = False
     # A scratch working folder: OpenMDAO writes its coloring files beside the cwd.
@@ -615,31 +841,37 @@ def main(argv=None) -> int:
     ap.add_argument("--scenarios", default=None, help=f"comma-separated (default {','.join(SCENARIOS)})")
     ap.add_argument("--timeout", type=float, default=None,
                     help="s per package and scenario subprocess (default 1800; quick 45)")
+    ap.add_argument("--python", default=None, metavar="PATH",
+                    help="interpreter for the MPOPT peer (Python >= 3.12 with mpopt, casadi, numpy); "
+                         "default: this one")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     intervals = args.intervals or (10 if args.quick else 40)
     repeats = args.repeats or (1 if args.quick else 7)
     scenarios = args.scenarios.split(",") if args.scenarios else (["seed-umax15"] if args.quick else list(SCENARIOS))
+    timeout = args.timeout or (45.0 if args.quick else 1800.0)
     if args.worker:
-        global SLSQP_MAXITER
+        global SLSQP_MAXITER, PEER_PYTHON, PEER_TIMEOUT_S
         if args.quick:
             SLSQP_MAXITER = QUICK_SLSQP_MAXITER
+        PEER_PYTHON, PEER_TIMEOUT_S = args.python, timeout
         return _worker(args.worker.split(","), scenarios[0], intervals, repeats)
     tools = args.tools.split(",") if args.tools else list(TOOLS)
     unknown = sorted(set(tools) - set(TOOLS))
     if unknown:
         ap.error(f"unknown tool(s) {unknown}; tools: {','.join(TOOLS)}")
-    timeout = args.timeout or (45.0 if args.quick else 1800.0)
     groups = []
     for sc_name in scenarios:
         by_package: dict[str, list[str]] = {}
         for t in tools:
-            by_package.setdefault(t.split(":")[0], []).append(t)
+            # A mesh refinement runs alone: however long it takes, it costs only its row.
+            by_package.setdefault(t if t.endswith("adaptive") else t.split(":")[0], []).append(t)
         groups += [(ts, sc_name) for ts in by_package.values()]
     # Full runs one subprocess at a time, so the timings do not compete for the cores.
     steal = CpuSteal().start()
     with ThreadPoolExecutor(max_workers=2 if args.quick else 1) as pool:
-        results = list(pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick), groups))
+        results = list(pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick,
+                                                     args.python), groups))
     rows = [r for group in results for r in group]
     steal = steal.stop()
     targets = []
@@ -672,8 +904,21 @@ def main(argv=None) -> int:
              "control by DOP853 at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
              f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
              "(exact multi-arc boundary-value problem) on the same scenario.",
+             "Controls between nodes, as each tool represents them (what verify re-integrates): on each "
+             "segment the Lagrange polynomial through that segment's control nodes for hopstudy's pseudospectral "
+             "methods, YAPSS, MPOPT, pycollo and dymos (for LGR and LG, whose control nodes exclude the segment "
+             "end, extended to it); piecewise constant for rockit.",
+             "A failure is a row: verified = no with the failed checks in the note (the answer came back and "
+             "does not re-integrate); status error with the tool's own exception message (a crash, for MPOPT "
+             "raised in its own interpreter); skipped with the reason; not installed; not run (the tool's "
+             "subprocess timed out or died).",
+             "YAPSS builds its NLP anew in every solve(), so its solve_s includes the build. YAPSS 0.2.3 pins "
+             "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi; MPOPT's interpreter and "
+             "CasADi are in its notes. MPOPT starts from its own guess built from the same end values (states "
+             "linear in the node index, not in time).",
              *targets,
-             "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")]
+             "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")
+             + (f" --python {args.python}" if args.python else "")]
     csv_path, md_path = write_tables(rows, COLUMNS, args.out, "peers",
                                      "hopstudy and the peer tools on the hopper's flight phase", notes, steal)
     print(f"wrote {csv_path} and {md_path}")

@@ -53,6 +53,48 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
     assert not far, far
 
 
+def _peer_rows(tmp_path, tools, *extra):
+    proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path),
+                 "--tools", ",".join(tools), *extra], PEERS_BUDGET_S)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return {r["tool"]: r for r in _rows(tmp_path / "peers.csv")}
+
+
+def test_peers_quick_yapss_lgr_is_hopstudy_lgr(tmp_path):
+    pytest.importorskip("yapss", reason="YAPSS is a peer: pip install '.[peers]'")
+    rows = _peer_rows(tmp_path, ["hopstudy:lgr", "yapss:LGR"])
+    ours, yapss = rows["hopstudy:lgr"], rows["yapss:LGR"]
+    assert yapss["status"] != "error" and yapss["verified"] in ("True", "False"), yapss
+    # The same transcription (Radau collocation at the same 10 points, the same
+    # quadrature, bounds and guess, both through IPOPT at tol 1e-10): the same optimum.
+    assert float(yapss["cost"]) == pytest.approx(float(ours["cost"]), rel=1e-7)
+    assert float(yapss["cost_reintegrated"]) == pytest.approx(float(ours["cost_reintegrated"]), rel=1e-6)
+
+
+def _mpopt_python() -> list[str]:
+    """``--python PATH`` for the MPOPT peer (``HOPSTUDY_MPOPT_PYTHON``), none when
+    this interpreter has mpopt; skips the test otherwise."""
+    python = os.environ.get("HOPSTUDY_MPOPT_PYTHON")
+    if python:
+        return ["--python", python]
+    if sys.version_info < (3, 12):
+        pytest.skip(f"MPOPT needs Python >= 3.12 (this is {sys.version.split()[0]}); "
+                    "set HOPSTUDY_MPOPT_PYTHON to an interpreter with mpopt")
+    pytest.importorskip("mpopt", reason="MPOPT is a peer: pip install '.[peers]'")
+    return []
+
+
+def test_peers_quick_mpopt_lgr_is_verified_against_the_reference(tmp_path):
+    rows = _peer_rows(tmp_path, ["mpopt:LGR"], *_mpopt_python())
+    mp = rows["mpopt:LGR"]
+    assert mp["status"] == "Solve_Succeeded" and mp["verified"] in ("True", "False"), mp
+    # MPOPT's answer went through hopstudy's re-integration, and at 10 nodes its cost
+    # is within 10 % of the indirect optimum, as every direct method's is (4.7 % when
+    # this was written: MPOPT also bounds the control between its nodes).
+    assert float(mp["cost_reintegrated"]) > 0
+    assert 0 <= float(mp["cost_vs_reference"]) < 0.1, mp
+
+
 def test_bench_paper_quick_cold_and_warm(tmp_path):
     proc = _run([str(BENCH / "bench_paper.py"), "--quick", "--out", str(tmp_path)], PAPER_BUDGET_S)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
