@@ -651,9 +651,8 @@ PEER_TIMEOUT_S = 1800.0
 
 
 def run_mpopt(kind, sc, ocp, intervals, repeats):
-    K = 4 if kind == "ph-adaptive" else _scheme_and_segments(kind)[1]
-    scheme = "LGR" if kind == "ph-adaptive" else _scheme_and_segments(kind)[0]
     adaptive = {"max_residual": MPOPT_MAX_RESIDUAL, "max_iter": MPOPT_MAX_ITER} if kind == "ph-adaptive" else None
+    scheme, K = _scheme_and_segments("LGR/4" if adaptive else kind)  # the refinement starts from LGR 4 x n/4
     pr = {"F": hopper_rhs(ocp).serialize(), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
           "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K,
           "degree": intervals // K, "tol": TOL, "repeats": repeats, "adaptive": adaptive}
