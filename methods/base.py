@@ -27,7 +27,7 @@ from typing import Any, Callable, ClassVar
 import casadi as ca
 import numpy as np
 
-from .mesh import Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
+from .mesh import Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .solution import Solution, verify
 
@@ -97,13 +97,11 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
     Names follow GPOPS-II's mesh settings (tolerance, maximum iterations, points per
     interval between a minimum and a maximum) as dymos spells refinement options.
     """
-    from .mesh import _sequence_or
-
     return {
-        "nodes": Option(default_nodes, (int, list, tuple), _sequence_or(int, min_nodes),
+        "nodes": Option(default_nodes, (int, list, tuple), count_or_list(min_nodes),
                         f"an integer >= {min_nodes} or a list of them (one per segment)",
                         f"{nodes_doc}, or one count per segment"),
-        "segments": Option(1, (int, list, tuple), _sequence_or(float, 1),
+        "segments": Option(1, (int, list, tuple), count_or_list(1),
                            "an integer >= 1 or a list of breakpoints in [0, 1]",
                            "equal mesh segments, or their breakpoints as fractions of the final time"),
         "mesh": Option("fixed", str, lambda v: v in ("fixed", "adaptive"), 'one of "fixed", "adaptive"',

@@ -136,8 +136,9 @@ class Mesh:
         return {"breaks": list(self.breaks), "nodes": list(self.nodes)}
 
 
-def _sequence_or(kind, minimum):
-    """An Option check: an integer >= ``minimum``, or a non-empty list of numbers."""
+def count_or_list(minimum):
+    """An Option check: an integer >= ``minimum``, or a non-empty list of numbers
+    (checked in full by :meth:`Mesh.from_options`)."""
 
     def check(v):
         if isinstance(v, (list, tuple)):

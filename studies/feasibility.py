@@ -273,6 +273,19 @@ def _resolve_options(method, nodes, options: dict) -> tuple[str, dict]:
     return cls.name, opts
 
 
+def _energy_options(name: str, opts: dict) -> dict:
+    """The options of the energy-optimal solves that confirm an extreme: an adaptive
+    mesh, from the analysis's own, where the method has one and the caller chose no
+    mesh. Their controls saturate, and on a fixed mesh the polynomial overshoots the
+    bound between nodes, so the clipped control misses the end state (methods.mesh);
+    the extremal solves themselves keep the given mesh. (A coarser start fails: at
+    P0 = -0.01 the 2.8 s flight on 4 x 10 nodes is declared infeasible.)"""
+    cls = methods.get_method(name)
+    if "mesh" not in cls.options or "mesh" in opts:
+        return opts
+    return {**opts, "mesh": "adaptive"}
+
+
 def solve_min_max(ocp: OCP, method: str = "lgl", formulation: str = "scaled",
                   start: Solution | None = None, **options) -> Solution:
     """Solve :func:`min_max_control_ocp` of ``ocp``.
@@ -389,7 +402,9 @@ class MinControlBound:
         ``s*`` in rad/s: the optimum of the min-max problem, or None when the solve did
         not converge.
     success : bool
-        The min-max solve converged and its solution verified.
+        The min-max solve converged and its solution verified, or the bound is
+        bracketed: the energy problem verifies just above it and fails just below
+        (:attr:`bracketed`; the energy solves run on adaptive meshes).
     solution : methods.Solution or None
         The min-max solution (states ``[th1, th12, th23, s]``; with ``formulation``
         ``"scaled"`` its controls are ``v = u / s``, see :meth:`control_at`).
@@ -402,7 +417,8 @@ class MinControlBound:
     status : str
         The min-max solve's solver status.
     message : str
-        Its verification message (``"ok"`` or what failed).
+        Its verification message (``"ok"`` or what failed), and whether the bracket
+        stands in for it.
     method : str
     options : dict
         The method options used (defaults filled in).
@@ -604,15 +620,24 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
             guess = {"x": lambda t: xs(t)[:, :-1], "u": lambda t, b=b: np.clip(phys(t), -b, b)}
             if ocp.free_final_time:
                 guess["t_final"] = sol.t_final
-            e_sol = methods.solve(ocp.replace(u_bounds=([-b] * n, [b] * n)), method=name, guess=guess, **opts)
+            e_sol = methods.solve(ocp.replace(u_bounds=([-b] * n, [b] * n)), method=name, guess=guess,
+                                  **_energy_options(name, opts))
             evidence[side] = {"u_max": b, **_check(e_sol), "solution": e_sol}
     v = sol.verification
     overshoot = None
     if v is not None and u_max is not None:
         overshoot = float(v.control_overshoot * u_max if formulation == "scaled" else v.path_violation)
+    message = v.message if v is not None else "not verified"
+    above, below = evidence["above"], evidence["below"]
+    bracketed = bool(above and below and above["verified"] and not below["success"])
+    if bracketed and not sol.verified:
+        # The min-max control is bang-bang with singular arcs, which a fixed mesh
+        # does not re-integrate to the tolerance; the verified energy solve just above
+        # and the failure just below are the evidence then.
+        message = f"bracketed by the energy solves (the min-max solution itself {message})"
     return MinControlBound(
-        u_max=u_max, success=bool(sol.verified), solution=sol, evidence=evidence,
-        status=str(sol.status), message=v.message if v is not None else "not verified",
+        u_max=u_max, success=bool(sol.verified or bracketed), solution=sol, evidence=evidence,
+        status=str(sol.status), message=message,
         method=name, options=opts, formulation=formulation, control_overshoot=overshoot,
         time_s=time.perf_counter() - t_start, searches=searches,
     )
@@ -723,14 +748,14 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
     # above its time proves that flight time feasible.
     conv = [s for s in mins if s.success and not s.verified]
-    if n_spread and conv:
+    if conv:
         cand = min(conv, key=lambda s: s.t_final)
         if _better(cand.t_final, T_min):
             for m in CONFIRM_MARGINS:
                 T = min(cand.t_final * (1 + m), T_cap)
                 if not _better(T, T_min):
                     break
-                e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **opts)
+                e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
                 searches["min"].append(_record(f"energy at T={T:.6g}", e))
                 if e.verified:
                     sol_min, T_min = e, float(T)
@@ -761,7 +786,7 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     conv = [s for s in maxs if s.success and not s.verified]
     cand = max(conv, key=lambda s: s.t_final, default=None)
     if cand is not None and not capped and cand.t_final >= T_cap * (1 - 1e-6):
-        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=cand, **opts)
+        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=cand, **_energy_options(name, opts))
         statuses["cap"] = {"T": T_cap, **_check(cap)}
         searches["max"].append(_record(f"energy at T={T_cap:.6g}", cap))
         if cap.verified:

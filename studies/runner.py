@@ -189,6 +189,11 @@ def _solution_fields(sol, prefix="") -> dict:
     if v is not None:
         d.update({k: v2 for k, v2 in v.as_dict().items() if k not in ("tol", "deviation_tol", "passed")})
         d["verification_message"] = d.pop("message")
+    history = s.get("mesh_history")
+    if history:  # an adaptive mesh: where it ended and why
+        d.update(mesh_status=s.get("mesh_status"), mesh_iterations=len(history),
+                 mesh_max_error=history[-1]["max_error"], mesh_total_nodes=history[-1]["total_nodes"],
+                 mesh_segments=history[-1]["segments"])
     return {prefix + k: val for k, val in d.items()}
 
 

@@ -137,3 +137,15 @@ def test_ipopt_floor_quick_writes_its_rows(tmp_path):
     assert int(lgl["iterations"]) > 0 and float(trivial["ms_per_iteration"]) > 0
     assert float(lgl["floor_ms"]) == pytest.approx(int(lgl["iterations"]) * float(trivial["ms_per_iteration"]))
     assert lgl["target_ms"] == "" and trivial["floor_ms"] == ""
+
+
+def test_mesh_benchmark_quick_compares_fixed_and_adaptive(tmp_path):
+    r = _run([str(BENCH / "mesh.py"), "--quick", "--methods", "lgr", "--out", str(tmp_path)], timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = _rows(tmp_path / "mesh.csv")
+    assert {row["mesh"].split()[0] for row in rows} == {"fixed", "adaptive"}
+    adaptive = [row for row in rows if row["mesh"].startswith("adaptive")]
+    assert all(row["verified"] == "True" for row in adaptive)
+    fastest = _rows(tmp_path / "mesh_fastest.csv")
+    assert [row["mesh"] for row in fastest] == ["fixed", "adaptive"]
+    assert "none verified" not in fastest[1]["within 1e-06"]

@@ -124,11 +124,11 @@ def test_common_option_values_are_checked(method, option, value):
 @pytest.mark.parametrize("method", ["lgl", "lg", "lgr", "cgl"])
 def test_pseudospectral_nodes_and_segments_are_checked(method):
     ocp, _ = double_integrator()
-    with pytest.raises(ValueError, match=r"option `nodes` must be an integer >= 2, got 1"):
+    with pytest.raises(ValueError, match=r"option `nodes` must be an integer >= 2.*, got 1"):
         solve(ocp, method=method, nodes=1)
-    with pytest.raises(ValueError, match=r"option `nodes` must be an integer >= 2, got 10.0"):
+    with pytest.raises(ValueError, match=r"option `nodes` must be an integer >= 2.*, got 10.0"):
         solve(ocp, method=method, nodes=10.0)
-    with pytest.raises(ValueError, match=r"option `segments` must be an integer >= 1, got 0"):
+    with pytest.raises(ValueError, match=r"option `segments` must be an integer >= 1.*, got 0"):
         solve(ocp, method=method, segments=0)
 
 

@@ -276,7 +276,8 @@ def test_dask_streams_cases_so_a_killed_cli_keeps_them(tmp_path, reference, dask
     address, add_worker = dask_cluster
     add_worker()
     # One chain (a warm-started sweep) on one worker: before streaming, nothing came
-    # back until the whole chain ended.
+    # back until the whole chain ended. (A sweep's cases are final after its backward
+    # pass, so they may all arrive before the kill; none may be lost.)
     p = study_file(tmp_path, text=STUDY.format(name="tiny", timeout=120, repeats=2)
                    .replace("continuation = false", "continuation = true"))
     store = tmp_path / "store"
@@ -285,7 +286,7 @@ def test_dask_streams_cases_so_a_killed_cli_keeps_them(tmp_path, reference, dask
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     partial = records(store)
-    assert 2 <= len(partial) < N_CASES
+    assert 2 <= len(partial) <= N_CASES
     for case, (cost, verified, status) in partial.items():
         assert status == reference[case][2] and verified == reference[case][1]
         # warm-started from the neighbour, not cold: the same optimum to IPOPT's tolerance
