@@ -152,7 +152,13 @@ def _mesh(row, prefix: str = "") -> str:
     if not prefix or math.isnan(nodes):
         nodes, segs = _num(opts.get("nodes")), _num(opts.get("segments"))
     text = f"{nodes:g} nodes" if not math.isnan(nodes) else "default mesh"
-    return text + (f" x {segs:g} segments" if not math.isnan(segs) else "")
+    text += f" x {segs:g} segments" if not math.isnan(segs) else ""
+    if opts.get("mesh") == "adaptive":
+        total, final = _num(row.get(f"{prefix}mesh_total_nodes")), _num(row.get(f"{prefix}mesh_segments"))
+        text = "adaptive from " + text
+        if not math.isnan(total):
+            text += f", ended at {total:g} nodes on {final:g} segments"
+    return text
 
 
 def _p0(v) -> float:

@@ -108,8 +108,8 @@ def _variants_table(st: _Study, sec: Section) -> None:
     frames, classes = [], []
     for gid in st.variant_groups():
         rows, name = st.group(gid), st.variant_name(gid)
-        costs = _col(rows, "multistart_costs", None)
-        verified_flags = _col(rows, "multistart_verified", None)
+        costs = _col(rows, "start_costs", None)
+        verified_flags = _col(rows, "start_verified", None)
         starts = []
         for c, v in zip(costs, verified_flags):
             if not isinstance(c, (list, tuple)):
@@ -124,14 +124,14 @@ def _variants_table(st: _Study, sec: Section) -> None:
             "u_max (rad/s)": rows["u_max"].map(_num), "state": [_state(r) for _, r in rows.iterrows()],
             "J (rad^2/s)": [_num(r["cost"]) if _true(r["verified"]) else math.nan for _, r in rows.iterrows()],
             "distinct verified optima": _col(rows, "distinct_optima").map(_num),
-            "multistart final costs": starts}))
+            "costs per start": starts}))
         classes += [_row_class(r) for _, r in rows.iterrows()]
     if not frames:
         return
     table = pd.concat(frames, ignore_index=True)
     sec.tables.append(table_html(table, table_id="tab-variants", row_classes=classes,
                                  caption="Nearest feasible variants: " + ", ".join(table["variant"].unique())))
-    if (table["multistart final costs"] != "–").any():
+    if (table["costs per start"] != "–").any():
         sec.paragraphs.append(
             "Multistart: each variant row also solved from perturbed starts; the best verified solution is kept and "
             "the number of distinct verified optima (costs equal within 1e-5, relative) is counted. Final costs of "
