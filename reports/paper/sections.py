@@ -25,7 +25,6 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
     if seed.empty:
         sec.paragraphs.append(_missing("seed", "the seed solved as stated"))
     else:
-        T, u = _num(seed["T"].iloc[0]), _num(seed["u_max"].iloc[0])
         n_ok = int(_flag(seed, "verified").sum())
         sec.paragraphs.append(
             f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} "
