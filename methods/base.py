@@ -644,6 +644,10 @@ class DirectMethod(Method):
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
             errors = segment_errors(sol, mesh) if sol.success else np.full(mesh.segments, np.nan)
+            if self.mesh_order is not None:
+                # A local scheme's errors add up over its many intervals: judge each per
+                # unit of normalised time, so that their sum stays within mesh_tol.
+                errors = errors / mesh.widths
             worst = float(np.max(errors))
             history.append({"iteration": it, "mesh": mesh.as_dict(), "segments": mesh.segments,
                             "total_nodes": mesh.total_nodes, "max_error": worst,

@@ -25,8 +25,10 @@ pseudospectral family, equal intervals for trapezoid and Hermite-Simpson.
    ``P = ceil(log(e_k / tol) / log(N_k))`` more points. Pseudospectral: if
    ``N_k + P <= max_nodes`` the degree rises (p), else the segment is split into
    ``max(ceil((N_k + P) / min_nodes), 2)`` equal parts of ``min_nodes`` points (h).
-   Local collocation (order ``r``): the segment's intervals grow by the factor
-   ``(e_k / tol)^(1 / (r + 1))``, at most fourfold.
+   Local collocation (order ``r``): ``e_k`` is divided by the segment's width (a
+   fraction of the final time), so that the errors of many short intervals add up to
+   at most ``tol``, and the segment's intervals grow by the factor
+   ``(e_k / tol)^(1 / r)``, at most fourfold.
 
 References
 ----------
@@ -474,7 +476,8 @@ def refine(mesh: Mesh, errors, tol: float, *, min_nodes: int, max_nodes: int, or
             continue
         ratio = e / tol if math.isfinite(e) else 1e6
         if order is not None:
-            nodes.append(min(4 * n, max(n + 1, math.ceil(n * ratio ** (1.0 / (order + 1))))))
+            # The error per unit time of an order-r scheme falls like h^r.
+            nodes.append(min(4 * n, max(n + 1, math.ceil(n * ratio ** (1.0 / order)))))
             breaks.append(b)
             continue
         P = max(1, math.ceil(math.log(ratio) / math.log(max(n, 2))))
