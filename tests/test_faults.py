@@ -92,7 +92,9 @@ def wait_for_records(store: Path, n: int, proc, name="tiny", limit=180):
     raise AssertionError(f"the run ended or stalled before {n} records ({proc.poll()=})")
 
 
-def group_members(pgid: int) -> list[int]:
+def _live_processes(field: int, value: int) -> list[int]:
+    """Pids of the live processes whose /proc stat field (after the name) equals ``value``:
+    1 is the parent pid, 2 the process group."""
     out = []
     for d in Path("/proc").iterdir():
         if d.name.isdigit():
@@ -100,22 +102,17 @@ def group_members(pgid: int) -> list[int]:
                 fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
             except OSError:
                 continue
-            if int(fields[2]) == pgid and fields[0] != "Z":
+            if int(fields[field]) == value and fields[0] != "Z":
                 out.append(int(d.name))
     return out
+
+
+def group_members(pgid: int) -> list[int]:
+    return _live_processes(2, pgid)
 
 
 def children(pid: int) -> list[int]:
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                out.append(int(d.name))
-    return out
+    return _live_processes(1, pid)
 
 
 def one_line_error(res):
