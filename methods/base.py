@@ -609,20 +609,15 @@ class DirectMethod(Method):
     def adaptive(self) -> bool:
         return self.opts.get("mesh") == "adaptive"
 
-    def solve(self, ocp: OCP, guess=None) -> Solution:
-        if not self.adaptive:
-            return super().solve(ocp, guess)
-        return self._solve_adaptive(ocp, guess)
-
     def _on_mesh(self, mesh: Mesh) -> "DirectMethod":
-        """This method with the same options on a fixed ``mesh``, unverified."""
+        """This method with the same options on a fixed ``mesh``."""
         opts = {k: v for k, v in self.opts.items() if v is not None}
-        opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed", verify=False)
+        opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed")
         if "control_bounds_between" in self.options and opts.get("control_bounds_between") is None:
             opts["control_bounds_between"] = True
         return type(self)(**opts)
 
-    def _solve_adaptive(self, ocp: OCP, guess) -> Solution:
+    def _solve_adaptive(self, ocp: OCP, guess: Guess) -> Solution:
         """``mesh="adaptive"``: solve, estimate, refine, re-solve warm-started from the
         last solution, until every segment's error estimate is within ``mesh_tol`` or
         ``max_mesh_iterations`` refinements are spent (:mod:`methods.mesh`)."""
@@ -633,14 +628,14 @@ class DirectMethod(Method):
             grid = mesh.interval_grid()
             mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
         history, totals = [], {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
-        g = Guess.from_user(ocp, guess) if not isinstance(guess, Guess) else guess
+        g = guess
         status = ""
         # A break misplaced by d (a fraction of t_f) from a switch costs about d^2 in
         # the objective, so the breaks must sit within sqrt(mesh_tol) of the switches.
         switch_tol = math.sqrt(10 * o["mesh_tol"])
         for it in range(o["max_mesh_iterations"] + 1):
             t0 = time.perf_counter()
-            sol = self._on_mesh(mesh)._solve(ocp, g)
+            sol = self._on_mesh(mesh)._solve_nlp(ocp, g)
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
             errors = segment_errors(sol, mesh) if sol.success else np.full(mesh.segments, np.nan)
@@ -677,12 +672,6 @@ class DirectMethod(Method):
         sol.stats.update(totals)
         sol.stats.update(mesh=mesh.as_dict(), mesh_history=history, mesh_status=status,
                          mesh_converged=status.startswith("converged"), mesh_time_s=time.perf_counter() - t_start)
-        sol.stats["method"] = self.name
-        sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
-        if o["verify"]:
-            t0 = time.perf_counter()
-            sol.verification = verify(sol, tol=o["verify_tol"], deviation_tol=o["deviation_tol"])
-            sol.stats["verify_time_s"] = time.perf_counter() - t0
         return sol
 
     def _jit(self) -> dict:
@@ -732,6 +721,10 @@ class DirectMethod(Method):
         return built.warm_solver
 
     def _solve(self, ocp: OCP, guess: Guess) -> Solution:
+        return self._solve_adaptive(ocp, guess) if self.adaptive else self._solve_nlp(ocp, guess)
+
+    def _solve_nlp(self, ocp: OCP, guess: Guess) -> Solution:
+        """One solve of the NLP of this method's mesh."""
         key = self._key(ocp)
         fresh = key not in self._cache
         built = self.build(ocp)
