@@ -3,16 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+import html
 import math
+import os
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import solution_file
 from .ocp import NumericFunction
+from .solution_file import PiecewiseChebyshev, ProblemInfo
 
 __all__ = ["Solution", "Verification", "verify"]
 
+#: The default rows of :meth:`Solution.plot` (states, controls, costate).
+PLOT_KINDS = ("x", "u", "costate")
 #: Tolerances of the re-integration (scipy.integrate.solve_ivp), relative and absolute.
 REINTEGRATION_TOL = 1e-10
 
@@ -122,8 +129,17 @@ class Solution:
         The registry name of the method.
     extras : dict
         Method-specific results, documented by each method.
-    ocp : OCP
-        The problem that was solved.
+    ocp : OCP or None
+        The problem that was solved; None for a solution read by :meth:`load`.
+    problem : ProblemInfo
+        What tables, plots and files keep of the OCP (names, bounds); taken from
+        ``ocp`` when not given.
+
+    Notes
+    -----
+    For people rather than programs: :meth:`plot` (a matplotlib Figure),
+    :meth:`to_dataframe` (a pandas DataFrame), :meth:`save` and :meth:`load`, and a
+    short ``repr`` (a small table in a notebook).
     """
 
     success: bool
@@ -142,6 +158,23 @@ class Solution:
     breakpoints: np.ndarray = dataclasses.field(default=None, repr=False)
     verification: Verification | None = None
     extras: dict = dataclasses.field(default_factory=dict, repr=False)
+    problem: ProblemInfo | None = dataclasses.field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.problem is None:
+            if self.ocp is None:
+                raise ValueError("`problem` is required when `ocp` is None")
+            self.problem = ProblemInfo.of(self.ocp)
+
+    @property
+    def state_names(self) -> tuple:
+        """The OCP's state names (``x0, x1, ...`` unless it named them)."""
+        return self.problem.state_names
+
+    @property
+    def control_names(self) -> tuple:
+        """The OCP's control names (``u0, u1, ...`` unless it named them)."""
+        return self.problem.control_names
 
     @property
     def verified(self) -> bool:
@@ -184,7 +217,7 @@ class Solution:
                 f"  cost re-integrated    {v.cost_reintegrated:.10g}  (rel. error {v.cost_error:.3e})",
             ]
             lines += [f"  drift {k:<16s} {d:.3e}" for k, d in v.invariant_drift.items()]
-            if self.ocp.path_constraints is not None:
+            if self.problem.has_path_constraints:
                 lines.append(f"  path violation        {v.path_violation:.3e}")
             lines += [f"  state bound violation {v.state_bound_violation:.3e}",
                       f"  control overshoot     {v.control_overshoot:.3e}  (of control_at; the applied "
@@ -196,6 +229,240 @@ class Solution:
             f"{s.get('n_variables', '?')} variables, {s.get('n_constraints', '?')} constraints"
         )
         return "\n".join(lines)
+
+    # -- for people: repr, tables, plots, files -------------------------------------
+
+    def max_error(self) -> float:
+        """The largest gated figure of the verification (terminal, boundary, cost,
+        state deviation, path, state bound, invariant drift; each on its own scale,
+        see :class:`Verification`), NaN without a verification."""
+        v = self.verification
+        if v is None:
+            return math.nan
+        figures = [v.terminal_error, v.boundary_error, v.cost_error, v.max_state_deviation, v.path_violation,
+                   v.state_bound_violation, *v.invariant_drift.values()]
+        return float(max(figures, key=lambda e: math.inf if math.isnan(e) else e))
+
+    def __repr__(self) -> str:
+        status = "" if self.success else f", status={_short(self.status)!r}"
+        return (f"Solution(method={self.method!r}, converged={self.success}, verified={self.verified}, "
+                f"cost={self.cost:.10g}, t_final={self.t_final:.6g} s, nodes={len(self.t)}, "
+                f"max_error={self.max_error():.2e}{status})")
+
+    def _repr_html_(self) -> str:
+        v = self.verification
+        rows = [("method", self.method), ("status", self.status), ("converged", self.success),
+                ("verified", self.verified), ("cost J", f"{self.cost:.10g}"), ("t_final", f"{self.t_final:.6g} s"),
+                ("nodes", len(self.t)), ("states", ", ".join(self.state_names)),
+                ("controls", ", ".join(self.control_names) or "none"),
+                ("verification", v.message if v is not None else "not run"),
+                ("max error", f"{self.max_error():.2e}"),
+                ("solve time", f"{self.stats.get('solve_time_s', math.nan):.3g} s")]
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                       f"{html.escape(str(val))}</td></tr>" for k, val in rows)
+        return f"<table><caption>Solution</caption>{body}</table>"
+
+    def to_dataframe(self, dense=False):
+        """The trajectory as a table: ``t`` (s), then one column per state, control and
+        costate (``lambda_<state name>``), named as in the OCP.
+
+        Parameters
+        ----------
+        dense : bool or int
+            False: the method's nodes and its values there (``t``, ``x``, ``u``,
+            ``costate``). True: 201 evenly spaced times over ``[0, t_final]``, or that
+            many for an int >= 2, sampled from :meth:`state_at` and :meth:`control_at`;
+            the costate, known at the nodes only, is interpolated linearly between them.
+
+        Returns
+        -------
+        pandas.DataFrame
+            float64 columns; no costate columns for a method that yields none.
+
+        Raises
+        ------
+        ValueError
+            ``dense`` neither a bool nor an int >= 2, or names that clash.
+        """
+        import pandas as pd
+
+        if isinstance(dense, bool):
+            points = 201 if dense else 0
+        elif isinstance(dense, (int, np.integer)) and dense >= 2:
+            points = int(dense)
+        else:
+            raise ValueError(f"`dense` must be a bool or an int >= 2 (points), got {dense!r}")
+        if points:
+            t = np.linspace(0.0, self.t_final, points)
+            x, u = self.state_at(t), self.control_at(t)
+            lam = None if self.costate is None else np.column_stack(
+                [np.interp(t, self.t, self.costate[:, i]) for i in range(self.costate.shape[1])])
+        else:
+            t, x, u, lam = self.t, self.x, self.u, self.costate
+        columns = {"t": t}
+        columns.update(zip(self.state_names, np.asarray(x, dtype=float).T))
+        columns.update(zip(self.control_names, np.asarray(u, dtype=float).reshape(len(t), -1).T))
+        if lam is not None:
+            columns.update(zip((f"lambda_{n}" for n in self.state_names), np.asarray(lam, dtype=float).T))
+        names = ["t", *self.state_names, *self.control_names,
+                 *((f"lambda_{n}" for n in self.state_names) if lam is not None else ())]
+        if len(set(names)) != len(names):
+            clash = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"column names clash: {clash}; give the OCP distinct `state_names` and `control_names`")
+        return pd.DataFrame(columns)
+
+    def plot(self, ax=None, which=PLOT_KINDS):
+        """Plot the trajectory against t (s) and return the matplotlib Figure.
+
+        One row of axes per kind in ``which`` (``"x"``, ``"u"``, ``"costate"``):
+        named curves of :meth:`state_at` and :meth:`control_at`, the nodes marked,
+        the bounds dashed. By default the costate row is left out for a method
+        without a costate; asked for by name, it is a ValueError. ``ax`` draws on
+        given Axes, one per kind. Details: :func:`methods.plotting.plot_solution`.
+        """
+        from .plotting import plot_solution
+
+        return plot_solution(self, ax=ax, which=which, explicit=which is not PLOT_KINDS)
+
+    def as_arrays(self) -> dict:
+        """The solution as named arrays (the content of :meth:`save`'s file): the
+        nodes, the resampled interpolants, and a JSON text ``meta`` with the rest.
+
+        Extras that are not plain data (numbers, strings, lists, dicts, arrays) are
+        left out, and so is ``nlp_point`` (a warm start for an NLP built in this
+        process); ``meta["extras_not_saved"]`` names them.
+        """
+        knots = np.unique(np.concatenate([self.t, [0.0, self.t_final]]))
+        edges = np.unique(np.concatenate([[0.0, self.t_final],
+                                          [] if self.breakpoints is None else np.asarray(self.breakpoints)]))
+        edges = edges[(edges >= 0.0) & (edges <= self.t_final)]
+        state, state_error = PiecewiseChebyshev.fit(self.state_at, edges, knots, self.x.shape[1])
+        control, control_error = PiecewiseChebyshev.fit(self.control_at, edges, knots, self.u.shape[1])
+        dropped = [k for k, v in self.extras.items() if k == "nlp_point" or not _plain(v)]
+        meta = {
+            **solution_file.FORMAT, "success": self.success, "status": self.status, "cost": self.cost,
+            "t_final": self.t_final, "method": self.method, "stats": self.stats,
+            "verification": None if self.verification is None else dataclasses.asdict(self.verification),
+            "problem": dataclasses.asdict(self.problem), "fit_error": {"state": state_error, "control": control_error},
+            "extras": {k: v for k, v in self.extras.items() if k not in dropped}, "extras_not_saved": dropped,
+        }
+        arrays = {"meta": np.array(solution_file.dumps(meta)),
+                  "t": self.t, "x": self.x, "u": self.u, "knots": state.knots,
+                  **state.arrays("state_"), **control.arrays("control_")}
+        if self.costate is not None:
+            arrays["costate"] = self.costate
+        if self.breakpoints is not None:
+            arrays["breakpoints"] = np.asarray(self.breakpoints, dtype=float)
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, arrays) -> "Solution":
+        """The Solution of :meth:`as_arrays`'s arrays (a dict or an open npz file).
+
+        Its ``ocp`` is None (see :class:`ProblemInfo` for what it keeps); its
+        ``state_at`` and ``control_at`` are the resampled interpolants, equal to the
+        original's at the nodes and breakpoints and within ``meta["fit_error"]``
+        (relative to max(1, |value|); about 1e-15 for the methods' polynomial
+        interpolants) between them.
+
+        Raises
+        ------
+        ValueError
+            Arrays that are not a saved Solution, or of a newer format version.
+        """
+        if "meta" not in arrays:
+            raise ValueError("not a saved hopstudy Solution: no `meta` member")
+        meta = solution_file.loads(str(arrays["meta"][()]))
+        if meta.get("format") != solution_file.FORMAT["format"]:
+            raise ValueError(f"not a saved hopstudy Solution: format {meta.get('format')!r}")
+        if meta["format_version"] > solution_file.FORMAT["format_version"]:
+            raise ValueError(f"a Solution saved in format version {meta['format_version']}, newer than this "
+                             f"hopstudy's {solution_file.FORMAT['format_version']}: upgrade hopstudy to read it")
+        knots = arrays["knots"]
+        v = meta["verification"]
+        return cls(
+            success=meta["success"], status=meta["status"], cost=meta["cost"],
+            t=np.asarray(arrays["t"]), x=np.asarray(arrays["x"]), u=np.asarray(arrays["u"]),
+            t_final=meta["t_final"], costate=np.asarray(arrays["costate"]) if "costate" in arrays else None,
+            stats=meta["stats"], method=meta["method"], ocp=None,
+            state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
+            control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
+            breakpoints=np.asarray(arrays["breakpoints"]) if "breakpoints" in arrays else None,
+            verification=None if v is None else Verification(**v), extras=meta["extras"],
+            problem=ProblemInfo.from_dict(meta["problem"]),
+        )
+
+    def save(self, path) -> Path:
+        """Write the solution to one ``.npz`` file (no pickled objects): see
+        :meth:`as_arrays` for what it holds and :meth:`load` for reading it back.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file, written as given (conventionally ending in ``.npz``).
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        FileNotFoundError
+            The folder of ``path`` does not exist.
+        IsADirectoryError
+            ``path`` is a folder.
+        """
+        path = Path(os.fspath(path))
+        if path.is_dir():
+            raise IsADirectoryError(f"cannot save the solution to {path}: it is a folder")
+        if not path.parent.is_dir():
+            raise FileNotFoundError(f"cannot save the solution to {path}: folder {path.parent} does not exist")
+        arrays = self.as_arrays()
+        with open(path, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Solution":
+        """Read a solution written by :meth:`save`.
+
+        Its ``cost``, ``status``, ``stats``, ``verification``, nodes, costate and
+        extras equal the saved solution's, and so do ``state_at`` and
+        ``control_at`` to rounding (:meth:`from_arrays`). ``ocp`` is None, so it
+        cannot be verified again, but it serves as a guess, a table or a plot.
+
+        Raises
+        ------
+        FileNotFoundError
+            No file at ``path``.
+        ValueError
+            The file is not a saved Solution (not an npz, or without its metadata).
+        """
+        path = Path(os.fspath(path))
+        if not path.is_file():
+            raise FileNotFoundError(f"no saved solution at {path}")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except Exception as exc:  # not an npz: BadZipFile, a pickle, a truncated member, ...
+            raise ValueError(f"{path} is not a saved Solution: {type(exc).__name__}: {exc}") from None
+        try:
+            return cls.from_arrays(arrays)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+
+
+def _plain(value) -> bool:
+    """Whether ``value`` is data a file can hold (see :func:`solution_file.encode`)."""
+    try:
+        solution_file.encode(value)
+    except TypeError:
+        return False
+    return True
+
+
+def _short(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _options_text(options: dict) -> str:
