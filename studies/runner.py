@@ -43,6 +43,9 @@ __all__ = ["run", "StudyResult", "run_case", "run_chain", "distinct_optima", "ve
 
 #: Points of the dense trajectory sample kept for reports.
 DENSE_POINTS = 201
+#: Prefix of the stored case's Solution (:meth:`methods.Solution.as_arrays`) among its
+#: trajectory arrays (after ``min_``/``max_`` for a flight-time window).
+SOLUTION_PREFIX = "solution_"
 
 
 def versions() -> dict:
@@ -87,6 +90,42 @@ class StudyResult:
         if case_id not in self.keys:
             raise KeyError(f"no case {case_id!r} in this study run")
         return self.store.trajectory(self.keys[case_id])
+
+    def solution(self, case_id: str, which: str | None = None):
+        """The stored Solution of a case (:meth:`methods.Solution.from_arrays`: no
+        ``ocp``, interpolants resampled), the one its row describes.
+
+        Parameters
+        ----------
+        case_id : str
+        which : {"min", "max"}, optional
+            For a ``flight_time_window`` case, which of its two solutions (the
+            shortest or the longest flight); required there, refused elsewhere. A
+            ``min_control_bound`` case gives its min-max solution (the bound as a
+            fourth state).
+
+        Raises
+        ------
+        KeyError
+            No such case in this run.
+        ValueError
+            A case without a stored solution (a failed analysis, an error, or a
+            record written before hopstudy stored solutions), or a wrong ``which``.
+        """
+        from methods import Solution
+
+        traj = self.trajectory(case_id)
+        windows = next(c.kind for c in self.study.cases if c.case_id == case_id) == "flight_time_window"
+        if windows and which not in ("min", "max"):
+            raise ValueError(f"case {case_id!r} is a flight-time window: give `which` = 'min' or 'max'")
+        if not windows and which is not None:
+            raise ValueError(f"`which` applies to flight-time windows only, not to case {case_id!r}")
+        prefix = (f"{which}_" if windows else "") + SOLUTION_PREFIX
+        arrays = {k[len(prefix):]: v for k, v in (traj or {}).items() if k.startswith(prefix)}
+        if not arrays:
+            raise ValueError(f"case {case_id!r} has no stored solution (failed, or stored before hopstudy "
+                             "kept solutions: rerun it with force=True)")
+        return Solution.from_arrays(arrays)
 
     def row(self, case_id: str) -> pd.Series:
         return self.table.set_index("case").loc[case_id]
@@ -210,7 +249,11 @@ def _trajectory(sc, sol) -> dict:
            "toe_dense": _toe(sc, td, xd, sol.t_final)}
     if sol.costate is not None:
         out["costate"] = sol.costate
-    return out
+    return {**out, **_solution_arrays(sol)}
+
+
+def _solution_arrays(sol) -> dict:
+    return {SOLUTION_PREFIX + k: v for k, v in sol.as_arrays().items()}
 
 
 #: Labels of the starts of a sweep case (``start_labels``): the forward pass's
@@ -319,7 +362,7 @@ def _bound_case(case: Case, sc, runtime):
     td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
     xd = sol.state_at(td)[:, :3]
     traj = {"t": sol.t, "x": sol.x[:, :3], "u": res.control_at(sol.t), "t_dense": td, "x_dense": xd,
-            "u_dense": res.control_at(td), "toe_dense": _toe(sc, td, xd, sol.t_final)}
+            "u_dense": res.control_at(td), "toe_dense": _toe(sc, td, xd, sol.t_final), **_solution_arrays(sol)}
     return row, traj
 
 
