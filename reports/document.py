@@ -7,7 +7,6 @@ import dataclasses
 import datetime
 import html
 import platform
-import subprocess
 from pathlib import Path
 
 import pandas as pd
@@ -112,14 +111,11 @@ def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", class
 
 def reproducibility(study_path: Path, versions: dict) -> dict:
     """Software versions, git commit, study file, date and machine."""
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
-                                cwd=Path(__file__).parent).stdout.strip() or "unknown (not a git checkout)"
-    except (OSError, subprocess.SubprocessError):
-        commit = "unknown (git not available)"
+    from methods.provenance import source_commit
+
     return {
         **{f"version of {k}": v for k, v in versions.items()},
-        "git commit": commit,
+        "git commit": source_commit(),
         "study file": str(study_path),
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": f"{platform.node()} ({platform.machine()}, {platform.system()} {platform.release()})",
