@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 
 from . import solution_file
 from .ocp import NumericFunction
-from .solution_file import PiecewiseChebyshev, ProblemInfo
+from .solution_file import ProblemInfo
 
 __all__ = ["Solution", "Verification", "verify"]
 
@@ -325,72 +325,34 @@ class Solution:
         return plot_solution(self, ax=ax, which=which, explicit=which is not PLOT_KINDS)
 
     def as_arrays(self) -> dict:
-        """The solution as named arrays (the content of :meth:`save`'s file): the
-        nodes, the resampled interpolants, and a JSON text ``meta`` with the rest.
+        """The solution as named arrays, the content of :meth:`save`'s file: the
+        nodes, the interpolants resampled, and a JSON text ``meta`` with the rest
+        (format: :mod:`methods.solution_file`).
 
         Extras that are not plain data (numbers, strings, lists, dicts, arrays) are
         left out, and so is ``nlp_point`` (a warm start for an NLP built in this
         process); ``meta["extras_not_saved"]`` names them.
         """
-        knots = np.unique(np.concatenate([self.t, [0.0, self.t_final]]))
-        edges = np.unique(np.concatenate([[0.0, self.t_final],
-                                          [] if self.breakpoints is None else np.asarray(self.breakpoints)]))
-        edges = edges[(edges >= 0.0) & (edges <= self.t_final)]
-        state, state_error = PiecewiseChebyshev.fit(self.state_at, edges, knots, self.x.shape[1])
-        control, control_error = PiecewiseChebyshev.fit(self.control_at, edges, knots, self.u.shape[1])
-        dropped = [k for k, v in self.extras.items() if k == "nlp_point" or not _plain(v)]
-        meta = {
-            **solution_file.FORMAT, "success": self.success, "status": self.status, "cost": self.cost,
-            "t_final": self.t_final, "method": self.method, "stats": self.stats,
-            "verification": None if self.verification is None else dataclasses.asdict(self.verification),
-            "problem": dataclasses.asdict(self.problem), "fit_error": {"state": state_error, "control": control_error},
-            "extras": {k: v for k, v in self.extras.items() if k not in dropped}, "extras_not_saved": dropped,
-        }
-        arrays = {"meta": np.array(solution_file.dumps(meta)),
-                  "t": self.t, "x": self.x, "u": self.u, "knots": state.knots,
-                  **state.arrays("state_"), **control.arrays("control_")}
-        if self.costate is not None:
-            arrays["costate"] = self.costate
-        if self.breakpoints is not None:
-            arrays["breakpoints"] = np.asarray(self.breakpoints, dtype=float)
-        return arrays
+        return solution_file.write(self)
 
     @classmethod
     def from_arrays(cls, arrays) -> "Solution":
         """The Solution of :meth:`as_arrays`'s arrays (a dict or an open npz file).
 
-        Its ``ocp`` is None (see :class:`ProblemInfo` for what it keeps); its
+        Its ``ocp`` is None (``problem`` keeps the names and bounds); its
         ``state_at`` and ``control_at`` are the resampled interpolants, equal to the
-        original's at the nodes and breakpoints and within ``meta["fit_error"]``
-        (relative to max(1, |value|); about 1e-15 for the methods' polynomial
-        interpolants) between them.
+        original's at the nodes and breakpoints and, between them, within about
+        ``meta["fit_error"]`` (relative to max(1, |value|); 1e-16 to 1e-13 for the
+        methods' interpolants).
 
         Raises
         ------
         ValueError
             Arrays that are not a saved Solution, or of a newer format version.
         """
-        if "meta" not in arrays:
-            raise ValueError("not a saved hopstudy Solution: no `meta` member")
-        meta = solution_file.loads(str(arrays["meta"][()]))
-        if meta.get("format") != solution_file.FORMAT["format"]:
-            raise ValueError(f"not a saved hopstudy Solution: format {meta.get('format')!r}")
-        if meta["format_version"] > solution_file.FORMAT["format_version"]:
-            raise ValueError(f"a Solution saved in format version {meta['format_version']}, newer than this "
-                             f"hopstudy's {solution_file.FORMAT['format_version']}: upgrade hopstudy to read it")
-        knots = arrays["knots"]
-        v = meta["verification"]
-        return cls(
-            success=meta["success"], status=meta["status"], cost=meta["cost"],
-            t=np.asarray(arrays["t"]), x=np.asarray(arrays["x"]), u=np.asarray(arrays["u"]),
-            t_final=meta["t_final"], costate=np.asarray(arrays["costate"]) if "costate" in arrays else None,
-            stats=meta["stats"], method=meta["method"], ocp=None,
-            state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
-            control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
-            breakpoints=np.asarray(arrays["breakpoints"]) if "breakpoints" in arrays else None,
-            verification=None if v is None else Verification(**v), extras=meta["extras"],
-            problem=ProblemInfo.from_dict(meta["problem"]),
-        )
+        fields = solution_file.read(arrays)
+        v = fields.pop("verification")
+        return cls(**fields, verification=None if v is None else Verification(**v))
 
     def save(self, path) -> Path:
         """Write the solution to one ``.npz`` file (no pickled objects): see
@@ -452,15 +414,6 @@ class Solution:
             raise ValueError(f"{path}: {exc}") from None
 
 
-def _plain(value) -> bool:
-    """Whether ``value`` is data a file can hold (see :func:`solution_file.encode`)."""
-    try:
-        solution_file.encode(value)
-    except TypeError:
-        return False
-    return True
-
-
 def _short(text: str, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
@@ -513,6 +466,11 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     -------
     Verification
 
+    Raises
+    ------
+    ValueError
+        ``sol`` has no OCP (one read by :meth:`Solution.load`).
+
     Notes
     -----
     The augmented system ``[dx/dt, dJ/dt] = [f(t, x, u(t)), L(t, x, u(t))]`` is
@@ -525,6 +483,8 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     places, remove the overshoot.
     """
     ocp = sol.ocp
+    if ocp is None:
+        raise ValueError("`sol` has no OCP (a loaded Solution keeps none), so it cannot be re-integrated")
     fns = ocp.functions()
     p = ocp.parameter_vector
     n_x = ocp.n_x

@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-__all__ = ["FORMAT", "PiecewiseChebyshev", "ProblemInfo", "encode", "decode", "dumps", "loads"]
+__all__ = ["FORMAT", "PiecewiseChebyshev", "ProblemInfo", "write", "read", "encode", "decode"]
 
 #: Name and version of the format, stored in every file.
 FORMAT = {"format": "hopstudy-solution", "format_version": 1}
@@ -214,6 +214,69 @@ def _fit_pieces(fn, edges: np.ndarray, n: int):
     return fitted, [(f[0], f[1]) for f in fitted if f[3] > FIT_TOL]
 
 
+def write(sol) -> dict:
+    """The arrays of :meth:`Solution.as_arrays <methods.solution.Solution.as_arrays>`."""
+    knots = np.unique(np.concatenate([sol.t, [0.0, sol.t_final]]))
+    edges = np.unique(np.concatenate([[0.0, sol.t_final],
+                                      [] if sol.breakpoints is None else np.asarray(sol.breakpoints)]))
+    edges = edges[(edges >= 0.0) & (edges <= sol.t_final)]
+    state, state_error = PiecewiseChebyshev.fit(sol.state_at, edges, knots, sol.x.shape[1])
+    control, control_error = PiecewiseChebyshev.fit(sol.control_at, edges, knots, sol.u.shape[1])
+    dropped = [k for k, v in sol.extras.items() if k == "nlp_point" or not _plain(v)]
+    meta = {
+        **FORMAT, "success": sol.success, "status": sol.status, "cost": sol.cost, "t_final": sol.t_final,
+        "method": sol.method, "stats": sol.stats,
+        "verification": None if sol.verification is None else dataclasses.asdict(sol.verification),
+        "problem": dataclasses.asdict(sol.problem), "fit_error": {"state": state_error, "control": control_error},
+        "extras": {k: v for k, v in sol.extras.items() if k not in dropped}, "extras_not_saved": dropped,
+    }
+    arrays = {"meta": np.array(json.dumps(encode(meta))), "t": sol.t, "x": sol.x, "u": sol.u, "knots": state.knots,
+              **state.arrays("state_"), **control.arrays("control_")}
+    if sol.costate is not None:
+        arrays["costate"] = sol.costate
+    if sol.breakpoints is not None:
+        arrays["breakpoints"] = np.asarray(sol.breakpoints, dtype=float)
+    return arrays
+
+
+def read(arrays) -> dict:
+    """The Solution's fields from :func:`write`'s arrays (``verification`` as a dict).
+
+    Raises
+    ------
+    ValueError
+        Arrays that are not a saved Solution, or of a newer format version.
+    """
+    if "meta" not in arrays:
+        raise ValueError("not a saved hopstudy Solution: no `meta` member")
+    meta = decode(json.loads(str(arrays["meta"][()])))
+    if meta.get("format") != FORMAT["format"]:
+        raise ValueError(f"not a saved hopstudy Solution: format {meta.get('format')!r}")
+    if meta["format_version"] > FORMAT["format_version"]:
+        raise ValueError(f"a Solution saved in format version {meta['format_version']}, newer than this "
+                         f"hopstudy's {FORMAT['format_version']}: upgrade hopstudy to read it")
+    knots = arrays["knots"]
+    return dict(
+        success=meta["success"], status=meta["status"], cost=meta["cost"],
+        t=np.asarray(arrays["t"]), x=np.asarray(arrays["x"]), u=np.asarray(arrays["u"]), t_final=meta["t_final"],
+        costate=np.asarray(arrays["costate"]) if "costate" in arrays else None,
+        stats=meta["stats"], method=meta["method"], ocp=None,
+        state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
+        control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
+        breakpoints=np.asarray(arrays["breakpoints"]) if "breakpoints" in arrays else None,
+        verification=meta["verification"], extras=meta["extras"], problem=ProblemInfo.from_dict(meta["problem"]),
+    )
+
+
+def _plain(value) -> bool:
+    """Whether ``value`` is data a file can hold (see :func:`encode`)."""
+    try:
+        encode(value)
+    except TypeError:
+        return False
+    return True
+
+
 # -- plain data <-> JSON ------------------------------------------------------------
 
 def encode(value):
@@ -251,11 +314,3 @@ def decode(value):
             return tuple(decode(v) for v in value["__tuple__"])
         return {k: decode(v) for k, v in value.items()}
     return value
-
-
-def dumps(value) -> str:
-    return json.dumps(encode(value))
-
-
-def loads(text: str):
-    return decode(json.loads(text))

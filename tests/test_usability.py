@@ -17,7 +17,7 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from methods import OCP, Solution, solve
+from methods import OCP, Solution, solve, verify
 from studies import run
 
 U_MAX, V_MAX = 10.0, 1.6
@@ -153,6 +153,8 @@ def test_save_and_load_round_trip(tmp_path, method, options):
         a, b = getattr(sol, field), getattr(back, field)
         assert (a is None and b is None) or np.array_equal(a, b), field
     assert back.ocp is None and back.state_names == ("position", "velocity") and back.problem == sol.problem
+    with pytest.raises(ValueError, match="cannot be re-integrated"):
+        verify(back)
     # Exactly at the nodes and breakpoints, to rounding anywhere else.
     knots = np.unique(np.concatenate([sol.t, sol.breakpoints if sol.breakpoints is not None else []]))
     assert np.array_equal(back.state_at(knots), sol.state_at(knots))
