@@ -85,8 +85,9 @@ class StudyResult:
 
     def trajectory(self, case_id: str) -> dict | None:
         """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
-        ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), and ``costate``
-        where the method gives one; None for a case without a trajectory."""
+        ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), ``costate``
+        where the method gives one, and the case's Solution as ``solution_*``
+        arrays (:meth:`solution`); None for a case without a trajectory."""
         if case_id not in self.keys:
             raise KeyError(f"no case {case_id!r} in this study run")
         return self.store.trajectory(self.keys[case_id])
