@@ -10,7 +10,8 @@ callable can be written to a file without pickling code, so:
   does (a C1 spline over one piece, say) the piece is split at the method's nodes and
   fitted again. Every interpolant the methods build is a polynomial, or a smooth
   function, between consecutive nodes, so the fit agrees with the original to
-  rounding (the error reached is recorded as ``fit_error``). At the nodes and
+  rounding (the error reached at check points inside each piece is recorded as
+  ``fit_error``). At the nodes and
   breakpoints themselves the original's values are stored and returned exactly, so a
   control that jumps at a breakpoint keeps the side the method gives it.
 - of the OCP only what tables and plots need is kept (:class:`ProblemInfo`: names,
@@ -19,6 +20,11 @@ callable can be written to a file without pickling code, so:
 Everything else (status, cost, stats, verification, extras) is one JSON text, with
 arrays and tuples tagged so that they come back as arrays and tuples. Nothing is
 pickled: :func:`numpy.load` reads the file with ``allow_pickle=False``.
+
+Members: ``meta`` (the JSON text, a 0-d string array), ``t``, ``x``, ``u``, ``costate``
+and ``breakpoints`` (when the solution has them), ``knots``, and per interpolant
+(``state_``, ``control_``) ``edges``, ``sizes``, ``values`` and ``knot_values``
+(:class:`PiecewiseChebyshev`).
 """
 
 from __future__ import annotations

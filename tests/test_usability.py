@@ -18,6 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from methods import OCP, Solution, solve, verify
+from methods.solution_file import PiecewiseChebyshev
 from studies import run
 
 U_MAX, V_MAX = 10.0, 1.6
@@ -169,6 +170,21 @@ def test_save_and_load_round_trip(tmp_path, method, options):
     assert len(back.plot().axes) == len(sol.plot().axes)
     again = solve(OCP_DI, method=method, guess=back, **options)
     assert again.cost == pytest.approx(sol.cost, rel=1e-9)
+
+
+def test_resampling_is_exact_for_polynomials_and_keeps_jumps():
+    # A cubic on [0, 0.5), a constant after: a jump at the breakpoint 0.5, whose value
+    # there is the right side's, as a piecewise control's would be.
+    def fn(t):
+        t = np.asarray(t, dtype=float)
+        return np.where(t < 0.5, 1 + t - 4 * t ** 3, -2.0)[:, None]
+
+    knots = np.linspace(0.0, 1.0, 9)
+    fit, error = PiecewiseChebyshev.fit(fn, np.array([0.0, 0.5, 1.0]), knots, 1)
+    assert error < 1e-14 and list(fit.sizes) == [4, 4]  # the fewest points of DEGREES
+    t = np.random.default_rng(2).uniform(0.0, 1.0, 1000)
+    assert np.allclose(fit(t), fn(t), rtol=0, atol=1e-14)
+    assert np.array_equal(fit(knots), fn(knots)) and fit(np.array([0.5]))[0, 0] == -2.0
 
 
 def test_saved_extras_keep_their_types(tmp_path, lgl):
