@@ -23,10 +23,8 @@ import dataclasses
 import fnmatch
 import math
 import os
-import platform
 import signal
 import statistics
-import sys
 import threading
 import time
 import traceback
@@ -35,25 +33,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import records
+from .records import TIMEOUT_STATUSES, versions
+from .progress import Progress
 from .spec import Case, Study, load_study
 from .starts import perturbed_guess
 from .store import Store
 
-__all__ = ["run", "StudyResult", "run_case", "run_chain", "distinct_optima", "versions", "Reuse", "ClusterError"]
+__all__ = ["run", "StudyResult", "run_case", "run_chain", "distinct_optima", "versions", "Reuse", "ClusterError",
+           "TIMEOUT_STATUSES"]
 
 #: Points of the dense trajectory sample kept for reports.
 DENSE_POINTS = 201
-
-
-def versions() -> dict:
-    """Software versions recorded with every row."""
-    import casadi
-    import scipy
-
-    import methods
-
-    return {"hopstudy": methods.__version__, "casadi": casadi.__version__, "numpy": np.__version__,
-            "scipy": scipy.__version__, "python": platform.python_version()}
 
 
 @dataclasses.dataclass
@@ -63,8 +54,9 @@ class StudyResult:
     Attributes
     ----------
     study : Study
-    table : pandas.DataFrame
-        One row a case of this run's selection, from the store.
+    tables : studies.records.Tables
+        The tidy tables of this run's selection, from the store: :attr:`table`,
+        :attr:`solves`, :attr:`bounds` and :attr:`windows` are its frames.
     store : Store
     keys : dict
         ``case_id -> store key``.
@@ -74,11 +66,32 @@ class StudyResult:
     """
 
     study: Study
-    table: pd.DataFrame
+    tables: records.Tables
     store: Store
     keys: dict
     ran: int
     skipped: int
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """One row a case, the columns every case has (:data:`studies.records.COMMON`,
+        the typed method options, ``param_*``, ``sweep_*``)."""
+        return self.tables.table
+
+    @property
+    def solves(self) -> pd.DataFrame:
+        """The ``solve`` cases with their solutions' figures (:data:`studies.records.SOLVE`)."""
+        return self.tables.solves
+
+    @property
+    def bounds(self) -> pd.DataFrame:
+        """The ``min_control_bound`` cases with their bounds (:data:`studies.records.BOUND`)."""
+        return self.tables.bounds
+
+    @property
+    def windows(self) -> pd.DataFrame:
+        """The ``flight_time_window`` cases with their windows (:data:`studies.records.WINDOW`)."""
+        return self.tables.windows
 
     def trajectory(self, case_id: str) -> dict | None:
         """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
@@ -89,12 +102,14 @@ class StudyResult:
         return self.store.trajectory(self.keys[case_id])
 
     def row(self, case_id: str) -> pd.Series:
-        return self.table.set_index("case").loc[case_id]
+        """A case's row in its kind's view: the common columns and its own results."""
+        kind = self.table.set_index("case").loc[case_id, "kind"]
+        return self.tables.view(kind).set_index("case").loc[case_id]
 
     @property
     def failed(self) -> pd.DataFrame:
         """Rows that did not verify (infeasible, not converged, errors, timeouts)."""
-        return self.table[~self.table["verified"].astype(bool)]
+        return self.table[~records.flag(self.table["verified"])]
 
 
 class CaseTimeout(BaseException):
@@ -173,28 +188,6 @@ def _toe_metrics(sc, sol) -> dict:
     dt = t[1] - t[0]
     return {"toe_min_m": float(inner.min()), "penetration_depth_m": float(max(0.0, -inner.min())),
             "penetration_duration_s": float(below.sum() * dt)}
-
-
-def _solution_fields(sol, prefix="") -> dict:
-    v = sol.verification
-    s = sol.stats
-    d = {
-        "success": bool(sol.success), "status": sol.status, "verified": bool(sol.verified),
-        "cost": float(sol.cost), "t_final": float(sol.t_final),
-        "solve_time_s": s.get("solve_time_s"), "build_time_s": s.get("build_time_s"),
-        "verify_time_s": s.get("verify_time_s"), "solver_time_s": s.get("solver_time_s"),
-        "iterations": s.get("iterations"), "n_variables": s.get("n_variables"),
-        "n_constraints": s.get("n_constraints"),
-    }
-    if v is not None:
-        d.update({k: v2 for k, v2 in v.as_dict().items() if k not in ("tol", "deviation_tol", "passed")})
-        d["verification_message"] = d.pop("message")
-    history = s.get("mesh_history")
-    if history:  # an adaptive mesh: where it ended and why
-        d.update(mesh_status=s.get("mesh_status"), mesh_iterations=len(history),
-                 mesh_max_error=history[-1]["max_error"], mesh_total_nodes=history[-1]["total_nodes"],
-                 mesh_segments=history[-1]["segments"])
-    return {prefix + k: val for k, val in d.items()}
 
 
 def _toe(sc, t, x, T):
@@ -279,7 +272,7 @@ def _kept(case: Case, sc, starts, extra):
     if fwd.verified and not sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost):
         label, sol = starts[0]
     changed = bool(label != FORWARD and fwd.verified)
-    row = {**_solution_fields(sol), **extra,
+    row = {**records.solution_fields(sol), **extra,
            "start_labels": [lb for lb, _ in starts],
            "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
            "start_verified": [bool(s is not None and s.verified) for _, s in starts],
@@ -289,29 +282,12 @@ def _kept(case: Case, sc, starts, extra):
     return row, _trajectory(sc, sol), sol
 
 
-def _search_columns(searches, value: str) -> dict:
-    """Per start of an analysis's search: its label, its ``value`` (the bound in rad/s
-    or the flight time in s; NaN for a skipped start) and whether it verified; and the
-    number of distinct verified values."""
-    vals = [r.get(value) if r.get(value) is not None else math.nan for r in searches]
-    ok = [bool(r.get("verified")) for r in searches]
-    return {"start_labels": [r["start"] for r in searches],
-            "start_costs" if value == "cost" else "start_t_finals": vals, "start_verified": ok,
-            "distinct_optima": distinct_optima([v for v, g in zip(vals, ok) if g])}
-
-
 def _bound_case(case: Case, sc, runtime):
     from .feasibility import min_control_bound
 
     res = min_control_bound(sc, method=case.method, **runtime, **case.kind_args,
                             multistart=case.multistart, seed=case.seed)
-    d = res.as_dict()
-    # The scenario's own u_max is a column already; the analysis's result is the bound.
-    row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
-    if res.solution is not None:
-        row.update(_solution_fields(res.solution))
-    row.update(success=bool(res.success), verified=bool(res.success), status=res.status,
-               **_search_columns(res.searches, "cost"))
+    row = records.bound_fields(res, distinct_optima)
     if res.solution is None:
         return row, None
     # The min-max problem carries the bound s as a fourth state; store the hopper's own.
@@ -328,19 +304,12 @@ def _window_case(case: Case, sc, runtime):
 
     res = flight_time_window(sc, method=case.method, **runtime, **case.kind_args,
                              multistart=case.multistart, seed=case.seed)
-    d = res.as_dict()
-    row = {k: d.pop(k) for k in ("T_min", "T_max", "T_max_capped", "feasible")}
-    row.update({f"window_{k}": v for k, v in d.items() if k not in ("method", "u_max")})
+    row = records.window_fields(res, distinct_optima)
     traj = {}
     for which in ("min", "max"):
         sol = (res.solutions or {}).get(which)
         if sol is not None:
-            row.update(_solution_fields(sol, prefix=f"{which}_"))
             traj.update({f"{which}_{k}": v for k, v in _trajectory(sc.replace(T=sol.t_final), sol).items()})
-    for which in ("min", "max"):
-        row.update({f"{which}_{k}": v for k, v in _search_columns(res.searches[which], "t_final").items()})
-    row.update(success=bool(res.feasible), verified=bool(res.feasible),
-               status="feasible" if res.feasible else "no feasible flight time")
     return row, traj or None
 
 
@@ -372,7 +341,7 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
     """
     import hopmodel
 
-    row = _row_head(case, timeout_s)
+    row = records.head(case, timeout_s)
     t0 = time.perf_counter()
     traj = sol = None
     starts = []
@@ -420,18 +389,6 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
 _FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart")
 
 
-def _row_head(case: Case, timeout_s: float) -> dict:
-    """The columns of a case's row known before it runs (identity, scenario, limits)."""
-    return {"study": case.study, "group": case.group, "case": case.case_id, "kind": case.kind,
-            "method": case.method, "options": _options_text(case.options), **_scenario_columns(case.scenario),
-            **{f"sweep_{k}": v for k, v in case.sweep.items()}, **versions(), "error": "",
-            "case_timeout_s": float(timeout_s)}
-
-
-#: Statuses that mean "ran out of time" (the case's own limit, or IPOPT's wall-time limit).
-TIMEOUT_STATUSES = ("timeout", "Maximum_WallTime_Exceeded")
-
-
 @dataclasses.dataclass(frozen=True)
 class Reuse:
     """Which stored records a run keeps (the others are computed again).
@@ -455,24 +412,6 @@ class Reuse:
         if self.retry_failed:
             return False
         return not self.timeout_s > float(row.get("case_timeout_s", math.inf))
-
-
-def _options_text(options: dict) -> str:
-    import json
-
-    return json.dumps(options, sort_keys=True, default=str)
-
-
-def _scenario_columns(d: dict) -> dict:
-    out = {}
-    for k, v in d.items():
-        if k == "params":
-            out.update({f"param_{pk}": pv for pk, pv in v.items()})
-        elif isinstance(v, (list, tuple)):
-            out[k] = ",".join(f"{x:g}" for x in v)
-        else:
-            out[k] = v
-    return out
 
 
 def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None,
@@ -530,7 +469,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         else:
             out.append((key, row, traj))
         if events is not None:
-            events.put(("done", case.case_id, bool(row.get("verified"))))
+            events.put(("done", case.case_id, records.outcome(row)))
 
     prev, results = start_guess, []
     for case in cases:
@@ -541,7 +480,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             result = (row, traj, None, [])  # final: no backward re-solve
             if not backward:
                 if events is not None:
-                    events.put(("done", case.case_id, bool(row.get("verified"))))
+                    events.put(("done", case.case_id, records.outcome(row)))
                 continue
         else:
             result = solve(case, prev)
@@ -556,7 +495,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         (row, traj, sol, starts), was_stored = results[i]
         if was_stored:
             if events is not None:
-                events.put(("done", cases[i].case_id, bool(row.get("verified"))))
+                events.put(("done", cases[i].case_id, records.outcome(row)))
             continue
         right = results[i + 1][0][2] if i + 1 < len(results) else None
         if starts and right is not None and right.verified:
@@ -617,26 +556,6 @@ def _hold_nlps_of(cases) -> None:
     _HELD = owner
 
 
-class _Progress:
-    """A progress bar with counts, failures so far and an ETA (tqdm), quiet when
-    asked or when stderr is not a terminal."""
-
-    def __init__(self, total, quiet):
-        from tqdm import tqdm
-
-        self.failures = 0
-        self.bar = tqdm(total=total, unit="case", disable=quiet or not sys.stderr.isatty(), file=sys.stderr,
-                        dynamic_ncols=True)
-
-    def update(self, n=1, failed=0):
-        self.failures += failed
-        self.bar.set_postfix_str(f"failed {self.failures}", refresh=False)
-        self.bar.update(n)
-
-    def close(self):
-        self.bar.close()
-
-
 def _default_store(study: Study, given) -> Path:
     if given is not None:
         return Path(given)
@@ -671,7 +590,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     only : str, optional
         A glob on case ids (``"fig6/*"``); only matching cases run and are returned.
     quiet : bool
-        No progress bar.
+        No progress output (:mod:`studies.progress`: a bar on a terminal or in a
+        notebook, log lines of the logger ``hopstudy.studies`` elsewhere).
     max_cases : int, optional
         The most cases a study may have (default :data:`studies.limits.MAX_CASES`).
     max_memory_bytes : float, optional
@@ -747,7 +667,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.clean_temporaries()
         st.path.mkdir(parents=True, exist_ok=True)
         st.write_study_file(study.text)
-    progress = _Progress(n_todo, quiet)
+    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet)
     try:
         if n_todo:
             if scheduler is not None:
@@ -760,27 +680,29 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                 _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress, reuse)
     finally:
         progress.close()
-    table = _case_table(st, cases, keys)
+    tables = _tables(st, cases, keys)
     if n_todo or not (st.path / "table.parquet").is_file():
+        whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
         try:
-            st.write_table(table if not only else _case_table(st, study.cases, {c.case_id: c.key(version)
-                                                                               for c in study.cases}))
+            st.write_table(whole.table)
+            for kind, view in records.VIEWS.items():
+                st.write_table(whole.view(kind), view)
         except OSError:
             if n_todo:
                 raise  # else a complete, read-only store: its cases are the result
-    return StudyResult(study, table, st, keys, ran=n_todo, skipped=n_skipped)
+    return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
 
 
-def _case_table(st: Store, cases, keys) -> pd.DataFrame:
-    """One row per case (in study order) from the store; a stored problem shared by
-    several cases appears under each case's own id, group and sweep values."""
+def _tables(st: Store, cases, keys) -> records.Tables:
+    """The tidy tables of ``cases`` (in study order) from the store; a stored problem
+    shared by several cases appears under each case's own id, group and sweep values."""
     rows = []
     for c in cases:
         row = st.load(keys[c.case_id])
         if row is not None:
             rows.append({**row, "case": c.case_id, "group": c.group,
                          **{f"sweep_{k}": v for k, v in c.sweep.items()}})
-    return pd.DataFrame(rows)
+    return records.Tables(rows)
 
 
 class _DirectEvents:
@@ -789,7 +711,7 @@ class _DirectEvents:
 
     def put(self, event):
         if event[0] == "done":
-            self.progress.update(1, failed=0 if event[2] else 1)
+            self.progress.update(event[1], event[2])
 
 
 #: Pool breaks a case may be in progress during before it is recorded as failed
@@ -811,11 +733,6 @@ def _stored_start(st: Store, chain: list, version: str):
             if traj is not None and "t_dense" in traj:
                 return _guess_from_arrays(traj)
     return None
-
-
-def _failed_row(case: Case, key: str, timeout_s: float, error: str) -> dict:
-    return {**_row_head(case, timeout_s), "key": key, "success": False, "verified": False, "status": "error",
-            "cost": math.nan, "error": error}
 
 
 def _run_pool(jobs, workers, st, study, version, progress, reuse):
@@ -857,7 +774,7 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                     running[ev[2]] = (ev[1], ev[3], time.monotonic())
                 elif ev[1] not in done:
                     done.add(ev[1])
-                    progress.update(1, failed=0 if ev[2] else 1)
+                    progress.update(ev[1], ev[2])
 
         n_done_before = len(done)
         broken = []
@@ -903,11 +820,11 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                 deaths[left[0].case_id] = deaths.get(left[0].case_id, 0) + 1
                 if deaths[left[0].case_id] >= MAX_WORKER_DEATHS:
                     c = left.pop(0)
-                    st.write_case(c.key(version), _failed_row(
-                        c, c.key(version), study.case_timeout_s,
+                    st.write_case(c.key(version), records.failed(
+                        c, c.key(version), study.case_timeout_s, "error",
                         f"the worker process died while computing this case ({MAX_WORKER_DEATHS} times)"), None)
                     done.add(c.case_id)
-                    progress.update(1, failed=1)
+                    progress.update(c.case_id, "error")
             if left:
                 # The chain's own order (not position): a chain may run a sweep from either end.
                 before = todo[:todo.index(left[0])]
@@ -924,13 +841,12 @@ def _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress
             os.kill(pid, signal.SIGKILL)
         c = by_id[case_id]
         key = c.key(version)
-        row = {**_row_head(c, study.case_timeout_s), "key": key, "success": False, "verified": False,
-               "status": "timeout", "cost": math.nan, "wall_time_s": now - t0,
-               "error": f"timed out after {study.case_timeout_s:g} s (case_timeout_s): its worker was killed "
-                        f"after {now - t0:.3g} s"}
+        row = records.failed(c, key, study.case_timeout_s, "timeout",
+                             f"timed out after {study.case_timeout_s:g} s (case_timeout_s): its worker was killed "
+                             f"after {now - t0:.3g} s", wall_time_s=now - t0)
         st.write_case(key, row, None)  # the lock is released as the worker dies
         done.add(case_id)
-        progress.update(1, failed=1)
+        progress.update(case_id, "timeout")
 
 
 class _DaskSink:
@@ -986,7 +902,7 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
                 st.write_case(key, row, traj)
                 if row["case"] not in received:
                     received.add(row["case"])
-                    progress.update(1, failed=0 if row.get("verified") else 1)
+                    progress.update(row["case"], records.outcome(row))
 
         while live:
             take(q.get(batch=True))
@@ -998,7 +914,7 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
                     for c in futures[f]:
                         if c.case_id not in received:
                             key = c.key(version)
-                            take([(key, _failed_row(c, key, study.case_timeout_s,
+                            take([(key, records.failed(c, key, study.case_timeout_s, "error",
                                                     f"the Dask task failed: {type(exc).__name__}: {exc}"), None)])
             if not client.scheduler_info().get("workers"):
                 alone_since = alone_since or time.monotonic()

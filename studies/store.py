@@ -6,7 +6,9 @@ Layout of ``STORE/NAME/``::
     traj/KEY.npz      its trajectories (nodes, and a dense sample of the interpolants)
     locks/KEY.lock    held (flock) by the process computing or writing that case
     corrupt/          records that failed their checks, moved aside for inspection
-    table.parquet     every row, rebuilt from cases/ after each run
+    table.parquet     every case's common columns, rebuilt from cases/ after each run
+    solves.parquet    the same for each kind's view (bounds.parquet, windows.parquet):
+                      :class:`studies.records.Tables`
     study.toml        the study file of the last run
 
 Guarantees
@@ -302,9 +304,9 @@ class Store:
             _atomic_write(self.cases_dir / f"{key}.json",
                           json.dumps(record, default=_json_default, sort_keys=True).encode())
 
-    def write_table(self, df: pd.DataFrame) -> Path:
-        """Write the table as parquet (atomically) and return its path."""
-        p = self.path / "table.parquet"
+    def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
+        """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""
+        p = self.path / f"{name}.parquet"
         buf = io.BytesIO()
         df.to_parquet(buf, index=False)
         _atomic_write(p, buf.getvalue())
