@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import socket
@@ -9,6 +10,9 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["build", "REPORT_KINDS"]
+
+#: Where a build reports its steps (:mod:`studies.progress`).
+LOGGER = logging.getLogger("hopstudy.reports")
 
 #: Report kind -> (module with ``sections(result, figdir)``, title, abstract).
 REPORT_KINDS = {
@@ -52,6 +56,7 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     import importlib
 
     from studies import load_study, run
+    from studies.progress import step
 
     from .document import Document, render, reproducibility
 
@@ -66,12 +71,14 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     try:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
-        sections = importlib.import_module(module).sections(result, figdir)
+        with step(study.name, "report: sections and figures", LOGGER, quiet):
+            sections = importlib.import_module(module).sections(result, figdir)
         versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
                     if k in result.table and len(result.table)}
         doc = Document(study.name, study.title or title, abstract, sections,
                        reproducibility(study.path, versions))
-        html_path, pdf_path = render(doc, stage)
+        with step(study.name, "report: HTML and PDF", LOGGER, quiet):
+            html_path, pdf_path = render(doc, stage)
         final_files = out / figdir.name
         if final_files.exists():
             shutil.rmtree(final_files)

@@ -22,7 +22,6 @@ says so, so that a small study still shows how its methods compare.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import re
 from pathlib import Path
@@ -31,6 +30,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.lines import Line2D
+
+from studies.records import SCENARIO, flag
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
@@ -59,8 +60,8 @@ _FAILED_Y = 0.03
 #: Shorter names of verification figures for a narrow table column.
 _SHORT_CHECKS = {"state deviation": "state dev.", "angular_momentum drift": "drift", "path violation": "path"}
 
-_UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "x0_deg": "deg", "xT_deg": "deg",
-          "T_bounds": "s"}
+_UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "T_bounds_lo": "s", "T_bounds_hi": "s",
+          **{c: "deg" for c in SCENARIO if c.endswith("_deg")}}
 
 
 @dataclasses.dataclass
@@ -123,25 +124,8 @@ def sections(result, figdir: Path) -> list[Section]:
 # ---------------------------------------------------------------- data
 
 
-def _column(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
-    """A column, or ``default`` everywhere when the study never produced it (all cases failed, say)."""
-    return df[name] if name in df else pd.Series(default, index=df.index)
-
-
-def _flag(df: pd.DataFrame, name: str) -> pd.Series:
-    return _column(df, name, False).fillna(False).astype(bool)
-
-
 def _finite(v) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _options(text) -> dict:
-    try:
-        value = json.loads(text) if isinstance(text, str) else {}
-    except json.JSONDecodeError:
-        return {}
-    return value if isinstance(value, dict) else {}
 
 
 def _option_default(method: str, name: str):
@@ -163,49 +147,42 @@ def _trajectory(result, case_id: str) -> dict | None:
 
 
 def _prepare(result) -> pd.DataFrame:
-    """The solve cases with the derived columns the report reads.
+    """The solve cases (:attr:`studies.StudyResult.solves`) with the derived columns the report reads.
 
-    Adds ``nodes``, ``segments``, ``success``, ``verified``, ``failed`` (did not
-    converge or has no finite cost), ``t_med``, ``t_min``, ``t_max`` (s) and ``traj``
-    (the stored arrays or None).
+    Sets ``nodes`` and ``segments`` (float: the case's own, else its method's default;
+    for an adaptive method the final mesh's node count), ``success``, ``verified``
+    (missing as False), ``failed`` (did not converge or has no finite cost), ``t_med``,
+    ``t_min``, ``t_max`` (s) and ``traj`` (the stored arrays or None).
     """
-    df = result.table
-    if df is None or df.empty or "method" not in df:
-        return pd.DataFrame()
-    df = df[_column(df, "kind", "solve").fillna("solve") == "solve"].copy()
+    df = result.solves.copy()
     if df.empty:
         return df
     df["traj"] = [_trajectory(result, c) for c in df["case"]]
-    opts = [_options(o) for o in _column(df, "options", "{}")]
-    sweep = _column(df, "sweep_nodes")
     nodes, segments = [], []
-    for (_, r), o, swept, traj in zip(df.iterrows(), opts, sweep, df["traj"]):
+    for _, r in df.iterrows():
         if r["method"] in ADAPTIVE_MESH:
+            traj = r["traj"]
             nodes.append(len(traj["t"]) if traj is not None and "t" in traj else np.nan)
         else:
-            n = swept if _finite(swept) else o.get("nodes", _option_default(r["method"], "nodes"))
+            n = r.get("nodes")
+            n = n if _finite(n) else _option_default(r["method"], "nodes")
             nodes.append(float(n) if _finite(n) else np.nan)
-        s = o.get("segments", _option_default(r["method"], "segments"))
+        s = r.get("segments")
+        s = s if _finite(s) else _option_default(r["method"], "segments")
         segments.append(float(s) if _finite(s) else np.nan)
     df["nodes"], df["segments"] = nodes, segments
-    df["success"] = _flag(df, "success")
-    df["verified"] = _flag(df, "verified")
-    cost = pd.to_numeric(_column(df, "cost"), errors="coerce")
-    df["cost"] = cost
-    df["failed"] = ~df["success"] | ~np.isfinite(cost)
-    single = pd.to_numeric(_column(df, "solve_time_s"), errors="coerce")
+    df["success"] = flag(df["success"])
+    df["verified"] = flag(df["verified"])
+    df["failed"] = ~df["success"] | ~np.isfinite(df["cost"])
     for short, name in (("t_med", "solve_time_median_s"), ("t_min", "solve_time_min_s"),
                         ("t_max", "solve_time_max_s")):
-        df[short] = pd.to_numeric(_column(df, name), errors="coerce").fillna(single)
+        df[short] = df[name].fillna(df["solve_time_s"])
     return df
 
 
 def _scenario_columns(df: pd.DataFrame) -> list[str]:
-    """The columns that identify a scenario (the :class:`hopmodel.Scenario` fields)."""
-    import hopmodel
-
-    names = [f.name for f in dataclasses.fields(hopmodel.Scenario) if f.name != "params"]
-    return [c for c in df.columns if c in names or c.startswith("param_")]
+    """The columns that identify a scenario (:data:`studies.records.SCENARIO`, ``param_*``)."""
+    return [c for c in df.columns if c in SCENARIO or c.startswith("param_")]
 
 
 def _number(v) -> str:
@@ -257,7 +234,7 @@ def _finest(rows: pd.DataFrame) -> pd.Series | None:
     if rows.empty:
         return None
     resolution = rows["nodes"].fillna(0) * rows["segments"].fillna(1)
-    self_error = pd.to_numeric(_column(rows, "cost_error"), errors="coerce").fillna(np.inf)
+    self_error = rows["cost_error"].fillna(np.inf)
     ranked = pd.DataFrame({"rank": rows["method"].map(lambda m: ORDER_RANK.get(m, 0)),
                            "resolution": resolution, "self": -self_error}, index=rows.index)
     return rows.loc[ranked.sort_values(["rank", "resolution", "self"], ascending=False).index[0]]
@@ -367,7 +344,7 @@ def _never_verified_sentence(sc: _Scenario) -> str:
     for method, g in sc.rows.groupby("method", sort=False):
         if g["verified"].any():
             continue
-        statuses = "; ".join(f"{n} x {s}" for s, n in _column(g, "status", "unknown").fillna("unknown")
+        statuses = "; ".join(f"{n} x {s}" for s, n in g["status"].fillna("unknown")
                              .astype(str).value_counts().items())
         converged = "all converged" if g["success"].all() else f"{int(g['success'].sum())} of {len(g)} converged"
         finest = _finest(g)

@@ -326,7 +326,10 @@ def _limit_arguments(p) -> None:
 
 def _run_command(args) -> int:
     from studies import run
+    from studies.progress import configure
     from studies.runner import TIMEOUT_STATUSES
+
+    configure()  # progress lines (off a terminal) and messages on stderr
 
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
@@ -351,6 +354,9 @@ def _run_command(args) -> int:
 
 def _report_command(args) -> int:
     from reports import build
+    from studies.progress import configure
+
+    configure()  # progress lines (off a terminal) and messages on stderr
 
     _check_output_folder(args.out, "--out")
     paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,

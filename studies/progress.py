@@ -41,12 +41,31 @@ LINE_INTERVAL_S = 10.0
 _FALLBACK_COLUMNS, _FALLBACK_ROWS = 80, 24
 
 
+class _Stderr(logging.StreamHandler):
+    """A handler writing to whatever ``sys.stderr`` is when a message comes (a test's
+    capture, a redirected stream), not the one it was created with."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):
+        pass
+
+
 def configure(stream=None, level: int = logging.INFO) -> logging.Handler:
-    """Send hopstudy's messages (bare) to ``stream`` (default stderr) at ``level``; the
-    command line's setup, and the default when logging has no handler for them."""
+    """Send hopstudy's messages (bare) to ``stream`` (default: stderr) at ``level``.
+
+    The command line's setup, and the default when logging has no handler for them.
+    Calling it again replaces the handler it installed, so messages never double.
+    """
     root = logging.getLogger("hopstudy")
-    handler = logging.StreamHandler(stream if stream is not None else sys.stderr)
+    for h in [h for h in root.handlers if getattr(h, "_hopstudy", False)]:
+        root.removeHandler(h)
+    handler = _Stderr() if stream is None else logging.StreamHandler(stream)
     handler.setFormatter(logging.Formatter("%(message)s"))
+    handler._hopstudy = True
     root.addHandler(handler)
     root.setLevel(level)
     return handler
@@ -194,10 +213,13 @@ class Progress:
 
 
 @contextlib.contextmanager
-def step(name: str, what: str, logger: logging.Logger = LOGGER):
+def step(name: str, what: str, logger: logging.Logger = LOGGER, quiet: bool = False):
     """Log ``[NAME] WHAT ...`` on entry, ``still WHAT`` every :data:`LINE_INTERVAL_S`
-    seconds, and ``WHAT: done in T`` on exit: for a long step with no count (rendering a
-    report), on a terminal as elsewhere."""
+    seconds, and ``WHAT: done in T`` on exit (nothing when ``quiet``): for a long step
+    with no count (rendering a report), on a terminal as elsewhere."""
+    if quiet:
+        yield
+        return
     _default_setup()
     t0 = time.monotonic()
     stop = threading.Event()

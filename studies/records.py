@@ -32,7 +32,7 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 
-__all__ = ["Tables", "COMMON", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
+__all__ = ["Tables", "COMMON", "SCENARIO", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
            "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "failed", "solution_fields",
            "search_fields", "bound_fields", "window_fields"]
 
@@ -58,12 +58,19 @@ OUTCOMES = ("verified", "infeasible", "not verified", "timeout", "error")
 #: these: ``param_NAME`` (float64, the model parameters), ``sweep_NAME`` (the case's
 #: sweep values, dtype from the values) and one column per method option the study's
 #: cases set (:meth:`Tables.table`).
-COMMON = {
-    "case": TEXT, "study": TEXT, "group": TEXT, "kind": TEXT, "method": TEXT, "key": TEXT,
-    "options": TEXT,
+#: The scenario's columns (with ``param_NAME``, :class:`hopmodel.Scenario`): the flight time
+#: ``T`` (s, NaN when free) and its bounds ``T_bounds_lo``, ``T_bounds_hi`` (s), ``P0``
+#: (kg m^2/s), ``u_max`` (rad/s), ``vx0`` (m/s), ``toe_clearance``, and the postures
+#: ``x0_th1_deg`` ... ``xT_th23_deg`` (deg), one column a state component.
+SCENARIO = {
     "T": FLOAT, "P0": FLOAT, "u_max": FLOAT, "vx0": FLOAT, "toe_clearance": BOOL,
     **{f"{p}_{s}_deg": FLOAT for p in ("x0", "xT") for s in STATE_NAMES},
     "T_bounds_lo": FLOAT, "T_bounds_hi": FLOAT,
+}
+
+COMMON = {
+    "case": TEXT, "study": TEXT, "group": TEXT, "kind": TEXT, "method": TEXT, "key": TEXT,
+    "options": TEXT, **SCENARIO,
     "outcome": TEXT, "success": BOOL, "verified": BOOL, "status": TEXT, "cost": FLOAT, "error": TEXT,
     "wall_time_s": FLOAT, "case_timeout_s": FLOAT,
     "hopstudy": TEXT, "casadi": TEXT, "numpy": TEXT, "scipy": TEXT, "python": TEXT,

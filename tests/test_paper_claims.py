@@ -13,6 +13,7 @@ import hopmodel
 from reports.paper import claims as C
 from reports.paper.data import _Study, _turns
 from reports.paper.readings import Reading, full_readings, readings
+from studies.records import Tables
 
 SEED = hopmodel.paper_scenario("seed")
 DECLARED = {"p0-as-printed": {"P0_sign": -1.0, "stand_in": {}}, "absolute-angles": {"angles": "absolute"},
@@ -38,7 +39,9 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
         gobjs.append(types.SimpleNamespace(id=gid, cases=cases))
     trajs = trajs or {}
     study = types.SimpleNamespace(groups=gobjs, readings=readings_ or {}, name="synthetic")
-    result = types.SimpleNamespace(table=pd.DataFrame(rows), study=study,
+    tables = Tables(rows)  # rows as the store holds them, read as studies.StudyResult reads them
+    result = types.SimpleNamespace(table=tables.table, solves=tables.solves, bounds=tables.bounds,
+                                   windows=tables.windows, study=study,
                                    trajectory=lambda cid: trajs[cid] if cid in trajs else None)
     return _Study(result)
 

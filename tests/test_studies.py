@@ -48,7 +48,7 @@ def serial(tmp_path_factory):
 
 
 def test_serial_run_table_and_trajectories(serial):
-    t = serial.table
+    t = serial.solves  # the solve cases with their solutions' figures
     assert len(t) == 6 and t["case"].is_unique
     assert serial.ran == 6 and serial.skipped == 0
     for col in ("study", "case", "method", "options", "P0", "T", "u_max", "success", "status", "verified",
@@ -94,8 +94,8 @@ def test_continuation_reaches_the_cold_optimum(serial, tmp_path):
     b = cold.table.set_index("case")["cost"]
     assert np.allclose(a.loc[b.index], b, rtol=1e-6)
     # Continuation saved work somewhere along the chain.
-    it_warm = serial.table["iterations"].sum()
-    it_cold = cold.table["iterations"].sum()
+    it_warm = serial.solves["iterations"].sum()
+    it_cold = cold.solves["iterations"].sum()
     assert it_warm <= it_cold
 
 
@@ -109,7 +109,7 @@ def _same(t1, t2):
 
 def test_process_pool_equals_serial(serial, tmp_path):
     pooled = run(write(tmp_path, SMALL.format(continuation="true")), workers=2, quiet=True)
-    _same(serial.table, pooled.table)
+    _same(serial.solves, pooled.solves)
 
 
 def test_dask_local_cluster_equals_serial(serial, tmp_path):
@@ -118,7 +118,7 @@ def test_dask_local_cluster_equals_serial(serial, tmp_path):
                                   dashboard_address=None) as cluster:
         res = run(write(tmp_path, SMALL.format(continuation="true")), scheduler=cluster.scheduler_address,
                   quiet=True)
-    _same(serial.table, res.table)
+    _same(serial.solves, res.solves)
 
 
 def test_infeasible_seed_is_a_result_not_an_error(tmp_path):
@@ -332,7 +332,7 @@ def test_backward_pass_keeps_the_lower_optimum_the_forward_pass_missed(tmp_path)
         sweep = { P0 = [0.0, 0.02, 0.04, 0.06] }
         methods = [{ method = "lgl", nodes = 20, segments = 2 }]
     """)
-    t = run(p, workers=1, quiet=True).table.set_index("P0")
+    t = run(p, workers=1, quiet=True).solves.set_index("P0")
     row = t.loc[0.02]
     assert row["verified"] and row["branch_changed"] and row["kept_start"] == "backward"
     forward, backward = row["start_costs"]
@@ -355,8 +355,8 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
         methods = [{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive", mesh_tol = 1e-7 }]
         multistart = 2
     """)
-    first = run(p, workers=1, quiet=True).table.iloc[0]
-    again = run(p, workers=1, quiet=True, force=True).table.iloc[0]
+    first = run(p, workers=1, quiet=True).solves.iloc[0]
+    again = run(p, workers=1, quiet=True, force=True).solves.iloc[0]
     costs = list(first["start_costs"])
     assert len(costs) == 3 and list(again["start_costs"]) == costs  # reproducible starts
     assert list(first["start_labels"]) == ["forward", "random-1", "random-2"]

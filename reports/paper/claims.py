@@ -17,11 +17,12 @@ from typing import Callable
 import numpy as np
 
 import hopmodel
+from studies.records import flag, is_true
 
 from .data import (
     REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED, PAPER_ANKLE_DEG, PAPER_BODY_DEG, BODY_TOL_DEG,
     WIDTH_TOL, SATURATION_TOL, SATURATION_NODES, STRIKE_WINDOW_S, STRIKE_DEPTH_M, LINEAR_R2, SHARP_RATIO,
-    T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _col, _true, _flag, _num, _g, _umax_text, _state, _cap_text,
+    T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _num, _g, _umax_text, _state, _cap_text,
     _runs, _fit_line, _bound_summary, _window_summary, _window_text, _variant, _saturation, _winding,
     _straight_path_balance, _series, _seed_infeasibility, _p0_window, _fig5_points, _rows,
     _angles_deg, _ranges, _turns, ANGLE_NAMES, TURN_TOL_DEG,
@@ -147,7 +148,7 @@ def _judge_seed(st: _Study, rd: Reading):
                          + ("none feasible" if fig5_empty else f"T from {_g(at['T_min'].iloc[0])} s"))
     if rd.P0_sign != 1.0 and len(seed):
         parts.insert(0, f"solved at the model's P0 = {_num(seed['P0'].iloc[0]):g}")
-    if not seed.empty and _flag(seed, "verified").any():
+    if not seed.empty and flag(seed["verified"]).any():
         verdict = REPRODUCED
     elif seed.empty and not _seed_infeasibility(st, rd) and not fig5_empty:
         verdict = NOT_EVALUATED
@@ -234,7 +235,7 @@ def _judge_fig5_falls(st, rd):
     if rows is None:
         return "group fig5 not in this study", NOT_EVALUATED, ""
     ok = rows[rows["_ok"] & (rows["_P0"] >= -P0_ZERO)]
-    cap = _col(rows, "window_T_cap").map(_num).max()
+    cap = rows["window_T_cap"].max()
     tmax = np.where(ok["_capped"], cap, ok["T_max"].map(_num))
     empty = rows[~rows["_ok"] & (rows["_P0"] >= -P0_ZERO)]["_P0"]
     capped_p = ok[ok["_capped"]]["_P0"]
@@ -260,7 +261,7 @@ def _judge_fig5_exp(st, rd):
         return "group fig5 not in this study", NOT_EVALUATED, ""
     ok = rows[rows["_ok"] & (rows["_P0"] >= -P0_ZERO)]
     unc = ok[~ok["_capped"]]
-    cap = _col(rows, "window_T_cap").map(_num).max()
+    cap = rows["window_T_cap"].max()
     low = ok[ok["_P0"] <= 0.01 + P0_ZERO]
     info = ""
     if len(unc) >= 3:
@@ -299,9 +300,9 @@ def _judge_arbitrary(st, rd):
         items.append(("fig7", len(v) == len(g), f"fig7 at u_max = {_umax_text(u)}: {len(v)} of {len(g)} flight times "
                       "verified" + (f" (T from {v['_x'].min():g} to {v['_x'].max():g} s)" if len(v) else "")))
     if w is not None and _same(_num(w["u_max"]), u):
-        if _true(w.get("feasible")):
+        if is_true(w.get("feasible")):
             shortest = g["_x"].min() if g is not None else SHORTEST_PAPER_T_S
-            items.append(("window", _num(w["T_min"]) <= shortest + 1e-12 and _true(w.get("T_max_capped")),
+            items.append(("window", _num(w["T_min"]) <= shortest + 1e-12 and is_true(w.get("T_max_capped")),
                           f"window at P0 = 0: {_g(w['T_min'])} s to "
                           + _cap_text(w.get("T_max"), w.get("T_max_capped"), w.get("window_T_cap"))))
         else:
@@ -408,7 +409,7 @@ def _short_case(st: _Study, u: float):
         rows = st.group(gid)
         if rows.empty:
             continue
-        hit = rows[np.isclose(rows["T"].map(_num), SHORTEST_PAPER_T_S) & ~_flag(rows, "toe_clearance")
+        hit = rows[np.isclose(rows["T"].map(_num), SHORTEST_PAPER_T_S) & ~flag(rows["toe_clearance"])
                    & rows["u_max"].map(lambda x: _same(_num(x), u)) & (rows["P0"].map(_num).abs() <= P0_ZERO)]
         if len(hit):
             return hit.iloc[0]
@@ -426,7 +427,7 @@ def _strike(st: _Study, rd: Reading):
         if "infeasible" in state.lower():
             w = _p0_window(st)
             extra = (f"; the window at P0 = 0 starts at {_g(w['T_min'])} s" if w is not None and _same(_num(w["u_max"]), u)
-                     and _true(w.get("feasible")) else "")
+                     and is_true(w.get("feasible")) else "")
             return f"{r['case']}: {state}: no such flight at u_max = {_umax_text(u)}{extra}", NOT_REPRODUCED, ""
         return f"{r['case']}: {state}, so not counted", NOT_EVALUATED, ""
     traj = st.trajectory(r["case"])

@@ -1,16 +1,17 @@
-"""The paper report's data: the study's rows and trajectories, read without failing on a missing
-group, column or trajectory, and the analyses the claims and figures share (bounds, windows,
-variants, joint ranges, series)."""
+"""The paper report's data: the study's rows (each group from its kind's view,
+:mod:`studies.records`) and trajectories, read without failing on a missing group or
+trajectory, and the analyses the claims and figures share (bounds, windows, variants,
+joint ranges, series)."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pandas as pd
 
 import hopmodel
+from studies.records import VIEWS, flag, is_true
 
 
 REPRODUCED = "reproduced"
@@ -43,19 +44,21 @@ TURN_TOL_DEG = 1.0
 
 
 class _Study:
-    """The study's rows by group and its trajectories, never failing on a missing group,
-    column or trajectory."""
+    """The study's rows by group and its trajectories, never failing on a missing group
+    or trajectory."""
 
     def __init__(self, result):
         self.result = result
         self.table = result.table
+        self.views = {kind: getattr(result, attr) for kind, attr in VIEWS.items()}
         self.cases = {c.case_id: c for g in result.study.groups for c in g.cases}
 
     def group(self, gid: str) -> pd.DataFrame:
-        t = self.table
-        if t.empty or "group" not in t:
-            return t.iloc[0:0]
-        return t[t["group"] == gid].reset_index(drop=True)
+        """The group's rows in its kind's view (a group has one kind); no rows when the
+        study has no such group."""
+        kinds = self.table.loc[self.table["group"] == gid, "kind"]
+        view = self.views[kinds.iloc[0]] if len(kinds) else self.views["solve"]
+        return view[view["group"] == gid].reset_index(drop=True)
 
     def trajectory(self, case_id: str):
         try:
@@ -114,22 +117,6 @@ class _Study:
         return name
 
 
-def _col(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
-    return df[name] if name in df else pd.Series(default, index=df.index, dtype=object)
-
-
-def _true(v) -> bool:
-    """A stored flag: missing (None, NaN) is False; bool(nan) alone would be True."""
-    return v is not None and not (isinstance(v, float) and math.isnan(v)) and bool(v)
-
-
-def _flag(df: pd.DataFrame, name: str) -> pd.Series:
-    """A boolean column with missing values (and missing columns) as False."""
-    if name not in df:
-        return pd.Series(False, index=df.index)
-    return df[name].map(_true).astype(bool)
-
-
 def _num(v) -> float:
     try:
         v = float(v)
@@ -138,22 +125,15 @@ def _num(v) -> float:
     return v
 
 
-def _options(row) -> dict:
-    try:
-        return json.loads(row.get("options") or "{}")
-    except (TypeError, ValueError):
-        return {}
-
-
 def _mesh(row, prefix: str = "") -> str:
-    """``nodes x segments`` of a row: the analyses store the mesh they used as columns."""
-    opts = _options(row)
+    """``nodes x segments`` of a row: the analyses store the mesh they used (``bound_nodes``,
+    ``window_segments``, ...), a solve its options."""
     nodes, segs = _num(row.get(f"{prefix}nodes")), _num(row.get(f"{prefix}segments"))
     if not prefix or math.isnan(nodes):
-        nodes, segs = _num(opts.get("nodes")), _num(opts.get("segments"))
+        nodes, segs = _num(row.get("nodes")), _num(row.get("segments"))
     text = f"{nodes:g} nodes" if not math.isnan(nodes) else "default mesh"
     text += f" x {segs:g} segments" if not math.isnan(segs) else ""
-    if opts.get("mesh") == "adaptive":
+    if row.get("mesh") == "adaptive":
         total, final = _num(row.get(f"{prefix}mesh_total_nodes")), _num(row.get(f"{prefix}mesh_segments"))
         text = "adaptive from " + text
         if not math.isnan(total):
@@ -178,9 +158,9 @@ def _umax_text(u) -> str:
 
 def _state(row) -> str:
     """verified / converged, not verified / the failure, as the tables and figures show it."""
-    if _true(row.get("verified")):
+    if is_true(row.get("verified")):
         return "verified"
-    if row.get("kind") == "solve" and _true(row.get("success")):
+    if row.get("kind") == "solve" and is_true(row.get("success")):
         return "converged, NOT verified"
     return str(row.get("status") or "failed")
 
@@ -190,7 +170,7 @@ def _row_class(row) -> str:
 
 
 def _cap_text(T_max, capped, cap) -> str:
-    if _true(capped):
+    if is_true(capped):
         return f"≥ {_g(cap if not math.isnan(_num(cap)) else T_max)} s (cap)"
     return f"{_g(T_max)} s" if not math.isnan(_num(T_max)) else "none"
 
@@ -234,12 +214,12 @@ def _bound_summary(st: _Study, rd=None) -> dict | None:
     rows = _rows(st, "seed-bound", rd)
     if rows.empty:
         return None
-    ok = rows[_flag(rows, "verified") & _col(rows, "u_max_min").map(_num).notna()]
+    ok = rows[flag(rows["verified"]) & rows["u_max_min"].notna()]
     s = ok["u_max_min"].astype(float) if not ok.empty else pd.Series(dtype=float)
     return {"rows": rows, "n": len(ok), "n_rows": len(rows),
             "min": s.min() if len(s) else math.nan, "max": s.max() if len(s) else math.nan,
             "spread_rel": (s.max() - s.min()) / s.min() if len(s) else math.nan,
-            "bracketed": int(_flag(ok, "bound_bracketed").sum()),
+            "bracketed": int(flag(ok["bound_bracketed"]).sum()),
             "methods": sorted(set(ok["method"])) if len(ok) else []}
 
 
@@ -247,11 +227,11 @@ def _window_summary(rows: pd.DataFrame) -> dict | None:
     """Flight-time window over the feasible rows of a window group (times in s)."""
     if rows.empty:
         return None
-    ok = rows[_flag(rows, "feasible") & _flag(rows, "verified")]
-    tmin = _col(ok, "T_min").map(_num).dropna()
-    tmax = _col(ok, "T_max").map(_num).dropna()
-    capped = _flag(ok, "T_max_capped")
-    cap = _col(ok, "window_T_cap").map(_num).max() if len(ok) else math.nan
+    ok = rows[flag(rows["feasible"]) & flag(rows["verified"])]
+    tmin = ok["T_min"].dropna()
+    tmax = ok["T_max"].dropna()
+    capped = flag(ok["T_max_capped"])
+    cap = ok["window_T_cap"].max() if len(ok) else math.nan
     return {"rows": rows, "n": len(ok), "n_rows": len(rows),
             "T_min_lo": tmin.min() if len(tmin) else math.nan, "T_min_hi": tmin.max() if len(tmin) else math.nan,
             "T_min_spread_rel": (tmin.max() - tmin.min()) / tmin.min() if len(tmin) else math.nan,
@@ -277,10 +257,10 @@ def _variant(st: _Study, gid: str, rd=None):
     rows = st.group(gid) if rd is None else st.reading_group(gid, rd)
     if rows.empty:
         return None
-    ok = rows[_flag(rows, "verified")].copy()
+    ok = rows[flag(rows["verified"])].copy()
     if ok.empty:
         return None
-    ok["_nodes"] = [_num(_options(r).get("nodes", 0)) for _, r in ok.iterrows()]
+    ok["_nodes"] = ok["nodes"].fillna(0) if "nodes" in ok else 0
     ok["_lgl"] = ok["method"] == "lgl"
     row = ok.sort_values(["_lgl", "_nodes"], ascending=False).iloc[0]
     traj = st.trajectory(row["case"])
@@ -341,7 +321,7 @@ def _winding(st: _Study) -> str:
     """Evidence of joint winding: the hip turns of the seed's longest verified flight, as
     a clause to append ("" when the store shows no full turn)."""
     for _, r in st.group("seed-window").iterrows():
-        if _true(r.get("max_verified")) or _true(r.get("window_cap_verified")):
+        if is_true(r.get("max_verified")) or is_true(r.get("window_cap_verified")):
             traj = st.trajectory(r["case"])
             if traj is not None and "max_x_dense" in traj:
                 turns = float(np.ptp(np.asarray(traj["max_x_dense"])[:, 1]) / (2 * np.pi))
@@ -419,7 +399,7 @@ def _fig8_rows(st: _Study) -> pd.DataFrame:
         return rows
     rows = rows.copy()
     rows["_T"] = rows["T"].map(_num)
-    rows["_clear"] = _flag(rows, "toe_clearance")
+    rows["_clear"] = flag(rows["toe_clearance"])
     return rows.sort_values(["_clear", "_T"]).reset_index(drop=True)
 
 
@@ -431,9 +411,8 @@ def _fig5_points(st, rd=None):
     rows = rows.copy()
     sign = rd.P0_sign if rd is not None else 1.0
     rows["_P0"] = rows["P0"].map(lambda p: _p0(sign * _num(p)))
-    rows["T_min"], rows["T_max"] = _col(rows, "T_min").map(_num), _col(rows, "T_max").map(_num)
-    rows["_ok"] = _flag(rows, "feasible") & _flag(rows, "verified")
-    rows["_capped"] = _flag(rows, "T_max_capped")
+    rows["_ok"] = flag(rows["feasible"]) & flag(rows["verified"])
+    rows["_capped"] = flag(rows["T_max_capped"])
     return rows.sort_values("_P0")
 
 
@@ -449,7 +428,7 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
     text = f"{figure}: {changed} of {int(known.sum())} points changed branch"
     if (~known).any():
         text += f" ({int((~known).sum())} of {n} unknown)"
-    optima = _col(rows, "distinct_optima").map(_num).dropna()
+    optima = rows["distinct_optima"].dropna()
     if len(optima):
         text += f"; up to {int(optima.max())} distinct optima at a point"
     return text + "."

@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from studies.records import flag, is_true
+
 from ..document import Figure, Section, table_html
 from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
-    PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _col, _true, _flag, _branch_text,
+    PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
     _num, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges, _saturation,
     _series, _fig6_series, _p0_window, _fig8_rows,
 )
@@ -115,11 +117,10 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
     rows = rows.copy()
     rows["_P0"] = rows["P0"].map(_p0)
     # A case that raised has no window columns at all.
-    rows["T_min"], rows["T_max"] = _col(rows, "T_min").map(_num), _col(rows, "T_max").map(_num)
     rows = rows.sort_values("_P0")
-    ok = _flag(rows, "feasible") & _flag(rows, "verified")
-    capped = _flag(rows, "T_max_capped")
-    cap = _col(rows, "window_T_cap").map(_num).max()
+    ok = flag(rows["feasible"]) & flag(rows["verified"])
+    capped = flag(rows["T_max_capped"])
+    cap = rows["window_T_cap"].max()
     cap = 10.0 if math.isnan(cap) else cap
     u = _num(rows["u_max"].iloc[0])
     with plt.rc_context(STYLE):
@@ -159,12 +160,12 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                                     f"P0 at u_max = {_umax_text(u)} (log time axis). Triangles with arrows: the "
                                     f"longest flight reached the {cap:g} s search cap (at least that long). Red x on "
                                     "the axis: no feasible flight time found (infeasible).", "fig-5-window"))
-    df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": _col(rows, "T_min").map(_num),
+    df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": rows["T_min"],
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
                        "window": ["feasible" if o else "empty" for o in ok],
-                       "min-time solve": _col(rows, "window_min_status", ""),
-                       "max-time solve": _col(rows, "window_max_status", "")})
+                       "min-time solve": rows["window_min_status"].fillna(""),
+                       "max-time solve": rows["window_max_status"].fillna("")})
     sec.tables.append(table_html(df, caption="Flight-time window per P0", table_id="tab-fig5",
                                  row_classes=["" if o else "failed" for o in ok]))
     sec.paragraphs.append(
@@ -303,7 +304,7 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
                                     "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T"))
     df = pd.DataFrame({"T (s)": rows["T"].map(_num), "u_max": rows["u_max"].map(_umax_text),
                        "state": [_state(r) for _, r in rows.iterrows()],
-                       "J (rad^2/s), verified only": [_num(r["cost"]) if _true(r["verified"]) else math.nan
+                       "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
                                                       for _, r in rows.iterrows()]})
     order = np.lexsort((df["T (s)"].to_numpy(), rows["u_max"].map(_num).to_numpy()))
     df = df.iloc[order].reset_index(drop=True)
@@ -367,20 +368,20 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
     for _, r in rows.iterrows():
         b = base.get(r["_T"])
         extra = (_num(r["cost"]) - _num(b["cost"])
-                 if r["_clear"] and b is not None and _true(r["verified"]) and _true(b["verified"]) else math.nan)
+                 if r["_clear"] and b is not None and is_true(r["verified"]) and is_true(b["verified"]) else math.nan)
         table.append({"T (s)": r["_T"], "toe clearance": "yes" if r["_clear"] else "no", "state": _state(r),
-                      "J (rad^2/s), verified only": _num(r["cost"]) if _true(r["verified"]) else math.nan,
+                      "J (rad^2/s), verified only": _num(r["cost"]) if is_true(r["verified"]) else math.nan,
                       "lowest toe height (mm)": 1000 * _num(r.get("toe_min_m")),
                       "penetration depth (mm)": 1000 * _num(r.get("penetration_depth_m")),
                       "penetration duration (s)": _num(r.get("penetration_duration_s")),
                       "extra J of the clearance (rad^2/s)": extra})
         classes.append(_row_class(r))
     extras = [e for e in (t["extra J of the clearance (rad^2/s)"] for t in table) if not math.isnan(e)]
-    lows = rows[_flag(rows, "verified") & ~rows["_clear"]]
+    lows = rows[flag(rows["verified"]) & ~rows["_clear"]]
     if len(lows):
         sec.paragraphs.append(
             f"Without the constraint the lowest toe point inside the flight is "
-            f"{1000 * _col(lows, 'toe_min_m').map(_num).min():.2f} mm "
+            f"{1000 * lows['toe_min_m'].min():.2f} mm "
             f"above the ground over the {len(lows)} verified flight times"
             + (f"; the constraint h(t) ≥ 0 is then inactive and changes J by at most {max(map(abs, extras)):.1g} "
                f"rad^2/s (solver tolerance) on {len(extras)} verified pairs" if extras else "") + ".")

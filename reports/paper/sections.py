@@ -10,9 +10,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from studies.records import flag, is_true
+
 from ..document import Section, table_html
 from .data import (
-    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, _Study, _col, _true, _flag, _num, _mesh, _g, _state,
+    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, _Study, _num, _mesh, _g, _state,
     _row_class, _cap_text, _missing, _bound_summary, _window_summary, _window_text, _seed_infeasibility,
 )
 from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
@@ -25,17 +27,17 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
     if seed.empty:
         sec.paragraphs.append(_missing("seed", "the seed solved as stated"))
     else:
-        n_ok = int(_flag(seed, "verified").sum())
+        n_ok = int(flag(seed["verified"]).sum())
         sec.paragraphs.append(
             f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} "
             "verified.")
         df = pd.DataFrame({
             "case": seed["case"], "method": seed["method"], "mesh": [_mesh(r) for _, r in seed.iterrows()],
             "solver status": seed["status"], "state": [_state(r) for _, r in seed.iterrows()],
-            "terminal error (rad)": _col(seed, "terminal_error").map(_num),
-            "J (rad^2/s), verified only": [_num(r["cost"]) if _true(r["verified"]) else math.nan
+            "terminal error (rad)": seed["terminal_error"],
+            "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
                                            for _, r in seed.iterrows()],
-            "verification": _col(seed, "verification_message", "")})
+            "verification": seed["verification_message"].fillna("")})
         sec.tables.append(table_html(df, caption="The seed solved as stated", table_id="tab-seed",
                                      row_classes=[_row_class(r) for _, r in seed.iterrows()]))
     if bound is None:
@@ -45,14 +47,14 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
         df = pd.DataFrame({
             "case": rows["case"], "method": rows["method"],
             "mesh": [_mesh(r, "bound_") for _, r in rows.iterrows()],
-            "minimum bound s* (rad/s)": _col(rows, "u_max_min").map(_num),
+            "minimum bound s* (rad/s)": rows["u_max_min"],
             "state": [_state(r) for _, r in rows.iterrows()],
-            "bracketed": ["yes" if b else "no" for b in _flag(rows, "bound_bracketed")],
+            "bracketed": ["yes" if b else "no" for b in flag(rows["bound_bracketed"])],
             "at s*(1+margin)": [_state({"verified": r.get("bound_above_verified"), "kind": "solve",
                                         "success": r.get("bound_above_success"),
                                         "status": r.get("bound_above_status")}) for _, r in rows.iterrows()],
-            "at s*(1-margin)": _col(rows, "bound_below_status", ""),
-            "margin": _col(rows, "bound_margin").map(_num)})
+            "at s*(1-margin)": rows["bound_below_status"].fillna(""),
+            "margin": rows["bound_margin"]})
         sec.tables.append(table_html(df, caption="Minimum common bound on both joint rates at T = "
                                      f"{_num(rows['T'].iloc[0]):g} s",
                                      table_id="tab-seed-bound",
@@ -73,13 +75,13 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
         df = pd.DataFrame({
             "case": rows["case"], "method": rows["method"],
             "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
-            "T_min (s)": _col(rows, "T_min").map(_num),
+            "T_min (s)": rows["T_min"],
             "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                       for _, r in rows.iterrows()],
             "state": [_state(r) for _, r in rows.iterrows()],
-            "min-time solve": _col(rows, "window_min_status", ""),
-            "max-time solve": _col(rows, "window_max_status", ""),
-            "solve at the cap": _col(rows, "window_cap_status", "")})
+            "min-time solve": rows["window_min_status"].fillna(""),
+            "max-time solve": rows["window_max_status"].fillna(""),
+            "solve at the cap": rows["window_cap_status"].fillna("")})
         sec.tables.append(table_html(df, caption="Feasible flight-time window at the seed's u_max",
                                      table_id="tab-seed-window",
                                      row_classes=[_row_class(r) for _, r in rows.iterrows()]))
@@ -94,7 +96,7 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
 
 
 def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
-    if not seed.empty and _flag(seed, "verified").any():
+    if not seed.empty and flag(seed["verified"]).any():
         return "At least one method verified a solution of the seed as stated."
     evidence = _seed_infeasibility(st)
     if evidence:
@@ -107,8 +109,8 @@ def _variants_table(st: _Study, sec: Section) -> None:
     frames, classes = [], []
     for gid in st.variant_groups():
         rows, name = st.group(gid), st.variant_name(gid)
-        costs = _col(rows, "start_costs", None)
-        verified_flags = _col(rows, "start_verified", None)
+        costs = rows["start_costs"]
+        verified_flags = rows["start_verified"]
         starts = []
         for c, v in zip(costs, verified_flags):
             if not isinstance(c, (list, tuple)):
@@ -121,8 +123,8 @@ def _variants_table(st: _Study, sec: Section) -> None:
             "variant": name, "case": rows["case"], "method": rows["method"],
             "mesh": [_mesh(r) for _, r in rows.iterrows()], "T (s)": rows["T"].map(_num),
             "u_max (rad/s)": rows["u_max"].map(_num), "state": [_state(r) for _, r in rows.iterrows()],
-            "J (rad^2/s)": [_num(r["cost"]) if _true(r["verified"]) else math.nan for _, r in rows.iterrows()],
-            "distinct verified optima": _col(rows, "distinct_optima").map(_num),
+            "J (rad^2/s)": [_num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in rows.iterrows()],
+            "distinct verified optima": rows["distinct_optima"],
             "costs per start": starts}))
         classes += [_row_class(r) for _, r in rows.iterrows()]
     if not frames:
