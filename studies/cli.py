@@ -327,25 +327,22 @@ def _limit_arguments(p) -> None:
 def _run_command(args) -> int:
     from studies import run
     from studies.progress import configure
-    from studies.runner import TIMEOUT_STATUSES
+    from studies.records import OUTCOMES
 
     configure()  # progress lines (off a terminal) and messages on stderr
-
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
               cluster_timeout_s=args.cluster_timeout)
     t = res.table
-    n_ok = int(t["verified"].astype(bool).sum()) if len(t) else 0
-    status = t["status"].astype(str) if "status" in t else None
-    errors = int((status == "error").sum()) if status is not None else 0
-    timeouts = int(status.isin(TIMEOUT_STATUSES).sum()) if status is not None else 0
+    n = t["outcome"].value_counts()
+    errors = int(n.get("error", 0))
     print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
-          f"{n_ok} verified, {len(t) - n_ok} not verified or infeasible, {errors} errors, {timeouts} timeouts")
+          + ", ".join(f"{int(n.get(k, 0))} {dict(timeout='timed out', error='errors').get(k, k)}" for k in OUTCOMES))
     print(f"results: {res.store.path}")
     if errors:
         # An error is the code or the study failing, not a result of the problem: say so in the status.
-        first = t[status == "error"].iloc[0]
+        first = t[t["outcome"] == "error"].iloc[0]
         print(f"hopstudy run: {errors} cases raised an error; the first, {first['case']}: "
               f"{str(first['error']).splitlines()[0]}", file=sys.stderr)
         return EXIT_FAILED

@@ -132,7 +132,7 @@ class Progress:
             self.left[g] = self.left.get(g, 0) + 1
         self.counts = dict.fromkeys(OUTCOMES, 0)
         self.done = 0
-        self.t0 = time.monotonic()
+        self.t0 = self._last = time.monotonic()
         self.bar = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -183,10 +183,9 @@ class Progress:
             self.done += 1
             self.counts[outcome] = self.counts.get(outcome, 0) + 1
             group = self.groups.get(case_id)
-            ended = group is not None and self.left.get(group) is not None
-            if ended:
+            if group in self.left:
                 self.left[group] -= 1
-                ended = self.left[group] == 0
+            ended = group in self.left and self.left[group] == 0
             if self.bar is not None:
                 self.bar.set_postfix_str(self.counts_text(), refresh=False)
                 self.bar.update(1)
@@ -198,7 +197,6 @@ class Progress:
         self._last = time.monotonic()
 
     def _tick(self) -> None:
-        self._last = time.monotonic()
         while not self._stop.wait(max(0.1, self._last + LINE_INTERVAL_S - time.monotonic())):
             with self._lock:
                 if time.monotonic() - self._last >= LINE_INTERVAL_S - 1e-3 and self.done < self.total:

@@ -130,8 +130,9 @@ WINDOW = {
     "T_min": FLOAT, "T_max": FLOAT, "T_max_capped": BOOL, "feasible": BOOL,
     "window_T_cap": FLOAT, "window_T_lo": FLOAT, "window_nodes": INT, "window_segments": INT,
     "window_time_s": FLOAT,
-    **{f"window_{w}_{k}": t for w in ("min", "max", "cap") for k, t in {**_CHECK, "attempts": INT}.items()},
-    "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT, "window_cap_T": FLOAT,
+    **{f"window_{w}_{k}": t for w in ("min", "max") for k, t in {**_CHECK, "attempts": INT}.items()},
+    "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT,
+    **{f"window_cap_{k}": t for k, t in {"T": FLOAT, **_CHECK}.items()},
     **{f"{w}_{k}": t for w in ("min", "max") for k, t in
        {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items() if k != "message"},
 }
@@ -340,6 +341,15 @@ def _split(text, n: int) -> list[float]:
     return out if len(out) == n else [math.nan] * n
 
 
+def _decoded(row: dict) -> dict:
+    """The stored row with its encoded fields as the common columns (:data:`COMMON`) and its outcome."""
+    d = {**row, "outcome": outcome(row)}
+    for p in ("x0", "xT"):
+        d.update(zip((f"{p}_{s}_deg" for s in STATE_NAMES), _split(row.get(f"{p}_deg"), 3)))
+    d["T_bounds_lo"], d["T_bounds_hi"] = _split(row.get("T_bounds"), 2)
+    return d
+
+
 def _options(text) -> dict:
     try:
         value = json.loads(text) if isinstance(text, str) else {}
@@ -360,7 +370,9 @@ def _option_dtype(name: str, methods_used, values) -> str:
                 spec = methods.get_method(m).options.get(name)
             except ValueError:  # an unknown method: its values decide
                 continue
-            kinds = spec.kind if spec is not None and isinstance(spec.kind, tuple) else (getattr(spec, "kind", None),)
+            if spec is None:
+                continue
+            kinds = spec.kind if isinstance(spec.kind, tuple) else (spec.kind,)
             if float in kinds and int not in kinds:
                 return FLOAT
     return dtype
@@ -401,23 +413,8 @@ class Tables:
     def _common(self) -> pd.DataFrame:
         rows = self.rows
         index = pd.RangeIndex(len(rows))
-        cols = {}
-        for name, dtype in COMMON.items():
-            if name == "outcome":
-                cols[name] = _column([outcome(r) for r in rows], TEXT, index)
-            elif name.startswith(("x0_", "xT_")) and name.endswith("_deg"):
-                continue  # below, three at a time
-            elif name in ("T_bounds_lo", "T_bounds_hi"):
-                continue
-            else:
-                cols[name] = _column([r.get(name) for r in rows], dtype, index)
-        for p in ("x0", "xT"):
-            split = [_split(r.get(f"{p}_deg"), 3) for r in rows]
-            for i, s in enumerate(STATE_NAMES):
-                cols[f"{p}_{s}_deg"] = _column([v[i] for v in split], FLOAT, index)
-        bounds = [_split(r.get("T_bounds"), 2) for r in rows]
-        cols["T_bounds_lo"] = _column([b[0] for b in bounds], FLOAT, index)
-        cols["T_bounds_hi"] = _column([b[1] for b in bounds], FLOAT, index)
+        decoded = [_decoded(r) for r in rows]
+        cols = {name: _column([d.get(name) for d in decoded], dtype, index) for name, dtype in COMMON.items()}
         for name in self._names(lambda n: n.startswith(("param_", "sweep_"))):
             values = [r.get(name) for r in rows]
             cols[name] = _column(values, FLOAT if name.startswith("param_") else _infer(values), index)

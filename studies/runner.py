@@ -104,7 +104,7 @@ class StudyResult:
     def row(self, case_id: str) -> pd.Series:
         """A case's row in its kind's view: the common columns and its own results."""
         kind = self.table.set_index("case").loc[case_id, "kind"]
-        return self.tables.view(kind).set_index("case").loc[case_id]
+        return getattr(self.tables, records.VIEWS[kind]).set_index("case").loc[case_id]
 
     @property
     def failed(self) -> pd.DataFrame:

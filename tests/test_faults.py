@@ -388,8 +388,8 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
                               "signal.SIG_IGN); time.sleep(600)"])
 
     class Progress:
-        def update(self, n, failed):
-            self.failed = failed
+        def update(self, case_id, outcome):
+            self.outcome = outcome
 
     st, done, progress = Store(tmp_path / "store", study.name), set(), Progress()
     running = {case.chain: (case.case_id, stuck.pid, time.monotonic() - 10.0)}
@@ -397,6 +397,7 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
     assert stuck.wait(timeout=10) == -signal.SIGKILL
     row = st.load(case.key(versions()["hopstudy"]))
     assert row["status"] == "timeout" and not row["verified"] and done == {case.case_id}
+    assert progress.outcome == "timeout"  # counted as a timeout, apart from errors and verdicts
 
 
 # -- bad input: one line, exit status 2, before any work -------------------------------------
