@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.lines import Line2D
 
-from studies.records import SCENARIO, flag
+from studies.records import SCENARIO, STATE_NAMES, flag
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
@@ -60,8 +60,7 @@ _FAILED_Y = 0.03
 #: Shorter names of verification figures for a narrow table column.
 _SHORT_CHECKS = {"state deviation": "state dev.", "angular_momentum drift": "drift", "path violation": "path"}
 
-_UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "T_bounds_lo": "s", "T_bounds_hi": "s",
-          **{c: "deg" for c in SCENARIO if c.endswith("_deg")}}
+_UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "T_bounds_lo": "s", "T_bounds_hi": "s"}
 
 
 @dataclasses.dataclass
@@ -192,10 +191,17 @@ def _number(v) -> str:
 def _scenario_label(first: pd.Series, varying: list[str]) -> str:
     parts = ["T free" if not _finite(first.get("T")) else f"T={_number(first.get('T'))} s",
              f"P0={_number(first.get('P0'))} kg m^2/s", f"u_max={_number(first.get('u_max'))} rad/s"]
+    postures = set()
     for c in varying:
-        if c not in ("T", "P0", "u_max"):
+        posture = re.fullmatch(r"(x0|xT)_\w+_deg", c)
+        if posture and posture.group(1) not in postures:  # a posture as one value, as a study file gives it
+            p = posture.group(1)
+            postures.add(p)
+            parts.append(f"{p}_deg=" + ",".join(f"{first[f'{p}_{s}_deg']:g}" for s in STATE_NAMES) + " deg")
+        elif not posture and c not in ("T", "P0", "u_max"):
             unit = _UNITS.get(c)
-            parts.append(f"{c}={first[c]}" + (f" {unit}" if unit else ""))
+            value = f"{first[c]:g}" if _finite(first[c]) else first[c]
+            parts.append(f"{c}={value}" + (f" {unit}" if unit else ""))
     return ", ".join(parts)
 
 

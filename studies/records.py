@@ -32,7 +32,7 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 
-__all__ = ["Tables", "COMMON", "SCENARIO", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
+__all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
            "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "failed", "solution_fields",
            "search_fields", "bound_fields", "window_fields"]
 

@@ -164,8 +164,8 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
                        "window": ["feasible" if o else "empty" for o in ok],
-                       "min-time solve": rows["window_min_status"].fillna(""),
-                       "max-time solve": rows["window_max_status"].fillna("")})
+                       "min-time solve": rows["window_min_status"],
+                       "max-time solve": rows["window_max_status"]})
     sec.tables.append(table_html(df, caption="Flight-time window per P0", table_id="tab-fig5",
                                  row_classes=["" if o else "failed" for o in ok]))
     sec.paragraphs.append(

@@ -37,7 +37,7 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
             "terminal error (rad)": seed["terminal_error"],
             "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
                                            for _, r in seed.iterrows()],
-            "verification": seed["verification_message"].fillna("")})
+            "verification": seed["verification_message"]})
         sec.tables.append(table_html(df, caption="The seed solved as stated", table_id="tab-seed",
                                      row_classes=[_row_class(r) for _, r in seed.iterrows()]))
     if bound is None:
@@ -53,7 +53,7 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
             "at s*(1+margin)": [_state({"verified": r.get("bound_above_verified"), "kind": "solve",
                                         "success": r.get("bound_above_success"),
                                         "status": r.get("bound_above_status")}) for _, r in rows.iterrows()],
-            "at s*(1-margin)": rows["bound_below_status"].fillna(""),
+            "at s*(1-margin)": rows["bound_below_status"],
             "margin": rows["bound_margin"]})
         sec.tables.append(table_html(df, caption="Minimum common bound on both joint rates at T = "
                                      f"{_num(rows['T'].iloc[0]):g} s",
@@ -79,9 +79,9 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
             "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                       for _, r in rows.iterrows()],
             "state": [_state(r) for _, r in rows.iterrows()],
-            "min-time solve": rows["window_min_status"].fillna(""),
-            "max-time solve": rows["window_max_status"].fillna(""),
-            "solve at the cap": rows["window_cap_status"].fillna("")})
+            "min-time solve": rows["window_min_status"],
+            "max-time solve": rows["window_max_status"],
+            "solve at the cap": rows["window_cap_status"]})
         sec.tables.append(table_html(df, caption="Feasible flight-time window at the seed's u_max",
                                      table_id="tab-seed-window",
                                      row_classes=[_row_class(r) for _, r in rows.iterrows()]))
