@@ -71,13 +71,13 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     try:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
-        with step(study.name, "report: sections and figures", LOGGER, quiet):
+        with step(study.name, "report sections and figures", LOGGER, quiet):
             sections = importlib.import_module(module).sections(result, figdir)
         versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
                     if k in result.table and len(result.table)}
         doc = Document(study.name, study.title or title, abstract, sections,
                        reproducibility(study.path, versions))
-        with step(study.name, "report: HTML and PDF", LOGGER, quiet):
+        with step(study.name, "report HTML and PDF", LOGGER, quiet):
             html_path, pdf_path = render(doc, stage)
         final_files = out / figdir.name
         if final_files.exists():

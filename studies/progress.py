@@ -212,7 +212,7 @@ class Progress:
 
 @contextlib.contextmanager
 def step(name: str, what: str, logger: logging.Logger = LOGGER, quiet: bool = False):
-    """Log ``[NAME] WHAT ...`` on entry, ``still WHAT`` every :data:`LINE_INTERVAL_S`
+    """Log ``[NAME] WHAT ...`` on entry, ``WHAT: T so far`` every :data:`LINE_INTERVAL_S`
     seconds, and ``WHAT: done in T`` on exit (nothing when ``quiet``): for a long step
     with no count (rendering a report), on a terminal as elsewhere."""
     if quiet:
@@ -224,7 +224,7 @@ def step(name: str, what: str, logger: logging.Logger = LOGGER, quiet: bool = Fa
 
     def beat():
         while not stop.wait(LINE_INTERVAL_S):
-            logger.info(f"[{name}] still {what}, {duration(time.monotonic() - t0)} so far")
+            logger.info(f"[{name}] {what}: {duration(time.monotonic() - t0)} so far")
 
     logger.info(f"[{name}] {what} ...")
     ticker = threading.Thread(target=beat, daemon=True, name="hopstudy-step")
