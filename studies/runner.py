@@ -685,8 +685,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
         try:
             st.write_table(whole.table)
-            for kind, view in records.VIEWS.items():
-                st.write_table(whole.view(kind), view)
+            for view in records.VIEWS.values():
+                st.write_table(getattr(whole, view), view)
         except OSError:
             if n_todo:
                 raise  # else a complete, read-only store: its cases are the result
