@@ -11,7 +11,7 @@ from studies import run
 
 out = output_dir()
 res = run(STUDY, workers=1, quiet=True, store=out)  # from the store if it ran there before
-table = res.table
+table = res.solves  # the solve cases, with their results (res.table: every case, common columns)
 print(f"{len(table)} cases, {len(res.failed)} not verified")
 # Both methods agree on each optimum: the spread of J over the methods, per P0.
 print(table.groupby("P0")["cost"].agg(["min", "max"]))

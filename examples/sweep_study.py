@@ -13,6 +13,6 @@ from studies import run
 out = output_dir()
 res = run(STUDY, workers=1, quiet=True, store=out)
 print(f"{res.ran} cases solved, {res.skipped} found in {out}")
-print(res.table[["case", "method", "P0", "verified", "cost", "iterations"]].to_string(index=False))
+print(res.solves[["case", "method", "P0", "verified", "cost", "iterations"]].to_string(index=False))
 again = run(STUDY, workers=1, quiet=True, store=out)
 print(f"run again: {again.ran} solved, {again.skipped} from the store")
