@@ -4,7 +4,7 @@ Usage::
 
     python benchmarks/bench_paper.py [--quick] [--only GLOB] [--workers N] [--out DIR]
 
-Runs the command line (``python -m studies.cli run paper --store TMP --quiet``) as a
+Runs the command line (``python -m hopstudy run paper --store TMP --quiet``) as a
 subprocess twice in a fresh temporary store: *cold* (every case solved) and *warm*
 (every case found in the store). Reported per run: wall time (s), exit status, the
 CLI's case counts, the peak resident memory of the largest single process of the
@@ -97,7 +97,7 @@ class _Sampler(threading.Thread):
 
 def run_once(store: Path, only: str | None, workers: int | None, timeout_s: float) -> dict:
     """One ``hopstudy run paper`` into ``store``; never raises for a failed run."""
-    cmd = [sys.executable, "-m", "studies.cli", "run", "paper", "--store", str(store), "--quiet"]
+    cmd = [sys.executable, "-m", "hopstudy", "run", "paper", "--store", str(store), "--quiet"]
     if only:
         cmd += ["--only", only]
     if workers:
@@ -171,7 +171,7 @@ def main(argv=None) -> int:
              "peak_rss_single_MiB: ru_maxrss (os.wait4) of the largest single process of the run; "
              "peak_pss_tree_MiB: peak of the summed PSS (shared pages counted once) of the CLI and its "
              "workers, sampled every 50 ms.",
-             "Command: python -m studies.cli run paper --store TMP --quiet"
+             "Command: python -m hopstudy run paper --store TMP --quiet"
              + (f" --only '{only}'" if only else "") + (f" --workers {args.workers}" if args.workers else "")]
     csv_path, md_path = write_tables(rows, COLUMNS, args.out, "bench_paper",
                                      "hopstudy run paper: wall time and peak memory", notes, steal.stop())

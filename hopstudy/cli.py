@@ -435,7 +435,3 @@ def _one_line(exc: BaseException) -> str:
     elif not isinstance(exc, ValueError):
         text = f"{type(exc).__name__}: {text}"
     return text
-
-
-if __name__ == "__main__":
-    sys.exit(main())

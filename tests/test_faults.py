@@ -24,7 +24,7 @@ from studies.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
-CLI = [sys.executable, "-c", "import sys; from studies.cli import main; sys.exit(main())"]
+CLI = [sys.executable, "-c", "import sys; from hopstudy.cli import main; sys.exit(main())"]
 
 STUDY = """
 [study]

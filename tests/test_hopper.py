@@ -10,7 +10,7 @@ import pytest
 
 from hopmodel import flight_ocp, paper_scenario
 from methods import solve
-from studies.cli import main
+from hopstudy.cli import main
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,7 @@ def test_seed_is_a_failed_result_not_an_exception():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "studies.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "hopstudy", *args], capture_output=True, text=True,
                           timeout=300)
 
 

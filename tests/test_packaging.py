@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("hopmodel", "methods", "studies", "reports")
+PACKAGES = ("hopmodel", "methods", "studies", "reports", "hopstudy")
 
 
 def test_wheel_ships_every_module_and_data_file(tmp_path):
@@ -35,4 +35,4 @@ def test_wheel_ships_every_module_and_data_file(tmp_path):
     missing = sorted(f for f in tracked if f not in shipped)
     assert not missing, f"files of the packages missing from the wheel: {missing}"
     entry_points = next(n for n in shipped if n.endswith("entry_points.txt"))
-    assert "hopstudy = studies.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "hopstudy = hopstudy.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()

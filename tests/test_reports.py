@@ -237,7 +237,7 @@ def test_a_failed_build_keeps_the_earlier_report(paper, tmp_path, monkeypatch):
 
 
 def test_cli_report_bad_study_exits_2(tmp_path, capsys):
-    from studies.cli import main
+    from hopstudy.cli import main
 
     p = tmp_path / "bad.toml"
     p.write_text("[study]\nname='x'\nreport='poster'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\n"

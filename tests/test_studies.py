@@ -164,7 +164,7 @@ def test_kill_and_resume_leaves_every_case_once(tmp_path):
     text = SMALL.format(continuation="true").replace('name = "small"', 'name = "killed"')
     p = write(tmp_path, text)
     store = tmp_path / "store"
-    cmd = [sys.executable, "-m", "studies.cli", "run", str(p), "--workers", "1", "--store", str(store), "--quiet"]
+    cmd = [sys.executable, "-m", "hopstudy", "run", str(p), "--workers", "1", "--store", str(store), "--quiet"]
     env = {**os.environ, "PYTHONPATH": os.getcwd()}
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     cases = store / "killed" / "cases"
@@ -284,7 +284,7 @@ def test_bad_readings_are_rejected_naming_the_key(tmp_path, readings, key):
 
 
 def test_cli_run_reports_bad_study_with_exit_2(tmp_path, capsys):
-    from studies.cli import main
+    from hopstudy.cli import main
 
     p = write(tmp_path, BAD[0][0])
     assert main(["run", str(p), "--quiet"]) == 2
