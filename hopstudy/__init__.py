@@ -5,3 +5,7 @@
 >>> paths = build("paper", out="report")     # doctest: +SKIP
 >>> paths["html"], paths["pdf"]              # doctest: +SKIP
 """
+
+from .report import build
+
+__all__ = ["build"]

@@ -325,9 +325,12 @@ def _limit_arguments(p) -> None:
 
 
 def _run_command(args) -> int:
+    from hopstudy.report import load_checked
     from studies import run
     from studies.runner import TIMEOUT_STATUSES
 
+    # A report name the reports lack is a malformed study file: refused before any case runs.
+    load_checked(args.study, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
@@ -350,7 +353,7 @@ def _run_command(args) -> int:
 
 
 def _report_command(args) -> int:
-    from reports import build
+    from hopstudy.report import build
 
     _check_output_folder(args.out, "--out")
     paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,

@@ -1,4 +1,5 @@
-"""Building a report: run what is missing of the study, then render its sections."""
+"""Rendering a report from a study's results (running the study is the layer above's job:
+``hopstudy.build``)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import socket
 import tempfile
 from pathlib import Path
 
-__all__ = ["build", "REPORT_KINDS"]
+__all__ = ["render", "report_kind", "REPORT_KINDS"]
 
 #: Report kind -> (module with ``sections(result, figdir)``, title, abstract).
 REPORT_KINDS = {
@@ -22,25 +23,46 @@ REPORT_KINDS = {
 }
 
 
-def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=None,
-          max_memory_bytes=None) -> dict:
-    """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study.
+def report_kind(study) -> str:
+    """The report a study asks for: its ``[study] report`` key, checked against
+    :data:`REPORT_KINDS`.
 
     Parameters
     ----------
-    name : str or Path
-        ``paper``, ``methods`` or a study file; its ``[study] report`` key (default:
-        ``paper`` for the paper study, else ``methods``) picks the report.
+    study : studies.Study
+        A loaded study; without a ``report`` key the paper study gets ``paper`` and
+        every other study ``methods``.
+
+    Raises
+    ------
+    studies.StudyFileError
+        The key names no report; the message names the file and ``study.report``.
+    """
+    from studies import StudyFileError
+
+    kind = study.report or ("paper" if study.name == "paper" else "methods")
+    if kind not in REPORT_KINDS:
+        raise StudyFileError(f"{study.path}: `study.report`: expected one of {list(REPORT_KINDS)}, "
+                             f"got {kind!r}")
+    return kind
+
+
+def render(result, out="reports") -> dict:
+    """Write ``out/NAME.html`` and ``out/NAME.pdf`` from a study's stored results.
+
+    Parameters
+    ----------
+    result : studies.StudyResult
+        What :func:`studies.run` returned; nothing is solved here (``hopstudy.build``
+        runs what is missing, then calls this).
     out : str or Path
         Output folder (created); figures go to ``out/NAME_files/``.
-    store, workers, quiet, max_cases, max_memory_bytes
-        As for :func:`studies.run`, which runs the cases missing from the store.
 
     Returns
     -------
     dict
-        ``html``, ``pdf`` (paths) and ``result`` (the :class:`studies.StudyResult`). The
-        paper report also writes ``out/NAME_claims.json`` and ``out/NAME_claims.csv``.
+        ``html``, ``pdf`` (paths) and ``result`` (``result`` itself). The paper report
+        also writes ``out/NAME_claims.json`` and ``out/NAME_claims.csv``.
 
     Notes
     -----
@@ -51,17 +73,13 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     """
     import importlib
 
-    from studies import load_study, run
+    from .document import Document, render as render_document, reproducibility
 
-    from .document import Document, render, reproducibility
-
-    study = load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
+    study = result.study
+    module, title, abstract = REPORT_KINDS[report_kind(study)]
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _clean_stale_stages(out)
-    result = run(name, store=store, workers=workers, quiet=quiet, max_cases=max_cases,
-                 max_memory_bytes=max_memory_bytes)
-    module, title, abstract = REPORT_KINDS[study.report]
     stage = Path(tempfile.mkdtemp(prefix=f".{study.name}-stage-{_HOST}-{os.getpid()}-", dir=out))
     try:
         figdir = stage / f"{study.name}_files"
@@ -71,7 +89,7 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
                     if k in result.table and len(result.table)}
         doc = Document(study.name, study.title or title, abstract, sections,
                        reproducibility(study.path, versions))
-        html_path, pdf_path = render(doc, stage)
+        html_path, pdf_path = render_document(doc, stage)
         final_files = out / figdir.name
         if final_files.exists():
             shutil.rmtree(final_files)

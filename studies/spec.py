@@ -10,8 +10,9 @@ Format (every key, its unit and default)::
     title = "..."               # str, default "": for reports
     case_timeout_s = 300.0      # float s > 0, default 600: a case running longer is failed
     verify_tol = 1e-6           # float > 0, optional: passed to every method
-    report = "methods"          # "paper" | "methods": which report `hopstudy report` builds
-                                # (default "paper" for a study named paper, else "methods")
+    report = "methods"          # str, optional: which report `hopstudy report` builds; the
+                                # report layer checks the name (reports.REPORT_KINDS) and picks
+                                # the default
 
     [scenarios.NAME]            # named scenarios (at least one)
     base = "seed"               # str: a hopmodel.paper_scenario name, default "seed"
@@ -73,7 +74,6 @@ __all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_st
 KINDS = ("solve", "min_control_bound", "flight_time_window")
 BUILTIN_STUDIES = ("paper", "methods")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
-REPORTS = ("paper", "methods")
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
                "repeats", "T_cap", "margin", "global_search"}
 _KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
@@ -156,7 +156,7 @@ class Study:
     case_timeout_s: float
     groups: tuple
     text: str
-    report: str
+    report: str | None
     readings: dict = dataclasses.field(default_factory=dict)
 
     @property
@@ -344,9 +344,10 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
     if not isinstance(title, str):
         raise _err(path, "study.title", "a string", title)
     timeout = _number(path, "study.case_timeout_s", st.get("case_timeout_s", 600.0), positive=True)
-    report = st.get("report", "paper" if name == "paper" else "methods")
-    if report not in REPORTS:
-        raise _err(path, "study.report", f"one of {list(REPORTS)}", report)
+    # Which reports exist is the report layer's business (reports.report_kind); here only the type.
+    report = st.get("report")
+    if report is not None and not isinstance(report, str):
+        raise _err(path, "study.report", "a report name (a string)", report)
     verify_tol = st.get("verify_tol")
     if verify_tol is not None:
         verify_tol = _number(path, "study.verify_tol", verify_tol, positive=True)

@@ -18,7 +18,7 @@ import pytest
 pypdf = pytest.importorskip("pypdf")
 from PIL import Image  # noqa: E402
 
-from reports import build  # noqa: E402
+from hopstudy import build  # noqa: E402
 
 PAPER = """
 [study]
