@@ -139,6 +139,22 @@ class Method:
     name: ClassVar[str] = ""
     options: ClassVar[dict] = COMMON_OPTIONS
 
+    # Capabilities, read by the reports, the command line and the tests, so a newly
+    # registered method is ranked, documented and tested by what it declares here.
+    #: Convergence rank, the trust a reference is chosen by (higher first): 5 the
+    #: indirect method (optimality conditions to solve_bvp's tolerance), 4 the
+    #: pseudospectral methods (spectral for smooth solutions), 3 fourth-order local
+    #: schemes, 2 second-order ones, 0 (the default) unknown.
+    order: ClassVar[int] = 0
+    #: Whether :attr:`Solution.costate` is an estimate (else it is None).
+    has_costate: ClassVar[bool] = False
+    #: Whether the method sizes its own mesh (as ``solve_bvp`` does), so the size of a
+    #: solution's mesh is a result, not the ``nodes`` option.
+    own_mesh: ClassVar[bool] = False
+    #: Whether the method offers ``mesh="adaptive"`` (the options of
+    #: :func:`mesh_options`; tests/test_contract.py checks the two agree).
+    adaptive_mesh: ClassVar[bool] = False
+
     def __init__(self, **options):
         unknown = sorted(set(options) - set(self.options))
         if unknown:

@@ -46,6 +46,7 @@ class _LocalCollocation(DirectMethod):
     """
 
     options = {**DirectMethod.options, **mesh_options(1, 40, "mesh intervals N")}
+    adaptive_mesh = True
 
     @staticmethod
     def _f_numeric(b, t, X, U, p):
@@ -93,6 +94,7 @@ class Trapezoid(_LocalCollocation):
     """
 
     name = "trapezoid"
+    order = 2
     mesh_order = 2
 
     def _transcribe(self, b):
@@ -164,6 +166,7 @@ class HermiteSimpson(_LocalCollocation):
     """
 
     name = "hermite-simpson"
+    order = 3
     mesh_order = 3
 
     def _transcribe(self, b):

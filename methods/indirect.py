@@ -514,6 +514,9 @@ class Indirect(Method):
     """
 
     name = "indirect"
+    order = 5
+    has_costate = True
+    own_mesh = True
     options = {
         **COMMON_OPTIONS,
         "nodes": Option(40, int, lambda v: v >= 2, "an integer >= 2",
@@ -542,7 +545,7 @@ class Indirect(Method):
             cls = get_method(name)
         except ValueError as exc:
             raise ValueError(f"option `warm_start`: {exc}") from None
-        if getattr(cls, "has_costate", True) is False:
+        if not cls.has_costate:
             raise ValueError(f"option `warm_start`: method {name!r} yields no costate estimate")
         try:
             self._warm = cls(**{"verify": False, "nodes": self.opts["nodes"], "max_iter": self.opts["max_iter"],

@@ -83,6 +83,7 @@ class MultipleShooting(DirectMethod):
     """
 
     name = "multiple-shooting"
+    order = 2  # a piecewise-constant control
     options = {
         **DirectMethod.options,
         "nodes": Option(40, int, lambda v: v >= 1, "an integer >= 1", "shooting intervals N"),

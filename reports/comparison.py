@@ -14,7 +14,7 @@ The accuracy of a case is its relative cost error against the scenario's referen
 
 scaled as the verification's own cost error (:class:`methods.Verification`). The
 reference is the verified indirect (PMP) solution where there is one, else the
-verified solution of the highest-order method at the most nodes (:data:`ORDER_RANK`).
+verified solution of the highest-order method at the most nodes (``Method.order``).
 A scenario without any verified case falls back to its finest converged case and
 says so, so that a small study still shows how its methods compare.
 """
@@ -35,23 +35,10 @@ from matplotlib.lines import Line2D
 from .document import Figure, Section, table_html
 from .figures import STYLE
 
-__all__ = ["sections", "ACCURACY_TARGETS", "ORDER_RANK"]
+__all__ = ["sections", "ACCURACY_TARGETS"]
 
 #: Relative cost errors the summary asks about, loosest first.
 ACCURACY_TARGETS = (1e-4, 1e-6)
-
-#: Preference for the reference when no verified indirect solution exists: the
-#: indirect solution satisfies the optimality conditions to solve_bvp's tolerance;
-#: the pseudospectral methods converge spectrally for smooth solutions,
-#: Hermite-Simpson at fourth order; trapezoid, python-control (trapezoidal) and
-#: multiple shooting (a piecewise-constant control) at second. Unknown methods rank
-#: lowest.
-ORDER_RANK = {"indirect": 5, "lgl": 4, "lg": 4, "lgr": 4, "cgl": 4, "hermite-simpson": 3,
-              "trapezoid": 2, "python-control": 2, "multiple-shooting": 2}
-
-#: Methods that refine their own mesh: their node count is the final mesh's size,
-#: not an option (the indirect method's ``nodes`` option sizes its warm start).
-ADAPTIVE_MESH = {"indirect"}
 
 #: Height (fraction of the axes) where failed cases are drawn, below every solved point.
 _FAILED_Y = 0.03
@@ -144,15 +131,34 @@ def _options(text) -> dict:
     return value if isinstance(value, dict) else {}
 
 
-def _option_default(method: str, name: str):
-    """A method's default for an option it declares, else None (also for unknown methods)."""
+def _method_class(method: str):
+    """The registered class of a stored method name; None for one no longer registered."""
     from methods import get_method
 
     try:
-        spec = get_method(method).options.get(name)
+        return get_method(method)
     except ValueError:
         return None
+
+
+def _option_default(method: str, name: str):
+    """A method's default for an option it declares, else None (also for unknown methods)."""
+    cls = _method_class(method)
+    spec = None if cls is None else cls.options.get(name)
     return None if spec is None else spec.default
+
+
+def _order(method: str) -> int:
+    """``Method.order``, the reference preference when no verified indirect solution
+    exists; an unknown method ranks lowest."""
+    cls = _method_class(method)
+    return 0 if cls is None else cls.order
+
+
+def _own_mesh(method: str) -> bool:
+    """``Method.own_mesh``: its node count is the final mesh's size, not an option."""
+    cls = _method_class(method)
+    return cls is not None and cls.own_mesh
 
 
 def _trajectory(result, case_id: str) -> dict | None:
@@ -180,7 +186,7 @@ def _prepare(result) -> pd.DataFrame:
     sweep = _column(df, "sweep_nodes")
     nodes, segments = [], []
     for (_, r), o, swept, traj in zip(df.iterrows(), opts, sweep, df["traj"]):
-        if r["method"] in ADAPTIVE_MESH:
+        if _own_mesh(r["method"]):
             nodes.append(len(traj["t"]) if traj is not None and "t" in traj else np.nan)
         else:
             n = swept if _finite(swept) else o.get("nodes", _option_default(r["method"], "nodes"))
@@ -247,7 +253,7 @@ def _scenarios(result) -> list[_Scenario]:
 
 def _sorted_rows(rows: pd.DataFrame) -> pd.DataFrame:
     first_seen = {m: i for i, m in enumerate(dict.fromkeys(rows["method"]))}
-    rank = rows["method"].map(lambda m: (-ORDER_RANK.get(m, 0), first_seen[m]))
+    rank = rows["method"].map(lambda m: (-_order(m), first_seen[m]))
     return rows.assign(_rank=rank).sort_values(["_rank", "nodes"], kind="stable").drop(columns="_rank")
 
 
@@ -258,7 +264,7 @@ def _finest(rows: pd.DataFrame) -> pd.Series | None:
         return None
     resolution = rows["nodes"].fillna(0) * rows["segments"].fillna(1)
     self_error = pd.to_numeric(_column(rows, "cost_error"), errors="coerce").fillna(np.inf)
-    ranked = pd.DataFrame({"rank": rows["method"].map(lambda m: ORDER_RANK.get(m, 0)),
+    ranked = pd.DataFrame({"rank": rows["method"].map(_order),
                            "resolution": resolution, "self": -self_error}, index=rows.index)
     return rows.loc[ranked.sort_values(["rank", "resolution", "self"], ascending=False).index[0]]
 
@@ -316,7 +322,7 @@ def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> _Scenario:
 
 
 def _case_name(r: pd.Series) -> str:
-    if r["method"] in ADAPTIVE_MESH or not _finite(r["nodes"]):
+    if _own_mesh(r["method"]) or not _finite(r["nodes"]):
         return str(r["method"])
     seg = f" x {int(r['segments'])} segments" if _finite(r["segments"]) and r["segments"] > 1 else ""
     return f"{r['method']} at {int(r['nodes'])} nodes{seg}"
@@ -371,7 +377,7 @@ def _never_verified_sentence(sc: _Scenario) -> str:
                              .astype(str).value_counts().items())
         converged = "all converged" if g["success"].all() else f"{int(g['success'].sum())} of {len(g)} converged"
         finest = _finest(g)
-        where = "" if finest["method"] in ADAPTIVE_MESH or not _finite(finest["nodes"]) \
+        where = "" if _own_mesh(finest["method"]) or not _finite(finest["nodes"]) \
             else f" at {int(finest['nodes'])} nodes"
         parts.append(f"{method} ({len(g)} case{'s' if len(g) != 1 else ''}, {converged}: {statuses}; "
                      f"finest{where}: {_why_not_verified(finest)})")
@@ -644,7 +650,7 @@ def _pareto_figure(sc: _Scenario, colours: dict, path: Path) -> tuple[int, pd.Da
 
 
 def _point_label(r: pd.Series) -> str:
-    return str(r["method"]) if r["method"] in ADAPTIVE_MESH or not _finite(r["nodes"]) \
+    return str(r["method"]) if _own_mesh(r["method"]) or not _finite(r["nodes"]) \
         else f"{r['method']} {int(r['nodes'])}"
 
 

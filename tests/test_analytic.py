@@ -202,12 +202,11 @@ def lq():
     return lq_scalar()
 
 
-@pytest.mark.parametrize("method", ["lgl", "lg", "lgr", "indirect"])
+@pytest.mark.parametrize("method", [m for m in ALL if methods.get_method(m).has_costate])
 def test_lq_cost_and_costate_match_riccati(lq, method):
-    if method not in ALL:
-        pytest.skip(f"{method!r} is not registered")
     ocp, known = lq
-    sol = solve(ocp, method=method, **({"nodes": 10} if method != "indirect" else {}))
+    # A method sizing its own mesh gets its defaults (its `nodes` only sizes a warm start).
+    sol = solve(ocp, method=method, **({} if methods.get_method(method).own_mesh else {"nodes": 10}))
     assert sol.success and sol.verified, sol.summary()
     assert sol.cost == pytest.approx(known.cost, abs=1e-9)
     assert sol.costate is not None
@@ -217,7 +216,8 @@ def test_lq_cost_and_costate_match_riccati(lq, method):
     np.testing.assert_allclose(sol.u, known.u(sol.t), rtol=0, atol=1e-7)
 
 
-@pytest.mark.parametrize("method", ["lgl", "lg", "lgr"])
+@pytest.mark.parametrize("method", [m for m in ALL if methods.get_method(m).has_costate
+                                    and "segments" in methods.get_method(m).options])
 def test_lq_costate_with_segments(lq, method):
     # The costate map holds segment by segment, joins included (measured with 3 x 6
     # nodes: lgl 1.8e-6, lgr 1.2e-7, lg 7e-10; LGL's segment ends are its weak points).

@@ -21,10 +21,6 @@ from methods import OCP, Solution, Verification, solve
 
 ALL = methods.available_methods()
 
-#: Methods whose docs promise a costate estimate, and those whose docs say "no costate".
-WITH_COSTATE = {"lgl", "lg", "lgr", "indirect"}
-WITHOUT_COSTATE = {"cgl", "trapezoid", "hermite-simpson", "multiple-shooting", "python-control"}
-
 #: Small meshes: the contract does not depend on accuracy.
 OPTIONS = {"lgl": {"nodes": 8}, "lg": {"nodes": 8}, "lgr": {"nodes": 8}, "cgl": {"nodes": 8},
            "trapezoid": {"nodes": 10}, "hermite-simpson": {"nodes": 6}, "multiple-shooting": {"nodes": 5},
@@ -82,10 +78,10 @@ def test_node_arrays_have_the_documented_shapes(solved):
 
 def test_costate_shape_and_content(solved):
     method, _, ocp, sol = solved
-    if method in WITH_COSTATE:
-        assert sol.costate is not None, f"{method} documents a costate estimate"
-    if method in WITHOUT_COSTATE:
-        assert sol.costate is None, f"{method} documents no costate estimate"
+    if methods.get_method(method).has_costate:
+        assert sol.costate is not None, f"{method} declares a costate estimate (has_costate)"
+    else:
+        assert sol.costate is None, f"{method} declares no costate estimate (has_costate False)"
     if sol.costate is None:
         return
     assert sol.costate.shape == (sol.t.size, ocp.n_x)
@@ -226,3 +222,15 @@ def test_initial_costate_is_the_cost_sensitivity(solved):
     # LGL's end costates carry the discrete transversality error (1.4e-5 at 8 nodes,
     # as at t_f above); measured lg 3e-14, lgr 4e-8, indirect 2e-11.
     np.testing.assert_allclose(sol.costate[0], grad, rtol=0, atol=1e-4 if method == "lgl" else 1e-6)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_capabilities_are_declared_and_agree_with_the_options(method):
+    # A registered method is ranked by what it declares: an order of 0 would put it
+    # below every known method when the comparison report picks a reference.
+    cls = methods.get_method(method)
+    assert isinstance(cls.order, int) and cls.order >= 1, f"{method} declares no convergence `order`"
+    assert isinstance(cls.has_costate, bool) and isinstance(cls.own_mesh, bool)
+    assert cls.adaptive_mesh == ("mesh" in cls.options), "`adaptive_mesh` disagrees with the `mesh` option"
+    # A method sizing its own mesh has no adaptive-mesh option to steer.
+    assert not (cls.own_mesh and cls.adaptive_mesh)
