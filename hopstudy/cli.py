@@ -160,7 +160,7 @@ def _solve_command(args) -> int:
     if args.json:
         print(json.dumps(_solution_record(args.scenario, sc, sol), indent=2, default=_json_default))
     else:
-        print(f"scenario      {args.scenario}: {_scenario_text(sc)}")
+        print(f"scenario      {args.scenario}: {_scenario_text(sc.as_dict())}")
         print(sol.summary())
         if args.plot:
             print(f"plot          {args.plot}")
@@ -217,10 +217,11 @@ def _check_output_folder(path, flag) -> None:
         raise ValueError(f"{flag} {path}: {q} is not writable")
 
 
-def _scenario_text(sc) -> str:
-    T = "free" if sc.T is None else f"{sc.T:g} s"
-    return (f"x0 = {list(sc.x0_deg)} deg, xT = {list(sc.xT_deg)} deg, T = {T}, "
-            f"P0 = {sc.P0:g} kg m^2/s, u_max = {sc.u_max:g} rad/s")
+def _scenario_text(fields) -> str:
+    """One line of a scenario's fields (a mapping, e.g. ``Scenario.as_dict()``)."""
+    T = "free" if fields["T"] is None else f"{fields['T']:g} s"
+    return (f"x0 = {list(fields['x0_deg'])} deg, xT = {list(fields['xT_deg'])} deg, T = {T}, "
+            f"P0 = {fields['P0']:g} kg m^2/s, u_max = {fields['u_max']:g} rad/s")
 
 
 def _solution_record(name, sc, sol) -> dict:
@@ -250,6 +251,10 @@ def _json_default(o):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from hopstudy import catalog
+
+    # From the catalog, not the registry and the model: --help needs no CasADi.
+    known = catalog.load()
     p = _Parser(prog="hopstudy", description="Compare optimal-control methods on the flight phase "
                                              "of a three-link hopping robot.")
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -258,7 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve one scenario with one method, verify it by re-integration, and "
                                    "print cost, solver status, verification figures and timing. Exit status: "
                                    "0 verified, 1 not converged or not verified, 2 bad input.")
-    s.add_argument("scenario", help="a paper scenario: seed, seed-umax15, seed-T1")
+    s.add_argument("scenario", help=f"a paper scenario: {', '.join(known['scenarios'])}")
     s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
     s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
     s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
@@ -289,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--retry-failed", action="store_true",
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
-    _limit_arguments(r)
+    _limit_arguments(r, known["max_cases"])
     r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
                    help="seconds a Dask cluster may go without workers (default 30); a scheduler must "
                         "answer within this or 10 s")
@@ -303,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
-    _limit_arguments(rp)
+    _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
     for sp in (s, r, rp):  # also after the command; SUPPRESS keeps a --debug given before it
         sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -315,11 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _limit_arguments(p) -> None:
-    from studies.limits import MAX_CASES
-
+def _limit_arguments(p, max_cases) -> None:
     p.add_argument("--max-cases", type=int, default=None, metavar="N",
-                   help=f"refuse a study with more cases (default {MAX_CASES})")
+                   help=f"refuse a study with more cases (default {max_cases})")
     p.add_argument("--max-memory", type=float, default=None, metavar="GIB",
                    help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
 
@@ -364,22 +367,70 @@ def _report_command(args) -> int:
 
 
 def _methods_command(args) -> int:
-    from methods import METHODS, available_methods
+    from hopstudy import catalog
 
-    for name in available_methods():
-        cls = METHODS[name]
-        doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
-        print(f"{name:<20s} {doc}")
-        for key, opt in cls.options.items():
-            print(f"    {key:<18s} default {opt.default!r:<10s} {opt.doc}")
+    print("\n".join(methods_text(catalog.load()["methods"])))
     return EXIT_OK
 
 
-def _scenarios_command(args) -> int:
-    import hopmodel
+def methods_text(methods: dict, width: int = 88) -> list[str]:
+    """``hopstudy methods``: the options every method has, once; the options several
+    methods share, once per group; then each method with its summary and its own options.
 
-    for name in hopmodel.paper_scenarios():
-        print(f"{name:<14s} {_scenario_text(hopmodel.paper_scenario(name))}")
+    Parameters
+    ----------
+    methods : dict
+        ``catalog.load()["methods"]``: name -> summary and ``[key, default, doc]`` rows.
+    width : int
+        Line width (characters); text wraps at word boundaries.
+
+    Notes
+    -----
+    An option counts as shared where its key, default and description are the same, so
+    a method whose version differs (the indirect method's ``tol`` is solve_bvp's) lists
+    its own under its name.
+    """
+    import textwrap
+
+    names = list(methods)
+    rows = {n: {r[0]: tuple(r) for r in methods[n]["options"]} for n in names}
+    owners: dict[tuple, list[str]] = {}
+    for n in names:
+        for row in rows[n].values():
+            owners.setdefault(row, []).append(n)
+    common = [row for row in rows[names[0]].values() if len(owners[row]) == len(names)]
+    shown = {(row, n) for row in common for n in owners[row]}
+    groups: dict[tuple, list[tuple]] = {}
+    for row, who in owners.items():
+        if len(who) > 1 and row not in common:
+            groups.setdefault(tuple(who), []).append(row)
+            shown.update((row, n) for n in who)
+
+    def option(row):
+        key, default, doc = row
+        return [f"  {key} (default {default})"] + textwrap.wrap(doc, width, initial_indent=" " * 6,
+                                                               subsequent_indent=" " * 6)
+
+    out = ["Options of every method (hopstudy solve --option KEY=VALUE):"]
+    for row in common:
+        out += option(row)
+    for who, group in sorted(groups.items(), key=lambda g: -len(g[0])):
+        out += ["", f"Options of {', '.join(who)}:"]
+        for row in group:
+            out += option(row)
+    for n in names:
+        out += [""] + textwrap.wrap(f"{n}: {methods[n]['summary']}", width, subsequent_indent="  ")
+        own = [row for row in rows[n].values() if (row, n) not in shown]
+        for row in own:
+            out += option(row)
+    return out
+
+
+def _scenarios_command(args) -> int:
+    from hopstudy import catalog
+
+    for name, fields in catalog.load()["scenarios"].items():
+        print(f"{name:<14s} {_scenario_text(fields)}")
     return EXIT_OK
 
 

@@ -1,0 +1,125 @@
+"""The quick commands: ``--help``, ``methods`` and ``scenarios`` read a catalog kept in
+step with the classes, so they import no CasADi, SciPy, pandas or matplotlib; the
+``methods`` listing is complete, plain text, and wrapped at word boundaries."""
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+import methods
+from hopstudy import catalog
+from hopstudy.cli import main
+
+HEAVY = ("casadi", "scipy", "pandas", "matplotlib")
+
+
+def test_the_catalog_is_what_the_classes_say():
+    # Regenerate with `python -m hopstudy.catalog` when an option, a docstring or a
+    # scenario changes.
+    assert catalog.load() == catalog.live(), "hopstudy/catalog.json is stale: run python -m hopstudy.catalog"
+
+
+@pytest.mark.parametrize("args", [["--help"], ["methods"], ["scenarios"], ["solve", "--help"],
+                                  ["run", "--help"]])
+def test_quick_commands_import_no_heavy_module(args):
+    # A fresh interpreter: this one has imported everything already.
+    code = ("import sys\nfrom hopstudy.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n    pass\n"
+            "print('IMPORTED', *sorted(m for m in sys.modules if m.split('.')[0] in %r), file=sys.stderr)"
+            % (args, HEAVY))
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip(), proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == "IMPORTED", proc.stderr
+
+
+def _sections(text):
+    """``hopstudy methods`` output as (header, {key: (default, doc)}) per block."""
+    out = []
+    for block in text.strip().split("\n\n"):
+        lines = block.splitlines()
+        i = 1
+        while i < len(lines) and not re.match(r"  \S+ \(default ", lines[i]):
+            i += 1  # the header's wrapped lines
+        header = " ".join(ln.strip() for ln in lines[:i])
+        options = {}
+        while i < len(lines):
+            key, default = re.fullmatch(r"  (\S+) \(default (.*)\)", lines[i]).groups()
+            i += 1
+            doc = []
+            while i < len(lines) and lines[i].startswith(" " * 6):
+                doc.append(lines[i].strip())
+                i += 1
+            assert key not in options, f"{key} twice in {header!r}"
+            options[key] = (default, " ".join(doc))
+        out.append((header, options))
+    return out
+
+
+@pytest.fixture(scope="module")
+def listing():
+    import io
+    from contextlib import redirect_stdout
+
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        assert main(["methods"]) == 0
+    return buf.getvalue()
+
+
+def test_methods_lists_every_option_of_every_method_once(listing):
+    sections = _sections(listing)
+    assert sections[0][0].startswith("Options of every method")
+    applies = {name: [] for name in methods.available_methods()}
+    for header, options in sections:
+        if header.startswith("Options of every method"):
+            who = list(applies)
+        elif header.startswith("Options of "):
+            who = header[len("Options of "):].rstrip(":").split(", ")
+        else:
+            who = [header.split(":", 1)[0]]
+        for name in who:
+            applies[name].append(options)
+    for name, blocks in applies.items():
+        cls = methods.get_method(name)
+        seen = {}
+        for options in blocks:
+            for key, value in options.items():
+                assert key not in seen, f"{name}: option {key} listed twice"
+                seen[key] = value
+        expected = {k: (repr(o.default), catalog.plain_text(o.doc)) for k, o in cls.options.items()}
+        assert seen == expected, name
+    # The options every method shares are printed once, in the first block.
+    assert "max_iter" in sections[0][1] and listing.count("  max_iter (default") == 1
+
+
+def test_methods_text_is_plain_and_wrapped_at_word_boundaries(listing):
+    assert "``" not in listing
+    assert not re.search(r":[a-z]+:`", listing), "reST role in the listing"
+    assert max(len(ln) for ln in listing.splitlines()) <= 88
+    headers = [h for h, _ in _sections(listing) if not h.startswith("Options of ")]
+    assert [h.split(":", 1)[0] for h in headers] == methods.available_methods()
+    for header in headers:
+        name, summary = header.split(": ", 1)
+        cls = methods.get_method(name)
+        # Rejoined at the breaks, the summary is the docstring's whole first paragraph
+        # (so no word and no sentence was cut), and that paragraph ends a sentence.
+        first = catalog.plain_text(cls.__doc__.strip().split("\n\n")[0])
+        assert summary == first
+        assert summary.endswith("."), f"{name}: summary stops mid-sentence: {summary!r}"
+
+
+def test_plain_text_removes_rest_markup():
+    assert catalog.plain_text("see :class:`methods.Solution` and ``nodes``\n   points [2].") == \
+        "see methods.Solution and nodes points."
+    assert catalog.plain_text(":func:`~a.b` of `x`") == "a.b of x"
+
+
+def test_scenarios_lists_the_registered_scenarios(capsys):
+    import hopmodel
+
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines] == hopmodel.paper_scenarios()
+    seed = next(ln for ln in lines if ln.startswith("seed "))
+    assert "u_max = 6 rad/s" in seed and "T = 0.5 s" in seed
