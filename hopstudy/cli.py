@@ -157,18 +157,37 @@ def _solve_command(args) -> int:
         from reports.figures import solution_figure
 
         solution_figure(sol, sc, args.plot)
+    diagnosis = None
+    if not sol.success:
+        from hopstudy.diagnose import diagnose
+
+        if not args.json:
+            print("the solver did not converge; checking the control bound ...", file=sys.stderr, flush=True)
+        diagnosis = diagnose(sc)
     if args.json:
-        print(json.dumps(_solution_record(args.scenario, sc, sol), indent=2, default=_json_default))
-    else:
-        print(f"scenario      {args.scenario}: {_scenario_text(sc.as_dict())}")
-        print(sol.summary())
-        if args.plot:
-            print(f"plot          {args.plot}")
-        if not sol.success:
-            print(f"result        the solver did not converge: {sol.status}")
-        elif not sol.verified:
-            print(f"result        converged but did NOT pass verification: {sol.verification.message}")
+        print(json.dumps(_solution_record(args.scenario, sc, sol, diagnosis), indent=2, default=_json_default))
+        return EXIT_OK if sol.verified else EXIT_FAILED
+    print(f"scenario      {args.scenario}: {_scenario_text(sc.as_dict())}")
+    if not sol.success:
+        # The verdict first, and the solver's last iterate marked as such: its cost is no result.
+        print(f"result        the solver did not converge: {sol.status}")
+        for line in diagnosis.lines() if diagnosis is not None else []:
+            print(f"              {line}")
+        print("solver output (its last iterate, NOT a solution: the cost below is no result)")
+    print(_summary(sol))
+    if args.plot:
+        print(f"plot          {args.plot}")
+    if sol.success and not sol.verified:
+        print(f"result        converged but did NOT pass verification: {sol.verification.message}")
     return EXIT_OK if sol.verified else EXIT_FAILED
+
+
+def _summary(sol) -> str:
+    """``Solution.summary()``, its cost line marked when the solver did not converge."""
+    if sol.success:
+        return sol.summary()
+    return "\n".join(line + "  (last iterate, not a result)" if line.startswith("cost J") else line
+                     for line in sol.summary().splitlines())
 
 
 def _check_finite_dynamics(ocp) -> None:
@@ -224,7 +243,7 @@ def _scenario_text(fields) -> str:
             f"P0 = {fields['P0']:g} kg m^2/s, u_max = {fields['u_max']:g} rad/s")
 
 
-def _solution_record(name, sc, sol) -> dict:
+def _solution_record(name, sc, sol, diagnosis=None) -> dict:
     v = sol.verification
     return {
         "scenario": name,
@@ -237,6 +256,8 @@ def _solution_record(name, sc, sol) -> dict:
         "t_final": sol.t_final,
         "verification": v.as_dict() if v is not None else None,
         "stats": sol.stats,
+        # Why a failed solve failed (hopstudy.diagnose); None for a converged one.
+        "diagnosis": diagnosis.as_dict() if diagnosis is not None else None,
     }
 
 

@@ -1,11 +1,14 @@
-"""The quick commands: ``--help``, ``methods`` and ``scenarios`` read a catalog kept in
-step with the classes, so they import no CasADi, SciPy, pandas or matplotlib; the
-``methods`` listing is complete, plain text, and wrapped at word boundaries."""
+"""The command line. The quick commands (``--help``, ``methods``, ``scenarios``) read a
+catalog kept in step with the classes, so they import no CasADi, SciPy, pandas or
+matplotlib; the ``methods`` listing is complete, plain text, and wrapped at word
+boundaries. ``solve`` says when a scenario is infeasible, with the bound it needs and the
+nearest feasible variant, and its JSON holds the trajectory."""
 
 import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import methods
@@ -123,3 +126,34 @@ def test_scenarios_lists_the_registered_scenarios(capsys):
     assert [ln.split()[0] for ln in lines] == hopmodel.paper_scenarios()
     seed = next(ln for ln in lines if ln.startswith("seed "))
     assert "u_max = 6 rad/s" in seed and "T = 0.5 s" in seed
+
+
+# -- hopstudy solve: the infeasibility message and the JSON record ----------------------------
+
+
+def _about(text):
+    """The bound of 'needs u_max of about X rad/s'."""
+    return float(re.search(r"about ([0-9.]+) rad/s", text).group(1))
+
+
+def test_solve_infeasible_seed_says_so_with_the_bound_and_the_variant(capsys):
+    # The seed has no solution at 6 rad/s; its smallest feasible bound is 13.456 rad/s
+    # (studies.min_control_bound at its defaults, tests/test_feasibility.py).
+    assert main(["solve", "seed"]) == 1
+    out = capsys.readouterr().out
+    verdict = out[:out.index("solver output")]
+    assert "INFEASIBLE at u_max = 6 rad/s" in verdict
+    assert _about(verdict) == pytest.approx(13.456, rel=0.01)
+    assert "nearest feasible variant: seed-umax15" in verdict
+    # The last iterate's cost is printed only with its caveat.
+    (cost_line,) = [ln for ln in out.splitlines() if ln.startswith("cost J")]
+    assert "not a result" in cost_line
+
+
+def test_a_failure_that_is_not_the_bound_is_not_called_infeasible(capsys):
+    # seed-umax15 is feasible (15 > 13.46 rad/s); three iterations cannot converge.
+    assert main(["solve", "seed-umax15", "--mesh", "fixed", "--nodes", "10", "--option", "max_iter=3"]) == 1
+    out = capsys.readouterr().out
+    assert "INFEASIBLE" not in out
+    assert "the control bound is not the obstacle" in out
+    assert _about(out) < 15
