@@ -256,6 +256,14 @@ def _solution_record(name, sc, sol, diagnosis=None) -> dict:
         "t_final": sol.t_final,
         "verification": v.as_dict() if v is not None else None,
         "stats": sol.stats,
+        # The trajectory at the nodes: t (s), x and u (rows a node, columns
+        # state_names / control_names: rad, rad/s), costate None where the method has none.
+        "state_names": list(sol.ocp.state_names),
+        "control_names": list(sol.ocp.control_names),
+        "t": sol.t,
+        "x": sol.x,
+        "u": sol.u,
+        "costate": sol.costate,
         # Why a failed solve failed (hopstudy.diagnose); None for a converged one.
         "diagnosis": diagnosis.as_dict() if diagnosis is not None else None,
     }

@@ -157,3 +157,26 @@ def test_a_failure_that_is_not_the_bound_is_not_called_infeasible(capsys):
     assert "INFEASIBLE" not in out
     assert "the control bound is not the obstacle" in out
     assert _about(out) < 15
+
+
+@pytest.mark.parametrize("method", ["lgl", "cgl"])
+def test_solve_json_holds_the_trajectory(method, capsys):
+    import json
+
+    import hopmodel
+
+    assert main(["solve", "seed-T1", "--method", method, "--mesh", "fixed", "--nodes", "12", "--json"]) in (0, 1)
+    rec = json.loads(capsys.readouterr().out)
+    t, x, u = (np.asarray(rec[k], dtype=float) for k in ("t", "x", "u"))
+    K = t.size
+    assert K >= 12 and np.all(np.diff(t) > 0)
+    assert t[0] == 0.0 and t[-1] == pytest.approx(1.0)  # seed-T1 flies 1 s
+    assert x.shape == (K, 3) and u.shape == (K, 2)
+    assert rec["state_names"] == ["th1", "th12", "th23"] and len(rec["control_names"]) == 2
+    # The first node is the take-off posture (rad).
+    np.testing.assert_allclose(x[0], hopmodel.paper_scenario("seed-T1").x0, atol=1e-9)
+    if methods.get_method(method).has_costate:
+        assert np.asarray(rec["costate"], dtype=float).shape == (K, 3)
+    else:
+        assert rec["costate"] is None
+    assert rec["diagnosis"] is None or not rec["success"]
