@@ -339,7 +339,20 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
-    for sp in (s, r, rp):  # also after the command; SUPPRESS keeps a --debug given before it
+    e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
+                       description="Write the table of a study's results (studies.StudyResult.table) to "
+                                   "FILE, running the cases missing from its store first. Exit status 0 "
+                                   "when the file was written, 2 for an unknown format, an --out that is a "
+                                   "folder or not writable, or a malformed study file.")
+    e.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
+    e.add_argument("--out", required=True, metavar="FILE", help="the file to write")
+    e.add_argument("--format", default=None, metavar="FORMAT",
+                   help=f"{' or '.join(EXPORT_FORMATS)} (default: from the suffix of --out)")
+    e.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
+    e.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.set_defaults(func=_export_command)
+    for sp in (s, r, rp, e):  # also after the command; SUPPRESS keeps a --debug given before it
         sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the traceback of an error")
     m = sub.add_parser("methods", help="list the registered methods and their options")
@@ -393,6 +406,59 @@ def _report_command(args) -> int:
     print(f"report: {paths['html']}")
     print(f"        {paths['pdf']}")
     return EXIT_OK
+
+
+#: ``hopstudy export`` formats: name -> the suffix it is inferred from.
+EXPORT_FORMATS = {"csv": ".csv", "parquet": ".parquet"}
+
+
+def _export_format(fmt, out) -> str:
+    from pathlib import Path
+
+    if fmt is None:
+        by_suffix = {suffix: name for name, suffix in EXPORT_FORMATS.items()}
+        fmt = by_suffix.get(Path(out).suffix.lower())
+        if fmt is None:
+            raise ValueError(f"--out {out}: no --format given and the suffix is not one of "
+                             f"{list(by_suffix)}")
+    if fmt not in EXPORT_FORMATS:
+        raise ValueError(f"unknown --format {fmt!r}; one of {list(EXPORT_FORMATS)}")
+    return fmt
+
+
+def _export_command(args) -> int:
+    from hopstudy.report import load_checked
+    from studies import run
+
+    fmt = _export_format(args.format, args.out)
+    _check_output_file(args.out, "--out")
+    load_checked(args.study)  # a malformed study is refused before any case runs
+    table = run(args.study, store=args.store, workers=args.workers, quiet=args.quiet).table
+    _write_table(table, args.out, fmt)
+    print(f"{len(table)} cases, {table.shape[1]} columns: {args.out}")
+    return EXIT_OK
+
+
+def _write_table(table, out, fmt) -> None:
+    """Write beside ``out`` first, then move in place: a failed write leaves no half file."""
+    import tempfile
+    from pathlib import Path
+
+    out = Path(out)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}-", dir=out.parent if str(out.parent) else ".")
+    except OSError as exc:  # what os.access could not tell (root, a read-only mount, /proc)
+        raise ValueError(f"--out {out}: not writable ({exc.strerror or exc})") from None
+    os.close(fd)
+    try:
+        if fmt == "csv":
+            table.to_csv(tmp, index=False)
+        else:
+            table.to_parquet(tmp, index=False)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def _methods_command(args) -> int:

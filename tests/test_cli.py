@@ -180,3 +180,64 @@ def test_solve_json_holds_the_trajectory(method, capsys):
     else:
         assert rec["costate"] is None
     assert rec["diagnosis"] is None or not rec["success"]
+
+
+# -- hopstudy export -----------------------------------------------------------------------------
+
+TINY = """
+[study]
+name = "tinyexport"
+[scenarios.s15]
+base = "seed-umax15"
+[[group]]
+id = "g"
+scenario = "s15"
+sweep = { nodes = [8, 10] }
+continuation = false
+methods = [{ method = "lgl" }]
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    from studies import run
+
+    root = tmp_path_factory.mktemp("export")
+    study = root / "tiny.toml"
+    study.write_text(TINY)
+    store = root / "store"
+    return study, store, run(study, store=store, workers=1, quiet=True).table
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_export_writes_the_study_table(tiny, fmt, tmp_path, capsys):
+    import pandas as pd
+
+    study, store, table = tiny
+    out = tmp_path / f"t.{fmt}"
+    # The format once given, once from the suffix.
+    args = ["--format", fmt] if fmt == "csv" else []
+    assert main(["export", str(study), "--out", str(out), "--store", str(store), "--quiet", *args]) == 0
+    assert str(out) in capsys.readouterr().out
+    back = pd.read_csv(out) if fmt == "csv" else pd.read_parquet(out)
+    assert list(back.columns) == list(table.columns)
+    assert list(back["case"]) == list(table["case"]) and len(back) == 2
+    np.testing.assert_allclose(back["cost"].astype(float), table["cost"].astype(float), rtol=1e-12)
+    if fmt == "parquet":  # a typed format keeps the dtypes
+        assert list(back.dtypes) == list(table.dtypes)
+
+
+@pytest.mark.parametrize("out, args, says", [
+    ("t.xlsx", [], "suffix"),
+    ("t.csv", ["--format", "xlsx"], "unknown --format 'xlsx'"),
+    (".", ["--format", "csv"], "is a folder"),
+    ("missing/t.csv", [], "no folder"),
+    ("/proc/t.csv", [], "not writable"),
+])
+def test_export_refuses_a_bad_format_or_out_in_one_line(tiny, tmp_path, capsys, out, args, says, monkeypatch):
+    study, store, _ = tiny
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", str(study), "--out", out, "--store", str(store), "--quiet", *args]) == 2
+    err = capsys.readouterr().err
+    assert says in err and len(err.strip().splitlines()) == 1, err
+    assert [p.name for p in tmp_path.iterdir()] == []
