@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from methods import OCP, solve
+from methods import OCP, get_method, solve
 from tests.problems import (
     double_integrator, lq_scalar, smooth_free_time, trapezoid_double_integrator_control,
     trapezoid_double_integrator_cost,
@@ -201,9 +201,9 @@ def test_invalid_options_raise(options, match):
 
 
 def test_a_warm_start_without_costate_raises():
-    ocp, _ = double_integrator()
-    with pytest.raises(ValueError, match=r"option `warm_start`: method 'trapezoid' returned no costate"):
-        solve(ocp, method="indirect", warm_start="trapezoid", warm_start_options={"nodes": 10})
+    # Refused when the method is made, before any solve: trapezoid declares has_costate False.
+    with pytest.raises(ValueError, match=r"option `warm_start`: method 'trapezoid' yields no costate"):
+        get_method("indirect")(warm_start="trapezoid", warm_start_options={"nodes": 10})
 
 
 # -- python-control ---------------------------------------------------------------------------
