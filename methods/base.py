@@ -15,7 +15,6 @@ as variable bounds, the fixed final time and the OCP's parameters as NLP paramet
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 import os
@@ -27,6 +26,7 @@ from typing import Any, Callable, ClassVar
 import casadi as ca
 import numpy as np
 
+from .cache import LRUCache
 from .mesh import Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .solution import Solution, verify
@@ -590,8 +590,7 @@ class DirectMethod(Method):
                                         "mu_init": 1e-4}
 
     # Built NLPs, shared across instances so a sweep through solve() builds once.
-    _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
-    _cache_size: ClassVar[int] = 32
+    _cache: ClassVar[LRUCache] = LRUCache(32)
 
     @classmethod
     def clear_cache(cls) -> None:
@@ -711,7 +710,6 @@ class DirectMethod(Method):
         key = self._key(ocp)
         built = self._cache.get(key)
         if built is not None:
-            self._cache.move_to_end(key)
             return built
         t0 = time.perf_counter()
         b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
@@ -720,9 +718,7 @@ class DirectMethod(Method):
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
                            {**self._solver_options(), **b.derivatives(self._jit())})
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
-        self._cache[key] = built
-        if len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        self._cache.put(key, built)
         return built
 
     def _warm_solver(self, built: _Built) -> ca.Function:

@@ -24,7 +24,6 @@ References
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import time
 from typing import ClassVar
@@ -35,6 +34,7 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
 from .base import COMMON_OPTIONS, Guess, Method, Option
+from .cache import LRUCache
 from .ocp import OCP
 from .solution import Solution
 
@@ -531,8 +531,7 @@ class Indirect(Method):
     }
 
     # Derived BVP functions by OCP structure, shared across instances.
-    _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
-    _cache_size: ClassVar[int] = 32
+    _cache: ClassVar[LRUCache] = LRUCache(32)
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -557,13 +556,9 @@ class Indirect(Method):
         """The BVP's CasADi functions for this structure, derived on first use."""
         key = ocp.structure_key
         bf = self._cache.get(key)
-        if bf is not None:
-            self._cache.move_to_end(key)
-            return bf
-        bf = _derive(ocp)
-        self._cache[key] = bf
-        if len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        if bf is None:
+            bf = _derive(ocp)
+            self._cache.put(key, bf)
         return bf
 
     @staticmethod

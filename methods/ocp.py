@@ -9,13 +9,14 @@ sweeps possible.
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 from typing import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
+
+from .cache import LRUCache
 
 __all__ = ["OCP", "OCPFunctions", "NumericFunction"]
 
@@ -309,11 +310,7 @@ class OCP:
         fns = _FUNCTION_CACHE.get(key)
         if fns is None:
             fns = OCPFunctions(self)
-            _FUNCTION_CACHE[key] = fns
-            if len(_FUNCTION_CACHE) > _FUNCTION_CACHE_SIZE:
-                _FUNCTION_CACHE.popitem(last=False)
-        else:
-            _FUNCTION_CACHE.move_to_end(key)
+            _FUNCTION_CACHE.put(key, fns)
         return fns
 
 
@@ -429,8 +426,7 @@ class NumericFunction:
 
 
 # Least-recently-used: sweeps reuse a handful of structures, a long session may create many.
-_FUNCTION_CACHE: "collections.OrderedDict[tuple, OCPFunctions]" = collections.OrderedDict()
-_FUNCTION_CACHE_SIZE = 64
+_FUNCTION_CACHE = LRUCache(64)
 
 
 def clear_function_cache() -> None:
