@@ -244,10 +244,9 @@ class Guess:
             if ocp.t_final is None:
                 lo, hi = ocp.t_final_bounds
                 t_final = min(max(tf_g, lo), hi)
-            # Time is rescaled so a guess from another horizon still spans [0, t_final].
-            scale = tf_g / t_final
-            return cls(lambda t: guess.state_at(np.asarray(t) * scale),
-                       lambda t: guess.control_at(np.asarray(t) * scale), t_final, guess)
+            # A guess from another horizon still spans [0, t_final].
+            return cls(rescale_time(guess.state_at, tf_g, t_final), rescale_time(guess.control_at, tf_g, t_final),
+                       t_final, guess)
         if isinstance(guess, dict):
             unknown = sorted(set(guess) - {"x", "u", "t_final"})
             if unknown:
@@ -303,6 +302,19 @@ class Guess:
             return np.clip(out, ulo, uhi)
 
         return x, u
+
+
+def rescale_time(fn: Callable, t_from: float, t_to: float) -> Callable:
+    """A function of time on ``[0, t_from]`` stretched onto ``[0, t_to]`` (times in s).
+
+    Returns ``t -> fn(t * t_from / t_to)`` (``fn`` itself when the horizons agree), so a
+    guess or a stored trajectory of one flight time starts a problem of another at
+    the same fraction of its horizon.
+    """
+    if t_to == t_from:
+        return fn
+    k = t_from / t_to
+    return lambda t: fn(np.asarray(t, dtype=float) * k)
 
 
 def _vectorised(fn, n, label):

@@ -56,6 +56,7 @@ import numpy as np
 import methods
 from hopmodel import Scenario, flight_ocp
 from methods import OCP, Solution
+from methods.base import rescale_time
 
 from .starts import perturbed_guess
 
@@ -342,11 +343,9 @@ def _vectorised(fn, n):
 def _stretch(guess: dict, t_from: float) -> dict:
     """Rescale a guess on ``[0, t_from]`` to the guess's own final time (if it has one)."""
     t_to = guess.get("t_final")
-    if t_to is None or t_to == t_from:
+    if t_to is None:
         return guess
-    k = t_from / t_to
-    return {**guess, "x": (lambda t, f=guess["x"]: f(np.asarray(t) * k)),
-            "u": (lambda t, f=guess["u"]: f(np.asarray(t) * k))}
+    return {**guess, "x": rescale_time(guess["x"], t_from, t_to), "u": rescale_time(guess["u"], t_from, t_to)}
 
 
 def solve_time_extremal(ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl",

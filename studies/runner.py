@@ -140,15 +140,12 @@ def _runtime_options(case: Case, timeout_s: float) -> dict:
 def _guess_from_arrays(traj: dict):
     """A warm start from stored arrays (a resumed chain's last solved neighbour)."""
     t = traj["t_dense"]
-    T = float(t[-1])
 
-    def make(values):
-        def fn(tq, T_new):
-            s = np.clip(np.asarray(tq, dtype=float) / T_new * T, 0, T)
-            return np.column_stack([np.interp(s, t, values[:, i]) for i in range(values.shape[1])])
-        return fn
+    def make(values):  # on [0, T]; np.interp holds the end values outside it
+        return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
+                                           for i in range(values.shape[1])])
 
-    return {"x": make(traj["x_dense"]), "u": make(traj["u_dense"]), "T": T}
+    return {"x": make(traj["x_dense"]), "u": make(traj["u_dense"]), "T": float(t[-1])}
 
 
 def _as_guess(prev, ocp):
@@ -156,8 +153,10 @@ def _as_guess(prev, ocp):
     if prev is None:
         return None
     if isinstance(prev, dict):  # from stored arrays
+        from methods.base import rescale_time
+
         T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
-        return {"x": lambda t: prev["x"](t, T_new), "u": lambda t: prev["u"](t, T_new),
+        return {"x": rescale_time(prev["x"], prev["T"], T_new), "u": rescale_time(prev["u"], prev["T"], T_new),
                 **({"t_final": prev["T"]} if ocp.t_final is None else {})}
     return prev
 

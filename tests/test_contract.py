@@ -234,3 +234,20 @@ def test_capabilities_are_declared_and_agree_with_the_options(method):
     assert cls.adaptive_mesh == ("mesh" in cls.options), "`adaptive_mesh` disagrees with the `mesh` option"
     # A method sizing its own mesh has no adaptive-mesh option to steer.
     assert not (cls.own_mesh and cls.adaptive_mesh)
+
+
+def test_a_guess_from_another_horizon_is_stretched_onto_this_one():
+    # rescale_time is the one time map of every warm start (Guess.from_user, the
+    # feasibility analyses, a resumed study chain): the same fraction of each horizon.
+    from methods.base import Guess, rescale_time
+
+    ocp = oscillator()
+    sol = solve(ocp, method="lgl", nodes=8, verify=False)  # on [0, 1] s
+    longer = ocp.replace(t_final=2.5)
+    g = Guess.from_user(longer, sol)
+    assert g.t_final == 2.5
+    np.testing.assert_allclose(g.x([0.0, 1.25, 2.5]), sol.state_at(np.array([0.0, 0.5, 1.0])), atol=1e-14)
+    np.testing.assert_allclose(g.u([2.5]), sol.control_at(np.array([1.0])), atol=1e-14)
+    f = np.sin
+    assert rescale_time(f, 2.0, 2.0) is f
+    assert rescale_time(f, 2.0, 4.0)(3.0) == pytest.approx(np.sin(1.5))
