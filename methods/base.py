@@ -73,10 +73,6 @@ class Option:
         return value
 
 
-def _positive_int(minimum):
-    return Option(None, int, lambda v: v >= minimum, f"an integer >= {minimum}")
-
-
 COMMON_OPTIONS = {
     "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)",
                   "solver tolerance (IPOPT `tol`)"),
@@ -417,11 +413,6 @@ class NLPBuilder:
         self.g_bounds.append((np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
                               np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
         self.g_names.append((name, start, start + n))
-
-    def path(self, t, x, u):
-        """Add the OCP's path constraints ``g(t, x, u) >= 0`` at one point."""
-        if self.fns.n_g:
-            self.constrain(self.fns.g(t, x, u, self.pvec), 0.0, math.inf, name="path")
 
     def add_cost(self, expr):
         self.objective = self.objective + expr
