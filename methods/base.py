@@ -15,7 +15,6 @@ as variable bounds, the fixed final time and the OCP's parameters as NLP paramet
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 import os
@@ -27,6 +26,7 @@ from typing import Any, Callable, ClassVar
 import casadi as ca
 import numpy as np
 
+from .cache import LRUCache
 from .mesh import Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .solution import Solution, verify
@@ -71,10 +71,6 @@ class Option:
         if self.check is not None and not self.check(value):
             raise ValueError(f"option `{name}` must be {self.requirement}, got {value!r}")
         return value
-
-
-def _positive_int(minimum):
-    return Option(None, int, lambda v: v >= minimum, f"an integer >= {minimum}")
 
 
 COMMON_OPTIONS = {
@@ -138,6 +134,22 @@ class Method:
 
     name: ClassVar[str] = ""
     options: ClassVar[dict] = COMMON_OPTIONS
+
+    # Capabilities, read by the reports, the command line and the tests, so a newly
+    # registered method is ranked, documented and tested by what it declares here.
+    #: Convergence rank, the trust a reference is chosen by (higher first): 5 the
+    #: indirect method (optimality conditions to solve_bvp's tolerance), 4 the
+    #: pseudospectral methods (spectral for smooth solutions), 3 fourth-order local
+    #: schemes, 2 second-order ones, 0 (the default) unknown.
+    order: ClassVar[int] = 0
+    #: Whether :attr:`Solution.costate` is an estimate (else it is None).
+    has_costate: ClassVar[bool] = False
+    #: Whether the method sizes its own mesh (as ``solve_bvp`` does), so the size of a
+    #: solution's mesh is a result, not the ``nodes`` option.
+    own_mesh: ClassVar[bool] = False
+    #: Whether the method offers ``mesh="adaptive"`` (the options of
+    #: :func:`mesh_options`; tests/test_contract.py checks the two agree).
+    adaptive_mesh: ClassVar[bool] = False
 
     def __init__(self, **options):
         unknown = sorted(set(options) - set(self.options))
@@ -228,10 +240,9 @@ class Guess:
             if ocp.t_final is None:
                 lo, hi = ocp.t_final_bounds
                 t_final = min(max(tf_g, lo), hi)
-            # Time is rescaled so a guess from another horizon still spans [0, t_final].
-            scale = tf_g / t_final
-            return cls(lambda t: guess.state_at(np.asarray(t) * scale),
-                       lambda t: guess.control_at(np.asarray(t) * scale), t_final, guess)
+            # A guess from another horizon still spans [0, t_final].
+            return cls(rescale_time(guess.state_at, tf_g, t_final), rescale_time(guess.control_at, tf_g, t_final),
+                       t_final, guess)
         if isinstance(guess, dict):
             unknown = sorted(set(guess) - {"x", "u", "t_final"})
             if unknown:
@@ -287,6 +298,19 @@ class Guess:
             return np.clip(out, ulo, uhi)
 
         return x, u
+
+
+def rescale_time(fn: Callable, t_from: float, t_to: float) -> Callable:
+    """A function of time on ``[0, t_from]`` stretched onto ``[0, t_to]`` (times in s).
+
+    Returns ``t -> fn(t * t_from / t_to)`` (``fn`` itself when the horizons agree), so a
+    guess or a stored trajectory of one flight time starts a problem of another at
+    the same fraction of its horizon.
+    """
+    if t_to == t_from:
+        return fn
+    k = t_from / t_to
+    return lambda t: fn(np.asarray(t, dtype=float) * k)
 
 
 def _vectorised(fn, n, label):
@@ -389,11 +413,6 @@ class NLPBuilder:
         self.g_bounds.append((np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
                               np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
         self.g_names.append((name, start, start + n))
-
-    def path(self, t, x, u):
-        """Add the OCP's path constraints ``g(t, x, u) >= 0`` at one point."""
-        if self.fns.n_g:
-            self.constrain(self.fns.g(t, x, u, self.pvec), 0.0, math.inf, name="path")
 
     def add_cost(self, expr):
         self.objective = self.objective + expr
@@ -574,8 +593,7 @@ class DirectMethod(Method):
                                         "mu_init": 1e-4}
 
     # Built NLPs, shared across instances so a sweep through solve() builds once.
-    _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
-    _cache_size: ClassVar[int] = 32
+    _cache: ClassVar[LRUCache] = LRUCache(32)
 
     @classmethod
     def clear_cache(cls) -> None:
@@ -695,7 +713,6 @@ class DirectMethod(Method):
         key = self._key(ocp)
         built = self._cache.get(key)
         if built is not None:
-            self._cache.move_to_end(key)
             return built
         t0 = time.perf_counter()
         b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
@@ -704,9 +721,7 @@ class DirectMethod(Method):
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
                            {**self._solver_options(), **b.derivatives(self._jit())})
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
-        self._cache[key] = built
-        if len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        self._cache.put(key, built)
         return built
 
     def _warm_solver(self, built: _Built) -> ca.Function:

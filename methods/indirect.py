@@ -24,7 +24,6 @@ References
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import time
 from typing import ClassVar
@@ -35,6 +34,7 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
 from .base import COMMON_OPTIONS, Guess, Method, Option
+from .cache import LRUCache
 from .ocp import OCP
 from .solution import Solution
 
@@ -514,6 +514,9 @@ class Indirect(Method):
     """
 
     name = "indirect"
+    order = 5
+    has_costate = True
+    own_mesh = True
     options = {
         **COMMON_OPTIONS,
         "nodes": Option(40, int, lambda v: v >= 2, "an integer >= 2",
@@ -528,8 +531,7 @@ class Indirect(Method):
     }
 
     # Derived BVP functions by OCP structure, shared across instances.
-    _cache: ClassVar["collections.OrderedDict"] = collections.OrderedDict()
-    _cache_size: ClassVar[int] = 32
+    _cache: ClassVar[LRUCache] = LRUCache(32)
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -542,7 +544,7 @@ class Indirect(Method):
             cls = get_method(name)
         except ValueError as exc:
             raise ValueError(f"option `warm_start`: {exc}") from None
-        if getattr(cls, "has_costate", True) is False:
+        if not cls.has_costate:
             raise ValueError(f"option `warm_start`: method {name!r} yields no costate estimate")
         try:
             self._warm = cls(**{"verify": False, "nodes": self.opts["nodes"], "max_iter": self.opts["max_iter"],
@@ -554,13 +556,9 @@ class Indirect(Method):
         """The BVP's CasADi functions for this structure, derived on first use."""
         key = ocp.structure_key
         bf = self._cache.get(key)
-        if bf is not None:
-            self._cache.move_to_end(key)
-            return bf
-        bf = _derive(ocp)
-        self._cache[key] = bf
-        if len(self._cache) > self._cache_size:
-            self._cache.popitem(last=False)
+        if bf is None:
+            bf = _derive(ocp)
+            self._cache.put(key, bf)
         return bf
 
     @staticmethod

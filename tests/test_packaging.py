@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("hopmodel", "methods", "studies", "reports")
+PACKAGES = ("hopmodel", "methods", "studies", "reports", "hopstudy")
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,7 @@ def test_wheel_ships_every_module_and_data_file(wheel):
     missing = sorted(f for f in tracked if f not in shipped)
     assert not missing, f"files of the packages missing from the wheel: {missing}"
     entry_points = next(n for n in shipped if n.endswith("entry_points.txt"))
-    assert "hopstudy = studies.cli:main" in zipfile.ZipFile(path).read(entry_points).decode()
+    assert "hopstudy = hopstudy.cli:main" in zipfile.ZipFile(path).read(entry_points).decode()
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in shipped)
 
 

@@ -53,7 +53,7 @@ def _study(tmp_path, name="tiny"):
 
 def test_a_piped_run_prints_progress_lines(tmp_path):
     p = _study(tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "studies.cli", "run", str(p), "--workers", "1",
+    proc = subprocess.run([sys.executable, "-m", "hopstudy", "run", str(p), "--workers", "1",
                            "--store", str(tmp_path / "store")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           text=True, env={**os.environ, "PYTHONPATH": os.getcwd()}, timeout=600)
     assert proc.returncode == 0, proc.stderr

@@ -157,18 +157,37 @@ def _solve_command(args) -> int:
         from reports.figures import solution_figure
 
         solution_figure(sol, sc, args.plot)
+    diagnosis = None
+    if not sol.success:
+        from hopstudy.diagnose import diagnose
+
+        if not args.json:
+            print("the solver did not converge; checking the control bound ...", file=sys.stderr, flush=True)
+        diagnosis = diagnose(sc)
     if args.json:
-        print(json.dumps(_solution_record(args.scenario, sc, sol), indent=2, default=_json_default))
-    else:
-        print(f"scenario      {args.scenario}: {_scenario_text(sc)}")
-        print(sol.summary())
-        if args.plot:
-            print(f"plot          {args.plot}")
-        if not sol.success:
-            print(f"result        the solver did not converge: {sol.status}")
-        elif not sol.verified:
-            print(f"result        converged but did NOT pass verification: {sol.verification.message}")
+        print(json.dumps(_solution_record(args.scenario, sc, sol, diagnosis), indent=2, default=_json_default))
+        return EXIT_OK if sol.verified else EXIT_FAILED
+    print(f"scenario      {args.scenario}: {_scenario_text(sc.as_dict())}")
+    if not sol.success:
+        # The verdict first, and the solver's last iterate marked as such: its cost is no result.
+        print(f"result        the solver did not converge: {sol.status}")
+        for line in diagnosis.lines() if diagnosis is not None else []:
+            print(f"              {line}")
+        print("solver output (its last iterate, NOT a solution: the cost below is no result)")
+    print(_summary(sol))
+    if args.plot:
+        print(f"plot          {args.plot}")
+    if sol.success and not sol.verified:
+        print(f"result        converged but did NOT pass verification: {sol.verification.message}")
     return EXIT_OK if sol.verified else EXIT_FAILED
+
+
+def _summary(sol) -> str:
+    """``Solution.summary()``, its cost line marked when the solver did not converge."""
+    if sol.success:
+        return sol.summary()
+    return "\n".join(line + "  (last iterate, not a result)" if line.startswith("cost J") else line
+                     for line in sol.summary().splitlines())
 
 
 def _check_finite_dynamics(ocp) -> None:
@@ -217,13 +236,14 @@ def _check_output_folder(path, flag) -> None:
         raise ValueError(f"{flag} {path}: {q} is not writable")
 
 
-def _scenario_text(sc) -> str:
-    T = "free" if sc.T is None else f"{sc.T:g} s"
-    return (f"x0 = {list(sc.x0_deg)} deg, xT = {list(sc.xT_deg)} deg, T = {T}, "
-            f"P0 = {sc.P0:g} kg m^2/s, u_max = {sc.u_max:g} rad/s")
+def _scenario_text(fields) -> str:
+    """One line of a scenario's fields (a mapping, e.g. ``Scenario.as_dict()``)."""
+    T = "free" if fields["T"] is None else f"{fields['T']:g} s"
+    return (f"x0 = {list(fields['x0_deg'])} deg, xT = {list(fields['xT_deg'])} deg, T = {T}, "
+            f"P0 = {fields['P0']:g} kg m^2/s, u_max = {fields['u_max']:g} rad/s")
 
 
-def _solution_record(name, sc, sol) -> dict:
+def _solution_record(name, sc, sol, diagnosis=None) -> dict:
     v = sol.verification
     return {
         "scenario": name,
@@ -236,6 +256,16 @@ def _solution_record(name, sc, sol) -> dict:
         "t_final": sol.t_final,
         "verification": v.as_dict() if v is not None else None,
         "stats": sol.stats,
+        # The trajectory at the nodes: t (s), x and u (rows a node, columns
+        # state_names / control_names: rad, rad/s), costate None where the method has none.
+        "state_names": list(sol.ocp.state_names),
+        "control_names": list(sol.ocp.control_names),
+        "t": sol.t,
+        "x": sol.x,
+        "u": sol.u,
+        "costate": sol.costate,
+        # Why a failed solve failed (hopstudy.diagnose); None for a converged one.
+        "diagnosis": diagnosis.as_dict() if diagnosis is not None else None,
     }
 
 
@@ -250,6 +280,10 @@ def _json_default(o):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from hopstudy import catalog
+
+    # From the catalog, not the registry and the model: --help needs no CasADi.
+    known = catalog.load()
     p = _Parser(prog="hopstudy", description="Compare optimal-control methods on the flight phase "
                                              "of a three-link hopping robot.")
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -258,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve one scenario with one method, verify it by re-integration, and "
                                    "print cost, solver status, verification figures and timing. Exit status: "
                                    "0 verified, 1 not converged or not verified, 2 bad input.")
-    s.add_argument("scenario", help="a paper scenario: seed, seed-umax15, seed-T1")
+    s.add_argument("scenario", help=f"a paper scenario: {', '.join(known['scenarios'])}")
     s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
     s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
     s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
@@ -289,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--retry-failed", action="store_true",
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
-    _limit_arguments(r)
+    _limit_arguments(r, known["max_cases"])
     r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
                    help="seconds a Dask cluster may go without workers (default 30); a scheduler must "
                         "answer within this or 10 s")
@@ -303,9 +337,22 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
-    _limit_arguments(rp)
+    _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
-    for sp in (s, r, rp):  # also after the command; SUPPRESS keeps a --debug given before it
+    e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
+                       description="Write the table of a study's results (studies.StudyResult.table) to "
+                                   "FILE, running the cases missing from its store first. Exit status 0 "
+                                   "when the file was written, 2 for an unknown format, an --out that is a "
+                                   "folder or not writable, or a malformed study file.")
+    e.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
+    e.add_argument("--out", required=True, metavar="FILE", help="the file to write")
+    e.add_argument("--format", default=None, metavar="FORMAT",
+                   help=f"{' or '.join(EXPORT_FORMATS)} (default: from the suffix of --out)")
+    e.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
+    e.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.set_defaults(func=_export_command)
+    for sp in (s, r, rp, e):  # also after the command; SUPPRESS keeps a --debug given before it
         sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the traceback of an error")
     m = sub.add_parser("methods", help="list the registered methods and their options")
@@ -315,21 +362,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _limit_arguments(p) -> None:
-    from studies.limits import MAX_CASES
-
+def _limit_arguments(p, max_cases) -> None:
     p.add_argument("--max-cases", type=int, default=None, metavar="N",
-                   help=f"refuse a study with more cases (default {MAX_CASES})")
+                   help=f"refuse a study with more cases (default {max_cases})")
     p.add_argument("--max-memory", type=float, default=None, metavar="GIB",
                    help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
 
 
 def _run_command(args) -> int:
+    from hopstudy.report import load_checked
     from studies import run
     from studies.progress import configure
     from studies.records import OUTCOMES
 
     configure()  # progress lines (off a terminal) and messages on stderr
+    # A report name the reports lack is a malformed study file: refused before any case runs.
+    load_checked(args.study, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
@@ -350,7 +398,7 @@ def _run_command(args) -> int:
 
 
 def _report_command(args) -> int:
-    from reports import build
+    from hopstudy.report import build
     from studies.progress import configure
 
     configure()  # progress lines (off a terminal) and messages on stderr
@@ -363,23 +411,124 @@ def _report_command(args) -> int:
     return EXIT_OK
 
 
-def _methods_command(args) -> int:
-    from methods import METHODS, available_methods
+#: ``hopstudy export`` formats: name -> the suffix it is inferred from.
+EXPORT_FORMATS = {"csv": ".csv", "parquet": ".parquet"}
 
-    for name in available_methods():
-        cls = METHODS[name]
-        doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
-        print(f"{name:<20s} {doc}")
-        for key, opt in cls.options.items():
-            print(f"    {key:<18s} default {opt.default!r:<10s} {opt.doc}")
+
+def _export_format(fmt, out) -> str:
+    from pathlib import Path
+
+    if fmt is None:
+        by_suffix = {suffix: name for name, suffix in EXPORT_FORMATS.items()}
+        fmt = by_suffix.get(Path(out).suffix.lower())
+        if fmt is None:
+            raise ValueError(f"--out {out}: no --format given and the suffix is not one of "
+                             f"{list(by_suffix)}")
+    if fmt not in EXPORT_FORMATS:
+        raise ValueError(f"unknown --format {fmt!r}; one of {list(EXPORT_FORMATS)}")
+    return fmt
+
+
+def _export_command(args) -> int:
+    from hopstudy.report import load_checked
+    from studies import run
+
+    fmt = _export_format(args.format, args.out)
+    _check_output_file(args.out, "--out")
+    load_checked(args.study)  # a malformed study is refused before any case runs
+    table = run(args.study, store=args.store, workers=args.workers, quiet=args.quiet).table
+    _write_table(table, args.out, fmt)
+    print(f"{len(table)} cases, {table.shape[1]} columns: {args.out}")
     return EXIT_OK
 
 
-def _scenarios_command(args) -> int:
-    import hopmodel
+def _write_table(table, out, fmt) -> None:
+    """Write beside ``out`` first, then move in place: a failed write leaves no half file."""
+    import tempfile
+    from pathlib import Path
 
-    for name in hopmodel.paper_scenarios():
-        print(f"{name:<14s} {_scenario_text(hopmodel.paper_scenario(name))}")
+    out = Path(out)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}-", dir=out.parent if str(out.parent) else ".")
+    except OSError as exc:  # what os.access could not tell (root, a read-only mount, /proc)
+        raise ValueError(f"--out {out}: not writable ({exc.strerror or exc})") from None
+    os.close(fd)
+    try:
+        if fmt == "csv":
+            table.to_csv(tmp, index=False)
+        else:
+            table.to_parquet(tmp, index=False)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _methods_command(args) -> int:
+    from hopstudy import catalog
+
+    print("\n".join(methods_text(catalog.load()["methods"])))
+    return EXIT_OK
+
+
+def methods_text(methods: dict, width: int = 88) -> list[str]:
+    """``hopstudy methods``: the options every method has, once; the options several
+    methods share, once per group; then each method with its summary and its own options.
+
+    Parameters
+    ----------
+    methods : dict
+        ``catalog.load()["methods"]``: name -> summary and ``[key, default, doc]`` rows.
+    width : int
+        Line width (characters); text wraps at word boundaries.
+
+    Notes
+    -----
+    An option counts as shared where its key, default and description are the same, so
+    a method whose version differs (the indirect method's ``tol`` is solve_bvp's) lists
+    its own under its name.
+    """
+    import textwrap
+
+    names = list(methods)
+    rows = {n: {r[0]: tuple(r) for r in methods[n]["options"]} for n in names}
+    owners: dict[tuple, list[str]] = {}
+    for n in names:
+        for row in rows[n].values():
+            owners.setdefault(row, []).append(n)
+    common = [row for row in rows[names[0]].values() if len(owners[row]) == len(names)]
+    shown = {(row, n) for row in common for n in owners[row]}
+    groups: dict[tuple, list[tuple]] = {}
+    for row, who in owners.items():
+        if len(who) > 1 and row not in common:
+            groups.setdefault(tuple(who), []).append(row)
+            shown.update((row, n) for n in who)
+
+    def option(row):
+        key, default, doc = row
+        return [f"  {key} (default {default})"] + textwrap.wrap(doc, width, initial_indent=" " * 6,
+                                                               subsequent_indent=" " * 6)
+
+    out = ["Options of every method (hopstudy solve --option KEY=VALUE):"]
+    for row in common:
+        out += option(row)
+    for who, group in sorted(groups.items(), key=lambda g: -len(g[0])):
+        out += ["", f"Options of {', '.join(who)}:"]
+        for row in group:
+            out += option(row)
+    for n in names:
+        out += [""] + textwrap.wrap(f"{n}: {methods[n]['summary']}", width, subsequent_indent="  ")
+        own = [row for row in rows[n].values() if (row, n) not in shown]
+        for row in own:
+            out += option(row)
+    return out
+
+
+def _scenarios_command(args) -> int:
+    from hopstudy import catalog
+
+    for name, fields in catalog.load()["scenarios"].items():
+        print(f"{name:<14s} {_scenario_text(fields)}")
     return EXIT_OK
 
 
@@ -438,7 +587,3 @@ def _one_line(exc: BaseException) -> str:
     elif not isinstance(exc, ValueError):
         text = f"{type(exc).__name__}: {text}"
     return text
-
-
-if __name__ == "__main__":
-    sys.exit(main())
