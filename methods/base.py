@@ -115,11 +115,15 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
                                  "adaptive mesh: nodes of a segment made by splitting"),
         "mesh_max_nodes": Option(20, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
                                  "adaptive mesh (pseudospectral): the highest degree before a segment splits"),
+        "mesh_from_guess": Option(True, bool, None, "True or False",
+                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method (a sweep's "
+                                  "neighbour), the first refinement is the guess's final mesh"),
     }
 
 
 #: Options that only steer the adaptive mesh, not one NLP.
-MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes"})
+MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes",
+                           "mesh_from_guess"})
 
 
 class Method:
@@ -432,11 +436,12 @@ class NLPBuilder:
             g_lin = ca.vertcat(*self.g_linear)
             if ca.depends_on(g_lin, p):
                 raise ValueError("a constraint's `linear` part depends on the NLP parameters")
-            lin = ca.Function("g_linear", [w], [g_lin])
             n_w = w.shape[0]
-            if ca.norm_inf(lin(ca.DM.zeros(n_w))) != 0:
+            lin = ca.Function("g_linear", [w], [g_lin, ca.jacobian(g_lin, w)])
+            g0, A = lin(ca.DM.zeros(n_w))
+            if ca.norm_inf(g0) != 0:
                 raise ValueError("a constraint's `linear` part has a constant term")
-            jac_g = self.sym(ca.sparsify(lin.map(n_w)(ca.DM.eye(n_w)))) + jac_g
+            jac_g = self.sym(ca.sparsify(A)) + jac_g
         fopts = function_options or {}
         grad_f = ca.Function("nlp_grad_f", [w, p], [f, ca.gradient(f, w)], ["x", "p"], ["f", "grad_f_x"], fopts)
         jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], jac_g], ["x", "p"], ["g", "jac_g_x"], fopts)
@@ -624,6 +629,14 @@ class DirectMethod(Method):
         o = self.opts
         t_start = time.perf_counter()
         mesh = self.mesh
+        prior, jump = guess.solution, None
+        if o["mesh_from_guess"] and prior is not None and prior.method == self.name \
+                and prior.stats.get("mesh_converged"):
+            # A neighbour's converged mesh already resolves a nearby solution: the first
+            # refinement goes straight there, skipping the refinements (and NLP builds)
+            # that led to it. The first solve stays on the given mesh, so that a case
+            # the coarse mesh resolves, or declares infeasible, costs what it did.
+            jump = Mesh(tuple(prior.stats["mesh"]["breaks"]), tuple(prior.stats["mesh"]["nodes"]))
         if self.mesh_order is not None:  # local schemes refine interval by interval
             grid = mesh.interval_grid()
             mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
@@ -664,10 +677,21 @@ class DirectMethod(Method):
                           f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}), switch residual {residual:.1e} "
                           f"(tolerance {switch_tol:.0e})")
                 break
-            refined = refine(mesh, errors, o["mesh_tol"], min_nodes=o["mesh_min_nodes"],
-                             max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
-            mesh = place_switches(refined, switches, sol.t_final,
-                                  default_nodes=1 if self.mesh_order is not None else None)
+            if jump is not None and jump.total_nodes > mesh.total_nodes:
+                refined = jump
+            else:
+                refined = refine(mesh, errors, o["mesh_tol"], min_nodes=o["mesh_min_nodes"],
+                                 max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+            jump = None
+            refined = place_switches(refined, switches, sol.t_final,
+                                     default_nodes=1 if self.mesh_order is not None else None)
+            if refined == mesh:
+                # Nothing left to change: another solve would repeat this one.
+                status = (f"stalled at iteration {it}: the refinement returns the same mesh; max error "
+                          f"estimate {worst:.2e} (mesh_tol {o['mesh_tol']:.0e}), switch residual {residual:.1e} "
+                          f"(tolerance {switch_tol:.0e})")
+                break
+            mesh = refined
             g = Guess.from_user(ocp, sol)
         sol.stats.update(totals)
         sol.stats.update(mesh=mesh.as_dict(), mesh_history=history, mesh_status=status,

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import numbers
 
 import numpy as np
@@ -54,6 +55,12 @@ __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_s
 
 #: Relative and absolute tolerance of the per-segment re-integration.
 ESTIMATE_TOL = 1e-11
+
+#: A refined segment aims at mesh_tol / REFINE_MARGIN: the error model behind the
+#: ph and h rules is only asymptotic, and aiming at the tolerance itself left most
+#: segments just above it, one more solve (and NLP build) each time; a sweep's
+#: neighbour starting from this mesh then usually meets the tolerance at once.
+REFINE_MARGIN = float(os.environ.get("HOPSTUDY_REFINE_MARGIN", 10.0))
 
 #: A node whose control lies within this distance of a bound (times max(1, |bound|))
 #: counts as on the bound.
@@ -227,6 +234,8 @@ def switch_times(sol, own_costate: bool = False) -> list[float]:
     keep = np.concatenate([[True], np.diff(t[order]) > 0])  # a join's node counted once
     idx = order[keep]
     lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
+    if not (np.any(np.isfinite(lo)) or np.any(np.isfinite(hi))):
+        return []  # no bound, no switch
     t, u = t[idx], np.clip(np.asarray(sol.u, dtype=float)[idx], lo, hi)
     x = sol.state_at(t)
     d = _derivative_functions(ocp.functions(), ocp.n_x, ocp.n_u)
@@ -474,7 +483,7 @@ def refine(mesh: Mesh, errors, tol: float, *, min_nodes: int, max_nodes: int, or
             nodes.append(n)
             breaks.append(b)
             continue
-        ratio = e / tol if math.isfinite(e) else 1e6
+        ratio = REFINE_MARGIN * e / tol if math.isfinite(e) else 1e6
         if order is not None:
             # The error per unit time of an order-r scheme falls like h^r.
             nodes.append(min(4 * n, max(n + 1, math.ceil(n * ratio ** (1.0 / order)))))

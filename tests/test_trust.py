@@ -140,6 +140,26 @@ def test_adaptive_mesh_on_a_bang_bang_arc():
                 assert not (fixed.verified and abs(fixed.t_final - known.t_final) <= err), (segments, nodes)
 
 
+def test_adaptive_mesh_starts_from_a_neighbours_mesh():
+    """A sweep's neighbour: started from a converged adaptive solution, the next solve's
+    first refinement is that solution's final mesh (breaks moved to the new switches),
+    and it still ends within the tolerance of the new J*; with ``mesh_from_guess=False``
+    it refines from ``nodes`` and ``segments`` step by step."""
+    ocp, _, _ = bounded_double_integrator(5.0)
+    first = solve(ocp, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8)
+    assert first.stats["mesh_converged"]
+    ocp2, known2, _ = bounded_double_integrator(5.1)
+    nxt = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first)
+    history = nxt.stats["mesh_history"]
+    assert history[0]["mesh"] == {"breaks": [0.0, 1.0], "nodes": [10]}
+    assert history[1]["mesh"]["nodes"] == first.stats["mesh"]["nodes"]
+    assert nxt.verified and abs(nxt.cost - known2.cost) / known2.cost < 1e-7
+    fresh = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first,
+                  mesh_from_guess=False)
+    assert fresh.stats["mesh_history"][1]["mesh"]["nodes"] != first.stats["mesh"]["nodes"]
+    assert fresh.verified and abs(fresh.cost - known2.cost) / known2.cost < 1e-7
+
+
 @pytest.mark.parametrize("method", ["trapezoid", "hermite-simpson"])
 def test_local_schemes_refine_by_intervals(method):
     ocp, known, _ = bounded_double_integrator(5.0)
