@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import numbers
 
 import numpy as np
@@ -60,7 +59,7 @@ ESTIMATE_TOL = 1e-11
 #: ph and h rules is only asymptotic, and aiming at the tolerance itself left most
 #: segments just above it, one more solve (and NLP build) each time; a sweep's
 #: neighbour starting from this mesh then usually meets the tolerance at once.
-REFINE_MARGIN = float(os.environ.get("HOPSTUDY_REFINE_MARGIN", 10.0))
+REFINE_MARGIN = 10.0
 
 #: A node whose control lies within this distance of a bound (times max(1, |bound|))
 #: counts as on the bound.
