@@ -4,7 +4,7 @@ Layout of ``STORE/NAME/``::
 
     cases/KEY.json    the case's row (scalars), written last: its presence means "done"
     traj/KEY.npz      its trajectories (nodes, and a dense sample of the interpolants)
-    locks/KEY.lock    held (flock) by the process computing or writing that case
+    locks/KEY.lock    held (flock) by the process computing or writing that case, then removed
     corrupt/          records that failed their checks, moved aside for inspection
     table.parquet     every row, rebuilt from cases/ after each run
     study.toml        the study file of the last run
@@ -19,8 +19,10 @@ Guarantees
   :data:`RECORD_FIELDS`, names its own key, and its trajectory file (when it has one)
   is the very file it was written with (SHA-256). Anything else is moved to
   ``corrupt/``, reported in one line that names the file, and treated as missing.
-- A case's files are written under its lock (``fcntl.flock``, released by the kernel
-  when the holder dies), so two runs on one store never interleave a case's files.
+- A case is computed and its files written under its lock (``fcntl.flock``, released
+  by the kernel when the holder dies), so two runs on one store never interleave a
+  case's files. The holder removes the lock file as it releases it; the files of
+  holders that died are removed by :meth:`Store.clean_stale_locks`.
 - Files are created with mode ``0666`` less the umask (``0644`` usually).
 """
 
@@ -76,6 +78,16 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _same_file(fd: int, path: Path) -> bool:
+    """Whether ``path`` still names the file open as ``fd``."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return False
+    own = os.fstat(fd)
+    return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -118,7 +130,7 @@ class Store:
         self.locks_dir = self.path / "locks"
         self.corrupt_dir = self.path / "corrupt"
         self.report = report or _default_report
-        self._held: set[str] = set()
+        self._held: dict[str, int] = {}  # key -> the locked file's descriptor
 
     # -- checks before any work ------------------------------------------------
 
@@ -166,28 +178,83 @@ class Store:
                     n += 1
         return n
 
-    @contextlib.contextmanager
-    def lock(self, key: str):
-        """Hold the case's lock (blocking) for the duration of the block.
+    def claim(self, key: str) -> None:
+        """Take the case's lock (blocking) and keep it until :meth:`release`.
 
-        The lock file is never removed, so every process locks the same inode; the
-        kernel releases the lock when its holder exits, however it exits.
+        The holder removes the lock file as it releases it, so a waiter may be
+        granted the lock of a file that is gone: it checks that the path still
+        names the inode it locked, and tries again if not. The kernel releases a
+        lock when its holder exits, however it exits; the file it leaves is removed
+        by :meth:`clean_stale_locks`. A key this process holds already is not
+        claimed twice (a claim around a write).
         """
-        if key in self._held:  # this process holds it already (a claim around a write)
-            yield
+        if key in self._held:
             return
         self.locks_dir.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.locks_dir / f"{key}.lock", os.O_RDWR | os.O_CREAT, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
-            self._held.add(key)
+        path = self.locks_dir / f"{key}.lock"
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
             try:
-                yield
-            finally:
-                self._held.discard(key)
-                fcntl.flock(fd, fcntl.LOCK_UN)
+                fcntl.flock(fd, fcntl.LOCK_EX)
+                if _same_file(fd, path):
+                    self._held[key] = fd
+                    return
+            except BaseException:
+                os.close(fd)
+                raise
+            os.close(fd)  # its holder removed it meanwhile: lock the new one
+
+    def release(self, key: str) -> None:
+        """Remove the case's lock file and release the lock (a key not held: nothing)."""
+        fd = self._held.pop(key, None)
+        if fd is None:
+            return
+        try:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(self.locks_dir / f"{key}.lock")  # before unlocking: no one holds it then
+            fcntl.flock(fd, fcntl.LOCK_UN)
         finally:
             os.close(fd)
+
+    @contextlib.contextmanager
+    def lock(self, key: str):
+        """Hold the case's lock for the duration of the block (:meth:`claim`);
+        released at its end unless it was held before it."""
+        if key in self._held:
+            yield
+            return
+        self.claim(key)
+        try:
+            yield
+        finally:
+            self.release(key)
+
+    def clean_stale_locks(self) -> int:
+        """Remove the lock files nobody holds (left by killed holders); returns how many.
+
+        A live holder removes its file before it unlocks, so a file whose lock is
+        free was left by a process that died holding it (or is about to be locked by
+        one that opened it just now: that one then finds the file gone and retries).
+        """
+        if not self.locks_dir.is_dir():
+            return 0
+        n = 0
+        for path in self.locks_dir.glob("*.lock"):
+            try:
+                fd = os.open(path, os.O_RDWR)
+            except FileNotFoundError:
+                continue
+            try:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:  # a live holder
+                    continue
+                if _same_file(fd, path):
+                    path.unlink()
+                    n += 1
+            finally:
+                os.close(fd)
+        return n
 
     # -- reading, with checks ----------------------------------------------------
 
