@@ -502,14 +502,16 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     backward = len(cases) > 1 and cases[0].kind == "solve"
 
     def stored_result(case):
-        """A case a concurrent run finished meanwhile, as (row, traj, warm start)."""
+        """A case a concurrent run finished meanwhile, as (row, traj, warm start); else
+        None, and this process holds the case's lock until it has written it."""
         if store is None:
             return None
         key = case.key(version)
-        with store.lock(key):
-            stored = store.load(key)
+        store.claim(key)  # waits while another run computes the case
+        stored = store.load(key)
         if not reuse.keeps(stored):
             return None
+        store.release(key)
         traj = store.trajectory(key) if stored["verified"] else None
         return stored, traj, (_guess_from_arrays(traj) if traj is not None and "t_dense" in traj else None)
 
@@ -522,9 +524,10 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         key = case.key(version)
         row["key"] = key
         if store is not None:
-            with store.lock(key):
-                if not reuse.keeps(store.load(key)):  # else a concurrent run wrote it meanwhile
-                    store.write_case(key, row, traj)
+            store.claim(key)  # held since the case started, unless it was a stored one
+            if not reuse.keeps(store.load(key)):  # else a run that ignored the lock wrote it
+                store.write_case(key, row, traj)
+            store.release(key)  # the record is final: its lock file goes
         elif sink is not None:
             sink(key, row, traj)
         else:
@@ -532,37 +535,42 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         if events is not None:
             events.put(("done", case.case_id, bool(row.get("verified"))))
 
-    prev, results = start_guess, []
-    for case in cases:
-        found = stored_result(case)
-        if found is not None:
-            row, traj, warm = found
-            prev = warm or prev
-            result = (row, traj, None, [])  # final: no backward re-solve
-            if not backward:
+    try:
+        prev, results = start_guess, []
+        for case in cases:
+            found = stored_result(case)
+            if found is not None:
+                row, traj, warm = found
+                prev = warm or prev
+                result = (row, traj, None, [])  # final: no backward re-solve
+                if not backward:
+                    if events is not None:
+                        events.put(("done", case.case_id, bool(row.get("verified"))))
+                    continue
+            else:
+                result = solve(case, prev)
+                sol = result[2]
+                if sol is not None and sol.verified:
+                    prev = sol  # a failed case is no warm start for its neighbour
+                if not backward:
+                    finish(case, result[0], result[1])
+                    continue
+            results.append((result, found is not None))
+        for i in reversed(range(len(results))):
+            (row, traj, sol, starts), was_stored = results[i]
+            if was_stored:
                 if events is not None:
-                    events.put(("done", case.case_id, bool(row.get("verified"))))
+                    events.put(("done", cases[i].case_id, bool(row.get("verified"))))
                 continue
-        else:
-            result = solve(case, prev)
-            sol = result[2]
-            if sol is not None and sol.verified:
-                prev = sol  # a failed case is no warm start for its neighbour
-            if not backward:
-                finish(case, result[0], result[1])
-                continue
-        results.append((result, found is not None))
-    for i in reversed(range(len(results))):
-        (row, traj, sol, starts), was_stored = results[i]
-        if was_stored:
-            if events is not None:
-                events.put(("done", cases[i].case_id, bool(row.get("verified"))))
-            continue
-        right = results[i + 1][0][2] if i + 1 < len(results) else None
-        if starts and right is not None and right.verified:
-            row, traj, sol, starts = solve(cases[i], right, earlier=(row, starts))
-            results[i] = ((row, traj, sol, starts), False)
-        finish(cases[i], row, traj)
+            right = results[i + 1][0][2] if i + 1 < len(results) else None
+            if starts and right is not None and right.verified:
+                row, traj, sol, starts = solve(cases[i], right, earlier=(row, starts))
+                results[i] = ((row, traj, sol, starts), False)
+            finish(cases[i], row, traj)
+    finally:  # an error or an interrupt: the cases not written are free for another run
+        if store is not None:
+            for case in cases:
+                store.release(case.key(version))
     return out
 
 
@@ -745,6 +753,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     if n_todo:  # a complete store is only read (it may be read-only)
         st.check(write=True)
         st.clean_temporaries()
+        st.clean_stale_locks()
         st.path.mkdir(parents=True, exist_ok=True)
         st.write_study_file(study.text)
     progress = _Progress(n_todo, quiet)
@@ -752,12 +761,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         if n_todo:
             if scheduler is not None:
                 _run_dask(jobs, scheduler, st, study, version, progress, reuse, cluster_timeout_s)
-            elif (workers or os.cpu_count() or 1) == 1 or len(jobs) == 1:
-                for todo, start in jobs:
-                    run_chain(todo, st.root, study.name, version, study.case_timeout_s, start,
-                              events=_DirectEvents(progress), reuse=reuse)
             else:
-                _run_pool(jobs, workers or os.cpu_count() or 1, st, study, version, progress, reuse)
+                _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
+                          progress, reuse, st=st)
     finally:
         progress.close()
     table = _case_table(st, cases, keys)
@@ -781,15 +787,6 @@ def _case_table(st: Store, cases, keys) -> pd.DataFrame:
             rows.append({**row, "case": c.case_id, "group": c.group,
                          **{f"sweep_{k}": v for k, v in c.sweep.items()}})
     return pd.DataFrame(rows)
-
-
-class _DirectEvents:
-    def __init__(self, progress):
-        self.progress = progress
-
-    def put(self, event):
-        if event[0] == "done":
-            self.progress.update(1, failed=0 if event[2] else 1)
 
 
 #: Pool breaks a case may be in progress during before it is recorded as failed
@@ -818,18 +815,24 @@ def _failed_row(case: Case, key: str, timeout_s: float, error: str) -> dict:
             "cost": math.nan, "error": error}
 
 
-def _run_pool(jobs, workers, st, study, version, progress, reuse):
-    """Run the chains on local processes, starting a new pool when a worker dies.
+def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None, sink=None):
+    """Run the chains on child processes, starting a new pool when a worker dies.
+
+    Every chain runs in a worker process, even with one worker, so that the hard
+    time limit holds whatever a case is made of: a case still running
+    :data:`HARD_LIMIT_GRACE_S` (plus a tenth of the limit) past ``timeout_s``
+    (``case_timeout_s``) has its worker killed (SIGKILL, so compiled code that never
+    returns to Python is stopped too) and is recorded as timed out; the rest of its
+    chain goes on in a new pool.
 
     A dead worker breaks the whole pool (``BrokenProcessPool``): the chains that did
     not finish are submitted again, from their first case without a record of this
     run, warm-started from the stored neighbour; a case in progress during
     :data:`MAX_WORKER_DEATHS` breaks is recorded as failed instead.
 
-    The hard time limit is kept here: a case still running :data:`HARD_LIMIT_GRACE_S`
-    (plus a tenth of the limit) past ``case_timeout_s`` has its worker killed
-    (SIGKILL, so compiled code that never returns to Python is stopped too) and is
-    recorded as timed out; the rest of its chain goes on in a new pool.
+    With a store ``st`` the workers write their cases; without one (on a Dask worker,
+    which may not see the client's disk) they send them here, to ``sink(key, row, traj)``,
+    as do the rows of timed-out and failed cases.
     """
     import multiprocessing as mp
     import queue as queue_mod
@@ -838,8 +841,9 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
 
     # spawn, not fork: a parent that has solved anything holds OpenMP threads (MUMPS).
     ctx = mp.get_context("spawn")
+    record = st.write_case if st is not None else sink
     by_id = {c.case_id: c for todo, _ in jobs for c in todo}
-    hard_limit = study.case_timeout_s * 1.1 + HARD_LIMIT_GRACE_S
+    hard_limit = timeout_s * 1.1 + HARD_LIMIT_GRACE_S
     deaths: dict[str, int] = {}
     done: set[str] = set()  # case ids finished in this run
     pending, fruitless = list(jobs), 0
@@ -855,6 +859,9 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                     return
                 if ev[0] == "start":
                     running[ev[2]] = (ev[1], ev[3], time.monotonic())
+                elif ev[0] == "case":  # a case sent back (no store): before its "done"
+                    if ev[2]["case"] not in done:
+                        sink(*ev[1:])
                 elif ev[1] not in done:
                     done.add(ev[1])
                     progress.update(1, failed=0 if ev[2] else 1)
@@ -863,13 +870,14 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
         broken = []
         with ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
                                  initializer=_worker_init, initargs=(os.getpid(), events)) as ex:
-            futures = {ex.submit(run_chain, todo, st.root, study.name, version, study.case_timeout_s, start,
-                                 None, reuse): (todo, start) for todo, start in pending}
+            futures = {ex.submit(run_chain, todo, st.root if st is not None else None, name, version, timeout_s,
+                                 start, None, reuse, None if st is not None else _EventSink()): (todo, start)
+                       for todo, start in pending}
             live = set(futures)
             try:
                 while live:
                     drain()
-                    _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress)
+                    _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress)
                     for f in [f for f in live if f.done()]:
                         live.discard(f)
                         exc = f.exception()
@@ -903,19 +911,20 @@ def _run_pool(jobs, workers, st, study, version, progress, reuse):
                 deaths[left[0].case_id] = deaths.get(left[0].case_id, 0) + 1
                 if deaths[left[0].case_id] >= MAX_WORKER_DEATHS:
                     c = left.pop(0)
-                    st.write_case(c.key(version), _failed_row(
-                        c, c.key(version), study.case_timeout_s,
+                    record(c.key(version), _failed_row(
+                        c, c.key(version), timeout_s,
                         f"the worker process died while computing this case ({MAX_WORKER_DEATHS} times)"), None)
                     done.add(c.case_id)
                     progress.update(1, failed=1)
             if left:
                 # The chain's own order (not position): a chain may run a sweep from either end.
                 before = todo[:todo.index(left[0])]
-                pending.append((left, _stored_start(st, before, version) or start))
+                pending.append((left, (_stored_start(st, before, version) if st is not None else None) or start))
 
 
-def _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress) -> None:
-    """Kill the workers of cases past the hard limit, and record those cases as timed out."""
+def _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress) -> None:
+    """Kill the workers of cases past the hard limit, and record those cases as timed
+    out (``record(key, row, traj)``)."""
     now = time.monotonic()
     for case_id, pid, t0 in list(running.values()):
         if case_id in done or now - t0 < hard_limit:
@@ -924,13 +933,20 @@ def _stop_overdue(running, done, by_id, hard_limit, st, study, version, progress
             os.kill(pid, signal.SIGKILL)
         c = by_id[case_id]
         key = c.key(version)
-        row = {**_row_head(c, study.case_timeout_s), "key": key, "success": False, "verified": False,
+        row = {**_row_head(c, timeout_s), "key": key, "success": False, "verified": False,
                "status": "timeout", "cost": math.nan, "wall_time_s": now - t0,
-               "error": f"timed out after {study.case_timeout_s:g} s (case_timeout_s): its worker was killed "
+               "error": f"timed out after {timeout_s:g} s (case_timeout_s): its worker was killed "
                         f"after {now - t0:.3g} s"}
-        st.write_case(key, row, None)  # the lock is released as the worker dies
+        record(key, row, None)  # a store's lock is released as the worker dies
         done.add(case_id)
         progress.update(1, failed=1)
+
+
+class _EventSink:
+    """Sends each finished case from a pool worker to its parent (the events queue)."""
+
+    def __call__(self, key, row, traj):
+        _WORKER.events.put(("case", key, row, traj))
 
 
 class _DaskSink:
@@ -943,6 +959,26 @@ class _DaskSink:
         from distributed import Queue
 
         Queue(self.name).put((key, row, traj))
+
+
+class _NoProgress:
+    def update(self, n=1, failed=0):
+        pass
+
+
+def _dask_chain(todo, name, version, timeout_s, start, reuse, queue_name) -> None:
+    """Run a chain on a Dask worker, in a child process of it (a pool of one), so the
+    hard time limit holds there too; each case goes to the client's Queue.
+
+    A Dask worker under its nanny is a daemonic process, which multiprocessing forbids
+    to start children, lest they outlive it; the chain's child watches its parent and
+    exits with it (:class:`_WorkerState`), so the flag is lifted.
+    """
+    import multiprocessing as mp
+
+    if mp.current_process().daemon:
+        mp.current_process()._config["daemon"] = False
+    _run_pool([(todo, start)], 1, name, version, timeout_s, _NoProgress(), reuse, sink=_DaskSink(queue_name))
 
 
 #: Seconds a Dask scheduler may take to answer the client's first call.
@@ -976,8 +1012,8 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
     with client:
         name = f"hopstudy-{uuid.uuid4().hex}"
         q = Queue(name, client=client)
-        futures = {client.submit(run_chain, todo, None, study.name, version, study.case_timeout_s, start, None,
-                                 reuse, _DaskSink(name), pure=False): todo for todo, start in jobs}
+        futures = {client.submit(_dask_chain, todo, study.name, version, study.case_timeout_s, start, reuse, name,
+                                 pure=False): todo for todo, start in jobs}
         received: set[str] = set()
         live, alone_since = set(futures), None
 

@@ -7,6 +7,7 @@ and nothing partial counted as done. The study's cases are cold solves
 interrupted; warm-started chains are compared across runners in test_studies.
 """
 
+import contextlib
 import json
 import os
 import shutil
@@ -51,9 +52,21 @@ def study_file(d: Path, name="tiny", timeout=120, repeats=2, text=None) -> Path:
     return p
 
 
-def cli(*args, timeout=240, **kw):
-    return subprocess.run([*CLI, *map(str, args)], env=ENV, capture_output=True, text=True, timeout=timeout,
-                          **kw)
+def cli(*args, timeout=240, prefix=(), **kw):
+    return subprocess.run([*prefix, *CLI, *map(str, args)], env=ENV, capture_output=True, text=True,
+                          timeout=timeout, **kw)
+
+
+def cli_many(*commands, timeout=240):
+    """Run independent CLI commands at once (bad inputs: most of their time is the
+    start-up); their CompletedProcess, in order."""
+    procs = [subprocess.Popen([*CLI, *map(str, c)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for c in commands]
+    out = []
+    for proc in procs:
+        stdout, stderr = proc.communicate(timeout=timeout)
+        out.append(subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr))
+    return out
 
 
 def start(*args):
@@ -212,6 +225,7 @@ def test_kill_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after, s
     res = cli("run", p, "--store", store, "--workers", "1", "--quiet")
     assert res.returncode == 0, res.stderr
     assert_same(records(store), reference)
+    assert not list((store / "tiny" / "locks").iterdir())  # the killed run's are cleaned
 
 
 def test_kill_9_of_a_pool_worker_mid_run(tmp_path, reference):
@@ -237,36 +251,102 @@ def test_two_concurrent_runs_on_one_store(tmp_path, reference):
     assert_same(records(store), reference)
     assert len(list((store / "tiny" / "cases").glob("*.json"))) == N_CASES
     assert not list((store / "tiny" / "cases").glob(".*.tmp"))
+    assert not list((store / "tiny" / "locks").iterdir())  # each removed by its holder
+
+
+def test_a_case_another_run_holds_is_waited_for_not_computed_again(tmp_path, reference):
+    p, store = study_file(tmp_path), tmp_path / "store"
+    ref = Store(reference.store, "tiny")
+    (key,) = [k for k in ref.keys() if ref.row(k)["case"].endswith("P0=0.035")]
+    holder = Store(store, "tiny")  # another run, computing the case
+    holder.claim(key)
+    proc = start("run", p, "--store", store, "--workers", "2", "--quiet", "--only", "p0/*/P0=0.03*")
+    try:
+        wait_for_records(store, 1, proc)  # P0=0.03, while P0=0.035 waits for its lock
+        time.sleep(1.0)
+        assert proc.poll() is None and not (holder.cases_dir / f"{key}.json").exists()
+        holder.write_case(key, ref.row(key), ref.trajectory(key))
+        written = (holder.cases_dir / f"{key}.json").read_bytes()
+    finally:
+        holder.release(key)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert (holder.cases_dir / f"{key}.json").read_bytes() == written  # taken from the store, not redone
+    assert_same(records(store), {c: v for c, v in reference.items() if c.startswith("p0/") and "P0=0.03" in c})
+
+
+def test_lock_files_are_removed_by_their_holder_and_those_of_dead_holders_cleaned(tmp_path):
+    import threading
+
+    a, b = Store(tmp_path, "s"), Store(tmp_path, "s")  # two holders, as two processes: two open files
+    a.claim("k")
+    lock = a.locks_dir / "k.lock"
+    got = threading.Event()
+    waiter = threading.Thread(target=lambda: (b.claim("k"), got.set()))
+    waiter.start()
+    time.sleep(0.3)  # b now waits on the file a holds
+    assert not got.is_set()
+    a.release("k")  # removes the file, then unlocks: b is granted a removed file, and retries
+    waiter.join(timeout=10)
+    assert got.is_set() and lock.exists()
+    assert b.clean_stale_locks() == 0 and lock.exists()  # held: not stale
+    c = Store(tmp_path, "s")
+    blocked = threading.Thread(target=c.claim, args=("k",), daemon=True)
+    blocked.start()
+    blocked.join(timeout=0.3)
+    assert blocked.is_alive()  # b holds the file at the path: no second holder
+    b.release("k")
+    blocked.join(timeout=10)
+    c.release("k")
+    assert not lock.exists()
+    dead = a.locks_dir / "dead.lock"  # a process killed while it held a lock leaves the file
+    subprocess.run([sys.executable, "-c", f"import fcntl, os; fd = os.open({str(dead)!r}, os.O_RDWR | os.O_CREAT);"
+                    " fcntl.flock(fd, fcntl.LOCK_EX); os.kill(os.getpid(), 9)"])
+    assert dead.exists()
+    a.claim("live")
+    assert a.clean_stale_locks() == 1
+    assert not dead.exists() and (a.locks_dir / "live.lock").exists()
+    a.release("live")
 
 
 # -- Dask: a real scheduler and worker processes ----------------------------------------------
 
 
-@pytest.fixture
-def dask_cluster(tmp_path):
+@pytest.fixture(scope="module")
+def dask_scheduler(tmp_path_factory):
+    """One real scheduler for the module's Dask tests (each test starts its own workers)."""
     pytest.importorskip("distributed")
-    sched_file = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
-                              env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              start_new_session=True)]
+    sched_file = tmp_path_factory.mktemp("dask") / "scheduler.json"
+    proc = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                             "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
+                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 60
     while not sched_file.exists() and time.time() < deadline:
         time.sleep(0.1)
-    address = json.loads(sched_file.read_text())["address"]
+    yield json.loads(sched_file.read_text())["address"]
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
 
-    def add_worker():
-        w = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                              "--no-nanny", "--no-dashboard"], env=ENV, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL, start_new_session=True)
+
+@pytest.fixture
+def dask_cluster(dask_scheduler):
+    """``(address, add_worker)``: the module's scheduler, and a function that starts a
+    worker process (``nanny=True``: under a nanny, as ``dask worker`` runs by default,
+    which makes the worker daemonic); every worker is killed at the test's end."""
+    procs = []
+
+    def add_worker(nanny=False):
+        w = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", dask_scheduler, "--nthreads",
+                              "1", *([] if nanny else ["--no-nanny"]), "--no-dashboard"], env=ENV,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         procs.append(w)
         return w
 
-    yield address, add_worker
+    yield dask_scheduler, add_worker
     for proc in procs:
-        if proc.poll() is None:
+        with contextlib.suppress(ProcessLookupError):  # the worker, its nanny and the chain's process
             os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        proc.wait()
 
 
 def test_dask_streams_cases_so_a_killed_cli_keeps_them(tmp_path, reference, dask_cluster):
@@ -306,7 +386,7 @@ def test_dask_cluster_that_loses_every_worker_is_a_clear_error(tmp_path, dask_cl
     address, add_worker = dask_cluster
     worker = add_worker()
     p, store = study_file(tmp_path, repeats=4), tmp_path / "store"
-    proc = start("run", p, "--store", store, "--scheduler", address, "--quiet", "--cluster-timeout", "5")
+    proc = start("run", p, "--store", store, "--scheduler", address, "--quiet", "--cluster-timeout", "3")
     wait_for_records(store, 1, proc)
     os.killpg(worker.pid, signal.SIGKILL)
     out, err = proc.communicate(timeout=90)
@@ -360,19 +440,44 @@ def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
     assert "raised an error" in res.stderr
 
 
-def test_a_case_past_its_limit_is_a_timeout_whatever_it_is_made_of(tmp_path):
-    # Building a 200-node pseudospectral NLP takes seconds outside IPOPT (whose
-    # max_wall_time counts the solve only): the case is still stopped and recorded
-    # as timed out, on the pool and in-process.
-    text = STUDY.format(name="slow", timeout=0.3, repeats=1).replace("nodes = 16", "nodes = 200").replace(
-        "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "[0.01, 0.02]")
-    p = study_file(tmp_path, name="slow", text=text)
-    for workers in ("2", "1"):
-        store = tmp_path / f"store{workers}"
-        res = cli("run", p, "--store", store, "--workers", workers, "--quiet")
-        assert res.returncode == 0, res.stderr
-        got = records(store, "slow")
-        assert len(got) == 2 and all(s == "timeout" for _, _, s in got.values())
+LIMIT_STUDY = """
+[study]
+name = "slow"
+case_timeout_s = 0.3
+
+[scenarios.s15]
+base = "seed-umax15"
+
+# 100,000 solves, each well inside the limit (so IPOPT's max_wall_time never stops
+# one): not stopped, the case would run for hours.
+[[group]]
+id = "many"
+scenario = "s15"
+methods = [{ method = "lgl", nodes = 12, ipopt = { print_level = 0 } }]
+repeats = 100000
+
+# Building a 200-node NLP takes seconds, outside IPOPT.
+[[group]]
+id = "big"
+scenario = "s15"
+methods = [{ method = "lgl", nodes = 200, ipopt = { print_level = 0 } }]
+"""
+
+
+@pytest.mark.parametrize("runner", ["--workers 1", "--workers 2", "dask"])
+def test_a_case_past_its_limit_is_stopped_and_recorded_as_timed_out(tmp_path, runner, request):
+    if runner == "dask":  # a worker under its nanny (a daemonic process, as `dask worker` starts)
+        address, add_worker = request.getfixturevalue("dask_cluster")
+        add_worker(nanny=True)
+        args = ["--scheduler", address, "--cluster-timeout", "60"]
+    else:
+        args = runner.split()
+    p, store = study_file(tmp_path, name="slow", text=LIMIT_STUDY), tmp_path / "store"
+    res = cli("run", p, "--store", store, *args, "--quiet", timeout=180)
+    assert res.returncode == 0, res.stderr
+    got = records(store, "slow")
+    assert sorted(c.split("/")[0] for c in got) == ["big", "many"]
+    assert all(s == "timeout" and not v for _, v, s in got.values()), got
 
 
 def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
@@ -393,7 +498,8 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
 
     st, done, progress = Store(tmp_path / "store", study.name), set(), Progress()
     running = {case.chain: (case.case_id, stuck.pid, time.monotonic() - 10.0)}
-    _stop_overdue(running, done, {case.case_id: case}, 3.0, st, study, versions()["hopstudy"], progress)
+    _stop_overdue(running, done, {case.case_id: case}, 3.0, st.write_case, study.case_timeout_s,
+                  versions()["hopstudy"], progress)
     assert stuck.wait(timeout=10) == -signal.SIGKILL
     row = st.load(case.key(versions()["hopstudy"]))
     assert row["status"] == "timeout" and not row["verified"] and done == {case.case_id}
@@ -402,25 +508,31 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
 # -- bad input: one line, exit status 2, before any work -------------------------------------
 
 
-@pytest.mark.parametrize("name", ["..", ".", ".hidden", "a/b"])
-def test_a_study_name_that_would_leave_its_folder_is_refused(tmp_path, name):
-    p = study_file(tmp_path, text=STUDY.format(name="x", timeout=60, repeats=1).replace('"x"', json.dumps(name)))
-    line = one_line_error(cli("run", p, "--store", tmp_path / "store"))
-    assert "study.name" in line and str(p) in line
+def test_a_study_name_that_would_leave_its_folder_is_refused(tmp_path):
+    files = []
+    for i, name in enumerate(["..", ".", ".hidden", "a/b"]):
+        text = STUDY.format(name="x", timeout=60, repeats=1).replace('"x"', json.dumps(name))
+        files.append(study_file(tmp_path, name=f"study{i}", text=text))
+    for p, res in zip(files, cli_many(*[("run", p, "--store", tmp_path / "store") for p in files])):
+        line = one_line_error(res)
+        assert "study.name" in line and str(p) in line
     assert not (tmp_path / "store").exists()
 
 
 def test_size_limits_are_checked_before_any_work(tmp_path):
     huge = study_file(tmp_path, name="huge", text=STUDY.format(name="huge", timeout=60, repeats=1).replace(
         "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "{ start = 0, stop = 1, num = 10000000 }"))
-    line = one_line_error(cli("run", huge, "--store", tmp_path / "store", timeout=60))
-    assert "num" in line and "--max-cases" in line
-    line = one_line_error(cli("run", study_file(tmp_path), "--store", tmp_path / "store", "--max-cases", "4"))
-    assert "8 cases" in line and "--max-cases" in line
-    assert "`max_cases`" in one_line_error(cli("run", study_file(tmp_path), "--max-cases", "0"))
-    assert "`cluster_timeout_s`" in one_line_error(cli("run", study_file(tmp_path), "--cluster-timeout", "-1"))
-    line = one_line_error(cli("solve", "seed-umax15", "--nodes", "100000", timeout=60))
-    assert "GiB" in line and "nodes" in line
+    p = study_file(tmp_path)
+    sweep, cases, zero, cluster, mesh = map(one_line_error, cli_many(
+        ("run", huge, "--store", tmp_path / "store"),
+        ("run", p, "--store", tmp_path / "store", "--max-cases", "4"),
+        ("run", p, "--max-cases", "0"),
+        ("run", p, "--cluster-timeout", "-1"),
+        ("solve", "seed-umax15", "--nodes", "100000"), timeout=60))
+    assert "num" in sweep and "--max-cases" in sweep
+    assert "8 cases" in cases and "--max-cases" in cases
+    assert "`max_cases`" in zero and "`cluster_timeout_s`" in cluster
+    assert "GiB" in mesh and "nodes" in mesh
     assert not (tmp_path / "store").exists()
 
 
@@ -428,16 +540,18 @@ def test_bad_files_and_folders_are_one_line_errors(tmp_path):
     p = study_file(tmp_path)
     a_file = tmp_path / "a_file"
     a_file.write_text("")
-    assert "is a file" in one_line_error(cli("run", p, "--store", a_file, "--quiet"))
-    assert "is a file" in one_line_error(cli("report", p, "--out", a_file, "--store", tmp_path / "s"))
-    line = one_line_error(cli("solve", "seed-umax15", "--nodes", "12", "--plot", tmp_path / "no" / "x.png"))
-    assert "no folder" in line  # refused before the solve, so no result is lost
-    line = one_line_error(cli("solve", "seed-umax15", "--set", "params.lS1=1e308"))
-    assert "dynamics are not finite" in line  # was "SVD did not converge", a traceback
     latin1 = tmp_path / "latin1.toml"
     latin1.write_bytes(b"[study]\nname = 'caf\xe9'\n")
-    line = one_line_error(cli("run", latin1))
-    assert str(latin1) in line and "UTF-8" in line
+    store, out, plot, nan, utf8 = map(one_line_error, cli_many(
+        ("run", p, "--store", a_file, "--quiet"),
+        ("report", p, "--out", a_file, "--store", tmp_path / "s"),
+        ("solve", "seed-umax15", "--nodes", "12", "--plot", tmp_path / "no" / "x.png"),
+        ("solve", "seed-umax15", "--set", "params.lS1=1e308"),
+        ("run", latin1)))
+    assert "is a file" in store and "is a file" in out
+    assert "no folder" in plot  # refused before the solve, so no result is lost
+    assert "dynamics are not finite" in nan  # was "SVD did not converge", a traceback
+    assert str(latin1) in utf8 and "UTF-8" in utf8
 
 
 def test_a_complete_store_is_only_read(tmp_path, reference):
@@ -463,7 +577,19 @@ def test_a_store_that_cannot_be_written_is_refused_before_any_work(tmp_path, mon
     st.check(write=False)  # reading is fine
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def unprivileged() -> list | None:
+    """A command prefix under which read-only folders cannot be written: none for a
+    user; for root, ``unshare -U`` (a user namespace without mappings: the files keep
+    their owner, but root's capabilities do not apply to them there); None where
+    neither works."""
+    if os.geteuid() != 0:
+        return []
+    if shutil.which("unshare") and subprocess.run(["unshare", "-U", "true"], capture_output=True).returncode == 0:
+        return ["unshare", "-U"]
+    return None
+
+
+@pytest.mark.skipif(unprivileged() is None, reason="root, and no user namespace (unshare -U) to drop its rights")
 def test_read_only_store(tmp_path, reference):
     p, store = study_file(tmp_path), tmp_path / "store"
     shutil.copytree(reference.store, store)
@@ -471,9 +597,11 @@ def test_read_only_store(tmp_path, reference):
         if d.is_dir():
             d.chmod(0o555)
     try:
-        res = cli("run", p, "--store", store, "--quiet")  # complete: read only
+        probe = subprocess.run([*unprivileged(), "touch", store / "probe"], capture_output=True)
+        assert probe.returncode != 0, "the store is writable: the test would prove nothing"
+        res = cli("run", p, "--store", store, "--quiet", prefix=unprivileged())  # complete: read only
         assert res.returncode == 0, res.stderr
-        res = cli("run", p, "--store", store, "--quiet", "--force")
+        res = cli("run", p, "--store", store, "--quiet", "--force", prefix=unprivileged())
         assert "not writable" in one_line_error(res)
     finally:
         for d in [store, *store.rglob("*")]:
