@@ -139,7 +139,7 @@ def one_line_error(res):
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     d = tmp_path_factory.mktemp("reference")
-    res = cli("run", study_file(d), "--store", d / "store", "--workers", "1", "--quiet")
+    res = cli("run", study_file(d), "--store", d / "store", "--workers", "2", "--quiet")
     assert res.returncode == 0, res.stderr
     ref = Reference(records(d / "store"))
     ref.store = d / "store"
@@ -167,7 +167,7 @@ def test_corrupt_and_empty_records_are_moved_aside_and_recomputed(tmp_path, refe
     cases[5].write_text(json.dumps(wrong_key))
     npz = store / "tiny" / "traj" / f"{cases[6].stem}.npz"
     npz.write_bytes(npz.read_bytes()[:100])  # a truncated trajectory
-    res = cli("run", p, "--store", store, "--workers", "1", "--quiet")
+    res = cli("run", p, "--store", store, "--workers", "2", "--quiet")
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
     moved = [ln for ln in res.stderr.splitlines() if "corrupt" in ln]
@@ -222,7 +222,7 @@ def test_kill_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after, s
     partial = records(store)
     assert after <= len(partial) < N_CASES
     assert_same(partial, reference, complete=False)
-    res = cli("run", p, "--store", store, "--workers", "1", "--quiet")
+    res = cli("run", p, "--store", store, "--workers", "2", "--quiet")
     assert res.returncode == 0, res.stderr
     assert_same(records(store), reference)
     assert not list((store / "tiny" / "locks").iterdir())  # the killed run's are cleaned
@@ -430,12 +430,12 @@ def test_repeats_is_in_the_key_and_failed_cases_are_retried(tmp_path):
 
 def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
     p, store = study_file(tmp_path), tmp_path / "store"
-    ok = cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
-    assert ok.returncode == 0, ok.stderr
-    assert [s for _, _, s in records(store).values()] == ["Solve_Succeeded"]
     bad = study_file(tmp_path, name="bad", text=STUDY.format(name="bad", timeout=60, repeats=1).replace(
         "print_level = 0", "no_such_ipopt_option = 1"))
-    res = cli("run", bad, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
+    ok, res = cli_many(*[("run", f, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
+                         for f in (p, bad)])
+    assert ok.returncode == 0, ok.stderr
+    assert [s for _, _, s in records(store).values()] == ["Solve_Succeeded"]
     assert res.returncode == 1
     assert "raised an error" in res.stderr
 
