@@ -9,7 +9,9 @@ its seeded perturbed starts (``multistart``) is kept (:func:`run_chain`). The ca
 of a chain share one built NLP per problem structure (the methods' build cache),
 since a sweep changes only numbers; a process frees its built NLPs when it moves on
 to another group or method. Chains are independent, so they are what is
-distributed, longest first.
+distributed, longest first. Every chain runs in a child process (a pool of one with
+``workers=1``; on Dask, a child of the Dask worker), so that its parent can kill a
+case that runs past its hard time limit, whatever the case is doing (:func:`_run_pool`).
 
 Each case is written to the store (atomically) as soon as it is final, so a run
 that is killed resumes with the missing cases; a case that fails, diverges or runs
@@ -107,8 +109,8 @@ class CaseTimeout(BaseException):
 
 @contextlib.contextmanager
 def _time_limit(seconds: float):
-    """Raise CaseTimeout after ``seconds`` (where signals work: a main thread);
-    elsewhere IPOPT's own ``max_wall_time`` is the limit."""
+    """Raise CaseTimeout after ``seconds`` (where signals work: a main thread, as in a
+    chain's process); the hard limit of :func:`_run_pool` stops what this cannot."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return
