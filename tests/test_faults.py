@@ -406,26 +406,25 @@ def test_unreachable_scheduler_is_one_line(tmp_path):
 
 
 def test_repeats_is_in_the_key_and_failed_cases_are_retried(tmp_path):
-    p, store = study_file(tmp_path, timeout=0.05, repeats=1), tmp_path / "store"
-    first = cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
-    assert first.returncode == 0, first.stderr
-    (status,) = [s for _, _, s in records(store).values()]
+    # In Python (studies.run is what the CLI calls; `ran` is its "N solved now"), so
+    # five runs in a row do not pay five command-line start-ups.
+    from studies import run
+
+    def again(timeout, repeats, **kw):
+        p = study_file(tmp_path, timeout=timeout, repeats=repeats)
+        return run(p, store=tmp_path / "store", workers=1, quiet=True, only="p0/*/P0=0.02", **kw).ran
+
+    assert again(0.05, 1) == 1
+    (status,) = [s for _, _, s in records(tmp_path / "store").values()]
     assert status in ("timeout", "Maximum_WallTime_Exceeded")
-    same = cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
-    assert "0 solved now" in same.stdout  # the same limits: the failure is the result
-    p = study_file(tmp_path, timeout=120, repeats=1)  # a larger limit: it is solved again
-    again = cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
-    assert "1 solved now" in again.stdout
-    ((_, verified, status),) = records(store).values()
+    assert again(0.05, 1) == 0  # the same limits: the failure is the result
+    assert again(120, 1) == 1  # a larger limit: it is solved again
+    ((_, verified, status),) = records(tmp_path / "store").values()
     assert status == "Solve_Succeeded"
-    retry = cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02",
-                "--retry-failed")
     # --retry-failed solves again what did not verify (16 nodes may miss the
     # verification tolerance), and keeps what did.
-    assert f"{0 if verified else 1} solved now" in retry.stdout
-    p = study_file(tmp_path, timeout=120, repeats=2)
-    assert "1 solved now" in cli("run", p, "--store", store, "--workers", "1", "--quiet", "--only",
-                                 "p0/*/P0=0.02").stdout
+    assert again(120, 1, retry_failed=True) == (0 if verified else 1)
+    assert again(120, 2) == 1
 
 
 def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
