@@ -665,7 +665,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     ----------
     name_or_path : str or Path
     workers : int, optional
-        Local worker processes (default: the number of cores); 1 runs in this process.
+        Local worker processes (default: the number of cores). Each chain runs in
+        one, also with 1, so that a case past its hard time limit can be killed.
     scheduler : str, optional
         Address of a running Dask distributed scheduler (``tcp://HOST:PORT``);
         needs the ``dask`` extra. Overrides ``workers``.
