@@ -16,7 +16,8 @@ and about 40 intervals (``--intervals``):
 ``hopstudy:<method>``           every direct method at ``nodes = intervals`` (IPOPT, MUMPS)
 ``hopstudy:lgl/K``, ``lgr/K``   on ``K`` equal segments of ``intervals / K`` nodes (K = 2, 4)
 ``hopstudy:lgr/adaptive``,      ``mesh="adaptive", mesh_tol=1e-8``: hopstudy's own mesh
-``lgl/adaptive``                refinement from the method's default mesh
+``lgl/adaptive``                refinement from the method's default mesh;
+                                ``/adaptive@1e-6``: ``mesh_tol=1e-6``
 ``rockit:MultipleShooting``     ``MultipleShooting(N=intervals, intg="rk")`` (RK4), IPOPT
 ``rockit:DirectCollocation``    ``DirectCollocation(N=intervals)`` (rockit's default:
                                 degree 4, Radau points), IPOPT
@@ -62,7 +63,9 @@ hopstudy and rockit, the first call's time outside IPOPT), ``solve_s`` (median w
 time of ``--repeats`` re-solves of the built problem from the same guess, without
 verification), ``solver_s`` (the solver's own clock where the tool exposes it),
 ``ratio`` (``solve_s`` over that of hopstudy's fastest verified method on the same
-scenario), the tool's reported ``cost``, the re-integrated cost, ``terminal_error``
+scenario), ``verify_s`` (hopstudy's verification of the answer), ``call_s``
+(hopstudy: median of as many whole ``solve()`` calls with the default verification;
+a peer: its ``solve_s``), the tool's reported ``cost``, the re-integrated cost, ``terminal_error``
 (re-integrated final state against the tool's own, rad), ``boundary_error`` (against
 xT), ``verified`` and ``success`` (the tool's own word). A tool that cannot be
 imported, fails or runs past ``--timeout`` is a row that says why.
@@ -71,6 +74,12 @@ Each tool runs in its own subprocess (one per package and scenario, one per mesh
 refinement), so a crash or a hang costs one row. ``--quick`` (CI): one scenario, 10 intervals, one repeat, the
 SLSQP-based tools stopped after 15 iterations, two subprocesses at a time; its
 times and answers mean nothing, it shows that every adapter still runs.
+Time to accuracy (``DIR/peers_accuracy.csv``, ``.md``): per package, the time to its
+best verified answer (the smallest distance from J_ref among its configurations) and
+that distance; for hopstudy also its fastest verified answer within 1e-6 and within
+1e-8 of J_ref. hopstudy's time is the whole verified ``solve()`` call, a peer's its own
+re-solve (hopstudy's verification of it not counted).
+
 Output: ``DIR/peers.csv`` and ``DIR/peers.md`` (default ``benchmarks/results``).
 """
 
@@ -100,8 +109,9 @@ HOPSTUDY_METHODS = ("lgl", "lgr", "lg", "cgl", "trapezoid", "hermite-simpson", "
 #: (``hopstudy:lgl/2``): the same number of nodes, a sparser KKT system.
 HOPSTUDY_SEGMENTED = ("lgl/2", "lgr/2", "lgl/4", "lgr/4")
 #: hopstudy's own mesh refinement (``mesh="adaptive"``) to ``ADAPTIVE_MESH_TOL``,
-#: from the method's default mesh.
-HOPSTUDY_ADAPTIVE = ("lgr/adaptive", "lgl/adaptive")
+#: from the method's default mesh; ``/adaptive@1e-6`` to that ``mesh_tol`` instead
+#: (a cheaper refinement, for the time-to-accuracy rows' 1e-6 target).
+HOPSTUDY_ADAPTIVE = ("lgr/adaptive", "lgl/adaptive", "lgr/adaptive@1e-6", "lgl/adaptive@1e-6")
 ADAPTIVE_MESH_TOL = 1e-8
 #: YAPSS's three schemes and MPOPT's two that run, on 1, 2 and 4 equal segments
 #: (``yapss:LGR/2``: 2 segments of intervals / 2 collocation points).
@@ -122,7 +132,7 @@ QUICK_SLSQP_MAXITER = 15
 SLSQP_MAXITER = 3000
 TOL = 1e-10
 COLUMNS = ["scenario", "tool", "intervals", "nodes", "build_s", "solve_s", "solve_min_s", "solve_max_s",
-           "repeats", "solver_s", "ratio", "iterations", "cost", "cost_vs_reference", "cost_reintegrated",
+           "repeats", "solver_s", "verify_s", "call_s", "ratio", "iterations", "cost", "cost_vs_reference", "cost_reintegrated",
            "cost_error", "terminal_error", "boundary_error", "verified", "success", "status", "note"]
 #: The reference optimum of each scenario: hopstudy's indirect method (the exact
 #: multi-arc boundary-value problem, switching times as unknowns).
@@ -226,8 +236,8 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
 
     guess = straight_line_guess(sc)
     method, _, k = method.partition("/")
-    if k == "adaptive":
-        mesh = {"mesh": "adaptive", "mesh_tol": ADAPTIVE_MESH_TOL}
+    if k.startswith("adaptive"):
+        mesh = {"mesh": "adaptive", "mesh_tol": float(k.partition("@")[2] or ADAPTIVE_MESH_TOL)}
     else:
         segments = int(k) if k else 1
         mesh = {"nodes": intervals // segments, "segments": segments} if k else {"nodes": intervals}
@@ -243,10 +253,18 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
         s = m.solve(ocp, guess=guess)
         times.append(time.perf_counter() - t0)
         solver.append(s.stats.get("solver_time_s"))
+    # The whole verified call a user makes (the default verification, CVODES), on
+    # the NLPs built above.
+    checked = get_method(method)(**mesh, tol=TOL)
+    calls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        checked.solve(ocp, guess=guess)
+        calls.append(time.perf_counter() - t0)
     note = ", ".join(f"{a}={b}" for a, b in mesh.items()) + "; IPOPT via CasADi"
-    if k == "adaptive":
+    if k.startswith("adaptive"):
         note += f"; {sol.stats.get('mesh_status')}; solve_s is the whole refinement"
-    return {"build_s": build, "first_call_s": first, "times": times,
+    return {"build_s": build, "first_call_s": first, "times": times, "call_s": median_spread(calls)[0],
             "solver_s": median_spread(solver)[0], "iterations": sol.stats.get("iterations"),
             "nodes": sol.t.size, "note": note}, sol
 
@@ -738,11 +756,17 @@ def run_tool(tool, sc_name, intervals, repeats):
                iterations=timing["iterations"], nodes=timing["nodes"], note=timing["note"],
                cost=float(sol.cost), success=bool(sol.success), status=sol.status)
     try:
+        t0 = time.perf_counter()
         v = verify(sol)
+        row["verify_s"] = time.perf_counter() - t0
+        # hopstudy's call verifies itself; a peer's answer is its own call, verified here.
+        row["call_s"] = timing.get("call_s", med)
         row.update(cost_reintegrated=v.cost_reintegrated, cost_error=v.cost_error,
                    terminal_error=v.terminal_error, boundary_error=v.boundary_error,
                    max_state_deviation=v.max_state_deviation,
                    verified=bool(sol.success and v.passed), verification=v.message)
+        if v.reintegration != "cvodes":  # a control CVODES could not be fed exactly
+            row["note"] += f"; re-integrated by {v.reintegration}"
         if not v.passed:
             row["note"] += f"; verification {v.message}"
     except Exception as exc:
@@ -794,6 +818,62 @@ def _target_line(rows, sc_name, ref) -> str:
     if dc:
         text += (f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms "
                  f"(ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)")
+    return text + "."
+
+
+#: The accuracies of the time-to-accuracy rows (issue 15): |J - J_ref| / J_ref.
+ACCURACY_TARGETS = (1e-6, 1e-8)
+ACCURACY_COLUMNS = ["scenario", "package", "answer", "tool", "time_s", "cost_vs_reference", "nodes", "verify_s"]
+
+
+def _answer_time(r) -> float | None:
+    """The time a row's answer costs: hopstudy's whole verified ``solve()`` call
+    (``call_s``); a peer's own re-solve (``solve_s``; hopstudy's verification of it,
+    ``verify_s``, is not counted)."""
+    return r.get("call_s") if r["tool"].startswith("hopstudy:") else r.get("solve_s")
+
+
+def time_to_accuracy(rows, sc_name) -> list[dict]:
+    """Per package, its best verified answer (the smallest ``cost_vs_reference``, the
+    faster of equals) and the time to it; for hopstudy also the fastest verified
+    answer within each of :data:`ACCURACY_TARGETS`. A package with no verified answer
+    is a row that says so."""
+    out = []
+    here = [r for r in rows if r["scenario"] == sc_name]
+    for package in dict.fromkeys(r["tool"].split(":")[0] for r in here):
+        ok = [r for r in here if r["tool"].split(":")[0] == package and r.get("verified")
+              and r.get("cost_vs_reference") is not None and _answer_time(r)]
+        picks = [("best verified", min(ok, key=lambda r: (r["cost_vs_reference"], _answer_time(r))) if ok else None)]
+        if package == "hopstudy":
+            for target in ACCURACY_TARGETS:
+                within = [r for r in ok if r["cost_vs_reference"] <= target]
+                picks.append((f"fastest verified within {target:g}", min(within, key=_answer_time) if within else None))
+        for answer, r in picks:
+            row = {"scenario": sc_name, "package": package, "answer": answer}
+            if r is None:
+                row["tool"] = "none verified"
+            else:
+                row.update(tool=r["tool"], time_s=_answer_time(r), cost_vs_reference=r["cost_vs_reference"],
+                           nodes=r.get("nodes"), verify_s=r.get("verify_s"))
+            out.append(row)
+    return out
+
+
+def _accuracy_target_line(acc, sc_name) -> str:
+    """Issue 15's target read off this run: hopstudy's fastest verified answer within
+    1e-6 of J_ref (its whole call) against the fastest verified peer's answer."""
+    mine = next((r for r in acc if r["scenario"] == sc_name and r["package"] == "hopstudy"
+                 and r["answer"] == f"fastest verified within {ACCURACY_TARGETS[0]:g}"), None)
+    peers = [r for r in acc if r["scenario"] == sc_name and r["package"] != "hopstudy" and r.get("time_s")]
+    if mine is None or not mine.get("time_s"):
+        return f"{sc_name}: no hopstudy answer is verified and within {ACCURACY_TARGETS[0]:g} of J_ref."
+    text = (f"{sc_name}: hopstudy's fastest verified answer within {ACCURACY_TARGETS[0]:g} of J_ref is "
+            f"{mine['tool']}, {mine['time_s'] * 1e3:.0f} ms for the whole verified call")
+    if peers:
+        fp = min(peers, key=lambda r: r["time_s"])
+        text += (f"; the fastest verified peer answer is {fp['tool']}, {fp['time_s'] * 1e3:.0f} ms at "
+                 f"{fp['cost_vs_reference']:.1e} from J_ref (ratio {mine['time_s'] / fp['time_s']:.2f}, "
+                 "target <= 0.2)")
     return text + "."
 
 
@@ -873,13 +953,15 @@ def main(argv=None) -> int:
                                                      args.python), groups))
     rows = [r for group in results for r in group]
     steal = steal.stop()
-    targets = []
+    targets, accuracy = [], []
     for sc_name in scenarios:
         ref = _reference_cost(sc_name)
         for r in rows:
             if r["scenario"] == sc_name and r.get("cost") is not None and ref is not None:
                 r["cost_vs_reference"] = abs(r["cost"] - ref) / abs(ref)
         targets.append(_target_line(rows, sc_name, ref))
+        accuracy += time_to_accuracy(rows, sc_name)
+        targets.append(_accuracy_target_line(accuracy, sc_name))
         ours = [r for r in rows if r["scenario"] == sc_name and r["tool"].startswith("hopstudy:")
                 and r.get("verified") and r.get("solve_s")]
         best = min(ours, key=lambda r: r["solve_s"]) if ours else None
@@ -897,10 +979,12 @@ def main(argv=None) -> int:
              f"{repeats} (dymos and python-control: 1).",
              "build_s: set-up until the first solve could start (hopstudy: NLP build; rockit, pycollo: first call "
              "minus its NLP solve); solve_s: median wall time of the re-solves from the same guess, verification "
-             "excluded; solver_s: the solver's own clock (IPOPT t_wall_total) where exposed.",
+             "excluded; solver_s: the solver's own clock (IPOPT t_wall_total) where exposed; verify_s: hopstudy's "
+             "verification of the answer (CVODES); call_s: hopstudy's whole solve() call with its verification "
+             "(median of the same repeats), for a peer its solve_s.",
              "ratio: solve_s / solve_s of hopstudy's fastest verified method on the same scenario.",
              "verified: hopstudy's verification (methods.solution.verify: re-integration of the tool's own "
-             "control by DOP853 at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
+             "control by CVODES at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
              f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
              "(exact multi-arc boundary-value problem) on the same scenario.",
              "Controls between nodes, as each tool represents them (what verify re-integrates): on each "
@@ -920,7 +1004,16 @@ def main(argv=None) -> int:
              + (f" --python {args.python}" if args.python else "")]
     csv_path, md_path = write_tables(rows, COLUMNS, args.out, "peers",
                                      "hopstudy and the peer tools on the hopper's flight phase", notes, steal)
-    print(f"wrote {csv_path} and {md_path}")
+    acc_csv, acc_md = write_tables(
+        accuracy, ACCURACY_COLUMNS, args.out, "peers_accuracy", "Time to accuracy: each tool's best verified answer",
+        ["time_s: hopstudy's whole verified solve() call (call_s: build reused, refinement and verification "
+         "included); a peer's own re-solve (solve_s), hopstudy's verification of it (verify_s) not counted.",
+         "cost_vs_reference: |cost - J_ref| / J_ref; best verified: the smallest, among the package's verified "
+         "configurations in this run.", *targets[1::2], notes[-1]], steal)
+    for r in accuracy:
+        print(f"{r['scenario']:<12s} {r['package']:<15s} {r['answer']:<32s} {r['tool']:<30s} "
+              f"{(r.get('time_s') or float('nan')) * 1e3:9.1f} ms  {r.get('cost_vs_reference') or float('nan'):.1e}")
+    print(f"wrote {csv_path}, {md_path}, {acc_csv} and {acc_md}")
     return 0
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from .mesh import Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
-from .solution import Solution, verify
+from .solution import INTEGRATORS, Solution, verify
 
 __all__ = ["Option", "Method", "DirectMethod", "NLPBuilder", "Guess"]
 
@@ -87,6 +87,8 @@ COMMON_OPTIONS = {
     "deviation_tol": Option(1e-4, float, lambda v: v > 0, "a positive number",
                             "verification tolerance of the largest state deviation between nodes (state units)"),
     "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
+    "verify_integrator": Option("cvodes", str, lambda v: v in INTEGRATORS, 'one of "cvodes", "scipy"',
+                                "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853"),
     "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
 }
 
@@ -152,7 +154,8 @@ class Method:
 
     #: Options that act after the solve (or choose between solvers of one NLP), so
     #: they are not part of :attr:`structure_options`.
-    solve_time_options: ClassVar[frozenset] = frozenset({"verify", "verify_tol", "deviation_tol"})
+    solve_time_options: ClassVar[frozenset] = frozenset({"verify", "verify_tol", "deviation_tol",
+                                                         "verify_integrator"})
 
     @property
     def structure_options(self) -> tuple:
@@ -184,7 +187,8 @@ class Method:
         sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
         if self.opts["verify"]:
             t0 = time.perf_counter()
-            sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"])
+            sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"],
+                                      integrator=self.opts["verify_integrator"])
             sol.stats["verify_time_s"] = time.perf_counter() - t0
         return sol
 
@@ -638,7 +642,7 @@ class DirectMethod(Method):
             sol = self._on_mesh(mesh)._solve_nlp(ocp, g)
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
-            errors = segment_errors(sol, mesh) if sol.success else np.full(mesh.segments, np.nan)
+            errors = segment_errors(sol, mesh, self.opts["verify_integrator"]) if sol.success else np.full(mesh.segments, np.nan)
             if self.mesh_order is not None:
                 # A local scheme's errors add up over its many intervals: judge each per
                 # unit of normalised time, so that their sum stays within mesh_tol.

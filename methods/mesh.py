@@ -9,7 +9,8 @@ pseudospectral family, equal intervals for trapezoid and Hermite-Simpson.
 
 1. **Error estimate** (:func:`segment_errors`). Each segment is re-integrated from
    the solution's state at its first point with the applied control (the control
-   interpolant clipped to its bounds) by ``scipy.integrate.solve_ivp``, and compared
+   interpolant clipped to its bounds) by verification's re-integrator
+   (:func:`methods.solution.reintegrate`: CVODES, or scipy's DOP853), and compared
    with the solution's state interpolant on a dense grid:
    ``e_k = max |x_reint - x| / (1 + max |x|)`` over the segment's points and states.
    This is the estimate of Patterson, Hager & Rao [1] with the integration done by
@@ -49,6 +50,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .ocp import NumericFunction
+from .solution import ReintegrationError, reintegrate
 
 __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_switches", "refine"]
 
@@ -150,7 +152,7 @@ def count_or_list(minimum):
     return check
 
 
-def segment_errors(sol, mesh: Mesh) -> np.ndarray:
+def segment_errors(sol, mesh: Mesh, integrator: str = "cvodes") -> np.ndarray:
     """Relative state error of each segment of ``mesh`` (step 1 of the module notes).
 
     Parameters
@@ -158,17 +160,14 @@ def segment_errors(sol, mesh: Mesh) -> np.ndarray:
     sol : Solution
         Solved on ``mesh``.
     mesh : Mesh
+    integrator : {"cvodes", "scipy"}
+        The re-integrator (:func:`methods.solution.reintegrate`).
 
     Returns
     -------
     ndarray, shape (mesh.segments,)
         ``e_k``, dimensionless; ``inf`` where the re-integration failed.
     """
-    ocp = sol.ocp
-    fns = ocp.functions()
-    f = NumericFunction(fns.f)
-    p = ocp.parameter_vector
-    lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
     tf = sol.t_final
     inner = np.asarray(sol.breakpoints if sol.breakpoints is not None else [], dtype=float)
     errors = np.empty(mesh.segments)
@@ -176,27 +175,15 @@ def segment_errors(sol, mesh: Mesh) -> np.ndarray:
         # The method's own breakpoints inside the segment (a local method's intervals),
         # where its control may have a kink: the integrator restarts there.
         cuts = np.unique(np.concatenate([[a, b], inner[(inner > a) & (inner < b)]]))
-        z = sol.state_at(a)
-        worst, scale = 0.0, 0.0
-        for c0, c1 in zip(cuts[:-1], cuts[1:]):
-            t_eval = np.linspace(c0, c1, 12)
-
-            def rhs(t, x, end=np.nextafter(c1, c0)):
-                return f(t, x, np.clip(sol.control_at(min(t, end)), lo, hi), p)
-
-            try:
-                r = solve_ivp(rhs, (c0, c1), z, method="DOP853", t_eval=t_eval,
-                              rtol=ESTIMATE_TOL, atol=ESTIMATE_TOL)
-            except Exception:  # a control that produced NaN, say
-                r = None
-            if r is None or not r.success or not np.all(np.isfinite(r.y)):
-                worst = math.inf
-                break
-            x_own = sol.state_at(r.t)
-            worst = max(worst, float(np.max(np.abs(r.y.T - x_own))))
-            scale = max(scale, float(np.max(np.abs(x_own))))
-            z = r.y[:, -1]
-        errors[k] = worst / (1.0 + scale)
+        pieces = [(c0, c1, np.linspace(c0, c1, 12)) for c0, c1 in zip(cuts[:-1], cuts[1:])]
+        try:
+            ts, zs, _ = reintegrate(sol, sol.state_at(a), pieces, integrator, ESTIMATE_TOL, with_cost=False)
+        except ReintegrationError:
+            errors[k] = math.inf
+            continue
+        x_re = np.vstack(zs)
+        x_own = sol.state_at(np.concatenate(ts))
+        errors[k] = float(np.max(np.abs(x_re - x_own))) / (1.0 + float(np.max(np.abs(x_own))))
     return errors
 
 

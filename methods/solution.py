@@ -2,19 +2,34 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses
+import functools
 import math
 from typing import Callable
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from .ocp import NumericFunction
 
-__all__ = ["Solution", "Verification", "verify"]
+__all__ = ["Solution", "Verification", "verify", "reintegrate", "ReintegrationError", "INTEGRATORS",
+           "clear_integrator_cache"]
 
-#: Tolerances of the re-integration (scipy.integrate.solve_ivp), relative and absolute.
+#: Tolerances of the re-integration, relative and absolute (both integrators).
 REINTEGRATION_TOL = 1e-10
+
+#: The re-integrators :func:`verify` offers: CasADi's CVODES (compiled, the default)
+#: and ``scipy.integrate.solve_ivp``'s DOP853 (Python, one control evaluation per stage).
+INTEGRATORS = ("cvodes", "scipy")
+
+#: The CVODES path feeds each piece's control to the integrator as a Chebyshev series
+#: fitted through the interpolant; it is used only where that series reproduces
+#: ``control_at`` on the comparison grid within this, relative to ``max(1, |u|)``
+#: (exact polynomials agree to round-off, about 1e-13). Elsewhere the piece falls back
+#: to scipy.
+CONTROL_FIT_TOL = 1e-10
 
 
 @dataclasses.dataclass
@@ -64,6 +79,10 @@ class Verification:
         All gated figures are within their tolerances and the integrator succeeded.
     message : str
         What failed, or ``"ok"``.
+    reintegration : str
+        Which integrator re-integrated: ``"cvodes"``, ``"scipy"``, or ``"cvodes+scipy"``
+        where some pieces' controls are not polynomials CVODES can be fed exactly (see
+        :func:`reintegrate`).
     """
 
     terminal_error: float
@@ -79,6 +98,7 @@ class Verification:
     deviation_tol: float
     passed: bool
     message: str
+    reintegration: str = "scipy"
 
     def as_dict(self) -> dict:
         """Flat dict of the figures (invariants as ``drift_<name>``)."""
@@ -222,7 +242,8 @@ def _evaluate(fn, t, t_final):
     return out[0] if scalar else out
 
 
-def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40) -> Verification:
+def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40,
+           integrator: str = "cvodes") -> Verification:
     """Re-integrate the dynamics with the control an actuator would apply, and compare.
 
     Parameters
@@ -241,6 +262,11 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
         Comparison points per piece between breakpoints, at least; three more are
         added between each pair of the method's nodes, so the bounds are checked
         between nodes too.
+    integrator : {"cvodes", "scipy"}
+        ``"cvodes"`` (default): CasADi's CVODES, compiled, on each piece between
+        breakpoints with the control as a polynomial (:func:`reintegrate`);
+        ``"scipy"``: ``scipy.integrate.solve_ivp``'s DOP853, which calls
+        ``control_at`` at every stage. Both at rtol = atol = 1e-10.
 
     Returns
     -------
@@ -249,55 +275,38 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     Notes
     -----
     The augmented system ``[dx/dt, dJ/dt] = [f(t, x, u(t)), L(t, x, u(t))]`` is
-    integrated by ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10) from
-    the method's initial state, so the cost is recomputed by adaptive quadrature.
-    A polynomial control (the pseudospectral family, Hermite-Simpson) can overshoot
-    its bound between nodes where the optimal control saturates; clipping it changes
-    the trajectory, and the solution then verifies only if the change stays within
-    the tolerances. Segment breaks at the switching times, which ``mesh="adaptive"``
-    places, remove the overshoot.
+    integrated piece by piece from the method's initial state, so the cost is
+    recomputed by adaptive quadrature. A polynomial control (the pseudospectral
+    family, Hermite-Simpson) can overshoot its bound between nodes where the optimal
+    control saturates; clipping it changes the trajectory, and the solution then
+    verifies only if the change stays within the tolerances. Segment breaks at the
+    switching times, which ``mesh="adaptive"`` places, remove the overshoot.
     """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"`integrator` must be one of {INTEGRATORS}, got {integrator!r}")
     ocp = sol.ocp
     fns = ocp.functions()
     p = ocp.parameter_vector
     n_x = ocp.n_x
     tf = sol.t_final
-    fL = NumericFunction(fns.fL)
     ulo, uhi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
-
-    def applied(t):
-        return np.clip(sol.control_at(t), ulo, uhi)
-
-    def rhs(t, z, end):
-        # The control's left limit at the piece's end: DOP853's last stage sits on the
-        # breakpoint, where a jumping control already holds the next piece's value.
-        return fL(t, z[:n_x], applied(min(t, end)), p)
 
     bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= 0) & (bps <= tf)]
-    z = np.concatenate([sol.x[0], [0.0]])
-    ok, why = True, ""
-    t_check, x_check = [], []
-    for a, b in zip(bps[:-1], bps[1:]):
-        if b - a <= 1e-14 * max(1.0, tf):
-            continue
-        t_eval = _comparison_grid(a, b, sol.t, dense)
+    pieces = [(a, b, _comparison_grid(a, b, sol.t, dense)) for a, b in zip(bps[:-1], bps[1:])
+              if b - a > 1e-14 * max(1.0, tf)]
+    why = "" if pieces else "re-integration produced no points"
+    t_check, x_check, used = [], [], set()
+    if pieces:
         try:
-            r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=t_eval, args=(np.nextafter(b, a),),
-                          rtol=REINTEGRATION_TOL, atol=REINTEGRATION_TOL)
-        except Exception as exc:  # a control interpolant that produced NaN, say
-            ok, why = False, f"re-integration failed: {exc}"
-            break
-        if not r.success or not np.all(np.isfinite(r.y)):
-            ok, why = False, f"re-integration failed: {r.message}"
-            break
-        z = r.y[:, -1]
-        t_check.append(r.t)
-        x_check.append(r.y.T)
-    if not ok or not t_check:
+            t_check, x_check, used = reintegrate(sol, np.concatenate([sol.x[0], [0.0]]), pieces, integrator)
+        except ReintegrationError as exc:
+            why = f"re-integration failed: {exc}"
+    reintegration = "+".join(k for k in INTEGRATORS if k in used) or integrator
+    if why:
         nan = math.nan
         return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan, nan,
-                            tol, deviation_tol, False, why or "re-integration produced no points")
+                            tol, deviation_tol, False, why, reintegration)
 
     tt = np.concatenate(t_check)
     zz = np.vstack(x_check)
@@ -339,7 +348,236 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
         path_violation=path_violation, state_bound_violation=state_bound_violation,
         control_overshoot=overshoot, tol=tol, deviation_tol=deviation_tol,
         passed=not failed, message="ok" if not failed else "failed: " + "; ".join(failed),
+        reintegration=reintegration,
     )
+
+
+class ReintegrationError(RuntimeError):
+    """The re-integration of a piece failed (the integrator's own message)."""
+
+
+def reintegrate(sol: Solution, z0, pieces, integrator: str = "cvodes", tol: float = REINTEGRATION_TOL,
+                with_cost: bool = True):
+    """Integrate ``sol``'s dynamics with its applied control over consecutive pieces.
+
+    Parameters
+    ----------
+    sol : Solution
+        Its ``control_at`` clipped to ``u_bounds`` is the control.
+    z0 : array_like
+        State at the first piece's start (``n_x`` values, plus the running cost's
+        integral so far when ``with_cost``).
+    pieces : list of (a, b, t_eval)
+        Consecutive intervals ``[a, b]`` (s), each free of breakpoints inside, so
+        the control is smooth on it (where it jumps at ``b``, its left limit is
+        applied), and increasing output times ``t_eval`` from ``a`` to ``b``
+        included. Each piece starts from the previous one's end state.
+    integrator : {"cvodes", "scipy"}
+    tol : float
+        Relative and absolute tolerance.
+    with_cost : bool
+        Integrate the running cost as an extra state.
+
+    Returns
+    -------
+    t : list of ndarray
+        Per piece, the output times (``t_eval``; for CVODES, whose output grid is
+        normalised to ``[0, 1]``, to within 1e-12 of the piece's length).
+    z : list of ndarray
+        Per piece, the states at those times, shape (len(t_eval), len(z0)).
+    used : set of str
+        The integrators that ran: ``"cvodes"``, ``"scipy"`` (asked for, or a
+        piece's control is not a polynomial CVODES can be fed exactly).
+
+    Raises
+    ------
+    ReintegrationError
+        An integrator failed or produced non-finite values.
+
+    Notes
+    -----
+    CVODES (Adams, functional iteration: the flight dynamics are not stiff) runs in
+    normalised time ``tau = (t - a) / (b - a)`` with ``dz/dtau = (b - a) [f, L]``; the
+    control is ``clip(sum_k c_k T_k(2 tau - 1), u_lo, u_hi)``, a Chebyshev series whose
+    coefficients ``c_k`` interpolate ``control_at`` at ``d + 1`` Chebyshev points, ``d``
+    one less than the method's nodes in ``[a, b]`` (every method's control on a piece
+    is a polynomial of at most that degree). The series is used only where it
+    reproduces ``control_at`` on ``t_eval`` inside the piece within
+    :data:`CONTROL_FIT_TOL`, so the integrator sees the solution's own interpolant, not
+    an approximation of it; other pieces go to scipy. The coefficients, the piece, the
+    bounds and the OCP's parameters are integrator parameters, so one compiled
+    integrator serves every piece with the same normalised output grid and degree
+    (consecutive ones in one call), across solves of one OCP structure
+    (:func:`clear_integrator_cache`).
+    """
+    ocp = sol.ocp
+    z = np.asarray(z0, dtype=float)
+    plan = _cvodes_plan(sol, pieces) if integrator == "cvodes" else [None] * len(pieces)
+    out_t, out_z, used = [], [], set()
+    i = 0
+    while i < len(pieces):
+        if plan[i] is None:
+            a, b, t_eval = pieces[i]
+            t, zz = _scipy_piece(sol, z, a, b, np.asarray(t_eval, dtype=float), tol, with_cost)
+            out_t.append(t)
+            out_z.append(zz)
+            used.add("scipy")
+            z, i = zz[-1], i + 1
+            continue
+        key = plan[i][0]
+        j = i + 1
+        while j < len(pieces) and plan[j] is not None and plan[j][0] == key:
+            j += 1
+        F = _cvodes(ocp, key, tol, with_cost, j - i)
+        try:
+            zf = np.asarray(F(z, np.column_stack([plan[k][1] for k in range(i, j)])))
+        except RuntimeError as exc:
+            raise ReintegrationError(f"CVODES: {str(exc).strip().splitlines()[-1][:200]}") from None
+        if not np.all(np.isfinite(zf)):
+            raise ReintegrationError("CVODES produced non-finite states")
+        m = len(key[1])
+        for k in range(i, j):
+            a, h = pieces[k][0], pieces[k][1] - pieces[k][0]
+            zk = np.vstack([z, zf[:, (k - i) * m:(k - i + 1) * m].T])
+            out_t.append(a + np.concatenate([[0.0], key[1]]) * h)
+            out_z.append(zk)
+            z = zk[-1]
+        used.add("cvodes")
+        i = j
+    return out_t, out_z, used
+
+
+def _scipy_piece(sol, z0, a, b, t_eval, tol, with_cost):
+    """One piece of :func:`reintegrate` by ``solve_ivp`` (DOP853)."""
+    ocp = sol.ocp
+    fns = ocp.functions()
+    fn = NumericFunction(fns.fL if with_cost else fns.f)
+    p = ocp.parameter_vector
+    ulo, uhi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
+    end = np.nextafter(b, a)
+
+    def rhs(t, z):
+        # The control's left limit at the piece's end: DOP853's last stage sits on the
+        # breakpoint, where a jumping control already holds the next piece's value.
+        return fn(t, z[:ocp.n_x], np.clip(sol.control_at(min(t, end)), ulo, uhi), p)
+
+    try:
+        r = solve_ivp(rhs, (a, b), z0, method="DOP853", t_eval=t_eval, rtol=tol, atol=tol)
+    except Exception as exc:  # a control interpolant that produced NaN, say
+        raise ReintegrationError(str(exc)) from None
+    if not r.success or not np.all(np.isfinite(r.y)):
+        raise ReintegrationError(r.message)
+    return r.t, r.y.T
+
+
+def _cvodes_plan(sol: Solution, pieces) -> list:
+    """Per piece, ``((degree, tau_out), parameters)`` of its CVODES call, or None
+    where the Chebyshev series does not reproduce the control (see
+    :func:`reintegrate`). One ``control_at`` call serves every piece."""
+    ocp = sol.ocp
+    n_u = ocp.n_u
+    nodes = np.asarray(sol.t, dtype=float)
+    lo, hi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
+    tail = np.concatenate([lo, hi, ocp.parameter_vector])
+    degrees, samples, inner = [], [], []
+    for a, b, t_eval in pieces:
+        d = max(0, int(np.count_nonzero((nodes >= a) & (nodes <= b))) - 1)
+        degrees.append(d)
+        samples.append(a + (_chebyshev_points(d) + 1) / 2 * (b - a))
+        inner.append(np.asarray(t_eval, dtype=float)[1:-1])
+    if n_u:
+        with np.errstate(all="ignore"):
+            values = sol.control_at(np.concatenate(samples + inner))
+        cut = np.cumsum([s.size for s in samples] + [s.size for s in inner])[:-1]
+        parts = np.split(values, cut)
+        at_samples, at_inner = parts[:len(pieces)], parts[len(pieces):]
+    plan = []
+    for k, ((a, b, t_eval), d) in enumerate(zip(pieces, degrees)):
+        h = b - a
+        tau = np.round((np.asarray(t_eval, dtype=float)[1:] - a) / h, 12)
+        tau[-1] = 1.0
+        if n_u:
+            coef = _chebyshev_inverse(d) @ at_samples[k]  # (d + 1, n_u)
+            with np.errstate(all="ignore"):
+                series = np.polynomial.chebyshev.chebvander(2 * (inner[k] - a) / h - 1, d) @ coef
+                scale = max(1.0, float(np.max(np.abs(at_samples[k]))))
+                err = np.max(np.abs(series - at_inner[k]), initial=0.0)
+            if not (np.all(np.isfinite(coef)) and err <= CONTROL_FIT_TOL * scale):
+                plan.append(None)
+                continue
+        else:
+            coef = np.zeros((d + 1, 0))
+        plan.append(((d, tuple(tau)), np.concatenate([coef.ravel(), [a, h], tail])))
+    return plan
+
+
+@functools.lru_cache(maxsize=None)
+def _chebyshev_points(d: int) -> np.ndarray:
+    """The ``d + 1`` Chebyshev points of the first kind on [-1, 1]."""
+    return np.cos(np.pi * (np.arange(d + 1) + 0.5) / (d + 1))
+
+
+@functools.lru_cache(maxsize=None)
+def _chebyshev_inverse(d: int) -> np.ndarray:
+    """Values at :func:`_chebyshev_points` to Chebyshev coefficients (degree ``d``)."""
+    return np.linalg.inv(np.polynomial.chebyshev.chebvander(_chebyshev_points(d), d))
+
+
+#: Compiled re-integrators by (OCP structure, degree and normalised output grid,
+#: tolerance, with cost, pieces a call), least recently used first out.
+_INTEGRATOR_CACHE: "collections.OrderedDict[tuple, tuple]" = collections.OrderedDict()
+_INTEGRATOR_CACHE_SIZE = 256
+
+
+def clear_integrator_cache() -> None:
+    """Empty the cache of compiled CVODES re-integrators."""
+    _INTEGRATOR_CACHE.clear()
+
+
+def _cvodes(ocp, piece_key: tuple, tol: float, with_cost: bool, count: int) -> ca.Function:
+    """``F(z0, par) -> z``: ``count`` consecutive pieces of :func:`reintegrate` in one
+    call (``par`` one column a piece; ``z`` the states at every piece's ``tau_out``,
+    side by side), built once per key."""
+    key = (ocp.structure_key, piece_key, tol, with_cost, count)
+    hit = _INTEGRATOR_CACHE.get(key)
+    if hit is not None:
+        _INTEGRATOR_CACHE.move_to_end(key)
+        return hit[1]
+    degree, tau_out = piece_key
+    if count > 1:
+        one = _cvodes(ocp, piece_key, tol, with_cost, 1)
+        z0, pp = ca.MX.sym("z0", one.size1_in(0)), ca.MX.sym("par", one.size1_in(1))
+        zs = one(z0, pp)
+        step = ca.Function("step", [z0, pp], [zs[:, -1], zs])
+        F = step.mapaccum("pieces", count)
+        z0, pp = ca.MX.sym("z0", one.size1_in(0)), ca.MX.sym("par", one.size1_in(1), count)
+        F = ca.Function("pieces", [z0, pp], [F(z0, pp)[1]])
+    else:
+        fns = ocp.functions()
+        n_x, n_u = ocp.n_x, ocp.n_u
+        tau, a, h = ca.SX.sym("tau"), ca.SX.sym("a"), ca.SX.sym("h")
+        z = ca.SX.sym("z", n_x + (1 if with_cost else 0))
+        c = ca.SX.sym("c", n_u * (degree + 1))
+        lo, hi, p = ca.SX.sym("lo", n_u), ca.SX.sym("hi", n_u), ca.SX.sym("p", len(ocp.parameters))
+        s = 2 * tau - 1
+        T = [ca.SX(1.0), s]
+        for _ in range(2, degree + 1):
+            T.append(2 * s * T[-1] - T[-2])
+        # c holds the (degree + 1, n_u) coefficients row by row: column-major (n_u, degree + 1).
+        u = ca.fmin(ca.fmax(ca.reshape(c, n_u, degree + 1) @ ca.vertcat(*T[:degree + 1]), lo), hi) \
+            if n_u else ca.SX(0, 1)
+        rhs = (fns.fL if with_cost else fns.f)(a + h * tau, z[:n_x], u, p)
+        par = ca.vertcat(c, a, h, lo, hi, p)
+        intg = ca.integrator("reintegrate", "cvodes", {"x": z, "t": tau, "p": par, "ode": h * rhs}, 0.0,
+                             list(tau_out), {"abstol": tol, "reltol": tol, "linear_multistep_method": "adams",
+                                             "nonlinear_solver_iteration": "functional",
+                                             "disable_internal_warnings": True})
+        z0, pp = ca.MX.sym("z0", z.shape[0]), ca.MX.sym("par", par.shape[0])
+        F = ca.Function("piece", [z0, pp], [intg(x0=z0, p=pp)["xf"]])
+    _INTEGRATOR_CACHE[key] = (ocp.functions(), F)  # keeps the OCP, so the ids in the key, alive
+    if len(_INTEGRATOR_CACHE) > _INTEGRATOR_CACHE_SIZE:
+        _INTEGRATOR_CACHE.popitem(last=False)
+    return F
 
 
 def _comparison_grid(a: float, b: float, nodes: np.ndarray, dense: int) -> np.ndarray:
