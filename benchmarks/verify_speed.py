@@ -10,7 +10,10 @@ benchmarks' straight-line guess) the NLP is built and solved once, then timed:
 ``verify_cvodes_s`` and ``verify_scipy_s`` (``methods.solution.verify`` with
 ``integrator="cvodes"`` and ``"scipy"``, median of ``--repeats`` calls after one
 untimed call, so CVODES's one-time compile per structure is excluded and shown as
-``cvodes_compile_s``), their ratios to ``ipopt_s``, and ``call_s``: a whole
+``cvodes_compile_s``), their ratios to ``ipopt_s``; the same in CPU time of this
+process (``time.process_time``), which a loaded machine inflates less than wall time:
+``solve_cpu_s`` (the whole re-solve, IPOPT and the little around it),
+``verify_cpu_s`` (CVODES) and ``cpu_ratio``; and ``call_s``: a whole
 ``solve()`` with the default verification. ``agree`` is the largest difference of
 the two verifications' terminal errors and state deviations (rad). The load average
 and the CPU steal (/proc/stat) over the run go below the table: on a shared machine
@@ -40,15 +43,15 @@ CASES = (("lgl 2 x 20", "lgl", {"nodes": 20, "segments": 2}),
          ("hermite-simpson 40", "hermite-simpson", {"nodes": 40}),
          ("multiple-shooting 40", "multiple-shooting", {"nodes": 40}))
 COLUMNS = ["scenario", "case", "ipopt_s", "verify_cvodes_s", "cvodes_ratio", "verify_scipy_s", "scipy_ratio",
-           "cvodes_compile_s", "call_s", "verified", "agree"]
+           "solve_cpu_s", "verify_cpu_s", "cpu_ratio", "cvodes_compile_s", "call_s", "verified", "agree"]
 
 
-def _median(fn, repeats):
+def _median(fn, repeats, clock=time.perf_counter):
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
@@ -60,9 +63,11 @@ def measure(sc_name, label, method, options, repeats) -> dict:
     guess = straight_line_guess(sc)
     m = get_method(method)(**options, tol=1e-10, verify=False)
     m.solve(ocp, guess=guess)  # the build
-    ipopt = []
+    ipopt, ipopt_cpu = [], []
     for _ in range(repeats):
+        t0 = time.process_time()
         sol = m.solve(ocp, guess=guess)
+        ipopt_cpu.append(time.process_time() - t0)
         ipopt.append(sol.stats.get("solver_time_s") or sol.stats["solve_time_s"])
     clear_integrator_cache()
     t0 = time.perf_counter()
@@ -70,6 +75,7 @@ def measure(sc_name, label, method, options, repeats) -> dict:
     compile_s = time.perf_counter() - t0
     v_cvodes = _median(lambda: verify(sol, integrator="cvodes"), repeats)
     v_scipy = _median(lambda: verify(sol, integrator="scipy"), repeats)
+    cpu = _median(lambda: verify(sol, integrator="cvodes"), repeats, time.process_time)
     ref = verify(sol, integrator="scipy")
     whole = get_method(method)(**options, tol=1e-10)
     whole.solve(ocp, guess=guess)
@@ -77,6 +83,8 @@ def measure(sc_name, label, method, options, repeats) -> dict:
     ip = statistics.median(ipopt)
     return {"scenario": sc_name, "case": label, "ipopt_s": ip, "verify_cvodes_s": v_cvodes,
             "cvodes_ratio": v_cvodes / ip, "verify_scipy_s": v_scipy, "scipy_ratio": v_scipy / ip,
+            "solve_cpu_s": statistics.median(ipopt_cpu), "verify_cpu_s": cpu,
+            "cpu_ratio": cpu / statistics.median(ipopt_cpu),
             "cvodes_compile_s": max(0.0, compile_s - v_cvodes), "call_s": call, "verified": fast.passed,
             "agree": max(abs(fast.terminal_error - ref.terminal_error),
                          abs(fast.max_state_deviation - ref.max_state_deviation))}
@@ -95,7 +103,7 @@ def main(argv=None) -> int:
             r = measure(sc_name, label, method, options, args.repeats)
             rows.append(r)
             print(f"{sc_name:<12s} {label:<22s} IPOPT {r['ipopt_s'] * 1e3:7.1f} ms  verify cvodes "
-                  f"{r['verify_cvodes_s'] * 1e3:6.1f} ms ({r['cvodes_ratio']:.2f})  scipy "
+                  f"{r['verify_cvodes_s'] * 1e3:6.1f} ms ({r['cvodes_ratio']:.2f}; CPU {r['cpu_ratio']:.2f})  scipy "
                   f"{r['verify_scipy_s'] * 1e3:6.1f} ms ({r['scipy_ratio']:.2f})  call {r['call_s'] * 1e3:7.1f} ms",
                   flush=True)
     steal, load1 = steal.stop(), os.getloadavg()

@@ -322,8 +322,8 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     cost_error = abs(cost_re - sol.cost) / max(1.0, abs(sol.cost)) if math.isfinite(sol.cost) else math.inf
 
     def along(fn):
-        # map() evaluates a CasADi function at all points in one call.
-        return np.asarray(fn.map(tt.size)(tt, xx.T, np.atleast_2d(uu.T) if ocp.n_u else np.zeros((0, tt.size)),
+        # A mapped function evaluates at all points in one call.
+        return np.asarray(_mapped(fn, tt.size)(tt, xx.T, np.atleast_2d(uu.T) if ocp.n_u else np.zeros((0, tt.size)),
                                            np.repeat(p[:, None], tt.size, axis=1)))
 
     drift = {k: float(np.max(np.abs(along(fn)))) for k, fn in fns.invariants.items()}
@@ -473,41 +473,55 @@ def _scipy_piece(sol, z0, a, b, t_eval, tol, with_cost):
 def _cvodes_plan(sol: Solution, pieces) -> list:
     """Per piece, ``((degree, tau_out), parameters)`` of its CVODES call, or None
     where the Chebyshev series does not reproduce the control (see
-    :func:`reintegrate`). One ``control_at`` call serves every piece."""
+    :func:`reintegrate`). One ``control_at`` call serves every piece, and the pieces
+    of one degree are fitted and checked together."""
     ocp = sol.ocp
-    n_u = ocp.n_u
-    nodes = np.asarray(sol.t, dtype=float)
-    lo, hi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
-    tail = np.concatenate([lo, hi, ocp.parameter_vector])
-    degrees, samples, inner = [], [], []
-    for a, b, t_eval in pieces:
-        d = max(0, int(np.count_nonzero((nodes >= a) & (nodes <= b))) - 1)
-        degrees.append(d)
-        samples.append(a + (_chebyshev_points(d) + 1) / 2 * (b - a))
-        inner.append(np.asarray(t_eval, dtype=float)[1:-1])
+    n_u, n = ocp.n_u, len(pieces)
+    nodes = np.sort(np.asarray(sol.t, dtype=float))
+    a = np.array([pc[0] for pc in pieces], dtype=float)
+    b = np.array([pc[1] for pc in pieces], dtype=float)
+    h = b - a
+    degrees = np.maximum(0, np.searchsorted(nodes, b, side="right") - np.searchsorted(nodes, a, side="left") - 1)
+    grids = [np.asarray(pc[2], dtype=float) for pc in pieces]
+    coefs = [np.zeros((d + 1, 0)) for d in degrees]
+    good = np.ones(n, dtype=bool)
     if n_u:
+        samples = [a[k] + (_chebyshev_points(int(degrees[k])) + 1) / 2 * h[k] for k in range(n)]
+        inner = [g[1:-1] for g in grids]
         with np.errstate(all="ignore"):
             values = sol.control_at(np.concatenate(samples + inner))
-        cut = np.cumsum([s.size for s in samples] + [s.size for s in inner])[:-1]
+        cut = np.cumsum([x.size for x in samples] + [x.size for x in inner])[:-1]
         parts = np.split(values, cut)
-        at_samples, at_inner = parts[:len(pieces)], parts[len(pieces):]
-    plan = []
-    for k, ((a, b, t_eval), d) in enumerate(zip(pieces, degrees)):
-        h = b - a
-        tau = np.round((np.asarray(t_eval, dtype=float)[1:] - a) / h, 12)
-        tau[-1] = 1.0
-        if n_u:
-            coef = _chebyshev_inverse(d) @ at_samples[k]  # (d + 1, n_u)
+        for d in np.unique(degrees):
+            ks = np.flatnonzero(degrees == d)
+            d = int(d)
+            S = np.stack([parts[k] for k in ks])                      # (G, d + 1, n_u)
+            C = np.einsum("ij,gjn->gin", _chebyshev_inverse(d), S)     # (G, d + 1, n_u)
+            counts = np.array([inner[k].size for k in ks])
+            pid = np.repeat(np.arange(ks.size), counts)
+            t_in = np.concatenate([inner[k] for k in ks])
+            own = np.concatenate([parts[n + k] for k in ks]) if t_in.size else np.zeros((0, n_u))
             with np.errstate(all="ignore"):
-                series = np.polynomial.chebyshev.chebvander(2 * (inner[k] - a) / h - 1, d) @ coef
-                scale = max(1.0, float(np.max(np.abs(at_samples[k]))))
-                err = np.max(np.abs(series - at_inner[k]), initial=0.0)
-            if not (np.all(np.isfinite(coef)) and err <= CONTROL_FIT_TOL * scale):
-                plan.append(None)
-                continue
-        else:
-            coef = np.zeros((d + 1, 0))
-        plan.append(((d, tuple(tau)), np.concatenate([coef.ravel(), [a, h], tail])))
+                x = np.clip(2 * (t_in - a[ks][pid]) / h[ks][pid] - 1, -1.0, 1.0)
+                V = np.cos(np.arccos(x)[:, None] * np.arange(d + 1))   # T_j(x), (M, d + 1)
+                err = np.abs(np.einsum("mj,mjn->mn", V, C[pid]) - own).max(axis=1, initial=0.0)
+                worst = np.zeros(ks.size)
+                np.maximum.at(worst, pid, err)
+                scale = np.maximum(1.0, np.abs(S).max(axis=(1, 2)))
+            ok = np.isfinite(C).all(axis=(1, 2)) & (worst <= CONTROL_FIT_TOL * scale)
+            good[ks] = ok
+            for g, k in enumerate(ks):
+                coefs[k] = C[g]
+    tail = np.concatenate([np.asarray(ocp.u_bounds[0], dtype=float), np.asarray(ocp.u_bounds[1], dtype=float),
+                           ocp.parameter_vector])
+    plan = []
+    for k in range(n):
+        if not good[k]:
+            plan.append(None)
+            continue
+        tau = np.round((grids[k][1:] - a[k]) / h[k], 12)
+        tau[-1] = 1.0
+        plan.append(((int(degrees[k]), tuple(tau)), np.concatenate([coefs[k].ravel(), [a[k], h[k]], tail])))
     return plan
 
 
@@ -578,6 +592,23 @@ def _cvodes(ocp, piece_key: tuple, tol: float, with_cost: bool, count: int) -> c
     if len(_INTEGRATOR_CACHE) > _INTEGRATOR_CACHE_SIZE:
         _INTEGRATOR_CACHE.popitem(last=False)
     return F
+
+
+#: ``fn.map(n)`` by ``(id(fn), n)`` (building a map costs more than evaluating it);
+#: the value keeps ``fn`` alive, so its id is not reused.
+_MAP_CACHE: "collections.OrderedDict[tuple, tuple]" = collections.OrderedDict()
+
+
+def _mapped(fn: ca.Function, n: int) -> ca.Function:
+    key = (id(fn), n)
+    hit = _MAP_CACHE.get(key)
+    if hit is None:
+        hit = _MAP_CACHE[key] = (fn, fn.map(n))
+        if len(_MAP_CACHE) > _INTEGRATOR_CACHE_SIZE:
+            _MAP_CACHE.popitem(last=False)
+    else:
+        _MAP_CACHE.move_to_end(key)
+    return hit[1]
 
 
 def _comparison_grid(a: float, b: float, nodes: np.ndarray, dense: int) -> np.ndarray:
