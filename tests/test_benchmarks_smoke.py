@@ -32,12 +32,17 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-def test_peers_quick_writes_one_row_per_tool(tmp_path):
+def _peers_module():
     sys.path.insert(0, str(BENCH))
     try:
         import peers
     finally:
         sys.path.remove(str(BENCH))
+    return peers
+
+
+def test_peers_quick_writes_one_row_per_tool(tmp_path):
+    peers = _peers_module()
     proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (tmp_path / "peers.md").is_file()
@@ -51,6 +56,32 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
     # nodes every direct method is within 10 % of it.
     far = [(r["tool"], r["cost_vs_reference"]) for r in ours if not 0 <= float(r["cost_vs_reference"]) < 0.1]
     assert not far, far
+    # The time-to-accuracy table: a best answer per package, hopstudy's two targets.
+    acc = _rows(tmp_path / "peers_accuracy.csv")
+    packages = list(dict.fromkeys(t.split(":")[0] for t in peers.TOOLS))
+    assert [r["package"] for r in acc if r["answer"] == "best verified"] == packages
+    assert [r["answer"] for r in acc if r["package"] == "hopstudy"] == [
+        "best verified", "fastest verified within 1e-06", "fastest verified within 1e-08"]
+
+
+def test_time_to_accuracy_on_synthetic_rows():
+    peers = _peers_module()
+    row = lambda tool, err, call, solve, ok=True: {  # noqa: E731
+        "scenario": "s", "tool": tool, "cost_vs_reference": err, "call_s": call, "solve_s": solve, "verified": ok}
+    rows = [row("hopstudy:a", 1e-5, 0.01, 0.005), row("hopstudy:b", 5e-7, 0.30, 0.2),
+            row("hopstudy:c", 2e-7, 0.50, 0.3), row("hopstudy:d", 1e-9, 2.0, 1.0, ok=False),
+            row("hopstudy:e", 3e-9, 4.0, 3.0), row("rock:x", 1e-3, None, 0.05), row("rock:y", 1e-3, None, 0.04),
+            row("rock:z", 1e-9, None, 0.01, ok=False)]
+    acc = {(r["package"], r["answer"]): r for r in peers.time_to_accuracy(rows, "s")}
+    # The smallest error among verified answers, the faster of equals; hopstudy's time
+    # is its whole verified call, a peer's its solve.
+    assert acc["hopstudy", "best verified"]["tool"] == "hopstudy:e"
+    assert acc["hopstudy", "best verified"]["time_s"] == 4.0
+    assert acc["hopstudy", "fastest verified within 1e-06"]["tool"] == "hopstudy:b"
+    assert acc["hopstudy", "fastest verified within 1e-08"]["tool"] == "hopstudy:e"
+    assert acc["rock", "best verified"]["tool"] == "rock:y" and acc["rock", "best verified"]["time_s"] == 0.04
+    line = peers._accuracy_target_line(list(acc.values()), "s")
+    assert "hopstudy:b" in line and "rock:y" in line and "ratio 7.50" in line
 
 
 def _peer_rows(tmp_path, tools, *extra):
