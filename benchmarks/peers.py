@@ -944,7 +944,7 @@ def main(argv=None) -> int:
         by_package: dict[str, list[str]] = {}
         for t in tools:
             # A mesh refinement runs alone: however long it takes, it costs only its row.
-            by_package.setdefault(t if t.endswith("adaptive") else t.split(":")[0], []).append(t)
+            by_package.setdefault(t if "adaptive" in t else t.split(":")[0], []).append(t)
         groups += [(ts, sc_name) for ts in by_package.values()]
     # Full runs one subprocess at a time, so the timings do not compete for the cores.
     steal = CpuSteal().start()
