@@ -1,27 +1,35 @@
-"""Sweep throughput: the paper's P0 sweep with build-once re-solving and continuation,
-against rebuilding and cold-starting every case.
+"""Sweep throughput: the paper's fig6 chains with build-once re-solving and continuation,
+with and without the min-max screen, against rebuilding and cold-starting every case.
 
 Run::
 
-    pytest benchmarks/test_bench_sweep.py                        # quick: 7 of the 31 P0 values, T = 0.5, unbounded
-    HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py  # the whole grid: 31 values, the four settings
+    pytest benchmarks/test_bench_sweep.py                        # quick: 6 of the 41 P0 values, T = 0.5, u_max = 6
+    HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py  # the whole grid: 41 values, the four settings
+    HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py -k umax6   # the two bounded chains only
 
-The grid is ``studies/paper.toml``'s fig6 group: P0 from -0.1 to 0.2 kg m^2/s in 31
-values, at each of T = 0.5 and 1.0 s with u_max = 6 rad/s and unbounded, solved as
-that group is: ``lgl`` on 2 segments of 20 nodes. Each setting is one continuation
-chain (the study runner's unit of work); a last ``whole grid`` row sums the four.
+The grid, the mesh and the screen are read from ``studies/paper.toml``'s fig6 group:
+P0 from -0.2 to 0.2 kg m^2/s in 41 values, at each of T = 0.5 and 1.0 s with
+u_max = 6 rad/s and unbounded, ``lgl`` on an adaptive mesh from 4 segments of 10
+nodes. Each setting is one continuation chain (the study runner's unit of work); a
+last ``whole grid`` row sums the settings run.
 
 - ``reuse``: the build cache is emptied once, then every case is solved in grid
-  order with the one NLP built for the first, warm-started (primal and dual) from
-  the last verified solution (continuation), as the study runner does.
+  order with the NLPs built for the first, warm-started (primal and dual) from the
+  last verified solution (continuation), as the study runner's forward pass does.
+- ``screen``: as ``reuse``, each case first screened by its min-max bound ``s*``
+  (``studies.screen.BoundScreen``, the group's ``screen = "min_control_bound"``):
+  a case with ``s* > u_max (1 + margin)`` is infeasible without the energy solve.
 - ``rebuild``: the build cache is emptied before every case, which is solved from
-  the straight-line guess (cold start).
+  the straight-line guess (cold start), without the screen.
 
-Timed: the solve calls (build included where it happens), not the verification,
-which is done outside the timed part for both (and is the same work for both).
-``test_sweep_agreement`` then compares the optima case by case: costs must agree to
-1e-6 relative where both verified; disagreements (different local optima, a case
-verified by one only) are listed in ``benchmarks/results/sweep.md``, not failed.
+Timed: the solve calls (builds and the screen's solves included), as wall time
+(``wall_s``) and as this process's CPU time (``cpu_s``, ``time.process_time``: on a
+machine shared with other work the wall time is inflated, the CPU time much less).
+Verification is done outside the timed part for every arm (the same work for each).
+``test_sweep_agreement`` then compares the verdicts (verified or not) and the optima
+case by case: costs must agree to 1e-6 relative where both verified; disagreements
+(different local optima, a case verified by one only) are listed in the table's
+``note`` column, not failed.
 """
 
 from __future__ import annotations
@@ -29,44 +37,56 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import pytest
 
 from _common import full_mode
 
-MESH = {"nodes": 20, "segments": 2}  # studies/paper.toml, group fig6
 SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T0.5-umax6": {"T": 0.5, "u_max": 6.0},
             "T1.0-unbounded": {"T": 1.0, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
+QUICK_SETTING = "T0.5-umax6"
+ARMS = ("reuse", "screen", "rebuild")
 WHOLE = "whole grid"
-TITLE = "P0 sweep: build once + continuation against rebuild + cold start"
+TITLE = "fig6 chains: build once + continuation (with and without the screen) against rebuild + cold start"
 REL_TOL = 1e-6
-COLUMNS = ["setting", "arm", "cases", "wall_s", "build_s", "solver_s", "per_case_ms", "verified", "iterations",
-           "ratio", "agree", "disagree", "only_one_verified", "note"]
-NOTES = ["reuse: one NLP (lgl, 2 segments of 20 nodes, as the paper study's fig6) for the whole sweep, each case "
-         "warm-started from the last verified solution; rebuild: build cache emptied before every case, straight-line "
-         "guess.",
-         "wall_s: the solve calls only (builds included), verification outside; ratio = rebuild wall_s / reuse "
-         "wall_s (issue 6's target: >= 5); whole grid: the four settings' sums.",
-         "An infeasible case costs both arms about the same: IPOPT needs 40-110 iterations to declare it "
-         "infeasible from either start, so settings that are mostly infeasible gain only the builds.",
+COLUMNS = ["setting", "arm", "cases", "wall_s", "cpu_s", "build_s", "solver_s", "per_case_ms", "verified",
+           "screened", "iterations", "ratio", "cpu_ratio", "agree", "disagree", "only_one_verified", "note"]
+NOTES = ["Grid, mesh and screen from studies/paper.toml's fig6 group (lgl, adaptive from 4 x 10 nodes). reuse: "
+         "build once, each case warm-started from the last verified solution; screen: the same, each case first "
+         "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped); "
+         "rebuild: build cache emptied before every case, straight-line guess, no screen.",
+         "wall_s, cpu_s: the solve calls only (builds and the screen's solves included; cpu_s = time.process_time), "
+         "verification outside; ratio = rebuild wall_s / arm's wall_s, cpu_ratio the same for cpu_s "
+         "(issue 15's target on the u_max = 6 chains: screen >= 5x); whole grid: the settings' sums.",
+         "agree / disagree / only_one_verified: the arm against rebuild, case by case (costs within 1e-6 where "
+         "both verified).",
          "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py"]
 
 _RESULTS: dict = {}
 
 
+def _fig6():
+    """The fig6 group's P0 values and method options, and its screen (studies/paper.toml)."""
+    from studies.spec import builtin_study_path, load_study
+
+    group = next(g for g in load_study(builtin_study_path("paper")).groups if g.id == "fig6")
+    case = group.cases[0]
+    P0s = sorted({c.sweep["P0"] for c in group.cases})
+    return P0s, case.method, dict(case.options), case.kind_args.get("screen")
+
+
 def _grid(full: bool):
-    P0 = np.linspace(-0.1, 0.2, 31)
-    return P0 if full else P0[::5]
+    P0s = _fig6()[0]
+    return P0s if full else P0s[::8]
 
 
 def _settings(full: bool):
-    return list(SETTINGS) if full else list(SETTINGS)[:1]
+    return list(SETTINGS) if full else [QUICK_SETTING]
 
 
 def pytest_generate_tests(metafunc):
     full = full_mode(metafunc.config)
     if "arm" in metafunc.fixturenames:
-        metafunc.parametrize(("setting", "arm"), [(s, a) for s in _settings(full) for a in ("reuse", "rebuild")])
+        metafunc.parametrize(("setting", "arm"), [(s, a) for s in _settings(full) for a in ARMS])
     elif "setting" in metafunc.fixturenames:
         metafunc.parametrize("setting", _settings(full))
 
@@ -75,29 +95,45 @@ def _sweep(setting: str, arm: str, P0s) -> dict:
     from hopmodel import flight_ocp, paper_scenario
     from methods import clear_build_cache, solve
     from methods.solution import verify
+    from studies.screen import BoundScreen
 
+    _, method, options, screen_name = _fig6()
+    assert screen_name == "min_control_bound", "the fig6 group no longer screens: update this benchmark"
     base = paper_scenario("seed").replace(**SETTINGS[setting])
+    screen = BoundScreen(method) if arm == "screen" else None
     clear_build_cache()
-    timed, builds, solver, iterations, costs, verified, prev = 0.0, 0.0, 0.0, 0, [], [], None
+    out = {k: 0.0 for k in ("wall_s", "cpu_s", "build_s", "solver_s")}
+    out.update(iterations=0, screened=0, costs=[], verified=[], bounds=[], P0=[float(p) for p in P0s])
+    prev = None
     for P0 in P0s:
         ocp = flight_ocp(base.replace(P0=float(P0)))
         if arm == "rebuild":
             clear_build_cache()
-        guess = prev if arm == "reuse" else None
-        t0 = time.perf_counter()
-        sol = solve(ocp, method="lgl", **MESH, guess=guess, verify=False)
-        timed += time.perf_counter() - t0
+        t0, c0 = time.perf_counter(), time.process_time()
+        verdict = screen.check(ocp, options) if screen is not None else None
+        sol = None
+        if verdict is None or verdict["screen_verdict"] != "infeasible":
+            sol = solve(ocp, method=method, **options, guess=prev if arm != "rebuild" else None, verify=False)
+        out["wall_s"] += time.perf_counter() - t0
+        out["cpu_s"] += time.process_time() - c0
+        out["bounds"].append(verdict["screen_bound"] if verdict else math.nan)
+        if verdict is not None:
+            out["iterations"] += verdict["screen_iterations"]
+        if sol is None:
+            out["screened"] += 1
+            out["costs"].append(math.nan)
+            out["verified"].append(False)
+            continue
         st = sol.stats
-        builds += st.get("build_time_s") or 0.0
-        solver += st.get("solver_time_s") or 0.0
-        iterations += st.get("iterations") or 0
+        out["build_s"] += st.get("build_time_s") or 0.0
+        out["solver_s"] += st.get("solver_time_s") or 0.0
+        out["iterations"] += st.get("iterations") or 0
         ok = bool(sol.success and verify(sol).passed)
-        costs.append(float(sol.cost))
-        verified.append(ok)
+        out["costs"].append(float(sol.cost))
+        out["verified"].append(ok)
         if ok:
             prev = sol
-    return {"wall_s": timed, "build_s": builds, "solver_s": solver, "iterations": iterations,
-            "costs": costs, "verified": verified, "P0": [float(p) for p in P0s]}
+    return out
 
 
 def test_sweep(benchmark, bench_tables, bench_full, setting, arm):
@@ -110,49 +146,68 @@ def test_sweep(benchmark, bench_tables, bench_full, setting, arm):
     benchmark.pedantic(run, rounds=1, iterations=1)
     _RESULTS[(setting, arm)] = out
     n = len(P0s)
-    row = {"setting": setting, "arm": arm, "cases": n, "wall_s": out["wall_s"], "build_s": out["build_s"],
-           "solver_s": out["solver_s"], "per_case_ms": 1e3 * out["wall_s"] / n, "verified": sum(out["verified"]),
-           "iterations": out["iterations"]}
-    benchmark.extra_info.update({k: v for k, v in row.items() if k not in ("setting", "arm")})
+    row = {"setting": setting, "arm": arm, "cases": n, **{k: out[k] for k in ("wall_s", "cpu_s", "build_s",
+                                                                               "solver_s", "iterations")},
+           "per_case_ms": 1e3 * out["wall_s"] / n, "verified": sum(out["verified"]),
+           "screened": out["screened"] if arm == "screen" else None}
+    if arm == "screen":
+        s = [(p, b, v) for p, b, v in zip(out["P0"], out["bounds"], out["verified"])]
+        feas = [b for _, b, v in s if v]
+        row["note"] = (f"s* (rad/s) on the verified cases: max {max(feas):.4g}; " if feas else "") + \
+            "s* per P0: " + ", ".join(f"{p:+.2f}: {b:.4g}" for p, b, _ in s)
+    benchmark.extra_info.update({k: v for k, v in row.items() if k not in ("setting", "arm", "note")})
     bench_tables.add("sweep", TITLE, COLUMNS, row, NOTES)
 
 
-def test_sweep_agreement(bench_tables, setting):
-    a, b = _RESULTS.get((setting, "reuse")), _RESULTS.get((setting, "rebuild"))
-    if not a or not b:
-        pytest.skip("needs both arms of test_sweep in the same session")
+def _compare(a: dict, b: dict):
+    """Case-by-case agreement of run ``a`` with run ``b``: (agree, disagreements, one-verified)."""
     agree, disagree, one = 0, [], []
     for P0, ca, cb, va, vb in zip(a["P0"], a["costs"], b["costs"], a["verified"], b["verified"]):
         if va and vb:
             if abs(ca - cb) <= REL_TOL * max(1.0, abs(cb)):
                 agree += 1
             else:
-                disagree.append(f"P0={P0:+.3f}: reuse {ca:.8g}, rebuild {cb:.8g}")
+                disagree.append(f"P0={P0:+.3f}: {ca:.8g} against {cb:.8g}")
         elif va != vb:
-            one.append(f"P0={P0:+.3f}: verified by {'reuse' if va else 'rebuild'} only")
-    ratio = b["wall_s"] / a["wall_s"] if a["wall_s"] else math.nan
-    note = "; ".join(disagree + one) or "all optima agree"
-    bench_tables.add("sweep", TITLE, COLUMNS,
-                     {"setting": setting, "arm": "comparison", "cases": len(a["P0"]), "ratio": ratio,
-                      "agree": agree, "disagree": len(disagree), "only_one_verified": len(one), "note": note},
-                     NOTES)
-    print(f"{setting}: rebuild/reuse = {ratio:.2f}x; {agree} agree, {len(disagree)} disagree, "
-          f"{len(one)} verified by one arm only")
+            one.append(f"P0={P0:+.3f}: verified {'here' if va else 'by rebuild'} only")
+        else:
+            agree += 1  # the same verdict: neither verified
+    return agree, disagree, one
+
+
+def test_sweep_agreement(bench_tables, setting):
+    runs = {arm: _RESULTS.get((setting, arm)) for arm in ARMS}
+    if not all(runs.values()):
+        pytest.skip("needs every arm of test_sweep in the same session")
+    ref = runs["rebuild"]
+    for arm in ("reuse", "screen"):
+        a = runs[arm]
+        agree, disagree, one = _compare(a, ref)
+        ratio = ref["wall_s"] / a["wall_s"] if a["wall_s"] else math.nan
+        cpu_ratio = ref["cpu_s"] / a["cpu_s"] if a["cpu_s"] else math.nan
+        bench_tables.add("sweep", TITLE, COLUMNS,
+                         {"setting": setting, "arm": f"{arm} vs rebuild", "cases": len(a["P0"]), "ratio": ratio,
+                          "cpu_ratio": cpu_ratio, "agree": agree, "disagree": len(disagree),
+                          "only_one_verified": len(one), "note": "; ".join(disagree + one) or "all verdicts agree"},
+                         NOTES)
+        print(f"{setting}: rebuild/{arm} = {ratio:.2f}x wall, {cpu_ratio:.2f}x CPU; {agree} agree, "
+              f"{len(disagree)} disagree, {len(one)} verified by one arm only")
 
 
 def test_sweep_whole_grid(bench_tables, bench_full):
-    settings = _settings(bench_full)
-    runs = {(s, arm): _RESULTS.get((s, arm)) for s in settings for arm in ("reuse", "rebuild")}
-    if len(settings) < 2 or not all(runs.values()):
-        pytest.skip("needs both arms of every setting of the full grid in the same session")
-    total = {arm: {k: sum(runs[(s, arm)][k] for s in settings) for k in ("wall_s", "build_s", "solver_s", "iterations")}
-             for arm in ("reuse", "rebuild")}
-    n = sum(len(runs[(s, "reuse")]["P0"]) for s in settings)
+    settings = [s for s in _settings(bench_full) if all((s, arm) in _RESULTS for arm in ARMS)]
+    if len(settings) < 2:
+        pytest.skip("needs every arm of at least two settings in the same session")
+    keys = ("wall_s", "cpu_s", "build_s", "solver_s", "iterations")
+    total = {arm: {k: sum(_RESULTS[(s, arm)][k] for s in settings) for k in keys} for arm in ARMS}
+    n = sum(len(_RESULTS[(s, "reuse")]["P0"]) for s in settings)
     for arm, t in total.items():
         bench_tables.add("sweep", TITLE, COLUMNS,
-                         {"setting": WHOLE, "arm": arm, "cases": n, **t, "per_case_ms": 1e3 * t["wall_s"] / n,
-                          "verified": sum(sum(runs[(s, arm)]["verified"]) for s in settings)}, NOTES)
-    ratio = total["rebuild"]["wall_s"] / total["reuse"]["wall_s"]
-    bench_tables.add("sweep", TITLE, COLUMNS, {"setting": WHOLE, "arm": "comparison", "cases": n, "ratio": ratio},
-                     NOTES)
-    print(f"whole grid: rebuild/reuse = {ratio:.2f}x over {n} cases")
+                         {"setting": WHOLE + f" ({', '.join(settings)})", "arm": arm, "cases": n, **t,
+                          "per_case_ms": 1e3 * t["wall_s"] / n,
+                          "verified": sum(sum(_RESULTS[(s, arm)]["verified"]) for s in settings)}, NOTES)
+    for arm in ("reuse", "screen"):
+        bench_tables.add("sweep", TITLE, COLUMNS,
+                         {"setting": WHOLE + f" ({', '.join(settings)})", "arm": f"{arm} vs rebuild", "cases": n,
+                          "ratio": total["rebuild"]["wall_s"] / total[arm]["wall_s"],
+                          "cpu_ratio": total["rebuild"]["cpu_s"] / total[arm]["cpu_s"]}, NOTES)

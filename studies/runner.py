@@ -388,7 +388,23 @@ def _window_case(case: Case, sc, runtime):
     return row, traj or None
 
 
-def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
+def _screened_case(case: Case, sc, prev, runtime, screen):
+    """A ``solve`` case decided by its min-max bound first (:mod:`studies.screen`): the
+    screen's row when it says infeasible, else the energy solve's with the screen's columns."""
+    import hopmodel
+
+    verdict = screen.check(hopmodel.flight_ocp(sc, name=case.group), runtime)
+    if verdict["screen_verdict"] == "infeasible":
+        from .screen import SCREENED_STATUS
+
+        return {**verdict, "success": False, "verified": False, "status": SCREENED_STATUS, "cost": math.nan,
+                "t_final": float(sc.T), "iterations": verdict["screen_iterations"]}, None, None, []
+    starts, extra = _solve_case(case, sc, prev, runtime)
+    result, traj, sol = _kept(case, sc, starts, extra)
+    return {**result, **verdict}, traj, sol, starts
+
+
+def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, screen=None):
     """Solve one case; never raises for a failure of the case itself.
 
     Parameters
@@ -403,6 +419,9 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
         from the forward pass. The case is then solved once more from ``prev`` (its
         right neighbour) and the best verified start is kept; a failure of that solve
         is recorded (``backward_error``), the forward result stands.
+    screen : studies.screen.BoundScreen, optional
+        The chain's screen, for a case of a group with ``screen`` (its forward solve);
+        default: a new one (no continuation of the screen's own start).
 
     Returns
     -------
@@ -436,7 +455,12 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
             result, traj, sol = _kept(case, sc, starts, extra)
         else:
             with _time_limit(timeout_s):
-                if case.kind == "solve":
+                if case.kind == "solve" and case.kind_args.get("screen"):
+                    from .screen import BoundScreen
+
+                    result, traj, sol, starts = _screened_case(case, sc, prev, runtime,
+                                                               screen or BoundScreen(case.method))
+                elif case.kind == "solve":
                     starts, extra = _solve_case(case, sc, prev, runtime)
                     result, traj, sol = _kept(case, sc, starts, extra)
                 elif case.kind == "min_control_bound":
@@ -544,6 +568,12 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     _hold_nlps_of(cases)
     out = []
     backward = len(cases) > 1 and cases[0].kind == "solve"
+    if cases[0].kind_args.get("screen"):
+        from .screen import BoundScreen
+
+        screen = BoundScreen(cases[0].method)  # one a chain: it continues its own start
+    else:
+        screen = None
 
     def stored_result(case):
         """A case a concurrent run finished meanwhile, as (row, traj, warm start)."""
@@ -588,7 +618,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
                     events.put(("done", case.case_id, bool(row.get("verified"))))
                 continue
         else:
-            result = solve(case, prev)
+            result = solve(case, prev, screen=screen)
             sol = result[2]
             if sol is not None and sol.verified:
                 prev = sol  # a failed case is no warm start for its neighbour

@@ -39,6 +39,9 @@ Format (every key, its unit and default)::
     repeats = 1                 # int >= 1, default 1: solves of the same case (median time)
     T_cap = 10.0                # flight_time_window only: s, default 10
     margin = 0.01               # min_control_bound only: default 0.01
+    screen = "min_control_bound"   # solve groups only, default none: decide a case at a finite
+                                # u_max by its min-max bound s* first; s* > u_max (1 + 0.05)
+                                # records it infeasible without the energy solve (studies.screen)
     global_search = true        # analyses only: true (default), false, or a number of starts
                                 # (studies.feasibility: flight times spread over the bracket
                                 # for flight_time_window, perturbed starts for
@@ -75,9 +78,9 @@ BUILTIN_STUDIES = ("paper", "methods")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 REPORTS = ("paper", "methods")
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search"}
+               "repeats", "T_cap", "margin", "global_search", "screen"}
 _KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
-              "solve": set()}
+              "solve": {"screen"}}
 #: The readings a study may declare, and the keys of each.
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
@@ -101,7 +104,8 @@ class Case:
     options : dict
         Method options (JSON-serialisable).
     kind_args : dict
-        The analysis's own arguments: ``T_cap`` or ``margin``, and ``global_search``.
+        The analysis's own arguments: ``T_cap`` or ``margin``, and ``global_search``; for a
+        ``solve`` case, ``screen`` when its group screens (:mod:`studies.screen`).
     multistart, repeats : int
     chain : str
         Cases with the same chain are solved together by continuation, from both
@@ -377,7 +381,7 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search"):
+        for k in ("T_cap", "margin", "global_search", "screen"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -388,6 +392,12 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
             if not m < 0.5:
                 raise _err(path, f"{gkey}.margin", "a number in (0, 0.5)", m)
             kind_args["margin"] = m
+        if "screen" in g:
+            from .screen import SCREENS
+
+            if g["screen"] not in SCREENS:
+                raise _err(path, f"{gkey}.screen", f"one of {list(SCREENS)}", g["screen"])
+            kind_args["screen"] = g["screen"]
         if kind != "solve":
             gs = g.get("global_search", True)
             if not isinstance(gs, (bool, int)) or (not isinstance(gs, bool) and gs < 0):

@@ -53,7 +53,8 @@ methods = [{ method = "lgl", nodes = 20 }]
 [[group]]
 id = "fig6"
 scenario = "seed"
-sweep = { P0 = [-0.03, 0.0, 0.07], T = [0.5], u_max = [inf] }
+sweep = { P0 = [-0.03, 0.0, 0.07], T = [0.5], u_max = [6.0, inf] }
+screen = "min_control_bound"
 methods = [{ method = "lgl", nodes = 16 }]
 
 [[group]]
@@ -160,6 +161,9 @@ def test_paper_report(paper):
     assert "Errata" in refs.h2 and "Reproducibility" in refs.h2
     # The infeasible seed is shown as such, not as a solution.
     assert "Infeasible_Problem_Detected" in text or "infeasible" in text.lower()
+    # fig6 at u_max = 6 is screened (s* above 6 rad/s at P0 = -0.03 and 0, measured 25-33):
+    # the figure marks those cases and its table counts them.
+    assert "of which screened by s*" in text and "screened infeasible" in text
 
 
 READING_KEY = re.compile(r"^(model|(p0-as-printed)?(\+?absolute-angles)?(\+?unbounded)?)$")

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from studies.screen import SCREENED_STATUS
+
 from ..document import Figure, Section, table_html
 from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
@@ -186,12 +188,21 @@ def _series_style(u_max) -> dict:
 
 def _cost_axes(ax, series, u_maxes):
     """J on a log axis: verified filled and joined, converged-unverified hollow, failed as
-    x in a lane on the axis (one lane per series)."""
+    x in a lane on the axis (one lane per series), screened-infeasible cases (decided by
+    their min-max bound s*, no energy solve) as triangles in that lane, with the least s*."""
     for (_, g), u in zip(series, u_maxes):
         s = _series_style(u)
         v = g[g["_state"] == "verified"]
         c = g[g["_state"].str.startswith("converged")]
-        f = g[(g["_state"] != "verified") & ~g["_state"].str.startswith("converged")]
+        screened = g[g["_state"] == SCREENED_STATUS]
+        f = g[(g["_state"] != "verified") & ~g["_state"].str.startswith("converged")
+              & (g["_state"] != SCREENED_STATUS)]
+        if len(screened):
+            ax.plot(screened["_x"], [s["lane"]] * len(screened), "v", color=s["colour"], mfc="white", ms=5,
+                    zorder=s["z"], transform=ax.get_xaxis_transform(), clip_on=False)
+            ax.text(0.01, s["lane"] + 0.03, f"{len(screened)} screened, s* ≥ "
+                    f"{screened['screen_bound'].astype(float).min():.3g} rad/s", fontsize=6.5, color=s["colour"],
+                    transform=ax.transAxes)
         # Empty artists are skipped: an unclipped empty line still counts in the layout's bounding box.
         if len(v):
             ax.plot(v["_x"], v["cost"].astype(float), "-", marker=s["marker"], color=s["colour"], ms=s["ms"],
@@ -218,6 +229,8 @@ def _cost_legend(u_maxes, extra=()) -> list:
                 Line2D([], [], ls="", marker="o", color="k", mfc="white", ms=5,
                        label="hollow: converged, NOT verified"),
                 Line2D([], [], ls="", marker="x", color="k", ms=6, mew=1.4, label="x on the axis: infeasible / failed"),
+                Line2D([], [], ls="", marker="v", color="k", mfc="white", ms=5,
+                       label="▽ on the axis: infeasible by its min-max bound s* > u_max (1 + margin)"),
                 *extra]
     return handles
 
@@ -243,7 +256,11 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
         path = _save(fig, figdir / "fig-6-cost-P0.png", _cost_legend([v[1] for v, _ in series]), bottom=0.16)
     sec.figures.append(Figure(path, "Energy J against P0 for each flight time and control bound (log J axis). Filled "
                                     "markers joined by lines: verified solutions. Hollow: converged but not "
-                                    "verified (not solutions). x on the axis: infeasible or failed.", "fig-6-cost-P0"))
+                                    "verified (not solutions). x on the axis: infeasible or failed. Triangles on "
+                                    "the axis: screened infeasible, their smallest control bound s* (the min-max "
+                                    "problem on the energy solve's first mesh) above u_max by more than the margin, "
+                                    "so no energy solve ran; the least such s* is written beside them.",
+                              "fig-6-cost-P0"))
     table, classes = [], []
     for vals, g in series:
         v = g[g["_state"] == "verified"]
@@ -253,6 +270,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
         table.append({"T (s)": vals[0], "u_max": _umax_text(vals[1]), "cases": len(g), "verified": len(v),
                       "converged, not verified": int(g["_state"].str.startswith("converged").sum()),
                       "infeasible / failed": int(len(g) - len(v) - g["_state"].str.startswith("converged").sum()),
+                      "of which screened by s*": int((g["_state"] == SCREENED_STATUS).sum()),
                       "min verified J (rad^2/s)": _num(best["cost"]) if best is not None else math.nan,
                       "at P0 (kg m^2/s)": best["_x"] if best is not None else math.nan,
                       "line slope on P0 ≥ 0 (rad^2 s^-1 per kg m^2/s)": fit[0], "R² of the line": fit[2]})
