@@ -18,7 +18,9 @@ last ``whole grid`` row sums the settings run.
   last verified solution (continuation), as the study runner's forward pass does.
 - ``screen``: as ``reuse``, each case first screened by its min-max bound ``s*``
   (``studies.screen.BoundScreen``, the group's ``screen = "min_control_bound"``):
-  a case with ``s* > u_max (1 + margin)`` is infeasible without the energy solve.
+  a case with ``s* > u_max (1 + margin)`` is infeasible without the energy solve,
+  except after a verified case; a screened case next to a verified right neighbour
+  is then solved from it (the runner's neighbour rule, ``checked``).
 - ``rebuild``: the build cache is emptied before every case, which is solved from
   the straight-line guess (cold start), without the screen.
 
@@ -48,11 +50,14 @@ ARMS = ("reuse", "screen", "rebuild")
 WHOLE = "whole grid"
 TITLE = "fig6 chains: build once + continuation (with and without the screen) against rebuild + cold start"
 REL_TOL = 1e-6
-COLUMNS = ["setting", "arm", "cases", "wall_s", "cpu_s", "build_s", "solver_s", "per_case_ms", "verified",
-           "screened", "iterations", "ratio", "cpu_ratio", "agree", "disagree", "only_one_verified", "note"]
+COLUMNS = ["setting", "arm", "cases", "wall_s", "cpu_s", "build_s", "solver_s", "screen_s", "per_case_ms",
+           "verified", "screened", "checked", "iterations", "ratio", "cpu_ratio", "agree", "disagree", "only_one_verified", "note"]
 NOTES = ["Grid, mesh and screen from studies/paper.toml's fig6 group (lgl, adaptive from 4 x 10 nodes). reuse: "
          "build once, each case warm-started from the last verified solution; screen: the same, each case first "
-         "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped); "
+         "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped), "
+         "except after a verified case, and a screened case next to a verified right neighbour solved from it "
+         "(checked; the runner's neighbour rule); screen_s: wall time of the screen's own solves; screened: cases "
+         "decided by s* in the end; "
          "rebuild: build cache emptied before every case, straight-line guess, no screen.",
          "wall_s, cpu_s: the solve calls only (builds and the screen's solves included; cpu_s = time.process_time), "
          "verification outside; ratio = rebuild wall_s / arm's wall_s, cpu_ratio the same for cpu_s "
@@ -102,37 +107,55 @@ def _sweep(setting: str, arm: str, P0s) -> dict:
     base = paper_scenario("seed").replace(**SETTINGS[setting])
     screen = BoundScreen(method) if arm == "screen" else None
     clear_build_cache()
-    out = {k: 0.0 for k in ("wall_s", "cpu_s", "build_s", "solver_s")}
-    out.update(iterations=0, screened=0, costs=[], verified=[], bounds=[], P0=[float(p) for p in P0s])
-    prev = None
-    for P0 in P0s:
-        ocp = flight_ocp(base.replace(P0=float(P0)))
-        if arm == "rebuild":
-            clear_build_cache()
+    out = {k: 0.0 for k in ("wall_s", "cpu_s", "build_s", "solver_s", "screen_s")}
+    out.update(iterations=0, screened=0, checked=0, costs=[], verified=[], bounds=[], P0=[float(p) for p in P0s])
+    ocps = [flight_ocp(base.replace(P0=float(P0))) for P0 in P0s]
+    sols = [None] * len(ocps)
+
+    def energy(i, guess):
         t0, c0 = time.perf_counter(), time.process_time()
-        verdict = screen.check(ocp, options) if screen is not None else None
-        sol = None
-        if verdict is None or verdict["screen_verdict"] != "infeasible":
-            sol = solve(ocp, method=method, **options, guess=prev if arm != "rebuild" else None, verify=False)
+        sol = solve(ocps[i], method=method, **options, guess=guess, verify=False)
         out["wall_s"] += time.perf_counter() - t0
         out["cpu_s"] += time.process_time() - c0
-        out["bounds"].append(verdict["screen_bound"] if verdict else math.nan)
-        if verdict is not None:
-            out["iterations"] += verdict["screen_iterations"]
-        if sol is None:
-            out["screened"] += 1
-            out["costs"].append(math.nan)
-            out["verified"].append(False)
-            continue
         st = sol.stats
         out["build_s"] += st.get("build_time_s") or 0.0
         out["solver_s"] += st.get("solver_time_s") or 0.0
         out["iterations"] += st.get("iterations") or 0
-        ok = bool(sol.success and verify(sol).passed)
-        out["costs"].append(float(sol.cost))
-        out["verified"].append(ok)
-        if ok:
-            prev = sol
+        sol.extras["bench_verified"] = bool(sol.success and verify(sol).passed)
+        sols[i] = sol
+        return sol.extras["bench_verified"]
+
+    prev = None
+    for i, ocp in enumerate(ocps):
+        if arm == "rebuild":
+            clear_build_cache()
+        if screen is not None:
+            t0, c0 = time.perf_counter(), time.process_time()
+            verdict = screen.check(ocp, options)
+            out["wall_s"] += time.perf_counter() - t0
+            out["cpu_s"] += time.process_time() - c0
+            out["screen_s"] += time.perf_counter() - t0
+            out["iterations"] += verdict["screen_iterations"]
+            out["bounds"].append(verdict["screen_bound"])
+            if verdict["screen_verdict"] == "infeasible":
+                screen.record(False)
+                continue
+        if energy(i, prev if arm != "rebuild" else None):
+            prev = sols[i]
+        if screen is not None:
+            screen.record(sols[i].extras["bench_verified"])
+    if screen is not None:
+        # The runner's neighbour rule: a screened case next to a verified right neighbour
+        # is solved from it (right to left, as its backward pass).
+        for i in reversed(range(len(ocps) - 1)):
+            right = sols[i + 1]
+            if sols[i] is None and right is not None and right.extras["bench_verified"]:
+                out["checked"] += 1
+                energy(i, right)
+    for sol in sols:
+        out["screened"] += sol is None
+        out["costs"].append(float(sol.cost) if sol is not None else math.nan)
+        out["verified"].append(bool(sol is not None and sol.extras["bench_verified"]))
     return out
 
 
@@ -149,10 +172,12 @@ def test_sweep(benchmark, bench_tables, bench_full, setting, arm):
     row = {"setting": setting, "arm": arm, "cases": n, **{k: out[k] for k in ("wall_s", "cpu_s", "build_s",
                                                                                "solver_s", "iterations")},
            "per_case_ms": 1e3 * out["wall_s"] / n, "verified": sum(out["verified"]),
-           "screened": out["screened"] if arm == "screen" else None}
+           "screened": out["screened"] if arm == "screen" else None,
+           "screen_s": out["screen_s"] if arm == "screen" else None,
+           "checked": out["checked"] if arm == "screen" else None}
     if arm == "screen":
         s = [(p, b, v) for p, b, v in zip(out["P0"], out["bounds"], out["verified"])]
-        feas = [b for _, b, v in s if v]
+        feas = [b for _, b, v in s if v and math.isfinite(b)]
         row["note"] = (f"s* (rad/s) on the verified cases: max {max(feas):.4g}; " if feas else "") + \
             "s* per P0: " + ", ".join(f"{p:+.2f}: {b:.4g}" for p, b, _ in s)
     benchmark.extra_info.update({k: v for k, v in row.items() if k not in ("setting", "arm", "note")})

@@ -419,9 +419,10 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
         from the forward pass. The case is then solved once more from ``prev`` (its
         right neighbour) and the best verified start is kept; a failure of that solve
         is recorded (``backward_error``), the forward result stands.
-    screen : studies.screen.BoundScreen, optional
+    screen : studies.screen.BoundScreen or False, optional
         The chain's screen, for a case of a group with ``screen`` (its forward solve);
-        default: a new one (no continuation of the screen's own start).
+        default: a new one (no continuation of the screen's own start); False: solve
+        without screening (a screened case next to a verified one, in the backward pass).
 
     Returns
     -------
@@ -455,7 +456,7 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
             result, traj, sol = _kept(case, sc, starts, extra)
         else:
             with _time_limit(timeout_s):
-                if case.kind == "solve" and case.kind_args.get("screen"):
+                if case.kind == "solve" and case.kind_args.get("screen") and screen is not False:
                     from .screen import BoundScreen
 
                     result, traj, sol, starts = _screened_case(case, sc, prev, runtime,
@@ -612,6 +613,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         if found is not None:
             row, traj, warm = found
             prev = warm or prev
+            if screen is not None:
+                screen.record(bool(row.get("verified")))
             result = (row, traj, None, [])  # final: no backward re-solve
             if not backward:
                 if events is not None:
@@ -620,6 +623,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         else:
             result = solve(case, prev, screen=screen)
             sol = result[2]
+            if screen is not None:
+                screen.record(bool(result[0].get("verified")))
             if sol is not None and sol.verified:
                 prev = sol  # a failed case is no warm start for its neighbour
             if not backward:
@@ -635,6 +640,13 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         right = results[i + 1][0][2] if i + 1 < len(results) else None
         if starts and right is not None and right.verified:
             row, traj, sol, starts = solve(cases[i], right, earlier=(row, starts))
+            results[i] = ((row, traj, sol, starts), False)
+        elif screen is not None and right is not None and right.verified and row.get("screen_verdict") == "infeasible":
+            # The screen's s* is a local optimum: next to a feasible case the energy solve decides.
+            bound = {k: v for k, v in row.items() if k.startswith("screen_")}
+            row, traj, sol, starts = solve(cases[i], right, screen=False)
+            row.update(bound, screen_verdict="solve", screen_message=bound["screen_message"]
+                       + "; next to a verified case, so solved from it (neighbour rule)")
             results[i] = ((row, traj, sol, starts), False)
         finish(cases[i], row, traj)
     return out

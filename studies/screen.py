@@ -21,22 +21,33 @@ the screen and the energy solve judge the same feasible set, and ``s*`` carries 
 discretisation error relative to the verdict it replaces (against the continuous
 problem both have the mesh's error alike).
 
-Why a margin, and why 5 %. ``s*`` is a local optimum of a nonconvex problem, and the
-energy solve's infeasibility is a local verdict too, so the two could in principle
-disagree where ``s*`` lies just above ``u_max``. Measured on the fig6 grid at
-``u_max = 6`` (``lgl``, 4 x 10 nodes, bounds between nodes; see benchmarks/README.md):
-no feasible case had ``s* > u_max`` and every case with ``s*`` within 5 % above
-``u_max`` is left to the energy solve. :data:`SCREEN_MARGIN` = 0.05 also covers IPOPT's
-tolerances on ``s*`` (1e-8 relative) by six orders of magnitude. It is not a proof.
+Local optima, and the neighbour rule. ``s*`` is IPOPT's local optimum of a
+nonconvex problem, and it can lie well above the global one: on the fig6 grid at
+``u_max = 6`` (``lgl``, 4 x 10 nodes, bounds between nodes) two feasible cases have
+``s* = 8.47`` (T = 0.5 s, P0 = 0.07) and ``6.81`` rad/s (T = 1 s, P0 = 0.02), 41 % and
+13 % above their ``u_max``, both next to a feasible case. No margin tells those apart
+from infeasible cases (``s* = 8.49`` and ``8.76`` next to them are infeasible), so the
+screen does not decide a case next to a verified one: the case after a verified one
+is not screened (:meth:`BoundScreen.record`), and the runner's backward pass solves a
+screened case whose right neighbour verified from that neighbour
+(:func:`studies.runner.run_chain`). The screen decides the inside of infeasible
+stretches only; on the fig6 grid its verdicts are then the energy solves' on all 82
+cases at ``u_max = 6`` (benchmarks/README.md).
+
+Why a margin, and why 5 %. On the verdict's own mesh ``s*`` has no discretisation
+error relative to the verdict, and IPOPT's tolerance on it is about 1e-8 relative.
+The margin makes ``s*`` evidence for the continuous problem too: between 4 x 10 and
+16 x 10 nodes ``s*`` moved by at most 1 % on the same branch of the fig6 grid (P0 =
+-0.2 to 0.2 in steps of 0.04, T = 0.5 s; without bounds between nodes), so
+:data:`SCREEN_MARGIN` = 0.05 is five times that.
 
 Which start. The min-max problem starts from the case's energy optimum without
 control bounds (:func:`studies.feasibility.solve_min_max`'s default), that smooth
 problem continued along the chain from the neighbour's own (one NLP each, built once
 a chain). Continuing the min-max problem itself from the neighbour's ``s*`` was
 measured and rejected: it stays on the branch it started on, and on the fig6 grid
-reached ``s* = 6.41`` at T = 0.5 s, P0 = 0.08 (a feasible case at ``u_max = 6``; from
-the unbounded optimum: 3.49) and 6.80 at T = 1 s, P0 = 0.02 (feasible; 4.86), which
-would have screened two feasible cases out.
+without bounds between nodes reached ``s* = 6.41`` at T = 0.5 s, P0 = 0.08 (a
+feasible case; from the unbounded optimum: 3.49) and 8.46 at P0 = 0.07 (4.67).
 
 A screened case skips the energy solve and the group's ``multistart`` starts: the
 screen decides it. The screen applies to ``solve`` cases with a finite control bound
@@ -92,6 +103,12 @@ class BoundScreen:
         self.method = method
         self.margin = float(margin)
         self._free = None
+        self._after_verified = False
+
+    def record(self, verified: bool) -> None:
+        """The verdict of the case just decided: the next case is not screened after a
+        verified one (module Notes, the neighbour rule)."""
+        self._after_verified = bool(verified)
 
     def check(self, ocp, options: dict) -> dict:
         """Screen one case.
@@ -109,6 +126,7 @@ class BoundScreen:
             Row columns: ``screen_verdict`` (``"infeasible"``: ``s*`` above the margin,
             the energy solve is skipped; ``"solve"``: not decided, the energy solve runs;
             ``"not converged"``: the min-max solve failed, the energy solve runs;
+            ``"not screened"``: the chain's previous case verified, the energy solve runs;
             ``"not applicable"`` with the reason in ``screen_message``), ``screen_bound``
             (``s*``, rad/s, NaN when unknown), ``screen_margin``, ``screen_time_s``
             (wall, s) and ``screen_iterations`` (IPOPT's, both solves).
@@ -125,6 +143,9 @@ class BoundScreen:
         if u_hi is None or not np.all(np.isfinite(u_hi)) or np.ptp(u_hi) > 0:
             return {**row, "screen_verdict": "not applicable",
                     "screen_message": "no finite common control bound"}
+        if self._after_verified:
+            return {**row, "screen_verdict": "not screened",
+                    "screen_message": "the previous case of the chain verified (neighbour rule)"}
         import methods
 
         t0 = time.perf_counter()

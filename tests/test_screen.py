@@ -2,8 +2,10 @@
 solves' verdicts, its bound is the closed-form one, and the study file validates it.
 
 Measured when written (lgl, 4 x 10 nodes, T = 0.5 s, u_max = 6 rad/s, see
-benchmarks/README.md): s* = 13.6, 3.49 and 16.9 rad/s at P0 = 0.04, 0.08, 0.12
-kg m^2/s, and only P0 = 0.08 verifies without the screen.
+benchmarks/README.md): s* = 22.0, 13.6, 3.49 and 17.0 rad/s at P0 = 0, 0.04, 0.08,
+0.12 kg m^2/s, and only P0 = 0.08 verifies without the screen. So on this grid the
+screen decides P0 = 0; P0 = 0.04 is screened, then solved from its verified right
+neighbour (the neighbour rule); P0 = 0.12 follows a verified case and is not screened.
 """
 
 import math
@@ -25,7 +27,7 @@ base = "seed"
 [[group]]
 id = "g"
 scenario = "seed"
-sweep = {{ P0 = [0.04, 0.08, 0.12] }}
+sweep = {{ P0 = [0.0, 0.04, 0.08, 0.12] }}
 {screen}
 methods = [{{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive" }}]
 """
@@ -44,19 +46,20 @@ def test_screened_verdicts_equal_the_energy_solves(tmp_path):
     screened = _chain(tmp_path, 'screen = "min_control_bound"')
     assert {p: r["verified"] for p, r in screened.items()} == {p: r["verified"] for p, r in plain.items()}
     assert any(r["verified"] for r in plain.values()) and not all(r["verified"] for r in plain.values())
+    verdicts = {p: r["screen_verdict"] for p, r in screened.items()}
+    assert set(verdicts.values()) == {"infeasible", "solve", "not screened"}, verdicts
     for p, r in screened.items():
         assert r["screen_margin"] == SCREEN_MARGIN
         if r["screen_verdict"] == "infeasible":
             # Decided by the bound alone: no energy solve, s* is the evidence.
             assert r["status"] == SCREENED_STATUS and not r["verified"] and math.isnan(r["cost"])
             assert r["screen_bound"] > 6.0 * (1 + SCREEN_MARGIN)
-        else:
-            assert r["screen_verdict"] == "solve" and r["status"] == plain[p]["status"]
+        elif r["screen_verdict"] == "not screened":
+            assert screened[round(p - 0.04, 2)]["verified"]  # its left neighbour verified
         if r["verified"]:
             # A feasible case's bound is at most its u_max, and the energy solve is today's.
             assert r["screen_bound"] <= 6.0 * (1 + 1e-6)
             assert r["cost"] == pytest.approx(plain[p]["cost"], rel=1e-6)
-    assert sum(r["screen_verdict"] == "infeasible" for r in screened.values()) >= 1
     assert "screen_verdict" not in plain[0.08]
 
 
