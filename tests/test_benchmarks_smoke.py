@@ -117,11 +117,14 @@ def test_benchmark_suites_quick_write_their_tables(tmp_path):
     methods_rows = _rows(tmp_path / "methods.csv")
     assert {r["method"] for r in methods_rows} >= {"lgl", "lgr", "trapezoid", "multiple-shooting"}
     sweep = {r["arm"]: r for r in _rows(tmp_path / "sweep.csv")}
-    assert {"reuse", "rebuild", "comparison"} <= set(sweep)
-    # On the quick grid (7 P0 values, T = 0.5 s, unbounded), starting each case from
-    # its verified neighbour, primal and dual, takes fewer IPOPT iterations than
-    # starting every case cold (about half, when this was written).
-    assert int(sweep["reuse"]["iterations"]) < int(sweep["rebuild"]["iterations"])
+    assert {"reuse", "screen", "rebuild", "reuse vs rebuild", "screen vs rebuild"} <= set(sweep)
+    # On the quick grid (6 P0 values, T = 0.5 s, u_max = 6, all infeasible) the screen
+    # gives every case the verdict the energy solves give, and its min-max solves take
+    # fewer IPOPT iterations than the energy solves' infeasibility verdicts (284
+    # against 388 when this was written).
+    cmp = sweep["screen vs rebuild"]
+    assert int(cmp["agree"]) == int(cmp["cases"]) > 0 and int(cmp["only_one_verified"]) == 0
+    assert int(sweep["screen"]["iterations"]) < int(sweep["rebuild"]["iterations"])
 
 
 def test_ipopt_floor_quick_writes_its_rows(tmp_path):
