@@ -230,7 +230,7 @@ def _cost_legend(u_maxes, extra=()) -> list:
                        label="hollow: converged, NOT verified"),
                 Line2D([], [], ls="", marker="x", color="k", ms=6, mew=1.4, label="x on the axis: infeasible / failed"),
                 Line2D([], [], ls="", marker="v", color="k", mfc="white", ms=5,
-                       label="▽ on the axis: infeasible by its min-max bound s* > u_max (1 + margin)"),
+                       label="▽ on the axis: screened, s* > u_max"),
                 *extra]
     return handles
 
