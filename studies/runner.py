@@ -446,6 +446,7 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
         if case.kind == "solve" and earlier is not None:
             prev_row, starts = earlier
             extra = {k: prev_row[k] for k in _FORWARD_COLUMNS}
+            extra.update({k: v for k, v in prev_row.items() if k.startswith("screen_")})  # studies.screen
             t0 -= prev_row["wall_time_s"]
             try:
                 with _time_limit(timeout_s):

@@ -2,10 +2,11 @@
 solves' verdicts, its bound is the closed-form one, and the study file validates it.
 
 Measured when written (lgl, 4 x 10 nodes, T = 0.5 s, u_max = 6 rad/s, see
-benchmarks/README.md): s* = 22.0, 13.6, 3.49 and 17.0 rad/s at P0 = 0, 0.04, 0.08,
-0.12 kg m^2/s, and only P0 = 0.08 verifies without the screen. So on this grid the
-screen decides P0 = 0; P0 = 0.04 is screened, then solved from its verified right
-neighbour (the neighbour rule); P0 = 0.12 follows a verified case and is not screened.
+benchmarks/README.md): s* = 22.0, 13.6 and 3.49 rad/s at P0 = 0, 0.04 and 0.08
+kg m^2/s, and P0 = 0.08 and 0.09 verify without the screen, 0 and 0.04 do not. So on
+this grid the screen decides P0 = 0; P0 = 0.04 is screened, then solved from its
+verified right neighbour (the neighbour rule); P0 = 0.09 follows a verified case and
+is not screened; P0 = 0.08 is re-solved in the backward pass from P0 = 0.09.
 """
 
 import math
@@ -27,7 +28,7 @@ base = "seed"
 [[group]]
 id = "g"
 scenario = "seed"
-sweep = {{ P0 = [0.0, 0.04, 0.08, 0.12] }}
+sweep = {{ P0 = [0.0, 0.04, 0.08, 0.09] }}
 {screen}
 methods = [{{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive" }}]
 """
@@ -46,6 +47,7 @@ def test_screened_verdicts_equal_the_energy_solves(tmp_path):
     screened = _chain(tmp_path, 'screen = "min_control_bound"')
     assert {p: r["verified"] for p, r in screened.items()} == {p: r["verified"] for p, r in plain.items()}
     assert any(r["verified"] for r in plain.values()) and not all(r["verified"] for r in plain.values())
+    # Every row of a screened group says what the screen did, re-solved rows too.
     verdicts = {p: r["screen_verdict"] for p, r in screened.items()}
     assert set(verdicts.values()) == {"infeasible", "solve", "not screened"}, verdicts
     for p, r in screened.items():
@@ -55,11 +57,14 @@ def test_screened_verdicts_equal_the_energy_solves(tmp_path):
             assert r["status"] == SCREENED_STATUS and not r["verified"] and math.isnan(r["cost"])
             assert r["screen_bound"] > 6.0 * (1 + SCREEN_MARGIN)
         elif r["screen_verdict"] == "not screened":
-            assert screened[round(p - 0.04, 2)]["verified"]  # its left neighbour verified
+            left = max(q for q in screened if q < p)
+            assert screened[left]["verified"]  # its left neighbour verified
         if r["verified"]:
-            # A feasible case's bound is at most its u_max, and the energy solve is today's.
-            assert r["screen_bound"] <= 6.0 * (1 + 1e-6)
+            # The energy solve is today's; where the screen ran, s* is at most u_max.
             assert r["cost"] == pytest.approx(plain[p]["cost"], rel=1e-6)
+            if r["screen_verdict"] != "not screened":
+                assert r["screen_bound"] <= 6.0 * (1 + 1e-6)
+    assert "backward" in screened[0.08]["start_labels"]
     assert "screen_verdict" not in plain[0.08]
 
 
