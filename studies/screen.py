@@ -38,7 +38,8 @@ Why a margin, and why 5 %. On the verdict's own mesh ``s*`` has no discretisatio
 error relative to the verdict, and IPOPT's tolerance on it is about 1e-8 relative.
 The margin makes ``s*`` evidence for the continuous problem too: between 4 x 10 and
 16 x 10 nodes ``s*`` moved by at most 1 % on the same branch of the fig6 grid (P0 =
--0.2 to 0.2 in steps of 0.04, T = 0.5 s; without bounds between nodes), so
+-0.2 to 0.2 in steps of 0.04, T = 0.5 s; without bounds between nodes; two of the 11
+values changed branch, by 6 and 19 %, which no margin covers), so
 :data:`SCREEN_MARGIN` = 0.05 is five times that.
 
 Which start. The min-max problem starts from the case's energy optimum without
