@@ -35,7 +35,7 @@ stretches only; on the fig6 grid its verdicts are then the energy solves' on all
 cases at ``u_max = 6`` (benchmarks/README.md).
 
 Why a margin, and why 5 %. On the verdict's own mesh ``s*`` has no discretisation
-error relative to the verdict, and IPOPT's tolerance on it is about 1e-8 relative.
+error relative to the verdict, and IPOPT's tolerance on it is 1e-8 (``tol``).
 The margin makes ``s*`` evidence for the continuous problem too: between 4 x 10 and
 16 x 10 nodes ``s*`` moved by at most 1 % on the same branch of the fig6 grid (P0 =
 -0.2 to 0.2 in steps of 0.04, T = 0.5 s; without bounds between nodes; two of the 11
@@ -47,8 +47,9 @@ control bounds (:func:`studies.feasibility.solve_min_max`'s default), that smoot
 problem continued along the chain from the neighbour's own (one NLP each, built once
 a chain). Continuing the min-max problem itself from the neighbour's ``s*`` was
 measured and rejected: it stays on the branch it started on, and on the fig6 grid
-without bounds between nodes reached ``s* = 6.41`` at T = 0.5 s, P0 = 0.08 (a
-feasible case; from the unbounded optimum: 3.49) and 8.46 at P0 = 0.07 (4.67).
+with bounds between nodes took 2067 IPOPT iterations for the 41 cases at T = 0.5 s
+against 1298, and reached ``s* = 6.41`` at P0 = 0.08 (a feasible case; from the
+unbounded optimum: 3.49).
 
 A screened case skips the energy solve and the group's ``multistart`` starts: the
 screen decides it. The screen applies to ``solve`` cases with a finite control bound
