@@ -358,7 +358,23 @@ def _window_case(case: Case, sc, runtime):
     return row, traj or None
 
 
-def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
+def _screened_case(case: Case, sc, prev, runtime, screen):
+    """A ``solve`` case decided by its min-max bound first (:mod:`studies.screen`): the
+    screen's row when it says infeasible, else the energy solve's with the screen's columns."""
+    import hopmodel
+
+    verdict = screen.check(hopmodel.flight_ocp(sc, name=case.group), runtime)
+    if verdict["screen_verdict"] == "infeasible":
+        from .screen import SCREENED_STATUS
+
+        return {**verdict, "success": False, "verified": False, "status": SCREENED_STATUS, "cost": math.nan,
+                "t_final": float(sc.T), "iterations": verdict["screen_iterations"]}, None, None, []
+    starts, extra = _solve_case(case, sc, prev, runtime)
+    result, traj, sol = _kept(case, sc, starts, extra)
+    return {**result, **verdict}, traj, sol, starts
+
+
+def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, screen=None):
     """Solve one case; never raises for a failure of the case itself.
 
     Parameters
@@ -373,6 +389,10 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
         from the forward pass. The case is then solved once more from ``prev`` (its
         right neighbour) and the best verified start is kept; a failure of that solve
         is recorded (``backward_error``), the forward result stands.
+    screen : studies.screen.BoundScreen or False, optional
+        The chain's screen, for a case of a group with ``screen`` (its forward solve);
+        default: a new one (no continuation of the screen's own start); False: solve
+        without screening (a screened case next to a verified one, in the backward pass).
 
     Returns
     -------
@@ -396,6 +416,7 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
         if case.kind == "solve" and earlier is not None:
             prev_row, starts = earlier
             extra = {k: prev_row[k] for k in _FORWARD_COLUMNS}
+            extra.update({k: v for k, v in prev_row.items() if k.startswith("screen_")})  # studies.screen
             t0 -= prev_row["wall_time_s"]
             try:
                 with _time_limit(timeout_s):
@@ -406,7 +427,12 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
             result, traj, sol = _kept(case, sc, starts, extra)
         else:
             with _time_limit(timeout_s):
-                if case.kind == "solve":
+                if case.kind == "solve" and case.kind_args.get("screen") and screen is not False:
+                    from .screen import BoundScreen
+
+                    result, traj, sol, starts = _screened_case(case, sc, prev, runtime,
+                                                               screen or BoundScreen(case.method))
+                elif case.kind == "solve":
                     starts, extra = _solve_case(case, sc, prev, runtime)
                     result, traj, sol = _kept(case, sc, starts, extra)
                 elif case.kind == "min_control_bound":
@@ -484,6 +510,12 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     _hold_nlps_of(cases)
     out = []
     backward = len(cases) > 1 and cases[0].kind == "solve"
+    if cases[0].kind_args.get("screen"):
+        from .screen import BoundScreen
+
+        screen = BoundScreen(cases[0].method)  # one a chain: it continues its own start
+    else:
+        screen = None
 
     def stored_result(case):
         """A case a concurrent run finished meanwhile, as (row, traj, warm start); else
@@ -526,14 +558,18 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             if found is not None:
                 row, traj, warm = found
                 prev = warm or prev
+                if screen is not None:
+                    screen.record(bool(row.get("verified")))
                 result = (row, traj, None, [])  # final: no backward re-solve
                 if not backward:
                     if events is not None:
                         events.put(("done", case.case_id, records.outcome(row)))
                     continue
             else:
-                result = solve(case, prev)
+                result = solve(case, prev, screen=screen)
                 sol = result[2]
+                if screen is not None:
+                    screen.record(bool(result[0].get("verified")))
                 if sol is not None and sol.verified:
                     prev = sol  # a failed case is no warm start for its neighbour
                 if not backward:
@@ -549,6 +585,14 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             right = results[i + 1][0][2] if i + 1 < len(results) else None
             if starts and right is not None and right.verified:
                 row, traj, sol, starts = solve(cases[i], right, earlier=(row, starts))
+                results[i] = ((row, traj, sol, starts), False)
+            elif screen is not None and right is not None and right.verified \
+                    and row.get("screen_verdict") == "infeasible":
+                # The screen's s* is a local optimum: next to a feasible case the energy solve decides.
+                bound = {k: v for k, v in row.items() if k.startswith("screen_")}
+                row, traj, sol, starts = solve(cases[i], right, screen=False)
+                row.update(bound, screen_verdict="solve", screen_message=bound["screen_message"]
+                           + "; next to a verified case, so solved from it (neighbour rule)")
                 results[i] = ((row, traj, sol, starts), False)
             finish(cases[i], row, traj)
     finally:  # an error or an interrupt: the cases not written are free for another run
