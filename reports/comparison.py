@@ -34,11 +34,12 @@ from matplotlib.lines import Line2D
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
+from .recommend import TARGETS, rates
 
 __all__ = ["sections", "ACCURACY_TARGETS", "ORDER_RANK"]
 
-#: Relative cost errors the summary asks about, loosest first.
-ACCURACY_TARGETS = (1e-4, 1e-6)
+#: Relative cost errors the summary and the recommendation ask about, loosest first.
+ACCURACY_TARGETS = TARGETS
 
 #: Preference for the reference when no verified indirect solution exists: the
 #: indirect solution satisfies the optimality conditions to solve_bvp's tolerance;
@@ -81,6 +82,11 @@ class _Scenario:
         The reference row; None when no case converged.
     reference_text : str
         Which reference was used and why, for captions and the summary.
+    robust : DataFrame
+        The scenario's robustness cases (``multistart`` > 0: one mesh solved from
+        perturbed starts), with ``err`` against the same reference and the shares
+        ``success_rate``, ``verified_rate`` of their perturbed starts (``n_starts``).
+        ``rows`` carries the same shares, per configuration, where it has them.
     """
 
     label: str
@@ -88,6 +94,7 @@ class _Scenario:
     rows: pd.DataFrame
     reference: pd.Series | None
     reference_text: str
+    robust: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
 
 
 def sections(result, figdir: Path) -> list[Section]:
@@ -111,12 +118,22 @@ def sections(result, figdir: Path) -> list[Section]:
     if not scenarios:
         empty = "This study has no solved cases to compare."
         return [Section("summary", "Summary", [empty])]
-    colours = _method_colours(pd.concat([s.rows for s in scenarios]))
+    from . import engineering  # it builds on this module's scenarios
+
+    every = pd.concat([s.rows for s in scenarios] + [s.robust for s in scenarios])
+    colours, markers = _method_colours(every), _method_markers(every)
+    engineering.write_cases_csv(scenarios, figdir.parent / f"{result.study.name}_cases.csv")
     return [
         _summary_section(scenarios),
+        engineering.recommendation_section(scenarios),
         _tables_section(scenarios),
-        _convergence_section(scenarios, colours, figdir),
-        _pareto_section(scenarios, colours, figdir),
+        _convergence_section(scenarios, colours, markers, figdir),
+        _pareto_section(scenarios, colours, markers, figdir),
+        engineering.timing_section(scenarios, colours, markers, figdir),
+        engineering.reference_section(scenarios),
+        engineering.plateau_section(scenarios, figdir),
+        engineering.trajectories_section(scenarios, colours, markers, figdir),
+        engineering.robustness_section(scenarios),
     ]
 
 
@@ -188,6 +205,7 @@ def _prepare(result) -> pd.DataFrame:
         s = o.get("segments", _option_default(r["method"], "segments"))
         segments.append(float(s) if _finite(s) else np.nan)
     df["nodes"], df["segments"] = nodes, segments
+    _mesh_axis(df, opts)
     df["success"] = _flag(df, "success")
     df["verified"] = _flag(df, "verified")
     cost = pd.to_numeric(_column(df, "cost"), errors="coerce")
@@ -198,6 +216,53 @@ def _prepare(result) -> pd.DataFrame:
                         ("t_max", "solve_time_max_s")):
         df[short] = pd.to_numeric(_column(df, name), errors="coerce").fillna(single)
     return df
+
+
+def _is_pseudospectral(method: str) -> bool:
+    from methods import get_method
+    from methods.pseudospectral import Pseudospectral
+
+    try:
+        return issubclass(get_method(method), Pseudospectral)
+    except ValueError:
+        return False
+
+
+def _mesh_axis(df: pd.DataFrame, opts: list[dict]) -> None:
+    """Add ``mesh`` ("fixed" or "adaptive"), ``integrator`` (multiple shooting's, else
+    ""), ``total_nodes``, ``multistart`` and ``label`` (method and mesh: ``lgl p`` one
+    polynomial, ``lgl h4`` four equal segments, ``lgl adaptive``, ``multiple-shooting
+    cvodes``); an adaptive case's ``nodes`` and ``segments`` become its final mesh's."""
+    mesh, integrator, labels = [], [], []
+    total = []
+    final_nodes = pd.to_numeric(_column(df, "mesh_total_nodes"), errors="coerce")
+    final_segments = pd.to_numeric(_column(df, "mesh_segments"), errors="coerce")
+    for i, ((idx, r), o) in enumerate(zip(df.iterrows(), opts)):
+        m = str(o.get("mesh") or "fixed")
+        integ = o.get("integrator", _option_default(r["method"], "integrator"))
+        integ = str(integ) if integ else ""
+        n, k = r["nodes"], r["segments"]
+        if m == "adaptive" and _finite(final_nodes.iloc[i]):
+            n = float(final_nodes.iloc[i])
+            k = float(final_segments.iloc[i]) if _finite(final_segments.iloc[i]) else np.nan
+            df.at[idx, "nodes"], df.at[idx, "segments"] = n, k
+            total.append(n)
+        else:
+            total.append(n * (k if _finite(k) else 1.0) if _finite(n) else np.nan)
+        label = str(r["method"])
+        if m == "adaptive":
+            label += " adaptive"
+        elif _is_pseudospectral(label):
+            label += f" h{int(k)}" if _finite(k) and k > 1 else " p"
+        elif _finite(k) and k > 1:
+            label += f" h{int(k)}"
+        if integ:
+            label += f" {integ}"
+        mesh.append(m)
+        integrator.append(integ)
+        labels.append(label)
+    df["mesh"], df["integrator"], df["label"], df["total_nodes"] = mesh, integrator, labels, total
+    df["multistart"] = pd.to_numeric(_column(df, "multistart", 0), errors="coerce").fillna(0).astype(int)
 
 
 def _scenario_columns(df: pd.DataFrame) -> list[str]:
@@ -241,8 +306,38 @@ def _scenarios(result) -> list[_Scenario]:
         if slug in slugs:
             slug = f"{slug}-{len(out) + 1}"
         slugs.add(slug)
-        out.append(_with_errors(_scenario_label(first, varying), slug, _sorted_rows(rows)))
+        robust = rows["multistart"] > 0
+        sc = _with_errors(_scenario_label(first, varying), slug, _sorted_rows(rows[~robust]))
+        out.append(_with_robustness(sc, _sorted_rows(rows[robust])))
     return out
+
+
+def _config(r: pd.Series) -> str:
+    """A case's configuration: its label and mesh size (the robustness cases' key)."""
+    size = "" if r["mesh"] == "adaptive" or r["method"] in ADAPTIVE_MESH or not _finite(r["nodes"]) \
+        else f" {int(r['nodes'])}"
+    return f"{r['label']}{size}" + (f"x{int(r['segments'])}" if size and _finite(r["segments"]) else "")
+
+
+def _with_robustness(sc: _Scenario, robust: pd.DataFrame) -> _Scenario:
+    """``sc`` with its robustness cases, their errors and start shares, and the shares
+    copied onto the timed cases of the same configuration."""
+    robust = robust.copy()
+    shares = [rates(*(r.get(c) for c in ("start_labels", "start_success", "start_verified")))
+              for _, r in robust.iterrows()]
+    robust["success_rate"] = [s[0] for s in shares]
+    robust["verified_rate"] = [s[1] for s in shares]
+    robust["n_starts"] = [s[2] for s in shares]
+    ref = sc.reference
+    J_ref = float(ref["cost"]) if ref is not None else np.nan
+    robust["err"] = np.where(robust["failed"], np.nan, np.abs(robust["cost"] - J_ref) / max(1.0, abs(J_ref))) \
+        if ref is not None else np.nan
+    robust["is_reference"] = False
+    rows = sc.rows.copy()
+    by_config = {_config(r): r for _, r in robust.iterrows()}
+    for name in ("success_rate", "verified_rate", "n_starts"):
+        rows[name] = [by_config[c][name] if c in by_config else np.nan for c in map(_config, (r for _, r in rows.iterrows()))]
+    return dataclasses.replace(sc, rows=rows, robust=robust)
 
 
 def _sorted_rows(rows: pd.DataFrame) -> pd.DataFrame:
@@ -256,7 +351,8 @@ def _finest(rows: pd.DataFrame) -> pd.Series | None:
     re-integration cost error, the most self-consistent solution)."""
     if rows.empty:
         return None
-    resolution = rows["nodes"].fillna(0) * rows["segments"].fillna(1)
+    resolution = rows["total_nodes"].fillna(0) if "total_nodes" in rows \
+        else rows["nodes"].fillna(0) * rows["segments"].fillna(1)
     self_error = pd.to_numeric(_column(rows, "cost_error"), errors="coerce").fillna(np.inf)
     ranked = pd.DataFrame({"rank": rows["method"].map(lambda m: ORDER_RANK.get(m, 0)),
                            "resolution": resolution, "self": -self_error}, index=rows.index)
@@ -316,10 +412,14 @@ def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> _Scenario:
 
 
 def _case_name(r: pd.Series) -> str:
+    label = str(r.get("label", r["method"]))
     if r["method"] in ADAPTIVE_MESH or not _finite(r["nodes"]):
-        return str(r["method"])
+        return label
+    if r.get("mesh") == "adaptive":
+        seg = f" in {int(r['segments'])} segments" if _finite(r["segments"]) else ""
+        return f"{label} (final mesh {int(r['nodes'])} nodes{seg})"
     seg = f" x {int(r['segments'])} segments" if _finite(r["segments"]) and r["segments"] > 1 else ""
-    return f"{r['method']} at {int(r['nodes'])} nodes{seg}"
+    return f"{label} at {int(r['nodes'])} nodes{seg}"
 
 
 def _why_not_verified(r: pd.Series) -> str:
@@ -452,18 +552,23 @@ def _verified_cell(r: pd.Series) -> str:
     return "NO: " + ", ".join(_SHORT_CHECKS.get(n, n.replace("_", " ")) for n in names if n)
 
 
-def _table(sc: _Scenario) -> str:
-    records = []
+def _mesh_cells(r: pd.Series) -> dict:
+    return {"method and mesh": r["label"], "nodes": _count(r["nodes"]), "seg.": _count(r["segments"])}
+
+
+def _seconds(v) -> str | None:
+    return _fmt(v, ".3g")
+
+
+def _tables(sc: _Scenario) -> list[str]:
+    """Two tables per scenario, each narrow enough for a page: what the cases found
+    (accuracy and verification), and what they cost (time and size)."""
+    accuracy, cost = [], []
     for _, r in sc.rows.iterrows():
-        spread = (f" ({r['t_min']:.3g} - {r['t_max']:.3g})" if _finite(r["t_min"]) and _finite(r["t_max"])
-                  and r["t_max"] > r["t_min"] else "")
         size = (f"{int(r['n_variables'])} / {int(r['n_constraints'])}"
                 if _finite(r.get("n_variables")) and _finite(r.get("n_constraints")) else None)
-        records.append({
-            "method": r["method"],
-            "nodes": _count(r["nodes"]),
-            "seg.": _count(r["segments"]),
-            "success": _success_cell(r),
+        accuracy.append({
+            **_mesh_cells(r),
             "verified": _verified_cell(r),
             "cost J (rad^2/s)": _fmt(r["cost"], ".8g"),
             "cost error": "0 (ref.)" if r["is_reference"] else _fmt(r["err"], ".1e"),
@@ -471,30 +576,51 @@ def _table(sc: _Scenario) -> str:
             "drift (kg m^2/s)": _fmt(r.get("drift_angular_momentum"), ".1e"),
             "costate error (rad/s)": "0 (ref.)" if r["is_reference"] and _has_costate(r["traj"])
             else _fmt(r["costate_err"], ".1e"),
-            "solve time (s): median (min - max)": None if not _finite(r["t_med"]) else f"{r['t_med']:.3g}{spread}",
+        })
+        build = r.get("build_time_s")
+        cost.append({
+            **_mesh_cells(r),
+            "success": _success_cell(r),
+            "build (s)": "reused" if _finite(build) and build == 0 else _seconds(build),
+            "solve median (s)": _seconds(r["t_med"]),
+            "solve min (s)": _seconds(r["t_min"]),
+            "solve max (s)": _seconds(r["t_max"]),
+            "verify (s)": _seconds(r.get("verify_time_s")),
+            "rep.": _count(r.get("repeats")),
+            "steal": _fmt(100 * r["cpu_steal"], ".1f") + " %" if _finite(r.get("cpu_steal")) else None,
             "iter.": _count(r.get("iterations")),
             "NLP size: var. / con.": size,
         })
-    return table_html(pd.DataFrame(records), caption=f"{sc.label}. Reference: {sc.reference_text}.",
-                      table_id=f"table-{sc.slug}",
-                      row_classes=["" if v else "failed" for v in sc.rows["verified"]])
+    classes = ["" if v else "failed" for v in sc.rows["verified"]]
+    return [table_html(pd.DataFrame(accuracy), caption=f"{sc.label}: accuracy and verification. Reference: "
+                       f"{sc.reference_text}.", table_id=f"table-{sc.slug}", row_classes=classes),
+            table_html(pd.DataFrame(cost), caption=f"{sc.label}: build, solve and verification times, solver "
+                       "iterations and NLP size.", table_id=f"table-cost-{sc.slug}", row_classes=classes,
+                       classes="data wide")]
 
 
 def _tables_section(scenarios: list[_Scenario]) -> Section:
     has_indirect = any((sc.rows["method"] == "indirect").any() for sc in scenarios)
-    text = ("One table per scenario, every case of it. Shaded rows did not verify; 'verified' then names the "
+    text = ("Two tables per scenario, every timed case of it in each: what it found, then what it cost. Shaded "
+            "rows did not verify; 'verified' then names the "
             "verification figures that failed (state dev.: the state deviation between nodes), and 'success' "
-            "the solver status of a case that did not converge. Seg.: mesh segments of a pseudospectral method. "
+            "the solver status of a case that did not converge. Method and mesh: 'p' one polynomial, 'hK' K equal "
+            "segments, 'adaptive' the method's own mesh refinement (nodes and seg. are then the final mesh's: "
+            "all its nodes, its segments). Seg.: mesh segments. "
             "Cost error is relative to the scenario's reference (see the caption; its own row reads '0 (ref.)'). "
             "The x(T) error is the terminal re-integration error, the largest difference of the re-integrated "
             "final state from the method's own. Drift: largest deviation of the angular momentum from P0 along "
             "the re-integration. Costate error: largest absolute difference of the method's costate estimate at "
             "its nodes from the reference's costate interpolated there; a dash where the method (or the "
-            "reference) gives no costate. Iter.: solver iterations. NLP size: decision variables / constraints.")
+            "reference) gives no costate. Build: the NLP's construction, paid once per problem structure ('reused' "
+            "where a built NLP served); solve: the solver call over the timed repeats (rep.); verify: the "
+            "re-integration check; steal: the share of CPU time the hypervisor gave other guests during the "
+            "repeats. Iter.: solver iterations. NLP size: decision variables / constraints.")
     if has_indirect:
         text += (" For the indirect method, nodes are the points of solve_bvp's final adaptive mesh and the "
                  "NLP size is the size of its final Newton system.")
-    return Section("scenario-tables", "Per-scenario results", [text], tables=[_table(sc) for sc in scenarios])
+    return Section("scenario-tables", "Per-scenario results", [text],
+                   tables=[t for sc in scenarios for t in _tables(sc)])
 
 
 # ---------------------------------------------------------------- figures
@@ -506,6 +632,27 @@ def _method_colours(rows: pd.DataFrame) -> dict:
     return {m: cmap(i % 10) for i, m in enumerate(order)}
 
 
+#: Marker shapes, one per method, so that methods are told apart without colour.
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "p", "h", "*")
+
+
+def _method_markers(rows: pd.DataFrame) -> dict:
+    order = list(dict.fromkeys(_sorted_rows(rows)["method"]))
+    return {m: _MARKERS[i % len(_MARKERS)] for i, m in enumerate(order)}
+
+
+def _mesh_style(label: str) -> str:
+    """Line style of a configuration's mesh: solid one polynomial (or a uniform local
+    mesh), dashed 2, dash-dot 4, dotted 8 or more segments; adaptive cases as points."""
+    last = label.split()[-1]
+    if last == "adaptive":
+        return "none"
+    if last.startswith("h") and last[1:].isdigit():
+        k = int(last[1:])
+        return "--" if k <= 2 else "-." if k <= 4 else ":"
+    return "-"
+
+
 def _targets(ax) -> None:
     for target in ACCURACY_TARGETS:
         ax.axhline(target, color="0.5", ls=":", lw=0.9)
@@ -513,19 +660,24 @@ def _targets(ax) -> None:
                     textcoords="offset points", va="center", fontsize=7, color="0.4")
 
 
-def _marker_legend(ax, colours: dict, methods) -> None:
-    handles = [Line2D([], [], color=colours[m], marker="o", ls="-", label=m) for m in methods]
+def _marker_legend(ax, colours: dict, methods, markers: dict | None = None, meshes: bool = False) -> None:
+    markers = markers or {}
+    handles = [Line2D([], [], color=colours[m], marker=markers.get(m, "o"), ls="", label=m) for m in methods]
+    if meshes:
+        handles += [Line2D([], [], color="0.3", ls=ls, label=name) for ls, name in
+                    (("-", "p / uniform"), ("--", "h2"), ("-.", "h4"), (":", "h8"))]
+        handles.append(Line2D([], [], color="0.3", marker="o", ms=8, ls="", label="adaptive (large)"))
     handles += [Line2D([], [], color="k", marker="o", ls="", label="verified"),
                 Line2D([], [], color="k", marker="o", mfc="none", ls="", label="not verified"),
                 Line2D([], [], color="k", marker="x", ls="", label="did not converge")]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.06, 1.0))
 
 
-def _points(ax, x, y, colour, verified) -> None:
+def _points(ax, x, y, colour, verified, marker="o", ms=5) -> None:
     """Verified points filled, unverified ones hollow."""
     v = np.asarray(verified, dtype=bool)
-    ax.plot(np.asarray(x)[v], np.asarray(y)[v], "o", color=colour, ms=5)
-    ax.plot(np.asarray(x)[~v], np.asarray(y)[~v], "o", mfc="white", mec=colour, ms=5)
+    ax.plot(np.asarray(x)[v], np.asarray(y)[v], marker, color=colour, ms=ms, ls="none")
+    ax.plot(np.asarray(x)[~v], np.asarray(y)[~v], marker, mfc="white", mec=colour, ms=ms, ls="none")
 
 
 def _failed_points(ax, x, colour) -> None:
@@ -555,35 +707,42 @@ def _node_ticks(ax, nodes) -> None:
         ax.minorticks_off()
 
 
-def _convergence_figure(sc: _Scenario, colours: dict, path: Path) -> int:
-    """Cost error against nodes per method; returns how many cases could not be drawn."""
+def _convergence_figure(sc: _Scenario, colours: dict, markers: dict, path: Path) -> int:
+    """Cost error against all nodes of the mesh, one line per method and mesh; returns
+    how many cases could not be drawn."""
     rows = sc.rows
     solved, failed = _drawable(rows)
     with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(7.2, 3.8))
-        for method, g in solved.groupby("method", sort=False):
-            g = g[np.isfinite(g["nodes"])].sort_values("nodes")
-            ax.plot(g["nodes"], g["err"], "-", color=colours[method], lw=1)
-            _points(ax, g["nodes"], g["err"], colours[method], g["verified"])
+        fig, ax = plt.subplots(figsize=(7.6, 4.4))
+        for label, g in solved.groupby("label", sort=False):
+            g = g[np.isfinite(g["total_nodes"])].sort_values("total_nodes")
+            method, style = g["method"].iloc[0] if len(g) else "", _mesh_style(label)
+            if g.empty:
+                continue
+            if style != "none":
+                ax.plot(g["total_nodes"], g["err"], ls=style, color=colours[method], lw=1)
+            _points(ax, g["total_nodes"], g["err"], colours[method], g["verified"], markers[method],
+                    ms=8 if style == "none" else 5)
         if solved.empty:
             _no_data(ax, "no cost errors to draw" if sc.reference is not None else "no reference: no cost errors")
         else:
             ax.set_yscale("log")
             _targets(ax)
         for method, g in failed.groupby("method", sort=False):
-            _failed_points(ax, g["nodes"][np.isfinite(g["nodes"])], colours[method])
-        _node_ticks(ax, pd.concat([solved["nodes"], failed["nodes"]]))
-        ax.set_xlabel("nodes (collocation points, mesh intervals or shooting intervals)")
-        _finish_error_figure(fig, ax, sc, colours, [solved, failed], path)
-    return int((~np.isfinite(solved["nodes"])).sum() + (~np.isfinite(failed["nodes"])).sum())
+            _failed_points(ax, g["total_nodes"][np.isfinite(g["total_nodes"])], colours[method])
+        _node_ticks(ax, pd.concat([solved["total_nodes"], failed["total_nodes"]]))
+        ax.set_xlabel("nodes of the whole mesh (collocation points, mesh intervals or shooting intervals)")
+        _finish_error_figure(fig, ax, sc, colours, [solved, failed], path, markers, meshes=True)
+    return int((~np.isfinite(solved["total_nodes"])).sum() + (~np.isfinite(failed["total_nodes"])).sum())
 
 
-def _finish_error_figure(fig, ax, sc: _Scenario, colours: dict, frames: list, path: Path) -> None:
+def _finish_error_figure(fig, ax, sc: _Scenario, colours: dict, frames: list, path: Path, markers=None,
+                         meshes: bool = False) -> None:
     """The cost-error axis label, the scenario's title, the legend of the methods drawn
     in ``frames``; then write the figure to ``path`` and free it."""
     ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
     ax.set_title(f"{sc.label}\nreference: {_short_reference(sc)}", fontsize=9)
-    _marker_legend(ax, colours, list(dict.fromkeys(pd.concat(frames)["method"])))
+    _marker_legend(ax, colours, list(dict.fromkeys(pd.concat(frames)["method"])), markers, meshes)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -607,7 +766,7 @@ def _pareto_front(points: pd.DataFrame) -> pd.DataFrame:
     return ok.loc[keep]
 
 
-def _pareto_figure(sc: _Scenario, colours: dict, path: Path) -> tuple[int, pd.DataFrame]:
+def _pareto_figure(sc: _Scenario, colours: dict, markers: dict, path: Path) -> tuple[int, pd.DataFrame]:
     """Cost error against median solve time; returns the undrawable count and the front."""
     rows = sc.rows
     solved, failed = _drawable(rows)
@@ -616,7 +775,7 @@ def _pareto_figure(sc: _Scenario, colours: dict, path: Path) -> tuple[int, pd.Da
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.2, 3.8))
         for method, g in timed.groupby("method", sort=False):
-            _points(ax, g["t_med"], g["err"], colours[method], g["verified"])
+            _points(ax, g["t_med"], g["err"], colours[method], g["verified"], markers[method])
         if timed.empty:
             _no_data(ax, "no cost errors to draw" if sc.reference is not None else "no reference: no cost errors")
         else:
@@ -638,39 +797,42 @@ def _pareto_figure(sc: _Scenario, colours: dict, path: Path) -> tuple[int, pd.Da
                         xytext=(-3, 0), textcoords="offset points", rotation=90, ha="right", va="top", fontsize=7)
         ax.set_xscale("log")
         ax.set_xlabel("median solve time (s)")
-        _finish_error_figure(fig, ax, sc, colours, [timed, failed], path)
+        _finish_error_figure(fig, ax, sc, colours, [timed, failed], path, markers)
     undrawn = int(len(solved) - len(timed) + (~np.isfinite(failed["t_med"])).sum())
     return undrawn, front
 
 
 def _point_label(r: pd.Series) -> str:
-    return str(r["method"]) if r["method"] in ADAPTIVE_MESH or not _finite(r["nodes"]) \
-        else f"{r['method']} {int(r['nodes'])}"
+    label = str(r.get("label", r["method"]))
+    if r["method"] in ADAPTIVE_MESH or r.get("mesh") == "adaptive" or not _finite(r["nodes"]):
+        return label
+    return f"{label} {int(r['nodes'])}"
 
 
 def _undrawn_note(n: int) -> str:
     return f" {n} case{'s' if n != 1 else ''} without a node count or solve time could not be placed." if n else ""
 
 
-def _convergence_section(scenarios, colours, figdir: Path) -> Section:
+def _convergence_section(scenarios, colours, markers, figdir: Path) -> Section:
     figures = []
     for sc in scenarios:
         fig_id = f"fig-convergence-{sc.slug}"
         path = figdir / f"{fig_id}.png"
-        undrawn = _convergence_figure(sc, colours, path)
+        undrawn = _convergence_figure(sc, colours, markers, path)
         figures.append(Figure(path, (
             f"Cost error against nodes, {sc.label}. Filled: verified; hollow: converged but not verified; "
             f"x at the bottom: did not converge (no cost). Dotted lines: the accuracies {_targets_text()}. The "
             f"reference ({_short_reference(sc)}) has no error by definition and is not drawn."
             + _undrawn_note(undrawn)), fig_id))
-    text = ("Relative cost error against the number of nodes for each method (log scales), one figure per "
-            "scenario. The node counts of different families are not the same unit: a pseudospectral node is a "
+    text = ("Relative cost error against the number of nodes of the whole mesh for each method and mesh (log "
+            "scales), one figure per scenario: colour and marker shape name the method, the line style its mesh. "
+            "The node counts of different families are not the same unit: a pseudospectral node is a "
             "collocation point, a trapezoid or Hermite-Simpson node a mesh interval, a multiple-shooting node "
             "a shooting interval.")
     return Section("convergence", "Convergence with the number of nodes", [text], figures=figures)
 
 
-def _pareto_section(scenarios, colours, figdir: Path) -> Section:
+def _pareto_section(scenarios, colours, markers, figdir: Path) -> Section:
     figures, paragraphs = [], [
         "Relative cost error against median solve time (log-log), one figure per scenario. The black step "
         "line joins the Pareto-optimal verified cases: no other verified case is both faster and more "
@@ -681,7 +843,7 @@ def _pareto_section(scenarios, colours, figdir: Path) -> Section:
     for sc in scenarios:
         fig_id = f"fig-pareto-{sc.slug}"
         path = figdir / f"{fig_id}.png"
-        undrawn, front = _pareto_figure(sc, colours, path)
+        undrawn, front = _pareto_figure(sc, colours, markers, path)
         listed = ", ".join(f"{_point_label(r)} ({r['t_med']:.3g} s, {r['err']:.1e})" for _, r in front.iterrows())
         paragraphs.append(f"{sc.label}: Pareto front " + (listed if listed else "empty (no verified case with an "
                                                                                "error and a time)") + ".")

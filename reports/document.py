@@ -53,6 +53,9 @@ class Section:
     figures : list of Figure
     links : list of (str, str)
         ``(text, relative href)`` pairs, e.g. an animation beside the report.
+    warnings : list of str
+        Plain text shown in a warning box at the top of the section (a timing taken
+        on a loaded machine, say).
     """
 
     id: str
@@ -61,6 +64,7 @@ class Section:
     tables: list = dataclasses.field(default_factory=list)
     figures: list = dataclasses.field(default_factory=list)
     links: list = dataclasses.field(default_factory=list)
+    warnings: list = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .machine import cpu_times, steal_fraction
 from .spec import Case, Study, load_study
 from .starts import perturbed_guess
 from .store import Store
@@ -234,11 +235,13 @@ def _solve_case(case: Case, sc, prev, runtime):
     ocp = hopmodel.flight_ocp(sc, name=case.group)
     method = get_method(case.method)(**runtime)
     guess = _as_guess(prev, ocp)
+    before = cpu_times()
     sols = [method.solve(ocp, guess=guess) for _ in range(case.repeats)]
     times = [s.stats["solve_time_s"] for s in sols]
+    # Steal over the timed repeats: a report warns where neighbours distorted the times.
     extra = {"solve_time_median_s": statistics.median(times),
              "solve_time_min_s": min(times), "solve_time_max_s": max(times), "repeats": case.repeats,
-             "multistart": case.multistart}
+             "multistart": case.multistart, "cpu_steal": steal_fraction(before, cpu_times())}
     starts = [(FORWARD, sols[0])]
     rng = np.random.default_rng(case.seed)
     starts += [(f"random-{k + 1}", method.solve(ocp, guess=perturbed_guess(ocp, rng)))
@@ -283,6 +286,7 @@ def _kept(case: Case, sc, starts, extra):
            "start_labels": [lb for lb, _ in starts],
            "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
            "start_verified": [bool(s is not None and s.verified) for _, s in starts],
+           "start_success": [bool(s is not None and s.success) for _, s in starts],
            "distinct_optima": distinct_optima([s.cost for _, s in good]),
            "kept_start": label, "branch_changed": changed,
            **_toe_metrics(sc, sol)}
@@ -417,7 +421,8 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None):
 
 
 #: Columns of the forward solve that a backward re-solve keeps.
-_FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart")
+_FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart",
+                    "cpu_steal")
 
 
 def _row_head(case: Case, timeout_s: float) -> dict:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..cases import PAPER_CASES, write_cases
 from ..document import Section, table_html
 from .data import (
     REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, _Study, _col, _true, _flag, _num, _mesh, _g, _state,
@@ -227,7 +228,8 @@ def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
         "One rule per claim, applied the same way under each reading; a verdict with a scope holds there only. "
         "Only verified solutions (independently re-integrated, within tolerance) count as solved. 'Not evaluated' "
         "means the study holds no group (or no verified case) to check the claim under that reading. The same rows "
-        f"are in {st.result.study.name}_claims.json and {st.result.study.name}_claims.csv beside this report.")
+        f"are in {st.result.study.name}_claims.json and {st.result.study.name}_claims.csv beside this report, and "
+        f"every case of the study, with its key fields, in {st.result.study.name}_cases.csv.")
     summ = summary(st, rows)
     best = max(summ, key=lambda s: s[REPRODUCED]) if summ else None
     if best is not None:
@@ -266,7 +268,8 @@ def sections(result, figdir: Path) -> list[Section]:
     The claims rows (:func:`.claims.evaluate`) are also written beside ``figdir``, as
     ``NAME_claims.json`` (a list of objects: ``id``, ``claim``, ``reading``, ``verdict``,
     ``scope``, ``value``, ``rule``) and ``NAME_claims.csv`` (the same columns), NAME the
-    study's; the claims table is rendered from the same rows.
+    study's; the claims table is rendered from the same rows. Every case of the study
+    is written as ``NAME_cases.csv`` (columns :data:`reports.cases.PAPER_CASES`).
 
     Nothing is solved: every value is read from the stored rows and trajectories,
     or follows from them in closed form (the ballistic centre-of-mass path, a line
@@ -278,6 +281,7 @@ def sections(result, figdir: Path) -> list[Section]:
     st = _Study(result)
     rows = evaluate(st)
     _claims_files(rows, figdir.parent, result.study.name)
+    write_cases(result.table, PAPER_CASES, figdir.parent / f"{result.study.name}_cases.csv")
     body = [_feasibility_section(st, rows), _posture_section(st, figdir), _fig5_section(st, figdir),
             _fig6_section(st, figdir), _fig7_section(st, figdir), _fig8_section(st, figdir),
             _errata_section(st, rows)]
