@@ -263,23 +263,30 @@ def _mesh_family(r: pd.Series) -> str:
 def _plateau_figure(sc, ps: pd.DataFrame, path: Path) -> None:
     families = {"one polynomial": ("o", "-"), "equal segments": ("s", "--"), "adaptive": ("D", "none")}
     u_max = float(sc.rows["u_max"].iloc[0])
+    t_ref, u_ref = _dense(sc.reference["traj"], "u")
     with plt.rc_context(STYLE):
-        fig, (ax_u, ax_e) = plt.subplots(1, 2, figsize=(9.0, 3.6))
-        t, u = _dense(sc.reference["traj"], "u")
-        one = ps[(ps["family"] == "one polynomial") & ~ps["failed"]]
-        if t is not None:
-            ax_u.plot(t, u[:, 0], color="k", lw=1.4, label="reference u1")
-            if not one.empty:
-                finest = one.loc[one["total_nodes"].idxmax()]
-                tc, uc = _dense(finest["traj"], "u")
-                if tc is not None:
-                    ax_u.plot(tc, uc[:, 0], color="tab:red", lw=1, ls="--",
-                              label=f"{cmp._point_label(finest)} (unclipped)")
-            for s in (-1, 1):
-                ax_u.axhline(s * u_max, color="0.5", ls=":", lw=0.9)
+        fig, (ax_u, ax_e) = plt.subplots(1, 2, figsize=(9.6, 3.6))
+        if t_ref is not None:
+            # Shade where the reference is on its bound (any control).
+            on = np.any(np.abs(u_ref) >= u_max * (1 - SATURATION_REL), axis=1)
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+            for a, b in zip(edges[::2], edges[1::2]):
+                ax_u.axvspan(t_ref[a], t_ref[min(b, len(t_ref) - 1)], color="0.85", lw=0)
+            for fam, (marker, ls) in families.items():
+                g = ps[(ps["family"] == fam) & ~ps["failed"]]
+                if g.empty:
+                    continue
+                case = g.loc[g["total_nodes"].idxmax()] if fam == "one polynomial" else g.loc[g["err"].idxmin()]
+                t, u = _dense(case["traj"], "u")
+                if t is None:
+                    continue
+                ur = np.column_stack([np.interp(t, t_ref, u_ref[:, i]) for i in range(u_ref.shape[1])])
+                ax_u.semilogy(t, np.maximum(np.max(np.abs(u - ur), axis=1), 1e-12), ls=ls if ls != "none" else ":",
+                              color="0.2", lw=1, marker=marker, markevery=max(1, len(t) // 15), ms=3.5,
+                              label=f"{fam}: {cmp._point_label(case)}")
             ax_u.set_xlabel("t (s)")
-            ax_u.set_ylabel("hip rate u1 (rad/s)")
-            ax_u.legend(loc="best")
+            ax_u.set_ylabel("max |u - u_ref| (rad/s), unclipped")
+            ax_u.legend(loc="lower left", fontsize=7)
         for fam, (marker, ls) in families.items():
             g = ps[(ps["family"] == fam) & ~ps["failed"] & (ps["err"] > 0)]
             if g.empty:
@@ -354,10 +361,11 @@ def plateau_section(scenarios, figdir: Path) -> Section:
         fig_id = f"fig-plateau-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         _plateau_figure(sc, ps, path)
-        figures.append(Figure(path, (f"{sc.label}. Left: the reference's hip rate with its bound (dotted) and the "
-                                     "largest one-polynomial case's own (unclipped) control. Right: the best cost "
-                                     "error at each mesh size of the pseudospectral methods, by mesh family; filled: "
-                                     "verified, hollow: not verified."), fig_id))
+        figures.append(Figure(path, (f"{sc.label}. Left: how far the method's own (unclipped) control is from the "
+                                     "reference's, for the largest one-polynomial case and the most accurate "
+                                     "equal-segment and adaptive cases; shaded: the reference on its bound. Right: "
+                                     "the best cost error at each mesh size of the pseudospectral methods, by mesh "
+                                     "family; filled: verified, hollow: not verified."), fig_id))
     if len(paragraphs) == 1:
         paragraphs.append("No scenario of this study has an active bound and a pseudospectral case.")
     return Section("plateau", "Why one polynomial stalls on a bounded control", paragraphs, figures=figures)

@@ -78,6 +78,13 @@ scenario = "s15"
 sweep = { nodes = [10, 20] }
 continuation = false
 methods = [{ method = "lgl" }, { method = "trapezoid" }]
+
+[[group]]
+id = "robust"
+scenario = "s15"
+multistart = 2
+continuation = false
+methods = [{ method = "lgl", nodes = 10, segments = 2 }]
 """
 
 
@@ -218,6 +225,63 @@ def test_method_comparison_report(comparison):
     page, text, refs = _check_document(comparison)
     for method in ("lgl", "trapezoid"):
         assert method in text
+    for title in ("Recommendation", "Timing: build, repeats and the machine", "The reference's accuracy",
+                  "Robustness to the initial guess", "Trajectories and costates against the reference"):
+        assert title in refs.h2
+    # One timed repeat a case: the timing section says so in its warning box.
+    assert re.search(r'<p class="warning">[^<]*fewer than 5 repeats', page)
+    # The wide table gets the landscape page.
+    assert 'class="data wide"' in page
+
+
+def _csv(paths, name):
+    import pandas as pd
+
+    return pd.read_csv(Path(paths["html"]).parent / name, keep_default_na=True)
+
+
+def test_methods_cases_csv_schema(comparison):
+    from reports.cases import METHODS_CASES
+
+    df = _csv(comparison, "tinymethods_cases.csv")
+    table = comparison["result"].table
+    assert list(df.columns) == list(METHODS_CASES)
+    # One row per case, each case once.
+    assert len(df) == len(table) and sorted(df["case"]) == sorted(table["case"])
+    assert df["verified"].dtype == bool and df["success"].dtype == bool and df["is_reference"].dtype == bool
+    for name, dtype in METHODS_CASES.items():
+        if dtype in ("float", "Int64"):
+            assert pd_numeric(df[name]), name
+    assert set(df["mesh"]) == {"fixed"} and set(df["method"]) == {"lgl", "trapezoid"}
+    timed = df[df["multistart"] == 0]
+    assert (timed["solve_time_min_s"] <= timed["solve_time_median_s"]).all()
+    assert (timed["cost_error"] >= 0).all() and timed["is_reference"].sum() == 1
+    assert ((timed["nodes"] * timed["segments"]) == timed["total_nodes"]).all()
+    robust = df[df["multistart"] == 2]
+    assert len(robust) == 1 and robust["label"].iloc[0] == "lgl h2" and robust["segments"].iloc[0] == 2
+    assert 0.0 <= robust["starts_verified_rate"].iloc[0] <= robust["starts_success_rate"].iloc[0] <= 1.0
+    assert ((df["cpu_steal"] >= 0) & (df["cpu_steal"] <= 1)).all()
+
+
+def pd_numeric(col) -> bool:
+    import pandas as pd
+
+    return pd.api.types.is_numeric_dtype(col) or col.isna().all()
+
+
+def test_paper_cases_csv_schema(paper):
+    from reports.cases import PAPER_CASES
+
+    df = _csv(paper, "tinypaper_cases.csv")
+    table = paper["result"].table
+    assert list(df.columns) == list(PAPER_CASES)
+    assert len(df) == len(table) and list(df["case"]) == list(table["case"])
+    assert set(df["kind"]) <= {"solve", "min_control_bound", "flight_time_window"}
+    assert df["verified"].dtype == bool and df["success"].dtype == bool
+    for name, dtype in PAPER_CASES.items():
+        if dtype in ("float", "Int64"):
+            assert pd_numeric(df[name]), name
+    assert (df.loc[df["verified"], "cost"] > 0).all()
 
 
 def test_a_failed_build_keeps_the_earlier_report(paper, tmp_path, monkeypatch):
