@@ -3,8 +3,15 @@
 For each scenario (identified by the rows' scenario columns, not by group names) the
 report gives a table of all cases, the cost error against node count, the cost error
 against solve time with its Pareto front, and a short generated summary of which
-method reaches a given accuracy fastest. Nothing here solves anything: the numbers
+method reaches a given accuracy fastest; :mod:`reports.engineering` adds the
+recommendation, timing, reference-accuracy, plateau, trajectory and robustness
+sections and writes ``NAME_cases.csv``. Nothing here solves anything: the numbers
 and trajectories come from the study's store.
+
+Cases of groups with ``multistart`` > 0 are the robustness cases: they are kept apart
+(``_Scenario.robust``) and enter only the robustness table and the recommendation's
+"most robust" choice, through the configuration (method, mesh and size) they share
+with a timed case.
 
 Notes
 -----

@@ -264,7 +264,21 @@ def test_builtin_studies_load_and_cover_the_paper():
     methods = load_study("methods")
     from methods import available_methods
 
-    assert {c.method for c in methods.cases} >= set(available_methods()) - {"python-control"}
+    assert {c.method for c in methods.cases} >= set(available_methods())
+    # The mesh axis: every pseudospectral method on one polynomial, 2, 4 and 8 equal
+    # segments and its adaptive mesh; the local schemes uniform and adaptive.
+    for m in ("lgl", "lg", "lgr", "cgl"):
+        meshes = {(c.options.get("segments", 1), c.options.get("mesh", "fixed")) for c in methods.cases
+                  if c.method == m}
+        assert {(1, "fixed"), (2, "fixed"), (4, "fixed"), (8, "fixed")} <= meshes and \
+            any(kind == "adaptive" for _, kind in meshes), m
+    for m in ("trapezoid", "hermite-simpson"):
+        assert {c.options.get("mesh", "fixed") for c in methods.cases if c.method == m} == {"fixed", "adaptive"}
+    assert {c.options.get("integrator", "rk4") for c in methods.cases if c.method == "multiple-shooting"} \
+        == {"rk4", "cvodes"}
+    # Timed cases repeat at least 5 times; every method is also run from perturbed starts.
+    assert all(c.repeats >= 5 for c in methods.cases if c.multistart == 0)
+    assert {c.method for c in methods.cases if c.multistart > 0} == {c.method for c in methods.cases}
 
 
 @pytest.mark.parametrize("readings, key", [
