@@ -41,7 +41,7 @@ from matplotlib.lines import Line2D
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
-from .recommend import TARGETS, rates
+from .recommend import TARGETS, call_time, rates
 
 __all__ = ["sections", "ACCURACY_TARGETS", "ORDER_RANK"]
 
@@ -459,13 +459,14 @@ def _accuracy_sentence(sc: _Scenario, target: float) -> str:
     ok = rows[rows["verified"] & ~rows["is_reference"] & (rows["err"] <= target) & np.isfinite(rows["t_med"])]
     if ok.empty:
         return f"No verified case other than the reference reaches a relative cost error <= {_exp(target)}."
-    ok = ok.sort_values("t_med")
+    # Ranked as the recommendation ranks: median solve plus verification.
+    ok = ok.assign(_call=call_time(ok)).sort_values(["_call", "err"], kind="stable")
     best = ok.iloc[0]
     others = ok.drop_duplicates("method").iloc[1:]
-    text = (f"Relative cost error <= {_exp(target)}: fastest is {_case_name(best)}, {_time(best['t_med'])} median "
-            f"(error {best['err']:.1e})")
+    text = (f"Relative cost error <= {_exp(target)}: fastest is {_case_name(best)}, {_time(best['_call'])} median "
+            f"solve plus verification (error {best['err']:.1e})")
     if not others.empty:
-        text += "; then " + ", ".join(f"{_case_name(r)} ({_time(r['t_med'])})" for _, r in others.iterrows())
+        text += "; then " + ", ".join(f"{_case_name(r)} ({_time(r['_call'])})" for _, r in others.iterrows())
     return text + "."
 
 
@@ -509,7 +510,7 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
         "highest-order method at the most nodes. A case counts as reaching an accuracy only if it also "
         "verified (re-integrating its own control reproduces its final state, cost and momentum within the "
         "verification tolerances, 1e-6 by default). "
-        "Times are medians over the timed repeats of the solver call."
+        "Times are the median over the timed repeats of the solver call plus the verification's time."
     ]
     for sc in scenarios:
         paragraphs.append(f"{sc.label}: the reference is {sc.reference_text}.")

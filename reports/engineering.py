@@ -92,8 +92,8 @@ def recommendation_section(scenarios) -> Section:
                 "error": None if f is None else _short(f["err"]),
                 "most robust": None if r is None else cmp._case_name(r),
                 "verified starts": None if r is None else f"{r['verified_rate']:.0%} of {int(r['n_starts'])}",
-                "time (s) ": None if r is None else f"{float(call_time(r.to_frame().T).iloc[0]):.3g}",
-                "error ": None if r is None else _short(r["err"]),
+                "its time (s)": None if r is None else f"{float(call_time(r.to_frame().T).iloc[0]):.3g}",
+                "its error": None if r is None else _short(r["err"]),
                 "candidates": str(choice.candidates),
             })
         tables.append(table_html(pd.DataFrame(records), caption=f"Recommendation, {sc.label}",
