@@ -269,6 +269,8 @@ def _mesh_axis(df: pd.DataFrame, opts: list[dict]) -> None:
         integrator.append(integ)
         labels.append(label)
     df["mesh"], df["integrator"], df["label"], df["total_nodes"] = mesh, integrator, labels, total
+    # What the figures tell apart by colour and marker: the method, and its integrator.
+    df["kind"] = [f"{m} {i}" if i else str(m) for m, i in zip(df["method"], integrator)]
     df["multistart"] = pd.to_numeric(_column(df, "multistart", 0), errors="coerce").fillna(0).astype(int)
 
 
@@ -635,7 +637,7 @@ def _tables_section(scenarios: list[_Scenario]) -> Section:
 
 
 def _method_colours(rows: pd.DataFrame) -> dict:
-    order = list(dict.fromkeys(_sorted_rows(rows)["method"]))
+    order = list(dict.fromkeys(_sorted_rows(rows)["kind"]))
     cmap = plt.get_cmap("tab10")
     return {m: cmap(i % 10) for i, m in enumerate(order)}
 
@@ -645,7 +647,7 @@ _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "p", "h", "*")
 
 
 def _method_markers(rows: pd.DataFrame) -> dict:
-    order = list(dict.fromkeys(_sorted_rows(rows)["method"]))
+    order = list(dict.fromkeys(_sorted_rows(rows)["kind"]))
     return {m: _MARKERS[i % len(_MARKERS)] for i, m in enumerate(order)}
 
 
@@ -724,7 +726,7 @@ def _convergence_figure(sc: _Scenario, colours: dict, markers: dict, path: Path)
         fig, ax = plt.subplots(figsize=(7.6, 4.4))
         for label, g in solved.groupby("label", sort=False):
             g = g[np.isfinite(g["total_nodes"])].sort_values("total_nodes")
-            method, style = g["method"].iloc[0] if len(g) else "", _mesh_style(label)
+            method, style = g["kind"].iloc[0] if len(g) else "", _mesh_style(label)
             if g.empty:
                 continue
             if style != "none":
@@ -736,9 +738,10 @@ def _convergence_figure(sc: _Scenario, colours: dict, markers: dict, path: Path)
         else:
             ax.set_yscale("log")
             _targets(ax)
-        for method, g in failed.groupby("method", sort=False):
+        for method, g in failed.groupby("kind", sort=False):
             _failed_points(ax, g["total_nodes"][np.isfinite(g["total_nodes"])], colours[method])
-        _node_ticks(ax, pd.concat([solved["total_nodes"], failed["total_nodes"]]))
+        # Ticks at the fixed meshes' sizes: the adaptive ones fall anywhere.
+        _node_ticks(ax, pd.concat([solved["total_nodes"][solved["mesh"] != "adaptive"], failed["total_nodes"]]))
         ax.set_xlabel("nodes of the whole mesh (collocation points, mesh intervals or shooting intervals)")
         _finish_error_figure(fig, ax, sc, colours, [solved, failed], path, markers, meshes=True)
     return int((~np.isfinite(solved["total_nodes"])).sum() + (~np.isfinite(failed["total_nodes"])).sum())
@@ -750,7 +753,7 @@ def _finish_error_figure(fig, ax, sc: _Scenario, colours: dict, frames: list, pa
     in ``frames``; then write the figure to ``path`` and free it."""
     ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
     ax.set_title(f"{sc.label}\nreference: {_short_reference(sc)}", fontsize=9)
-    _marker_legend(ax, colours, list(dict.fromkeys(pd.concat(frames)["method"])), markers, meshes)
+    _marker_legend(ax, colours, list(dict.fromkeys(pd.concat(frames)["kind"])), markers, meshes)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -782,7 +785,7 @@ def _pareto_figure(sc: _Scenario, colours: dict, markers: dict, path: Path) -> t
     front = _pareto_front(timed)
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.2, 3.8))
-        for method, g in timed.groupby("method", sort=False):
+        for method, g in timed.groupby("kind", sort=False):
             _points(ax, g["t_med"], g["err"], colours[method], g["verified"], markers[method])
         if timed.empty:
             _no_data(ax, "no cost errors to draw" if sc.reference is not None else "no reference: no cost errors")
@@ -796,7 +799,7 @@ def _pareto_figure(sc: _Scenario, colours: dict, markers: dict, path: Path) -> t
                 # Alternately above and below: neighbours on the front are often close in time.
                 ax.annotate(_point_label(r), (r["t_med"], r["err"]), xytext=(7, 5 if k % 2 == 0 else -5),
                             textcoords="offset points", va="center", fontsize=7)
-        for method, g in failed.groupby("method", sort=False):
+        for method, g in failed.groupby("kind", sort=False):
             _failed_points(ax, g["t_med"][np.isfinite(g["t_med"])], colours[method])
         ref = sc.reference
         if ref is not None and _finite(ref["t_med"]):

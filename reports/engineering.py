@@ -112,7 +112,7 @@ def _build_figure(sc, colours, markers, path: Path) -> int:
                  & np.isfinite(rows["total_nodes"])]
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.6, 3.8))
-        for method, g in built.groupby("method", sort=False):
+        for method, g in built.groupby("kind", sort=False):
             ax.plot(g["total_nodes"], g["build_time_s"], markers[method], color=colours[method], ls="none",
                     label=method)
             ax.plot(g["total_nodes"], g["t_med"], markers[method], mfc="none", mec=colours[method], ls="none")
@@ -210,6 +210,19 @@ def _stated_accuracy(ref: pd.Series) -> str:
     return f"stated: {what}" + (f"; its own verification: {', '.join(checks)}" if checks else "")
 
 
+def _resolution_sentence(agreement: float) -> str:
+    """What an agreement of two independent solutions says about the targets: unless
+    their errors cancel, the reference's own cost error is at most about the agreement
+    plus the direct solution's error, so a target looser than it is resolved."""
+    resolved = [t for t in TARGETS if t > agreement]
+    if not resolved:
+        return (f"No target is resolved: the reference and the closest direct solution differ by more than "
+                f"{cmp._exp(min(TARGETS))}.")
+    return (f"Two independent solutions agree within {_short(agreement)}, so (barring errors that cancel) the "
+            f"reference's own cost error is of that order or smaller, and the targets down to "
+            f"{cmp._exp(min(resolved))} are resolved against it.")
+
+
 def reference_section(scenarios) -> Section:
     paragraphs = [
         "Every cost error in this report is against the scenario's reference, so the reference's own accuracy "
@@ -235,8 +248,7 @@ def reference_section(scenarios) -> Section:
                      f"{_short(finest['err'])} in cost, {_short(_max_difference(finest['traj'], ref['traj'], 'x'))} "
                      f"rad in the states and {_short(_max_difference(finest['traj'], ref['traj'], 'u'))} rad/s in "
                      f"the controls; the closest in cost, {cmp._case_name(closest)}, to {_short(closest['err'])}. "
-                     f"Cost errors below about {_short(max(closest['err'], 1e-16))} are therefore at the limit of "
-                     "what this reference resolves.")
+                     + _resolution_sentence(float(closest["err"])))
         paragraphs.append(text)
     return Section("reference-accuracy", "The reference's accuracy", paragraphs)
 
@@ -375,10 +387,10 @@ def plateau_section(scenarios, figdir: Path) -> Section:
 
 
 def _shown_cases(sc) -> pd.DataFrame:
-    """Per method, its most accurate verified case (the converged one where none verified)."""
+    """Per method (and integrator), its most accurate verified case (the converged one where none verified)."""
     rows = sc.rows[~sc.rows["is_reference"] & ~sc.rows["failed"] & np.isfinite(sc.rows["err"])]
     picks = []
-    for _, g in rows.groupby("method", sort=False):
+    for _, g in rows.groupby("kind", sort=False):
         best = _best(g) if g["verified"].any() else _best(g, verified=False)
         if best is not None and best["traj"] is not None:
             picks.append(best)
@@ -399,7 +411,7 @@ def _costate_figure(sc, shown, colours, markers, path: Path) -> bool:
             for r in with_costate:
                 lam, t = np.asarray(r["traj"]["costate"], dtype=float), np.asarray(r["traj"]["t"], dtype=float)
                 if lam.ndim == 2 and lam.shape[1] == n and len(t) == len(lam):
-                    ax.plot(t, lam[:, i], markers[r["method"]], color=colours[r["method"]], ms=3.5, ls="none",
+                    ax.plot(t, lam[:, i], markers[r["kind"]], color=colours[r["kind"]], ms=3.5, ls="none",
                             label=f"{cmp._point_label(r)} (error {_short(r['costate_err'])})")
             ax.set_xlabel("t (s)")
             ax.set_title(f"costate {i + 1}", fontsize=9)
@@ -418,7 +430,7 @@ def _overlay_figure(sc, shown, colours, markers, path: Path) -> None:
     u_max = float(sc.rows["u_max"].iloc[0]) if "u_max" in sc.rows else np.nan
     n_x, n_u = x_ref.shape[1], u_ref.shape[1]
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(2, max(n_x, n_u + 1), figsize=(10.0, 5.6), squeeze=False)
+        fig, axes = plt.subplots(2, max(n_x, n_u + 1), figsize=(10.0, 6.6), squeeze=False)
         for i in range(n_x):
             axes[0][i].plot(t_ref, np.degrees(x_ref[:, i]), color="k", lw=1.6)
             axes[0][i].set_title(f"state {i + 1} (deg)", fontsize=9)
@@ -434,7 +446,7 @@ def _overlay_figure(sc, shown, colours, markers, path: Path) -> None:
             _, u = _dense(r["traj"], "u")
             if t is None:
                 continue
-            c, m = colours[r["method"]], markers[r["method"]]
+            c, m = colours[r["kind"]], markers[r["kind"]]
             every = max(1, len(t) // 12)
             for i in range(min(n_x, x.shape[1])):
                 axes[0][i].plot(t, np.degrees(x[:, i]), color=c, lw=0.9, marker=m, markevery=every, ms=3.5)
@@ -447,11 +459,13 @@ def _overlay_figure(sc, shown, colours, markers, path: Path) -> None:
         dev.set_title("max |x - x_ref| (rad)", fontsize=9)
         for ax in axes[1]:
             ax.set_xlabel("t (s)")
-        axes[1][0].legend(loc="upper left", bbox_to_anchor=(0.0, -0.25), ncol=4)
+        handles, names = axes[1][0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="lower center", ncol=4)
         for ax in [*axes[0][n_x:], *axes[1][n_u + 1:]]:
             ax.axis("off")
         fig.suptitle(sc.label, fontsize=9)
-        fig.tight_layout()
+        rows_of_legend = -(-len(names) // 4)
+        fig.tight_layout(rect=(0, 0.035 * rows_of_legend + 0.01, 1, 1))
         fig.savefig(path)
         plt.close(fig)
 
@@ -494,7 +508,7 @@ def robustness_section(scenarios) -> Section:
     for sc in scenarios:
         for _, r in sc.robust.iterrows():
             records.append({
-                "scenario": sc.label, "method and mesh": cmp._config(r),
+                "scenario": sc.label, "method and mesh": cmp._case_name(r),
                 "perturbed starts": cmp._count(r["n_starts"]),
                 "converged": f"{r['success_rate']:.0%}" if cmp._finite(r["success_rate"]) else None,
                 "verified": f"{r['verified_rate']:.0%}" if cmp._finite(r["verified_rate"]) else None,
