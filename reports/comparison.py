@@ -344,8 +344,9 @@ def _with_robustness(sc: _Scenario, robust: pd.DataFrame) -> _Scenario:
     robust["is_reference"] = False
     rows = sc.rows.copy()
     by_config = {_config(r): r for _, r in robust.iterrows()}
+    configs = [_config(r) for _, r in rows.iterrows()]
     for name in ("success_rate", "verified_rate", "n_starts"):
-        rows[name] = [by_config[c][name] if c in by_config else np.nan for c in map(_config, (r for _, r in rows.iterrows()))]
+        rows[name] = [by_config[c][name] if c in by_config else np.nan for c in configs]
     return dataclasses.replace(sc, rows=rows, robust=robust)
 
 
