@@ -112,3 +112,22 @@ def test_steal_fraction_from_proc_stat(tmp_path):
     assert steal_fraction(before, after) == pytest.approx(20 / 140)
     assert cpu_times(tmp_path / "missing") is None
     assert math.isnan(steal_fraction(None, after)) and math.isnan(steal_fraction(after, after))
+
+
+def test_timing_section_warns_on_steal_and_few_repeats(tmp_path):
+    from reports import engineering
+    from reports.comparison import _Scenario
+
+    rows = pd.DataFrame({
+        "method": ["lgl", "lgr"], "kind": ["lgl", "lgr"], "label": ["lgl p", "lgr h4"], "mesh": ["fixed", "fixed"],
+        "nodes": [40.0, 10.0], "segments": [1.0, 4.0], "total_nodes": [40.0, 40.0],
+        "build_time_s": [0.2, 0.3], "t_med": [0.05, 0.04], "repeats": [5, 3],
+        "cpu_steal": [engineering.STEAL_WARN / 2, 2 * engineering.STEAL_WARN]})
+    sc = _Scenario("T=0.5 s", "s", rows, None, "none")
+    sec = engineering.timing_section([sc], {"lgl": "C0", "lgr": "C1"}, {"lgl": "o", "lgr": "s"}, tmp_path)
+    steal, = [w for w in sec.warnings if "CPU steal above" in w]
+    assert "lgr h4 at 10 nodes x 4 segments (10.0 %)" in steal and "lgl p" not in steal
+    assert any("fewer than 5 repeats" in w for w in sec.warnings)
+    # Build longer than the solve in both cases; the figure is drawn.
+    assert any("in 2 of 2 built cases" in p for p in sec.paragraphs)
+    assert sec.figures and sec.figures[0].path.is_file()
