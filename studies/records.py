@@ -86,7 +86,7 @@ SOLUTION = {
     "terminal_error": FLOAT, "boundary_error": FLOAT, "max_state_deviation": FLOAT,
     "cost_reintegrated": FLOAT, "cost_error": FLOAT, "drift_angular_momentum": FLOAT,
     "path_violation": FLOAT, "state_bound_violation": FLOAT, "control_overshoot": FLOAT,
-    "verification_message": TEXT,
+    "verification_message": TEXT, "reintegration": TEXT,
     "mesh_status": TEXT, "mesh_iterations": INT, "mesh_max_error": FLOAT, "mesh_total_nodes": INT,
     "mesh_segments": INT,
 }
@@ -95,7 +95,9 @@ SOLUTION = {
 _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 
 #: A ``solve`` case's own columns (:attr:`studies.StudyResult.solves`): its solution,
-#: the timing of its ``repeats``, its starts (``start_*``, ``kept_start``: which one was
+#: the timing of its ``repeats`` (``cpu_steal``: the share of CPU time the hypervisor
+#: took meanwhile), the min-max screen's verdict (``screen_*``, :mod:`studies.screen`;
+#: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``, ``kept_start``: which one was
 #: kept, ``branch_changed``: another than the forward continuation), its toe's lowest
 #: height and ground penetration (m, s) and the error of a failed backward re-solve.
 SOLVE = {
@@ -103,6 +105,9 @@ SOLVE = {
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,
+    "cpu_steal": FLOAT, "start_success": LIST,
+    **{f"screen_{k}": t for k, t in {"verdict": TEXT, "bound": FLOAT, "margin": FLOAT, "message": TEXT,
+                                     "time_s": FLOAT, "iterations": INT}.items()},
 }
 
 _CHECK = {"success": BOOL, "verified": BOOL, "status": TEXT, "message": TEXT, "cost": FLOAT, "t_final": FLOAT}
@@ -350,7 +355,7 @@ def _decoded(row: dict) -> dict:
     return d
 
 
-def _options(text) -> dict:
+def parse_options(text) -> dict:
     try:
         value = json.loads(text) if isinstance(text, str) else {}
     except ValueError:
@@ -433,7 +438,7 @@ class Tables:
         return [n for n in dict.fromkeys(k for r in self.rows for k in r) if keep(n)]
 
     def _option_columns(self, index) -> dict:
-        opts = [_options(r.get("options")) for r in self.rows]
+        opts = [parse_options(r.get("options")) for r in self.rows]
         names = [n for n in dict.fromkeys(k for o in opts for k, v in o.items() if _scalar(v))
                  if n not in COMMON]
         used = list(dict.fromkeys(str(r.get("method")) for r in self.rows))

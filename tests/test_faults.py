@@ -204,7 +204,9 @@ def test_store_files_respect_the_umask_and_temporaries_of_live_writers_stay(tmp_
 
 @pytest.mark.parametrize("after, sig", [(1, signal.SIGKILL), (4, signal.SIGKILL), (2, signal.SIGTERM)])
 def test_kill_of_the_cli_on_a_pool_run_then_resume(tmp_path, reference, after, sig):
-    p, store = study_file(tmp_path), tmp_path / "store"
+    # More repeats than the reference's (not part of a case's id): with compiled
+    # verification a case takes tens of ms, and the run could end before the kill lands.
+    p, store = study_file(tmp_path, repeats=8), tmp_path / "store"
     proc = start("run", p, "--store", store, "--workers", "2", "--quiet")
     wait_for_records(store, after, proc)
     os.kill(proc.pid, sig)
