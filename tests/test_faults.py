@@ -322,10 +322,15 @@ def dask_scheduler(tmp_path_factory):
     proc = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
                              "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
                             env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 60
-    while not sched_file.exists() and time.time() < deadline:
-        time.sleep(0.1)
-    yield json.loads(sched_file.read_text())["address"]
+    deadline, address = time.time() + 60, None
+    while address is None and time.time() < deadline:
+        # The scheduler creates the file before it writes it: wait until it parses.
+        try:
+            address = json.loads(sched_file.read_text())["address"]
+        except (FileNotFoundError, ValueError, KeyError):
+            time.sleep(0.1)
+    assert address is not None, "the Dask scheduler wrote no address within 60 s"
+    yield address
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
 
