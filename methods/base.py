@@ -673,7 +673,8 @@ class DirectMethod(Method):
             sol = self._on_mesh(mesh)._solve_nlp(ocp, g)
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
-            errors = segment_errors(sol, mesh, self.opts["verify_integrator"]) if sol.success else np.full(mesh.segments, np.nan)
+            errors = (segment_errors(sol, mesh, o["verify_integrator"]) if sol.success
+                      else np.full(mesh.segments, np.nan))
             if self.mesh_order is not None:
                 # A local scheme's errors add up over its many intervals: judge each per
                 # unit of normalised time, so that their sum stays within mesh_tol.

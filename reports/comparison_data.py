@@ -63,11 +63,6 @@ def _column(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
     return df[name] if name in df else pd.Series(default, index=df.index)
 
 
-def _options(text) -> dict:
-    """A row's method options (:func:`studies.records.parse_options`)."""
-    return parse_options(text)
-
-
 def _method_class(method: str):
     """The registered class of a stored method name; None for one no longer registered."""
     from methods import get_method

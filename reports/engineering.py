@@ -17,6 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from studies.records import parse_options
+
 from . import comparison as cmp
 from . import comparison_data as data
 from .cases import METHODS_CASES, write_cases
@@ -201,7 +203,7 @@ def _max_difference(traj, ref_traj, key: str) -> float:
 
 
 def _stated_accuracy(ref: pd.Series) -> str:
-    opts = data._options(ref.get("options"))
+    opts = parse_options(ref.get("options"))
     tol = opts.get("tol", data._option_default(ref["method"], "tol"))
     what = (f"solve_bvp's tolerance {tol:g} on the boundary-value residual" if ref["method"] == "indirect"
             else f"the solver tolerance {tol:g}") if data._finite(tol) else "an unknown solver tolerance"
