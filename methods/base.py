@@ -533,11 +533,19 @@ class _Built:
     layout: Any
     build_time_s: float
     owner: OCP  # keeps the structure key's callables alive
+    graph: str  # "mx" or "sx"
     warm_solver: ca.Function | None = None  # made on the first warm start
+    solves: int = 0
 
 
 #: The C compiler of ``compile=True``.
 JIT_COMPILER = "gcc"
+#: Values of the option ``symbolic``.
+SYMBOLIC = ("auto", "mx", "sx")
+#: ``symbolic="auto"``: solves of a structure's MX build before it is rebuilt as SX.
+#: Two, so that a mesh a sweep's neighbour lands on once more (its final mesh, which
+#: the next case starts from) is not rebuilt for a solve or two.
+AUTO_MX_SOLVES = 2
 
 
 class DirectMethod(Method):
@@ -573,10 +581,13 @@ class DirectMethod(Method):
                           "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes "
                           "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
                           "(see benchmarks/README.md), so it pays only for thousands of re-solves"),
-        "symbolic": Option("sx", str, lambda v: v in ("mx", "sx"), 'one of "mx", "sx"',
+        "symbolic": Option("auto", str, lambda v: v in SYMBOLIC, 'one of "auto", "mx", "sx"',
                            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
-                           'sweeps that re-solve it) or "mx" (SX model functions mapped in an MX graph: '
-                           'about 10x faster to build, 1.5x slower to solve)'),
+                           'sweeps that re-solve it), "mx" (SX model functions mapped in an MX graph: '
+                           '5-10x faster to build, 1.1-1.5x slower to solve) or "auto" (MX for a '
+                           "structure's first two solves, SX from its third: an adaptive mesh's one-off "
+                           "refinements build fast, the NLP a sweep solves again and again runs fast; "
+                           "SX at once with compile)"),
     }
 
     #: IPOPT options of this problem class, under the user's ``ipopt`` option (each
@@ -613,12 +624,13 @@ class DirectMethod(Method):
         DirectMethod._cache.clear()
         clear_function_cache()
 
-    def _solver_options(self) -> dict:
+    def _solver_options(self, graph: str) -> dict:
+        """``nlpsol`` options of this method for an NLP built as ``graph`` ("mx" or "sx")."""
         o = self.opts
         ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,
                  "sb": "yes", "hessian_approximation": "exact", **self.ipopt_defaults}
         ipopt.update(o["ipopt"] or {})
-        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": o["symbolic"] == "sx",
+        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": graph == "sx",
                 "error_on_fail": False, "record_time": True}
 
     def __init__(self, **options):
@@ -738,18 +750,28 @@ class DirectMethod(Method):
         return (type(self), self.structure_options, ocp.structure_key)
 
     def build(self, ocp: OCP) -> _Built:
-        """The NLP for this structure and these options, built on first use."""
+        """The NLP for this structure and these options, built on first use.
+
+        With ``symbolic="auto"`` the first build is an MX graph; once that has been
+        solved :data:`AUTO_MX_SOLVES` times, the structure is rebuilt as SX, which
+        replaces it: most NLPs of an adaptive mesh are solved once, and a sweep's NLP
+        is solved many times (measured on the hopper: 5-10x faster to build as MX,
+        1.1-1.5x slower to solve).
+        """
         key = self._key(ocp)
+        graph = self.opts["symbolic"]
         built = self._cache.get(key)
-        if built is not None:
+        if built is not None and (graph != "auto" or built.graph == "sx" or built.solves < AUTO_MX_SOLVES):
             return built
+        if graph == "auto":
+            graph = "sx" if self.opts["compile"] or built is not None else "mx"
         t0 = time.perf_counter()
-        b = NLPBuilder(ocp, ca.MX if self.opts["symbolic"] == "mx" else ca.SX)
+        b = NLPBuilder(ocp, ca.MX if graph == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
         solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
-                           {**self._solver_options(), **b.derivatives(self._jit())})
-        built = _Built(b, solver, layout, time.perf_counter() - t0, ocp)
+                           {**self._solver_options(graph), **b.derivatives(self._jit())})
+        built = _Built(b, solver, layout, time.perf_counter() - t0, ocp, graph)
         self._cache.put(key, built)
         return built
 
@@ -757,7 +779,7 @@ class DirectMethod(Method):
         """The same NLP with IPOPT's warm-start options. It reuses the built solver's
         derivative functions, so it costs a fraction of the first build."""
         if built.warm_solver is None:
-            cold, options = built.solver, self._solver_options()
+            cold, options = built.solver, self._solver_options(built.graph)
             opts = {**options, "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
                     "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
                     "hess_lag": cold.get_function("nlp_hess_l")}
@@ -770,8 +792,10 @@ class DirectMethod(Method):
     def _solve_nlp(self, ocp: OCP, guess: Guess) -> Solution:
         """One solve of the NLP of this method's mesh."""
         key = self._key(ocp)
-        fresh = key not in self._cache
+        before = self._cache.get(key)
         built = self.build(ocp)
+        fresh = built is not before
+        built.solves += 1
         b = built.builder
         args = b.numeric(ocp, guess)
         # A converged solution of this very NLP carries its multipliers: a sweep's
@@ -799,6 +823,7 @@ class DirectMethod(Method):
         stats = {
             "method": self.name,
             "build_time_s": built.build_time_s if fresh else 0.0,
+            "graph": built.graph,
             "dual_warm_start": warm,
             "dual_warm_start_build_time_s": warm_build if warm else 0.0,
             "solve_time_s": solve_time,

@@ -140,7 +140,7 @@ class Solution:
         Costate estimate at the nodes where the method yields one, else None.
     stats : dict
         ``solve_time_s`` (the solver call only), ``build_time_s`` (0 when a built NLP
-        was reused), ``verify_time_s``, ``iterations``, ``n_variables``,
+        was reused), ``graph`` (a direct method's NLP graph, "mx" or "sx"), ``verify_time_s``, ``iterations``, ``n_variables``,
         ``n_constraints``, ``method`` and ``options``, and where available the
         solver's own time ``solver_time_s``.
     verification : Verification or None

@@ -48,6 +48,7 @@ from hypothesis import strategies as st
 
 import methods
 from methods import OCP, DirectMethod, solve
+from methods.base import AUTO_MX_SOLVES
 from tests.problems import (
     DIRECT_FAMILIES, PSEUDOSPECTRAL, double_integrator, lq_scalar, mayer_discrete_cost, mayer_problem,
     min_time_double_integrator, multiple_shooting_double_integrator_cost, smooth_free_time,
@@ -445,16 +446,23 @@ def test_build_once_then_reuse_for_new_numbers(method):
     first = solve(ocp, method=method, **options)
     assert first.stats["build_time_s"] > 0
     assert first.cost == pytest.approx(base, rel=1e-8)
+    # symbolic="auto" (the default) builds the NLP as MX, and once more as SX for the
+    # solve after AUTO_MX_SOLVES; both graphs give the same optimum.
+    direct = is_direct(method)
+    assert first.stats.get("graph") == ("mx" if direct else None)
     # Every discretisation here scales exactly like the continuous problem: time by T
     # (J ~ 1/T^3), distance by d (J ~ d^2), and linearly with the weight c.
-    for changes, factor in [
+    for k, (changes, factor) in enumerate([
         (dict(t_final=2.0), 1 / 8),
         (dict(parameters={"c": 3.0}), 3.0),
         (dict(x_final=[2.0, 0.0]), 4.0),
         (dict(t_final=0.5, parameters={"c": 0.5}), 0.5 * 8),
-    ]:
+    ], start=1):
         sol = solve(ocp.replace(**changes), method=method, **options)
-        assert sol.stats["build_time_s"] == 0, changes
+        promoted = direct and k == AUTO_MX_SOLVES
+        assert (sol.stats["build_time_s"] > 0) == promoted, changes
+        if direct:
+            assert sol.stats["graph"] == ("mx" if k < AUTO_MX_SOLVES else "sx"), changes
         assert sol.success, (changes, sol.status)
         assert sol.cost == pytest.approx(base * factor, rel=1e-8), changes
         assert sol.t_final == pytest.approx(changes.get("t_final", 1.0))
