@@ -421,10 +421,11 @@ def test_repeats_is_in_the_key_and_failed_cases_are_retried(tmp_path):
         p = study_file(tmp_path, timeout=timeout, repeats=repeats)
         return run(p, store=tmp_path / "store", workers=1, quiet=True, only="p0/*/P0=0.02", **kw).ran
 
-    assert again(0.05, 1) == 1
+    # 1 ms: less than any build and solve (an MX build of this NLP alone takes ~15 ms).
+    assert again(0.001, 1) == 1
     (status,) = [s for _, _, s in records(tmp_path / "store").values()]
     assert status in ("timeout", "Maximum_WallTime_Exceeded")
-    assert again(0.05, 1) == 0  # the same limits: the failure is the result
+    assert again(0.001, 1) == 0  # the same limits: the failure is the result
     assert again(120, 1) == 1  # a larger limit: it is solved again
     ((_, verified, status),) = records(tmp_path / "store").values()
     assert status == "Solve_Succeeded"
