@@ -2,8 +2,9 @@
 
 MPOPT 1.0.2 needs Python >= 3.12, so ``benchmarks/peers.py`` may run this file with
 another interpreter (``--python PATH``): it reads one problem as JSON on stdin and
-writes the raw answer (nodes, cost, timings) as JSON on stdout. hopstudy's
-verification of that answer happens in peers.py, in hopstudy's own interpreter.
+writes the raw answer (nodes, cost, timings) as JSON on stdout (``_peer_protocol``).
+hopstudy's verification of that answer happens in peers.py, in hopstudy's own
+interpreter.
 
 The problem carries the dynamics as a serialized CasADi function ``F(x, u) -> dx/dt``
 (rad/s), the boundary postures ``x0``, ``xT`` (rad), ``T`` (s), ``u_max`` (rad/s),
@@ -19,26 +20,14 @@ values (states linear in the node index from x0 to xT, controls constant at
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
 import sys
 import time
-import traceback
+
+from _peer_protocol import serve
 
 
-def solve(problem: dict) -> dict:
-    """Solve ``problem`` (see the module docstring) with MPOPT; never raises: an
-    error is the answer's ``error`` field."""
-    try:
-        # MPOPT prints summaries on stdout; this file's stdout is the JSON answer.
-        with contextlib.redirect_stdout(io.StringIO()):
-            return _solve(problem)
-    except Exception as exc:  # a peer failing is a result
-        return {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=4)}
-
-
-def _solve(pr: dict) -> dict:
+def solve(pr: dict) -> dict:
+    """Solve the problem ``pr`` (see the module docstring) with MPOPT: the raw answer."""
     import casadi as ca
     import numpy as np
     from mpopt import mp
@@ -87,4 +76,4 @@ def _solve(pr: dict) -> dict:
 
 
 if __name__ == "__main__":
-    json.dump(solve(json.load(sys.stdin)), sys.stdout)
+    serve(solve)

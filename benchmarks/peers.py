@@ -86,6 +86,7 @@ Output: ``DIR/peers.csv`` and ``DIR/peers.md`` (default ``benchmarks/results``).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import os
@@ -103,6 +104,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (RESULTS, ROOT, SCENARIOS, CpuSteal, median_spread, problem,  # noqa: E402
                      straight_line_guess, write_tables)
+import _peer_protocol as protocol  # noqa: E402
 
 HOPSTUDY_METHODS = ("lgl", "lgr", "lg", "cgl", "trapezoid", "hermite-simpson", "multiple-shooting")
 #: Pseudospectral methods also on K equal segments of intervals / K nodes each
@@ -327,66 +329,13 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
             "iterations": st.get("iter_count"), "nodes": tg.size, "note": note}, ps
 
 
-def replay_sx(fn, inputs, binary, unary, constant=float):
-    """The outputs of a CasADi SX function rebuilt in another algebra, by replaying
-    its instructions (pycollo takes its problem as sympy, YAPSS traces its callbacks
-    with its own symbols): ``binary`` and ``unary`` map CasADi operation codes to that
-    algebra's functions, ``constant`` makes its constants."""
-    import casadi as ca
-
-    work = {}
-    outs = [[constant(0.0)] * fn.nnz_out(i) for i in range(fn.n_out())]
-    for k in range(fn.n_instructions()):
-        op, i_in, i_out = fn.instruction_id(k), fn.instruction_input(k), fn.instruction_output(k)
-        if op == ca.OP_INPUT:
-            work[i_out[0]] = inputs[i_in[0]][i_in[1]]
-        elif op == ca.OP_OUTPUT:
-            outs[i_out[0]][i_out[1]] = work[i_in[0]]
-        elif op == ca.OP_CONST:
-            work[i_out[0]] = constant(fn.instruction_constant(k))
-        elif op in binary:
-            work[i_out[0]] = binary[op](work[i_in[0]], work[i_in[1]])
-        elif op in unary:
-            work[i_out[0]] = unary[op](work[i_in[0]])
-        else:
-            raise ValueError(f"CasADi operation {op} has no translation here")
-    return outs
-
-
-def _arithmetic():
-    """CasADi's arithmetic operation codes, the same in every algebra."""
-    import casadi as ca
-
-    binary = {ca.OP_ADD: lambda a, b: a + b, ca.OP_SUB: lambda a, b: a - b, ca.OP_MUL: lambda a, b: a * b,
-              ca.OP_DIV: lambda a, b: a / b, ca.OP_POW: lambda a, b: a ** b}
-    unary = {ca.OP_NEG: lambda a: -a, ca.OP_SQ: lambda a: a * a, ca.OP_TWICE: lambda a: 2 * a,
-             ca.OP_INV: lambda a: 1 / a, ca.OP_ASSIGN: lambda a: a}
-    return binary, unary
-
-
 def sx_to_sympy(fn, inputs):
     """The outputs of a CasADi SX function as sympy expressions."""
-    import casadi as ca
     import sympy as sp
 
-    binary, unary = _arithmetic()
-    binary[ca.OP_ATAN2] = sp.atan2
-    unary.update({ca.OP_SIN: sp.sin, ca.OP_COS: sp.cos, ca.OP_TAN: sp.tan, ca.OP_SQRT: sp.sqrt,
-                  ca.OP_EXP: sp.exp, ca.OP_LOG: sp.log, ca.OP_FABS: sp.Abs})
-    return replay_sx(fn, inputs, binary, unary, constant=lambda v: sp.Float(v, 17))
-
-
-def sx_to_numpy(fn, inputs):
-    """The outputs of a CasADi SX function through numpy's functions, which YAPSS's
-    traced symbols support (``yapss.math.arctan2`` for the two-argument one)."""
-    import casadi as ca
-    from yapss.math import arctan2
-
-    binary, unary = _arithmetic()
-    binary[ca.OP_ATAN2] = arctan2
-    unary.update({ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_SQRT: np.sqrt,
-                  ca.OP_EXP: np.exp, ca.OP_LOG: np.log, ca.OP_FABS: np.abs})
-    return replay_sx(fn, inputs, binary, unary)
+    ops = {**protocol.ARITHMETIC, "atan2": sp.atan2, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt,
+           "exp": sp.exp, "log": sp.log, "fabs": sp.Abs}
+    return protocol.replay(protocol.tape(fn), inputs, ops, constant=lambda v: sp.Float(v, 17))
 
 
 def hopper_rhs(ocp):
@@ -584,53 +533,55 @@ def _scheme_and_segments(kind):
     return scheme, int(k) if k else 1
 
 
-def run_yapss(kind, sc, ocp, intervals, repeats):
-    import yapss
+class PeerError(RuntimeError):
+    """A peer script that failed, in its own interpreter or in this one: its own message."""
 
+
+class PeerSkipped(RuntimeError):
+    """A peer this interpreter cannot run (the reason is the message)."""
+
+
+#: Per package, the interpreter its peer script ``_<package>_peer.py`` runs in
+#: (``--python`` for MPOPT, ``--yapss-python`` for YAPSS); a package not here runs
+#: its script in this interpreter.
+PEER_PYTHON: dict[str, str] = {}
+#: The command-line option that names each package's interpreter.
+PEER_PYTHON_OPTIONS = {"mpopt": "--python", "yapss": "--yapss-python"}
+#: A run's --timeout, for a peer's own interpreter too (s).
+PEER_TIMEOUT_S = 1800.0
+
+
+def peer_answer(package, pr) -> dict:
+    """The raw answer of ``_<package>_peer.py`` to the problem ``pr``: in the
+    package's interpreter (:data:`PEER_PYTHON`) as a subprocess, JSON both ways,
+    else in this one. Its failure raises :class:`PeerError` with its message
+    (``ImportError`` when the package is not installed there)."""
+    python = PEER_PYTHON.get(package)
+    if python:
+        script = Path(__file__).resolve().parent / f"_{package}_peer.py"
+        proc = subprocess.run([python, str(script)], input=json.dumps(pr), capture_output=True, text=True,
+                              timeout=PEER_TIMEOUT_S)
+        if proc.returncode != 0 or not proc.stdout.strip():
+            raise PeerError(f"{python} exited with {proc.returncode}: "
+                            f"{(proc.stderr.strip().splitlines() or [''])[-1][:200]}")
+        ans = json.loads(proc.stdout)
+    else:
+        ans = protocol.answer(importlib.import_module(f"_{package}_peer").solve, pr)
+    if "error" in ans:
+        if ans["error"].startswith("ModuleNotFoundError"):
+            raise ImportError(ans["error"] + (f" in {python}" if python else ""))
+        raise PeerError(ans["error"])
+    return ans
+
+
+def run_yapss(kind, sc, ocp, intervals, repeats):
     scheme, K = _scheme_and_segments(kind)
     n = intervals // K
-    F = hopper_rhs(ocp)
-    u_line = (sc.xT - sc.x0)[1:] / sc.T
-    t_start = time.perf_counter()
-    p = yapss.Problem(name="hopper", nx=[3], nu=[2], nq=[1])
-
-    def objective(arg):
-        arg.objective = arg.phase[0].integral[0]
-
-    def continuous(arg):
-        x, u = arg.phase[0].state, arg.phase[0].control
-        arg.phase[0].dynamics[:] = sx_to_numpy(F, [x, u])[0]
-        arg.phase[0].integrand[:] = (u[0] * u[0] + u[1] * u[1],)
-
-    p.functions.objective, p.functions.continuous = objective, continuous
-    b = p.bounds.phase[0]
-    b.initial_time.lower = b.initial_time.upper = 0.0
-    b.final_time.lower = b.final_time.upper = float(sc.T)
-    b.initial_state.lower[:] = b.initial_state.upper[:] = sc.x0
-    b.final_state.lower[:] = b.final_state.upper[:] = sc.xT
-    b.control.lower[:], b.control.upper[:] = -sc.u_max, sc.u_max
-    g = p.guess.phase[0]
-    g.time = (0.0, float(sc.T))
-    g.state = tuple((float(a), float(c)) for a, c in zip(sc.x0, sc.xT))
-    g.control = tuple((float(v), float(v)) for v in u_line)
-    g.integral = (float(u_line @ u_line * sc.T),)
-    p.mesh.phase[0].collocation_points = K * [n]
-    p.mesh.phase[0].fraction = K * [1 / K]
-    p.spectral_method = scheme.lower()
-    p.derivatives.method = "auto"  # CasADi's derivatives (YAPSS's default, said once)
-    p.ipopt_options.tol = TOL
-    p.ipopt_options.print_level = 0
-    p.ipopt_options.sb = "yes"
-    sol = p.solve()
-    first = time.perf_counter() - t_start
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        p.solve()  # YAPSS builds its NLP anew in every solve()
-        times.append(time.perf_counter() - t0)
-    ph = sol.phase[0]
-    t, x = np.asarray(ph.time, dtype=float), np.asarray(ph.state, dtype=float).T
-    tc, uc = np.asarray(ph.time_c, dtype=float), np.asarray(ph.control, dtype=float).T
+    pr = {"F": protocol.tape(hopper_rhs(ocp)), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
+          "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K, "points": n,
+          "tol": TOL, "repeats": repeats}
+    ans = peer_answer("yapss", pr)
+    t, x, tc, uc = (np.asarray(ans[k], dtype=float) for k in ("t", "x", "t_c", "u_c"))
     # Each segment's support points (YAPSS's layout): LGL shares the segment ends; LGR
     # collocates the start, not the end; LG neither (its end state comes by quadrature).
     stride, count = {"LGL": (n - 1, n), "LGR": (n, n + 1), "LG": (n + 1, n + 1)}[scheme]
@@ -642,30 +593,18 @@ def run_yapss(kind, sc, ocp, intervals, repeats):
     u = control(t)
     own = np.isin(t, tc)  # where a state node is a control node, the tool's own value
     u[own] = uc[np.searchsorted(tc, t[own])]
-    status = int(sol.nlp_info.ipopt_status)
-    ps = peer_solution(ocp, f"yapss:{kind}", t, x, u, float(sol.objective), status == 0,
-                       sol.nlp_info.ipopt_status_message, PiecewiseLagrange(x_seg), control, breaks)
-    return {"build_s": None, "first_call_s": first, "times": times, "solver_s": None, "iterations": None,
-            "nodes": t.size, "note": f"{scheme.lower()}, {K} x {n} collocation points, derivatives 'auto' "
-                                     "(CasADi), IPOPT through YAPSS's own binding; solve_s includes the NLP "
-                                     "build, which every solve() repeats"}, ps
-
-
-class PeerError(RuntimeError):
-    """A peer that ran in another interpreter and failed there: its own message."""
-
-
-class PeerSkipped(RuntimeError):
-    """A peer this interpreter cannot run (the reason is the message)."""
+    ps = peer_solution(ocp, f"yapss:{kind}", t, x, u, ans["cost"], ans["ipopt_status"] == 0, ans["message"],
+                       PiecewiseLagrange(x_seg), control, breaks)
+    return {"build_s": None, "first_call_s": ans["first_s"], "times": ans["times"], "solver_s": None,
+            "iterations": None, "nodes": t.size,
+            "note": f"{scheme.lower()}, {K} x {n} collocation points, derivatives 'auto' (CasADi), IPOPT "
+                    "through YAPSS's own binding; solve_s includes the NLP build, which every solve() repeats; "
+                    f"YAPSS {ans['yapss']}, Python {ans['python']}, CasADi {ans['casadi']}"}, ps
 
 
 #: MPOPT's ph-adaptive refinement: its residual target and iterations (its own
 #: measure, a relative state residual at Gauss quadrature points).
 MPOPT_MAX_RESIDUAL, MPOPT_MAX_ITER = 1e-6, 10
-#: The interpreter for the MPOPT peer (``--python``); None runs it in this one.
-PEER_PYTHON = None
-#: A run's --timeout, for the MPOPT subprocess too (s).
-PEER_TIMEOUT_S = 1800.0
 
 
 def run_mpopt(kind, sc, ocp, intervals, repeats):
@@ -674,23 +613,10 @@ def run_mpopt(kind, sc, ocp, intervals, repeats):
     pr = {"F": hopper_rhs(ocp).serialize(), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
           "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K,
           "degree": intervals // K, "tol": TOL, "repeats": repeats, "adaptive": adaptive}
-    if PEER_PYTHON:
-        proc = subprocess.run([PEER_PYTHON, str(Path(__file__).resolve().parent / "_mpopt_peer.py")],
-                              input=json.dumps(pr), capture_output=True, text=True, timeout=PEER_TIMEOUT_S)
-        if proc.returncode != 0 or not proc.stdout.strip():
-            raise PeerError(f"{PEER_PYTHON} exited with {proc.returncode}: "
-                            f"{(proc.stderr.strip().splitlines() or [''])[-1][:200]}")
-        ans = json.loads(proc.stdout)
-    elif sys.version_info < (3, 12):
+    if "mpopt" not in PEER_PYTHON and sys.version_info < (3, 12):
         raise PeerSkipped(f"MPOPT needs Python >= 3.12, this is {sys.version.split()[0]}: "
                           "pass --python PATH to an interpreter with mpopt")
-    else:
-        import _mpopt_peer
-        ans = _mpopt_peer.solve(pr)
-    if "error" in ans:
-        if ans["error"].startswith("ModuleNotFoundError"):
-            raise ImportError(ans["error"])
-        raise PeerError(ans["error"])
+    ans = peer_answer("mpopt", pr)
     t, x, u = (np.asarray(ans[k], dtype=float) for k in ("t", "x", "u"))
     # MPOPT's layout: segment j holds degree_j + 1 nodes and shares its ends with its
     # neighbours; states and controls are the Lagrange polynomials through them.
@@ -884,10 +810,10 @@ def _worker(tools, sc_name, intervals, repeats) -> int:
     return 0
 
 
-def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick, python=None) -> list[dict]:
+def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick, interpreters=()) -> list[dict]:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", ",".join(tools), "--scenarios", sc_name,
            "--intervals", str(intervals), "--repeats", str(repeats), "--timeout", str(timeout_s)]
-    cmd += (["--quick"] if quick else []) + (["--python", python] if python else [])
+    cmd += (["--quick"] if quick else []) + list(interpreters)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     timed_out = False
     # A scratch working folder: OpenMDAO writes its coloring files beside the cwd.
@@ -923,17 +849,25 @@ def main(argv=None) -> int:
     ap.add_argument("--python", default=None, metavar="PATH",
                     help="interpreter for the MPOPT peer (Python >= 3.12 with mpopt, casadi, numpy); "
                          "default: this one")
+    ap.add_argument("--yapss-python", default=None, metavar="PATH",
+                    help="interpreter for the YAPSS peer (with yapss, its casadi <= 3.7.2, numpy), e.g. the one "
+                         "`python benchmarks/peer_envs.py yapss` prints; default: this one")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     intervals = args.intervals or (10 if args.quick else 40)
     repeats = args.repeats or (1 if args.quick else 7)
     scenarios = args.scenarios.split(",") if args.scenarios else (["seed-umax15"] if args.quick else list(SCENARIOS))
     timeout = args.timeout or (45.0 if args.quick else 1800.0)
+    # Each peer's interpreter given (PEER_PYTHON), and the options that pass them on to a worker.
+    peer_python = {package: path for package, option in PEER_PYTHON_OPTIONS.items()
+                   if (path := getattr(args, option[2:].replace("-", "_")))}
+    interpreters = [a for package, path in peer_python.items() for a in (PEER_PYTHON_OPTIONS[package], path)]
     if args.worker:
-        global SLSQP_MAXITER, PEER_PYTHON, PEER_TIMEOUT_S
+        global SLSQP_MAXITER, PEER_TIMEOUT_S
         if args.quick:
             SLSQP_MAXITER = QUICK_SLSQP_MAXITER
-        PEER_PYTHON, PEER_TIMEOUT_S = args.python, timeout
+        PEER_PYTHON.update(peer_python)
+        PEER_TIMEOUT_S = timeout
         return _worker(args.worker.split(","), scenarios[0], intervals, repeats)
     tools = args.tools.split(",") if args.tools else list(TOOLS)
     unknown = sorted(set(tools) - set(TOOLS))
@@ -950,7 +884,7 @@ def main(argv=None) -> int:
     steal = CpuSteal().start()
     with ThreadPoolExecutor(max_workers=2 if args.quick else 1) as pool:
         results = list(pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick,
-                                                     args.python), groups))
+                                                     interpreters), groups))
     rows = [r for group in results for r in group]
     steal = steal.stop()
     targets, accuracy = [], []
@@ -1001,7 +935,7 @@ def main(argv=None) -> int:
              "linear in the node index, not in time).",
              *targets,
              "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")
-             + (f" --python {args.python}" if args.python else "")]
+             + "".join(f" {a}" for a in interpreters)]
     csv_path, md_path = write_tables(rows, COLUMNS, args.out, "peers",
                                      "hopstudy and the peer tools on the hopper's flight phase", notes, steal)
     acc_csv, acc_md = write_tables(
