@@ -8,6 +8,8 @@ commands in benchmarks/README.md. A peer that is not installed (CI installs only
 from __future__ import annotations
 
 import csv
+import importlib
+import importlib.util
 import os
 import subprocess
 import sys
@@ -32,17 +34,17 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-def _peers_module():
+def _bench_module(name: str):
+    """A module of benchmarks/ (a folder of scripts, not a package)."""
     sys.path.insert(0, str(BENCH))
     try:
-        import peers
+        return importlib.import_module(name)
     finally:
         sys.path.remove(str(BENCH))
-    return peers
 
 
 def test_peers_quick_writes_one_row_per_tool(tmp_path):
-    peers = _peers_module()
+    peers = _bench_module("peers")
     proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (tmp_path / "peers.md").is_file()
@@ -65,7 +67,7 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
 
 
 def test_time_to_accuracy_on_synthetic_rows():
-    peers = _peers_module()
+    peers = _bench_module("peers")
     row = lambda tool, err, call, solve, ok=True: {  # noqa: E731
         "scenario": "s", "tool": tool, "cost_vs_reference": err, "call_s": call, "solve_s": solve, "verified": ok}
     rows = [row("hopstudy:a", 1e-5, 0.01, 0.005), row("hopstudy:b", 5e-7, 0.30, 0.2),
@@ -91,15 +93,53 @@ def _peer_rows(tmp_path, tools, *extra):
     return {r["tool"]: r for r in _rows(tmp_path / "peers.csv")}
 
 
+def _yapss_python() -> list[str]:
+    """``--yapss-python PATH`` for the YAPSS peer: none when this interpreter has
+    yapss, else its side environment (``benchmarks/peer_envs.py``, made once; CI has
+    no yapss, whose CasADi pin would move the whole suite's). Skips only when that
+    env cannot be made for lack of a network."""
+    if importlib.util.find_spec("yapss"):
+        return []
+    peer_envs = _bench_module("peer_envs")
+    try:
+        return ["--yapss-python", str(peer_envs.peer_python("yapss"))]
+    except peer_envs.NoNetwork as exc:
+        pytest.skip(f"YAPSS's side environment needs a network: {exc}")
+
+
 def test_peers_quick_yapss_lgr_is_hopstudy_lgr(tmp_path):
-    pytest.importorskip("yapss", reason="YAPSS is a peer: pip install '.[peers]'")
-    rows = _peer_rows(tmp_path, ["hopstudy:lgr", "yapss:LGR"])
+    rows = _peer_rows(tmp_path, ["hopstudy:lgr", "yapss:LGR"], *_yapss_python())
     ours, yapss = rows["hopstudy:lgr"], rows["yapss:LGR"]
     assert yapss["status"] != "error" and yapss["verified"] in ("True", "False"), yapss
     # The same transcription (Radau collocation at the same 10 points, the same
     # quadrature, bounds and guess, both through IPOPT at tol 1e-10): the same optimum.
     assert float(yapss["cost"]) == pytest.approx(float(ours["cost"]), rel=1e-7)
     assert float(yapss["cost_reintegrated"]) == pytest.approx(float(ours["cost_reintegrated"]), rel=1e-6)
+
+
+def test_peer_env_is_rebuilt_when_broken_and_reused_when_valid(tmp_path, monkeypatch):
+    # A side environment whose one requirement this interpreter already satisfies
+    # (pip installs nothing, needs no network): the machinery, not YAPSS's wheels.
+    import numpy
+
+    peer_envs = _bench_module("peer_envs")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setitem(peer_envs.REQUIREMENTS, "yapss", (f"numpy=={numpy.__version__}",))
+    final = peer_envs.env_dir("yapss")
+    assert final.name == f"yapss-{numpy.__version__}-py{sys.version_info.major}.{sys.version_info.minor}"
+    final.mkdir(parents=True)
+    (final / "half-made").touch()  # a build that died here, with no interpreter
+    python = peer_envs.peer_python("yapss")
+    assert python.parent.parent == final and not (final / "half-made").exists()
+    ran = subprocess.run([str(python), "-c", "import sys, numpy; print(sys.prefix, numpy.__version__)"],
+                         capture_output=True, text=True, check=True)
+    assert ran.stdout.split() == [str(final), numpy.__version__]
+    # Valid: reused as it is, and no temporary build folder is left beside it.
+    (final / "kept").touch()
+    assert peer_envs.peer_python("yapss") == python and (final / "kept").exists()
+    assert [p.name for p in final.parent.iterdir()] == [final.name]
+    with pytest.raises(ValueError, match="package"):
+        peer_envs.env_dir("nope")
 
 
 def _mpopt_python() -> list[str]:
