@@ -4,7 +4,7 @@ Usage::
 
     python benchmarks/peers.py [--quick] [--out DIR] [--repeats N] [--intervals N]
                                [--tools NAME,...] [--scenarios NAME,...] [--timeout S]
-                               [--python PATH]
+                               [--python PATH] [--yapss-python PATH]
 
 Each tool solves the same problems: the paper scenarios ``seed-umax15`` (T = 0.5 s,
 |u| <= 15 rad/s) and ``seed-T1`` (T = 1 s, |u| <= 6 rad/s), with the same boundary
@@ -57,6 +57,10 @@ MPOPT needs Python >= 3.12. ``--python PATH`` runs it in that interpreter (which
 needs only mpopt, CasADi and numpy: the dynamics go to it as a serialized CasADi
 function, see ``_mpopt_peer.py``), and its answer comes back to be verified here;
 without ``--python``, on an older interpreter its rows are ``skipped`` with that reason.
+YAPSS 0.2.3 pins ``casadi <= 3.7.2``: ``--yapss-python PATH`` runs it likewise in
+another interpreter (``_yapss_peer.py``; ``python benchmarks/peer_envs.py yapss`` makes
+one, once, with its own CasADi), so hopstudy keeps its CasADi; without it YAPSS runs
+here. Either peer script runs in this interpreter when no other is given.
 
 Columns: ``build_s`` (problem set-up until the first solve could start; for
 hopstudy and rockit, the first call's time outside IPOPT), ``solve_s`` (median wall
@@ -930,8 +934,8 @@ def main(argv=None) -> int:
              "raised in its own interpreter); skipped with the reason; not installed; not run (the tool's "
              "subprocess timed out or died).",
              "YAPSS builds its NLP anew in every solve(), so its solve_s includes the build. YAPSS 0.2.3 pins "
-             "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi; MPOPT's interpreter and "
-             "CasADi are in its notes. MPOPT starts from its own guess built from the same end values (states "
+             "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi, unless YAPSS has its own "
+             "interpreter (--yapss-python); YAPSS's and MPOPT's interpreters and CasADi are in their notes. MPOPT starts from its own guess built from the same end values (states "
              "linear in the node index, not in time).",
              *targets,
              "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")
