@@ -100,10 +100,11 @@ def _build(folder: Path, package: str) -> None:
                            "--retries", str(PIP_RETRIES), "--timeout", str(PIP_TIMEOUT_S), *REQUIREMENTS[package]],
                           capture_output=True, text=True)
     if proc.returncode != 0:
-        said = proc.stdout + proc.stderr
-        errors = [line for line in said.splitlines() if line.startswith("ERROR")] or said.strip().splitlines()[-1:]
-        why = f"pip install {' '.join(REQUIREMENTS[package])} failed: {' / '.join(errors)[:400]}"
-        raise (NoNetwork if any(e in said for e in NETWORK_ERRORS) else ProvisionError)(why)
+        lines = (proc.stdout + proc.stderr).strip().splitlines()
+        errors = [line for line in lines if line.startswith("ERROR")] or lines[-1:]
+        offline = [line.strip() for line in lines if any(e in line for e in NETWORK_ERRORS)][:1]
+        why = f"pip install {' '.join(REQUIREMENTS[package])} failed: {' / '.join(offline + errors)[:500]}"
+        raise (NoNetwork if offline else ProvisionError)(why)
     problem = _problem(folder, package)
     if problem:
         raise ProvisionError(f"the new env does not work: {problem}")
