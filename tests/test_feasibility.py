@@ -201,10 +201,12 @@ def test_seed_bound_formulations_agree(seed_bound):
 
 
 def test_second_call_reuses_the_nlp(seed_bound):
-    # The min-max NLP is reused; the evidence runs on adaptive meshes, which follow the
-    # switches of each problem, so its later meshes are new NLPs.
+    # The min-max NLP is reused: built as MX, rebuilt once as SX for its third solve
+    # (symbolic="auto"), then solved as it is. The evidence runs on adaptive meshes,
+    # which follow the switches of each problem, so its later meshes are new NLPs.
     r = min_control_bound(SEED.replace(P0=0.03), "lgl")
-    assert r.solution.stats["build_time_s"] == 0.0
+    again = min_control_bound(SEED.replace(P0=0.04), "lgl")
+    assert again.solution.stats["build_time_s"] == 0.0 and again.solution.stats["graph"] == "sx"
     assert r.success and r.u_max != pytest.approx(seed_bound["lgl"].u_max, rel=1e-3)
 
 
