@@ -27,7 +27,8 @@ import casadi as ca
 import numpy as np
 
 from .cache import LRUCache
-from .mesh import Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual, switch_times
+from .mesh import (REFINE_MARGIN, Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual,
+                   switch_times)
 from .ocp import OCP
 from .solution import INTEGRATORS, Solution, verify
 
@@ -201,12 +202,18 @@ class Method:
         sol = self._solve(ocp, guess)
         sol.stats.setdefault("method", self.name)
         sol.stats["options"] = {k: v for k, v in self.opts.items() if v is not None}
-        if self.opts["verify"]:
-            t0 = time.perf_counter()
-            sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"],
-                                      integrator=self.opts["verify_integrator"])
-            sol.stats["verify_time_s"] = time.perf_counter() - t0
+        if self.opts["verify"] and sol.verification is None:  # (an adaptive mesh verified its last solve)
+            self._verify(sol)
         return sol
+
+    def _verify(self, sol: Solution):
+        """Verify ``sol`` with this method's options; sets ``sol.verification`` and
+        ``stats["verify_time_s"]`` and returns the verification."""
+        t0 = time.perf_counter()
+        sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"],
+                                  integrator=self.opts["verify_integrator"])
+        sol.stats["verify_time_s"] = time.perf_counter() - t0
+        return sol.verification
 
     def _solve(self, ocp: OCP, guess: "Guess") -> Solution:
         raise NotImplementedError
@@ -680,6 +687,7 @@ class DirectMethod(Method):
         # A break misplaced by d (a fraction of t_f) from a switch costs about d^2 in
         # the objective, so the breaks must sit within sqrt(mesh_tol) of the switches.
         switch_tol = math.sqrt(10 * o["mesh_tol"])
+        target, tightened_why = o["mesh_tol"], ""  # tightened when a converged mesh's solution does not verify
         for it in range(o["max_mesh_iterations"] + 1):
             t0 = time.perf_counter()
             sol = self._on_mesh(mesh)._solve_nlp(ocp, g)
@@ -703,19 +711,33 @@ class DirectMethod(Method):
             switches = switch_times(sol, own_costate=self.smooth_costate)
             residual = switch_residual(mesh, switches, sol.t_final)
             history[-1]["switch_residual"] = residual
-            if worst <= o["mesh_tol"] and residual <= switch_tol:
-                status = (f"converged: max error estimate {worst:.2e} <= mesh_tol {o['mesh_tol']:.0e}, "
-                          f"switch breaks within {residual:.1e} of the switches, at iteration {it}")
-                break
-            if it == o["max_mesh_iterations"]:
+            tightened = f" (tightened to {target:.0e}: {tightened_why})" if target < o["mesh_tol"] else ""
+            if worst <= target and residual <= switch_tol:
+                # Each segment's estimate restarts from the solution's own state, while
+                # verification integrates the whole flight: over many segments the
+                # estimates can add up past verify_tol (fig5 at P0 = 0.01: 84 segments
+                # within 8.6e-8, terminal error 1.09e-6). A converged mesh whose solution
+                # fails verification is refined on, towards a tenfold smaller target.
+                check = self._verify(sol) if o["verify"] else None
+                if check is not None:
+                    history[-1].update(verified=bool(check.passed), verification=check.message)
+                if check is None or check.passed or it == o["max_mesh_iterations"]:
+                    status = (f"converged: max error estimate {worst:.2e} <= mesh_tol {o['mesh_tol']:.0e}"
+                              f"{tightened}, switch breaks within {residual:.1e} of the switches, at iteration {it}"
+                              + ("" if check is None or check.passed else
+                                 "; its solution failed verification, and max_mesh_iterations is spent"))
+                    break
+                target /= REFINE_MARGIN
+                tightened_why = f"the solution of iteration {it} failed verification"
+            elif it == o["max_mesh_iterations"]:
                 status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimate "
-                          f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}), switch residual {residual:.1e} "
-                          f"(tolerance {switch_tol:.0e})")
+                          f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}{tightened}), switch residual "
+                          f"{residual:.1e} (tolerance {switch_tol:.0e})")
                 break
             if jump is not None and jump.total_nodes > mesh.total_nodes:
                 refined = jump
             else:
-                refined = refine(mesh, errors, o["mesh_tol"], min_nodes=o["mesh_min_nodes"],
+                refined = refine(mesh, errors, target, min_nodes=o["mesh_min_nodes"],
                                  max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
             jump = None
             refined = place_switches(refined, switches, sol.t_final,

@@ -65,7 +65,7 @@ __all__ = [
     "control_bound", "time_window", "min_max_control_ocp", "time_extremal_ocp",
     "solve_min_max", "solve_time_extremal",
     "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
-    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "CONFIRM_MESH_ITERATIONS", "DISTINCT_REL", "start_times",
+    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "DISTINCT_REL", "start_times",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -85,12 +85,6 @@ GLOBAL_BOUND_STARTS = 2
 #: Relative steps above a converged, unverified minimum time at which an energy-optimal
 #: solve is tried as the proof of a feasible flight time (first verified one kept).
 CONFIRM_MARGINS = (1e-3, 1e-2)
-#: Mesh refinements of a confirming energy solve (``max_mesh_iterations``; the
-#: method's default is 10). Its bound arcs start far from the mesh's breaks and the
-#: switch estimates approach them by a factor of about 0.4 an iteration: fig5 at
-#: P0 = 0.01 converges at the 10th refinement or not at all, by rounding, and a
-#: confirmation that runs out costs the window the next margin (1.1014 s, not 1.0916).
-CONFIRM_MESH_ITERATIONS = 20
 #: Two optima are the same when their costs agree to this (relative; with an absolute
 #: floor of the same size below a cost of 1).
 DISTINCT_REL = 1e-5
@@ -283,15 +277,14 @@ def _resolve_options(method, nodes, options: dict) -> tuple[str, dict]:
 def _energy_options(name: str, opts: dict) -> dict:
     """The options of the energy-optimal solves that confirm an extreme: an adaptive
     mesh, from the analysis's own, where the method has one and the caller chose no
-    mesh, with :data:`CONFIRM_MESH_ITERATIONS` refinements at most unless the caller
-    chose. Their controls saturate, and on a fixed mesh the polynomial overshoots the
+    mesh. Their controls saturate, and on a fixed mesh the polynomial overshoots the
     bound between nodes, so the clipped control misses the end state (methods.mesh);
     the extremal solves themselves keep the given mesh. (A coarser start fails: at
     P0 = -0.01 the 2.8 s flight on 4 x 10 nodes is declared infeasible.)"""
     cls = methods.get_method(name)
     if "mesh" not in cls.options or "mesh" in opts:
         return opts
-    return {"max_mesh_iterations": CONFIRM_MESH_ITERATIONS, **opts, "mesh": "adaptive"}
+    return {**opts, "mesh": "adaptive"}
 
 
 def solve_min_max(ocp: OCP, method: str = "lgl", formulation: str = "scaled",

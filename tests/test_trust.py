@@ -140,6 +140,23 @@ def test_adaptive_mesh_on_a_bang_bang_arc():
                 assert not (fixed.verified and abs(fixed.t_final - known.t_final) <= err), (segments, nodes)
 
 
+def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification():
+    """Each segment's estimate is local; verification integrates the whole horizon.
+    With a loose mesh_tol the estimates converge (iteration 3, every segment within
+    1e-4) while the terminal error, about 1.2e-8, exceeds a verify_tol of 5e-9: the
+    loop refines on towards a tenfold smaller target and stops once verified."""
+    ocp, known, _ = bounded_double_integrator(5.0)
+    sol = solve(ocp, method="lgl", nodes=10, mesh="adaptive", mesh_tol=1e-4, verify_tol=5e-9)
+    checks = [h.get("verification") for h in sol.stats["mesh_history"] if h.get("verification")]
+    assert checks[0].startswith("failed") and checks[-1] == "ok", checks
+    assert "tightened to 1e-05" in sol.stats["mesh_status"]
+    assert sol.verified and abs(sol.cost - known.cost) / known.cost < 1e-6
+    # The same mesh options with the default verify_tol stop at the first check.
+    loose = solve(ocp, method="lgl", nodes=10, mesh="adaptive", mesh_tol=1e-4)
+    assert loose.verified and "tightened" not in loose.stats["mesh_status"]
+    assert len(loose.stats["mesh_history"]) < len(sol.stats["mesh_history"])
+
+
 def test_adaptive_mesh_starts_from_a_neighbours_mesh():
     """A sweep's neighbour: started from a converged adaptive solution, the next solve's
     first refinement is that solution's final mesh (breaks moved to the new switches),
