@@ -686,7 +686,6 @@ class DirectMethod(Method):
         status = ""
         # A break misplaced by d (a fraction of t_f) from a switch costs about d^2 in
         # the objective, so the breaks must sit within sqrt(mesh_tol) of the switches.
-        switch_tol = math.sqrt(10 * o["mesh_tol"])
         target, tightened_why = o["mesh_tol"], ""  # tightened when a converged mesh's solution does not verify
         for it in range(o["max_mesh_iterations"] + 1):
             t0 = time.perf_counter()
@@ -711,6 +710,7 @@ class DirectMethod(Method):
             switches = switch_times(sol, own_costate=self.smooth_costate)
             residual = switch_residual(mesh, switches, sol.t_final)
             history[-1]["switch_residual"] = residual
+            switch_tol = math.sqrt(10 * target)
             tightened = f" (tightened to {target:.0e}: {tightened_why})" if target < o["mesh_tol"] else ""
             if worst <= target and residual <= switch_tol:
                 # Each segment's estimate restarts from the solution's own state, while
@@ -739,6 +739,13 @@ class DirectMethod(Method):
             else:
                 refined = refine(mesh, errors, target, min_nodes=o["mesh_min_nodes"],
                                  max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+                if refined == mesh and tightened_why.endswith(f"iteration {it} failed verification"):
+                    # What failed is not in the state estimates (the cost's quadrature,
+                    # say: smooth_problem on 2 x 3 LGL nodes has state estimates of 5e-12
+                    # and a cost error of 7.5e-5), so every segment is refined as if
+                    # its estimate were ten times the target.
+                    refined = refine(mesh, np.maximum(errors, 10 * target), target, min_nodes=o["mesh_min_nodes"],
+                                     max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
             jump = None
             refined = place_switches(refined, switches, sol.t_final,
                                      default_nodes=1 if self.mesh_order is not None else None)

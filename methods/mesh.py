@@ -47,9 +47,7 @@ import math
 import numbers
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .ocp import NumericFunction
 from .solution import ReintegrationError, reintegrate
 
 __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_switches", "refine"]
@@ -62,6 +60,11 @@ ESTIMATE_TOL = 1e-11
 #: segments just above it, one more solve (and NLP build) each time; a sweep's
 #: neighbour starting from this mesh then usually meets the tolerance at once.
 REFINE_MARGIN = 10.0
+
+#: RK4 steps between consecutive nodes in :func:`adjoint_costate`: on the hopper (lgl 4 x 10,
+#: seed-umax15) 8 are within 1.4e-8 (relative) of 64, as close as DOP853 at rtol 1e-10,
+#: which this replaced, came (1.3e-8); 4 are 4e-7 off, 16 4e-9.
+ADJOINT_STEPS = 8
 
 #: A node whose control lies within this distance of a bound (times max(1, |bound|))
 #: counts as on the bound.
@@ -258,7 +261,11 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
 
     ``dlambda/dt = -H_x = -(L_x + f_x^T lambda)`` is linear in ``lambda``, so
     ``lambda(t) = Phi(t) lambda_0 + psi(t)`` with ``Phi`` and ``psi`` integrated along
-    the solution's states and applied controls (``scipy.integrate.solve_ivp``).
+    the solution's states and applied controls, piece by piece between its
+    breakpoints, by the classical Runge-Kutta scheme with :data:`ADJOINT_STEPS` steps
+    between nodes (a fixed grid, so that every coefficient comes from one vectorised
+    evaluation: the adaptive DOP853 this replaced called the model once a stage from
+    Python, 62 % of a Hermite-Simpson refinement's time).
     ``lambda_0`` is the least-squares solution of the stationarity ``H_u = 0`` at
     every node where a control lies strictly inside its bounds, and of the
     transversality conditions of free boundary states.
@@ -280,29 +287,52 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
     x, u_own = sol.state_at(t), sol.control_at(t)
     lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
     tf = sol.t_final
-    jac = NumericFunction(d["fx_Lx"])
-
-    def rhs(tq, z, end):
-        A_l = jac(tq, sol.state_at(tq), np.clip(sol.control_at(min(tq, end)), lo, hi), p)
-        A = A_l[:n_x * n_x].reshape(n_x, n_x, order="F")
-        Z = z.reshape(n_x, n_x + 1, order="F")
-        out = -A.T @ Z
-        out[:, -1] -= A_l[n_x * n_x:]
-        return out.ravel(order="F")
-
     cuts = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     cuts = cuts[(cuts >= 0) & (cuts <= tf)]
-    z = np.concatenate([np.eye(n_x).ravel(order="F"), np.zeros(n_x)])
-    Z_at = np.empty((t.size, n_x, n_x + 1))
+    # Classical RK4 piece by piece, ADJOINT_STEPS steps between consecutive nodes, with
+    # every stage's coefficients from one vectorised evaluation (the control's left
+    # limit at each piece's end): the equation is linear in Z = [Phi | psi], so a step
+    # is a few n_x x (n_x + 1) products.
+    q, pieces, stages, ends = ADJOINT_STEPS, [], [], []
     for a, b in zip(cuts[:-1], cuts[1:]):
         inside = (t >= a) & (t <= b)
-        r = solve_ivp(rhs, (a, b), z, method="DOP853", t_eval=np.unique(np.concatenate([t[inside], [b]])),
-                      args=(np.nextafter(b, a),), rtol=1e-10, atol=1e-12)
-        if not r.success or not np.all(np.isfinite(r.y)):
+        knots = np.unique(np.concatenate([[a, b], t[inside]]))
+        grid = np.append((knots[:-1, None] + np.diff(knots)[:, None] * (np.arange(q) / q)).ravel(), b)
+        pieces.append((inside, knots, grid))
+        stages.append(np.concatenate([grid, 0.5 * (grid[:-1] + grid[1:])]))
+        ends.append(np.full(stages[-1].size, np.nextafter(b, a)))
+    st, m = np.concatenate(stages), sum(x.size for x in stages)
+    us = np.clip(sol.control_at(np.minimum(st, np.concatenate(ends))), lo, hi)
+    A_l = np.asarray(d["fx_Lx"].map(m)(st, sol.state_at(st).T, us.T, np.repeat(p[:, None], m, axis=1)))
+    if not np.all(np.isfinite(A_l)):
+        return None
+    M_all = -A_l[:n_x * n_x].T.reshape(m, n_x, n_x)  # -f_x^T (the rows hold vec(f_x), column-major)
+    C_all = -A_l[n_x * n_x:].T  # -L_x
+    Z = np.hstack([np.eye(n_x), np.zeros((n_x, 1))])  # at t = 0
+    Z_at = np.empty((t.size, n_x, n_x + 1))
+    start = 0
+    for inside, knots, grid in pieces:
+        steps = grid.size - 1
+        M, C = M_all[start:start + 2 * steps + 1], C_all[start:start + 2 * steps + 1]
+        start += 2 * steps + 1
+        at = [Z]
+        for k in range(steps):
+            h = grid[k + 1] - grid[k]
+            k1 = M[k] @ Z
+            k1[:, -1] += C[k]
+            k2 = M[steps + 1 + k] @ (Z + 0.5 * h * k1)
+            k2[:, -1] += C[steps + 1 + k]
+            k3 = M[steps + 1 + k] @ (Z + 0.5 * h * k2)
+            k3[:, -1] += C[steps + 1 + k]
+            k4 = M[k + 1] @ (Z + h * k3)
+            k4[:, -1] += C[k + 1]
+            Z = Z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            if (k + 1) % q == 0:
+                at.append(Z)
+        if not np.all(np.isfinite(Z)):
             return None
-        at = np.searchsorted(r.t, t[inside])
-        Z_at[inside] = r.y[:, at].reshape(n_x, n_x + 1, -1, order="F").transpose(2, 0, 1)
-        z = r.y[:, -1]
+        if inside.any():
+            Z_at[inside] = np.stack(at)[np.searchsorted(knots, t[inside])]
     u = np.clip(u_own, lo, hi)
     args = (t, x.T, u.T, np.repeat(p[:, None], n, axis=1))
     fu = np.asarray(d["fu"].map(n)(*args)).reshape(n_x, n_u, n, order="F")

@@ -14,7 +14,7 @@ import pytest
 
 from hopmodel import flight_ocp, paper_scenario
 from methods import OCP, Solution, solve, verify
-from problems import bounded_double_integrator, double_integrator, min_time_asymmetric
+from problems import bounded_double_integrator, double_integrator, min_time_asymmetric, smooth_problem
 
 
 @pytest.fixture(scope="module")
@@ -141,20 +141,22 @@ def test_adaptive_mesh_on_a_bang_bang_arc():
 
 
 def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification():
-    """Each segment's estimate is local; verification integrates the whole horizon.
-    With a loose mesh_tol the estimates converge (iteration 3, every segment within
-    1e-4) while the terminal error, about 1.2e-8, exceeds a verify_tol of 5e-9: the
-    loop refines on towards a tenfold smaller target and stops once verified."""
-    ocp, known, _ = bounded_double_integrator(5.0)
-    sol = solve(ocp, method="lgl", nodes=10, mesh="adaptive", mesh_tol=1e-4, verify_tol=5e-9)
-    checks = [h.get("verification") for h in sol.stats["mesh_history"] if h.get("verification")]
-    assert checks[0].startswith("failed") and checks[-1] == "ok", checks
-    assert "tightened to 1e-05" in sol.stats["mesh_status"]
+    """A mesh that meets mesh_tol is verified before the loop stops. On 2 x 3 LGL nodes
+    the smooth problem's state estimates are 5e-12 (far within a loose mesh_tol of
+    1e-2) while its cost error is 7.5e-5 (above verify_tol, 1e-6): the loop refines
+    on, every segment at once since the estimates do not show what failed, and stops
+    verified within 1e-6 of J* = tanh(1)."""
+    ocp, known = smooth_problem()
+    sol = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3)
+    history = sol.stats["mesh_history"]
+    assert history[0]["max_error"] < 1e-2 and history[0]["verification"].startswith("failed: cost error")
+    assert history[-1]["verification"] == "ok" and history[-1]["total_nodes"] > history[0]["total_nodes"]
+    assert "tightened to 1e-03" in sol.stats["mesh_status"]
     assert sol.verified and abs(sol.cost - known.cost) / known.cost < 1e-6
-    # The same mesh options with the default verify_tol stop at the first check.
-    loose = solve(ocp, method="lgl", nodes=10, mesh="adaptive", mesh_tol=1e-4)
-    assert loose.verified and "tightened" not in loose.stats["mesh_status"]
-    assert len(loose.stats["mesh_history"]) < len(sol.stats["mesh_history"])
+    # Without verification the loop stops at the first mesh that meets mesh_tol.
+    unchecked = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3,
+                      verify=False)
+    assert len(unchecked.stats["mesh_history"]) == 1 and unchecked.verification is None
 
 
 def test_adaptive_mesh_starts_from_a_neighbours_mesh():
