@@ -665,8 +665,11 @@ class DirectMethod(Method):
 
     def _solve_adaptive(self, ocp: OCP, guess: Guess) -> Solution:
         """``mesh="adaptive"``: solve, estimate, refine, re-solve warm-started from the
-        last solution, until every segment's error estimate is within ``mesh_tol`` or
-        ``max_mesh_iterations`` refinements are spent (:mod:`methods.mesh`)."""
+        last solution, until every segment's error estimate is within ``mesh_tol`` (and
+        every switch's break within ``sqrt(10 mesh_tol)`` of it) and the solution then
+        verifies, or ``max_mesh_iterations`` refinements are spent (:mod:`methods.mesh`).
+        A mesh within the tolerances whose solution fails verification is refined on
+        towards a tenfold smaller target."""
         o = self.opts
         t_start = time.perf_counter()
         mesh = self.mesh
