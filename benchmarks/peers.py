@@ -239,6 +239,7 @@ def peer_solution(ocp, name, t, x, u, cost, success, status, state_fn, control_f
 
 def run_hopstudy(method, sc, ocp, intervals, repeats):
     from methods import clear_build_cache, get_method
+    from methods.base import AUTO_MX_SOLVES
 
     guess = straight_line_guess(sc)
     method, _, k = method.partition("/")
@@ -253,6 +254,11 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
     sol = m.solve(ocp, guess=guess)
     first = time.perf_counter() - first
     build = sol.stats.get("build_time_s", 0.0)
+    # symbolic="auto" builds each structure as MX and rebuilds it as SX for its third
+    # solve: solve until every NLP (an adaptive mesh's too) is on that final graph, so
+    # the timed calls below reuse their builds, as the table says.
+    for _ in range(AUTO_MX_SOLVES):
+        m.solve(ocp, guess=guess)
     times, solver = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
