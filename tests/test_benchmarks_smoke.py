@@ -223,3 +223,20 @@ def test_mesh_benchmark_quick_compares_fixed_and_adaptive(tmp_path):
     fastest = _rows(tmp_path / "mesh_fastest.csv")
     assert [row["mesh"] for row in fastest] == ["fixed", "adaptive"]
     assert "none verified" not in fastest[1]["within 1e-06"]
+
+
+def test_paper_search_cost_compares_the_shipped_study_with_its_local_search(tmp_path):
+    # The script's local variant is the shipped study with only the search changed:
+    # the same cases, every analysis from one start, no perturbed starts.
+    from studies import load_study
+
+    shipped = load_study("paper")
+    path = tmp_path / "paper-local.toml"
+    path.write_text(_bench_module("paper_search_cost").local_variant((ROOT / "studies" / "paper.toml").read_text()))
+    local = load_study(path)
+    assert local.name == "paper-local"
+    assert [c.case_id for c in local.cases] == [c.case_id for c in shipped.cases]
+    assert any(c.multistart for c in shipped.cases) and not any(c.multistart for c in local.cases)
+    analyses = [c for c in local.cases if c.kind != "solve"]
+    assert analyses and all(c.kind_args["global_search"] is False for c in analyses)
+    assert all(c.kind_args.get("global_search", True) is not False for c in shipped.cases if c.kind != "solve")
