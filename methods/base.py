@@ -715,6 +715,7 @@ class DirectMethod(Method):
             history[-1]["switch_residual"] = residual
             switch_tol = math.sqrt(10 * target)
             tightened = f" (tightened to {target:.0e}: {tightened_why})" if target < o["mesh_tol"] else ""
+            failed_check = False
             if worst <= target and residual <= switch_tol:
                 # Each segment's estimate restarts from the solution's own state, while
                 # verification integrates the whole flight: over many segments the
@@ -731,7 +732,7 @@ class DirectMethod(Method):
                                  "; its solution failed verification, and max_mesh_iterations is spent"))
                     break
                 target /= REFINE_MARGIN
-                tightened_why = f"the solution of iteration {it} failed verification"
+                tightened_why, failed_check = f"the solution of iteration {it} failed verification", True
             elif it == o["max_mesh_iterations"]:
                 status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimate "
                           f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}{tightened}), switch residual "
@@ -742,7 +743,7 @@ class DirectMethod(Method):
             else:
                 refined = refine(mesh, errors, target, min_nodes=o["mesh_min_nodes"],
                                  max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
-                if refined == mesh and tightened_why.endswith(f"iteration {it} failed verification"):
+                if refined == mesh and failed_check:
                     # What failed is not in the state estimates (the cost's quadrature,
                     # say: smooth_problem on 2 x 3 LGL nodes has state estimates of 5e-12
                     # and a cost error of 7.5e-5), so every segment is refined as if

@@ -375,7 +375,7 @@ def _derivative_functions(fns, n_x, n_u) -> dict:
         Hu = ca.gradient(H, u)
         targs = [t, x, u, p]
         cached = {
-            # Dense: NumericFunction reads the output buffer as a full vector.
+            # Dense: adjoint_costate reads its rows as full vectors (vec(f_x), then L_x).
             "fx_Lx": ca.Function("fx_Lx", targs, [ca.densify(ca.vertcat(ca.vec(ca.jacobian(f, x)),
                                                                          ca.gradient(L, x)))]),
             "fu": ca.Function("fu", targs, [ca.densify(ca.vec(ca.jacobian(f, u)))]),
