@@ -16,6 +16,7 @@ as variable bounds, the fixed final time and the OCP's parameters as NLP paramet
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import shutil
@@ -741,15 +742,15 @@ class DirectMethod(Method):
             if jump is not None and jump.total_nodes > mesh.total_nodes:
                 refined = jump
             else:
-                refined = refine(mesh, errors, target, min_nodes=o["mesh_min_nodes"],
-                                 max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+                step = functools.partial(refine, mesh, tol=target, min_nodes=o["mesh_min_nodes"],
+                                         max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+                refined = step(errors)
                 if refined == mesh and failed_check:
                     # What failed is not in the state estimates (the cost's quadrature,
                     # say: smooth_problem on 2 x 3 LGL nodes has state estimates of 5e-12
                     # and a cost error of 7.5e-5), so every segment is refined as if
                     # its estimate were ten times the target.
-                    refined = refine(mesh, np.maximum(errors, 10 * target), target, min_nodes=o["mesh_min_nodes"],
-                                     max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
+                    refined = step(np.maximum(errors, 10 * target))
             jump = None
             refined = place_switches(refined, switches, sol.t_final,
                                      default_nodes=1 if self.mesh_order is not None else None)

@@ -315,17 +315,19 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
         steps = grid.size - 1
         M, C = M_all[start:start + 2 * steps + 1], C_all[start:start + 2 * steps + 1]
         start += 2 * steps + 1
+
+        def slope(j, Y):  # dZ/dt at stage j: M Z, plus -L_x in the psi column
+            out = M[j] @ Y
+            out[:, -1] += C[j]
+            return out
+
         at = [Z]
         for k in range(steps):
-            h = grid[k + 1] - grid[k]
-            k1 = M[k] @ Z
-            k1[:, -1] += C[k]
-            k2 = M[steps + 1 + k] @ (Z + 0.5 * h * k1)
-            k2[:, -1] += C[steps + 1 + k]
-            k3 = M[steps + 1 + k] @ (Z + 0.5 * h * k2)
-            k3[:, -1] += C[steps + 1 + k]
-            k4 = M[k + 1] @ (Z + h * k3)
-            k4[:, -1] += C[k + 1]
+            h, mid = grid[k + 1] - grid[k], steps + 1 + k
+            k1 = slope(k, Z)
+            k2 = slope(mid, Z + 0.5 * h * k1)
+            k3 = slope(mid, Z + 0.5 * h * k2)
+            k4 = slope(k + 1, Z + h * k3)
             Z = Z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             if (k + 1) % q == 0:
                 at.append(Z)

@@ -140,9 +140,10 @@ class Solution:
         Costate estimate at the nodes where the method yields one, else None.
     stats : dict
         ``solve_time_s`` (the solver call only), ``build_time_s`` (0 when a built NLP
-        was reused), ``graph`` (a direct method's NLP graph, "mx" or "sx"), ``verify_time_s``, ``iterations``, ``n_variables``,
-        ``n_constraints``, ``method`` and ``options``, and where available the
-        solver's own time ``solver_time_s``.
+        was reused), ``graph`` (a direct method's NLP graph, "mx" or "sx"),
+        ``verify_time_s``, ``iterations``, ``n_variables``, ``n_constraints``,
+        ``method`` and ``options``, and where available the solver's own time
+        ``solver_time_s``.
     verification : Verification or None
         The independent check; None only when verification was switched off.
     method : str
