@@ -28,8 +28,8 @@ import casadi as ca
 import numpy as np
 
 from .cache import LRUCache
-from .mesh import (REFINE_MARGIN, Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual,
-                   switch_times)
+from .mesh import Mesh, count_or_list
+from .refinement import HRule, MeshOutcome, PhRule, refine_adaptively
 from .ocp import OCP
 from .solution import INTEGRATORS, Solution, verify
 
@@ -364,6 +364,7 @@ class _Block:
     lb: float = -math.inf
     ub: float = math.inf
     offset: int = 0
+    pins: list = dataclasses.field(default_factory=list)  # "u": (rows, column, +1 upper / -1 lower bound)
 
 
 class NLPBuilder:
@@ -410,6 +411,12 @@ class NLPBuilder:
                                   initial, final, guess, lb, ub, self._n_w))
         self._n_w += rows * cols
         return sym
+
+    def pin(self, sym, rows, column: int, side: int):
+        """Fix the control ``column`` of the ``"u"`` block ``sym`` to its upper (``side``
+        +1) or lower (-1) bound at ``rows``; the bound's value is read at solve time."""
+        block = next(b for b in self.blocks if b.sym is sym)
+        block.pins.append((list(rows), int(column), int(side)))
 
     def constrain(self, expr, lb=0.0, ub=0.0, name="g", linear=None):
         """Add ``lb <= linear + expr <= ub`` (any shape; bounds broadcast).
@@ -510,6 +517,8 @@ class NLPBuilder:
             elif b.kind == "u":
                 lb = np.tile(ulo, (shape[0], 1))
                 ub = np.tile(uhi, (shape[0], 1))
+                for rows, col, side in b.pins:
+                    lb[rows, col] = ub[rows, col] = (uhi if side > 0 else ulo)[col]
                 g0 = np.clip(guess.u(b.s * tf_g), lb, ub)
             else:
                 lb = np.full(shape, b.lb)
@@ -660,112 +669,58 @@ class DirectMethod(Method):
         """This method with the same options on a fixed ``mesh``."""
         opts = {k: v for k, v in self.opts.items() if v is not None}
         opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed")
+        if "knots" in self.options:
+            opts["knots"] = [None if k is None else list(k) for k in mesh.knots] or None
+            opts["bound_arcs"] = [list(r) for r in mesh.bound_arcs] or None
         if "control_bounds_between" in self.options and opts.get("control_bounds_between") is None:
             opts["control_bounds_between"] = True
         return type(self)(**opts)
 
     def _solve_adaptive(self, ocp: OCP, guess: Guess) -> Solution:
-        """``mesh="adaptive"``: solve, estimate, refine, re-solve warm-started from the
-        last solution, until every segment's error estimate is within ``mesh_tol`` (and
-        every switch's break within ``sqrt(10 mesh_tol)`` of it) and the solution then
-        verifies, or ``max_mesh_iterations`` refinements are spent (:mod:`methods.mesh`).
-        A mesh within the tolerances whose solution fails verification is refined on
-        towards a tenfold smaller target."""
+        """``mesh="adaptive"``: the loop of :func:`methods.refinement.refine_adaptively`
+        with this method's rule (:meth:`_refinement_rule`), from the mesh of ``nodes`` and
+        ``segments``, or from the guess's final mesh when the guess is a converged (so
+        verified) adaptive solution of this method, a sweep's neighbour (option
+        ``mesh_from_guess``): that mesh already resolves a nearby solution, so the
+        refinements (and NLP builds) that led to it are skipped."""
         o = self.opts
         t_start = time.perf_counter()
         mesh = self.mesh
-        prior, jump = guess.solution, None
+        prior = guess.solution
         if o["mesh_from_guess"] and prior is not None and prior.method == self.name \
                 and prior.stats.get("mesh_converged"):
-            # A neighbour's converged mesh already resolves a nearby solution: the first
-            # refinement goes straight there, skipping the refinements (and NLP builds)
-            # that led to it. The first solve stays on the given mesh, so that a case
-            # the coarse mesh resolves, or declares infeasible, costs what it did.
-            jump = Mesh(tuple(prior.stats["mesh"]["breaks"]), tuple(prior.stats["mesh"]["nodes"]))
-        if self.mesh_order is not None:  # local schemes refine interval by interval
+            mesh = Mesh.from_dict(prior.stats["mesh"])
+        elif self.mesh_order is not None:  # local schemes refine interval by interval
             grid = mesh.interval_grid()
             mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
-        history, totals = [], {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
-        g = guess
-        status = ""
-        # A break misplaced by d (a fraction of t_f) from a switch costs about d^2 in
-        # the objective, so the breaks must sit within sqrt(mesh_tol) of the switches.
-        target, tightened_why = o["mesh_tol"], ""  # tightened when a converged mesh's solution does not verify
-        for it in range(o["max_mesh_iterations"] + 1):
-            t0 = time.perf_counter()
-            sol = self._on_mesh(mesh)._solve_nlp(ocp, g)
+        totals = {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
+
+        def solve_on(m, g):
+            sol = self._on_mesh(m)._solve_nlp(ocp, g)
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
-            errors = (segment_errors(sol, mesh, o["verify_integrator"]) if sol.success
-                      else np.full(mesh.segments, np.nan))
-            if self.mesh_order is not None:
-                # A local scheme's errors add up over its many intervals: judge each per
-                # unit of normalised time, so that their sum stays within mesh_tol.
-                errors = errors / mesh.widths
-            worst = float(np.max(errors))
-            history.append({"iteration": it, "mesh": mesh.as_dict(), "segments": mesh.segments,
-                            "total_nodes": mesh.total_nodes, "max_error": worst,
-                            "errors": [float(e) for e in errors], "success": bool(sol.success),
-                            "ipopt_iterations": sol.stats.get("iterations"),
-                            "time_s": time.perf_counter() - t0})
-            if not sol.success:
-                status = f"stopped: the NLP failed on mesh iteration {it} ({sol.status})"
-                break
-            switches = switch_times(sol, own_costate=self.smooth_costate)
-            residual = switch_residual(mesh, switches, sol.t_final)
-            history[-1]["switch_residual"] = residual
-            switch_tol = math.sqrt(10 * target)
-            tightened = f" (tightened to {target:.0e}: {tightened_why})" if target < o["mesh_tol"] else ""
-            failed_check = False
-            if worst <= target and residual <= switch_tol:
-                # Each segment's estimate restarts from the solution's own state, while
-                # verification integrates the whole flight: over many segments the
-                # estimates can add up past verify_tol (fig5 at P0 = 0.01: 84 segments
-                # within 8.6e-8, terminal error 1.09e-6). A converged mesh whose solution
-                # fails verification is refined on, towards a tenfold smaller target.
-                check = self._verify(sol) if o["verify"] else None
-                if check is not None:
-                    history[-1].update(verified=bool(check.passed), verification=check.message)
-                if check is None or check.passed or it == o["max_mesh_iterations"]:
-                    status = (f"converged: max error estimate {worst:.2e} <= mesh_tol {o['mesh_tol']:.0e}"
-                              f"{tightened}, switch breaks within {residual:.1e} of the switches, at iteration {it}"
-                              + ("" if check is None or check.passed else
-                                 "; its solution failed verification, and max_mesh_iterations is spent"))
-                    break
-                target /= REFINE_MARGIN
-                tightened_why, failed_check = f"the solution of iteration {it} failed verification", True
-            elif it == o["max_mesh_iterations"]:
-                status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimate "
-                          f"{worst:.2e} (mesh_tol {o['mesh_tol']:.0e}{tightened}), switch residual "
-                          f"{residual:.1e} (tolerance {switch_tol:.0e})")
-                break
-            if jump is not None and jump.total_nodes > mesh.total_nodes:
-                refined = jump
-            else:
-                step = functools.partial(refine, mesh, tol=target, min_nodes=o["mesh_min_nodes"],
-                                         max_nodes=o["mesh_max_nodes"], order=self.mesh_order)
-                refined = step(errors)
-                if refined == mesh and failed_check:
-                    # What failed is not in the state estimates (the cost's quadrature,
-                    # say: smooth_problem on 2 x 3 LGL nodes has state estimates of 5e-12
-                    # and a cost error of 7.5e-5), so every segment is refined as if
-                    # its estimate were ten times the target.
-                    refined = step(np.maximum(errors, 10 * target))
-            jump = None
-            refined = place_switches(refined, switches, sol.t_final,
-                                     default_nodes=1 if self.mesh_order is not None else None)
-            if refined == mesh:
-                # Nothing left to change: another solve would repeat this one.
-                status = (f"stalled at iteration {it}: the refinement returns the same mesh; max error "
-                          f"estimate {worst:.2e} (mesh_tol {o['mesh_tol']:.0e}), switch residual {residual:.1e} "
-                          f"(tolerance {switch_tol:.0e})")
-                break
-            mesh = refined
-            g = Guess.from_user(ocp, sol)
+            return sol
+
+        sol, outcome, status, history, final = refine_adaptively(
+            solve_on, self._verify if o["verify"] else None, self._refinement_rule(), mesh, guess,
+            lambda s: Guess.from_user(ocp, s), tol=o["mesh_tol"], max_iterations=o["max_mesh_iterations"])
+        converged = outcome is MeshOutcome.CONVERGED
         sol.stats.update(totals)
-        sol.stats.update(mesh=mesh.as_dict(), mesh_history=history, mesh_status=status,
-                         mesh_converged=status.startswith("converged"), mesh_time_s=time.perf_counter() - t_start)
+        # The next case starts from the final mesh with each free knot re-bracketed
+        # around where this solve put it.
+        handed = final.with_free_knots(final.free) if final.free else final
+        sol.stats.update(mesh=handed.as_dict(), mesh_history=history, mesh_status=status,
+                         mesh_outcome=outcome.value, mesh_converged=converged,
+                         mesh_time_s=time.perf_counter() - t_start)
         return sol
+
+    def _refinement_rule(self):
+        """The rule of this method's adaptive mesh (:mod:`methods.refinement`)."""
+        o = self.opts
+        if self.mesh_order is not None:
+            return HRule(order=self.mesh_order, integrator=o["verify_integrator"], own_costate=self.smooth_costate)
+        return PhRule(min_nodes=o["mesh_min_nodes"], max_nodes=o["mesh_max_nodes"], integrator=o["verify_integrator"],
+                      own_costate=self.smooth_costate, free_knots=o["knots"] != "fixed")
 
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's

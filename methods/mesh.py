@@ -86,6 +86,43 @@ class Mesh:
 
     breaks: tuple
     nodes: tuple
+    #: One entry per interior break: None for a hard knot (a fixed time), or the
+    #: bracket ``(lo, hi)`` (fractions of the final time) within which the NLP places a
+    #: free knot, with ``breaks`` holding its estimate. Empty: every knot is hard.
+    knots: tuple = ()
+    #: Empty, or one entry per segment with one value per control: +1 (-1) fixes the
+    #: control to its upper (lower) bound on that segment, 0 leaves it free (an arc
+    #: known to be saturated, :func:`saturated_arcs`).
+    bound_arcs: tuple = ()
+
+    def __post_init__(self):
+        if self.bound_arcs and len(self.bound_arcs) != len(self.nodes):
+            raise ValueError(f"option `bound_arcs` has {len(self.bound_arcs)} entries for {len(self.nodes)} segments")
+        if not any(any(r) for r in self.bound_arcs):
+            object.__setattr__(self, "bound_arcs", ())
+        if self.knots and len(self.knots) != len(self.breaks) - 2:
+            raise ValueError(f"option `knots` has {len(self.knots)} entries for {len(self.breaks) - 2} interior breaks")
+        if not any(k is not None for k in self.knots):
+            object.__setattr__(self, "knots", ())
+        for j, k in enumerate(self.knots):
+            if k is not None and not (self.breaks[j] <= k[0] <= self.breaks[j + 1] <= k[1] <= self.breaks[j + 2]):
+                raise ValueError(f"option `knots`: the bracket {list(k)} of break {j + 1} must hold its estimate "
+                                 f"{self.breaks[j + 1]} and lie within its neighbours")
+
+    @property
+    def free(self) -> list[int]:
+        """Indices into ``breaks`` of the free knots."""
+        return [j + 1 for j, k in enumerate(self.knots) if k is not None]
+
+    def with_free_knots(self, which=None) -> "Mesh":
+        """This mesh with the interior breaks ``which`` (indices into ``breaks``; None:
+        all) free, each bracketed by the midpoints to its neighbours."""
+        b = self.breaks
+        which = range(1, len(b) - 1) if which is None else which
+        knots = list(self.knots) if self.knots else [None] * (len(b) - 2)
+        for j in which:
+            knots[j - 1] = (0.5 * (b[j - 1] + b[j]), 0.5 * (b[j] + b[j + 1]))
+        return Mesh(self.breaks, self.nodes, tuple(knots), self.bound_arcs)
 
     @property
     def segments(self) -> int:
@@ -146,7 +183,18 @@ class Mesh:
         return np.concatenate(pieces + [[1.0]])
 
     def as_dict(self) -> dict:
-        return {"breaks": list(self.breaks), "nodes": list(self.nodes)}
+        d = {"breaks": list(self.breaks), "nodes": list(self.nodes)}
+        if self.knots:
+            d["knots"] = [None if k is None else list(k) for k in self.knots]
+        if self.bound_arcs:
+            d["bound_arcs"] = [list(r) for r in self.bound_arcs]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Mesh":
+        """The inverse of :meth:`as_dict`."""
+        knots = tuple(None if k is None else tuple(k) for k in d.get("knots") or ())
+        return cls(tuple(d["breaks"]), tuple(d["nodes"]), knots, tuple(tuple(r) for r in d.get("bound_arcs") or ()))
 
 
 def count_or_list(minimum):
@@ -218,13 +266,44 @@ def switch_times(sol, own_costate: bool = False) -> list[float]:
     both), where the line through the two nearest nodes off the bound meets it.
     """
     ocp = sol.ocp
+    lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
+    sig = switching_signal(sol, own_costate)
+    if sig is None:
+        return []  # no bound, no switch
+    t, signal, kinds = sig
+    out = []
+    for i, kind in enumerate(kinds):
+        if kind == "signal":
+            for bound, sign in ((hi[i], 1.0), (lo[i], -1.0)):
+                if np.isfinite(bound):
+                    out += _crossings(t, sign * (signal[:, i] - bound))
+        elif kind == "bang-bang":
+            out += _crossings(t, signal[:, i] - 0.5 * (lo[i] + hi[i]), reach=1)
+        elif kind == "control":
+            out += _switches_from_controls(t, signal[:, i], lo[i], hi[i])
+    return sorted(out)
+
+
+def switching_signal(sol, own_costate: bool = False):
+    """The signal whose crossings of a bound are the switches, at the solution's nodes.
+
+    Returns
+    -------
+    (t, signal, kinds) or None
+        ``t`` the distinct node times (s), ``signal`` shape (len(t), n_u) and per control
+        its kind: ``"signal"`` (the unconstrained minimiser of the Hamiltonian,
+        ``u - H_u / H_uu``, beyond a bound on a saturated arc), ``"bang-bang"`` (the
+        clipped control), ``"control"`` (the clipped control, no costate) or ``None``
+        (an unbounded control). None when no control has a bound.
+    """
+    ocp = sol.ocp
     t = np.asarray(sol.t, dtype=float)
     order = np.argsort(t, kind="stable")
     keep = np.concatenate([[True], np.diff(t[order]) > 0])  # a join's node counted once
     idx = order[keep]
     lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
     if not (np.any(np.isfinite(lo)) or np.any(np.isfinite(hi))):
-        return []  # no bound, no switch
+        return None
     t, u = t[idx], np.clip(np.asarray(sol.u, dtype=float)[idx], lo, hi)
     x = sol.state_at(t)
     d = _derivative_functions(ocp.functions(), ocp.n_x, ocp.n_u)
@@ -237,23 +316,56 @@ def switch_times(sol, own_costate: bool = False) -> list[float]:
             lam = np.asarray(sol.costate, dtype=float)[idx]
         else:
             lam = adjoint_costate(sol, t)
+    signal, kinds = u.copy(), []
     if lam is not None:
         args = (t, x.T, u.T, lam.T, p)
         Hu = np.asarray(d["Hu"].map(n)(*args)).reshape(ocp.n_u, n)
         free = u - (Hu / np.where(Luu > 0, np.asarray(d["Huu"].map(n)(*args)).reshape(ocp.n_u, n), 1.0)).T
-    out = []
     for i in range(ocp.n_u):
         if not (np.isfinite(lo[i]) or np.isfinite(hi[i])):
-            continue
-        if curved[i] and lam is not None:
-            for bound, sign in ((hi[i], 1.0), (lo[i], -1.0)):
-                if np.isfinite(bound):
-                    out += _crossings(t, sign * (free[:, i] - bound))
+            kinds.append(None)
+        elif curved[i] and lam is not None:
+            signal[:, i] = free[:, i]
+            kinds.append("signal")
         elif not curved[i] and np.all(Luu[i] == 0) and np.isfinite(lo[i]) and np.isfinite(hi[i]):
-            out += _crossings(t, u[:, i] - 0.5 * (lo[i] + hi[i]), reach=1)
+            kinds.append("bang-bang")
         else:
-            out += _switches_from_controls(t, u[:, i], lo[i], hi[i])
-    return sorted(out)
+            kinds.append("control")
+    return t, signal, kinds
+
+
+def saturated_arcs(sol, mesh: "Mesh", own_costate: bool = False) -> tuple:
+    """Per segment of ``mesh`` and per control: +1 where ``sol`` holds the control on
+    its upper bound over the whole segment, -1 on its lower bound, 0 elsewhere.
+
+    A segment counts as saturated when at every node of ``sol`` inside it, away from its
+    ends (a tenth of its width), the switching signal (:func:`switching_signal`) lies on
+    or beyond the bound or the control sits on it (within :data:`ACTIVE_TOL`), and there
+    is at least one such node. On a segment so marked the next transcription fixes
+    the control to its bound, so that a free knot at the arc's end has to sit where
+    the control leaves the bound."""
+    sig = switching_signal(sol, own_costate)
+    if sig is None:
+        return ()
+    t, signal, kinds = sig
+    lo, hi = (np.asarray(b, dtype=float) for b in sol.ocp.u_bounds)
+    u = np.clip(sol.control_at(t), lo, hi)
+    s = t / sol.t_final
+    out = []
+    for a, b in zip(mesh.breaks[:-1], mesh.breaks[1:]):
+        inside = (s > a + 0.1 * (b - a)) & (s < b - 0.1 * (b - a))
+        row = []
+        for i, kind in enumerate(kinds):
+            side = 0
+            if kind is not None and inside.any():
+                v, ui = signal[inside, i], u[inside, i]
+                for bound, sgn in ((hi[i], 1), (lo[i], -1)):
+                    slack = ACTIVE_TOL * max(1.0, abs(bound))
+                    if np.isfinite(bound) and np.all((sgn * (v - bound) >= -slack) | (abs(ui - bound) <= slack)):
+                        side = sgn
+            row.append(side)
+        out.append(tuple(row))
+    return tuple(out) if any(any(r) for r in out) else ()
 
 
 def adjoint_costate(sol, t) -> np.ndarray | None:

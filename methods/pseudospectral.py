@@ -36,6 +36,7 @@ import numpy as np
 
 from . import nodes as nodes_mod
 from .base import DirectMethod, NLPBuilder, Option, mesh_options
+from .mesh import Mesh
 
 __all__ = ["Scheme", "Pseudospectral", "LGL", "LG", "LGR", "CGL", "PiecewisePolynomial"]
 
@@ -230,20 +231,51 @@ class Pseudospectral(DirectMethod):
             cls.min_nodes = m
             cls.options = {
                 **DirectMethod.options, **mesh_options(m, 40, "collocation points per segment"),
+                "knots": Option(
+                    None, (str, list, tuple, type(None)), _knots_check,
+                    'None, one of "fixed", "free", or one entry per interior break: None (fixed) or a bracket '
+                    "[lo, hi]",
+                    'segment breaks as decision variables: "free" lets the NLP place every interior break of '
+                    "`segments` within the midpoints to its neighbours (Ross and Fahroo's soft knots); a list "
+                    "gives each break's bracket (fractions of the final time) or None for a fixed break. "
+                    'Adaptive meshes put free knots at the switches unless knots="fixed" (breaks placed at the '
+                    "estimated switches instead); None: fixed on fixed meshes, free at the switches on adaptive ones"),
+                "bound_arcs": Option(
+                    None, (list, tuple, type(None)), _bound_arcs_check,
+                    "None, or one list per segment with one of -1, 0, +1 per control",
+                    "fix a control to its upper (+1) or lower (-1) bound on a segment (an arc known to be "
+                    "saturated: adaptive meshes set it, so a free knot at the arc's end finds the switch)"),
                 "control_bounds_between": Option(
                     None, (bool, type(None)), None, "True, False or None",
                     "also bound the control polynomial midway between its points and at the segment ends "
                     "(None: on adaptive meshes only), so it cannot overshoot a bound there"),
             }
 
+    def __init__(self, **options):
+        super().__init__(**options)
+        knots = self.opts["knots"]
+        if knots == "free":
+            self.mesh = self.mesh.with_free_knots()
+        elif isinstance(knots, (list, tuple)):
+            self.mesh = Mesh(self.mesh.breaks, self.mesh.nodes,
+                             tuple(None if k is None else (float(k[0]), float(k[1])) for k in knots))
+        if self.opts["bound_arcs"] is not None:
+            self.mesh = dataclasses.replace(self.mesh, bound_arcs=tuple(tuple(int(v) for v in r)
+                                                                        for r in self.opts["bound_arcs"]))
+            self.opts["bound_arcs"] = [list(r) for r in self.mesh.bound_arcs] or None
+        # One spelling per mesh, so equal meshes share one built NLP.
+        if self.mesh.knots:
+            self.opts["knots"] = [None if k is None else list(k) for k in self.mesh.knots]
+
     def _transcribe(self, b: NLPBuilder):
         ocp, fns = b.ocp, b.fns
         mesh = self.mesh
         segs = [self.scheme.segment(n) for n in mesh.nodes]
         breaks = np.asarray(mesh.breaks)
-        s, s_u = _node_fractions(segs, breaks)
+        s, s_u = _node_fractions(segs, breaks)  # at the knots' estimates: where guesses are sampled
         X = b.variable("X", s.size, ocp.n_x, "x", s=s, initial=True, final=True)
         U = b.variable("U", sum(len(v) for v in s_u), ocp.n_u, "u", s=np.concatenate(s_u))
+        brk = _break_symbols(b, mesh)
         cost = 0
         x0 = u0 = 0
         for k, sg in enumerate(segs):
@@ -253,8 +285,11 @@ class Pseudospectral(DirectMethod):
             Uk = U[u0:u0 + nc, :]
             x0, u0 = x0 + m, u0 + nc
             Xc = Xk[colloc.tolist(), :]
-            h = b.tf * (breaks[k + 1] - breaks[k]) / 2
-            tk = b.tf * ca.DM(s_u[k]).T
+            for i, side in enumerate(mesh.bound_arcs[k] if mesh.bound_arcs else ()):
+                if side:
+                    b.pin(U, range(u0 - nc, u0), i, side)
+            h = b.tf * (brk[k + 1] - brk[k]) / 2
+            tk = b.tf * (brk[k] + (brk[k + 1] - brk[k]) * ca.DM((sg["pts"][colloc] + 1) / 2).T)
             args = (tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))
             F = fns.f.map(nc)(*args)  # (n_x, nc)
             b.constrain(-h * F.T, linear=ca.DM(sg["D"]) @ Xk[poly.tolist(), :], name="defect")
@@ -268,7 +303,8 @@ class Pseudospectral(DirectMethod):
                 # (and the segment's ends), as variables that carry the control bounds.
                 pts_u = sg["pts"][colloc]
                 knots = np.unique(np.concatenate([[-1.0], pts_u, [1.0]]))
-                check = np.setdiff1d(np.concatenate([0.5 * (knots[:-1] + knots[1:]), knots]), pts_u)
+                between = [knots[:-1] + (knots[1:] - knots[:-1]) * f for f in CHECK_FRACTIONS]
+                check = np.setdiff1d(np.concatenate(between + [knots]), pts_u)
                 V = b.variable(f"U_between_{k}", check.size, ocp.n_u, "u",
                                s=breaks[k] + (check + 1) / 2 * (breaks[k + 1] - breaks[k]))
                 b.constrain(-V, linear=ca.DM(nodes_mod.interpolation_matrix(pts_u, check)) @ Uk,
@@ -281,6 +317,8 @@ class Pseudospectral(DirectMethod):
         segs, mesh = layout["segs"], self.mesh
         X, U = b.value("X", w), b.value("U", w)
         breaks = np.asarray(mesh.breaks)
+        if mesh.free:
+            breaks[mesh.free] = b.value("knots", w).ravel()
         t = _node_fractions(segs, breaks)[0] * tf
         Xs, Us, u_nodes = [], [], []
         x0 = u0 = 0
@@ -312,7 +350,8 @@ class Pseudospectral(DirectMethod):
             "t": t, "x": X, "u": u_nodes, "costate": costate,
             "state_interpolant": state, "control_interpolant": control,
             "breakpoints": breaks * tf,
-            "extras": {"defect_multipliers": nu},
+            "extras": {"defect_multipliers": nu,
+                       **({"knots": [float(breaks[j]) for j in mesh.free]} if mesh.free else {})},
         }
 
     def _costate(self, segs, nu, nu_end, rows):
@@ -346,6 +385,51 @@ class Pseudospectral(DirectMethod):
                 lam[-1] = -D[:, -1] @ nu[k]
             start += m
         return lam
+
+
+#: Where ``control_bounds_between`` bounds the control polynomial between two
+#: neighbouring control points (fractions of their gap).
+CHECK_FRACTIONS = (0.5,)
+
+#: The smallest width of a segment between two free knots, as a fraction of its width
+#: at the estimates: keeps every segment's time scaling positive.
+MIN_KNOT_GAP = 1e-3
+
+
+def _knots_check(v) -> bool:
+    if v is None:
+        return True
+    if isinstance(v, str):
+        return v in ("fixed", "free")
+    return all(k is None or (isinstance(k, (list, tuple)) and len(k) == 2
+                             and all(isinstance(e, (int, float)) and np.isfinite(e) for e in k)) for k in v)
+
+
+def _bound_arcs_check(v) -> bool:
+    return v is None or all(isinstance(r, (list, tuple)) and all(e in (-1, 0, 1) for e in r) for r in v)
+
+
+def _break_symbols(b: NLPBuilder, mesh: Mesh) -> list:
+    """The segment breaks as fractions of the final time: numbers at hard knots,
+    decision variables (block ``"knots"``, bounded by their brackets) at free ones.
+
+    A free knot enters the time scaling ``(t_{k+1} - t_k) / 2`` of the segments on
+    both sides of it, so the NLP moves it to where the solution has its corner
+    (Ross and Fahroo's soft knots)."""
+    brk = [float(v) for v in mesh.breaks]
+    free = mesh.free
+    if not free:
+        return brk
+    lo = np.array([[mesh.knots[j - 1][0]] for j in free])
+    hi = np.array([[mesh.knots[j - 1][1]] for j in free])
+    T = b.variable("knots", len(free), 1, "free", guess=np.array([[mesh.breaks[j]] for j in free]), lb=lo, ub=hi)
+    for i, j in enumerate(free):
+        brk[j] = T[i]
+    for k in range(len(brk) - 1):
+        if k in free and k + 1 in free:  # (a bracket keeps a knot next to a hard break away from it)
+            gap = MIN_KNOT_GAP * (mesh.breaks[k + 1] - mesh.breaks[k])
+            b.constrain(brk[k + 1] - brk[k], gap, np.inf, name="knot_order")
+    return brk
 
 
 def _node_fractions(segs, breaks):

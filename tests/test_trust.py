@@ -87,7 +87,10 @@ def test_adaptive_mesh_reaches_the_indirect_optimum(name, method, indirect_costs
     assert st["mesh_converged"], st["mesh_status"]
     history = st["mesh_history"]
     assert history[0]["mesh"]["breaks"] == [0.0, 0.25, 0.5, 0.75, 1.0]
-    assert history[-1]["mesh"] == st["mesh"]
+    # The final mesh is the last one solved, its free knots where the NLP put them.
+    assert history[-1]["mesh"]["nodes"] == st["mesh"]["nodes"]
+    free = [j + 1 for j, k in enumerate(st["mesh"].get("knots", [])) if k is not None]
+    np.testing.assert_allclose([st["mesh"]["breaks"][j] for j in free], history[-1]["knots"], rtol=0, atol=1e-15)
     assert history[-1]["max_error"] <= 1e-8
     for h in history:
         assert set(h) >= {"iteration", "mesh", "max_error", "ipopt_iterations", "time_s", "total_nodes"}
@@ -160,18 +163,18 @@ def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification
 
 
 def test_adaptive_mesh_starts_from_a_neighbours_mesh():
-    """A sweep's neighbour: started from a converged adaptive solution, the next solve's
-    first refinement is that solution's final mesh (breaks moved to the new switches),
-    and it still ends within the tolerance of the new J*; with ``mesh_from_guess=False``
-    it refines from ``nodes`` and ``segments`` step by step."""
+    """A sweep's neighbour: started from a converged adaptive solution, the next case
+    solves first on that solution's final mesh (its free knots re-bracketed around
+    where they were, so the NLP moves them to the new switches), and ends within the
+    tolerance of the new J* in one solve; with ``mesh_from_guess=False`` it refines from
+    ``nodes`` and ``segments`` step by step."""
     ocp, _, _ = bounded_double_integrator(5.0)
     first = solve(ocp, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8)
     assert first.stats["mesh_converged"]
     ocp2, known2, _ = bounded_double_integrator(5.1)
     nxt = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first)
     history = nxt.stats["mesh_history"]
-    assert history[0]["mesh"] == {"breaks": [0.0, 1.0], "nodes": [10]}
-    assert history[1]["mesh"]["nodes"] == first.stats["mesh"]["nodes"]
+    assert history[0]["mesh"] == first.stats["mesh"] and len(history) == 1
     assert nxt.verified and abs(nxt.cost - known2.cost) / known2.cost < 1e-7
     fresh = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first,
                   mesh_from_guess=False)

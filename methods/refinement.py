@@ -1,0 +1,388 @@
+"""The adaptive mesh loop (``mesh="adaptive"``) as a small state machine.
+
+A refinement *rule* judges a solved mesh and proposes the next one; the loop in
+:func:`refine_adaptively` only solves, asks the rule, verifies and records. Two rules:
+
+- :class:`PhRule`, the pseudospectral ph rule (Patterson, Hager & Rao) with free knots
+  (Ross & Fahroo's soft knots): every switch the solve shows (a control entering or
+  leaving a bound, a bang-bang switch, a state or path constraint becoming active or
+  inactive) gets a free knot, bracketed around its estimate, so that each arc is one
+  smooth polynomial and the NLP places the junction to solver precision; where a
+  segment's error estimate is above the target its degree rises or it splits.
+- :class:`HRule`, the h rule of the local schemes (trapezoid, Hermite-Simpson): more
+  intervals where the error per unit time is above the target, and a grid point at
+  each switch.
+
+Each pass of the loop ends in one of the :class:`MeshOutcome` values, whose message is
+``MESSAGES[outcome]``; ``stats["mesh_history"]`` holds one :class:`MeshStep` per solve
+(as a dict, so that it stores as JSON).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from .mesh import (ACTIVE_TOL, REFINE_MARGIN, Mesh, place_switches, refine, saturated_arcs, segment_errors,
+                   switch_residual, switch_times)
+
+__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively"]
+
+
+class MeshOutcome(enum.Enum):
+    """How an adaptive mesh loop ended."""
+
+    CONVERGED = "converged"
+    UNVERIFIED_AT_LIMIT = "converged-unverified"
+    NLP_FAILED = "nlp-failed"
+    ITERATION_LIMIT = "iteration-limit"
+    STALLED = "stalled"
+
+
+#: One message per outcome (``str.format`` fields from the last :class:`MeshStep` and
+#: the loop's target); ``stats["mesh_status"]`` is the formatted message.
+MESSAGES = {
+    MeshOutcome.CONVERGED: "converged: max error estimate {max_error:.2e} <= mesh_tol {mesh_tol:.0e}{tightened}, "
+                           "every switch on a knot, verified, at iteration {iteration}",
+    MeshOutcome.UNVERIFIED_AT_LIMIT: "not verified: the mesh meets mesh_tol {mesh_tol:.0e}{tightened} (max error "
+                                     "estimate {max_error:.2e}) but its solution failed verification, and "
+                                     "max_mesh_iterations is spent, at iteration {iteration}",
+    MeshOutcome.NLP_FAILED: "stopped: the NLP failed on mesh iteration {iteration} ({status})",
+    MeshOutcome.ITERATION_LIMIT: "not converged after {iteration} refinements (max_mesh_iterations): max error "
+                                 "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}{tightened}), switch residual "
+                                 "{switch_residual:.1e}",
+    MeshOutcome.STALLED: "stalled at iteration {iteration}: the refinement returns the same mesh; max error "
+                         "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
+}
+
+#: Where a segment's estimate is this far below the target and another segment needs
+#: a re-solve anyway, its degree falls (a neighbour's mesh may be larger than needed).
+COARSEN_BELOW = 1e-3
+
+
+@dataclasses.dataclass
+class MeshStep:
+    """One solve of the adaptive loop: a row of ``stats["mesh_history"]``.
+
+    Attributes
+    ----------
+    iteration : int
+        0 for the first solve.
+    mesh : dict
+        The mesh solved (:meth:`Mesh.as_dict`; free knots at their brackets' estimates).
+    segments, total_nodes : int
+    max_error : float
+        Largest segment error estimate (dimensionless; NaN when the NLP failed).
+    errors : list of float
+        Per segment.
+    success : bool
+        The NLP converged.
+    ipopt_iterations : int or None
+    time_s : float
+        Wall time of the solve and its estimate, s.
+    switch_residual : float or None
+        Distance (fraction of t_f) from the worst-served switch to its knot: 0 when every
+        switch lies inside a free knot's bracket, which the NLP then places exactly.
+    knots : list of float
+        Where the NLP put the free knots (fractions of t_f).
+    switches : list of float
+        The switch times (s) the solve shows.
+    verified : bool or None
+        Set when the mesh met its tolerances and its solution was verified.
+    verification : str or None
+        That verification's message.
+    """
+
+    iteration: int
+    mesh: dict
+    segments: int
+    total_nodes: int
+    max_error: float
+    errors: list
+    success: bool
+    ipopt_iterations: int | None
+    time_s: float
+    switch_residual: float | None = None
+    knots: list = dataclasses.field(default_factory=list)
+    switches: list = dataclasses.field(default_factory=list)
+    verified: bool | None = None
+    verification: str | None = None
+
+    def as_dict(self) -> dict:
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+
+
+@dataclasses.dataclass
+class Estimate:
+    """What a rule reads off one solve.
+
+    Attributes
+    ----------
+    solved : Mesh
+        The mesh as solved: free knots where the NLP put them.
+    errors : ndarray
+        Per segment, in the rule's measure.
+    switches : list of float
+        Switch times, s.
+    residual : float
+        :attr:`MeshStep.switch_residual`.
+    sol : Solution
+        The solve read.
+    arcs : tuple
+        The saturated arcs it shows on ``solved`` (:func:`methods.mesh.saturated_arcs`).
+    """
+
+    solved: Mesh
+    errors: np.ndarray
+    switches: list
+    residual: float
+    sol: object = None
+    arcs: tuple = ()
+
+    @property
+    def worst(self) -> float:
+        return float(np.max(self.errors))
+
+
+def solved_mesh(mesh: Mesh, sol) -> Mesh:
+    """``mesh`` with its free knots moved to where the solve put them (brackets kept)."""
+    if not mesh.free:
+        return mesh
+    breaks = list(mesh.breaks)
+    for j, v in zip(mesh.free, sol.extras["knots"]):
+        breaks[j] = float(v)
+    knots = tuple(None if k is None else (min(k[0], breaks[j + 1]), max(k[1], breaks[j + 1]))
+                  for j, k in enumerate(mesh.knots))
+    return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs)
+
+
+def constraint_switches(sol) -> list[float]:
+    """Times (s) where a state bound or a path constraint becomes active or inactive:
+    between neighbouring nodes whose activity differs (within :data:`ACTIVE_TOL`)."""
+    ocp = sol.ocp
+    t = np.asarray(sol.t, dtype=float)
+    t, idx = np.unique(t, return_index=True)
+    signals = []
+    x = np.asarray(sol.x, dtype=float)[idx]
+    for i, (lo, hi) in enumerate(zip(*ocp.x_bounds)):
+        if np.isfinite(lo) or np.isfinite(hi):
+            signals.append((x[:, i], lo, hi))
+    if ocp.functions().n_g:
+        fns, p = ocp.functions(), ocp.parameter_vector
+        u = np.asarray(sol.u, dtype=float)[idx]
+        g = np.asarray(fns.g.map(t.size)(t, x.T, u.T, np.repeat(p[:, None], t.size, axis=1)))
+        signals += [(g[i], 0.0, math.inf) for i in range(g.shape[0])]
+    out = []
+    for v, lo, hi in signals:
+        on = np.zeros(t.size, dtype=bool)
+        if np.isfinite(hi):
+            on |= v >= hi - ACTIVE_TOL * max(1.0, abs(hi))
+        if np.isfinite(lo):
+            on |= v <= lo + ACTIVE_TOL * max(1.0, abs(lo))
+        for j in np.flatnonzero(on[1:] != on[:-1]):
+            out.append(float(0.5 * (t[j] + t[j + 1])))
+    return sorted(out)
+
+
+class PhRule:
+    """The pseudospectral ph rule with a free knot at every switch.
+
+    Parameters
+    ----------
+    min_nodes, max_nodes : int
+        Degree range of a segment (options ``mesh_min_nodes``, ``mesh_max_nodes``).
+    integrator : str
+        Re-integrator of the error estimate.
+    own_costate : bool
+        Locate switches with the method's own costate (LG, LGR).
+    free_knots : bool
+        Put free knots at the switches (else breaks are placed by hand, as the h rule
+        does).
+    """
+
+    order = None
+
+    def __init__(self, *, min_nodes: int, max_nodes: int, integrator: str, own_costate: bool,
+                 free_knots: bool = True):
+        self.min_nodes, self.max_nodes = min_nodes, max_nodes
+        self.integrator, self.own_costate, self.free_knots = integrator, own_costate, free_knots
+
+    def estimate(self, sol, mesh: Mesh) -> Estimate:
+        solved = solved_mesh(mesh, sol)
+        errors = segment_errors(sol, solved, self.integrator)
+        switches = sorted(switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
+        arcs = saturated_arcs(sol, solved, self.own_costate) if self.free_knots else ()
+        return Estimate(solved, self._scale(errors, solved), switches, self._residual(solved, switches, sol.t_final),
+                        sol, arcs)
+
+    def _scale(self, errors, mesh):
+        return errors
+
+    def _residual(self, mesh: Mesh, switches, tf: float) -> float:
+        """0 when every switch sits in a free knot's bracket, away from its ends (the
+        NLP then places the knot on it); else how far the hard breaks are from them."""
+        if not self.free_knots:
+            return switch_residual(mesh, switches, tf)
+        worst = 0.0
+        for ts in switches:
+            k = self._serving_knot(mesh, ts / tf)
+            worst = max(worst, 0.0 if k is not None else switch_residual(Mesh(mesh.breaks, mesh.nodes), [ts], tf))
+        # A knot pressed against its bracket wants to move beyond it.
+        for j in mesh.free:
+            lo, hi = mesh.knots[j - 1]
+            room = hi - lo
+            if min(mesh.breaks[j] - lo, hi - mesh.breaks[j]) < 1e-6 * room:
+                worst = max(worst, math.inf)
+        return worst
+
+    @staticmethod
+    def _serving_knot(mesh: Mesh, s: float):
+        """The free knot whose bracket holds the switch at fraction ``s``, or None."""
+        for j in mesh.free:
+            lo, hi = mesh.knots[j - 1]
+            if lo < s < hi:
+                return j
+        return None
+
+    def converged(self, est: Estimate, target: float) -> bool:
+        # Without free knots a break misplaced by d costs about d^2 in the objective.
+        if not self.free_knots:
+            return est.worst <= target and est.residual <= math.sqrt(10 * target)
+        # With free knots, every switch must lie in a knot's bracket, and the arcs the
+        # solve shows saturated must be the ones it fixed (else a knot is only loosely
+        # held: a free control on a saturated arc lets it slide).
+        return est.worst <= target and est.residual == 0.0 and est.arcs == est.solved.bound_arcs
+
+    def next_mesh(self, est: Estimate, tf: float, target: float, force: bool = False) -> Mesh:
+        """The mesh of the next solve: the ph rule on the errors, then a free knot at
+        every switch (``force``: refine every segment, as if each estimate were ten
+        times the target, since what failed is not in the estimates)."""
+        mesh, errors = est.solved, np.asarray(est.errors, dtype=float)
+        if force:
+            errors = np.maximum(errors, 10 * target)
+        knots_at = [mesh.breaks[j] for j in mesh.free]
+        coarse = self._coarsen(mesh, errors, target) if np.any(errors > target) else mesh
+        refined = refine(coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes,
+                         order=self.order)
+        if not self.free_knots:
+            return place_switches(refined, est.switches, tf, default_nodes=self._split_nodes)
+        # Switches with no free knot of their own, and the free knots kept (each where
+        # the NLP put it, unless it pressed against its bracket: then at the switch).
+        wanted = []
+        for ts in est.switches:
+            s = ts / tf
+            j = self._serving_knot(mesh, s)
+            if j is None or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j]) \
+                    < 1e-6 * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0]):
+                wanted.append(s)
+            else:
+                wanted.append(mesh.breaks[j])
+        for s in knots_at:  # knots of the last solve that no switch claims stay free
+            if not any(abs(s - w) < 1e-12 for w in wanted):
+                wanted.append(s)
+        placed = place_switches(refined, [w * tf for w in sorted(wanted)], tf, default_nodes=self._split_nodes,
+                                min_width=1e-9)
+        free = [int(np.argmin(np.abs(np.asarray(placed.breaks) - w))) for w in wanted]
+        placed = placed.with_free_knots([j for j in sorted(set(free)) if 0 < j < len(placed.breaks) - 1])
+        return dataclasses.replace(placed, bound_arcs=saturated_arcs(est.sol, placed, self.own_costate))
+
+    _split_nodes = None
+
+    def _coarsen(self, mesh: Mesh, errors, target: float) -> Mesh:
+        nodes = [max(self.min_nodes, n - max(1, math.ceil(math.log(target / e) / math.log(max(n, 2)))) + 1)
+                 if 0 < e < COARSEN_BELOW * target else n for n, e in zip(mesh.nodes, errors)]
+        return Mesh(mesh.breaks, tuple(nodes), mesh.knots)
+
+
+class HRule(PhRule):
+    """The h rule of an order-``order`` local scheme: intervals where the error per unit
+    time is above the target, and a grid point at every switch (placed by hand: a local
+    scheme's free knots are phases of free duration, :class:`methods.MultiPhaseOCP`)."""
+
+    def __init__(self, *, order: int, integrator: str, own_costate: bool):
+        super().__init__(min_nodes=1, max_nodes=1, integrator=integrator, own_costate=own_costate, free_knots=False)
+        self.order = order
+
+    _split_nodes = 1
+
+    def _scale(self, errors, mesh):
+        # A local scheme's errors add up over its many intervals: judge each per unit
+        # of normalised time, so that their sum stays within the target.
+        return errors / mesh.widths
+
+    def _coarsen(self, mesh, errors, target):
+        return mesh
+
+
+def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule, mesh: Mesh, guess, make_guess,
+                      *, tol: float, max_iterations: int) -> tuple:
+    """Solve, estimate, refine, until the mesh meets ``tol`` and its solution verifies.
+
+    Parameters
+    ----------
+    solve_on : callable
+        ``solve_on(mesh, guess) -> Solution`` (one NLP solve, no verification).
+    verify : callable or None
+        ``verify(sol) -> Verification``; None skips it.
+    rule : PhRule or HRule
+    mesh : Mesh
+        The first mesh.
+    guess
+        The first solve's guess; later ones come from ``make_guess(sol)``.
+    tol : float
+        Option ``mesh_tol``.
+    max_iterations : int
+        Refinements after the first solve, at most.
+
+    Returns
+    -------
+    sol, outcome, status, history, final_mesh
+        The last solution, a :class:`MeshOutcome`, its message, the list of
+        :class:`MeshStep` and the mesh that solution was solved on (free knots where
+        the NLP put them).
+    """
+    history, target, why = [], tol, ""
+    for it in range(max_iterations + 1):
+        t0 = time.perf_counter()
+        sol = solve_on(mesh, guess)
+        est = rule.estimate(sol, mesh) if sol.success else None
+        step = MeshStep(it, mesh.as_dict(), mesh.segments, mesh.total_nodes,
+                        est.worst if est else math.nan, [float(e) for e in est.errors] if est else [],
+                        bool(sol.success), sol.stats.get("iterations"), time.perf_counter() - t0,
+                        est.residual if est else None, [float(v) for v in sol.extras.get("knots", [])],
+                        est.switches if est else [])
+        history.append(step)
+        if est is None:
+            outcome = MeshOutcome.NLP_FAILED
+            break
+        failed_check = False
+        if rule.converged(est, target):
+            check = verify(sol) if verify is not None else None
+            if check is not None:
+                step.verified, step.verification = bool(check.passed), check.message
+            if check is None or check.passed:
+                outcome = MeshOutcome.CONVERGED
+                break
+            if it == max_iterations:
+                outcome = MeshOutcome.UNVERIFIED_AT_LIMIT
+                break
+            target /= REFINE_MARGIN
+            why, failed_check = f"the solution of iteration {it} failed verification", True
+        elif it == max_iterations:
+            outcome = MeshOutcome.ITERATION_LIMIT
+            break
+        nxt = rule.next_mesh(est, sol.t_final, target, force=failed_check)
+        if nxt == mesh:
+            outcome = MeshOutcome.STALLED
+            break
+        mesh, guess = nxt, make_guess(sol)
+    final = est.solved if est is not None else mesh
+    tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
+    status = MESSAGES[outcome].format(**{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
+                                      mesh_tol=tol, tightened=tightened, status=sol.status)
+    return sol, outcome, status, [s.as_dict() for s in history], final
