@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from .cache import LRUCache
-from .mesh import Mesh, count_or_list
+from .mesh import REFINE_MARGIN, Mesh, count_or_list
 from .refinement import HRule, MeshOutcome, PhRule, refine_adaptively
 from .ocp import OCP
 from .solution import INTEGRATORS, Solution, verify
@@ -364,7 +364,7 @@ class _Block:
     lb: float = -math.inf
     ub: float = math.inf
     offset: int = 0
-    pins: list = dataclasses.field(default_factory=list)  # "u": (rows, column, +1 upper / -1 lower bound)
+    pins: list = dataclasses.field(default_factory=list)  # "x", "u": (rows, column, +1 upper / -1 lower bound)
 
 
 class NLPBuilder:
@@ -413,8 +413,9 @@ class NLPBuilder:
         return sym
 
     def pin(self, sym, rows, column: int, side: int):
-        """Fix the control ``column`` of the ``"u"`` block ``sym`` to its upper (``side``
-        +1) or lower (-1) bound at ``rows``; the bound's value is read at solve time."""
+        """Fix the state or control ``column`` of the ``"x"`` or ``"u"`` block ``sym`` to
+        its upper (``side`` +1) or lower (-1) bound at ``rows``; the bound's value is read
+        at solve time."""
         block = next(b for b in self.blocks if b.sym is sym)
         block.pins.append((list(rows), int(column), int(side)))
 
@@ -513,6 +514,8 @@ class NLPBuilder:
                         for i, v in enumerate(values):
                             if v is not None:
                                 lb[row, i] = ub[row, i] = g0[row, i] = v
+                for rows, col, side in b.pins:
+                    lb[rows, col] = ub[rows, col] = (xhi if side > 0 else xlo)[col]
                 g0 = np.clip(g0, lb, ub)
             elif b.kind == "u":
                 lb = np.tile(ulo, (shape[0], 1))
@@ -669,9 +672,13 @@ class DirectMethod(Method):
         """This method with the same options on a fixed ``mesh``."""
         opts = {k: v for k, v in self.opts.items() if v is not None}
         opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed")
+        if "mesh_tol" in self.options:
+            # A mesh judged to mesh_tol needs an NLP solved more tightly than that.
+            opts["tol"] = min(opts["tol"], opts["mesh_tol"] / REFINE_MARGIN)
         if "knots" in self.options:
             opts["knots"] = [None if k is None else list(k) for k in mesh.knots] or None
             opts["bound_arcs"] = [list(r) for r in mesh.bound_arcs] or None
+            opts["state_arcs"] = [list(r) for r in mesh.state_arcs] or None
         if "control_bounds_between" in self.options and opts.get("control_bounds_between") is None:
             opts["control_bounds_between"] = True
         return type(self)(**opts)

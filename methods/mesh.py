@@ -94,8 +94,15 @@ class Mesh:
     #: control to its upper (lower) bound on that segment, 0 leaves it free (an arc
     #: known to be saturated, :func:`saturated_arcs`).
     bound_arcs: tuple = ()
+    #: The same for the states: +1 (-1) holds a state on its upper (lower) bound over
+    #: the segment (a state-constrained arc, :func:`state_arcs`).
+    state_arcs: tuple = ()
 
     def __post_init__(self):
+        if self.state_arcs and len(self.state_arcs) != len(self.nodes):
+            raise ValueError(f"option `state_arcs` has {len(self.state_arcs)} entries for {len(self.nodes)} segments")
+        if not any(any(r) for r in self.state_arcs):
+            object.__setattr__(self, "state_arcs", ())
         if self.bound_arcs and len(self.bound_arcs) != len(self.nodes):
             raise ValueError(f"option `bound_arcs` has {len(self.bound_arcs)} entries for {len(self.nodes)} segments")
         if not any(any(r) for r in self.bound_arcs):
@@ -122,7 +129,7 @@ class Mesh:
         knots = list(self.knots) if self.knots else [None] * (len(b) - 2)
         for j in which:
             knots[j - 1] = (0.5 * (b[j - 1] + b[j]), 0.5 * (b[j] + b[j + 1]))
-        return Mesh(self.breaks, self.nodes, tuple(knots), self.bound_arcs)
+        return Mesh(self.breaks, self.nodes, tuple(knots), self.bound_arcs, self.state_arcs)
 
     @property
     def segments(self) -> int:
@@ -188,13 +195,16 @@ class Mesh:
             d["knots"] = [None if k is None else list(k) for k in self.knots]
         if self.bound_arcs:
             d["bound_arcs"] = [list(r) for r in self.bound_arcs]
+        if self.state_arcs:
+            d["state_arcs"] = [list(r) for r in self.state_arcs]
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Mesh":
         """The inverse of :meth:`as_dict`."""
         knots = tuple(None if k is None else tuple(k) for k in d.get("knots") or ())
-        return cls(tuple(d["breaks"]), tuple(d["nodes"]), knots, tuple(tuple(r) for r in d.get("bound_arcs") or ()))
+        return cls(tuple(d["breaks"]), tuple(d["nodes"]), knots, tuple(tuple(r) for r in d.get("bound_arcs") or ()),
+                   tuple(tuple(r) for r in d.get("state_arcs") or ()))
 
 
 def count_or_list(minimum):
@@ -332,6 +342,34 @@ def switching_signal(sol, own_costate: bool = False):
         else:
             kinds.append("control")
     return t, signal, kinds
+
+
+def state_arcs(sol, mesh: "Mesh") -> tuple:
+    """Per segment of ``mesh`` and per state: +1 where every node of ``sol`` in the
+    segment (its ends included) has the state on its upper bound (within
+    :data:`ACTIVE_TOL`), -1 on its lower bound, 0 elsewhere; () when none is.
+
+    On a segment so marked the next transcription holds the state on its bound (the
+    constrained arc of Bryson and Denham's problem), so that the free knots at the arc's
+    ends are its junctions."""
+    lo, hi = (np.asarray(b, dtype=float) for b in sol.ocp.x_bounds)
+    if not (np.any(np.isfinite(lo)) or np.any(np.isfinite(hi))):
+        return ()
+    t = np.asarray(sol.t, dtype=float)
+    s, x = t / sol.t_final, np.asarray(sol.x, dtype=float)
+    out = []
+    for a, b in zip(mesh.breaks[:-1], mesh.breaks[1:]):
+        inside = (s >= a - 1e-12) & (s <= b + 1e-12)
+        row = []
+        for i in range(x.shape[1]):
+            side = 0
+            for bound, sgn in ((hi[i], 1), (lo[i], -1)):
+                if np.isfinite(bound) and inside.sum() >= 2 and \
+                        np.all(np.abs(x[inside, i] - bound) <= ACTIVE_TOL * max(1.0, abs(bound))):
+                    side = sgn
+            row.append(side)
+        out.append(tuple(row))
+    return tuple(out) if any(any(r) for r in out) else ()
 
 
 def saturated_arcs(sol, mesh: "Mesh", own_costate: bool = False) -> tuple:
@@ -627,5 +665,5 @@ def refine(mesh: Mesh, errors, tol: float, *, min_nodes: int, max_nodes: int, or
             parts = max(math.ceil((n + P) / min_nodes), 2)
             for i in range(1, parts + 1):
                 nodes.append(min_nodes)
-                breaks.append(a + (b - a) * i / parts)
+                breaks.append(b if i == parts else a + (b - a) * i / parts)
     return Mesh(tuple(breaks), tuple(nodes))

@@ -245,6 +245,11 @@ class Pseudospectral(DirectMethod):
                     "None, or one list per segment with one of -1, 0, +1 per control",
                     "fix a control to its upper (+1) or lower (-1) bound on a segment (an arc known to be "
                     "saturated: adaptive meshes set it, so a free knot at the arc's end finds the switch)"),
+                "state_arcs": Option(
+                    None, (list, tuple, type(None)), _bound_arcs_check,
+                    "None, or one list per segment with one of -1, 0, +1 per state",
+                    "hold a state on its upper (+1) or lower (-1) bound over a segment (a state-constrained arc: "
+                    "adaptive meshes set it, so free knots at the arc's ends find its junctions)"),
                 "control_bounds_between": Option(
                     None, (bool, type(None)), None, "True, False or None",
                     "also bound the control polynomial midway between its points and at the segment ends "
@@ -263,6 +268,10 @@ class Pseudospectral(DirectMethod):
             self.mesh = dataclasses.replace(self.mesh, bound_arcs=tuple(tuple(int(v) for v in r)
                                                                         for r in self.opts["bound_arcs"]))
             self.opts["bound_arcs"] = [list(r) for r in self.mesh.bound_arcs] or None
+        if self.opts["state_arcs"] is not None:
+            self.mesh = dataclasses.replace(self.mesh, state_arcs=tuple(tuple(int(v) for v in r)
+                                                                        for r in self.opts["state_arcs"]))
+            self.opts["state_arcs"] = [list(r) for r in self.mesh.state_arcs] or None
         # One spelling per mesh, so equal meshes share one built NLP.
         if self.mesh.knots:
             self.opts["knots"] = [None if k is None else list(k) for k in self.mesh.knots]
@@ -285,9 +294,18 @@ class Pseudospectral(DirectMethod):
             Uk = U[u0:u0 + nc, :]
             x0, u0 = x0 + m, u0 + nc
             Xc = Xk[colloc.tolist(), :]
+            # A control collocated at a segment's end stays free there: with both ends
+            # collocated (LGL, CGL) and every control fixed, the defects would outnumber
+            # the free states.
+            ends = [j for j, c in enumerate(colloc) if sg["pts"][c] in (-1.0, 1.0)] if self.scheme.points in \
+                (nodes_mod.lgl, nodes_mod.cgl) else []
+            pinned = [u0 - nc + j for j in range(nc) if j not in ends]
             for i, side in enumerate(mesh.bound_arcs[k] if mesh.bound_arcs else ()):
                 if side:
-                    b.pin(U, range(u0 - nc, u0), i, side)
+                    b.pin(U, pinned, i, side)
+            for i, side in enumerate(mesh.state_arcs[k] if mesh.state_arcs else ()):
+                if side:
+                    b.pin(X, range(x0 - m, x0 + 1), i, side)
             h = b.tf * (brk[k + 1] - brk[k]) / 2
             tk = b.tf * (brk[k] + (brk[k + 1] - brk[k]) * ca.DM((sg["pts"][colloc] + 1) / 2).T)
             args = (tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))

@@ -29,7 +29,7 @@ from typing import Callable
 import numpy as np
 
 from .mesh import (ACTIVE_TOL, REFINE_MARGIN, Mesh, place_switches, refine, saturated_arcs, segment_errors,
-                   switch_residual, switch_times)
+                   state_arcs, switch_residual, switch_times)
 
 __all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively"]
 
@@ -134,7 +134,8 @@ class Estimate:
     sol : Solution
         The solve read.
     arcs : tuple
-        The saturated arcs it shows on ``solved`` (:func:`methods.mesh.saturated_arcs`).
+        The saturated control and state arcs it shows on ``solved``
+        (:func:`methods.mesh.saturated_arcs`, :func:`methods.mesh.state_arcs`).
     """
 
     solved: Mesh
@@ -158,12 +159,13 @@ def solved_mesh(mesh: Mesh, sol) -> Mesh:
         breaks[j] = float(v)
     knots = tuple(None if k is None else (min(k[0], breaks[j + 1]), max(k[1], breaks[j + 1]))
                   for j, k in enumerate(mesh.knots))
-    return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs)
+    return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs, mesh.state_arcs)
 
 
 def constraint_switches(sol) -> list[float]:
     """Times (s) where a state bound or a path constraint becomes active or inactive:
-    between neighbouring nodes whose activity differs (within :data:`ACTIVE_TOL`)."""
+    between neighbouring nodes where a run of two or more active nodes (within
+    :data:`ACTIVE_TOL`) begins or ends."""
     ocp = sol.ocp
     t = np.asarray(sol.t, dtype=float)
     t, idx = np.unique(t, return_index=True)
@@ -184,7 +186,9 @@ def constraint_switches(sol) -> list[float]:
             on |= v >= hi - ACTIVE_TOL * max(1.0, abs(hi))
         if np.isfinite(lo):
             on |= v <= lo + ACTIVE_TOL * max(1.0, abs(lo))
-        for j in np.flatnonzero(on[1:] != on[:-1]):
+        # An arc is two or more active nodes in a row; a lone active node is a touch.
+        run = on & (np.concatenate([on[1:], [False]]) | np.concatenate([[False], on[:-1]]))
+        for j in np.flatnonzero(run[1:] != run[:-1]):
             out.append(float(0.5 * (t[j] + t[j + 1])))
     return sorted(out)
 
@@ -216,7 +220,7 @@ class PhRule:
         solved = solved_mesh(mesh, sol)
         errors = segment_errors(sol, solved, self.integrator)
         switches = sorted(switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
-        arcs = saturated_arcs(sol, solved, self.own_costate) if self.free_knots else ()
+        arcs = (saturated_arcs(sol, solved, self.own_costate), state_arcs(sol, solved)) if self.free_knots else ()
         return Estimate(solved, self._scale(errors, solved), switches, self._residual(solved, switches, sol.t_final),
                         sol, arcs)
 
@@ -256,7 +260,8 @@ class PhRule:
         # With free knots, every switch must lie in a knot's bracket, and the arcs the
         # solve shows saturated must be the ones it fixed (else a knot is only loosely
         # held: a free control on a saturated arc lets it slide).
-        return est.worst <= target and est.residual == 0.0 and est.arcs == est.solved.bound_arcs
+        return est.worst <= target and est.residual == 0.0 and \
+            est.arcs == (est.solved.bound_arcs, est.solved.state_arcs)
 
     def next_mesh(self, est: Estimate, tf: float, target: float, force: bool = False) -> Mesh:
         """The mesh of the next solve: the ph rule on the errors, then a free knot at
@@ -265,14 +270,14 @@ class PhRule:
         mesh, errors = est.solved, np.asarray(est.errors, dtype=float)
         if force:
             errors = np.maximum(errors, 10 * target)
-        knots_at = [mesh.breaks[j] for j in mesh.free]
         coarse = self._coarsen(mesh, errors, target) if np.any(errors > target) else mesh
         refined = refine(coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes,
                          order=self.order)
         if not self.free_knots:
             return place_switches(refined, est.switches, tf, default_nodes=self._split_nodes)
-        # Switches with no free knot of their own, and the free knots kept (each where
-        # the NLP put it, unless it pressed against its bracket: then at the switch).
+        # Each switch's knot: where the NLP put it, unless none serves the switch or it
+        # pressed against its bracket (then at the switch). A knot no switch claims
+        # stays as a fixed break: free, it would be a flat direction of the NLP.
         wanted = []
         for ts in est.switches:
             s = ts / tf
@@ -282,14 +287,12 @@ class PhRule:
                 wanted.append(s)
             else:
                 wanted.append(mesh.breaks[j])
-        for s in knots_at:  # knots of the last solve that no switch claims stay free
-            if not any(abs(s - w) < 1e-12 for w in wanted):
-                wanted.append(s)
         placed = place_switches(refined, [w * tf for w in sorted(wanted)], tf, default_nodes=self._split_nodes,
                                 min_width=1e-9)
         free = [int(np.argmin(np.abs(np.asarray(placed.breaks) - w))) for w in wanted]
         placed = placed.with_free_knots([j for j in sorted(set(free)) if 0 < j < len(placed.breaks) - 1])
-        return dataclasses.replace(placed, bound_arcs=saturated_arcs(est.sol, placed, self.own_costate))
+        return dataclasses.replace(placed, bound_arcs=saturated_arcs(est.sol, placed, self.own_costate),
+                                   state_arcs=state_arcs(est.sol, placed))
 
     _split_nodes = None
 

@@ -178,7 +178,7 @@ def test_adaptive_mesh_starts_from_a_neighbours_mesh():
     assert nxt.verified and abs(nxt.cost - known2.cost) / known2.cost < 1e-7
     fresh = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first,
                   mesh_from_guess=False)
-    assert fresh.stats["mesh_history"][1]["mesh"]["nodes"] != first.stats["mesh"]["nodes"]
+    assert fresh.stats["mesh_history"][0]["mesh"] == {"breaks": [0.0, 1.0], "nodes": [10]}
     assert fresh.verified and abs(fresh.cost - known2.cost) / known2.cost < 1e-7
 
 
