@@ -19,12 +19,13 @@ from .collocation import HermiteSimpson, Trapezoid
 from .indirect import Indirect
 from .ocp import OCP
 from .peers import PythonControl
+from .phases import Endpoint, MultiPhaseOCP, MultiPhaseSolution, solve_phases
 from .pseudospectral import CGL, LG, LGL, LGR
 from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
-    "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
+    "OCP", "MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "Solution", "Verification", "Method", "DirectMethod", "Option",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
 ]
 
@@ -74,8 +75,11 @@ def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
 
     Parameters
     ----------
-    ocp : OCP
-        The problem.
+    ocp : OCP or MultiPhaseOCP
+        The problem. A :class:`MultiPhaseOCP` is solved as one NLP by a direct
+        method, each phase on its own mesh, and returns a
+        :class:`MultiPhaseSolution` (see :func:`methods.phases.solve_phases`, which
+        also takes ``phase_options``, one dict of options per phase).
     method : str or Method subclass
         Registry name (see :func:`available_methods`), default ``"lgl"``.
     guess : Solution, (x(t), u(t)) callables, dict or None
@@ -92,7 +96,8 @@ def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
     Raises
     ------
     ValueError
-        Unknown method or option, or an invalid value, before any work is done.
+        Unknown method or option, or an invalid value, before any work is done; a
+        MultiPhaseOCP given to a method that is not direct (indirect, python-control).
 
     Notes
     -----
@@ -100,4 +105,6 @@ def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
     re-solves it for every later call with the same structure, so a sweep that
     changes only numbers (``ocp.replace(...)``) pays the build once.
     """
+    if isinstance(ocp, MultiPhaseOCP):
+        return solve_phases(ocp, get_method(method), guess=guess, **options)
     return get_method(method)(**options).solve(ocp, guess=guess)

@@ -198,7 +198,8 @@ class Method:
             exception.
         """
         if not isinstance(ocp, OCP):
-            raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+            raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__} (a MultiPhaseOCP is solved "
+                             "by methods.solve with a direct method)")
         guess = Guess.from_user(ocp, guess)
         sol = self._solve(ocp, guess)
         sol.stats.setdefault("method", self.name)
@@ -374,10 +375,16 @@ class NLPBuilder:
     ``pvec`` (the same as a vector), and ``fns`` (the OCP's CasADi functions).
     Numeric bounds and guesses are computed at solve time from the OCP's values, so
     one build serves every re-solve of the same structure.
+
+    ``t0`` is the start time: None for a problem on ``[0, t_f]``; for a phase of a
+    :class:`methods.MultiPhaseOCP`, the symbolic sum of the earlier phases'
+    durations, so that the phase spans ``[t0, t0 + tf]`` in absolute time and
+    ``tf`` is its duration. Transcriptions write their times as :meth:`times`.
     """
 
-    def __init__(self, ocp: OCP, sym=ca.MX):
+    def __init__(self, ocp: OCP, sym=ca.MX, t0=None):
         self.ocp = ocp
+        self.t0 = t0
         self.fns = ocp.functions()
         self.sym = sym
         self.pvec = sym.sym("p", len(ocp.parameters))
@@ -430,12 +437,17 @@ class NLPBuilder:
                               np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
         self.g_names.append((name, start, start + n))
 
+    def times(self, s):
+        """Absolute times (s) of the normalised times ``s`` in [0, 1]: ``t0 + tf s``."""
+        return self.tf * s if self.t0 is None else self.t0 + self.tf * s
+
     def add_cost(self, expr):
         self.objective = self.objective + expr
 
     def mayer(self, xf):
-        """Add the terminal cost at the final state ``xf``."""
-        self.add_cost(self.fns.M(self.tf, xf, self.pvec))
+        """Add the terminal cost at the final state ``xf`` and the absolute final time."""
+        t_end = self.tf if self.t0 is None else self.t0 + self.tf
+        self.add_cost(self.fns.M(t_end, xf, self.pvec))
 
     # -- after transcription -----------------------------------------------------
 
@@ -564,11 +576,12 @@ class DirectMethod(Method):
     ``_transcribe(b: NLPBuilder) -> layout``
         Declare variables and constraints, add the objective; return anything
         ``_unpack`` needs.
-    ``_unpack(b, layout, w, lam_g, tf, p) -> dict``
+    ``_unpack(b, layout, w, lam_g, tf, p, t0=0.0) -> dict``
         Keys ``t``, ``x``, ``u``, ``state_interpolant``, ``control_interpolant``,
-        ``breakpoints`` and optionally ``costate``. ``p`` is this solve's parameter
-        vector: ``b.ocp`` is the problem the NLP was first built for, whose
-        parameter values may be stale.
+        ``breakpoints`` and optionally ``costate``, in absolute time: the nodes at
+        ``t0 + s tf`` (``t0`` the start of a phase, 0 for a single problem). ``p`` is
+        this solve's parameter vector: ``b.ocp`` is the problem the NLP was first
+        built for, whose parameter values may be stale.
 
     Every solution of a direct method carries ``extras["nlp_point"]`` (dict: ``key``
     of the built NLP, its solution ``w`` and multipliers ``lam_x``, ``lam_g``), which
@@ -884,7 +897,7 @@ class DirectMethod(Method):
     def _transcribe(self, b: NLPBuilder):
         raise NotImplementedError
 
-    def _unpack(self, b: NLPBuilder, layout, w, lam_g, tf, p) -> dict:
+    def _unpack(self, b: NLPBuilder, layout, w, lam_g, tf, p, t0=0.0) -> dict:
         raise NotImplementedError
 
 

@@ -33,7 +33,7 @@ def _at_points(b: NLPBuilder, s, X, U):
     ``map`` evaluates each function at all points in one vectorised call.
     """
     n = len(s)
-    args = (b.tf * ca.DM(s).T, X.T, U.T, ca.repmat(b.pvec, 1, n))
+    args = (b.times(ca.DM(s).T), X.T, U.T, ca.repmat(b.pvec, 1, n))
     return [fn.map(n)(*args) for fn in (b.fns.f, b.fns.L, b.fns.g)]
 
 
@@ -112,9 +112,9 @@ class Trapezoid(_LocalCollocation):
         b.mayer(X[-1, :].T)
         return s
 
-    def _unpack(self, b, s, w, lam_g, tf, p):
+    def _unpack(self, b, s, w, lam_g, tf, p, t0=0.0):
         X, U = b.value("X", w), b.value("U", w)
-        t = s * tf
+        t = t0 + s * tf
         F = self._f_numeric(b, t, X, U, p)
         h = np.diff(t)[:, None]
         # PPoly coefficients run from the highest power down, in powers of t - t_k.
@@ -191,9 +191,9 @@ class HermiteSimpson(_LocalCollocation):
         b.mayer(X[-1, :].T)
         return s
 
-    def _unpack(self, b, s, w, lam_g, tf, p):
+    def _unpack(self, b, s, w, lam_g, tf, p, t0=0.0):
         X, U = b.value("X", w), b.value("U", w)
-        t = s * tf
+        t = t0 + s * tf
         tg, Xg = t[::2], X[::2]
         state = CubicHermiteSpline(tg, Xg, self._f_numeric(b, tg, Xg, U[::2], p), axis=0)
         uk, um, uk1 = U[:-1:2], U[1::2], U[2::2]

@@ -177,10 +177,11 @@ def segment_errors(sol, mesh: Mesh, integrator: str = "cvodes") -> np.ndarray:
     ndarray, shape (mesh.segments,)
         ``e_k``, dimensionless; ``inf`` where the re-integration failed.
     """
-    tf = sol.t_final
+    t0 = sol.t_initial  # a phase of a multi-phase problem spans [t0, t_final]
+    tf = sol.t_final - t0
     inner = np.asarray(sol.breakpoints if sol.breakpoints is not None else [], dtype=float)
     errors = np.empty(mesh.segments)
-    for k, (a, b) in enumerate(zip(np.asarray(mesh.breaks[:-1]) * tf, np.asarray(mesh.breaks[1:]) * tf)):
+    for k, (a, b) in enumerate(zip(t0 + np.asarray(mesh.breaks[:-1]) * tf, t0 + np.asarray(mesh.breaks[1:]) * tf)):
         # The method's own breakpoints inside the segment (a local method's intervals),
         # where its control may have a kink: the integrator restarts there.
         cuts = np.unique(np.concatenate([[a, b], inner[(inner > a) & (inner < b)]]))
@@ -287,8 +288,9 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
     x, u_own = sol.state_at(t), sol.control_at(t)
     lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
     tf = sol.t_final
-    cuts = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
-    cuts = cuts[(cuts >= 0) & (cuts <= tf)]
+    t0 = sol.t_initial  # a phase's start
+    cuts = np.unique(np.concatenate([[t0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
+    cuts = cuts[(cuts >= t0) & (cuts <= tf)]
     # Classical RK4 piece by piece, ADJOINT_STEPS steps between consecutive nodes, with
     # every stage's coefficients from one vectorised evaluation (the control's left
     # limit at each piece's end): the equation is linear in Z = [Phi | psi], so a step
@@ -308,7 +310,7 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
         return None
     M_all = -A_l[:n_x * n_x].T.reshape(m, n_x, n_x)  # -f_x^T (the rows hold vec(f_x), column-major)
     C_all = -A_l[n_x * n_x:].T  # -L_x
-    Z = np.hstack([np.eye(n_x), np.zeros((n_x, 1))])  # at t = 0
+    Z = np.hstack([np.eye(n_x), np.zeros((n_x, 1))])  # at the start
     Z_at = np.empty((t.size, n_x, n_x + 1))
     start = 0
     for inside, knots, grid in pieces:

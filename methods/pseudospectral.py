@@ -86,12 +86,12 @@ class Scheme:
 
 
 class PiecewisePolynomial:
-    """Lagrange interpolation on each segment of ``[0, t_f]``.
+    """Lagrange interpolation on each segment of ``[t0, t0 + t_final]``.
 
     Parameters
     ----------
     t_final : float
-        s.
+        The span in s (the duration of a phase).
     tau : list of ndarray
         Interpolation points on [-1, 1], one array per segment.
     values : list of ndarray
@@ -99,6 +99,8 @@ class PiecewisePolynomial:
     breaks : array_like, optional
         Segment boundaries as fractions of ``t_final`` (from 0 to 1, one more than
         segments); default equal segments.
+    t0 : float, optional
+        Start in s (default 0; a later phase of a multi-phase problem starts later).
 
     Notes
     -----
@@ -115,12 +117,12 @@ class PiecewisePolynomial:
        SIAM Review 46(3), 2004.
     """
 
-    def __init__(self, t_final, tau, values, breaks=None):
+    def __init__(self, t_final, tau, values, breaks=None, t0=0.0):
         self.t_final = float(t_final)
         self.K = len(tau)
         self.n = np.asarray(values[0]).shape[1]
         fractions = np.linspace(0.0, 1.0, self.K + 1) if breaks is None else np.asarray(breaks, dtype=float)
-        self._t = fractions * self.t_final
+        self._t = t0 + fractions * self.t_final
         self._scale = 2.0 / np.diff(self._t)
         self._tau = [np.asarray(tk, dtype=float) for tk in tau]
         self._v = [nodes_mod.barycentric_weights(tk) for tk in self._tau]
@@ -254,7 +256,7 @@ class Pseudospectral(DirectMethod):
             x0, u0 = x0 + m, u0 + nc
             Xc = Xk[colloc.tolist(), :]
             h = b.tf * (breaks[k + 1] - breaks[k]) / 2
-            tk = b.tf * ca.DM(s_u[k]).T
+            tk = b.times(ca.DM(s_u[k]).T)
             args = (tk, Xc.T, Uk.T, ca.repmat(b.pvec, 1, nc))
             F = fns.f.map(nc)(*args)  # (n_x, nc)
             b.constrain(-h * F.T, linear=ca.DM(sg["D"]) @ Xk[poly.tolist(), :], name="defect")
@@ -277,11 +279,11 @@ class Pseudospectral(DirectMethod):
         b.mayer(X[-1, :].T)
         return {"segs": segs}
 
-    def _unpack(self, b, layout, w, lam_g, tf, p):
+    def _unpack(self, b, layout, w, lam_g, tf, p, t0=0.0):
         segs, mesh = layout["segs"], self.mesh
         X, U = b.value("X", w), b.value("U", w)
         breaks = np.asarray(mesh.breaks)
-        t = _node_fractions(segs, breaks)[0] * tf
+        t = t0 + _node_fractions(segs, breaks)[0] * tf
         Xs, Us, u_nodes = [], [], []
         x0 = u0 = 0
         for sg in segs:
@@ -290,8 +292,8 @@ class Pseudospectral(DirectMethod):
             Us.append(U[u0:u0 + nc])
             x0, u0 = x0 + m, u0 + nc
         state = PiecewisePolynomial(tf, [sg["pts"][sg["poly"]] for sg in segs],
-                                    [Xk[sg["poly"]] for Xk, sg in zip(Xs, segs)], breaks)
-        control = PiecewisePolynomial(tf, [sg["pts"][sg["colloc"]] for sg in segs], Us, breaks)
+                                    [Xk[sg["poly"]] for Xk, sg in zip(Xs, segs)], breaks, t0)
+        control = PiecewisePolynomial(tf, [sg["pts"][sg["colloc"]] for sg in segs], Us, breaks, t0)
         # Where a node is collocated, report the NLP's own control, not the interpolant's.
         row = 0
         for k, (sg, Uk) in enumerate(zip(segs, Us)):
@@ -311,7 +313,7 @@ class Pseudospectral(DirectMethod):
         return {
             "t": t, "x": X, "u": u_nodes, "costate": costate,
             "state_interpolant": state, "control_interpolant": control,
-            "breakpoints": breaks * tf,
+            "breakpoints": t0 + breaks * tf,
             "extras": {"defect_multipliers": nu},
         }
 

@@ -130,21 +130,21 @@ class MultipleShooting(DirectMethod):
         U = b.variable("U", N, ocp.n_u, "u", s=(np.arange(N) + 0.5) / N)
         h = b.tf / N
         interval = self._interval(b.fns, ocp.n_x, ocp.n_u, b.pvec.shape[0]).map(N)
-        F, Q = interval(X[:-1, :].T, U.T, h * ca.DM(np.arange(N)).T, ca.repmat(h, 1, N),
+        F, Q = interval(X[:-1, :].T, U.T, b.times(ca.DM(s[:-1]).T), ca.repmat(h, 1, N),
                         ca.repmat(b.pvec, 1, N))
         b.constrain(X[1:, :] - F.T, name="continuity")
         b.add_cost(ca.sum2(Q))
         if b.fns.n_g:
             U_nodes = ca.horzcat(U.T, U[-1, :].T)
-            b.constrain(b.fns.g.map(N + 1)(b.tf * ca.DM(s).T, X.T, U_nodes, ca.repmat(b.pvec, 1, N + 1)),
+            b.constrain(b.fns.g.map(N + 1)(b.times(ca.DM(s).T), X.T, U_nodes, ca.repmat(b.pvec, 1, N + 1)),
                         0.0, math.inf, name="path")
         b.mayer(X[-1, :].T)
         return s
 
-    def _unpack(self, b, s, w, lam_g, tf, p):
+    def _unpack(self, b, s, w, lam_g, tf, p, t0=0.0):
         X, U = b.value("X", w), b.value("U", w)
         N = U.shape[0]
-        t = s * tf
+        t = t0 + s * tf
 
         def interval_of(tq, last):
             # Comparing with the boundaries themselves (not floor(t N / t_f)) puts each
@@ -162,7 +162,7 @@ class MultipleShooting(DirectMethod):
             k = interval_of(tq, N)
             for j in np.unique(k):
                 sel = k == j
-                times = np.maximum(tq[sel], t[j])  # times before 0 belong to interval 0
+                times = np.maximum(tq[sel], t[j])  # times before the start belong to interval 0
                 if j == N or times.max() <= t[j]:
                     out[sel] = X[j]
                     continue

@@ -155,6 +155,10 @@ class Solution:
     problem : ProblemInfo
         What tables, plots and files keep of the OCP (names, bounds); taken from
         ``ocp`` when not given.
+    t_initial : float
+        Start time in s: 0, except for a phase of a multi-phase problem
+        (:class:`methods.MultiPhaseSolution`), which spans ``[t_initial, t_final]``
+        in absolute time.
 
     Notes
     -----
@@ -180,6 +184,7 @@ class Solution:
     verification: Verification | None = None
     extras: dict = dataclasses.field(default_factory=dict, repr=False)
     problem: ProblemInfo | None = dataclasses.field(default=None, repr=False)
+    t_initial: float = 0.0
 
     def __post_init__(self):
         if self.problem is None:
@@ -214,11 +219,11 @@ class Solution:
         ndarray
             Shape (n_x,) for a scalar ``t``, (len(t), n_x) otherwise.
         """
-        return _evaluate(self.state_interpolant, t, self.t_final)
+        return _evaluate(self.state_interpolant, t, self.t_final, self.t_initial)
 
     def control_at(self, t):
         """The method's own control interpolant (shapes as :meth:`state_at`)."""
-        return _evaluate(self.control_interpolant, t, self.t_final)
+        return _evaluate(self.control_interpolant, t, self.t_final, self.t_initial)
 
     def summary(self) -> str:
         """A few lines for a terminal: status, cost, verification, timing."""
@@ -443,22 +448,23 @@ def _options_text(options: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in options.items())
 
 
-def _evaluate(fn, t, t_final):
+def _evaluate(fn, t, t_final, t_initial=0.0):
     scalar = np.ndim(t) == 0
     slack = 1e-12 * max(1.0, t_final)
-    outside = f"`t` must lie in [0, t_final] = [0, {t_final}] s"
+    outside = (f"`t` must lie in [0, t_final] = [0, {t_final}] s" if t_initial == 0.0 else
+               f"`t` must lie in [t_initial, t_final] = [{t_initial}, {t_final}] s")
     point = getattr(fn, "point", None)
     if scalar and point is not None:  # re-integration's case: one time per call
         tt = float(t)
-        if not -slack <= tt <= t_final + slack:
+        if not t_initial - slack <= tt <= t_final + slack:
             raise ValueError(outside)
-        return point(min(max(tt, 0.0), t_final))
+        return point(min(max(tt, t_initial), t_final))
     ts = np.atleast_1d(np.asarray(t, dtype=float))
-    lo, hi = ts.min(initial=0.0), ts.max(initial=0.0)
-    if not (-slack <= lo and hi <= t_final + slack):
+    lo, hi = ts.min(initial=t_initial), ts.max(initial=t_initial)
+    if not (t_initial - slack <= lo and hi <= t_final + slack):
         raise ValueError(outside)
-    if lo < 0 or hi > t_final:
-        ts = np.clip(ts, 0.0, t_final)
+    if lo < t_initial or hi > t_final:
+        ts = np.clip(ts, t_initial, t_final)
     out = np.asarray(fn(ts), dtype=float).reshape(ts.size, -1)
     return out[0] if scalar else out
 
@@ -501,7 +507,8 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     Notes
     -----
     The augmented system ``[dx/dt, dJ/dt] = [f(t, x, u(t)), L(t, x, u(t))]`` is
-    integrated piece by piece from the method's initial state, so the cost is
+    integrated piece by piece from the method's initial state (at ``sol.t_initial``:
+    0, or a phase's start), so the cost is
     recomputed by adaptive quadrature. A polynomial control (the pseudospectral
     family, Hermite-Simpson) can overshoot its bound between nodes where the optimal
     control saturates; clipping it changes the trajectory, and the solution then
@@ -519,8 +526,9 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     tf = sol.t_final
     ulo, uhi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
 
-    bps = np.unique(np.concatenate([[0.0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
-    bps = bps[(bps >= 0) & (bps <= tf)]
+    t0 = sol.t_initial  # a later phase of a multi-phase problem starts after 0
+    bps = np.unique(np.concatenate([[t0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
+    bps = bps[(bps >= t0) & (bps <= tf)]
     pieces = [(a, b, _comparison_grid(a, b, sol.t, dense)) for a, b in zip(bps[:-1], bps[1:])
               if b - a > 1e-14 * max(1.0, tf)]
     why = "" if pieces else "re-integration produced no points"
