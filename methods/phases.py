@@ -35,7 +35,7 @@ import numpy as np
 from . import nodes as nodes_mod
 from .base import AUTO_MX_SOLVES, DirectMethod, Guess, NLPBuilder, _Built, _solver_times
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
-from .ocp import OCP, _vector
+from .ocp import OCP
 from .pseudospectral import Pseudospectral
 from .solution import Solution, Verification, verify
 from .solution_file import ProblemInfo
@@ -138,7 +138,12 @@ class MultiPhaseOCP:
         for k, v in dict(self.parameters or {}).items():
             if not isinstance(k, str) or not k:
                 raise ValueError(f"`parameters` keys must be non-empty strings, got {k!r}")
-            params[k] = _vector([v], 1, f"parameters[{k!r}]", allow_none=False, allow_inf=False)[0]
+            try:
+                params[k] = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"`parameters[{k!r}]` must be a number, got {v!r}") from None
+            if not math.isfinite(params[k]):
+                raise ValueError(f"`parameters[{k!r}]` must be finite, got {v!r}")
         set_("parameters", params)
         shared = []
         for i, ph in enumerate(phases):
@@ -573,6 +578,30 @@ def _verify(sol: MultiPhaseSolution, methods, mp: MultiPhaseOCP) -> Verification
     return sol.verification
 
 
+def _estimate(m: DirectMethod, mesh: Mesh, ph: Solution):
+    """A phase's segment errors (per unit of normalised time for a local scheme, as
+    for one phase), its switches (s from its start), their residual on ``mesh``, and
+    its duration (s)."""
+    errors = segment_errors(ph, mesh, m.opts["verify_integrator"])
+    if m.mesh_order is not None:
+        errors = errors / mesh.widths
+    duration = ph.t_final - ph.t_initial
+    switches = [ts - ph.t_initial for ts in switch_times(ph, own_costate=m.smooth_costate)]
+    return errors, switches, switch_residual(mesh, switches, duration), duration
+
+
+def _next_mesh(m: DirectMethod, mesh: Mesh, estimate, target: float, force: bool) -> Mesh:
+    """The refined mesh of one phase; ``force``: every segment refined as if its error
+    were ten times the target when the estimates alone change nothing."""
+    errors, switches, _, duration = estimate
+    step = lambda e: refine(mesh, e, target, min_nodes=m.opts["mesh_min_nodes"],  # noqa: E731
+                            max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order)
+    refined = step(errors)
+    if refined == mesh and force:
+        refined = step(np.maximum(errors, 10 * target))
+    return place_switches(refined, switches, duration, default_nodes=1 if m.mesh_order is not None else None)
+
+
 def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSolution:
     """``mesh="adaptive"``: the rule of :meth:`DirectMethod._solve_adaptive`, phase by
     phase. After each solve, every adaptive phase's segment errors and switches are
@@ -604,34 +633,14 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
         if not sol.success:
             status = f"stopped: the NLP failed on mesh iteration {it} ({sol.status})"
             break
-        new, worst, residuals, within = [], [], [], True
-        for m, mesh, ph, target in zip(methods, meshes, sol.phases, targets):
-            if not m.adaptive:
-                new.append(mesh)
-                worst.append(None)
-                residuals.append(None)
-                continue
-            errors = segment_errors(ph, mesh, m.opts["verify_integrator"])
-            if m.mesh_order is not None:  # per unit of normalised time, as for one phase
-                errors = errors / mesh.widths
-            duration = ph.t_final - ph.t_initial
-            switches = [ts - ph.t_initial for ts in switch_times(ph, own_costate=m.smooth_costate)]
-            residual = switch_residual(mesh, switches, duration)
-            worst.append(float(np.max(errors)))
-            residuals.append(residual)
-            if worst[-1] <= target and residual <= math.sqrt(10 * target):
-                new.append(mesh)
-                continue
-            within = False
-            step = refine(mesh, errors, target, min_nodes=m.opts["mesh_min_nodes"],
-                          max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order)
-            new.append(place_switches(step, switches, duration,
-                                      default_nodes=1 if m.mesh_order is not None else None))
-        row.update(max_errors=worst, switch_residuals=residuals)
-        if not within and new == meshes:
-            status = f"stalled at iteration {it}: the refinement returns the same meshes; max error estimates {worst}"
-            break
-        if within:
+        estimates = [_estimate(m, mesh, ph) if m.adaptive else None
+                     for m, mesh, ph in zip(methods, meshes, sol.phases)]
+        row.update(max_errors=[None if e is None else float(np.max(e[0])) for e in estimates],
+                   switch_residuals=[None if e is None else e[2] for e in estimates])
+        within = [e is None or (float(np.max(e[0])) <= t and e[2] <= math.sqrt(10 * t))
+                  for e, t in zip(estimates, targets)]
+        failed = set()
+        if all(within):
             check = _verify(sol, methods, mp) if o["verify"] else None
             row["verified"] = None if check is None else bool(check.passed)
             if check is None or check.passed or it == o["max_mesh_iterations"]:
@@ -639,14 +648,20 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
                           + ("" if check is None or check.passed else
                              "; its solution failed verification, and max_mesh_iterations is spent"))
                 break
-            # Within the estimates but not verified: refine every adaptive phase towards a
-            # tenfold smaller target (the estimates restart each segment from the solution).
-            targets = [t / REFINE_MARGIN for t in targets]
-            new = [refine(mesh, np.full(mesh.segments, 10 * t), t, min_nodes=m.opts["mesh_min_nodes"],
-                          max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order) if m.adaptive else mesh
-                   for m, mesh, t in zip(methods, meshes, targets)]
+            # Within the estimates but not verified (they restart each segment from the
+            # solution's state, so over many segments they can add up past verify_tol):
+            # the phases that failed, or all when only a link did, aim tenfold lower.
+            failed = {i for i, ph in enumerate(sol.phases) if not ph.verification.passed} or set(range(len(meshes)))
+            targets = [t / REFINE_MARGIN if i in failed else t for i, t in enumerate(targets)]
         elif it == o["max_mesh_iterations"]:
-            status = f"not converged after {it} refinements (max_mesh_iterations): max error estimates {worst}"
+            status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimates "
+                      f"{row['max_errors']}, switch residuals {row['switch_residuals']}")
+            break
+        new = [mesh if e is None else _next_mesh(m, mesh, e, t, force=i in failed)
+               for i, (m, mesh, e, t) in enumerate(zip(methods, meshes, estimates, targets))]
+        if new == meshes:
+            status = f"stalled at iteration {it}: the refinement returns the same meshes; max error estimates " \
+                     f"{row['max_errors']}"
             break
         meshes, prior = new, sol
         guesses = [_stretched(ph_ocp, ph) for ph_ocp, ph in zip(mp.phases, sol.phases)]
