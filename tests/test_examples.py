@@ -24,7 +24,7 @@ def _run(script: Path, out: Path) -> str:
 
 
 def test_every_example_is_tested():
-    assert {p.stem for p in EXAMPLES} == {"custom_ocp", "sweep_study", "read_results", "plot_solution"}
+    assert {p.stem for p in EXAMPLES} == {"custom_ocp", "sweep_study", "read_results", "plot_solution", "multiphase"}
 
 
 def test_custom_ocp_finds_the_known_optimum(tmp_path):
@@ -33,6 +33,16 @@ def test_custom_ocp_finds_the_known_optimum(tmp_path):
     assert len(gaps) == 2
     assert abs(gaps[0]) < 1e-8  # lgl: exact for this polynomial optimum
     assert 0 < gaps[1] < 0.1    # trapezoid: above J*, by O(h^2)
+
+
+def test_multiphase_finds_the_bang_bang_switch(tmp_path):
+    """Minimum time 0 -> 1 at rest with |u| <= 1 (the README's phases example): the
+    known optimum t_f = 2 with the switch at 1, by both methods, verified."""
+    text = _run(ROOT / "examples" / "multiphase.py", tmp_path)
+    found = re.findall(r"t_f = (\S+) s .*switch at (\S+) s, verified (\w+)", text)
+    assert len(found) == 2
+    for t_f, switch, verified in found:
+        assert abs(float(t_f) - 2) < 1e-8 and abs(float(switch) - 1) < 1e-8 and verified == "True"
 
 
 def test_sweep_study_stores_and_reuses_its_cases(tmp_path):
