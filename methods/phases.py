@@ -225,8 +225,6 @@ class MultiPhaseOCP:
             if bad:
                 raise ValueError(f"unknown parameter(s) {bad}; this MultiPhaseOCP has {sorted(self.parameters)}")
             changes["parameters"] = {**self.parameters, **new}
-        if "links" not in changes and self.links == tuple((i, continuity) for i in range(self.n_phases - 1)):
-            changes["links"] = None
         return dataclasses.replace(self, **changes)
 
 
@@ -334,6 +332,12 @@ class _Composite(NLPBuilder):
         self._n_w = sum(b._n_w for b in builders)
 
 
+def _at(segment, tau: float) -> ca.DM:
+    """The row that evaluates a segment's control polynomial (through its collocation
+    points) at ``tau`` in [-1, 1]."""
+    return ca.DM(nodes_mod.interpolation_matrix(segment["pts"][segment["colloc"]], np.array([tau])))
+
+
 def _endpoints(method: DirectMethod, b: NLPBuilder, layout) -> tuple[Endpoint, Endpoint]:
     """The start and end of one transcribed phase as symbols. The state is the first
     and last row of ``X``; the control ``U``'s first and last row, except where a
@@ -346,9 +350,8 @@ def _endpoints(method: DirectMethod, b: NLPBuilder, layout) -> tuple[Endpoint, E
         segs = layout["segs"]
         first, last = segs[0], segs[-1]
         n0, n1 = len(first["colloc"]), len(last["colloc"])
-        at = lambda sg, tau: ca.DM(nodes_mod.interpolation_matrix(sg["pts"][sg["colloc"]], np.array([tau])))  # noqa: E731
-        u0 = (at(first, -1.0) @ U[:n0, :]).T
-        u1 = (at(last, 1.0) @ U[U.shape[0] - n1:, :]).T
+        u0 = (_at(first, -1.0) @ U[:n0, :]).T
+        u1 = (_at(last, 1.0) @ U[U.shape[0] - n1:, :]).T
     t_start = 0 if b.t0 is None else b.t0
     return Endpoint(t_start, X[0, :].T, u0), Endpoint(b.times(1), X[-1, :].T, u1)
 
