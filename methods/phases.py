@@ -172,6 +172,8 @@ class MultiPhaseOCP:
                 links.append((int(i), fn))
             links = tuple(links)
         set_("links", links)
+        if self.name is not None and not isinstance(self.name, str):
+            raise ValueError(f"`name` must be a string or None, got {self.name!r}")
         set_("_link_functions", tuple(self._trace(j, fn) for j, (_, fn) in enumerate(links)))
 
     def _trace(self, j: int, fn: Callable) -> ca.Function:

@@ -234,6 +234,8 @@ def test_bad_input_is_a_value_error_naming_the_field():
     with pytest.raises(ValueError, match=r"`phases\[0\].parameters`"):
         MultiPhaseOCP([OCP(n_x=2, n_u=1, dynamics=lambda t, x, u, par: ca.vertcat(x[1], u[0]),
                            running_cost=lambda t, x, u, par: 0, parameters={"b": 1.0}), q], parameters={"a": 1.0})
+    with pytest.raises(ValueError, match="`name` must be a string"):
+        MultiPhaseOCP([p, q], name=3)
     mp = MultiPhaseOCP([p, q])
     with pytest.raises(ValueError, match="`phase_options` must be a list of one dict per phase"):
         solve(mp, method="lgl", phase_options=[{}])
