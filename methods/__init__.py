@@ -20,12 +20,14 @@ from .indirect import Indirect
 from .ocp import OCP
 from .peers import PythonControl
 from .pseudospectral import CGL, LG, LGL, LGR
+from .sensitivity import sensitivity
 from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
     "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
+    "sensitivity",
 ]
 
 #: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).

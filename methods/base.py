@@ -571,7 +571,7 @@ class DirectMethod(Method):
         parameter values may be stale.
 
     Every solution of a direct method carries ``extras["nlp_point"]`` (dict: ``key``
-    of the built NLP, its solution ``w`` and multipliers ``lam_x``, ``lam_g``), which
+    of the built NLP, its solution ``w`` and multipliers ``lam_x``, ``lam_g``, ``lam_p``), which
     a later solve of the same NLP given this solution as ``guess`` starts from, and
     ``stats["dual_warm_start"]`` (whether this solve did) with
     ``stats["dual_warm_start_build_time_s"]`` (the warm-start solver's one-off build).
@@ -878,7 +878,9 @@ class DirectMethod(Method):
             control_interpolant=parts["control_interpolant"],
             breakpoints=parts.get("breakpoints"),
             extras={**parts.get("extras", {}),
-                    "nlp_point": {"key": key, "w": w, "lam_x": np.asarray(res["lam_x"]).ravel(), "lam_g": lam_g}},
+                    "nlp_point": {"key": key, "w": w, "lam_x": np.asarray(res["lam_x"]).ravel(), "lam_g": lam_g,
+                                  # -dJ*/dp of the NLP parameters (methods.sensitivity)
+                                  "lam_p": np.asarray(res["lam_p"]).ravel()}},
         )
 
     def _transcribe(self, b: NLPBuilder):
