@@ -34,7 +34,7 @@ import pandas as pd
 
 __all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
            "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "failed", "solution_fields",
-           "search_fields", "bound_fields", "window_fields"]
+           "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 
@@ -99,9 +99,11 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: took meanwhile), the min-max screen's verdict (``screen_*``, :mod:`studies.screen`;
 #: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``, ``kept_start``: which one was
 #: kept, ``branch_changed``: another than the forward continuation), its toe's lowest
-#: height and ground penetration (m, s) and the error of a failed backward re-solve.
+#: height and ground penetration (m, s), the error of a failed backward re-solve, and the
+#: kept optimum's sensitivities (:func:`methods.sensitivity`): ``dJ_dP0`` in rad^2/s per
+#: kg m^2/s and ``dJ_dT`` in rad^2/s^2 (NaN where the method gives none).
 SOLVE = {
-    **SOLUTION, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
+    **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,
@@ -216,6 +218,19 @@ def solution_fields(sol, prefix: str = "") -> dict:
                  mesh_max_error=history[-1]["max_error"], mesh_total_nodes=history[-1]["total_nodes"],
                  mesh_segments=history[-1]["segments"])
     return {prefix + k: val for k, val in d.items()}
+
+
+def sensitivity_fields(sol) -> dict:
+    """``dJ_dP0`` and ``dJ_dT`` of a solve's kept solution (:data:`SOLVE`): the partial
+    derivatives of its optimum (:func:`methods.sensitivity`); NaN where the solution carries
+    no multipliers or costate, or the final time is free."""
+    from methods.sensitivity import T_FINAL, sensitivity
+
+    try:
+        d = sensitivity(sol)
+    except ValueError:  # a method without multipliers (python-control): no sensitivities
+        d = {}
+    return {"dJ_dP0": d.get("P0", math.nan), "dJ_dT": d.get(T_FINAL, math.nan)}
 
 
 def search_fields(searches, value: str, distinct) -> dict:

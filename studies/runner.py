@@ -327,7 +327,7 @@ def _kept(case: Case, sc, starts, extra):
            "start_success": [bool(s is not None and s.success) for _, s in starts],
            "distinct_optima": distinct_optima([s.cost for _, s in good]),
            "kept_start": label, "branch_changed": changed,
-           **_toe_metrics(sc, sol)}
+           **_toe_metrics(sc, sol), **records.sensitivity_fields(sol)}
     return row, _trajectory(sc, sol), sol
 
 

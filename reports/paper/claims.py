@@ -322,9 +322,11 @@ def _judge_fig7(st, rd):
     if len(v) < 2:
         return f"u_max = {_umax_text(u)}: {len(v)} verified point(s)", NOT_EVALUATED, ""
     T, J = v["_x"].to_numpy(), v["cost"].astype(float).to_numpy()
-    mono = bool(np.all(np.diff(J) <= 1e-9 * J[:-1]))
+    falling = bool(np.all(np.diff(J) <= 1e-9 * J[:-1]))
+    slopes_ok, slopes = _slope_signs(v["dJ_dT"], -1, "dJ/dT")
+    mono = falling and slopes_ok  # the sweep and the optima's own derivatives agree
     p = (f"u_max = {_umax_text(u)}: {len(v)} of {len(g)} verified, J {J[0]:.4g} at {T[0]:g} s to {J[-1]:.4g} "
-         f"rad^2/s at {T[-1]:g} s, " + ("monotone" if mono else "not monotone"))
+         f"rad^2/s at {T[-1]:g} s, " + ("monotone" if falling else "not monotone") + slopes)
     if math.isinf(u):
         jt = J * T
         p += f"; J T = {np.median(jt):.5g} rad^2 within {100 * np.ptp(jt) / np.median(jt):.2g} %"
@@ -338,6 +340,18 @@ def _judge_fig7(st, rd):
         return p, REPRODUCED if ratio >= SHARP_RATIO else NOT_REPRODUCED, ""
     return (p + f"; no verified flight on both sides of {T_SPLIT_S:g} s", REPRODUCED,
             f"for T >= {T[0]:g} s (the sharp fall below {T_SPLIT_S:g} s is not checkable: no verified flight there)")
+
+
+def _slope_signs(derivatives, sign: int, name: str) -> tuple[bool, str]:
+    """Whether the optima's own derivatives (``dJ_dP0``, ``dJ_dT``: methods.sensitivity)
+    have the sign ``sign`` a monotone claim needs, and the text saying so; (True, "")
+    where the rows carry none (a store from before they were recorded)."""
+    d = derivatives.astype(float).dropna()
+    if d.empty:
+        return True, ""
+    agree = int((sign * d >= 0).sum())
+    return agree == len(d), (f"; {name} {'≥' if sign > 0 else '≤'} 0 at {agree} of {len(d)} points "
+                             f"({d.min():.4g} to {d.max():.4g})")
 
 
 # --------------------------------------------------------------------------- 10-11: Fig. 6
@@ -370,10 +384,11 @@ def _judge_fig6_line(st, rd):
         b, _, r2fit = _fit_line(pos["_x"], pos["cost"].astype(float))
         mono = bool(np.all(np.diff(pos["cost"].astype(float)) >= 0))
         low = pos.loc[pos["cost"].astype(float).idxmin(), "_x"]
-        items.append((label, mono and r2fit >= LINEAR_R2,
+        slopes_ok, slopes = _slope_signs(pos["dJ_dP0"].map(rd.paper_P0), +1, "dJ/dP0")
+        items.append((label, mono and r2fit >= LINEAR_R2 and slopes_ok,
                       f"{label}: {len(pos)} verified at P0 ≥ 0 ({pos['_x'].min():g} to {pos['_x'].max():g}), "
                       + ("monotone" if mono else f"not monotone (lowest at P0 = {low:g})")
-                      + f", slope {b:.4g} rad^2/s per kg m^2/s, R² = {r2fit:.2f}"))
+                      + f", slope {b:.4g} rad^2/s per kg m^2/s, R² = {r2fit:.2f}" + slopes))
     return _aggregate(items)
 
 

@@ -273,7 +273,12 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
                       "of which screened by s*": int((g["_state"] == SCREENED_STATUS).sum()),
                       "min verified J (rad^2/s)": _num(best["cost"]) if best is not None else math.nan,
                       "at P0 (kg m^2/s)": best["_x"] if best is not None else math.nan,
-                      "line slope on P0 ≥ 0 (rad^2 s^-1 per kg m^2/s)": fit[0], "R² of the line": fit[2]})
+                      "line slope on P0 ≥ 0 (rad^2 s^-1 per kg m^2/s)": fit[0], "R² of the line": fit[2],
+                      # The optimum's own derivatives (methods.sensitivity), beside the sweep's line.
+                      "dJ/dP0 on P0 ≥ 0, least": pos["dJ_dP0"].astype(float).min() if len(pos) else math.nan,
+                      "dJ/dP0 on P0 ≥ 0, greatest": pos["dJ_dP0"].astype(float).max() if len(pos) else math.nan,
+                      "dJ/dP0 at min J": _num(best["dJ_dP0"]) if best is not None else math.nan,
+                      "dJ/dT at min J (rad^2/s^2)": _num(best["dJ_dT"]) if best is not None else math.nan})
         classes.append("" if len(v) else "failed")
     sec.tables.append(table_html(pd.DataFrame(table), caption="J against P0: per series", table_id="tab-fig6",
                                  row_classes=classes))
@@ -322,7 +327,11 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
     df = pd.DataFrame({"T (s)": rows["T"].map(_num), "u_max": rows["u_max"].map(_umax_text),
                        "state": [_state(r) for _, r in rows.iterrows()],
                        "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
-                                                      for _, r in rows.iterrows()]})
+                                                      for _, r in rows.iterrows()],
+                       **{f"{label}, verified only": [_num(r[col]) if is_true(r["verified"]) else math.nan
+                                                      for _, r in rows.iterrows()]
+                          for label, col in (("dJ/dT (rad^2/s^2)", "dJ_dT"),
+                                             ("dJ/dP0 (rad^2 s^-1 per kg m^2/s)", "dJ_dP0"))}})
     order = np.lexsort((df["T (s)"].to_numpy(), rows["u_max"].map(_num).to_numpy()))
     df = df.iloc[order].reset_index(drop=True)
     for vals, g in series:
