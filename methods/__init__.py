@@ -21,13 +21,14 @@ from .ocp import OCP
 from .peers import PythonControl
 from .pseudospectral import CGL, LG, LGL, LGR
 from .sensitivity import sensitivity
+from .tracking import Tracker, tvlqr
 from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
     "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
-    "sensitivity",
+    "sensitivity", "tvlqr", "Tracker",
 ]
 
 #: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).
