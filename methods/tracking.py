@@ -356,8 +356,6 @@ def tvlqr(sol, ocp=None, Q=1.0, R=1.0, Qf=None) -> Tracker:
         ``Qf`` not positive semidefinite, ``R`` not positive definite, or a Riccati
         sweep that fails (its message).
     """
-    import control
-
     ocp = sol.ocp if ocp is None else ocp
     n_x, n_u = ocp.n_x, ocp.n_u
     if n_u == 0:
@@ -375,6 +373,8 @@ def tvlqr(sol, ocp=None, Q=1.0, R=1.0, Qf=None) -> Tracker:
         if np.linalg.eigvalsh(Qf).min() < -1e-12:
             raise ValueError("`Qf` must be positive semidefinite")
     else:
+        import control  # here only: importing python-control takes seconds
+
         A_T, B_T = AB(T)
         Qf = None
         if _stabilisable(A_T, B_T):

@@ -144,9 +144,18 @@ WINDOW = {
        {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items() if k != "message"},
 }
 
+#: A ``robustness`` case's columns (one block of samples, :mod:`studies.robustness`): the
+#: plan's solution, the block (``samples`` of them from ``sample_start``), the controllers'
+#: labels and how each chose its final weight (``qf_sources``), and the times (s) of the
+#: plan, the trackers and the compiled runs. The samples themselves are the case's arrays
+#: (:func:`studies.robustness.samples`).
+ROBUST = {**SOLUTION, "samples": INT, "sample_start": INT, "block": INT, "controllers": LIST, "qf_sources": LIST,
+          "plan_solve_time_s": FLOAT, "tracker_time_s": FLOAT, "rollout_time_s": FLOAT}
+
 #: Each kind's own columns, and the :class:`studies.StudyResult` attribute of its view.
-KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW}
-VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows"}
+KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW, "robustness": ROBUST}
+VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows",
+         "robustness": "robustness"}
 
 #: Families of columns with a name per member: prefix -> dtype.
 _FAMILIES = {"param_": FLOAT, "drift_": FLOAT, "min_drift_": FLOAT, "max_drift_": FLOAT}
@@ -418,9 +427,9 @@ class Tables:
         ``Int64``, ``segments`` ``Int64``, ``mesh`` ``str``, ``mesh_tol`` ``float64``, ...:
         the value the case gives, ``<NA>`` where it gives none, so the method's default,
         or gives a list; ``options`` keeps the exact JSON).
-    solves, bounds, windows : pandas.DataFrame
+    solves, bounds, windows, robustness : pandas.DataFrame
         The cases of each kind: the columns of :attr:`table` followed by the kind's own
-        (:data:`SOLVE`, :data:`BOUND`, :data:`WINDOW`).
+        (:data:`SOLVE`, :data:`BOUND`, :data:`WINDOW`, :data:`ROBUST`).
     """
 
     def __init__(self, rows):
@@ -429,6 +438,7 @@ class Tables:
         self.solves = self.view("solve")
         self.bounds = self.view("min_control_bound")
         self.windows = self.view("flight_time_window")
+        self.robustness = self.view("robustness")
 
     def _common(self) -> pd.DataFrame:
         rows = self.rows

@@ -99,6 +99,12 @@ class StudyResult:
         """The ``flight_time_window`` cases with their windows (:data:`studies.records.WINDOW`)."""
         return self.tables.windows
 
+    @property
+    def robustness(self) -> pd.DataFrame:
+        """The ``robustness`` cases, a block of samples each (:data:`studies.records.ROBUST`);
+        the samples themselves: :func:`studies.robustness.samples`."""
+        return self.tables.robustness
+
     def trajectory(self, case_id: str) -> dict | None:
         """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
         ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), ``costate``
@@ -441,6 +447,10 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
                     result, traj, sol = _kept(case, sc, starts, extra)
                 elif case.kind == "min_control_bound":
                     result, traj = _bound_case(case, sc, runtime)
+                elif case.kind == "robustness":
+                    from .robustness import run_block
+
+                    result, traj = run_block(case, sc, runtime)
                 else:
                     result, traj = _window_case(case, sc, runtime)
         row.update(result)

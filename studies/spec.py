@@ -24,6 +24,7 @@ Format (every key, its unit and default)::
     [[group]]                   # one or more
     id = "fig6"                 # str, required, unique; letters, digits, - and _
     kind = "solve"              # "solve" (default) | "min_control_bound" | "flight_time_window"
+                                # | "robustness" (its keys: studies.robustness)
     scenario = "seed"           # str, required: a [scenarios] name
     set = { u_max = inf }       # table, default {}: Scenario overrides for this group
     methods = [ { method = "lgl", nodes = 40 } ]   # required, non-empty: method + its options
@@ -74,13 +75,14 @@ import numpy as np
 
 __all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_study_path", "BUILTIN_STUDIES"]
 
-KINDS = ("solve", "min_control_bound", "flight_time_window")
-BUILTIN_STUDIES = ("paper", "methods")
+KINDS = ("solve", "min_control_bound", "flight_time_window", "robustness")
+BUILTIN_STUDIES = ("paper", "methods", "robustness")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search", "screen"}
+               "repeats", "T_cap", "margin", "global_search", "screen",
+               "samples", "seed", "blocks", "errors", "controllers"}  # the last five: studies.robustness
 _KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
-              "solve": {"screen"}}
+              "solve": {"screen"}, "robustness": {"samples", "seed", "blocks", "errors", "controllers"}}
 #: The readings a study may declare, and the keys of each.
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
@@ -382,7 +384,7 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "screen"):
+        for k in ("T_cap", "margin", "global_search", "screen", "samples", "seed", "blocks", "errors", "controllers"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -399,7 +401,11 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
             if g["screen"] not in SCREENS:
                 raise _err(path, f"{gkey}.screen", f"one of {list(SCREENS)}", g["screen"])
             kind_args["screen"] = g["screen"]
-        if kind != "solve":
+        if kind == "robustness":
+            from .robustness import parse
+
+            kind_args.update(parse(path, gkey, g))
+        elif kind != "solve":
             gs = g.get("global_search", True)
             if not isinstance(gs, (bool, int)) or (not isinstance(gs, bool) and gs < 0):
                 raise _err(path, f"{gkey}.global_search", "true, false or an integer >= 0 (starts)", gs)
@@ -534,10 +540,15 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_m
             continued = flags["continuation"] and keys and kind == "solve"
             chain = f"{gid}/{mi}/{rest}" if continued else f"{gid}/{mi}/{pos}"
             sweep_label = "/".join(f"{k}={_fmt(v)}" for k, v in values.items())
-            yield Case(
-                study=study, group=gid, kind=kind,
-                case_id=f"{gid}/{label}" + (f"/{sweep_label}" if sweep_label else ""),
-                scenario=sc.as_dict(), method=method, options=opts, kind_args=dict(kind_args),
-                multistart=flags["multistart"], repeats=flags["repeats"], chain=chain, position=pos,
-                sweep=values,
-            )
+            # A robustness group's samples split into `blocks` cases of their own (chains of one).
+            blocks = range(kind_args["blocks"]) if kind == "robustness" else [None]
+            for b in blocks:
+                yield Case(
+                    study=study, group=gid, kind=kind,
+                    case_id=f"{gid}/{label}" + (f"/{sweep_label}" if sweep_label else "")
+                            + (f"/block={b}" if b is not None else ""),
+                    scenario=sc.as_dict(), method=method, options=opts,
+                    kind_args=dict(kind_args) if b is None else {**kind_args, "block": b},
+                    multistart=flags["multistart"], repeats=flags["repeats"],
+                    chain=chain if b is None else f"{chain}/{b}", position=pos, sweep=values,
+                )
