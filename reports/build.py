@@ -24,6 +24,10 @@ REPORT_KINDS = {
     "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
                 "Every registered method on the same scenarios: cost, accuracy against the finest "
                 "verified solution, independent verification, runtime and NLP size."),
+    "robustness": ("reports.robustness", "The flight plan under errors",
+                   "The energy-optimal plan flown by robots whose angular momentum, masses, inertias and "
+                   "take-off posture differ from the planned ones, open loop and tracked by time-varying "
+                   "LQR; and the optimum's own slope dJ/dP0 from the NLP's multipliers."),
 }
 
 

@@ -102,3 +102,21 @@ def test_shipped_study_loads():
     kinds = {g.id: g.kind for g in st.groups}
     assert kinds["p0-umax15"] == kinds["p0-T1"] == "robustness"
     assert sum(c.kind_args["blocks"] == 2 for c in st.cases if c.kind == "robustness") == 6
+
+
+def test_report_states_the_samples_numbers(serial, tmp_path):
+    """The report's summary is the samples' own statistics, and its figures are written."""
+    from reports.robustness import LANDING_TOL_DEG, sections
+
+    secs = sections(serial, tmp_path)
+    mc = secs[0]
+    assert all(f.path.is_file() for f in mc.figures)
+    df = samples(serial)
+    for ctrl, g in df.groupby("controller"):
+        share = 100 * float((g["landing_error_deg"] <= LANDING_TOL_DEG).mean())
+        median = g["landing_error_deg"].median()
+        text = next(p for p in mc.paragraphs if p.startswith("mc: "))
+        assert f"{ctrl.split('[')[0]}: median landing error {median:.3g} deg" in text
+        assert f"{share:.3g} % within" in text
+    # No solve group here: the slope section says so instead of drawing.
+    assert "no verified energy solves" in secs[1].paragraphs[0]
