@@ -4,7 +4,8 @@ Runs a one-group ``robustness`` study (``studies.robustness``) through the runne
 fresh store, on ``seed-umax15`` with P0 off by 5 % and every other error on, open loop
 and TVLQR, and reports the wall time and its parts: the plan's solve, the trackers
 (Riccati sweeps), the compiled flights, and the samples per second of the flights
-alone and of the whole run. Issue 23's target: 1,000 samples in at most 60 s on the idle
+alone and of the whole run; beside them the CPU time of the flights and of the worker
+processes, which on the shared machine is the better estimate of an idle run's wall time. Issue 23's target: 1,000 samples in at most 60 s on the idle
 2-core machine.
 
     python benchmarks/robustness.py [--samples 1000] [--workers 1] [--blocks 1] [--out DIR]
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -57,6 +59,10 @@ def main(argv=None) -> list[dict]:
         res = run(p, workers=a.workers, store=Path(tmp) / "store", quiet=True)
         wall = time.perf_counter() - t0
         stolen = steal.stop()
+        # The cases ran in worker processes, reaped when the pool closed: their CPU time,
+        # which a loaded shared machine inflates far less than the wall time.
+        cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu_s = cpu.ru_utime + cpu.ru_stime
         r = res.robustness
         n = len(samples(res))
     flights = float(r["rollout_time_s"].sum())
@@ -64,6 +70,7 @@ def main(argv=None) -> list[dict]:
            "blocks": a.blocks, "wall_s": wall, "case_wall_s": float(r["wall_time_s"].max()),
            "plan_s": float(r["plan_solve_time_s"].max()), "trackers_s": float(r["tracker_time_s"].sum()),
            "flights_s": flights, "flights_per_s": n / flights if flights else float("nan"),
+           "flights_cpu_s": float(r["rollout_cpu_s"].sum()), "workers_cpu_s": cpu_s,
            "samples_per_s_whole_run": a.samples / wall, "load_avg_1min_before": load,
            **{k: machine()[k] for k in ("cpu", "cores")}}
     cols = list(row)

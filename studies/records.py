@@ -147,10 +147,11 @@ WINDOW = {
 #: A ``robustness`` case's columns (one block of samples, :mod:`studies.robustness`): the
 #: plan's solution, the block (``samples`` of them from ``sample_start``), the controllers'
 #: labels and how each chose its final weight (``qf_sources``), and the times (s) of the
-#: plan, the trackers and the compiled runs. The samples themselves are the case's arrays
+#: plan, the trackers and the compiled runs (wall, and the runs' CPU time: on a shared
+#: machine the one that says what an idle one would take). The samples themselves are the case's arrays
 #: (:func:`studies.robustness.samples`).
 ROBUST = {**SOLUTION, "samples": INT, "sample_start": INT, "block": INT, "controllers": LIST, "qf_sources": LIST,
-          "plan_solve_time_s": FLOAT, "tracker_time_s": FLOAT, "rollout_time_s": FLOAT}
+          "plan_solve_time_s": FLOAT, "tracker_time_s": FLOAT, "rollout_time_s": FLOAT, "rollout_cpu_s": FLOAT}
 
 #: Each kind's own columns, and the :class:`studies.StudyResult` attribute of its view.
 KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW, "robustness": ROBUST}

@@ -31,7 +31,7 @@ over the flight and mapped over the samples).
 One row per sample and controller (:func:`samples`): ``landing_error_deg`` (the largest
 of the three landing angles' errors, deg), ``extra_cost`` (the run's energy minus the
 plan's, rad^2/s), ``peak_u_ratio`` (the largest joint rate over u_max), ``toe_strike``
-(the toe below the ground before T) and ``strike_time_s``.
+(the toe below the ground at a grid time inside the flight) and ``strike_time_s``.
 """
 
 from __future__ import annotations
@@ -208,6 +208,7 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
         return row, None
     z = draws(args["seed"], args["samples"])[rows.start:rows.stop]
     theta, x0 = _perturbed(sc, args["errors"], z)
+    theta_nominal = _perturbed(sc, {}, z[:1])[0][:, 0]
     fns = uncertain_functions(sc.params)
     n, T = len(rows), float(plan.t_final)
     # The centre of mass flies the planned take-off velocity from the sampled posture's height.
@@ -215,7 +216,7 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
     toe_y = fns["toe_y"].map(n)
     yG0 = -np.asarray(toe_y(x0, theta)).ravel()
     arrays = {"sample": np.arange(rows.start, rows.stop), "theta": theta.T, "x0": x0.T}
-    t_tracker = t_roll = 0.0
+    t_tracker = t_roll = cpu_roll = 0.0
     qf = []
     for i, entry in enumerate(args["controllers"]):
         steps = entry.get("steps", ROLLOUT_STEPS)
@@ -227,10 +228,15 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
         else:  # the open loop needs only the plan's references: no gains
             tracker = tvlqr(plan, ocp, Q=0.0, R=1.0, Qf=0.0)
             qf.append("")
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         run = tracker.rollout(fns["f"], steps=steps, feedback=entry["controller"] == "tvlqr", samples=n)
         X, U, cost = (np.asarray(v) for v in run(x0, theta))
+        # The planned robot flown on the same grid: the extra energy is against this, so
+        # that the grid's quadrature error does not show as a cost of the errors.
+        nominal = float(np.asarray(tracker.rollout(fns["f"], steps=steps, feedback=False)(
+            sc.x0, theta_nominal)[2]).ravel()[0])
         t_roll += time.perf_counter() - t2
+        cpu_roll += time.process_time() - c2
         t_tracker += t2 - t1
         X = X.reshape(3, n, steps + 1)
         U = U.reshape(2, n, 3 * steps)
@@ -238,13 +244,16 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
         h = (yG0[:, None] + vy0 * t[None, :] - 0.5 * sc.params.g * t[None, :] ** 2
              + np.asarray(fns["toe_y"].map(n * (steps + 1))(X.reshape(3, -1), np.repeat(theta, steps + 1, axis=1)))
              .reshape(n, steps + 1))
-        inner = h[:, 1:]
+        # Inside the flight only: at T a landing posture off by any amount puts the toe a
+        # little above or below the ground, which the landing error already measures.
+        inner = h[:, 1:-1]
         below = inner < -STRIKE_TOL_M
-        first = np.where(below.any(axis=1), t[1:][np.argmax(below, axis=1)], np.nan)
+        first = np.where(below.any(axis=1), t[1:-1][np.argmax(below, axis=1)], np.nan)
         arrays.update({f"c{i}_landing_error_deg": np.degrees(X[:, :, -1].T - sc.xT[None, :]),
-                       f"c{i}_cost": cost.ravel(), f"c{i}_peak_u": np.abs(U).max(axis=(0, 2)),
-                       f"c{i}_toe_min_m": inner.min(axis=1), f"c{i}_strike_time_s": first})
-    row.update(qf_sources=qf, tracker_time_s=t_tracker, rollout_time_s=t_roll)
+                       f"c{i}_cost": cost.ravel(), f"c{i}_nominal_cost": np.full(n, nominal),
+                       f"c{i}_peak_u": np.abs(U).max(axis=(0, 2)), f"c{i}_toe_min_m": inner.min(axis=1),
+                       f"c{i}_toe_final_m": h[:, -1], f"c{i}_strike_time_s": first})
+    row.update(qf_sources=qf, tracker_time_s=t_tracker, rollout_time_s=t_roll, rollout_cpu_s=cpu_roll)
     return row, arrays
 
 
@@ -268,9 +277,11 @@ def samples(result, group: str | None = None) -> pd.DataFrame:
         ``P0``, ``u_max``, ``controller``, ``sample``, the sampled ``P0_sample`` and
         ``m1`` ... ``I3`` (SI) and take-off angles ``x0_th1_deg`` ...,
         ``landing_th1_deg`` ... (landing angle errors, deg), ``landing_error_deg`` (the
-        largest of them in magnitude), ``cost`` and ``extra_cost`` (rad^2/s, against the
-        plan's ``plan_cost``), ``peak_u_ratio`` (largest |u| over u_max; NaN when
-        unbounded), ``toe_min_m``, ``toe_strike`` and ``strike_time_s`` (NaN without one).
+        largest of them in magnitude), ``cost`` and ``extra_cost`` (rad^2/s, against
+        ``plan_cost``: the planned robot flown open loop on the same grid), ``peak_u_ratio``
+        (largest |u| over u_max; NaN when unbounded), ``toe_min_m`` (lowest toe height
+        strictly inside the flight), ``toe_final_m`` (at T), ``toe_strike`` (below the
+        ground before the last grid interval) and ``strike_time_s`` (NaN without one).
     """
     from hopmodel.uncertain import THETA_NAMES
 
@@ -298,10 +309,11 @@ def samples(result, group: str | None = None) -> pd.DataFrame:
                 **base, "controller": name,
                 **{f"landing_{s}_deg": err[:, j] for j, s in enumerate(STATE_NAMES)},
                 "landing_error_deg": np.abs(err).max(axis=1),
-                "cost": traj[f"c{i}_cost"], "plan_cost": np.full(n, float(r["cost"])),
-                "extra_cost": traj[f"c{i}_cost"] - float(r["cost"]),
+                "cost": traj[f"c{i}_cost"], "plan_cost": traj[f"c{i}_nominal_cost"],
+                "extra_cost": traj[f"c{i}_cost"] - traj[f"c{i}_nominal_cost"],
                 "peak_u_ratio": peak / r["u_max"] if math.isfinite(r["u_max"]) else np.full(n, np.nan),
-                "toe_min_m": traj[f"c{i}_toe_min_m"], "strike_time_s": traj[f"c{i}_strike_time_s"],
+                "toe_min_m": traj[f"c{i}_toe_min_m"], "toe_final_m": traj[f"c{i}_toe_final_m"],
+                "strike_time_s": traj[f"c{i}_strike_time_s"],
                 "toe_strike": np.isfinite(traj[f"c{i}_strike_time_s"]),
             }))
     if not frames:

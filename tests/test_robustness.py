@@ -67,6 +67,9 @@ def test_one_row_per_sample_and_controller(serial):
     errs = df[["landing_th1_deg", "landing_th12_deg", "landing_th23_deg"]].abs().max(axis=1)
     assert np.allclose(df["landing_error_deg"], errs)
     assert np.allclose(df["extra_cost"], df["cost"] - df["plan_cost"])
+    # Open loop replays the planned rates (inside the bound): its energy is the plan's on
+    # the same grid, whatever the robot.
+    assert np.allclose(ol["extra_cost"], 0.0, atol=1e-12)
 
 
 def test_blocks_and_pool_draw_the_same_samples(serial, tmp_path):
