@@ -47,6 +47,23 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _paired(g: pd.DataFrame) -> str:
+    """The controllers compared sample by sample (they fly the same robots): the share of
+    samples where each feedback controller lands farther off than open loop."""
+    wide = g.pivot_table(index=["method", "sample"], columns="controller", values="landing_error_deg")
+    loop = [c for c in wide.columns if c.startswith("open-loop")]
+    if not loop:
+        return ""
+    worse = {c: float((wide[c] > wide[loop[0]]).mean()) for c in wide.columns if not c.startswith("open-loop")}
+    if not worse:
+        return ""
+    text = ";".join(f" {c.split('[')[0]} lands farther off than open loop on {100 * w:.3g} % of the same samples"
+                    for c, w in worse.items())
+    # A likely reason, not a measured one: the linear law assumes the correction is applied.
+    return text + (" (a correction the rate bound clips is not the one the Riccati equation assumed)."
+                   if any(w > 0 for w in worse.values()) else ".")
+
+
 def _group_args(result, gid: str) -> dict:
     for g in result.study.groups:
         if g.id == gid and g.cases:
@@ -107,7 +124,7 @@ def _monte_carlo(result, figdir: Path) -> Section:
                  f"({r['extra energy median (% of plan)']:.3g} % of the plan's), "
                  f"early toe strikes in {r['early toe strikes (%)']:.3g} %"
                  for ctrl, r in s.iterrows()]
-        sec.paragraphs.append(f"{gid}: " + "; ".join(parts) + ".")
+        sec.paragraphs.append(f"{gid}: " + "; ".join(parts) + "." + _paired(g))
     sec.figures.append(Figure(_distribution_figure(df, figdir),
                               "Landing posture error (the largest of the three landing angles' errors) of every "
                               "sample, open loop and tracked by TVLQR: box plots (median, quartiles, 5th-95th "
