@@ -34,7 +34,7 @@ import pandas as pd
 
 __all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
            "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "failed", "solution_fields",
-           "search_fields", "bound_fields", "window_fields"]
+           "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 
@@ -99,9 +99,11 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: took meanwhile), the min-max screen's verdict (``screen_*``, :mod:`studies.screen`;
 #: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``, ``kept_start``: which one was
 #: kept, ``branch_changed``: another than the forward continuation), its toe's lowest
-#: height and ground penetration (m, s) and the error of a failed backward re-solve.
+#: height and ground penetration (m, s), the error of a failed backward re-solve, and the
+#: kept optimum's sensitivities (:func:`methods.sensitivity`): ``dJ_dP0`` in rad^2/s per
+#: kg m^2/s and ``dJ_dT`` in rad^2/s^2 (NaN where the method gives none).
 SOLVE = {
-    **SOLUTION, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
+    **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,
@@ -142,9 +144,19 @@ WINDOW = {
        {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items() if k != "message"},
 }
 
+#: A ``robustness`` case's columns (one block of samples, :mod:`studies.robustness`): the
+#: plan's solution, the block (``samples`` of them from ``sample_start``), the controllers'
+#: labels and how each chose its final weight (``qf_sources``), and the times (s) of the
+#: plan, the trackers and the compiled runs (wall, and the runs' CPU time: on a shared
+#: machine the one that says what an idle one would take). The samples themselves are the case's arrays
+#: (:func:`studies.robustness.samples`).
+ROBUST = {**SOLUTION, "samples": INT, "sample_start": INT, "block": INT, "controllers": LIST, "qf_sources": LIST,
+          "plan_solve_time_s": FLOAT, "tracker_time_s": FLOAT, "rollout_time_s": FLOAT, "rollout_cpu_s": FLOAT}
+
 #: Each kind's own columns, and the :class:`studies.StudyResult` attribute of its view.
-KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW}
-VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows"}
+KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW, "robustness": ROBUST}
+VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows",
+         "robustness": "robustness"}
 
 #: Families of columns with a name per member: prefix -> dtype.
 _FAMILIES = {"param_": FLOAT, "drift_": FLOAT, "min_drift_": FLOAT, "max_drift_": FLOAT}
@@ -216,6 +228,19 @@ def solution_fields(sol, prefix: str = "") -> dict:
                  mesh_max_error=history[-1]["max_error"], mesh_total_nodes=history[-1]["total_nodes"],
                  mesh_segments=history[-1]["segments"])
     return {prefix + k: val for k, val in d.items()}
+
+
+def sensitivity_fields(sol) -> dict:
+    """``dJ_dP0`` and ``dJ_dT`` of a solve's kept solution (:data:`SOLVE`): the partial
+    derivatives of its optimum (:func:`methods.sensitivity`); NaN where the solution carries
+    no multipliers or costate, or the final time is free."""
+    from methods.sensitivity import T_FINAL, sensitivity
+
+    try:
+        d = sensitivity(sol)
+    except ValueError:  # a method without multipliers (python-control): no sensitivities
+        d = {}
+    return {"dJ_dP0": d.get("P0", math.nan), "dJ_dT": d.get(T_FINAL, math.nan)}
 
 
 def search_fields(searches, value: str, distinct) -> dict:
@@ -403,9 +428,9 @@ class Tables:
         ``Int64``, ``segments`` ``Int64``, ``mesh`` ``str``, ``mesh_tol`` ``float64``, ...:
         the value the case gives, ``<NA>`` where it gives none, so the method's default,
         or gives a list; ``options`` keeps the exact JSON).
-    solves, bounds, windows : pandas.DataFrame
+    solves, bounds, windows, robustness : pandas.DataFrame
         The cases of each kind: the columns of :attr:`table` followed by the kind's own
-        (:data:`SOLVE`, :data:`BOUND`, :data:`WINDOW`).
+        (:data:`SOLVE`, :data:`BOUND`, :data:`WINDOW`, :data:`ROBUST`).
     """
 
     def __init__(self, rows):
@@ -414,6 +439,7 @@ class Tables:
         self.solves = self.view("solve")
         self.bounds = self.view("min_control_bound")
         self.windows = self.view("flight_time_window")
+        self.robustness = self.view("robustness")
 
     def _common(self) -> pd.DataFrame:
         rows = self.rows
