@@ -3,7 +3,7 @@
 The tests are parametrised over ``methods.available_methods()`` when the module
 is collected, so a method registered later is held to the same problems the
 moment it exists. The expected values come from Pontryagin / Riccati (see
-``tests/problems.py``) or, for the local schemes, from the closed-form optimum of
+``problems/classic.py``) or, for the local schemes, from the closed-form optimum of
 the scheme's own NLP (a method must solve its discretisation to solver tolerance,
 and that discretisation must approach J* at the scheme's order).
 
@@ -49,7 +49,7 @@ from hypothesis import strategies as st
 import methods
 from methods import OCP, DirectMethod, solve
 from methods.base import AUTO_MX_SOLVES
-from tests.problems import (
+from problems.classic import (
     DIRECT_FAMILIES, PSEUDOSPECTRAL, double_integrator, lq_scalar, mayer_discrete_cost, mayer_problem,
     min_time_double_integrator, multiple_shooting_double_integrator_cost, smooth_free_time,
     trapezoid_double_integrator_control, trapezoid_double_integrator_cost,

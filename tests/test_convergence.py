@@ -28,7 +28,7 @@ import pytest
 
 import methods
 from methods import solve
-from tests.problems import smooth_problem
+from problems.classic import smooth_problem
 
 ALL = methods.available_methods()
 

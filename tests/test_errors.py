@@ -13,7 +13,7 @@ import pytest
 
 import methods
 from methods import OCP, solve
-from tests.problems import DIRECT_FAMILIES, double_integrator, infeasible_problem
+from problems.classic import DIRECT_FAMILIES, double_integrator, infeasible_problem
 
 ALL = methods.available_methods()
 

@@ -2,7 +2,7 @@
 
 Convention throughout (methods/indirect.py): ``H = L + lam^T f``, ``lam' = -dH/dx``,
 ``u* = argmin_u H``. The expected values are derived by hand in the docstrings or in
-``tests/problems.py``; tolerances state what was measured.
+``problems/classic.py``; tolerances state what was measured.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from methods import OCP, get_method, solve
-from tests.problems import (
+from problems.classic import (
     double_integrator, lq_scalar, smooth_free_time, trapezoid_double_integrator_control,
     trapezoid_double_integrator_cost,
 )
@@ -211,7 +211,7 @@ def test_a_warm_start_without_costate_raises():
 
 def test_python_control_finds_the_trapezoid_optimum():
     # Its collocation is the trapezoid, so the optimum is the trapezoidal NLP's closed
-    # form J_N (tests/problems.py); SLSQP with finite differences: measured 4e-9 in J.
+    # form J_N (problems/classic.py); SLSQP with finite differences: measured 4e-9 in J.
     N = 10
     ocp, _ = double_integrator()
     sol = solve(ocp, method="python-control", nodes=N, verify=False)

@@ -1,7 +1,8 @@
 """No module imports from a layer above its own.
 
 The layers, bottom to top: ``methods`` (OCP, transcriptions), ``hopmodel`` (the hopper,
-built on ``methods.ocp``), ``studies`` (runner, store, analyses), ``reports`` (rendering
+built on ``methods.ocp``), ``problems`` (the benchmark problems with known optima, beside
+the hopper at the model layer; it builds the hopper's), ``studies`` (runner, store, analyses), ``reports`` (rendering
 stored results), ``hopstudy`` (the command line and "run, then render"). Every import
 counts, also one inside a function (a lazy import is still a dependency).
 """
@@ -12,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LAYERS = ("methods", "hopmodel", "studies", "reports", "hopstudy")
+LAYERS = ("methods", "hopmodel", "problems", "studies", "reports", "hopstudy")
 
 
 def _modules():

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("hopmodel", "methods", "studies", "reports", "hopstudy")
+PACKAGES = ("hopmodel", "problems", "methods", "studies", "reports", "hopstudy")
 
 
 @pytest.fixture(scope="module")

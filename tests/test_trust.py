@@ -14,7 +14,7 @@ import pytest
 
 from hopmodel import flight_ocp, paper_scenario
 from methods import OCP, Solution, solve, verify
-from problems import bounded_double_integrator, double_integrator, min_time_asymmetric, smooth_problem
+from problems.classic import bounded_double_integrator, double_integrator, min_time_asymmetric, smooth_problem
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Optimal control problems with known optima, shared by the tests.
+"""Optimal control problems with known optima, shared by the tests and the suite (:mod:`problems`).
 
 Each factory returns ``(ocp, info)``: the :class:`methods.OCP` and a
 :class:`Known` holding the optimum derived by hand (Pontryagin / Riccati), so the
