@@ -323,6 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--retry-failed", action="store_true",
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
+    r.add_argument("--quick", action="store_true", help="a suite study: only its quick subset (CI)")
     _limit_arguments(r, known["max_cases"])
     r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
                    help="seconds a Dask cluster may go without workers (default 30); a scheduler must "
@@ -337,6 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.add_argument("--quick", action="store_true", help="a suite study: only its quick subset (CI)")
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
     e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
@@ -374,10 +376,19 @@ def _run_command(args) -> int:
     from studies import run
     from studies.progress import configure
     from studies.records import OUTCOMES
+    from studies.suite import is_suite, run_suite
 
     configure()  # progress lines (off a terminal) and messages on stderr
     # A report name the reports lack is a malformed study file: refused before any case runs.
     load_checked(args.study, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
+    if is_suite(args.study):  # problems x methods x meshes x guesses (studies.suite)
+        res = run_suite(args.study, store=args.store, workers=args.workers, quick=args.quick, force=args.force,
+                        quiet=args.quiet)
+        n = res.table["outcome"].value_counts()
+        print(f"suite {res.study.name}: {len(res.table)} cases ({res.ran} solved now, {res.skipped} from the "
+              f"store), " + ", ".join(f"{int(v)} {k}" for k, v in n.items()))
+        print(f"results: {res.store.path}")
+        return EXIT_FAILED if int(n.get("error", 0)) else EXIT_OK
     res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
@@ -405,7 +416,7 @@ def _report_command(args) -> int:
 
     _check_output_folder(args.out, "--out")
     paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
-                  max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
+                  max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory), quick=args.quick)
     print(f"report: {paths['html']}")
     print(f"        {paths['pdf']}")
     return EXIT_OK

@@ -31,14 +31,16 @@ def load_checked(name, max_cases=None, max_memory_bytes=None):
     """
     from reports import report_kind
     from studies import load_study
+    from studies.suite import is_suite, load_suite
 
-    study = load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
+    study = (load_suite(name) if is_suite(name)
+             else load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes))
     report_kind(study)
     return study
 
 
 def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=None,
-          max_memory_bytes=None) -> dict:
+          max_memory_bytes=None, quick=False) -> dict:
     """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study, running what is missing.
 
     Parameters
@@ -50,6 +52,8 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
         Output folder (created); figures go to ``out/NAME_files/``.
     store, workers, quiet, max_cases, max_memory_bytes
         As for :func:`studies.run`, which runs the cases missing from the store.
+    quick : bool
+        A suite study (``[suite]`` table, :mod:`studies.suite`): only its quick subset.
 
     Returns
     -------
@@ -59,8 +63,11 @@ def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=
     """
     from reports import render
     from studies import run
+    from studies.suite import is_suite, run_suite
 
     load_checked(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
+    if is_suite(name):
+        return render(run_suite(name, store=store, workers=workers, quiet=quiet, quick=quick), out=out, quiet=quiet)
     result = run(name, store=store, workers=workers, quiet=quiet, max_cases=max_cases,
                  max_memory_bytes=max_memory_bytes)
     return render(result, out=out, quiet=quiet)

@@ -111,7 +111,7 @@ def bounded_double_integrator(u_max: float = 5.0):
     ``[1 - a, 1]`` (odd about ``t = 1/2``, so ``v(1) = 0``). With ``c = 1/2 - a``,
     ``x(1) = int_0^1 (1 - t) u dt = u_max (1/4 - c^2 / 3) = 1`` gives
     ``c = sqrt(3/4 - 3/u_max)``, and ``J* = u_max^2 (2a + 2c/3)``. For ``u_max = 5``:
-    ``a = 0.11270``, ``J* = 25 (1 - 4c/3) = 12.090064``. The switches at ``a`` and
+    ``a = 0.11270``, ``J* = 25 (1 - 4c/3) = 12.090056``. The switches at ``a`` and
     ``1 - a`` are not on any equal mesh.
     """
     if not 4.0 < u_max < 6.0:

@@ -24,6 +24,10 @@ REPORT_KINDS = {
     "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
                 "Every registered method on the same scenarios: cost, accuracy against the finest "
                 "verified solution, independent verification, runtime and NLP size."),
+    "suite": ("reports.suite", "Transcriptions compared on a suite of problems with known optima",
+              "Every method on benchmark problems whose optima are derived or cited (problems/): "
+              "performance and quality profiles, robustness over initial guesses, every failure with "
+              "its reason, and a recommendation per problem feature."),
 }
 
 

@@ -175,7 +175,11 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
             sentences = [_accuracy_sentence(sc, target) for target in ACCURACY_TARGETS]
             paragraphs.append(" ".join(sentences + [_never_accurate_sentence(sc)]).strip())
         paragraphs.append(_never_verified_sentence(sc))
-    return Section("summary", "Summary", paragraphs)
+    paragraphs.append("The same methods on a suite of problems with known optima (bang-bang, state-constrained, "
+                      "singular, free-time, nonlinear and unstable ones, and these two hopper scenarios) are "
+                      "compared in the suite report (`hopstudy report suite`), linked below when built beside this one.")
+    return Section("summary", "Summary", paragraphs,
+                   links=[("The suite report: performance profiles on problems with known optima", "suite.html")])
 
 
 # ---------------------------------------------------------------- tables

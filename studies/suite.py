@@ -1,0 +1,421 @@
+"""The suite study: every benchmark problem (:mod:`problems`) with every method that can
+express it, on a coarse, a fine and an adaptive mesh, from several initial guesses.
+
+A suite study file is TOML with a ``[suite]`` table instead of scenarios and groups::
+
+    [study]
+    name = "suite"                  # str, required: the results folder's name
+    title = "..."                   # str, default ""
+    case_timeout_s = 60.0           # float s > 0, default 120: a case running longer is a timeout
+    report = "suite"                # the report kind (reports.REPORT_KINDS)
+
+    [suite]
+    problems = ["bryson-denham", "mypkg.mod:make"]   # registry names or "module:function"
+    guesses = 3                     # int >= 1: the problem's own start (its `guess`, else the
+                                    # straight line), then guesses - 1 perturbed ones
+    seed = 0                        # int: seeds the perturbed guesses (studies.starts)
+    amplitude = 0.2                 # float > 0: their bump size, in the states' units
+    solved_gap = 1e-6               # float > 0: "solved" = verified and within this relative
+                                    # gap of J* (or the problem's tolerance, if larger)
+    perturbed_meshes = ["fine"]     # mesh modes that also run the perturbed guesses (default all)
+    quick = { problems = [...], guesses = 1, methods = [...] }   # the quick mode's subset (CI)
+
+    [methods.lgr]                   # one table per method: mesh mode -> its options
+    coarse = { nodes = 10, segments = 2 }
+    fine = { nodes = 10, segments = 8 }
+    adaptive = { nodes = 10, segments = 4, mesh = "adaptive" }
+
+Cases are problems x methods x mesh modes x guesses; each is solved once, verified by
+:func:`methods.solve`'s own verification (no problem-specific check) and stored in a
+:class:`studies.Store` under a key of its inputs and the hopstudy version, so a rerun
+solves only what is missing. A method that cannot express a problem raises
+``ValueError`` before any work (python-control and a free final time, the indirect
+method and a state bound); its row records outcome ``"not expressible"`` and the reason.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .spec import StudyFileError, builtin_study_path
+from .store import Store
+
+__all__ = ["SuiteStudy", "SuiteCase", "SuiteResult", "is_suite", "load_suite", "run_suite", "OUTCOMES",
+           "COLUMNS"]
+
+#: A case's outcome, in the report's order.
+OUTCOMES = ("solved", "verified, not optimal", "not verified", "failed", "timeout", "error", "not expressible")
+
+MESHES = ("coarse", "fine", "adaptive")
+
+#: The columns of suite_cases.csv and their dtypes.
+COLUMNS = {
+    "case": "string", "problem": "string", "features": "string", "method": "string", "mesh": "string",
+    "guess": "int64", "options": "string", "outcome": "string", "reason": "string",
+    "success": "boolean", "verified": "boolean", "status": "string",
+    "cost": "float64", "optimum": "float64", "tolerance": "float64", "gap": "float64",
+    "t_final": "float64", "iterations": "Int64", "total_nodes": "Int64",
+    "build_time_s": "float64", "solve_time_s": "float64", "verify_time_s": "float64", "call_time_s": "float64",
+    "hopstudy": "string", "casadi": "string",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class SuiteCase:
+    """One solve: a problem, a method with one mesh mode's options, a guess index."""
+
+    study: str
+    problem: str
+    method: str
+    mesh: str
+    options: dict
+    guess: int
+    seed: int
+    amplitude: float
+    solved_gap: float
+
+    @property
+    def case_id(self) -> str:
+        return f"{self.problem}/{self.method}/{self.mesh}/g{self.guess}"
+
+    def key(self, version: str) -> str:
+        ident = json.dumps({"p": self.problem, "m": self.method, "o": self.options, "g": self.guess,
+                            "s": self.seed, "a": self.amplitude, "gap": self.solved_gap, "v": version},
+                           sort_keys=True, default=str)
+        return hashlib.sha256(ident.encode()).hexdigest()[:24]
+
+
+@dataclasses.dataclass(frozen=True)
+class SuiteStudy:
+    """A validated suite study file (see the module docstring)."""
+
+    name: str
+    title: str
+    path: Path
+    case_timeout_s: float
+    report: str
+    problems: tuple
+    methods: dict
+    guesses: int
+    seed: int
+    amplitude: float
+    solved_gap: float
+    quick: dict
+    text: str
+    perturbed_meshes: tuple = MESHES
+
+    def cases(self, quick: bool = False) -> list[SuiteCase]:
+        """Every case, or with ``quick`` the quick mode's problems and guesses."""
+        names = self.quick.get("problems", self.problems) if quick else self.problems
+        guesses = self.quick.get("guesses", 1) if quick else self.guesses
+        chosen = self.quick.get("methods", list(self.methods)) if quick else list(self.methods)
+        return [SuiteCase(self.name, p, m, mesh, opts, g, self.seed, self.amplitude, self.solved_gap)
+                for p in names for m in chosen for mesh, opts in self.methods[m].items()
+                for g in range(guesses if mesh in self.perturbed_meshes else 1)]
+
+
+def _path(name_or_path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix != ".toml" and not p.is_file():
+        p = builtin_study_path(str(name_or_path))
+    return p
+
+
+def is_suite(name_or_path) -> bool:
+    """Whether a study name or file is a suite study (a TOML file with a ``[suite]`` table)."""
+    p = _path(name_or_path)
+    try:
+        return "suite" in tomllib.loads(p.read_text())
+    except (OSError, tomllib.TOMLDecodeError):
+        return False
+
+
+def _err(path, key, expected, got=None):
+    return StudyFileError(f"{path}: `{key}`: expected {expected}" + ("" if got is None else f", got {got!r}"))
+
+
+def load_suite(name_or_path) -> SuiteStudy:
+    """Read and validate a suite study file, every problem and method option checked
+    before anything runs.
+
+    Raises
+    ------
+    studies.StudyFileError
+        Naming the file and the key: an unknown problem or method, an option the
+        method lacks, a bad number.
+    """
+    import problems as problem_registry
+    from methods import get_method
+
+    path = _path(name_or_path)
+    if not path.exists():
+        raise StudyFileError(f"{path}: no such study file")
+    text = path.read_text()
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyFileError(f"{path}: not valid TOML: {exc}") from None
+    st, su, me = doc.get("study", {}), doc.get("suite"), doc.get("methods", {})
+    if not isinstance(st.get("name"), str) or not st["name"]:
+        raise _err(path, "study.name", "a non-empty string", st.get("name"))
+    if not isinstance(su, dict):
+        raise _err(path, "suite", "a table")
+    timeout = st.get("case_timeout_s", 120.0)
+    if not isinstance(timeout, (int, float)) or isinstance(timeout, bool) or not timeout > 0:
+        raise _err(path, "study.case_timeout_s", "a number of s > 0", timeout)
+    names = su.get("problems")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise _err(path, "suite.problems", "a non-empty list of problem names or 'module:function'", names)
+    for n in names:
+        try:
+            problem_registry.get(n)
+        except ValueError as exc:
+            raise _err(path, "suite.problems", f"known problems ({exc})", n) from None
+    ints = {}
+    for key, default, lo in (("guesses", 1, 1), ("seed", 0, 0)):
+        v = su.get(key, default)
+        if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+            raise _err(path, f"suite.{key}", f"an integer >= {lo}", v)
+        ints[key] = v
+    floats = {}
+    for key, default in (("amplitude", 0.2), ("solved_gap", 1e-6)):
+        v = su.get(key, default)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not (v > 0 and math.isfinite(v)):
+            raise _err(path, f"suite.{key}", "a finite number > 0", v)
+        floats[key] = float(v)
+    perturbed = su.get("perturbed_meshes", list(MESHES))
+    if not isinstance(perturbed, list) or not set(perturbed) <= set(MESHES):
+        raise _err(path, "suite.perturbed_meshes", f"a list of mesh modes among {list(MESHES)}", perturbed)
+    quick = su.get("quick", {})
+    if not isinstance(quick, dict) or not set(quick) <= {"problems", "guesses", "methods"}:
+        raise _err(path, "suite.quick", "a table with keys problems, guesses, methods", quick)
+    if not set(quick.get("problems", [])) <= set(names):
+        raise _err(path, "suite.quick.problems", "a subset of suite.problems", quick.get("problems"))
+    if not set(quick.get("methods", [])) <= set(me):
+        raise _err(path, "suite.quick.methods", "a subset of the [methods] tables", quick.get("methods"))
+    if not isinstance(me, dict) or not me:
+        raise _err(path, "methods", "one table per method, e.g. [methods.lgr]")
+    methods = {}
+    for m, meshes in me.items():
+        try:
+            cls = get_method(m)
+        except ValueError as exc:
+            raise _err(path, f"methods.{m}", "a registered method", str(exc)) from None
+        if not isinstance(meshes, dict) or not meshes or not set(meshes) <= set(MESHES):
+            raise _err(path, f"methods.{m}", f"a table with keys among {list(MESHES)}", meshes)
+        valid = set(cls.options)
+        for mesh, opts in meshes.items():
+            bad = sorted(set(opts) - valid) if isinstance(opts, dict) else opts
+            if not isinstance(opts, dict) or bad:
+                raise _err(path, f"methods.{m}.{mesh}", f"options among {sorted(valid)}", bad)
+        methods[m] = {mesh: dict(meshes[mesh]) for mesh in MESHES if mesh in meshes}
+    return SuiteStudy(name=st["name"], title=st.get("title", ""), path=path, case_timeout_s=float(timeout),
+                      report=st.get("report", "suite"), problems=tuple(names), methods=methods,
+                      guesses=ints["guesses"], seed=ints["seed"], amplitude=floats["amplitude"],
+                      solved_gap=floats["solved_gap"], quick=dict(quick), text=text,
+                      perturbed_meshes=tuple(perturbed))
+
+
+# ------------------------------------------------------------------ one case, in a worker
+
+_PROBLEMS: dict = {}
+
+
+def _problem(name):
+    # One Problem per worker process: its OCP's callables stay the same objects, so the
+    # methods' build cache (keyed by OCP.structure_key) serves every guess of a case.
+    if name not in _PROBLEMS:
+        import problems
+
+        _PROBLEMS[name] = problems.get(name)
+    return _PROBLEMS[name]
+
+
+def _guess(p, case: SuiteCase):
+    from .starts import perturbed_guess
+
+    if case.guess == 0:
+        return p.guess
+    rng = np.random.default_rng([case.seed, case.guess])
+    tf = p.guess.get("t_final") if p.guess else None
+    return perturbed_guess(p.ocp, rng, t_final=tf, amplitude=case.amplitude)
+
+
+def _row_head(case: SuiteCase, p) -> dict:
+    from .records import versions
+
+    v = versions()
+    return {"case": case.case_id, "problem": case.problem, "features": ",".join(p.features) if p else "",
+            "method": case.method, "mesh": case.mesh, "guess": case.guess,
+            "options": json.dumps(case.options, sort_keys=True),
+            "optimum": p.optimum if p and p.optimum is not None else math.nan,
+            "tolerance": p.tolerance if p else math.nan, "hopstudy": v["hopstudy"], "casadi": v["casadi"],
+            "traj_sha256": None}
+
+
+def outcome(success: bool, verified: bool, gap: float, threshold: float) -> str:
+    """A solved case's outcome: ``solved`` (verified, within ``threshold`` of J*),
+    ``verified, not optimal`` (a local optimum, or a mesh too coarse for the threshold),
+    ``not verified`` or ``failed`` (the solver did not converge)."""
+    if not success:
+        return "failed"
+    if not verified:
+        return "not verified"
+    return "solved" if gap <= threshold else "verified, not optimal"
+
+
+def run_case(case: SuiteCase, timeout_s: float) -> dict:
+    """Solve one case and return its row (never raises for a solver failure or a
+    problem the method cannot express: those are outcomes)."""
+    from methods import solve
+
+    from .runner import CaseTimeout, _time_limit
+
+    p = None
+    try:
+        p = _problem(case.problem)
+        guess = _guess(p, case)
+        t0 = time.perf_counter()
+        with _time_limit(timeout_s):
+            sol = solve(p.ocp, method=case.method, guess=guess, **case.options)
+        call = time.perf_counter() - t0
+    except CaseTimeout as exc:
+        return {**_row_head(case, p), "outcome": "timeout", "reason": str(exc), "success": False,
+                "verified": False, "status": "timeout", "cost": math.nan}
+    except ValueError as exc:  # the method's own refusal, before any work
+        return {**_row_head(case, p), "outcome": "not expressible", "reason": str(exc).splitlines()[0],
+                "success": False, "verified": False, "status": "not expressible", "cost": math.nan}
+    except Exception as exc:  # noqa: BLE001  (a bug, recorded as one, not hidden)
+        return {**_row_head(case, p), "outcome": "error", "reason": f"{type(exc).__name__}: {exc}",
+                "success": False, "verified": False, "status": "error", "cost": math.nan}
+    if call >= timeout_s:
+        # The alarm fired inside compiled code, which turned it into a solver failure
+        # (IPOPT's NonIpopt_Exception_Thrown): still a timeout.
+        return {**_row_head(case, p), "outcome": "timeout", "reason": f"timed out after {timeout_s:g} s "
+                f"(case_timeout_s; solver status {sol.status})", "success": False, "verified": False,
+                "status": "timeout", "cost": math.nan, "call_time_s": call}
+    s = sol.stats
+    history = s.get("mesh_history")
+    nodes = history[-1]["total_nodes"] if history else len(sol.t)
+    gap = p.gap(sol.cost)
+    threshold = max(case.solved_gap, p.tolerance)
+    out = outcome(sol.success, sol.verified, gap, threshold)
+    reason = ""
+    if out == "failed":
+        reason = f"solver: {sol.status}"
+    elif out == "not verified":
+        reason = sol.verification.message if sol.verification is not None else "no verification"
+    elif out == "verified, not optimal":
+        reason = f"gap {gap:.1e} > {threshold:.0e}"
+    if history and s.get("mesh_status") and out != "solved":
+        reason += f"; mesh: {s['mesh_status']}"
+    return {**_row_head(case, p), "outcome": out, "reason": reason, "success": bool(sol.success),
+            "verified": bool(sol.verified), "status": str(sol.status), "cost": float(sol.cost), "gap": gap,
+            "t_final": float(sol.t_final), "iterations": s.get("iterations"), "total_nodes": int(nodes),
+            "build_time_s": s.get("build_time_s"), "solve_time_s": s.get("solve_time_s"),
+            "verify_time_s": s.get("verify_time_s"), "call_time_s": call}
+
+
+def _run_chain(cases, timeout_s, store_root, name, version):
+    """A worker's job: one problem x method's cases, in order, each written to the store."""
+    st = Store(store_root, name)
+    for case in cases:
+        row = run_case(case, timeout_s)
+        st.write_case(case.key(version), {**row, "key": case.key(version)}, None)
+    return len(cases)
+
+
+# ------------------------------------------------------------------ the run
+
+
+@dataclasses.dataclass
+class SuiteResult:
+    """What :func:`run_suite` returns: the study, its table (one row a case, typed as
+    :data:`COLUMNS`), the store, and how many cases ran now."""
+
+    study: SuiteStudy
+    table: pd.DataFrame
+    store: Store
+    ran: int
+    skipped: int
+    wall_s: float
+
+
+def typed_table(rows) -> pd.DataFrame:
+    """Rows as a DataFrame with the columns and dtypes of :data:`COLUMNS`."""
+    df = pd.DataFrame(rows)
+    for col, dtype in COLUMNS.items():
+        if col not in df:
+            df[col] = pd.NA
+        if dtype in ("float64",):
+            df[col] = pd.to_numeric(df[col], errors="coerce").astype(dtype)
+        elif dtype in ("Int64",):
+            df[col] = pd.to_numeric(df[col], errors="coerce").round().astype(dtype)
+        else:
+            df[col] = df[col].astype(dtype)
+    return df[list(COLUMNS)].sort_values(["problem", "method", "mesh", "guess"], kind="stable").reset_index(drop=True)
+
+
+def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, quick: bool = False,
+              force: bool = False, quiet: bool = False) -> SuiteResult:
+    """Run a suite study's missing cases and return every case's row.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"suite"`` (studies/suite.toml) or a suite study file.
+    store : str or Path, optional
+        Results folder; default ``results/`` beside the study file.
+    workers : int, optional
+        Worker processes (default: cores). Each takes one problem x method at a time.
+    quick : bool
+        Only the ``[suite] quick`` subset (CI).
+    force : bool
+        Solve again the cases already stored.
+    quiet : bool
+        No progress lines.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    import methods
+
+    t0 = time.perf_counter()
+    study = load_suite(name_or_path)
+    root = Path(store) if store is not None else study.path.parent / "results"
+    st = Store(root, study.name)
+    st.check(write=True)
+    version = methods.__version__
+    cases = study.cases(quick=quick)
+    todo = [c for c in cases if force or st.load(c.key(version)) is None]
+    chains: dict = {}
+    for c in todo:
+        chains.setdefault((c.problem, c.method), []).append(c)
+    # The slow problems first, so the pool's tail is short.
+    order = sorted(chains.values(), key=lambda cs: cs[0].problem.startswith("seed-"), reverse=True)
+    n_workers = max(1, min(workers or os.cpu_count() or 1, len(order) or 1))
+    done = 0
+    if order:
+        ctx = mp.get_context("spawn")  # as studies.runner: no OpenMP threads inherited
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+            futures = [pool.submit(_run_chain, cs, study.case_timeout_s, root, study.name, version)
+                       for cs in order]
+            for f in as_completed(futures):
+                done += f.result()
+                if not quiet:
+                    print(f"suite {study.name}: {done}/{len(todo)} cases", flush=True)
+    rows = [st.load(c.key(version)) for c in cases]
+    table = typed_table([r for r in rows if r is not None])
+    st.write_study_file(study.text)
+    return SuiteResult(study, table, st, ran=len(todo), skipped=len(cases) - len(todo),
+                       wall_s=time.perf_counter() - t0)

@@ -1,0 +1,111 @@
+"""The suite study (studies/suite.toml) and its report, in the quick mode CI runs.
+
+Checks properties, not snapshots: a problem a method cannot express gets a row saying
+so in the method's own words; a solved row is verified and within 1e-6 of the known
+optimum; the CSV has one typed row per case; the performance profile follows Dolan and
+More's definition on a table whose ratios are known.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from studies import StudyFileError
+from studies.suite import COLUMNS, OUTCOMES, load_suite, run_suite
+
+
+def _write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+_MINIMAL = """
+[study]
+name = "mini"
+[suite]
+problems = [{problems}]
+[methods.lgr]
+coarse = {{ {options} }}
+"""
+
+
+def test_a_bad_suite_file_is_refused_naming_the_key(tmp_path):
+    with pytest.raises(StudyFileError, match="suite.problems"):
+        load_suite(_write(tmp_path, _MINIMAL.format(problems='"no-such-problem"', options="nodes = 10")))
+    with pytest.raises(StudyFileError, match="methods.lgr.coarse"):
+        load_suite(_write(tmp_path, _MINIMAL.format(problems='"smooth"', options="wobble = 1")))
+    with pytest.raises(StudyFileError, match="suite.quick.problems"):
+        load_suite(_write(tmp_path, _MINIMAL.format(problems='"smooth"', options="nodes = 10")
+                          + '[suite.quick]\nproblems = ["unstable"]\n'))
+
+
+def test_the_shipped_suite_covers_every_problem_and_method():
+    import methods
+    import problems
+
+    s = load_suite("suite")
+    assert set(s.problems) == set(problems.available())
+    assert set(s.methods) == set(methods.available_methods())
+    assert all(s.methods[m] for m in s.methods)
+
+
+def test_a_user_problem_runs_from_module_function(tmp_path, monkeypatch):
+    (tmp_path / "user_problem_mod.py").write_text(
+        "import problems\nfrom problems.classic import double_integrator\n"
+        "def make():\n    ocp, k = double_integrator(2.0)\n"
+        "    return problems.Problem('di-T2', ocp, k.cost, 'J* = 12/T^3', 1e-12, ('lq',))\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    study = _write(tmp_path, _MINIMAL.format(problems='"user_problem_mod:make"', options="nodes = 10"))
+    res = run_suite(study, store=tmp_path / "store", workers=1, quiet=True)
+    (row,) = res.table.itertuples()
+    assert row.outcome == "solved" and row.verified and row.gap < 1e-9
+    assert row.optimum == pytest.approx(1.5, rel=1e-15)  # 12 / T^3
+
+
+def test_the_performance_profile_follows_its_definition():
+    from reports.suite import performance_ratios, profile
+
+    # Two problems, two solvers: A solves p1 in 1 s and p2 in 4 s, B solves p1 in 2 s and
+    # fails p2. Ratios: p1 (1, 2), p2 (1, inf); rho_A = 1 at tau = 1; rho_B = 0 until 2, then 1/2.
+    rows = [("p1", "a", 1.0, "solved"), ("p2", "a", 4.0, "solved"), ("p1", "b", 2.0, "solved"),
+            ("p2", "b", 0.5, "failed")]
+    t = pd.DataFrame([{"problem": p, "method": m, "mesh": "fine", "guess": 0, "call_time_s": c, "outcome": o}
+                      for p, m, c, o in rows])
+    R = performance_ratios(t)
+    assert R.loc["p1", "a fine"] == 1.0 and R.loc["p1", "b fine"] == 2.0 and math.isinf(R.loc["p2", "b fine"])
+    assert list(profile(R["a fine"], [1.0], 2)) == [1.0]
+    assert list(profile(R["b fine"], [1.5, 2.0, 1e9], 2)) == [0.0, 0.5, 0.5]
+
+
+def test_the_quick_suite_runs_and_its_report_renders(tmp_path):
+    from hopstudy.report import build
+
+    paths = build("suite", out=tmp_path / "out", store=tmp_path / "store", workers=2, quiet=True, quick=True)
+    t = paths["result"].table
+    assert len(t) == len(load_suite("suite").cases(quick=True))
+    assert set(t["outcome"]) <= set(OUTCOMES)
+    # The methods' own refusals, as rows.
+    refused = t[t["outcome"] == "not expressible"]
+    pairs = set(zip(refused["problem"], refused["method"]))
+    assert {("smooth-free-time", "python-control"), ("bryson-denham", "indirect")} <= pairs
+    assert refused["reason"].str.len().gt(0).all()
+    # Solved means verified and within 1e-6 of the known optimum.
+    solved = t[t["outcome"] == "solved"]
+    assert len(solved) and solved["verified"].all() and (solved["gap"] <= 1e-6).all()
+    # lgr solves the double integrator to rounding on every mesh (it is exact for a cubic).
+    di = t[(t["problem"] == "double-integrator") & (t["method"] == "lgr")]
+    assert (di["outcome"] == "solved").all() and (di["gap"] < 1e-12).all()
+    # The CSV beside the report: one row a case, typed columns.
+    csv = pd.read_csv(tmp_path / "out" / "suite_cases.csv")
+    assert len(csv) == len(t) and list(csv.columns) == list(COLUMNS)
+    for col in ("cost", "gap", "call_time_s", "optimum"):
+        assert np.issubdtype(csv[col].dtype, np.floating), col
+    assert csv["verified"].dtype == bool and csv["guess"].dtype == np.int64
+    html = paths["html"].read_text()
+    assert "performance_profile.png" in html and "quality_profile.png" in html
+    assert paths["pdf"].stat().st_size > 10_000
