@@ -326,6 +326,16 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
             "verify_time_s": s.get("verify_time_s"), "call_time_s": call}
 
 
+def _worker_init() -> None:
+    """Import python-control (and with it scipy.signal) before any case runs: a case's time
+    limit firing inside a first import would leave a half-initialised module behind for
+    every later case of the worker (seen: ``NameError: _signal_api``)."""
+    import contextlib
+
+    with contextlib.suppress(ImportError):
+        import control  # noqa: F401
+
+
 def _run_chain(cases, timeout_s, store_root, name, version):
     """A worker's job: one problem x method's cases, in order, each written to the store."""
     st = Store(store_root, name)
@@ -407,7 +417,7 @@ def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, q
     done = 0
     if order:
         ctx = mp.get_context("spawn")  # as studies.runner: no OpenMP threads inherited
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
             futures = [pool.submit(_run_chain, cs, study.case_timeout_s, root, study.name, version)
                        for cs in order]
             for f in as_completed(futures):
