@@ -6,7 +6,7 @@ A suite study file is TOML with a ``[suite]`` table instead of scenarios and gro
     [study]
     name = "suite"                  # str, required: the results folder's name
     title = "..."                   # str, default ""
-    case_timeout_s = 60.0           # float s > 0, default 120: a case running longer is a timeout
+    case_timeout_s = 60.0           # float s > 0, default 120: a case using more CPU time is a timeout
     report = "suite"                # the report kind (reports.REPORT_KINDS)
 
     [suite]
@@ -35,11 +35,14 @@ method and a state bound); its row records outcome ``"not expressible"`` and the
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
 import math
 import os
+import signal
+import threading
 import time
 import tomllib
 from pathlib import Path
@@ -66,6 +69,7 @@ COLUMNS = {
     "cost": "float64", "optimum": "float64", "tolerance": "float64", "gap": "float64",
     "t_final": "float64", "iterations": "Int64", "total_nodes": "Int64",
     "build_time_s": "float64", "solve_time_s": "float64", "verify_time_s": "float64", "call_time_s": "float64",
+    "cpu_time_s": "float64",
     "hopstudy": "string", "casadi": "string",
 }
 
@@ -274,21 +278,44 @@ def outcome(success: bool, verified: bool, gap: float, threshold: float) -> str:
     return "solved" if gap <= threshold else "verified, not optimal"
 
 
+@contextlib.contextmanager
+def _cpu_time_limit(seconds: float):
+    """Raise :class:`studies.runner.CaseTimeout` after ``seconds`` of this process's CPU
+    time (``ITIMER_PROF``, every thread), not of wall time: on a shared machine a wall
+    limit would fail cases for the load the others put on it."""
+    from .runner import CaseTimeout
+
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def handler(signum, frame):
+        raise CaseTimeout(f"timed out after {seconds:g} s of CPU time (case_timeout_s)")
+
+    old = signal.signal(signal.SIGPROF, handler)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, old)
+
+
 def run_case(case: SuiteCase, timeout_s: float) -> dict:
     """Solve one case and return its row (never raises for a solver failure or a
     problem the method cannot express: those are outcomes)."""
     from methods import solve
 
-    from .runner import CaseTimeout, _time_limit
+    from .runner import CaseTimeout
 
     p = None
     try:
         p = _problem(case.problem)
         guess = _guess(p, case)
-        t0 = time.perf_counter()
-        with _time_limit(timeout_s):
+        t0, c0 = time.perf_counter(), time.process_time()
+        with _cpu_time_limit(timeout_s):
             sol = solve(p.ocp, method=case.method, guess=guess, **case.options)
-        call = time.perf_counter() - t0
+        call, cpu = time.perf_counter() - t0, time.process_time() - c0
     except CaseTimeout as exc:
         return {**_row_head(case, p), "outcome": "timeout", "reason": str(exc), "success": False,
                 "verified": False, "status": "timeout", "cost": math.nan}
@@ -298,12 +325,12 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
     except Exception as exc:  # noqa: BLE001  (a bug, recorded as one, not hidden)
         return {**_row_head(case, p), "outcome": "error", "reason": f"{type(exc).__name__}: {exc}",
                 "success": False, "verified": False, "status": "error", "cost": math.nan}
-    if call >= timeout_s:
+    if cpu >= timeout_s:
         # The alarm fired inside compiled code, which turned it into a solver failure
         # (IPOPT's NonIpopt_Exception_Thrown): still a timeout.
         return {**_row_head(case, p), "outcome": "timeout", "reason": f"timed out after {timeout_s:g} s "
                 f"(case_timeout_s; solver status {sol.status})", "success": False, "verified": False,
-                "status": "timeout", "cost": math.nan, "call_time_s": call}
+                "status": "timeout", "cost": math.nan, "call_time_s": call, "cpu_time_s": cpu}
     s = sol.stats
     history = s.get("mesh_history")
     nodes = history[-1]["total_nodes"] if history else len(sol.t)
@@ -323,7 +350,7 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
             "verified": bool(sol.verified), "status": str(sol.status), "cost": float(sol.cost), "gap": gap,
             "t_final": float(sol.t_final), "iterations": s.get("iterations"), "total_nodes": int(nodes),
             "build_time_s": s.get("build_time_s"), "solve_time_s": s.get("solve_time_s"),
-            "verify_time_s": s.get("verify_time_s"), "call_time_s": call}
+            "verify_time_s": s.get("verify_time_s"), "call_time_s": call, "cpu_time_s": cpu}
 
 
 def _worker_init() -> None:
