@@ -12,7 +12,8 @@ optimum, relative (``|J - J*| / max(1, |J*|)``), or within the problem's own
 
 - Performance profile (Dolan & More, Math. Programming 91, 2002): for problem ``p`` and
   solver ``s`` let ``t_ps`` be the whole ``solve()`` call's time (build, solve,
-  verification) from the problem's own start, infinite when not solved; the ratio
+  verification; its CPU time, :func:`time_column`) from the problem's own start,
+  infinite when not solved; the ratio
   ``r_ps = t_ps / min_s t_ps``; ``rho_s(tau)`` is the share of all problems with
   ``r_ps <= tau``. ``rho_s(1)`` is how often ``s`` is fastest, ``rho_s`` at large tau how
   often it solves at all.
@@ -33,7 +34,7 @@ import pandas as pd
 from .document import Figure, Section, table_html
 from .figures import STYLE
 
-__all__ = ["sections", "performance_ratios", "profile", "solver_label"]
+__all__ = ["sections", "performance_ratios", "profile", "solver_label", "time_column"]
 
 #: The mesh modes' line styles.
 _MESH_STYLE = {"coarse": ":", "fine": "--", "adaptive": "-"}
@@ -48,12 +49,18 @@ def _solved(rows: pd.DataFrame) -> pd.Series:
     return rows["outcome"].eq("solved")
 
 
+def time_column(table: pd.DataFrame) -> str:
+    """The time the profiles rank by: ``cpu_time_s`` (the call's process CPU time, which a
+    shared machine's load does not inflate) where the rows have it, else ``call_time_s``."""
+    return "cpu_time_s" if "cpu_time_s" in table and table["cpu_time_s"].notna().any() else "call_time_s"
+
+
 def performance_ratios(table: pd.DataFrame) -> pd.DataFrame:
     """``r_ps``: problems x solvers, from the own-start rows (guess 0); ``inf`` where the
     solver did not solve the problem, NaN where no solver did."""
     own = table[table["guess"] == 0]
     t = own.assign(solver=[solver_label(m, k) for m, k in zip(own["method"], own["mesh"])],
-                   time=np.where(_solved(own), own["call_time_s"], np.inf))
+                   time=np.where(_solved(own), own[time_column(table)], np.inf))
     T = t.pivot_table(index="problem", columns="solver", values="time", aggfunc="min")
     best = T.min(axis=1)
     return T.div(best.where(np.isfinite(best)), axis=0)
@@ -73,6 +80,12 @@ def _solver_styles(solvers):
             for s in solvers}
 
 
+def _outside_legend(fig, ax) -> None:
+    # Beside the axes: with one curve per method and mesh mode, a legend inside hides them.
+    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.subplots_adjust(left=0.08, right=0.74, bottom=0.12, top=0.96)
+
+
 def _performance_figure(table, path: Path) -> tuple[pd.DataFrame, int]:
     R = performance_ratios(table)
     n = len(R)
@@ -82,15 +95,14 @@ def _performance_figure(table, path: Path) -> tuple[pd.DataFrame, int]:
     taus = np.logspace(0, math.log10(hi), 300)
     styles = _solver_styles(R.columns)
     with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(7.5, 4.8))
+        fig, ax = plt.subplots(figsize=(9.0, 4.8))
         for s in sorted(R.columns, key=lambda c: -profile(R[c], [hi], n)[0]):
             ax.step(taus, profile(R[s], taus, n), where="post", label=s, lw=1.3, **styles[s])
         ax.set_xscale("log", base=2)
         ax.set_xlabel(r"$\tau$ (time / best solver's time on the problem)")
         ax.set_ylabel(r"share of problems solved within $\tau$")
         ax.set_ylim(-0.02, 1.02)
-        ax.legend(ncol=2, fontsize=6, loc="lower right")
-        fig.tight_layout()
+        _outside_legend(fig, ax)
         fig.savefig(path)
         plt.close(fig)
     summary = pd.DataFrame({"solver": R.columns,
@@ -99,7 +111,7 @@ def _performance_figure(table, path: Path) -> tuple[pd.DataFrame, int]:
     return summary.sort_values(["solved", "fastest on"], ascending=False).reset_index(drop=True), n
 
 
-def _quality_figure(table, path: Path) -> None:
+def _quality_figure(table, path: Path, solved_gap: float) -> None:
     own = table[table["guess"] == 0]
     problems = sorted(own["problem"].unique())
     solvers = sorted({solver_label(m, k) for m, k in zip(own["method"], own["mesh"])})
@@ -112,7 +124,7 @@ def _quality_figure(table, path: Path) -> None:
     eps = np.logspace(-14, 0, 300)
     styles = _solver_styles(solvers)
     with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(7.5, 4.8))
+        fig, ax = plt.subplots(figsize=(9.0, 4.8))
         for s in solvers:
             g = np.maximum(gaps[s], 1e-16)
             ax.step(eps, [(g <= e).sum() / len(problems) for e in eps], where="post", label=s, lw=1.3, **styles[s])
@@ -121,8 +133,8 @@ def _quality_figure(table, path: Path) -> None:
         ax.set_xlabel(r"relative gap to the known optimum $\varepsilon$")
         ax.set_ylabel(r"share of problems verified within $\varepsilon$")
         ax.set_ylim(-0.02, 1.02)
-        ax.legend(ncol=2, fontsize=6, loc="lower left")
-        fig.tight_layout()
+        ax.axvline(solved_gap, color="0.5", lw=0.8)  # what counts as solved
+        _outside_legend(fig, ax)
         fig.savefig(path)
         plt.close(fig)
 
@@ -131,11 +143,12 @@ def _problem_tables(table) -> list[str]:
     out = []
     for p, rows in table.groupby("problem", sort=False):
         own = rows[rows["guess"] == 0]
-        ok = own[_solved(own)].sort_values("call_time_s")
+        tcol = time_column(table)
+        ok = own[_solved(own)].sort_values(tcol)
         head = f"{p} ({rows['features'].iloc[0]}), J* = {rows['optimum'].iloc[0]:.10g}"
         if len(ok):
             b = ok.iloc[0]
-            head += (f": fastest solved by {solver_label(b['method'], b['mesh'])} in {b['call_time_s']:.3g} s "
+            head += (f": fastest solved by {solver_label(b['method'], b['mesh'])} in {b[tcol]:.3g} s "
                      f"(gap {b['gap']:.1e}, {int(b['total_nodes'])} nodes)")
         else:
             head += ": no solver solved it from its own start"
@@ -210,14 +223,16 @@ def sections(result, figdir: Path) -> list[Section]:
         f"{len(table)} cases: " + ", ".join(f"{int(v)} {k}" for k, v in counts.items()) + ".",
         f"Solved means verified (the methods' own re-integration check) and within "
         f"{result.study.solved_gap:g} of J*, relative, or the problem's tolerance where J* is known "
-        "less exactly. Times are whole solve() calls (build, solve, verification), from the problem's own "
-        "start; every case runs once, on whatever load the machine had then (the table's call_time_s).",
+        "less exactly. Times are whole solve() calls (build, solve, verification) from the problem's own "
+        f"start, measured as {time_column(table)} (cpu_time_s: the worker process's CPU time for the call, "
+        "which the load of a shared machine does not inflate as it does the wall time, call_time_s); every "
+        "case runs once.",
         f"Every case's row is in {result.study.name}_cases.csv beside this report.",
     ], links=[("The hopper's method comparison (methods report)", "methods.html")])
     perf_path = figdir / "performance_profile.png"
     perf, n = _performance_figure(table, perf_path)
     qual_path = figdir / "quality_profile.png"
-    _quality_figure(table, qual_path)
+    _quality_figure(table, qual_path, result.study.solved_gap)
     profiles = Section("profiles", "Performance and quality profiles", [
         f"Dolan-More performance profile over the {n} problems: time to a verified answer within "
         f"{result.study.solved_gap:g} of the known optimum, relative to the fastest solver on each problem. "
