@@ -198,8 +198,9 @@ def _recommendations(table, features) -> list[str]:
         never = [s for s in sub.columns if solved[s] == 0
                  and not own[(own["problem"].isin(probs)) & (own["method"] == s.rsplit(" ", 1)[0])
                              & (own["mesh"] == s.rsplit(" ", 1)[1])]["outcome"].eq("not expressible").all()]
-        text = (f"{tag} ({len(probs)} problems: {', '.join(probs)}): {best} solves {most} of {len(probs)}, "
-                f"{geo[best]:.2g}x the fastest solver's time on average (geometric mean).")
+        noun = "problem" if len(probs) == 1 else "problems"
+        text = (f"{tag} ({len(probs)} {noun}: {', '.join(probs)}): {best} solves {most} of {len(probs)}, "
+                f"at {geo[best]:.2f} times the fastest solver's time (geometric mean over those it solves).")
         if never:
             text += f" Never solved (though expressible): {', '.join(sorted(never))}."
         lines.append(text)
