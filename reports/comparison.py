@@ -79,8 +79,12 @@ def sections(result, figdir: Path) -> list[Section]:
     every = pd.concat([s.rows for s in scenarios] + [s.robust for s in scenarios])
     colours, markers = _method_colours(every), _method_markers(every)
     engineering.write_cases_csv(scenarios, figdir.parent / f"{result.study.name}_cases.csv")
+    summary = _summary_section(scenarios)
+    # The stage folder is built inside the output folder: a suite report already there is linked.
+    if (figdir.parent.parent / "suite.html").is_file():
+        summary.links.append(("The suite report: performance profiles on problems with known optima", "suite.html"))
     return [
-        _summary_section(scenarios),
+        summary,
         engineering.recommendation_section(scenarios),
         _tables_section(scenarios),
         _convergence_section(scenarios, colours, markers, figdir),
@@ -178,8 +182,7 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
     paragraphs.append("The same methods on a suite of problems with known optima (bang-bang, state-constrained, "
                       "singular, free-time, nonlinear and unstable ones, and these two hopper scenarios) are "
                       "compared in the suite report (`hopstudy report suite`), linked below when built beside this one.")
-    return Section("summary", "Summary", paragraphs,
-                   links=[("The suite report: performance profiles on problems with known optima", "suite.html")])
+    return Section("summary", "Summary", paragraphs)
 
 
 # ---------------------------------------------------------------- tables

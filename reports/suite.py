@@ -229,7 +229,12 @@ def sections(result, figdir: Path) -> list[Section]:
         "which the load of a shared machine does not inflate as it does the wall time, call_time_s); every "
         "case runs once.",
         f"Every case's row is in {result.study.name}_cases.csv beside this report.",
-    ], links=[("The hopper's method comparison (methods report)", "methods.html")])
+        "The hopper's own method comparison is the methods report (`hopstudy report methods`), linked "
+        "here when it is built beside this one.",
+    ])
+    # The stage folder is built inside the output folder: a methods report already there is linked.
+    if (figdir.parent.parent / "methods.html").is_file():
+        summary.links.append(("The hopper's method comparison (methods report)", "methods.html"))
     perf_path = figdir / "performance_profile.png"
     perf, n = _performance_figure(table, perf_path)
     qual_path = figdir / "quality_profile.png"
