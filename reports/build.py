@@ -28,6 +28,10 @@ REPORT_KINDS = {
                    "The energy-optimal plan flown by robots whose angular momentum, masses, inertias and "
                    "take-off posture differ from the planned ones, open loop and tracked by time-varying "
                    "LQR; and the optimum's own slope dJ/dP0 from the NLP's multipliers."),
+    "suite": ("reports.suite", "Transcriptions compared on a suite of problems with known optima",
+              "Every method on benchmark problems whose optima are derived or cited (problems/): "
+              "performance and quality profiles, robustness over initial guesses, every failure with "
+              "its reason, and a recommendation per problem feature."),
 }
 
 
