@@ -60,6 +60,11 @@ MESSAGES = {
                          "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
 }
 
+#: A free knot serves a switch when it lies within this fraction of its bracket's width
+#: from the switch's estimate (estimates from a costate are accurate to a small fraction
+#: of the node spacing; a knot the NLP left loose slides by much more).
+SERVE_FRACTION = 0.25
+
 #: Where a segment's estimate is this far below the target and another segment needs
 #: a re-solve anyway, its degree falls (a neighbour's mesh may be larger than needed).
 COARSEN_BELOW = 1e-3
@@ -186,10 +191,17 @@ def constraint_switches(sol) -> list[float]:
             on |= v >= hi - ACTIVE_TOL * max(1.0, abs(hi))
         if np.isfinite(lo):
             on |= v <= lo + ACTIVE_TOL * max(1.0, abs(lo))
-        # An arc is two or more active nodes in a row; a lone active node is a touch.
+        # An arc is two or more active nodes in a row; a lone active node is a touch,
+        # and a run that reaches an end of the horizon is its boundary condition (the
+        # moon lander lands on h >= 0), with no junction inside.
         run = on & (np.concatenate([on[1:], [False]]) | np.concatenate([[False], on[:-1]]))
-        for j in np.flatnonzero(run[1:] != run[:-1]):
-            out.append(float(0.5 * (t[j] + t[j + 1])))
+        starts = [j + 1 for j in np.flatnonzero(~run[:-1] & run[1:])]
+        ends = [j for j in np.flatnonzero(run[:-1] & ~run[1:])]
+        for a in starts:
+            b = next((e for e in ends if e >= a), None)
+            if b is None:
+                continue  # the run reaches the final time
+            out += [float(0.5 * (t[a - 1] + t[a])), float(0.5 * (t[b] + t[b + 1]))]
     return sorted(out)
 
 
@@ -246,10 +258,12 @@ class PhRule:
 
     @staticmethod
     def _serving_knot(mesh: Mesh, s: float):
-        """The free knot whose bracket holds the switch at fraction ``s``, or None."""
+        """The free knot that serves the switch at fraction ``s``: its bracket holds the
+        switch, and the NLP put it within :data:`SERVE_FRACTION` of the bracket's width
+        from it (a knot farther off slid away, loosely held); else None."""
         for j in mesh.free:
             lo, hi = mesh.knots[j - 1]
-            if lo < s < hi:
+            if lo < s < hi and abs(mesh.breaks[j] - s) <= SERVE_FRACTION * (hi - lo):
                 return j
         return None
 

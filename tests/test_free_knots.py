@@ -1,53 +1,34 @@
 """Free knots (Ross and Fahroo's soft knots) and the adaptive loop that places them.
 
-Every optimum here is known in closed form; the derivations are in the docstrings.
+Every optimum here is known in closed form (problems/, where each is derived): the
+minimum-time double integrator (t_f = 2, switch at 1), the moon lander (Meditch,
+without the mass: coast, then full thrust) and Bryson and Denham's state-constrained
+arc (J = 4 / (9 l), junctions at 3l and 1 - 3l).
 """
 
-import math
-
-import casadi as ca
 import numpy as np
 import pytest
 
 from hopmodel import flight_ocp, paper_scenario
-from methods import OCP, solve
+import problems
+from methods import solve
 from methods.refinement import MESSAGES, MeshOutcome
 
 PSEUDOSPECTRAL = ["lgl", "lg", "lgr", "cgl"]
 
 
 def min_time():
-    """``x'' = u``, ``|u| <= 1``, rest at 0 to rest at 1 in minimum time: ``u = +1`` then
-    ``-1``, switching at ``t = 1``, ``t_f = 2`` (each half covers 1/2 = t^2 / 2)."""
-    return OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]), terminal_cost=lambda tf, xf: tf,
-               t_final=None, t_final_bounds=(0.5, 5.0), t_final_guess=1.5, x_initial=[0.0, 0.0],
-               x_final=[1.0, 0.0], u_bounds=([-1.0], [1.0]))
+    return problems.get("min-time-double-integrator").ocp
 
 
-def moon_lander(h0=10.0, v0=-2.0, g=1.5, u_max=3.0):
-    """Soft landing with least thrust: ``h' = v``, ``v' = -g + u``, ``0 <= u <= u_max``,
-    ``J = int u dt``, ``h(t_f) = v(t_f) = 0``, ``t_f`` free (Meditch 1964, without the
-    mass). The optimum coasts, then brakes at full thrust (deceleration ``a = u_max - g``)
-    from the switch ``t_s`` to rest on the ground: ``h(t_s) = v(t_s)^2 / (2a)`` with
-    ``h(t_s) = h0 + v0 t_s - g t_s^2 / 2`` and ``v(t_s) = v0 - g t_s``, a quadratic in
-    ``t_s``; the burn lasts ``tau = -v(t_s) / a`` and costs ``J = u_max tau``."""
-    a = u_max - g
-    ts = max(np.roots([-g / 2 - g ** 2 / (2 * a), v0 + v0 * g / a, h0 - v0 ** 2 / (2 * a)]).real)
-    tau = -(v0 - g * ts) / a
-    ocp = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], -g + u[0]), running_cost=lambda t, x, u: u[0],
-              t_final=None, t_final_bounds=(0.5, 20.0), t_final_guess=4.0, x_initial=[h0, v0], x_final=[0.0, 0.0],
-              u_bounds=([0.0], [u_max]))
-    return ocp, u_max * tau, ts, ts + tau
+def moon_lander():
+    p = problems.get("moon-lander")
+    return p.ocp, p.optimum, p.switches["switch"], p.switches["t_final"]
 
 
-def bryson_denham(l=1.0 / 9.0):
-    """Bryson and Denham's problem: ``x'' = u``, ``x(0) = x(1) = 0``, ``x'(0) = -x'(1) = 1``,
-    ``x <= l``, ``J = 1/2 int_0^1 u^2 dt``. For ``l <= 1/6`` the state rides its bound on
-    ``[3l, 1 - 3l]``, with ``J = 4 / (9 l)`` (Bryson & Ho, Applied Optimal Control, 1975,
-    Sec. 3.11)."""
-    ocp = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]), running_cost=lambda t, x, u: 0.5 * u[0] ** 2,
-              t_final=1.0, x_initial=[0.0, 1.0], x_final=[0.0, -1.0], x_bounds=([-math.inf, -math.inf], [l, math.inf]))
-    return ocp, 4.0 / (9.0 * l), (3 * l, 1 - 3 * l)
+def bryson_denham():
+    p = problems.get("bryson-denham")
+    return p.ocp, p.optimum, (p.switches["entry"], p.switches["exit"])
 
 
 @pytest.mark.parametrize("method", PSEUDOSPECTRAL)
