@@ -99,13 +99,15 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: took meanwhile), the min-max screen's verdict (``screen_*``, :mod:`studies.screen`;
 #: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``, ``kept_start``: which one was
 #: kept, ``branch_changed``: another than the forward continuation), its toe's lowest
-#: height and ground penetration (m, s) and the error of a failed backward re-solve.
+#: height and ground penetration (m, s), the error of a failed backward re-solve, and for a
+#: ``best_optimum`` group (:mod:`studies.bestopt`) the seeds that lowered the case
+#: (``seed_improvements``) and whether the pass has seen it (``seed_checked``).
 SOLVE = {
     **SOLUTION, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,
-    "cpu_steal": FLOAT, "start_success": LIST,
+    "cpu_steal": FLOAT, "start_success": LIST, "seed_improvements": LIST, "seed_checked": BOOL,
     **{f"screen_{k}": t for k, t in {"verdict": TEXT, "bound": FLOAT, "margin": FLOAT, "message": TEXT,
                                      "time_s": FLOAT, "iterations": INT}.items()},
 }

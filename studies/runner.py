@@ -781,17 +781,40 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                           progress, reuse, st=st)
     finally:
         progress.close()
+    reseeded = _best_optimum_pass(study, cases, st, version, quiet)
     tables = _tables(st, cases, keys)
-    if n_todo or not (st.path / "table.parquet").is_file():
+    if n_todo or reseeded or not (st.path / "table.parquet").is_file():
         whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
         try:
             st.write_table(whole.table)
             for view in records.VIEWS.values():
                 st.write_table(getattr(whole, view), view)
         except OSError:
-            if n_todo:
+            if n_todo or reseeded:
                 raise  # else a complete, read-only store: its cases are the result
     return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
+
+
+def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool) -> int:
+    """Run :func:`studies.bestopt.improve` on every ``best_optimum`` group among ``cases``
+    that has a stored case the pass has not seen; returns the number of groups it ran on
+    (so that the tables are written again)."""
+    import logging
+
+    from . import bestopt
+
+    log = None if quiet else logging.getLogger("hopstudy.studies").warning
+    ran = 0
+    for gid in dict.fromkeys(c.group for c in cases if c.best_optimum):
+        group = [c for c in study.cases if c.group == gid]
+        stored = [st.load(c.key(version)) for c in group]
+        if all(r is None or r.get("seed_checked") for r in stored):
+            continue
+        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log)
+        if log is not None:
+            log(f"{gid}: {summary}")
+        ran += 1
+    return ran
 
 
 def _tables(st: Store, cases, keys) -> records.Tables:

@@ -30,6 +30,13 @@ Format (every key, its unit and default)::
     sweep = { P0 = { start = -0.1, stop = 0.2, num = 31 } }
                                 # table, default {}: a grid over Scenario fields or method
                                 # options; each a non-empty list or {start, stop, num}
+    best_optimum = false        # solve groups only, bool, default false: after the chains, each
+                                # case is re-solved from its neighbours' kept optima (both
+                                # directions) and, with unbounded rates and no toe clearance,
+                                # from the optima of the group's cases that the time scaling
+                                # J(T, P0) = J(1, T P0) / T makes the same problem
+                                # (docs/symmetries.md); the best verified one is kept
+                                # (studies.bestopt)
     continuation = true         # bool, default true: solve groups continue along the first
                                 # sweep key from both ends (a forward pass from the left
                                 # neighbour, a backward pass from the right one; the best
@@ -78,9 +85,9 @@ KINDS = ("solve", "min_control_bound", "flight_time_window")
 BUILTIN_STUDIES = ("paper", "methods")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search", "screen"}
+               "repeats", "T_cap", "margin", "global_search", "screen", "best_optimum"}
 _KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
-              "solve": {"screen"}}
+              "solve": {"screen", "best_optimum"}}
 #: The readings a study may declare, and the keys of each.
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
@@ -115,6 +122,10 @@ class Case:
         Order within the chain.
     sweep : dict
         The sweep values of this case (field -> value).
+    best_optimum : bool
+        Whether the study re-seeds the case from its neighbours and scaled partners
+        after the chains (:mod:`studies.bestopt`); not part of the key, since the pass
+        rewrites the stored record it improves.
     """
 
     study: str
@@ -130,6 +141,7 @@ class Case:
     chain: str
     position: int
     sweep: dict
+    best_optimum: bool = False
 
     @property
     def seed(self) -> int:
@@ -382,7 +394,7 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "screen"):
+        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -426,7 +438,7 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
                 raise _err(path, f"{gkey}.sweep.{k}",
                            "a Scenario field or an option every method of the group takes")
         flags = {}
-        for k, default in (("continuation", True),):
+        for k, default in (("continuation", True), ("best_optimum", False)):
             v = g.get(k, default)
             if not isinstance(v, bool):
                 raise _err(path, f"{gkey}.{k}", "true or false", v)
@@ -539,5 +551,5 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_m
                 case_id=f"{gid}/{label}" + (f"/{sweep_label}" if sweep_label else ""),
                 scenario=sc.as_dict(), method=method, options=opts, kind_args=dict(kind_args),
                 multistart=flags["multistart"], repeats=flags["repeats"], chain=chain, position=pos,
-                sweep=values,
+                sweep=values, best_optimum=flags["best_optimum"],
             )

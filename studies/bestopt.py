@@ -1,0 +1,193 @@
+"""The best verified optimum of a sweep: each case re-seeded from its neighbours and its
+scaled partners, after its chains ran.
+
+A chain's continuation (:func:`studies.runner.run_chain`) follows one branch of local
+optima; where another branch is lower, a case's left or right neighbour or a case of
+another series can hold it. With unbounded joint rates and no toe clearance the time
+scaling ``J(T, P0) = J(1, T P0) / T`` (``docs/symmetries.md``) makes two cases of a
+group with the same ``T P0`` (and postures, parameters) the same problem: the lower
+optimum, scaled, is a start for the other (``x(t) = x'(t T'/T)``, ``u = u' T'/T``).
+
+:func:`improve` re-solves every case of a ``best_optimum`` group from each verified
+source (``seed-left``, ``seed-right``: the chain's neighbours; ``seed-scaled``: a
+partner), keeps a start that verifies lower than the stored optimum by more than
+:data:`studies.runner.BRANCH_REL`, and repeats until a round improves nothing (a new
+optimum is a new source for its own neighbours). Each stored record gains the starts
+it was given (``start_labels`` ...), ``seed_improvements`` (the labels that lowered it,
+in order) and ``seed_checked``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import records
+
+__all__ = ["improve", "scaling_class", "scaled_guess", "SEED_LABELS", "MAX_ROUNDS"]
+
+#: Labels of the starts the pass adds, one a kind of source.
+SEED_LABELS = ("seed-left", "seed-right", "seed-scaled")
+#: Rounds of the pass at most (each re-solves only from sources that changed); a round
+#: that improves nothing ends it first.
+MAX_ROUNDS = 4
+
+
+def scaling_class(scenario: dict):
+    """The problem a case is under the time scaling, or None where the scaling does not apply.
+
+    Parameters
+    ----------
+    scenario : dict
+        :meth:`hopmodel.Scenario.as_dict` of the case.
+
+    Returns
+    -------
+    tuple or None
+        Postures (deg), parameters and ``T P0`` (kg m^2, rounded to 1e-12) for a fixed
+        flight time with unbounded rates and no toe clearance; None otherwise (a bound
+        scales with T, and the ballistics of the toe height do not scale).
+    """
+    T = scenario.get("T")
+    if T is None or not math.isinf(scenario["u_max"]) or scenario.get("toe_clearance"):
+        return None
+    params = tuple(sorted(scenario["params"].items()))
+    return (tuple(scenario["x0_deg"]), tuple(scenario["xT_deg"]), params, round(T * scenario["P0"], 12))
+
+
+def scaled_guess(traj: dict, T_to: float) -> dict:
+    """A start on ``[0, T_to]`` from a stored solution on ``[0, T_from]`` (its dense arrays).
+
+    The time scaling maps ``x(t) -> x(t T_from / T_to)`` and ``u -> u T_from / T_to``; for
+    ``T_to = T_from`` this is the neighbour's own solution.
+    """
+    t = np.asarray(traj["t_dense"], dtype=float)
+    r = float(t[-1]) / float(T_to)
+
+    def make(values, factor):
+        return lambda tq: factor * np.column_stack([np.interp(np.asarray(tq, dtype=float) * r, t, values[:, i])
+                                                    for i in range(values.shape[1])])
+
+    return {"x": make(np.asarray(traj["x_dense"]), 1.0), "u": make(np.asarray(traj["u_dense"]), r)}
+
+
+def _sources(cases):
+    """Per case id: its seed sources as ``[(label, case)]`` (neighbours along its chain,
+    then the scaling partners in the group)."""
+    out = {c.case_id: [] for c in cases}
+    chains: dict[str, list] = {}
+    for c in cases:
+        chains.setdefault(c.chain, []).append(c)
+    for chain in chains.values():
+        chain.sort(key=lambda c: c.position)
+        for i, c in enumerate(chain):
+            if i > 0:
+                out[c.case_id].append(("seed-left", chain[i - 1]))
+            if i + 1 < len(chain):
+                out[c.case_id].append(("seed-right", chain[i + 1]))
+    classes: dict = {}
+    for c in cases:
+        cls = scaling_class(c.scenario)
+        if cls is not None:
+            classes.setdefault((c.method, repr(sorted(c.options.items())), cls), []).append(c)
+    for same in classes.values():
+        for c in same:
+            out[c.case_id] += [("seed-scaled", o) for o in same if o.case_id != c.case_id]
+    return out
+
+
+def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
+    """Re-seed the stored cases of one ``best_optimum`` group until no start lowers any.
+
+    Parameters
+    ----------
+    cases : list of studies.spec.Case
+        All cases of the group (the stored ones take part; a missing one is skipped).
+    store : studies.store.Store
+    version : str
+        The package version of the store keys.
+    timeout_s : float
+        IPOPT's wall-time limit of each solve, s (``case_timeout_s``).
+    log : callable, optional
+        Receives one line of text a round.
+
+    Returns
+    -------
+    dict
+        ``solves`` (re-solves run), ``rounds``, and per label of :data:`SEED_LABELS`
+        the number of cases it lowered at least once (``improved_<label>``).
+    """
+    import hopmodel
+    from methods import get_method
+
+    from .runner import BRANCH_REL, _runtime_options, _toe_metrics, _trajectory, distinct_optima
+
+    by_id = {c.case_id: c for c in cases}
+    rows = {cid: store.load(c.key(version)) for cid, c in by_id.items()}
+    sources = _sources(cases)
+    tried: set = set()  # (case, source, source cost): a source that did not change is not tried again
+    improved = {label: set() for label in SEED_LABELS}
+    dirty: set = set()
+    n_solves = rounds = 0
+    for rounds in range(1, MAX_ROUNDS + 1):
+        changed = 0
+        for cid, case in by_id.items():
+            row = rows[cid]
+            if row is None or row.get("status") == "error":
+                continue
+            for label, src in sources[cid]:
+                srow = rows[src.case_id]
+                if srow is None or not srow.get("verified"):
+                    continue
+                tag = (cid, src.case_id, float(srow["cost"]))
+                if tag in tried:
+                    continue
+                tried.add(tag)
+                if row.get("verified") and label == "seed-scaled":
+                    # A partner that is not lower once scaled cannot lower this one.
+                    T, Ts = float(case.scenario["T"]), float(src.scenario["T"])
+                    if not srow["cost"] * Ts / T < row["cost"] * (1 - BRANCH_REL):
+                        continue
+                traj = store.trajectory(src.key(version))
+                if traj is None or "t_dense" not in traj:
+                    continue
+                sc = hopmodel.Scenario.from_dict(case.scenario)
+                ocp = hopmodel.flight_ocp(sc, name=case.group)
+                n_solves += 1
+                try:
+                    sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(
+                        ocp, guess=scaled_guess(traj, float(sc.T)))
+                except Exception:  # a failed start is no optimum; the stored one stands
+                    sol = None
+                row = {**row,
+                       "start_labels": [*(row.get("start_labels") or []), label],
+                       "start_costs": [*(row.get("start_costs") or []), float(sol.cost) if sol else math.nan],
+                       "start_verified": [*(row.get("start_verified") or []), bool(sol and sol.verified)],
+                       "start_success": [*(row.get("start_success") or []), bool(sol and sol.success)]}
+                better = sol is not None and sol.verified and (
+                    not row.get("verified") or sol.cost < row["cost"] * (1 - BRANCH_REL))
+                if better:
+                    keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
+                    row = {**row, **records.solution_fields(sol), **_toe_metrics(sc, sol), **keep,
+                           "kept_start": label, "branch_changed": True, "error": "",
+                           "seed_improvements": [*(row.get("seed_improvements") or []), label]}
+                    store.write_case(case.key(version), {**row, "seed_checked": False}, _trajectory(sc, sol))
+                    improved[label].add(cid)
+                    changed += 1
+                costs = [c for c, v in zip(row["start_costs"], row["start_verified"]) if v]
+                row["distinct_optima"] = distinct_optima(costs) if costs else row.get("distinct_optima")
+                rows[cid] = row
+                dirty.add(cid)
+        if log is not None:
+            log(f"best optimum, round {rounds}: {changed} case(s) lowered, {n_solves} re-solve(s) so far")
+        if not changed:
+            break
+    for cid in dirty:  # the starts tried, recorded with the kept optimum's own arrays
+        key = by_id[cid].key(version)
+        store.write_case(key, {**rows[cid], "seed_checked": True}, store.trajectory(key))
+    for cid, row in rows.items():
+        if row is not None and cid not in dirty and not row.get("seed_checked"):
+            key = by_id[cid].key(version)
+            store.write_case(key, {**row, "seed_checked": True}, store.trajectory(key))
+    return {"solves": n_solves, "rounds": rounds, **{f"improved_{lb}": len(v) for lb, v in improved.items()}}
