@@ -89,6 +89,31 @@ def test_fig5_exponential():
     assert _verdict(C._judge_fig5_exp, capped) == C.NOT_COMPARABLE
 
 
+
+def test_fig5_claims_judge_only_usable_points():
+    nan = float("nan")
+    p = [0.0, 0.01, 0.02, 0.03, 0.04]
+    # Missing T_max values are not a rise: judged on the two usable points, scoped to them.
+    holes = _study(_fig5(p, [5.0, nan, 3.0, nan, nan]))
+    value, verdict, scope = C._judge_fig5_falls(holes, MODEL)
+    assert verdict == C.REPRODUCED and "2 usable point(s) of 5" in value and "3 without" in value and scope
+    # Only missing values: nothing to judge (claim 7), and no fit text with NaN (claim 8).
+    gone = _study(_fig5(p, [5.0] + [nan] * 4))
+    assert _verdict(C._judge_fig5_falls, gone) == C.NOT_EVALUATED
+    value, verdict, _ = C._judge_fig5_exp(gone, MODEL)
+    assert verdict == C.NOT_EVALUATED and "nan" not in value.lower()
+    # Only capped values (claim 8's rule): a lower bound is no value to compare.
+    caps = _study(_fig5(p[:2], [10.0, 10.0], [True, True]))
+    value, verdict, _ = C._judge_fig5_falls(caps, MODEL)
+    assert verdict == C.NOT_COMPARABLE and "0 usable point(s) of 2" in value
+    # A capped value after a shorter uncapped one is a rise all the same.
+    rise = _study(_fig5(p[:3], [3.0, 2.0, 10.0], [False, False, True]))
+    assert _verdict(C._judge_fig5_falls, rise) == C.NOT_REPRODUCED
+    # Claim 8's reference fit skips the missing values (no "exp(nan P0)").
+    mixed = _study(_fig5(p + [0.05, 0.06], [10.0, 4.0, nan, 3.0, 2.5, 2.0, 1.5], [True] + [False] * 6))
+    value, verdict, _ = C._judge_fig5_exp(mixed, MODEL)
+    assert verdict == C.NOT_COMPARABLE and "nan" not in value.lower() and "on the 5 uncapped points" in value
+
 # --------------------------------------------------------------------------- Fig. 6 (claims 10, 11)
 
 
