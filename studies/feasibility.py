@@ -778,8 +778,39 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
         # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
         at_cap = sol_max.t_final >= T_cap * (1 - 1e-6)
         T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
-    statuses["max"] = {**_check(sol_max if sol_max is not None else maxs[0]), "attempts": len(maxs)}
+    statuses["max"] = {**_check(sol_max if sol_max is not None else maxs[0]), "attempts": len(maxs),
+                       "source": "maximum time" if sol_max is not None else "none"}
     solutions["max"] = solutions["max_time"] = sol_max if sol_max is not None else maxs[0]
+    # As for the minimum: a converged, unverified maximum-time solution longer than every
+    # verified one (its bang-bang controls overshoot the bound between fixed nodes, so
+    # the re-integration misses the landing posture) is confirmed by a verified
+    # energy-optimal solve just below its time, a lower bound on the longest flight.
+    conv = [s for s in maxs if s.success and not s.verified and s.t_final < T_cap * (1 - 1e-6)]
+    cand = max(conv, key=lambda s: s.t_final, default=None)
+    tried = []
+    if cand is not None and (T_max is None or cand.t_final > T_max):
+        for m in CONFIRM_MARGINS:
+            T = cand.t_final * (1 - m)
+            if (T_max is not None and not T > T_max) or (T_min is not None and T < T_min):
+                break
+            e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
+            searches["max"].append(_record(f"energy at T={T:.6g}", e))
+            tried.append(f"the energy solve at T = {T:.6g} s: {_check(e)['message']}")
+            if e.verified:
+                T_max, capped, solutions["max"] = float(T), False, e
+                statuses["max"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
+                break
+    if statuses["max"]["source"] == "none" and cand is not None:
+        v = cand.verification
+        why = (f"the maximum-time solve converged at T = {cand.t_final:.6g} s but does not verify ("
+               + (v.message if v is not None else "not verified")
+               + (f"; its controls overshoot the bound by {v.control_overshoot:.3g} rad/s between nodes"
+                  if v is not None and v.control_overshoot > 0 else "") + ")")
+        statuses["max"]["reason"] = why + (("; " + "; ".join(tried)) if tried else
+                                           "; no energy solve below it lies inside the window")
+    elif statuses["max"]["source"] == "none":
+        statuses["max"]["reason"] = "no maximum-time start converged: " + "; ".join(
+            f"{r['start']}: {r.get('status')}" for r in searches["max"])
     # When the maximum time reaches the cap, T sits at its bound and the controls are
     # not determined; an energy-optimal solve at the cap from that solution proves it.
     conv = [s for s in maxs if s.success and not s.verified]
@@ -936,7 +967,12 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
     ``T_min`` (``statuses["min"]["source"] == "energy"``), an upper bound on the true
     shortest time within 0.1-1 % of the unverified optimum. The maximum-time problem
     starts from the shortest converged flight and, unless that reached ``T_cap``, from
-    the straight line at ``T_cap``; the longest verified time is kept. The local
+    the straight line at ``T_cap``; the longest verified time is kept. A converged,
+    unverified maximum time longer than that (measured at P0 = 0.14, u_max = 6:
+    0.3229 s, control overshoot 0.41 rad/s between nodes, terminal error 2.9e-3 rad) is
+    confirmed the same way, by an energy solve just below it (``source`` "energy", a
+    lower bound on the longest time); where nothing verifies, ``statuses["max"]["reason"]``
+    says why. The local
     search (``global_search=False``) starts the minimum time at the scenario's ``T``
     and, if that does not verify, at the middle of the bounds, and the maximum time
     from the minimum-time solution only. When no minimum-time start converges, the

@@ -130,15 +130,19 @@ BOUND = {
 
 #: A ``flight_time_window`` case's columns (:attr:`studies.StudyResult.windows`): the window
 #: (s), the analysis's record (``window_*``, :class:`studies.feasibility.FlightTimeWindow`;
-#: ``window_min_*``, ``window_max_*``, ``window_cap_*`` the solves behind each figure), and
-#: the minimum- and maximum-time solutions' figures and searches (``min_*``, ``max_*``;
-#: their ``start_t_finals`` in s).
+#: ``window_min_*``, ``window_max_*``, ``window_cap_*`` the solves behind each figure;
+#: ``window_max_reason`` says why a missing ``T_max`` is missing), and the minimum- and
+#: maximum-time solutions' figures and searches (``min_*``, ``max_*``; their
+#: ``start_t_finals`` in s). The ``*_cost`` columns are energies J (rad^2/s) of the
+#: energy solves that confirm an extreme, NaN for a time-extremal solve (its flight
+#: time is ``*_t_final``).
 WINDOW = {
     "T_min": FLOAT, "T_max": FLOAT, "T_max_capped": BOOL, "feasible": BOOL,
     "window_T_cap": FLOAT, "window_T_lo": FLOAT, "window_nodes": INT, "window_segments": INT,
     "window_time_s": FLOAT,
     **{f"window_{w}_{k}": t for w in ("min", "max") for k, t in {**_CHECK, "attempts": INT}.items()},
     "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT,
+    "window_max_source": TEXT, "window_max_candidate_t_final": FLOAT, "window_max_reason": TEXT,
     **{f"window_cap_{k}": t for k, t in {"T": FLOAT, **_CHECK}.items()},
     **{f"{w}_{k}": t for w in ("min", "max") for k, t in
        {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items() if k != "message"},
@@ -254,6 +258,12 @@ def window_fields(res, distinct) -> dict:
         sol = (res.solutions or {}).get(which)
         if sol is not None:
             row.update(solution_fields(sol, prefix=f"{which}_"))
+            if sol.ocp is not None and sol.ocp.running_cost is None:
+                # A minimum- or maximum-time solve: its objective is the flight time (+-T,
+                # in t_final), not an energy; the cost columns hold energies (rad^2/s) only.
+                row.update({f"{which}_{k}": math.nan for k in ("cost", "cost_reintegrated", "cost_error")})
+                if row.get(f"window_{which}_source") != "energy":
+                    row[f"window_{which}_cost"] = math.nan
         row.update({f"{which}_{k}": v for k, v in search_fields(res.searches[which], "t_final", distinct).items()})
     row.update(success=bool(res.feasible), verified=bool(res.feasible),
                status="feasible" if res.feasible else NO_FLIGHT_TIME)

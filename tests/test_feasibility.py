@@ -272,6 +272,24 @@ def test_window_global_search_finds_the_shorter_flight_at_negative_momentum():
     assert w.T_max_capped and w.T_max == 10.0
 
 
+def test_window_longest_flight_confirmed_below_an_unverified_maximum():
+    # Issue 25: at P0 = 0.14 the maximum-time solve converges at 0.3229 s, but its
+    # bang-bang controls overshoot the bound between nodes (0.41 rad/s) and the
+    # re-integration misses the landing (2.9e-3 rad): no T_max. The energy-optimal flight
+    # just below it verifies, so T_max is that time, a verified lower bound.
+    w = flight_time_window(SEED.replace(P0=0.14), "lgl")
+    st = w.statuses["max"]
+    assert st["source"] == "energy" and w.T_max is not None and not w.T_max_capped
+    assert w.T_min < w.T_max < st["candidate_t_final"] <= w.T_max * (1 + 1.01e-3)
+    sol = w.solutions["max"]
+    assert sol.verified and sol.t_final == pytest.approx(w.T_max, rel=1e-12)
+    from studies.records import window_fields
+    from studies.runner import distinct_optima
+
+    row = window_fields(w, distinct_optima)  # a time-extremal objective is no energy
+    assert math.isnan(row["min_cost"]) and row["max_cost"] == pytest.approx(sol.cost)
+
+
 def test_zero_momentum_flight_time_is_free():
     # With P0 = 0 a resting robot (u = 0) does not rotate (dth1/dt = P0 / D1 = 0), so
     # any flight longer than the shortest one is feasible: reach xT, then wait.
