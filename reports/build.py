@@ -93,11 +93,14 @@ def render(result, out="reports", quiet=False) -> dict:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
         with step(study.name, "report sections and figures", LOGGER, quiet):
-            sections = importlib.import_module(module).sections(result, figdir)
+            report_module = importlib.import_module(module)
+            sections = report_module.sections(result, figdir)
         versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
                     if k in result.table and len(result.table)}
+        # A report may add rows of its own (the paper report: its audit's summary).
+        extra = getattr(report_module, "reproducibility", None)
         doc = Document(study.name, study.title or title, abstract, sections,
-                       reproducibility(study.path, versions))
+                       {**reproducibility(study.path, versions), **(extra(result) if extra else {})})
         with step(study.name, "report HTML and PDF", LOGGER, quiet):
             html_path, pdf_path = render_document(doc, stage)
         final_files = out / figdir.name

@@ -306,3 +306,16 @@ def test_branch_changes_counted_where_known():
     assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 points changed branch (1 of 4 unknown); up to 3 "
                                               "distinct optima at a point.")
     assert "unknown" in _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7")
+
+
+def test_no_claim_text_prints_nan():
+    # Missing T_max values and a fig6 series with an unverified point: every claim's text
+    # says what is missing instead of formatting a NaN.
+    nan = float("nan")
+    groups = {**_fig5([0.0, 0.005, 0.01, 0.02], [nan, 4.0, nan, 2.0]),
+              "fig6": _fig6([0.0, 0.01, 0.02], [100.0, nan, 140.0])}
+    groups["fig6"][1]["verified"] = False
+    rows = C.evaluate(_study(groups))
+    for r in rows:
+        for k in ("claim", "rule", "value", "scope"):
+            assert "nan" not in r[k].lower().replace("nanometre", ""), (r["id"], k, r[k])

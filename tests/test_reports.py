@@ -190,6 +190,8 @@ def test_paper_report_is_written_from_the_study(paper):
 def test_paper_claims_json_schema(paper):
     rows = _claims_json(paper)
     assert isinstance(rows, list) and rows
+    text = (Path(paper["html"]).parent / "tinypaper_claims.json").read_text()
+    assert not re.search(r"\bnan\b", text, re.IGNORECASE)  # a missing value is said, not printed
     for r in rows:
         assert {"id", "claim", "reading", "verdict", "value", "rule"} <= set(r)
         assert isinstance(r["id"], int) and r["claim"] and r["rule"] and isinstance(r["value"], str)

@@ -21,6 +21,7 @@ the readings, :mod:`.claims` the claims and their rules, :mod:`.figures` draws F
 feasibility, errata and findings), the claims files, and assembles the report.
 """
 
+from .data import audit_summary as reproducibility
 from .sections import sections
 
-__all__ = ["sections"]
+__all__ = ["sections", "reproducibility"]
