@@ -306,6 +306,12 @@ def test_branch_changes_counted_where_known():
     assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 points changed branch (1 of 4 unknown); up to 3 "
                                               "distinct optima at a point.")
     assert "unknown" in _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7")
+    # The best-optimum pass's seeds, counted per kind (a point may be lowered by two).
+    seeded = rows.assign(seed_checked=pd.array([True] * 4, dtype="boolean"),
+                         seed_improvements=[["seed-left", "seed-scaled"], [], ["seed-left"], []])
+    assert _branch_text(seeded, "Figure 6").endswith(
+        "2 of 4 points were lowered (2 by the left neighbour's optimum, 0 by the right neighbour's optimum, "
+        "1 by the time-scaled partner's optimum; a point can be lowered by more than one).")
 
 
 def test_no_claim_text_prints_nan():

@@ -431,7 +431,26 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
     optima = rows["distinct_optima"].dropna()
     if len(optima):
         text += f"; up to {int(optima.max())} distinct optima at a point"
-    return text + "."
+    return text + "." + _seeding_text(rows)
+
+
+#: The best-optimum pass's seeds (studies.bestopt.SEED_LABELS) as the report names them.
+SEED_NAMES = {"seed-left": "the left neighbour's optimum", "seed-right": "the right neighbour's optimum",
+              "seed-scaled": "the time-scaled partner's optimum"}
+
+
+def _seeding_text(rows: pd.DataFrame) -> str:
+    """How many points each seed of the best-optimum pass lowered (``seed_improvements``),
+    for a group the pass ran on (``seed_checked``); "" otherwise."""
+    if "seed_checked" not in rows or not flag(rows["seed_checked"]).any():
+        return ""
+    lists = [v for v in rows.get("seed_improvements", pd.Series(dtype=object)) if isinstance(v, (list, np.ndarray))]
+    counts = {k: sum(k in list(v) for v in lists) for k in SEED_NAMES}
+    n = sum(1 for v in lists if len(v))
+    parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items())
+    return (f" After the sweep every point was re-solved from its neighbours' optima and, with unbounded rates, "
+            f"from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of {int(flag(rows['seed_checked']).sum())} "
+            f"points were lowered ({parts}; a point can be lowered by more than one).")
 
 
 #: The file ``benchmarks/paper_audit.py`` writes into the study's store folder.
