@@ -6,7 +6,7 @@ Runs the study cold twice (``studies.run``, as ``hopstudy run``), each in its ow
 empty store: on ``studies/paper.toml``
 as shipped (the global search: every analysis from several starts, the variant groups
 with ``multistart``), and on a copy with the local search (``global_search = false`` on
-every analysis group, no ``multistart``). Prints, per run, the wall time, the CPU time
+every analysis group, no ``multistart``, no ``best_optimum``). Prints, per run, the wall time, the CPU time
 of the run and its workers, and the CPU steal (/proc/stat); then, per group, the sum of
 the cases' wall times and the answers that differ (costs beyond 1e-6 relative, window
 and bound times beyond 1e-6 s or rad/s). Writes ``DIR/paper_search_cost.md``.
@@ -28,9 +28,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def local_variant(text: str) -> str:
-    """``paper.toml`` with the local search: analyses from one start, no multistart."""
+    """``paper.toml`` with the local search: analyses from one start, no multistart, no
+    best-optimum pass."""
     text = text.replace('name = "paper"', 'name = "paper-local"', 1)
     text = re.sub(r'(kind = "(?:min_control_bound|flight_time_window)"\n)', r"\1global_search = false\n", text)
+    text = re.sub(r"\nbest_optimum = true\n", "\n", text)  # nor the re-seeding pass (studies.bestopt)
     return re.sub(r"\nmultistart = \d+\n", "\n", text)
 
 

@@ -240,3 +240,4 @@ def test_paper_search_cost_compares_the_shipped_study_with_its_local_search(tmp_
     analyses = [c for c in local.cases if c.kind != "solve"]
     assert analyses and all(c.kind_args["global_search"] is False for c in analyses)
     assert all(c.kind_args.get("global_search", True) is not False for c in shipped.cases if c.kind != "solve")
+    assert any(c.best_optimum for c in shipped.cases) and not any(c.best_optimum for c in local.cases)
