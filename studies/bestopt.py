@@ -30,8 +30,10 @@ __all__ = ["improve", "scaling_class", "scaled_guess", "SEED_LABELS", "MAX_ROUND
 #: Labels of the starts the pass adds, one a kind of source.
 SEED_LABELS = ("seed-left", "seed-right", "seed-scaled")
 #: Rounds of the pass at most (each re-solves only from sources that changed); a round
-#: that improves nothing ends it first.
-MAX_ROUNDS = 4
+#: that improves nothing ends it first. The rounds run along the sweep alternately
+#: forward and backward, so an improvement travels the whole chain in either direction
+#: within one round.
+MAX_ROUNDS = 8
 
 
 def scaling_class(scenario: dict):
@@ -130,9 +132,11 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
     improved = {label: set() for label in SEED_LABELS}
     dirty: set = set()
     n_solves = rounds = 0
+    order = sorted(by_id, key=lambda cid: (by_id[cid].chain, by_id[cid].position))
     for rounds in range(1, MAX_ROUNDS + 1):
         changed = 0
-        for cid, case in by_id.items():
+        for cid in (order if rounds % 2 else order[::-1]):
+            case = by_id[cid]
             row = rows[cid]
             if row is None or row.get("status") == "error":
                 continue
