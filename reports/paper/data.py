@@ -431,4 +431,51 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
     optima = rows["distinct_optima"].dropna()
     if len(optima):
         text += f"; up to {int(optima.max())} distinct optima at a point"
-    return text + "."
+    return text + "." + _seeding_text(rows)
+
+
+#: The best-optimum pass's seeds (studies.bestopt.SEED_LABELS) as the report names them.
+SEED_NAMES = {"seed-left": "the left neighbour's optimum", "seed-right": "the right neighbour's optimum",
+              "seed-scaled": "the time-scaled partner's optimum"}
+
+
+def _seeding_text(rows: pd.DataFrame) -> str:
+    """How many points each seed of the best-optimum pass lowered (``seed_improvements``),
+    for a group the pass ran on (``seed_checked``); "" otherwise."""
+    if "seed_checked" not in rows or not flag(rows["seed_checked"]).any():
+        return ""
+    lists = [v for v in rows.get("seed_improvements", pd.Series(dtype=object)) if isinstance(v, (list, np.ndarray))]
+    counts = {k: sum(k in list(v) for v in lists) for k in SEED_NAMES}
+    n = sum(1 for v in lists if len(v))
+    parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items())
+    return (f" After the sweep every point was re-solved from its neighbours' optima and, with unbounded rates, "
+            f"from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of {int(flag(rows['seed_checked']).sum())} "
+            f"points were lowered ({parts}; a point can be lowered by more than one).")
+
+
+#: The file ``benchmarks/paper_audit.py`` writes into the study's store folder.
+AUDIT_FILE = "audit.json"
+
+
+def audit_summary(result) -> dict:
+    """The reproducibility rows of the independent audit (``benchmarks/paper_audit.py``):
+    what it re-solved and every point where it found a lower verified optimum, read from
+    its file in the store; one row saying it was not run when the file is missing."""
+    import json
+
+    store = getattr(result, "store", None)
+    path = getattr(store, "path", None)
+    f = path / AUDIT_FILE if path is not None else None
+    if f is None or not f.is_file():
+        return {"independent audit": "not run (benchmarks/paper_audit.py writes it into the store)"}
+    try:
+        a = json.loads(f.read_text())
+        head = (f"{a['audited']} of {a['verified_points']} verified points of {', '.join(a['groups'])} re-solved with "
+                f"{a['method']} from {a['random_starts']} random starts, the neighbours' and the scaled partners' "
+                f"optima (hopstudy {a['hopstudy']}): {a['with_lower_optimum']} with a verified optimum lower by more "
+                f"than {a['rel']:g} (relative)")
+        lower = "; ".join(f"{p['case']}: {p['stored']:.6g} in the study, {p['audit']:.6g} ({p['start']})"
+                          for p in a["lower"]) or "none"
+    except (ValueError, KeyError, TypeError) as exc:
+        return {"independent audit": f"unreadable {f.name}: {type(exc).__name__}: {exc}"}
+    return {"independent audit": head, "audit: points with a lower optimum": lower}
