@@ -1,5 +1,9 @@
 """Adaptive against fixed meshes: the time to a verified answer within 1e-6 and 1e-8 of J*.
 
+Pseudospectral methods run the adaptive loop twice: with free knots at the switches
+(the default, "adaptive") and with breaks placed at the estimated switches by hand
+(``knots="fixed"``, the loop of hopstudy 0.4: "placed"), so the table compares them.
+
 For each method with a mesh, on both feasible paper scenarios, every configuration is
 solved from the straight-line guess with a cold build (the NLP cache is cleared before
 each), and the whole ``solve()`` call is timed: build, IPOPT, refinement and
@@ -40,6 +44,8 @@ def configurations(method: str, quick: bool) -> list[tuple[str, dict]]:
         fixed, tols = fixed[:2], tols[:1]
     out = [(f"fixed {K} x {n}" if K > 1 else f"fixed {n}", {"nodes": n, "segments": K}) for K, n in fixed]
     out += [(f"adaptive {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t}) for t in tols]
+    if method in PSEUDOSPECTRAL:
+        out += [(f"placed {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t, "knots": "fixed"}) for t in tols]
     return out
 
 
@@ -77,14 +83,15 @@ def main(argv=None) -> int:
                 mine.append(row)
                 print(f"{name:12s} {method:16s} {label:16s} verified={sol.verified!s:5s} err={err:.1e} "
                       f"{wall:6.2f} s", flush=True)
-            for kind in ("fixed", "adaptive"):
+            for kind in ("fixed", "adaptive", "placed"):
                 entry = {"scenario": name, "method": method, "mesh": kind}
                 for acc in ACCURACIES:
                     ok = [r for r in mine if r["mesh"].startswith(kind) and r["verified"] and r["cost_error"] <= acc]
                     best = min(ok, key=lambda r: r["time_s"], default=None)
                     entry[f"within {acc:.0e}"] = (f"{best['time_s']:.2f} s ({best['mesh']}, {best['total_nodes']} "
                                                   f"nodes)" if best else "none verified")
-                fastest.append(entry)
+                if any(r["mesh"].startswith(kind) for r in mine):
+                    fastest.append(entry)
     s = steal.stop()
     write_tables(rows, ["scenario", "method", "mesh", "verified", "cost_error", "time_s", "total_nodes",
                         "mesh_iterations", "message"], _out(args), "mesh", "Every mesh configuration", steal=s)

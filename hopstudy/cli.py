@@ -132,13 +132,10 @@ def _solve_command(args) -> int:
             options["segments"] = args.segments
         method_cls = get_method(args.method)
         if "mesh" in method_cls.options:
-            # On the command line a mesh that verifies is the default: adaptive, from
-            # 4 segments of 10 nodes unless the mesh was given.
-            options.setdefault("mesh", args.mesh)
-            if options["mesh"] == "adaptive" and args.nodes is None and args.segments is None:
-                options.setdefault("nodes", 10)
-                options.setdefault("segments", 4)
-        elif args.mesh != "adaptive":
+            # The method's own default ("auto"), as in methods.solve.
+            if args.mesh is not None:
+                options.setdefault("mesh", args.mesh)
+        elif args.mesh not in (None, "auto"):
             raise ValueError(f"method {args.method!r} has no `mesh` option")
         method = method_cls(**options)  # validates every option before any work
         check_nlp_memory(args.method, options, _gib(args.max_memory))
@@ -296,9 +293,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
     s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
     s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
-    s.add_argument("--mesh", choices=("adaptive", "fixed"), default="adaptive",
-                   help="adaptive (default; from 4 segments of 10 nodes unless --nodes or --segments is "
-                        "given) or fixed mesh refinement, for methods with a mesh")
+    s.add_argument("--mesh", choices=("auto", "adaptive", "fixed"), default=None,
+                   help="auto (default, as in methods.solve: adaptive from the method's default mesh unless "
+                        "--nodes or --segments is given, then fixed), adaptive or fixed, for methods with a mesh")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="change a scenario field, e.g. --set u_max=15 --set T=1.0 --set x0_deg=-5,-25,-18")
     s.add_argument("--option", action="append", metavar="KEY=VALUE",

@@ -104,9 +104,12 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
         "segments": Option(1, (int, list, tuple), count_or_list(1),
                            "an integer >= 1 or a list of breakpoints in [0, 1]",
                            "equal mesh segments, or their breakpoints as fractions of the final time"),
-        "mesh": Option("fixed", str, lambda v: v in ("fixed", "adaptive"), 'one of "fixed", "adaptive"',
+        "mesh": Option("auto", str, lambda v: v in MESH_MODES, 'one of "auto", "fixed", "adaptive"',
                        '"adaptive": refine the mesh from the one above until every segment\'s '
-                       "relative error estimate is below mesh_tol, with breaks at the control switches"),
+                       "relative error estimate is below mesh_tol, with a free knot at every switch; "
+                       '"fixed": solve exactly that mesh; "auto" (the default, for solve() and the '
+                       'command line alike): "adaptive" from the default mesh when neither `nodes` nor '
+                       '`segments` is given, so a bounded problem verifies, else "fixed"'),
         "mesh_tol": Option(1e-7, float, lambda v: 0 < v < 1, "a number in (0, 1)",
                            "adaptive mesh: target of each segment's relative state error estimate"),
         "max_mesh_iterations": Option(10, int, lambda v: v >= 0, "an integer >= 0",
@@ -120,6 +123,9 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
                                   "neighbour), the first refinement is the guess's final mesh"),
     }
 
+
+#: Values of the option ``mesh``.
+MESH_MODES = ("auto", "fixed", "adaptive")
 
 #: Options that only steer the adaptive mesh, not one NLP.
 MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes",
@@ -668,6 +674,9 @@ class DirectMethod(Method):
 
     def __init__(self, **options):
         super().__init__(**options)
+        if self.opts.get("mesh") == "auto":
+            # One spelling per mode, so equal meshes share one built NLP.
+            self.opts["mesh"] = "fixed" if "nodes" in options or "segments" in options else "adaptive"
         if self.opts["compile"] and shutil.which(JIT_COMPILER) is None:
             raise ValueError(f"option `compile` needs the C compiler {JIT_COMPILER!r} on the PATH")
         if "segments" in self.options:

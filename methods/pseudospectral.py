@@ -250,7 +250,7 @@ class Pseudospectral(DirectMethod):
                 "state_arcs": Option(
                     None, (list, tuple, type(None)), _bound_arcs_check,
                     "None, or one list per segment with one of -1, 0, +1 per state",
-                    "hold a state on its upper (+1) or lower (-1) bound over a segment (a state-constrained arc: "
+                    "hold a state on its upper (+1) or lower (-1) bound over a segment (an arc on a state bound: "
                     "adaptive meshes set it, so free knots at the arc's ends find its junctions)"),
                 "control_bounds_between": Option(
                     None, (bool, type(None)), None, "True, False or None",
