@@ -143,7 +143,16 @@ class Solution:
         was reused), ``graph`` (a direct method's NLP graph, "mx" or "sx"),
         ``verify_time_s``, ``iterations``, ``n_variables``, ``n_constraints``,
         ``method`` and ``options``, and where available the solver's own time
-        ``solver_time_s``.
+        ``solver_time_s``. With ``mesh="adaptive"`` (:mod:`methods.refinement`):
+        ``mesh`` (the final mesh as a dict: ``breaks``, fractions of ``t_final``, with
+        each free knot where the NLP put it; ``nodes`` per segment; ``knots``, each
+        interior break's bracket or None for a fixed one; ``bound_arcs`` and
+        ``state_arcs``, the control and state arcs held on a bound), ``mesh_history``
+        (one :class:`methods.refinement.MeshStep` per solve, as a dict),
+        ``mesh_outcome`` (a :class:`methods.refinement.MeshOutcome` value),
+        ``mesh_status`` (its message), ``mesh_converged`` (the outcome is
+        "converged", which includes a verified solution: only such a mesh is handed
+        to a sweep's neighbour) and ``mesh_time_s``.
     verification : Verification or None
         The independent check; None only when verification was switched off.
     method : str
