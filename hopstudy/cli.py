@@ -321,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="solve again the cases already stored")
     r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    _verbose_argument(r)
     r.add_argument("--retry-failed", action="store_true",
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
     _limit_arguments(r, known["max_cases"])
@@ -337,6 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    _verbose_argument(rp)
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
     e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
@@ -362,6 +364,20 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _verbose_argument(p) -> None:
+    p.add_argument("--verbose", action="store_true",
+                   help="print each case's solver output (IPOPT, CasADi, CVODES, warnings), which is "
+                        "otherwise only kept in its record (solver_output) and counted by kind")
+
+
+def _print_solver_output(result) -> None:
+    """``--verbose``: the solver output of each case of ``result`` that has any."""
+    for row in result.tables.rows:
+        text = (row.get("solver_output") or "").strip()
+        if text:
+            print(f"---- {row['case']}: solver output ----\n{text}")
+
+
 def _limit_arguments(p, max_cases) -> None:
     p.add_argument("--max-cases", type=int, default=None, metavar="N",
                    help=f"refuse a study with more cases (default {max_cases})")
@@ -382,6 +398,8 @@ def _run_command(args) -> int:
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
               cluster_timeout_s=args.cluster_timeout)
+    if args.verbose:
+        _print_solver_output(res)
     t = res.table
     n = t["outcome"].value_counts()
     errors = int(n.get("error", 0))
@@ -406,6 +424,8 @@ def _report_command(args) -> int:
     _check_output_folder(args.out, "--out")
     paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
                   max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
+    if args.verbose:
+        _print_solver_output(paths["result"])
     print(f"report: {paths['html']}")
     print(f"        {paths['pdf']}")
     return EXIT_OK

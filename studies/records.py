@@ -68,11 +68,14 @@ SCENARIO = {
     "T_bounds_lo": FLOAT, "T_bounds_hi": FLOAT,
 }
 
+#: ``solver_output`` is what the solvers printed during the case (IPOPT, CasADi, CVODES,
+#: Python's warnings; its head and tail when long) and ``solver_messages`` its messages
+#: counted by kind, ``[[kind, count], ...]`` (:mod:`studies.capture`).
 COMMON = {
     "case": TEXT, "study": TEXT, "group": TEXT, "kind": TEXT, "method": TEXT, "key": TEXT,
     "options": TEXT, **SCENARIO,
     "outcome": TEXT, "success": BOOL, "verified": BOOL, "status": TEXT, "cost": FLOAT, "error": TEXT,
-    "wall_time_s": FLOAT, "case_timeout_s": FLOAT,
+    "wall_time_s": FLOAT, "case_timeout_s": FLOAT, "solver_output": TEXT, "solver_messages": LIST,
     "hopstudy": TEXT, "casadi": TEXT, "numpy": TEXT, "scipy": TEXT, "python": TEXT,
 }
 

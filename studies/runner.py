@@ -37,7 +37,8 @@ import pandas as pd
 
 from . import records
 from .records import TIMEOUT_STATUSES, versions
-from .progress import Progress
+from .progress import LOGGER as progress_logger, Progress
+from .capture import captured, summary_lines
 from .machine import cpu_times, steal_fraction
 from .spec import Case, Study, load_study
 from .starts import perturbed_guess
@@ -407,10 +408,24 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
         The kept solution, for continuation (``solve`` cases only).
     starts : list of (str, Solution or None)
         The starts of a ``solve`` case (``start_labels``); empty otherwise.
+
+    Notes
+    -----
+    What the solvers print (IPOPT, CasADi, CVODES, from compiled code) and Python's
+    warnings go into the row (``solver_output``, ``solver_messages``), not to the screen
+    (:mod:`studies.capture`).
     """
+    row = records.head(case, timeout_s)
+    with captured() as output:  # the solvers' own printing goes into the record
+        row, traj, sol, starts = _run_case(case, row, prev, timeout_s, earlier, screen)
+    row["solver_output"], row["solver_messages"] = output.text, output.messages
+    return row, traj, sol, starts
+
+
+def _run_case(case: Case, row: dict, prev, timeout_s: float, earlier, screen):
+    """:func:`run_case` without the capture of the solvers' output."""
     import hopmodel
 
-    row = records.head(case, timeout_s)
     t0 = time.perf_counter()
     traj = sol = None
     starts = []
@@ -791,6 +806,10 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         except OSError:
             if n_todo:
                 raise  # else a complete, read-only store: its cases are the result
+    if n_todo and not quiet:
+        ran_now = {c.case_id for todo, _ in jobs for c in todo}
+        for line in summary_lines(r for r in tables.rows if r.get("case") in ran_now):
+            progress_logger.info(f"[{study.name}] solver messages: {line} (in the cases' solver_output)")
     return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
 
 

@@ -241,3 +241,59 @@ def test_export_refuses_a_bad_format_or_out_in_one_line(tiny, tmp_path, capsys, 
     err = capsys.readouterr().err
     assert says in err and len(err.strip().splitlines()) == 1, err
     assert [p.name for p in tmp_path.iterdir()] == []
+
+
+#: A methods-report study whose first case prints IPOPT's whole log (``verbose``), the
+#: raw dump that compiled code writes past ``sys.stdout``; its second is a CVODES one.
+LOUD = """
+[study]
+name = "loud"
+title = "Solver output"
+
+[scenarios.s15]
+base = "seed-umax15"
+
+[[group]]
+id = "g"
+scenario = "s15"
+continuation = false
+methods = [{ method = "lgl", nodes = 10, verbose = true }, { method = "multiple-shooting", nodes = 5 }]
+"""
+
+#: Text of raw solver output: IPOPT's banner and iterations, a CasADi Function's
+#: printout, SUNDIALS' messages.
+RAW = re.compile(r"This is Ipopt|iter\s+objective|EXIT:|IpoptInterface|CvodesInterface|Function\(|"
+                 r"CV_[A-Z_]+|NaN detected|\[CVODES")
+
+
+def test_report_prints_no_solver_output_and_keeps_it_in_the_record(tmp_path, capfd):
+    import json
+
+    study = tmp_path / "loud.toml"
+    study.write_text(LOUD)
+    store, out = tmp_path / "store", tmp_path / "out"
+    args = [str(study), "--store", str(store), "--workers", "1"]
+    assert main(["report", *args, "--out", str(out)]) == 0
+    # capfd sees file descriptors 1 and 2 of this process and of its worker processes.
+    printed = capfd.readouterr()
+    assert not RAW.search(printed.out + printed.err), printed.out + printed.err
+    assert len((printed.out + printed.err).splitlines()) < 20
+    rows = [json.loads(p.read_text()) for p in (store / "loud" / "cases").glob("*.json")]
+    loud = next(r for r in rows if "verbose" in r["case"])
+    assert "This is Ipopt" in loud["solver_output"] and "EXIT:" in loud["solver_output"]
+    # --verbose shows what the record holds.
+    assert main(["run", *args, "--quiet", "--verbose"]) == 0
+    assert "This is Ipopt" in capfd.readouterr().out
+
+
+def test_solver_messages_are_counted_by_kind():
+    from studies.capture import message_kinds, summary_lines
+
+    text = "[CVODES ERROR]  CVode\n  At t=0.1, mxstep steps taken (CV_TOO_MUCH_WORK)\niter 1\nNaN detected for output\n"
+    kinds = dict(message_kinds(text + text, ["RuntimeWarning: overflow at 1.5e3", "RuntimeWarning: overflow at 2"]))
+    assert kinds["CVODES/IDAS: too much work (CV_TOO_MUCH_WORK)"] == 2
+    assert kinds["CasADi: NaN detected"] == 2
+    assert kinds["warning RuntimeWarning: overflow at #"] == 2
+    lines = summary_lines([{"solver_messages": [["CasADi: NaN detected", 3]]},
+                           {"solver_messages": [["CasADi: NaN detected", 1]]}, {}])
+    assert lines == ["CasADi: NaN detected: 4 times in 2 cases"]
