@@ -334,7 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "missing from its store first. Exit status 0 when the report was "
                                     "written, 2 for a malformed study file or bad arguments.")
     rp.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
-    rp.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
+    rp.add_argument("--out", default="report", metavar="DIR",
+                    help="output folder (default: report, in the current folder)")
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")

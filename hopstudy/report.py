@@ -37,7 +37,7 @@ def load_checked(name, max_cases=None, max_memory_bytes=None):
     return study
 
 
-def build(name, out="reports", store=None, workers=None, quiet=False, max_cases=None,
+def build(name, out="report", store=None, workers=None, quiet=False, max_cases=None,
           max_memory_bytes=None) -> dict:
     """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study, running what is missing.
 

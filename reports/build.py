@@ -51,7 +51,7 @@ def report_kind(study) -> str:
     return kind
 
 
-def render(result, out="reports", quiet=False) -> dict:
+def render(result, out="report", quiet=False) -> dict:
     """Write ``out/NAME.html`` and ``out/NAME.pdf`` from a study's stored results.
 
     Parameters
