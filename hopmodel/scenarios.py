@@ -256,6 +256,7 @@ def flight_ocp(scenario: Scenario, name: str | None = None):
         x_initial=list(scenario.x0), x_final=list(scenario.xT),
         u_bounds=([-u, -u], [u, u]),
         state_names=["th1", "th12", "th23"], control_names=["u1", "u2"],
+        state_units=["rad"] * 3, control_units=["rad/s"] * 2,
         parameters=parameters,
         invariants={"angular_momentum": residual},
         name=name or "hopper-flight",

@@ -114,6 +114,10 @@ class OCP:
         ``g(t, x, u) -> column vector``, required to be ``>= 0`` along the trajectory.
     state_names, control_names : sequence of str, optional
         Names for tables and plots.
+    state_units, control_units : sequence of str, optional
+        Units of each state and control for plots (``"rad"``, ``"rad/s"``, ``"m"``,
+        ...; default none given). Plots show a state or control in ``"rad"`` or
+        ``"rad/s"`` in degrees (``"deg"``, ``"deg/s"``); values stay SI everywhere else.
     t_final_bounds : (float, float), optional
         Required when ``t_final`` is None: bounds on the final time in s.
     t_final_guess : float, optional
@@ -155,6 +159,8 @@ class OCP:
     path_constraints: Callable | None = None
     state_names: Sequence[str] | None = None
     control_names: Sequence[str] | None = None
+    state_units: Sequence[str] | None = None
+    control_units: Sequence[str] | None = None
     t_final_bounds: tuple | None = None
     t_final_guess: float | None = None
     parameters: Mapping[str, float] | None = None
@@ -210,6 +216,13 @@ class OCP:
                     raise ValueError(f"`{field}[{i}]` = {v} lies outside `x_bounds` [{lo}, {hi}]")
         set_("state_names", _names(self.state_names, n_x, "state_names", "x"))
         set_("control_names", _names(self.control_names, n_u, "control_names", "u"))
+        for field, n in (("state_units", n_x), ("control_units", n_u)):
+            units = getattr(self, field)
+            if units is not None:
+                units = tuple(units) if not isinstance(units, str) else None
+                if units is None or len(units) != n or not all(isinstance(s, str) for s in units):
+                    raise ValueError(f"`{field}` must be {n} strings (one a component), got {getattr(self, field)!r}")
+            set_(field, units)
 
         params = dict(self.parameters or {})
         for k, v in params.items():

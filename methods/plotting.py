@@ -22,7 +22,9 @@ DENSE_POINTS = 401
 def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = True) -> Figure:
     """Plot a solution against t (s): one row of axes per kind in ``which``.
 
-    Each state and control is a curve of :meth:`~methods.solution.Solution.state_at`
+    A state or control whose unit (``OCP.state_units``, ``control_units``) is rad or
+    rad/s is drawn in deg or deg/s, as the reports show the hopper; the axis names the
+    unit where the row's components share one. Each state and control is a curve of :meth:`~methods.solution.Solution.state_at`
     or :meth:`~methods.solution.Solution.control_at` on a dense grid, labelled with
     its name in the OCP, with the method's nodes marked in the same colour and its
     finite bounds (``x_bounds``, ``u_bounds``) as dashed lines. The costate, known at
@@ -79,20 +81,45 @@ def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = Tr
     td = np.unique(np.concatenate([np.linspace(0.0, sol.t_final, DENSE_POINTS), sol.t]))
     info = sol.problem
     for a, kind in zip(axes, kinds):
+        label = KINDS[kind]
         if kind == "x":
-            _curves(a, sol.state_names, td, sol.state_at(td), sol.t, sol.x, info.x_bounds)
+            scale, unit = _display(getattr(info, "state_units", None), len(sol.state_names))
+            _curves(a, sol.state_names, td, sol.state_at(td) * scale, sol.t, sol.x * scale,
+                    _scaled(info.x_bounds, scale))
         elif kind == "u":
-            _curves(a, sol.control_names, td, sol.control_at(td), sol.t, sol.u, info.u_bounds)
+            scale, unit = _display(getattr(info, "control_units", None), len(sol.control_names))
+            _curves(a, sol.control_names, td, sol.control_at(td) * scale, sol.t,
+                    np.asarray(sol.u, dtype=float).reshape(len(sol.t), -1) * scale, _scaled(info.u_bounds, scale))
         else:
+            unit = None
             for name, lam in zip(sol.state_names, sol.costate.T):
                 a.plot(sol.t, lam, "o-", ms=3, lw=1.0, label=f"lambda_{name}")
-        a.set_ylabel(KINDS[kind])
+        a.set_ylabel(label if unit is None else f"{label} ({unit})")
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize="small")
     axes[-1].set_xlabel("t (s)")
     verdict = "verified" if sol.verified else ("converged, not verified" if sol.success else "not converged")
     axes[0].set_title(f"{sol.method}: J = {sol.cost:.6g}, {verdict}", fontsize="medium")
     return fig
+
+
+#: Units shown in other units on plots: SI unit -> (factor, shown unit).
+DISPLAY_UNITS = {"rad": (180.0 / np.pi, "deg"), "rad/s": (180.0 / np.pi, "deg/s")}
+
+
+def _display(units, n):
+    """The factor of each column (array of ``n``) and the axis's unit (None unless all
+    columns share one): an angle in rad is shown in deg, a rate in rad/s in deg/s."""
+    if not units:
+        return np.ones(n), None
+    shown = [DISPLAY_UNITS.get(u, (1.0, u)) for u in units]
+    names = {u for _, u in shown}
+    return np.array([f for f, _ in shown]), (names.pop() if len(names) == 1 else None)
+
+
+def _scaled(bounds, scale):
+    lo, hi = bounds
+    return tuple(np.asarray(side, dtype=float) * scale for side in (lo, hi))
 
 
 def _curves(ax: Axes, names, td, dense, t_nodes, nodes, bounds) -> None:

@@ -332,6 +332,10 @@ class Solution:
             raise ValueError(f"column names clash: {clash}; give the OCP distinct `state_names` and `control_names`")
         return pd.DataFrame(columns)
 
+    def to_pandas(self, dense=False):
+        """:meth:`to_dataframe`, under the name python-control's results use."""
+        return self.to_dataframe(dense)
+
     def plot(self, ax=None, which=PLOT_KINDS):
         """Plot the trajectory against t (s) and return the matplotlib Figure.
 

@@ -62,6 +62,8 @@ class ProblemInfo:
         Lower and upper bounds (``inf`` where unbounded), in the states' and
         controls' units.
     has_path_constraints : bool
+    state_units, control_units : tuple of str or None
+        The OCP's units, for plots (None where it gives none).
     """
 
     name: str | None
@@ -70,18 +72,27 @@ class ProblemInfo:
     x_bounds: tuple
     u_bounds: tuple
     has_path_constraints: bool
+    state_units: tuple | None = None
+    control_units: tuple | None = None
 
     @classmethod
     def of(cls, ocp) -> "ProblemInfo":
         return cls(name=ocp.name, state_names=tuple(ocp.state_names), control_names=tuple(ocp.control_names),
                    x_bounds=_bound_pair(ocp.x_bounds), u_bounds=_bound_pair(ocp.u_bounds),
-                   has_path_constraints=ocp.path_constraints is not None)
+                   has_path_constraints=ocp.path_constraints is not None,
+                   state_units=getattr(ocp, "state_units", None), control_units=getattr(ocp, "control_units", None))
 
     @classmethod
     def from_dict(cls, d: dict) -> "ProblemInfo":
         return cls(name=d["name"], state_names=tuple(d["state_names"]), control_names=tuple(d["control_names"]),
                    x_bounds=_bound_pair(d["x_bounds"]), u_bounds=_bound_pair(d["u_bounds"]),
-                   has_path_constraints=bool(d["has_path_constraints"]))
+                   has_path_constraints=bool(d["has_path_constraints"]),
+                   # files written before units were kept have none
+                   state_units=_units(d.get("state_units")), control_units=_units(d.get("control_units")))
+
+
+def _units(units):
+    return None if units is None else tuple(str(u) for u in units)
 
 
 def _bound_pair(bounds) -> tuple:

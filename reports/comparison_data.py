@@ -95,7 +95,7 @@ def _own_mesh(method: str) -> bool:
 
 def _trajectory(result, case_id: str) -> dict | None:
     try:
-        return result.trajectory(case_id)
+        return result.arrays(case_id)
     except KeyError:
         return None
 

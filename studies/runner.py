@@ -100,7 +100,30 @@ class StudyResult:
         """The ``flight_time_window`` cases with their windows (:data:`studies.records.WINDOW`)."""
         return self.tables.windows
 
-    def trajectory(self, case_id: str) -> dict | None:
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{n} {k}" for k, n in self.table["outcome"].value_counts().items())
+        return (f"StudyResult(study={self.study.name!r}, cases={len(self.table)} ({counts or 'none stored'}), "
+                f"groups={self.table['group'].nunique()}, ran={self.ran}, skipped={self.skipped}, "
+                f"store={str(self.store.path)!r})")
+
+    def summary(self) -> pd.DataFrame:
+        """Cases by group and outcome: one row a group (study order), one column an
+        outcome (:data:`studies.records.OUTCOMES`, those that occur), and ``cases``."""
+        t = self.table
+        order = list(dict.fromkeys(t["group"]))
+        counts = pd.crosstab(t["group"], t["outcome"]).reindex(index=order, fill_value=0)
+        counts = counts[[k for k in records.OUTCOMES if k in counts.columns]]
+        counts.columns.name = None
+        counts.insert(0, "cases", counts.sum(axis=1))
+        return counts
+
+    def _repr_html_(self) -> str:
+        import html
+
+        head = html.escape(repr(self).split(", groups=")[0] + ")")
+        return f"<p>{head}</p>{self.summary().to_html()}"
+
+    def arrays(self, case_id: str) -> dict | None:
         """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
         ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), ``costate``
         where the method gives one, and the case's Solution as ``solution_*``
@@ -108,6 +131,14 @@ class StudyResult:
         if case_id not in self.keys:
             raise KeyError(f"no case {case_id!r} in this study run")
         return self.store.trajectory(self.keys[case_id])
+
+    def trajectory(self, case_id: str) -> dict | None:
+        """Deprecated: :meth:`arrays` (the same dict); :meth:`solution` gives a Solution."""
+        import warnings
+
+        warnings.warn("StudyResult.trajectory() is renamed arrays(); solution() gives the case's Solution",
+                      FutureWarning, stacklevel=2)
+        return self.arrays(case_id)
 
     def solution(self, case_id: str, which: str | None = None):
         """The stored Solution of a case (:meth:`methods.Solution.from_arrays`: no
@@ -132,7 +163,7 @@ class StudyResult:
         """
         from methods import Solution
 
-        traj = self.trajectory(case_id)
+        traj = self.arrays(case_id)
         windows = next(c.kind for c in self.study.cases if c.case_id == case_id) == "flight_time_window"
         if windows and which not in ("min", "max"):
             raise ValueError(f"case {case_id!r} is a flight-time window: give `which` = 'min' or 'max'")

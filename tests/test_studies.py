@@ -74,7 +74,7 @@ def test_serial_run_table_and_trajectories(serial):
             ok = [c for c, v in zip(r["start_costs"], r["start_verified"]) if v]
             assert r["cost"] == (min(ok) if ok else r["start_costs"][0])
             assert r["distinct_optima"] == len(ok[:1]) and not r["branch_changed"]
-    tr = serial.trajectory("p0/lgl[nodes=16]/P0=0.02")
+    tr = serial.arrays("p0/lgl[nodes=16]/P0=0.02")
     assert tr["x"].shape == (16, 3) and tr["x_dense"].shape[1] == 3
     assert abs(tr["toe_dense"][0]) < 1e-9  # toe on the ground at take-off
     assert (serial.store.path / "table.parquet").is_file()

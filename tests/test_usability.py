@@ -236,7 +236,7 @@ def test_study_result_solution_is_the_stored_case(tmp_path):
         assert isinstance(sol, Solution) and sol.method == "lgl"
         assert sol.cost == row["cost"] and sol.verified == bool(row["verified"])
         assert sol.state_names == ("th1", "th12", "th23") and sol.control_names == ("u1", "u2")
-        traj = res.trajectory(row["case"])
+        traj = res.arrays(row["case"])
         # The dense sample the runner stored came from the original's interpolants.
         assert np.allclose(sol.state_at(traj["t_dense"]), traj["x_dense"], rtol=0, atol=1e-12)
         assert np.allclose(sol.control_at(traj["t_dense"]), traj["u_dense"], rtol=0, atol=1e-10)
@@ -245,3 +245,18 @@ def test_study_result_solution_is_the_stored_case(tmp_path):
         res.solution("p0/nothing")
     with pytest.raises(ValueError, match="flight-time windows only"):
         res.solution(res.table["case"].iloc[0], which="min")
+    # Notebook manners: a short repr, a summary of counts by group and outcome that add
+    # up to the table, the old name of arrays() warning, and sol.plot() in degrees.
+    assert len(repr(res)) < 300 and "cases=2" in repr(res) and "\n" not in repr(res)
+    summary = res.summary()
+    assert list(summary.index) == ["p0"] and summary.loc["p0", "cases"] == len(res.table) == 2
+    outcomes = res.table["outcome"].value_counts()
+    assert all(summary.loc["p0", k] == n for k, n in outcomes.items())
+    assert "<table" in res._repr_html_() and len(res._repr_html_()) < 2000
+    with pytest.warns(FutureWarning, match="arrays"):
+        assert res.trajectory(row["case"]).keys() == res.arrays(row["case"]).keys()
+    ax = sol.plot(which=("x",)).axes[0]
+    assert ax.get_ylabel() == "states (deg)"
+    th1 = next(line for line in ax.get_lines() if line.get_label() == "th1")
+    assert np.isclose(th1.get_ydata()[0], np.degrees(sol.x[0, 0]))
+    assert sol.to_pandas().equals(sol.to_dataframe())

@@ -62,7 +62,7 @@ class _Study:
 
     def trajectory(self, case_id: str):
         try:
-            return self.result.trajectory(case_id)
+            return self.result.arrays(case_id)
         except KeyError:
             return None
 
