@@ -28,11 +28,15 @@ class Figure:
         Plain text (escaped when rendered).
     id : str
         Anchor for links (``#fig-...``).
+    original : str
+        Plain text on the figure this one reproduces (the paper's), shown beside it;
+        "" for none.
     """
 
     path: Path
     caption: str
     id: str
+    original: str = ""
 
 
 @dataclasses.dataclass
@@ -55,6 +59,8 @@ class Section:
     warnings : list of str
         Plain text shown in a warning box at the top of the section (a timing taken
         on a loaded machine, say).
+    appendix : bool
+        An appendix: it starts a new page in the PDF.
     """
 
     id: str
@@ -64,6 +70,7 @@ class Section:
     figures: list = dataclasses.field(default_factory=list)
     links: list = dataclasses.field(default_factory=list)
     warnings: list = dataclasses.field(default_factory=list)
+    appendix: bool = False
 
 
 @dataclasses.dataclass

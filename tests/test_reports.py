@@ -205,20 +205,35 @@ def test_paper_claims_json_schema(paper):
     assert "unbounded" in by_id[9] and "absolute-angles" in by_id[3]
 
 
-def test_paper_claims_table_csv_and_json_agree(paper):
+def _cells(table: str) -> list[list[str]]:
+    return [[html.unescape(re.sub("<.*?>", "", c)).strip() for c in re.findall(r"<td[^>]*>(.*?)</td>", tr, re.S)]
+            for tr in re.findall(r"<tr[^>]*>(.*?)</tr>", table, re.S)[1:]]
+
+
+def test_paper_claims_matrix_evidence_csv_and_json_agree(paper):
+    from reports.paper.sections import MARKS
+
     rows = _claims_json(paper)
     page = Path(paper["html"]).read_text()
-    table = re.search(r'<table[^>]*id="tab-claims".*?</table>', page, re.S).group(0)
-    head = [html.unescape(h) for h in re.findall(r"<th>(.*?)</th>", table)]
-    cells = [[html.unescape(re.sub("<.*?>", "", c)) for c in re.findall(r"<td>(.*?)</td>", tr, re.S)]
-             for tr in re.findall(r"<tr[^>]*>(.*?)</tr>", table, re.S)[1:]]
-    col = {h: i for i, h in enumerate(head)}
-    assert len(cells) == len(rows)
-    for c, r in zip(cells, rows):
-        assert int(c[col["#"]]) == r["id"] and c[col["reading"]] == r["reading"]
-        assert c[col["verdict"]] == (r["verdict"] + (f" {r['scope']}" if r["scope"] else ""))
-        assert c[col["reproduced value"]] == r["value"] and c[col["rule"]] == r["rule"]
-        assert c[col["claim of the paper"]] == r["claim"]
+    ids = list(dict.fromkeys(r["id"] for r in rows))
+    # The matrix: one row a claim, its text once, the model reading's mark in the model column.
+    matrix = re.search(r'<table[^>]*id="tab-claims".*?</table>', page, re.S).group(0)
+    head = [html.unescape(re.sub("<.*?>", "", h)) for h in re.findall(r"<th[^>]*>(.*?)</th>", matrix)]
+    cells = _cells(matrix)
+    assert [int(c[0]) for c in cells] == ids
+    for c, cid in zip(cells, ids):
+        model = next(r for r in rows if r["id"] == cid and r["reading"] == "model")
+        assert c[1] == model["claim"]
+        mark = MARKS[model["verdict"]]
+        assert c[head.index("model")] == (f"({mark})" if model["scope"] and model["verdict"] == "reproduced" else mark)
+    # The appendix: each claim's rule once, then one row a reading with its verdict and value.
+    for cid in ids:
+        mine = [r for r in rows if r["id"] == cid]
+        block = re.search(rf'<details[^>]*id="claim-{cid}".*?</details>', page, re.S).group(0)
+        assert html.unescape(block).count(mine[0]["rule"]) == 1
+        ev = _cells(re.search(r"<table.*?</table>", block, re.S).group(0))
+        assert [(c[0], c[1], c[2]) for c in ev] == \
+            [(r["reading"], r["verdict"] + (f" {r['scope']}" if r["scope"] else ""), r["value"]) for r in mine]
     with open(Path(paper["html"]).parent / "tinypaper_claims.csv", newline="") as fh:
         from_csv = list(csv.DictReader(fh))
     assert [(int(r["id"]), r["reading"], r["verdict"], r["value"]) for r in from_csv] == \

@@ -417,18 +417,21 @@ def _fig5_points(st, rd=None):
 
 
 def _branch_text(rows: pd.DataFrame, figure: str) -> str:
-    """How many of a figure's points changed branch (``branch_changed``: the sweep's
+    """How many of a figure's solved points changed branch (``branch_changed``: the sweep's
     continuation ended on another local optimum than a cold or multistart solve), with the
-    distinct optima found; rows without the column count as unknown."""
-    n = len(rows)
-    known = rows["branch_changed"].notna() if "branch_changed" in rows else pd.Series(False, index=rows.index)
+    distinct optima where a point has more than one; "" for a figure with no solved point
+    (a window's or a bound's rows have no branch). A point without the flag was not solved
+    (screened infeasible, or failed before its first start): it is counted as such."""
+    if "branch_changed" not in rows or rows.empty:
+        return ""
+    known = rows["branch_changed"].notna()
     if not known.any():
-        return f"{figure}: whether its {n} points changed branch is unknown (the store does not record it)."
+        return ""
     changed = int(rows.loc[known, "branch_changed"].astype(bool).sum())
-    text = f"{figure}: {changed} of {int(known.sum())} points changed branch"
+    text = f"{figure}: {changed} of {int(known.sum())} solved points changed branch"
     if (~known).any():
-        text += f" ({int((~known).sum())} of {n} unknown)"
-    optima = rows["distinct_optima"].dropna()
-    if len(optima):
-        text += f"; up to {int(optima.max())} distinct optima at a point"
+        text += f" ({int((~known).sum())} not solved)"
+    optima = rows["distinct_optima"].dropna() if "distinct_optima" in rows else pd.Series(dtype=float)
+    if len(optima) and int(optima.max()) > 1:
+        text += f"; {int((optima > 1).sum())} points with more than one verified optimum (up to {int(optima.max())})"
     return text + "."

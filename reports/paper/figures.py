@@ -13,6 +13,7 @@ from studies.records import flag, is_true
 from studies.screen import SCREENED_STATUS
 
 from ..document import Figure, Section, table_html
+from .original import paper_box
 from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
@@ -79,7 +80,8 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
     sec.figures.append(Figure(path, f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the bounds "
                                     f"+-{_umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
                                     f"centre-of-mass path, the toe path and the ground; from the stored {row['case']} "
-                                    "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}"))
+                                    "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}",
+                              original="" if sec.figures else paper_box("2-4")))
     sat = _saturation(traj, sc.u_max) if math.isfinite(sc.u_max) else [0, 0]
     ranges = lambda rr: ", ".join(f"{n} {v[0]:.1f} to {v[1]:.1f} deg (width {v[2]:.1f})"  # noqa: E731
                                   for n, v in rr.items())
@@ -160,7 +162,8 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Shortest and longest feasible flight time against the take-off angular momentum "
                                     f"P0 at u_max = {_umax_text(u)} (log time axis). Triangles with arrows: the "
                                     f"longest flight reached the {cap:g} s search cap (at least that long). Red x on "
-                                    "the axis: no feasible flight time found (infeasible).", "fig-5-window"))
+                                    "the axis: no feasible flight time found (infeasible).", "fig-5-window",
+                              original=paper_box("5")))
     df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": rows["T_min"],
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
@@ -174,7 +177,7 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
         "joints (whole turns of the hip) whose geometric phase cancels the body's drift P0/D1; where that works "
         "the longest flight is unbounded and only the cap is reported.")
-    sec.paragraphs.append(_branch_text(rows, "Figure 5"))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 5")] if t]
     return sec
 
 
@@ -260,7 +263,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
                                     "the axis: screened infeasible, their smallest control bound s* (the min-max "
                                     "problem on the energy solve's first mesh) above u_max by more than the margin, "
                                     "so no energy solve ran; the least such s* is written beside them.",
-                              "fig-6-cost-P0"))
+                              "fig-6-cost-P0", original=paper_box("6")))
     table, classes = [], []
     for vals, g in series:
         v = g[g["_state"] == "verified"]
@@ -280,7 +283,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
     sec.paragraphs.append(
         "Only verified points count. The series are swept by continuation (each case started from its solved "
         "neighbour) without multistart, so a jump between neighbouring points can be a switch between local optima.")
-    sec.paragraphs.append(_branch_text(st.group("fig6"), "Figure 6"))
+    sec.paragraphs += [t for t in [_branch_text(st.group("fig6"), "Figure 6")] if t]
     return sec
 
 
@@ -318,7 +321,8 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Energy J against the flight time at P0 = 0 (log-log). Filled: verified; hollow: "
                                     "converged, not verified; x on the axis: infeasible or failed. Dashed grey: "
                                     "J = c / T, the exact law of unbounded rates at P0 = 0 (the path in joint space is "
-                                    "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T"))
+                                    "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T",
+                              original=paper_box("7")))
     df = pd.DataFrame({"T (s)": rows["T"].map(_num), "u_max": rows["u_max"].map(_umax_text),
                        "state": [_state(r) for _, r in rows.iterrows()],
                        "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
@@ -342,7 +346,7 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
         sec.paragraphs.append(text + ".")
     sec.tables.append(table_html(df, caption="J against T at P0 = 0", table_id="tab-fig7",
                                  row_classes=[_row_class(rows.iloc[i]) for i in order]))
-    sec.paragraphs.append(_branch_text(rows, "Figure 7"))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 7")] if t]
     return sec
 
 
@@ -379,7 +383,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Toe height above the ground against time for each flight time, without and with "
                                     "the constraint h(t) ≥ 0, and the first 0.03 s enlarged. Dashed: converged but "
                                     "not verified; cases that failed have no curve and are named in the legend.",
-                              "fig-8-toe"))
+                              "fig-8-toe", original=paper_box("8-9")))
     table, classes = [], []
     base = {r["_T"]: r for _, r in rows[~rows["_clear"]].iterrows()}
     for _, r in rows.iterrows():
@@ -406,7 +410,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
                                  "(lowest toe height inside the flight, from 2001 points)", table_id="tab-fig8",
                                  row_classes=classes))
     _fig9(st, rows, figdir, sec)
-    sec.paragraphs.append(_branch_text(rows, "Figures 8-9"))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figures 8-9")] if t]
     return sec
 
 
