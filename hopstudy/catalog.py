@@ -48,13 +48,14 @@ def live() -> dict:
         ``methods``: name -> ``{"summary": str, "options": [[key, default repr, doc], ...]}``
         in the registry's order of names; ``scenarios``: name -> the fields ``hopstudy
         scenarios`` prints (degrees, s, kg m^2/s, rad/s); ``max_cases``: the default of
-        ``--max-cases``.
+        ``--max-cases``; ``verifying_mesh``: :data:`methods.VERIFYING_MESH`, the
+        command line's default mesh.
     """
     import hopmodel
-    from methods import METHODS, available_methods
+    from methods import METHODS, VERIFYING_MESH, available_methods
     from studies.limits import MAX_CASES
 
-    out = {"methods": {}, "scenarios": {}, "max_cases": MAX_CASES}
+    out = {"methods": {}, "scenarios": {}, "max_cases": MAX_CASES, "verifying_mesh": dict(VERIFYING_MESH)}
     for name in available_methods():
         cls = METHODS[name]
         out["methods"][name] = {

@@ -114,7 +114,7 @@ def _pairs(items, flag):
 
 def _solve_command(args) -> int:
     import hopmodel
-    from methods import get_method
+    from methods import VERIFYING_MESH, get_method
     from studies.limits import check_nlp_memory
 
     try:
@@ -132,13 +132,13 @@ def _solve_command(args) -> int:
             options["segments"] = args.segments
         method_cls = get_method(args.method)
         if "mesh" in method_cls.options:
-            # On the command line a mesh that verifies is the default: adaptive, from
-            # 4 segments of 10 nodes unless the mesh was given.
+            # On the command line a mesh that verifies is the default (methods.VERIFYING_MESH),
+            # its nodes and segments unless the mesh was given.
             options.setdefault("mesh", args.mesh)
-            if options["mesh"] == "adaptive" and args.nodes is None and args.segments is None:
-                options.setdefault("nodes", 10)
-                options.setdefault("segments", 4)
-        elif args.mesh != "adaptive":
+            if options["mesh"] == VERIFYING_MESH["mesh"] and args.nodes is None and args.segments is None:
+                for key in ("nodes", "segments"):
+                    options.setdefault(key, VERIFYING_MESH[key])
+        elif args.mesh != VERIFYING_MESH["mesh"]:
             raise ValueError(f"method {args.method!r} has no `mesh` option")
         method = method_cls(**options)  # validates every option before any work
         check_nlp_memory(args.method, options, _gib(args.max_memory))
@@ -296,9 +296,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
     s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
     s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
-    s.add_argument("--mesh", choices=("adaptive", "fixed"), default="adaptive",
-                   help="adaptive (default; from 4 segments of 10 nodes unless --nodes or --segments is "
-                        "given) or fixed mesh refinement, for methods with a mesh")
+    mesh = known["verifying_mesh"]
+    s.add_argument("--mesh", choices=("adaptive", "fixed"), default=mesh["mesh"],
+                   help=f"adaptive or fixed mesh refinement, for methods with a mesh (default {mesh['mesh']}, "
+                        f"from {mesh['segments']} segments of {mesh['nodes']} nodes unless --nodes or "
+                        "--segments is given: methods.VERIFYING_MESH)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="change a scenario field, e.g. --set u_max=15 --set T=1.0 --set x0_deg=-5,-25,-18")
     s.add_argument("--option", action="append", metavar="KEY=VALUE",
@@ -340,6 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     _verbose_argument(rp)
+    rp.add_argument("--quick", action="store_true",
+                    help="paper only: build the quick look, a stated subset of every figure (the study "
+                         "paper-quick, about a minute on an idle machine), marked as a subset in the report")
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
     e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
@@ -423,7 +428,9 @@ def _report_command(args) -> int:
     configure()  # progress lines (off a terminal) and messages on stderr
 
     _check_output_folder(args.out, "--out")
-    paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
+    if args.quick and args.study != "paper":
+        raise ValueError(f"--quick applies to the paper study only, not to {args.study!r}")
+    paths = build("paper-quick" if args.quick else args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
                   max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
     if args.verbose:
         _print_solver_output(paths["result"])

@@ -17,6 +17,7 @@ __version__ = "0.4.0"
 from .base import DirectMethod, Method, Option
 from .collocation import HermiteSimpson, Trapezoid
 from .indirect import Indirect
+from .mesh import VERIFYING_MESH
 from .ocp import OCP
 from .peers import PythonControl
 from .pseudospectral import CGL, LG, LGL, LGR
@@ -26,6 +27,7 @@ from .solution import Solution, Verification, verify
 __all__ = [
     "OCP", "Solution", "Verification", "Method", "DirectMethod", "Option",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
+    "VERIFYING_MESH",
 ]
 
 #: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).

@@ -52,6 +52,12 @@ from .solution import ReintegrationError, reintegrate
 
 __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_switches", "refine"]
 
+#: The mesh options the command line (``hopstudy solve``), the quick look and the examples
+#: use where none is given: adaptive from 4 segments of 10 nodes, the mesh that verifies
+#: on the bounded paper scenarios. :func:`methods.solve` keeps its own defaults; this is
+#: the one place to switch the others (hopstudy/catalog.json copies it for ``--help``).
+VERIFYING_MESH = {"mesh": "adaptive", "nodes": 10, "segments": 4}
+
 #: Relative and absolute tolerance of the per-segment re-integration.
 ESTIMATE_TOL = 1e-11
 

@@ -75,7 +75,7 @@ import numpy as np
 __all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_study_path", "BUILTIN_STUDIES"]
 
 KINDS = ("solve", "min_control_bound", "flight_time_window")
-BUILTIN_STUDIES = ("paper", "methods")
+BUILTIN_STUDIES = ("paper", "methods", "paper-quick")
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
                "repeats", "T_cap", "margin", "global_search", "screen"}
@@ -169,7 +169,7 @@ class Study:
 
 
 def builtin_study_path(name: str) -> Path:
-    """Path of a study shipped with the package (``paper``, ``methods``)."""
+    """Path of a study shipped with the package (``paper``, ``methods``, ``paper-quick``)."""
     return Path(__file__).with_name(f"{name}.toml")
 
 

@@ -316,6 +316,33 @@ def _evidence_section(st: _Study, rows: list[dict]) -> Section:
     return sec
 
 
+#: The paper study's groups each section draws.
+_SECTION_GROUPS = {"feasibility": ("seed", "seed-bound", "seed-window", "seed-p0", "seed-bound-p0"),
+                   "figures-2-4": ("variants", "variants-T1", "variants-p0"), "figure-5": ("fig5",),
+                   "figure-6": ("fig6",), "figure-7": ("fig7",), "figures-8-9": ("fig8",)}
+
+
+def _subset_warnings(result, body: list[Section]) -> list[str]:
+    """A study other than the shipped paper study is a subset of it (``paper-quick``, a
+    test's variant): the first section says so with the case counts, and each section
+    with a group of the paper study says how many of its cases this study has."""
+    from studies import load_study
+
+    full = load_study("paper")
+    if result.study.name == full.name:
+        return []
+    full_n = pd.Series([c.group for c in full.cases]).value_counts()
+    mine = pd.Series([c.group for c in result.study.cases]).value_counts()
+    for sec in body:
+        groups = [g for g in _SECTION_GROUPS.get(sec.id, ()) if g in full_n]
+        if groups:
+            counts = ", ".join(f"{g} {int(mine.get(g, 0))} of {int(full_n[g])}" for g in groups)
+            sec.warnings.append(f"A subset of the paper study: cases per group {counts}.")
+    return [f"A subset: this report is built from the study {result.study.name!r} ({len(result.study.cases)} "
+            f"cases), not from the paper study ({len(full.cases)} cases). Its figures show fewer points and its "
+            "verdicts hold on these points only; `hopstudy report paper` builds the full reproduction."]
+
+
 def sections(result, figdir: Path) -> list[Section]:
     """The paper report's sections, from a study's stored results.
 
@@ -364,4 +391,6 @@ def sections(result, figdir: Path) -> list[Section]:
             _errata_section(st, rows)]
     anchors = {s.id for s in body} | {f.id for s in body for f in s.figures}
     anchors |= {m for s in body for t in s.tables for m in re.findall(r'<table[^>]* id="([^"]+)"', t)}
-    return [_claims_section(st, rows, anchors), *body, _evidence_section(st, rows)]
+    first = _claims_section(st, rows, anchors)
+    first.warnings += _subset_warnings(result, body)
+    return [first, *body, _evidence_section(st, rows)]
