@@ -24,7 +24,7 @@ def _run(script: Path, out: Path) -> str:
 
 
 def test_every_example_is_tested():
-    assert {p.stem for p in EXAMPLES} == {"custom_ocp", "sweep_study", "read_results", "plot_solution"}
+    assert {p.stem for p in EXAMPLES} == {"custom_ocp", "sweep_study", "read_results", "plot_solution", "first_hour"}
 
 
 def test_custom_ocp_finds_the_known_optimum(tmp_path):
@@ -53,6 +53,15 @@ def test_plot_solution_writes_images(tmp_path):
     for name in ("seed-T1.png", "seed-T1-controls-costates.png"):
         data = (tmp_path / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_first_hour_verifies_runs_the_study_and_ends_in_a_plot(tmp_path):
+    text = _run(ROOT / "examples" / "first_hour.py", tmp_path)
+    assert "seed-umax15 by lgl: verified=True" in text
+    # The summary's counts: 6 cases in group p0, all verified (the unbounded sweep is feasible).
+    assert re.search(r"^p0\s+6\s+6\s*$", text, re.M), text
+    data = (tmp_path / "first-hour.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.stem)
