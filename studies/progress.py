@@ -30,12 +30,18 @@ import time
 
 from .records import OUTCOMES
 
-__all__ = ["Progress", "step", "LOGGER", "LINE_INTERVAL_S", "configure"]
+__all__ = ["Progress", "step", "LOGGER", "LINE_INTERVAL_S", "CASE_SECONDS", "configure"]
 
 LOGGER = logging.getLogger("hopstudy.studies")
 
 #: Longest silence (s) of the progress lines off a terminal.
 LINE_INTERVAL_S = 10.0
+
+#: Measured mean wall time of a case of each kind, s: ``hopstudy run paper --quiet`` (the
+#: first 86 cases of a cold run, 2026-12-18, 2 cores at load average 10-13; the analyses
+#: run first). Only the ratios matter: the ETA scales them by the pace of the cases done
+#: (:meth:`Progress.line`), so a loaded or a fast machine changes the pace, not the ratios.
+CASE_SECONDS = {"solve": 7.0, "min_control_bound": 20.0, "flight_time_window": 83.0}
 
 #: Size given to a terminal that reports none.
 _FALLBACK_COLUMNS, _FALLBACK_ROWS = 80, 24
@@ -121,11 +127,19 @@ class Progress:
     quiet : bool
         Show nothing.
     logger : logging.Logger
+    weights : dict, optional
+        ``case_id -> expected seconds`` of those cases (:data:`CASE_SECONDS` of their
+        kinds): the ETA is the time so far scaled by the expected seconds left over the
+        expected seconds done, so slow analyses run first do not inflate it. Without
+        them every case counts the same.
     """
 
     def __init__(self, name: str, total: int, groups: dict | None = None, quiet: bool = False,
-                 logger: logging.Logger = LOGGER):
+                 logger: logging.Logger = LOGGER, weights: dict | None = None):
         self.name, self.total, self.logger = name, total, logger
+        self.weights = dict(weights or {})
+        self.weight_left = float(sum(self.weights.values())) if self.weights else float(total)
+        self.weight_done = 0.0
         self.groups = dict(groups or {})
         self.left = {}
         for g in self.groups.values():
@@ -171,8 +185,8 @@ class Progress:
         elapsed = time.monotonic() - self.t0
         if self.done >= self.total:
             tail = f"done in {duration(elapsed)}"
-        elif self.done:
-            tail = f"ETA {duration(elapsed / self.done * (self.total - self.done))}"
+        elif self.done and self.weight_done > 0:
+            tail = f"ETA {duration(elapsed / self.weight_done * max(self.weight_left, 0.0))}"
         else:
             tail = f"ETA unknown, {duration(elapsed)} so far"
         return f"[{self.name}] {self.done}/{self.total} cases, {self.counts_text()}, {tail}"
@@ -181,6 +195,9 @@ class Progress:
         """One case finished with ``outcome`` (one of :data:`studies.records.OUTCOMES`)."""
         with self._lock:
             self.done += 1
+            w = self.weights.get(case_id, 1.0) if self.weights else 1.0
+            self.weight_done += w
+            self.weight_left -= w
             self.counts[outcome] = self.counts.get(outcome, 0) + 1
             group = self.groups.get(case_id)
             if group in self.left:

@@ -37,7 +37,7 @@ import pandas as pd
 
 from . import records
 from .records import TIMEOUT_STATUSES, versions
-from .progress import LOGGER as progress_logger, Progress
+from .progress import CASE_SECONDS, LOGGER as progress_logger, Progress
 from .capture import captured, summary_lines
 from .machine import cpu_times, steal_fraction
 from .spec import Case, Study, load_study
@@ -817,7 +817,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.clean_stale_locks()
         st.path.mkdir(parents=True, exist_ok=True)
         st.write_study_file(study.text)
-    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet)
+    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet,
+                        weights={c.case_id: CASE_SECONDS.get(c.kind, CASE_SECONDS["solve"])
+                                 for todo, _ in jobs for c in todo})
     try:
         if n_todo:
             if scheduler is not None:

@@ -161,3 +161,15 @@ def test_a_terminal_with_zero_columns_still_gets_a_bar():
     assert proc.wait(timeout=60) == 0
     text = out.decode(errors="replace")
     assert "3/3" in text and "2 infeasible" in text, text
+
+
+def test_eta_weighs_the_cases_left_by_their_kind(monkeypatch):
+    # One slow analysis (10 s expected) done after 100 s, two solves (1 s each) left: the
+    # pace is 10 s of expected work per 100 s, so 2 s of it left take 20 s; a count
+    # would have said 200 s.
+    buf, logger = _lines(monkeypatch, interval=1e6)
+    pr = Progress("p", 3, logger=logger, weights={"w": 10.0, "s1": 1.0, "s2": 1.0})
+    pr.t0 -= 100.0
+    pr.update("w", "verified")
+    assert pr.line().endswith("ETA 20s")
+    pr.close()
