@@ -82,6 +82,7 @@ def render(result, out="report", quiet=False) -> dict:
     from studies.progress import step
 
     from .document import Document, render as render_document, reproducibility
+    from .figures import DIGEST_FILE, figure_cache
 
     study = result.study
     module, title, abstract = REPORT_KINDS[report_kind(study)]
@@ -92,8 +93,11 @@ def render(result, out="report", quiet=False) -> dict:
     try:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
-        with step(study.name, "report sections and figures", LOGGER, quiet):
+        digest = data_digest(result)
+        with step(study.name, "report sections and figures", LOGGER, quiet), \
+                figure_cache(out / figdir.name, digest):
             sections = importlib.import_module(module).sections(result, figdir)
+        (figdir / DIGEST_FILE).write_text(digest + "\n")
         versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
                     if k in result.table and len(result.table)}
         doc = Document(study.name, study.title or title, abstract, sections,
@@ -111,6 +115,35 @@ def render(result, out="report", quiet=False) -> dict:
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
+
+
+def data_digest(result) -> str:
+    """SHA-256 of what a report's figures are drawn from: the study file, every stored
+    row of the run (with its trajectory's digest, ``traj_sha256``), and the source of the
+    report code and its templates; equal digests draw equal figures.
+
+    Parameters
+    ----------
+    result : studies.StudyResult
+
+    Returns
+    -------
+    str
+        Hex digest.
+    """
+    import hashlib
+    import json
+
+    import matplotlib
+
+    h = hashlib.sha256(result.study.text.encode() + matplotlib.__version__.encode())
+    for row in result.tables.rows:
+        h.update(json.dumps(row, sort_keys=True, default=str).encode())
+    here = Path(__file__).parent
+    for p in sorted([*here.rglob("*.py"), *here.rglob("*.j2")]):
+        h.update(p.relative_to(here).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
 
 
 _HOST = socket.gethostname().replace("-", "_")

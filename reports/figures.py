@@ -11,13 +11,53 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only: reports are built on machines with no display
 
+import contextlib  # noqa: E402
+import contextvars  # noqa: E402
+import shutil  # noqa: E402
+from pathlib import Path  # noqa: E402
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import hopmodel  # noqa: E402
 
 __all__ = ["STYLE", "solution_figure", "stick_figure_axes", "posture_chains", "joint_angle_axes",
-           "joint_rate_axes", "posture_animation"]
+           "joint_rate_axes", "posture_animation", "figure_cache", "from_cache", "DIGEST_FILE"]
+
+#: The file in a report's figure folder that holds the digest of the data drawn there.
+DIGEST_FILE = ".data-digest"
+
+#: (folder of an earlier build's figures, the digest of this build's data), or None.
+_CACHE: contextvars.ContextVar = contextvars.ContextVar("hopstudy_figure_cache", default=None)
+
+
+@contextlib.contextmanager
+def figure_cache(folder, digest: str):
+    """Within the block, :func:`from_cache` copies a figure from ``folder`` (an earlier
+    build's figures) instead of drawing it, when ``folder`` was drawn from data of the
+    same ``digest`` (its :data:`DIGEST_FILE`): a warm re-render draws nothing."""
+    folder = Path(folder)
+    try:
+        same = (folder / DIGEST_FILE).read_text().strip() == digest
+    except OSError:
+        same = False
+    token = _CACHE.set(folder if same else None)
+    try:
+        yield
+    finally:
+        _CACHE.reset(token)
+
+
+def from_cache(path) -> bool:
+    """Copy ``path``'s file from the figure cache (:func:`figure_cache`); True when done."""
+    folder = _CACHE.get()
+    if folder is None:
+        return False
+    src = folder / Path(path).name
+    if not src.is_file():
+        return False
+    shutil.copyfile(src, path)
+    return True
 
 #: Shared matplotlib settings for every hopstudy figure.
 STYLE = {
@@ -190,6 +230,8 @@ def posture_animation(scenario, t, x, T, path, frames: int = 40, title: str = ""
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
+    if from_cache(path):
+        return
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     tk = np.linspace(0.0, T, frames)

@@ -14,7 +14,7 @@ from studies.screen import SCREENED_STATUS
 
 from ..document import Figure, Section, table_html
 from .original import paper_box
-from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
+from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
     _num, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges, _saturation,
@@ -40,7 +40,11 @@ def _plain_log(axis) -> None:
 
 def _save(fig, path: Path, legend=None, bottom: float = 0.0) -> Path:
     """Write and close ``fig``; ``legend`` handles go in a strip of height ``bottom``
-    (figure fraction) below the panels, added after the layout so it does not squeeze them."""
+    (figure fraction) below the panels, added after the layout so it does not squeeze them.
+    A figure drawn from the same data in the last build is copied instead (:func:`from_cache`)."""
+    if from_cache(path):
+        plt.close(fig)
+        return path
     fig.tight_layout(rect=(0, bottom, 1, 1))
     if legend:
         fig.legend(handles=legend, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 0.0))
