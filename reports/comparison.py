@@ -79,17 +79,19 @@ def sections(result, figdir: Path) -> list[Section]:
     every = pd.concat([s.rows for s in scenarios] + [s.robust for s in scenarios])
     colours, markers = _method_colours(every), _method_markers(every)
     engineering.write_cases_csv(scenarios, figdir.parent / f"{result.study.name}_cases.csv")
+    # The reader's order: what to use and the accuracy-against-time figure first, the
+    # evidence after, the per-case tables last, in an appendix.
     return [
-        _summary_section(scenarios),
         engineering.recommendation_section(scenarios),
-        _tables_section(scenarios),
-        _convergence_section(scenarios, colours, markers, figdir),
         _pareto_section(scenarios, colours, markers, figdir),
+        _summary_section(scenarios),
+        _convergence_section(scenarios, colours, markers, figdir),
         engineering.timing_section(scenarios, colours, markers, figdir),
         engineering.reference_section(scenarios),
         engineering.plateau_section(scenarios, figdir),
         engineering.trajectories_section(scenarios, colours, markers, figdir),
         engineering.robustness_section(scenarios),
+        _tables_section(scenarios),
     ]
 
 
@@ -103,26 +105,6 @@ def _exp(v: float) -> str:
 
 def _targets_text() -> str:
     return " and ".join(_exp(t) for t in ACCURACY_TARGETS)
-
-
-def _time(v) -> str:
-    return f"{v:.3g} s" if _finite(v) else "unknown time"
-
-
-def _accuracy_sentence(sc: _Scenario, target: float) -> str:
-    rows = sc.rows
-    ok = rows[rows["verified"] & ~rows["is_reference"] & (rows["err"] <= target) & np.isfinite(rows["t_med"])]
-    if ok.empty:
-        return f"No verified case other than the reference reaches a relative cost error <= {_exp(target)}."
-    # Ranked as the recommendation ranks: median solve plus verification.
-    ok = ok.assign(_call=call_time(ok)).sort_values(["_call", "err"], kind="stable")
-    best = ok.iloc[0]
-    others = ok.drop_duplicates("method").iloc[1:]
-    text = (f"Relative cost error <= {_exp(target)}: fastest is {_case_name(best)}, {_time(best['_call'])} median "
-            f"solve plus verification (error {best['err']:.1e})")
-    if not others.empty:
-        text += "; then " + ", ".join(f"{_case_name(r)} ({_time(r['_call'])})" for _, r in others.iterrows())
-    return text + "."
 
 
 def _never_verified_sentence(sc: _Scenario) -> str:
@@ -159,6 +141,7 @@ def _never_accurate_sentence(sc: _Scenario) -> str:
 
 
 def _summary_section(scenarios: list[_Scenario]) -> Section:
+    tables = []
     paragraphs = [
         "Accuracy is the relative cost error |J - J_ref| / max(1, |J_ref|) against each scenario's reference: "
         "the verified indirect (PMP) solution where there is one, else the verified solution of the "
@@ -172,10 +155,30 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
         if sc.reference is not None and not sc.reference["verified"]:
             paragraphs.append(f"No case verified, so no method counts as reaching {_targets_text()}.")
         elif sc.reference is not None:
-            sentences = [_accuracy_sentence(sc, target) for target in ACCURACY_TARGETS]
-            paragraphs.append(" ".join(sentences + [_never_accurate_sentence(sc)]).strip())
+            tables.append(_accuracy_table(sc))
+            if _never_accurate_sentence(sc):
+                paragraphs.append(_never_accurate_sentence(sc))
         paragraphs.append(_never_verified_sentence(sc))
-    return Section("summary", "Summary", paragraphs)
+    return Section("summary", "Summary", paragraphs, tables=tables)
+
+
+def _accuracy_table(sc: _Scenario) -> str:
+    """Per accuracy target: the fastest verified case that reaches it (median solve plus
+    verification, as the recommendation ranks), its error, and each other method's fastest."""
+    out = []
+    rows = sc.rows
+    for target in ACCURACY_TARGETS:
+        ok = rows[rows["verified"] & ~rows["is_reference"] & (rows["err"] <= target) & np.isfinite(rows["t_med"])]
+        ok = ok.assign(_call=call_time(ok)).sort_values(["_call", "err"], kind="stable") if not ok.empty else ok
+        best = ok.iloc[0] if not ok.empty else None
+        others = ok.drop_duplicates("method").iloc[1:] if not ok.empty else ok
+        out.append({"cost error <=": _exp(target), "fastest verified case": _case_name(best) if best is not None
+                    else None, "solve + verify (s)": _seconds(best["_call"]) if best is not None else None,
+                    "its cost error": _fmt(best["err"], ".1e") if best is not None else None,
+                    "then (s)": "; ".join(f"{_case_name(r)} ({_seconds(r['_call'])})" for _, r in others.iterrows())
+                    or None})
+    return table_html(pd.DataFrame(out), caption=f"{sc.label}: the fastest verified case per accuracy target",
+                      table_id=f"table-accuracy-{sc.slug}")
 
 
 # ---------------------------------------------------------------- tables
@@ -225,9 +228,11 @@ def _seconds(v) -> str | None:
 
 def _tables(sc: _Scenario) -> list[str]:
     """Two tables per scenario, each narrow enough for a page: what the cases found
-    (accuracy and verification), and what they cost (time and size)."""
+    (accuracy and verification), and what they cost (time and size); the verified cases
+    first, in the study's order within each."""
+    rows = sc.rows.sort_values("verified", ascending=False, kind="stable")
     accuracy, cost = [], []
-    for _, r in sc.rows.iterrows():
+    for _, r in rows.iterrows():
         size = (f"{int(r['n_variables'])} / {int(r['n_constraints'])}"
                 if _finite(r.get("n_variables")) and _finite(r.get("n_constraints")) else None)
         accuracy.append({
@@ -254,7 +259,7 @@ def _tables(sc: _Scenario) -> list[str]:
             "iter.": _count(r.get("iterations")),
             "NLP size: var. / con.": size,
         })
-    classes = ["" if v else "failed" for v in sc.rows["verified"]]
+    classes = ["" if v else "failed" for v in rows["verified"]]
     return [table_html(pd.DataFrame(accuracy), caption=f"{sc.label}: accuracy and verification. Reference: "
                        f"{sc.reference_text}.", table_id=f"table-{sc.slug}", row_classes=classes),
             table_html(pd.DataFrame(cost), caption=f"{sc.label}: build, solve and verification times, solver "
@@ -282,8 +287,8 @@ def _tables_section(scenarios: list[_Scenario]) -> Section:
     if has_indirect:
         text += (" For the indirect method, nodes are the points of solve_bvp's final adaptive mesh and the "
                  "NLP size is the size of its final Newton system.")
-    return Section("scenario-tables", "Per-scenario results", [text],
-                   tables=[t for sc in scenarios for t in _tables(sc)])
+    return Section("scenario-tables", "Appendix: per-case results", [text],
+                   tables=[t for sc in scenarios for t in _tables(sc)], appendix=True)
 
 
 # ---------------------------------------------------------------- figures

@@ -64,6 +64,8 @@ def write_cases_csv(scenarios, path: Path) -> Path:
                                       starts_success_rate=data._column(rows, "success_rate"),
                                       starts_verified_rate=data._column(rows, "verified_rate")))
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(METHODS_CASES))
+    if len(df):  # the verified configurations first, in the study's order within each
+        df = df.sort_values("verified", ascending=False, kind="stable", key=lambda v: v.fillna(False).astype(bool))
     return write_cases(df, METHODS_CASES, path)
 
 
