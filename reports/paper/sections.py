@@ -39,8 +39,7 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
             "solver status": seed["status"], "state": [_state(r) for _, r in seed.iterrows()],
             "terminal error (rad)": seed["terminal_error"],
             "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
-                                           for _, r in seed.iterrows()],
-            "verification": seed["verification_message"]})
+                                           for _, r in seed.iterrows()]})
         sec.tables.append(table_html(df, caption="The seed solved as stated", table_id="tab-seed",
                                      row_classes=[_row_class(r) for _, r in seed.iterrows()]))
     if bound is None:
