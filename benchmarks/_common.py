@@ -115,6 +115,32 @@ def write_tables(rows: list[dict], columns: list[str], out: Path, stem: str, tit
     return csv_path, md_path
 
 
+#: The page of measured times the README links: one section per benchmark that writes it.
+PERFORMANCE = ROOT / "docs" / "performance.md"
+
+
+def write_performance(stem: str, md_path: Path, load_before: tuple | None = None) -> Path:
+    """Put the table ``md_path`` (from :func:`write_tables`) into :data:`PERFORMANCE` as
+    the section of benchmark ``stem``, replacing the one an earlier run wrote, with the
+    date (UTC) and the load average before the run (1, 5, 15 min): the one source of the
+    measured times the README quotes."""
+    import datetime
+
+    start, end = f"<!-- bench:{stem} -->", f"<!-- /bench:{stem} -->"
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    load = ", ".join(f"{v:.1f}" for v in load_before) if load_before else "unknown"
+    body = md_path.read_text().strip().replace("\n# ", "\n### ")
+    body = "### " + body[2:] if body.startswith("# ") else body
+    section = f"{start}\nMeasured {date}; load average before the run {load}.\n\n{body}\n{end}"
+    text = PERFORMANCE.read_text() if PERFORMANCE.is_file() else "# Measured times\n"
+    if start in text and end in text:
+        text = text[:text.index(start)] + section + text[text.index(end) + len(end):]
+    else:
+        text = text.rstrip() + "\n\n" + section + "\n"
+    PERFORMANCE.write_text(text)
+    return PERFORMANCE
+
+
 def problem(name: str):
     """``(scenario, ocp)`` for a paper scenario name."""
     from hopmodel import flight_ocp, paper_scenario

@@ -2,7 +2,8 @@
 
 Usage::
 
-    python benchmarks/bench_paper.py [--quick] [--only GLOB] [--workers N] [--out DIR]
+    python benchmarks/bench_paper.py [--quick] [--only GLOB] [--workers N] [--out DIR] [--study paper-quick]
+                                     [--performance]
 
 Runs the command line (``python -m hopstudy run paper --store TMP --quiet``) as a
 subprocess twice in a fresh temporary store: *cold* (every case solved) and *warm*
@@ -11,7 +12,10 @@ CLI's case counts, the peak resident memory of the largest single process of the
 run (``ru_maxrss`` from ``os.wait4``: the CLI or one of its pool workers) and the
 peak of the whole process tree's summed PSS (proportional set size: shared library
 pages count once; sampled from ``/proc`` every 50 ms, Linux only; empty elsewhere).
-Written to ``DIR/bench_paper.csv`` and ``.md``.
+Written to ``DIR/bench_paper.csv`` and ``.md`` (``bench_paper_quick`` for ``--study
+paper-quick``); ``--performance`` also puts the table, with the date, the machine, the CPU
+steal and the load average, into docs/performance.md, the page of measured times the
+README links (a run with ``--only`` or ``--quick`` is a part, so it does not).
 
 ``--quick`` (CI) runs only the seed group's two plain solves (``--only 'seed/*'``);
 ``--only`` takes any case glob (``'seed*'`` is the seed group with its feasibility
@@ -31,7 +35,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import RESULTS, ROOT, CpuSteal, write_tables  # noqa: E402
+from _common import RESULTS, ROOT, CpuSteal, write_performance, write_tables  # noqa: E402
 
 QUICK_ONLY = "seed/*"
 COLUMNS = ["run", "only", "workers", "exit", "wall_s", "cpu_s", "cases", "solved_now", "from_store",
@@ -95,9 +99,9 @@ class _Sampler(threading.Thread):
         self.join()
 
 
-def run_once(store: Path, only: str | None, workers: int | None, timeout_s: float) -> dict:
-    """One ``hopstudy run paper`` into ``store``; never raises for a failed run."""
-    cmd = [sys.executable, "-m", "hopstudy", "run", "paper", "--store", str(store), "--quiet"]
+def run_once(store: Path, only: str | None, workers: int | None, timeout_s: float, study: str = "paper") -> dict:
+    """One ``hopstudy run STUDY`` into ``store``; never raises for a failed run."""
+    cmd = [sys.executable, "-m", "hopstudy", "run", study, "--store", str(store), "--quiet"]
     if only:
         cmd += ["--only", only]
     if workers:
@@ -151,14 +155,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default benchmarks/results)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="s, per run (default 3600)")
+    ap.add_argument("--study", default="paper", help="paper (default) or paper-quick, the quick look")
+    ap.add_argument("--performance", action="store_true",
+                    help="also write the table into docs/performance.md (the README's measured times)")
     args = ap.parse_args(argv)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
     only = args.only or (QUICK_ONLY if args.quick else None)
     rows = []
     steal = CpuSteal().start()
     with tempfile.TemporaryDirectory(prefix="hopstudy-bench-paper-") as tmp:
         store = Path(tmp) / "store"
         for label in ("cold", "warm"):
-            r = run_once(store, only, args.workers, args.timeout)
+            r = run_once(store, only, args.workers, args.timeout, args.study)
             r["run"] = label
             rows.append(r)
             print(f"{label}: {r['wall_s']:.2f} s ({r['cpu_s'] or 0:.1f} s CPU), exit {r['exit']}, cases {r['cases']} "
@@ -171,11 +179,14 @@ def main(argv=None) -> int:
              "peak_rss_single_MiB: ru_maxrss (os.wait4) of the largest single process of the run; "
              "peak_pss_tree_MiB: peak of the summed PSS (shared pages counted once) of the CLI and its "
              "workers, sampled every 50 ms.",
-             "Command: python -m hopstudy run paper --store TMP --quiet"
+             f"Command: python -m hopstudy run {args.study} --store TMP --quiet"
              + (f" --only '{only}'" if only else "") + (f" --workers {args.workers}" if args.workers else "")]
-    csv_path, md_path = write_tables(rows, COLUMNS, args.out, "bench_paper",
-                                     "hopstudy run paper: wall time and peak memory", notes, steal.stop())
+    stem = "bench_paper" if args.study == "paper" else f"bench_{args.study.replace('-', '_')}"
+    csv_path, md_path = write_tables(rows, COLUMNS, args.out, stem,
+                                     f"hopstudy run {args.study}: wall time and peak memory", notes, steal.stop())
     print(f"wrote {csv_path} and {md_path}")
+    if args.performance and not only:
+        print(f"wrote {write_performance(stem, md_path, load)}")
     return 0 if all(r["exit"] == 0 and not r["error"] for r in rows) else 1
 
 
