@@ -148,7 +148,5 @@ def render(doc: Document, out: Path) -> tuple[Path, Path]:
     html_path = out / f"{doc.name}.html"
     pdf_path = out / f"{doc.name}.pdf"
     html_path.write_text(page, encoding="utf-8")
-    # full_fonts: embed the fonts whole rather than subset them, which took a third of the
-    # PDF's time (the file grows by about the fonts' size, some 1.5 MB).
-    weasyprint.HTML(filename=str(html_path), base_url=str(out)).write_pdf(str(pdf_path), full_fonts=True)
+    weasyprint.HTML(filename=str(html_path), base_url=str(out)).write_pdf(str(pdf_path))
     return html_path, pdf_path
