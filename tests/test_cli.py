@@ -297,3 +297,16 @@ def test_solver_messages_are_counted_by_kind():
     lines = summary_lines([{"solver_messages": [["CasADi: NaN detected", 3]]},
                            {"solver_messages": [["CasADi: NaN detected", 1]]}, {}])
     assert lines == ["CasADi: NaN detected: 4 times in 2 cases"]
+
+
+def test_quick_is_the_paper_study_only_and_a_stated_subset_of_it(tmp_path, capsys):
+    from studies import load_study
+
+    assert main(["report", "methods", "--quick", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "--quick applies to the paper study only" in capsys.readouterr().err
+    quick, full = load_study("paper-quick"), load_study("paper")
+    # Every figure's group is there, each with fewer cases than the paper study's.
+    groups = {c.group for c in quick.cases}
+    assert {"seed", "variants", "fig5", "fig6", "fig7", "fig8"} <= groups <= {c.group for c in full.cases}
+    for g in ("fig5", "fig6", "fig7", "fig8"):
+        assert 0 < sum(c.group == g for c in quick.cases) < sum(c.group == g for c in full.cases)
