@@ -42,7 +42,7 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
     tables = Tables(rows)  # rows as the store holds them, read as studies.StudyResult reads them
     result = types.SimpleNamespace(table=tables.table, solves=tables.solves, bounds=tables.bounds,
                                    windows=tables.windows, study=study,
-                                   trajectory=lambda cid: trajs[cid] if cid in trajs else None)
+                                   arrays=lambda cid: trajs[cid] if cid in trajs else None)
     return _Study(result)
 
 
