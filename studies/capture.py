@@ -4,14 +4,16 @@ IPOPT, CasADi and SUNDIALS (CVODES, IDAS) write from compiled code to the proces
 file descriptors 1 and 2, past ``sys.stdout``; so a case runs with both descriptors
 pointed at a temporary file (:func:`captured`), and Python's warnings are recorded
 meanwhile. The text goes into the case's record (``solver_output``) and the messages
-are counted by kind (``solver_messages``, :func:`message_kinds`): a run prints one
-line per kind with its count (:func:`summary_lines`), and ``--verbose`` the text.
+are counted by kind (``solver_messages``, JSON text of ``{kind: count}``,
+:func:`message_kinds`): a run prints one line per kind with its count
+(:func:`summary_lines`), and ``--verbose`` the text.
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import json
 import os
 import re
 import sys
@@ -53,9 +55,10 @@ class Captured:
         self.warnings: list[str] = []
 
     @property
-    def messages(self) -> list[list]:
-        """``[[kind, count], ...]`` of the output's lines and the warnings (:func:`message_kinds`)."""
-        return message_kinds(self.text, self.warnings)
+    def messages(self) -> str:
+        """The output's and the warnings' messages counted by kind, as JSON text of
+        ``{kind: count}`` (:func:`message_kinds`): text, so every table format holds it."""
+        return json.dumps(dict(message_kinds(self.text, self.warnings)))
 
 
 @contextlib.contextmanager
@@ -132,9 +135,21 @@ def message_kinds(text: str, warning_lines=()) -> list[list]:
     return [[k, n] for k, n in counts.items()]
 
 
+def _kinds(stored) -> dict:
+    """A row's ``solver_messages`` (JSON text of ``{kind: count}``) as a dict; {} for none."""
+    if not isinstance(stored, str) or not stored:
+        return {}
+    try:
+        value = json.loads(stored)
+    except ValueError:
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
 def summary_lines(rows) -> list[str]:
     """One line per kind of solver message over a run's cases: the kind, how often, in
-    how many cases (rows with ``solver_messages``; other rows count for nothing).
+    how many cases (rows with ``solver_messages``, JSON text of ``{kind: count}``; other
+    rows count for nothing).
 
     Returns
     -------
@@ -144,7 +159,7 @@ def summary_lines(rows) -> list[str]:
     times: dict[str, int] = {}
     cases: dict[str, int] = {}
     for row in rows:
-        for kind, n in row.get("solver_messages") or []:
+        for kind, n in _kinds(row.get("solver_messages")).items():
             times[kind] = times.get(kind, 0) + int(n)
             cases[kind] = cases.get(kind, 0) + 1
     return [f"{k}: {times[k]} time{'s' if times[k] != 1 else ''} in {cases[k]} case{'s' if cases[k] != 1 else ''}"

@@ -70,12 +70,12 @@ SCENARIO = {
 
 #: ``solver_output`` is what the solvers printed during the case (IPOPT, CasADi, CVODES,
 #: Python's warnings; its head and tail when long) and ``solver_messages`` its messages
-#: counted by kind, ``[[kind, count], ...]`` (:mod:`studies.capture`).
+#: counted by kind, JSON text of ``{kind: count}`` (:mod:`studies.capture`).
 COMMON = {
     "case": TEXT, "study": TEXT, "group": TEXT, "kind": TEXT, "method": TEXT, "key": TEXT,
     "options": TEXT, **SCENARIO,
     "outcome": TEXT, "success": BOOL, "verified": BOOL, "status": TEXT, "cost": FLOAT, "error": TEXT,
-    "wall_time_s": FLOAT, "case_timeout_s": FLOAT, "solver_output": TEXT, "solver_messages": LIST,
+    "wall_time_s": FLOAT, "case_timeout_s": FLOAT, "solver_output": TEXT, "solver_messages": TEXT,
     "hopstudy": TEXT, "casadi": TEXT, "numpy": TEXT, "scipy": TEXT, "python": TEXT,
 }
 

@@ -294,9 +294,17 @@ def test_solver_messages_are_counted_by_kind():
     assert kinds["CVODES/IDAS: too much work (CV_TOO_MUCH_WORK)"] == 2
     assert kinds["CasADi: NaN detected"] == 2
     assert kinds["warning RuntimeWarning: overflow at #"] == 2
-    lines = summary_lines([{"solver_messages": [["CasADi: NaN detected", 3]]},
-                           {"solver_messages": [["CasADi: NaN detected", 1]]}, {}])
+    lines = summary_lines([{"solver_messages": '{"CasADi: NaN detected": 3}'},
+                           {"solver_messages": '{"CasADi: NaN detected": 1}'}, {}])
     assert lines == ["CasADi: NaN detected: 4 times in 2 cases"]
+    # The record's column is text, so a table with messages writes to Parquet (a list of
+    # [kind, count] pairs mixes str and int, which pyarrow refuses).
+    import io
+
+    from studies.records import Tables
+
+    row = {"case": "c", "kind": "solve", "solver_messages": '{"CasADi: NaN detected": 3}', "options": "{}"}
+    Tables([row]).table.to_parquet(io.BytesIO())
 
 
 def test_quick_is_the_paper_study_only_and_a_stated_subset_of_it(tmp_path, capsys):
