@@ -327,12 +327,14 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
                                     "J = c / T, the exact law of unbounded rates at P0 = 0 (the path in joint space is "
                                     "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T",
                               original=paper_box("7")))
-    df = pd.DataFrame({"T (s)": rows["T"].map(_num), "u_max": rows["u_max"].map(_umax_text),
-                       "state": [_state(r) for _, r in rows.iterrows()],
-                       "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
-                                                      for _, r in rows.iterrows()]})
-    order = np.lexsort((df["T (s)"].to_numpy(), rows["u_max"].map(_num).to_numpy()))
-    df = df.iloc[order].reset_index(drop=True)
+    # One row a flight time, one column a bound: half the rows of one a case.
+    cells: dict[float, dict] = {}
+    for _, r in rows.iterrows():
+        cells.setdefault(_num(r["T"]), {})[f"u_max = {_umax_text(r['u_max'])}"] = (
+            f"{_num(r['cost']):.6g}" if is_true(r["verified"]) else _state(r))
+    df = pd.DataFrame([{"T (s)": T, **cells[T]} for T in sorted(cells)])
+    all_verified = {T: all(_state(r) == "verified" for _, r in rows[rows["T"].map(_num) == T].iterrows())
+                    for T in cells}
     for vals, g in series:
         v = g[g["_state"] == "verified"]
         text = f"u_max = {_umax_text(vals[0])}: {len(v)} of {len(g)} flight times verified"
@@ -348,8 +350,9 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
             text += (f"; the window of Fig. 5 at P0 = 0 starts at {_g(w['T_min'])} s, so shorter flights are "
                      "infeasible at this bound")
         sec.paragraphs.append(text + ".")
-    sec.tables.append(table_html(df, caption="J against T at P0 = 0", table_id="tab-fig7",
-                                 row_classes=[_row_class(rows.iloc[i]) for i in order]))
+    sec.tables.append(table_html(df, caption="J (rad^2/s) against T at P0 = 0 where verified, else the case's state",
+                                 table_id="tab-fig7", row_classes=["" if all_verified[T] else "warn"
+                                                                   for T in sorted(cells)]))
     sec.paragraphs += [t for t in [_branch_text(rows, "Figure 7")] if t]
     return sec
 
