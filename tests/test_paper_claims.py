@@ -278,6 +278,11 @@ def test_branch_changes_counted_where_known():
 
     rows = pd.DataFrame({"branch_changed": pd.array([True, False, None, True], dtype="boolean"),
                          "distinct_optima": pd.array([2, 1, None, 3], dtype="Int64")})
-    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 points changed branch (1 of 4 unknown); up to 3 "
-                                              "distinct optima at a point.")
-    assert "unknown" in _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7")
+    # A point without the flag was not solved (screened or failed): counted so, never "unknown";
+    # more than one optimum is said only where a point has it.
+    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 solved points changed branch (1 not solved); 2 "
+                                              "points with more than one verified optimum (up to 3).")
+    one = rows.assign(distinct_optima=pd.array([1, 1, None, 1], dtype="Int64"))
+    assert "optim" not in _branch_text(one, "Figure 6")
+    # Rows with no branch at all (a window's, a bound's): nothing to say.
+    assert _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7") == ""
