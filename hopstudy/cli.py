@@ -318,6 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="solve again the cases already stored")
     r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    _verbose_argument(r)
     r.add_argument("--retry-failed", action="store_true",
                    help="solve again the stored cases that did not verify (failed, timed out, errors)")
     r.add_argument("--quick", action="store_true", help="a suite study: only its quick subset (CI)")
@@ -331,11 +332,15 @@ def build_parser() -> argparse.ArgumentParser:
                                     "missing from its store first. Exit status 0 when the report was "
                                     "written, 2 for a malformed study file or bad arguments.")
     rp.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
-    rp.add_argument("--out", default="reports", metavar="DIR", help="output folder (default: reports)")
+    rp.add_argument("--out", default="report", metavar="DIR",
+                    help="output folder (default: report, in the current folder)")
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
-    rp.add_argument("--quick", action="store_true", help="a suite study: only its quick subset (CI)")
+    _verbose_argument(rp)
+    rp.add_argument("--quick", action="store_true",
+                    help="paper: the quick look, a stated subset of every figure (the study paper-quick), marked as "
+                         "a subset in the report; suite: its quick subset (CI)")
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
     e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
@@ -359,6 +364,20 @@ def build_parser() -> argparse.ArgumentParser:
     sc = sub.add_parser("scenarios", help="list the paper scenarios")
     sc.set_defaults(func=_scenarios_command)
     return p
+
+
+def _verbose_argument(p) -> None:
+    p.add_argument("--verbose", action="store_true",
+                   help="print each case's solver output (IPOPT, CasADi, CVODES, warnings), which is "
+                        "otherwise only kept in its record (solver_output) and counted by kind")
+
+
+def _print_solver_output(result) -> None:
+    """``--verbose``: the solver output of each case of ``result`` that has any."""
+    for row in result.tables.rows:
+        text = (row.get("solver_output") or "").strip()
+        if text:
+            print(f"---- {row['case']}: solver output ----\n{text}")
 
 
 def _limit_arguments(p, max_cases) -> None:
@@ -390,6 +409,8 @@ def _run_command(args) -> int:
               force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
               max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
               cluster_timeout_s=args.cluster_timeout)
+    if args.verbose:
+        _print_solver_output(res)
     t = res.table
     n = t["outcome"].value_counts()
     errors = int(n.get("error", 0))
@@ -412,8 +433,12 @@ def _report_command(args) -> int:
     configure()  # progress lines (off a terminal) and messages on stderr
 
     _check_output_folder(args.out, "--out")
-    paths = build(args.study, out=args.out, store=args.store, workers=args.workers, quiet=args.quiet,
-                  max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory), quick=args.quick)
+    quick_paper = args.quick and args.study == "paper"
+    paths = build("paper-quick" if quick_paper else args.study, out=args.out, store=args.store, workers=args.workers,
+                  quiet=args.quiet, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
+                  quick=args.quick and not quick_paper)
+    if args.verbose:
+        _print_solver_output(paths["result"])
     print(f"report: {paths['html']}")
     print(f"        {paths['pdf']}")
     return EXIT_OK

@@ -52,6 +52,7 @@ from .solution import ReintegrationError, reintegrate
 
 __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_switches", "refine"]
 
+
 #: Relative and absolute tolerance of the per-segment re-integration.
 ESTIMATE_TOL = 1e-11
 

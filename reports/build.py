@@ -59,7 +59,7 @@ def report_kind(study) -> str:
     return kind
 
 
-def render(result, out="reports", quiet=False) -> dict:
+def render(result, out="report", quiet=False) -> dict:
     """Write ``out/NAME.html`` and ``out/NAME.pdf`` from a study's stored results.
 
     Parameters
@@ -90,6 +90,7 @@ def render(result, out="reports", quiet=False) -> dict:
     from studies.progress import step
 
     from .document import Document, render as render_document, reproducibility
+    from .figures import DIGEST_FILE, figure_cache
 
     study = result.study
     module, title, abstract = REPORT_KINDS[report_kind(study)]
@@ -100,9 +101,12 @@ def render(result, out="reports", quiet=False) -> dict:
     try:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
-        with step(study.name, "report sections and figures", LOGGER, quiet):
+        digest = data_digest(result)
+        with step(study.name, "report sections and figures", LOGGER, quiet), \
+                figure_cache(out / figdir.name, digest):
             report_module = importlib.import_module(module)
             sections = report_module.sections(result, figdir)
+        (figdir / DIGEST_FILE).write_text(digest + "\n")
         versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
                     if k in result.table and len(result.table)}
         # A report may add rows of its own (the paper report: its audit's summary).
@@ -122,6 +126,35 @@ def render(result, out="reports", quiet=False) -> dict:
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
+
+
+def data_digest(result) -> str:
+    """SHA-256 of what a report's figures are drawn from: the study file, every stored
+    row of the run (with its trajectory's digest, ``traj_sha256``), and the source of the
+    report code and its templates; equal digests draw equal figures.
+
+    Parameters
+    ----------
+    result : studies.StudyResult
+
+    Returns
+    -------
+    str
+        Hex digest.
+    """
+    import hashlib
+    import json
+
+    import matplotlib
+
+    h = hashlib.sha256(result.study.text.encode() + matplotlib.__version__.encode())
+    for row in result.tables.rows:
+        h.update(json.dumps(row, sort_keys=True, default=str).encode())
+    here = Path(__file__).parent
+    for p in sorted([*here.rglob("*.py"), *here.rglob("*.j2")]):
+        h.update(p.relative_to(here).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
 
 
 _HOST = socket.gethostname().replace("-", "_")

@@ -37,7 +37,8 @@ import pandas as pd
 
 from . import records
 from .records import TIMEOUT_STATUSES, versions
-from .progress import Progress
+from .progress import CASE_SECONDS, LOGGER as progress_logger, Progress
+from .capture import captured, summary_lines
 from .machine import cpu_times, steal_fraction
 from .spec import Case, Study, load_study
 from .starts import perturbed_guess
@@ -105,7 +106,30 @@ class StudyResult:
         the samples themselves: :func:`studies.robustness.samples`."""
         return self.tables.robustness
 
-    def trajectory(self, case_id: str) -> dict | None:
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{n} {k}" for k, n in self.table["outcome"].value_counts().items())
+        return (f"StudyResult(study={self.study.name!r}, cases={len(self.table)} ({counts or 'none stored'}), "
+                f"groups={self.table['group'].nunique()}, ran={self.ran}, skipped={self.skipped}, "
+                f"store={str(self.store.path)!r})")
+
+    def summary(self) -> pd.DataFrame:
+        """Cases by group and outcome: one row a group (study order), one column an
+        outcome (:data:`studies.records.OUTCOMES`, those that occur), and ``cases``."""
+        t = self.table
+        order = list(dict.fromkeys(t["group"]))
+        counts = pd.crosstab(t["group"], t["outcome"]).reindex(index=order, fill_value=0)
+        counts = counts[[k for k in records.OUTCOMES if k in counts.columns]]
+        counts.columns.name = None
+        counts.insert(0, "cases", counts.sum(axis=1))
+        return counts
+
+    def _repr_html_(self) -> str:
+        import html
+
+        head = html.escape(repr(self).split(", groups=")[0] + ")")
+        return f"<p>{head}</p>{self.summary().to_html()}"
+
+    def arrays(self, case_id: str) -> dict | None:
         """The stored arrays of a case: ``t``, ``x``, ``u`` (nodes), ``t_dense``,
         ``x_dense``, ``u_dense`` (interpolants), ``toe_dense`` (m), ``costate``
         where the method gives one, and the case's Solution as ``solution_*``
@@ -113,6 +137,14 @@ class StudyResult:
         if case_id not in self.keys:
             raise KeyError(f"no case {case_id!r} in this study run")
         return self.store.trajectory(self.keys[case_id])
+
+    def trajectory(self, case_id: str) -> dict | None:
+        """Deprecated: :meth:`arrays` (the same dict); :meth:`solution` gives a Solution."""
+        import warnings
+
+        warnings.warn("StudyResult.trajectory() is renamed arrays(); solution() gives the case's Solution",
+                      FutureWarning, stacklevel=2)
+        return self.arrays(case_id)
 
     def solution(self, case_id: str, which: str | None = None):
         """The stored Solution of a case (:meth:`methods.Solution.from_arrays`: no
@@ -137,7 +169,7 @@ class StudyResult:
         """
         from methods import Solution
 
-        traj = self.trajectory(case_id)
+        traj = self.arrays(case_id)
         windows = next(c.kind for c in self.study.cases if c.case_id == case_id) == "flight_time_window"
         if windows and which not in ("min", "max"):
             raise ValueError(f"case {case_id!r} is a flight-time window: give `which` = 'min' or 'max'")
@@ -413,10 +445,24 @@ def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, scre
         The kept solution, for continuation (``solve`` cases only).
     starts : list of (str, Solution or None)
         The starts of a ``solve`` case (``start_labels``); empty otherwise.
+
+    Notes
+    -----
+    What the solvers print (IPOPT, CasADi, CVODES, from compiled code) and Python's
+    warnings go into the row (``solver_output``, ``solver_messages``), not to the screen
+    (:mod:`studies.capture`).
     """
+    row = records.head(case, timeout_s)
+    with captured() as output:  # the solvers' own printing goes into the record
+        row, traj, sol, starts = _run_case(case, row, prev, timeout_s, earlier, screen)
+    row["solver_output"], row["solver_messages"] = output.text, output.messages
+    return row, traj, sol, starts
+
+
+def _run_case(case: Case, row: dict, prev, timeout_s: float, earlier, screen):
+    """:func:`run_case` without the capture of the solvers' output."""
     import hopmodel
 
-    row = records.head(case, timeout_s)
     t0 = time.perf_counter()
     traj = sol = None
     starts = []
@@ -781,7 +827,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.clean_stale_locks()
         st.path.mkdir(parents=True, exist_ok=True)
         st.write_study_file(study.text)
-    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet)
+    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet,
+                        weights={c.case_id: CASE_SECONDS.get(c.kind, CASE_SECONDS["solve"])
+                                 for todo, _ in jobs for c in todo})
     try:
         if n_todo:
             if scheduler is not None:
@@ -802,6 +850,10 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         except OSError:
             if n_todo or reseeded:
                 raise  # else a complete, read-only store: its cases are the result
+    if n_todo and not quiet:
+        ran_now = {c.case_id for todo, _ in jobs for c in todo}
+        for line in summary_lines(r for r in tables.rows if r.get("case") in ran_now):
+            progress_logger.info(f"[{study.name}] solver messages: {line} (in the cases' solver_output)")
     return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
 
 

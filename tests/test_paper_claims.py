@@ -42,7 +42,7 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
     tables = Tables(rows)  # rows as the store holds them, read as studies.StudyResult reads them
     result = types.SimpleNamespace(table=tables.table, solves=tables.solves, bounds=tables.bounds,
                                    windows=tables.windows, robustness=tables.robustness, study=study,
-                                   trajectory=lambda cid: trajs[cid] if cid in trajs else None)
+                                   arrays=lambda cid: trajs[cid] if cid in trajs else None)
     return _Study(result)
 
 
@@ -303,9 +303,14 @@ def test_branch_changes_counted_where_known():
 
     rows = pd.DataFrame({"branch_changed": pd.array([True, False, None, True], dtype="boolean"),
                          "distinct_optima": pd.array([2, 1, None, 3], dtype="Int64")})
-    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 points changed branch (1 of 4 unknown); up to 3 "
-                                              "distinct optima at a point.")
-    assert "unknown" in _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7")
+    # A point without the flag was not solved (screened or failed): counted so, never "unknown";
+    # more than one optimum is said only where a point has it.
+    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 solved points changed branch (1 not solved); 2 "
+                                              "points with more than one verified optimum (up to 3).")
+    one = rows.assign(distinct_optima=pd.array([1, 1, None, 1], dtype="Int64"))
+    assert "optim" not in _branch_text(one, "Figure 6")
+    # Rows with no branch at all (a window's, a bound's): nothing to say.
+    assert _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7") == ""
     # The best-optimum pass's seeds, counted per kind (a point may be lowered by two).
     seeded = rows.assign(seed_checked=pd.array([True] * 4, dtype="boolean"),
                          seed_improvements=[["seed-left", "seed-scaled"], [], ["seed-left"], []])

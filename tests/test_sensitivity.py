@@ -9,7 +9,7 @@ import hopmodel
 from methods import OCP, solve
 from methods.sensitivity import sensitivity
 
-from tests.problems import DIRECT_FAMILIES
+from problems.classic import DIRECT_FAMILIES
 
 K, C, T = 2.0, 3.0, 1.5
 

@@ -13,7 +13,8 @@ from studies.records import flag, is_true
 from studies.screen import SCREENED_STATUS
 
 from ..document import Figure, Section, table_html
-from ..figures import STYLE, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
+from .original import paper_box
+from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
     _num, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges, _saturation,
@@ -39,7 +40,11 @@ def _plain_log(axis) -> None:
 
 def _save(fig, path: Path, legend=None, bottom: float = 0.0) -> Path:
     """Write and close ``fig``; ``legend`` handles go in a strip of height ``bottom``
-    (figure fraction) below the panels, added after the layout so it does not squeeze them."""
+    (figure fraction) below the panels, added after the layout so it does not squeeze them.
+    A figure drawn from the same data in the last build is copied instead (:func:`from_cache`)."""
+    if from_cache(path):
+        plt.close(fig)
+        return path
     fig.tight_layout(rect=(0, bottom, 1, 1))
     if legend:
         fig.legend(handles=legend, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 0.0))
@@ -79,7 +84,8 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
     sec.figures.append(Figure(path, f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the bounds "
                                     f"+-{_umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
                                     f"centre-of-mass path, the toe path and the ground; from the stored {row['case']} "
-                                    "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}"))
+                                    "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}",
+                              original="" if sec.figures else paper_box("2-4")))
     sat = _saturation(traj, sc.u_max) if math.isfinite(sc.u_max) else [0, 0]
     ranges = lambda rr: ", ".join(f"{n} {v[0]:.1f} to {v[1]:.1f} deg (width {v[2]:.1f})"  # noqa: E731
                                   for n, v in rr.items())
@@ -160,7 +166,8 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Shortest and longest feasible flight time against the take-off angular momentum "
                                     f"P0 at u_max = {_umax_text(u)} (log time axis). Triangles with arrows: the "
                                     f"longest flight reached the {cap:g} s search cap (at least that long). Red x on "
-                                    "the axis: no feasible flight time found (infeasible).", "fig-5-window"))
+                                    "the axis: no feasible flight time found (infeasible).", "fig-5-window",
+                              original=paper_box("5")))
     df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": rows["T_min"],
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
@@ -174,7 +181,7 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
         "joints (whole turns of the hip) whose geometric phase cancels the body's drift P0/D1; where that works "
         "the longest flight is unbounded and only the cap is reported.")
-    sec.paragraphs.append(_branch_text(rows, "Figure 5"))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 5")] if t]
     return sec
 
 
@@ -260,7 +267,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
                                     "the axis: screened infeasible, their smallest control bound s* (the min-max "
                                     "problem on the energy solve's first mesh) above u_max by more than the margin, "
                                     "so no energy solve ran; the least such s* is written beside them.",
-                              "fig-6-cost-P0"))
+                              "fig-6-cost-P0", original=paper_box("6")))
     table, classes = [], []
     for vals, g in series:
         v = g[g["_state"] == "verified"]
@@ -285,7 +292,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
     sec.paragraphs.append(
         "Only verified points count. The series are swept by continuation (each case started from its solved "
         "neighbour) without multistart, so a jump between neighbouring points can be a switch between local optima.")
-    sec.paragraphs.append(_branch_text(st.group("fig6"), "Figure 6"))
+    sec.paragraphs += [t for t in [_branch_text(st.group("fig6"), "Figure 6")] if t]
     return sec
 
 
@@ -323,17 +330,16 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Energy J against the flight time at P0 = 0 (log-log). Filled: verified; hollow: "
                                     "converged, not verified; x on the axis: infeasible or failed. Dashed grey: "
                                     "J = c / T, the exact law of unbounded rates at P0 = 0 (the path in joint space is "
-                                    "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T"))
-    df = pd.DataFrame({"T (s)": rows["T"].map(_num), "u_max": rows["u_max"].map(_umax_text),
-                       "state": [_state(r) for _, r in rows.iterrows()],
-                       "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
-                                                      for _, r in rows.iterrows()],
-                       **{f"{label}, verified only": [_num(r[col]) if is_true(r["verified"]) else math.nan
-                                                      for _, r in rows.iterrows()]
-                          for label, col in (("dJ/dT (rad^2/s^2)", "dJ_dT"),
-                                             ("dJ/dP0 (rad^2 s^-1 per kg m^2/s)", "dJ_dP0"))}})
-    order = np.lexsort((df["T (s)"].to_numpy(), rows["u_max"].map(_num).to_numpy()))
-    df = df.iloc[order].reset_index(drop=True)
+                                    "free of time, so a flight of any T is the same path re-timed).", "fig-7-cost-T",
+                              original=paper_box("7")))
+    # One row a flight time, one column a bound: half the rows of one a case.
+    cells: dict[float, dict] = {}
+    for _, r in rows.iterrows():
+        cells.setdefault(_num(r["T"]), {})[f"u_max = {_umax_text(r['u_max'])}"] = (
+            f"{_num(r['cost']):.6g}" + _slopes(r) if is_true(r["verified"]) else _state(r))
+    df = pd.DataFrame([{"T (s)": T, **cells[T]} for T in sorted(cells)])
+    all_verified = {T: all(_state(r) == "verified" for _, r in rows[rows["T"].map(_num) == T].iterrows())
+                    for T in cells}
     for vals, g in series:
         v = g[g["_state"] == "verified"]
         text = f"u_max = {_umax_text(vals[0])}: {len(v)} of {len(g)} flight times verified"
@@ -349,10 +355,18 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
             text += (f"; the window of Fig. 5 at P0 = 0 starts at {_g(w['T_min'])} s, so shorter flights are "
                      "infeasible at this bound")
         sec.paragraphs.append(text + ".")
-    sec.tables.append(table_html(df, caption="J against T at P0 = 0", table_id="tab-fig7",
-                                 row_classes=[_row_class(rows.iloc[i]) for i in order]))
-    sec.paragraphs.append(_branch_text(rows, "Figure 7"))
+    sec.tables.append(table_html(df, caption="J (rad^2/s) against T at P0 = 0 where verified, else the case's state",
+                                 table_id="tab-fig7", row_classes=["" if all_verified[T] else "warn"
+                                                                   for T in sorted(cells)]))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 7")] if t]
     return sec
+
+
+def _slopes(r) -> str:
+    """The kept optimum's sensitivities (``dJ_dT``, ``dJ_dP0``) after its cost, where known."""
+    parts = [f"{label} {_num(r.get(col)):.4g}" for label, col in (("dJ/dT", "dJ_dT"), ("dJ/dP0", "dJ_dP0"))
+             if col in r and math.isfinite(_num(r.get(col)))]
+    return f" ({', '.join(parts)})" if parts else ""
 
 
 def _fig8_section(st: _Study, figdir: Path) -> Section:
@@ -388,7 +402,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
     sec.figures.append(Figure(path, "Toe height above the ground against time for each flight time, without and with "
                                     "the constraint h(t) ≥ 0, and the first 0.03 s enlarged. Dashed: converged but "
                                     "not verified; cases that failed have no curve and are named in the legend.",
-                              "fig-8-toe"))
+                              "fig-8-toe", original=paper_box("8-9")))
     table, classes = [], []
     base = {r["_T"]: r for _, r in rows[~rows["_clear"]].iterrows()}
     for _, r in rows.iterrows():
@@ -415,7 +429,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
                                  "(lowest toe height inside the flight, from 2001 points)", table_id="tab-fig8",
                                  row_classes=classes))
     _fig9(st, rows, figdir, sec)
-    sec.paragraphs.append(_branch_text(rows, "Figures 8-9"))
+    sec.paragraphs += [t for t in [_branch_text(rows, "Figures 8-9")] if t]
     return sec
 
 
