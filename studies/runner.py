@@ -195,22 +195,57 @@ def _runtime_options(case: Case, timeout_s: float) -> dict:
     return dict(case.options)
 
 
-def _guess_from_arrays(traj: dict):
-    """A warm start from stored arrays (a resumed chain's last solved neighbour)."""
-    t = traj["t_dense"]
+@dataclasses.dataclass(frozen=True)
+class StoredStart:
+    """A chain's warm start from a stored case: plain arrays, so that it pickles to a
+    pool worker or a Dask worker, and becomes a guess only there (:meth:`guess`).
 
-    def make(values):  # on [0, T]; np.interp holds the end values outside it
-        return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
-                                           for i in range(values.shape[1])])
+    Attributes
+    ----------
+    arrays : dict of str to numpy.ndarray
+        The stored case's Solution (:meth:`methods.Solution.as_arrays`: nodes, mesh,
+        resampled interpolants) when its record has one, else its dense samples
+        ``t_dense`` (s), ``x_dense``, ``u_dense`` (records of older versions).
+    """
 
-    return {"x": make(traj["x_dense"]), "u": make(traj["u_dense"]), "T": float(t[-1])}
+    arrays: dict
+
+    @classmethod
+    def of(cls, traj: dict | None) -> "StoredStart | None":
+        """The start kept in a case's stored arrays (:meth:`Store.trajectory`), or None."""
+        if not traj:
+            return None
+        sol = {k[len(SOLUTION_PREFIX):]: v for k, v in traj.items() if k.startswith(SOLUTION_PREFIX)}
+        if sol:
+            return cls(sol)
+        if "t_dense" in traj:
+            return cls({k: traj[k] for k in ("t_dense", "x_dense", "u_dense")})
+        return None
+
+    def guess(self):
+        """A :class:`methods.Solution` (ocp None) or, from dense samples, a dict
+        ``{"x": x(t), "u": u(t), "T": horizon}`` for :func:`_as_guess`."""
+        if "t_dense" not in self.arrays:
+            from methods import Solution
+
+            return Solution.from_arrays(self.arrays)
+        t = self.arrays["t_dense"]
+
+        def make(values):  # on [0, T]; np.interp holds the end values outside it
+            return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
+                                               for i in range(values.shape[1])])
+
+        return {"x": make(self.arrays["x_dense"]), "u": make(self.arrays["u_dense"]), "T": float(t[-1])}
 
 
 def _as_guess(prev, ocp):
-    """Turn the previous case's result into a ``guess`` for ``ocp``."""
+    """Turn the previous case's result (a Solution, or a :class:`StoredStart`) into a
+    ``guess`` for ``ocp``."""
     if prev is None:
         return None
-    if isinstance(prev, dict):  # from stored arrays
+    if isinstance(prev, StoredStart):
+        prev = prev.guess()
+    if isinstance(prev, dict):  # from stored dense samples
         from methods.base import rescale_time
 
         T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
@@ -534,7 +569,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             return None
         store.release(key)
         traj = store.trajectory(key) if stored["verified"] else None
-        return stored, traj, (_guess_from_arrays(traj) if traj is not None and "t_dense" in traj else None)
+        return stored, traj, StoredStart.of(traj)
 
     def solve(case, prev, **kw):
         if events is not None:
@@ -756,8 +791,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         for c in reversed(before):
             r = st.row(keys[c.case_id])
             traj = st.trajectory(keys[c.case_id])
-            if r.get("verified") and traj is not None and "t_dense" in traj:
-                start = _guess_from_arrays(traj)
+            if r.get("verified") and StoredStart.of(traj) is not None:
+                start = StoredStart.of(traj)
                 break
         jobs.append((todo, start))
     # Longest first, so no long chain starts last while the other workers idle: the
@@ -821,9 +856,9 @@ def _stored_start(st: Store, chain: list, version: str):
     for c in reversed(chain):
         row = st.load(c.key(version))
         if row is not None and row["verified"]:
-            traj = st.trajectory(c.key(version))
-            if traj is not None and "t_dense" in traj:
-                return _guess_from_arrays(traj)
+            found = StoredStart.of(st.trajectory(c.key(version)))
+            if found is not None:
+                return found
     return None
 
 

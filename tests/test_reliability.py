@@ -1,0 +1,138 @@
+"""Reliability of a study's store (issue 26): a study always resumes, a record that
+was altered is not believed, derived tables follow the records, shared stores.
+
+The studies here are tiny warm-started sweeps whose cases all verify (lgl at 16 nodes
+at P0 = 0.035 ... 0.05 on ``seed-umax15``), so that a chain's first case to compute
+has a verified case stored before it: the warm start then comes from the store.
+"""
+
+import json
+import os
+import shutil
+import textwrap
+
+import pytest
+
+from studies import run
+from studies.store import Store
+from tests.test_faults import dask_cluster, dask_scheduler  # noqa: F401 (fixtures)
+
+SWEEP = """
+[study]
+name = "warm"
+case_timeout_s = 120
+
+[scenarios.s15]
+base = "seed-umax15"
+
+[[group]]
+id = "p0"
+scenario = "s15"
+sweep = {{ P0 = [{values}] }}
+methods = [{{ method = "lgl", nodes = 16, ipopt = {{ print_level = 0 }} }}]
+continuation = true
+"""
+ALL = (0.035, 0.04, 0.045)
+
+
+def sweep_file(d, values=ALL):
+    p = d / "warm.toml"
+    p.write_text(textwrap.dedent(SWEEP.format(values=", ".join(map(str, values)))))
+    return p
+
+
+def by_p0(res) -> dict:
+    t = res.solves
+    return {float(p): (bool(v), float(c)) for p, v, c in zip(t["P0"], t["verified"], t["cost"])}
+
+
+@pytest.fixture(scope="module")
+def warm_reference(tmp_path_factory):
+    """The uninterrupted run of the whole sweep: P0 -> (verified, cost)."""
+    d = tmp_path_factory.mktemp("warm-ref")
+    res = run(sweep_file(d), workers=1, quiet=True, store=d / "store")
+    ref = by_p0(res)
+    assert all(v for v, _ in ref.values()), ref  # the premise: every case verifies
+    ref_store = d / "store"
+    return ref, ref_store
+
+
+def assert_as_reference(res, ref):
+    got = by_p0(res)
+    assert set(got) == set(ref)
+    for p0, (verified, cost) in got.items():
+        # A case warm-started from a stored neighbour rather than an in-memory one:
+        # the same optimum, to IPOPT's tolerance.
+        assert verified == ref[p0][0] and cost == pytest.approx(ref[p0][1], rel=1e-6), p0
+
+
+def runner_kwargs(runner, request):
+    if runner == "dask":
+        address, add_worker = request.getfixturevalue("dask_cluster")
+        add_worker()
+        return {"scheduler": address, "cluster_timeout_s": 60}
+    return {"workers": int(runner)}
+
+
+# -- 1. warm starts from the store pickle: every way a chain resumes ---------------------
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("runner", ["1", "2", "dask"])
+def test_a_sweep_extended_by_one_value_resumes_from_its_stored_neighbour(tmp_path, warm_reference, runner,
+                                                                         request):
+    ref, _ = warm_reference
+    kw = runner_kwargs(runner, request)
+    run(sweep_file(tmp_path, ALL[:2]), quiet=True, store=tmp_path / "store", **kw)
+    res = run(sweep_file(tmp_path), quiet=True, store=tmp_path / "store", **kw)
+    assert (res.ran, res.skipped) == (1, 2)
+    assert res.table["status"].ne("error").all(), res.table["error"].tolist()
+    assert_as_reference(res, ref)
+
+
+@pytest.mark.slow
+def test_only_a_subset_then_the_whole_study(tmp_path, warm_reference):
+    ref, _ = warm_reference
+    p = sweep_file(tmp_path)
+    first = run(p, workers=1, quiet=True, store=tmp_path / "store", only="*P0=0.035")
+    assert first.ran == 1
+    res = run(p, workers=1, quiet=True, store=tmp_path / "store")
+    assert (res.ran, res.skipped) == (2, 1)
+    assert_as_reference(res, ref)
+
+
+@pytest.mark.slow
+def test_retry_failed_on_a_reversed_sweep(tmp_path, warm_reference):
+    ref, ref_store = warm_reference
+    # The sweep runs from 0.045 down; its last case is stored as failed (an error), so
+    # the retry's only case to compute has two verified cases stored before it.
+    p = sweep_file(tmp_path, ALL[::-1])
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    st = Store(store, "warm")
+    (key,) = [k for k in st.keys() if st.row(k)["case"].endswith("P0=0.035")]
+    row = {**st.row(key), "verified": False, "success": False, "status": "error", "error": "made up"}
+    st.write_case(key, row, None)
+    res = run(p, workers=1, quiet=True, store=store, retry_failed=True)
+    assert (res.ran, res.skipped) == (1, 2)
+    assert_as_reference(res, ref)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("damage", ["record", "trajectory"])
+def test_a_damaged_record_mid_chain_is_recomputed_from_its_stored_neighbour(tmp_path, warm_reference, damage,
+                                                                          capfd):
+    ref, ref_store = warm_reference
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    st = Store(store, "warm")
+    (key,) = [k for k in st.keys() if st.row(k)["case"].endswith("P0=0.04")]
+    if damage == "record":
+        (st.cases_dir / f"{key}.json").write_text('{"key": ')
+    else:
+        npz = st.traj_dir / f"{key}.npz"
+        npz.write_bytes(npz.read_bytes()[:100])
+    res = run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
+    assert (res.ran, res.skipped) == (1, 2)
+    assert "moved to" in capfd.readouterr().err
+    assert_as_reference(res, ref)
