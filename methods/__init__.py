@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-__version__ = "0.4.0"
+__version__ = "0.4.1"
 
 from .base import DirectMethod, Method, Option
 from .collocation import HermiteSimpson, Trapezoid

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
-           "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "failed", "solution_fields",
+           "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "identity", "failed", "solution_fields",
            "search_fields", "bound_fields", "window_fields"]
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
@@ -175,6 +175,14 @@ def head(case, timeout_s: float) -> dict:
             "method": case.method, "options": json.dumps(case.options, sort_keys=True, default=str),
             **_scenario_fields(case.scenario), **{f"sweep_{k}": v for k, v in case.sweep.items()},
             **versions(), "error": "", "case_timeout_s": float(timeout_s)}
+
+
+def identity(case) -> dict:
+    """The fields of a case's row that say which problem it is (its kind, method,
+    options and scenario, as :func:`head` writes them): what a stored record must
+    match to be taken for this case (:meth:`studies.store.Store.load`)."""
+    return {"kind": case.kind, "method": case.method,
+            "options": json.dumps(case.options, sort_keys=True, default=str), **_scenario_fields(case.scenario)}
 
 
 def _scenario_fields(d: dict) -> dict:
@@ -459,7 +467,7 @@ class Tables:
         rows = [self.rows[i] for i in mine]
         index = common.index
         own = {name: _column([r.get(name) for r in rows], dtype, index) for name, dtype in schema.items()}
-        taken = set(common.columns) | set(schema) | set(_ENCODED) | {"traj_sha256"}
+        taken = set(common.columns) | set(schema) | set(_ENCODED) | {"traj_sha256", "record_sha256"}
         for name in dict.fromkeys(k for r in rows for k in r):
             if name not in taken and not name.startswith(("param_", "sweep_")):
                 values = [r.get(name) for r in rows]

@@ -564,7 +564,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             return None
         key = case.key(version)
         store.claim(key)  # waits while another run computes the case
-        stored = store.load(key)
+        stored = store.load(key, records.identity(case))
         if not reuse.keeps(stored):
             return None
         store.release(key)
@@ -581,7 +581,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         row["key"] = key
         if store is not None:
             store.claim(key)  # held since the case started, unless it was a stored one
-            if not reuse.keeps(store.load(key)):  # else a run that ignored the lock wrote it
+            # (else a run that ignored the lock wrote it)
+            if not reuse.keeps(store.load(key, records.identity(case))):
                 store.write_case(key, row, traj)
             store.release(key)  # the record is final: its lock file goes
         elif sink is not None:
@@ -771,7 +772,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     st.check(write=False)
     keys = {c.case_id: c.key(version) for c in cases}
     reuse = Reuse(study.case_timeout_s, force=force, retry_failed=retry_failed)
-    done = {k for k in set(keys.values()) if reuse.keeps(st.load(k))}
+    # Each record is checked against the case it is loaded for (records.identity).
+    done = {keys[c.case_id] for c in cases if reuse.keeps(st.load(keys[c.case_id], records.identity(c)))}
     chains: dict[str, list[Case]] = {}
     for c in cases:
         chains.setdefault(c.chain, []).append(c)
@@ -789,7 +791,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         before = [c for c in chain if c.position < todo[0].position and keys[c.case_id] in done]
         start = None
         for c in reversed(before):
-            r = st.row(keys[c.case_id])
+            r = st.row(keys[c.case_id], records.identity(c))
             traj = st.trajectory(keys[c.case_id])
             if r.get("verified") and StoredStart.of(traj) is not None:
                 start = StoredStart.of(traj)
@@ -834,7 +836,7 @@ def _tables(st: Store, cases, keys) -> records.Tables:
     shared by several cases appears under each case's own id, group and sweep values."""
     rows = []
     for c in cases:
-        row = st.load(keys[c.case_id])
+        row = st.load(keys[c.case_id], records.identity(c))
         if row is not None:
             rows.append({**row, "case": c.case_id, "group": c.group,
                          **{f"sweep_{k}": v for k, v in c.sweep.items()}})
@@ -854,7 +856,7 @@ HARD_LIMIT_GRACE_S = 2.0
 def _stored_start(st: Store, chain: list, version: str):
     """A warm start from the last verified stored case of ``chain`` (or None)."""
     for c in reversed(chain):
-        row = st.load(c.key(version))
+        row = st.load(c.key(version), records.identity(c))
         if row is not None and row["verified"]:
             found = StoredStart.of(st.trajectory(c.key(version)))
             if found is not None:

@@ -18,9 +18,14 @@ Guarantees
   complete files. A temporary's name carries its writer's host and pid; it is removed
   only once that process is dead, so a second run never deletes a first run's file.
 - A record counts as done only if it parses, has the fields and types of
-  :data:`RECORD_FIELDS`, names its own key, and its trajectory file (when it has one)
-  is the very file it was written with (SHA-256). Anything else is moved to
-  ``corrupt/``, reported in one line that names the file, and treated as missing.
+  :data:`RECORD_FIELDS`, is the content it was written with (``record_sha256``, the
+  SHA-256 of its canonical JSON without that field: an edited ``cost`` or
+  ``verified`` fails), names its own key, describes the case it is loaded for (its
+  ``kind``, ``method``, ``options`` and scenario fields, ``param_*`` included, equal
+  to that case's: :meth:`Store.load`'s ``expect``), and its trajectory file (when it
+  has one) is the very file it was written with (``traj_sha256``). Anything else is
+  moved to ``corrupt/``, reported in one line that names the file, and treated as
+  missing, so the case is computed again.
 - A case is computed and its files written under its lock (``fcntl.flock``, released
   by the kernel when the holder dies), so two runs on one store never interleave a
   case's files. The holder removes the lock file as it releases it; the files of
@@ -45,11 +50,23 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["Store", "StoreError", "RECORD_FIELDS"]
+__all__ = ["Store", "StoreError", "RECORD_FIELDS", "record_digest"]
 
 #: Fields every stored row has, with their types: what "matches the schema" means.
 RECORD_FIELDS = {"key": (str,), "case": (str,), "status": (str,), "verified": (bool,), "success": (bool,),
-                 "cost": (int, float), "traj_sha256": (str, type(None))}
+                 "cost": (int, float), "traj_sha256": (str, type(None)), "record_sha256": (str,)}
+
+
+def _canonical(row: dict) -> bytes:
+    """A record's JSON text with sorted keys (the bytes its digest is taken of)."""
+    return json.dumps(row, default=_json_default, sort_keys=True).encode()
+
+
+def record_digest(row: dict) -> str:
+    """SHA-256 (hex) of a record's content: its canonical JSON without ``record_sha256``,
+    as read back (so the digest of what was written equals the digest of what is read)."""
+    content = json.loads(_canonical({k: v for k, v in row.items() if k != "record_sha256"}))
+    return hashlib.sha256(_canonical(content)).hexdigest()
 
 _HOST = socket.gethostname().replace(".", "_")
 
@@ -260,7 +277,7 @@ class Store:
 
     # -- reading, with checks ----------------------------------------------------
 
-    def _problem(self, key: str):
+    def _problem(self, key: str, expect: dict | None = None):
         """``(row, None)`` for a good record, ``(None, None)`` for none, ``(None, reason)`` for a bad one."""
         p = self.cases_dir / f"{key}.json"
         try:
@@ -279,8 +296,14 @@ class Store:
             v = row[field]
             if not isinstance(v, types) or (bool not in types and isinstance(v, bool)):
                 return None, f"field `{field}` is {repr(v)[:60]}"
+        if record_digest(row) != row["record_sha256"]:
+            return None, "its content is not what was written (record_sha256 differs): it was edited"
         if row["key"] != key:
             return None, f"its key is {row['key']!r}, not {key!r}"
+        for field, want in (expect or {}).items():
+            if not _same_value(row.get(field), json.loads(_canonical({"v": want}))["v"]):
+                return None, (f"it is the record of another case: its `{field}` is {repr(row.get(field))[:60]}, "
+                              f"not {repr(want)[:60]}")
         if row["traj_sha256"] is not None:
             t = self.traj_dir / f"{key}.npz"
             try:
@@ -291,19 +314,26 @@ class Store:
                 return None, f"its trajectory {t.relative_to(self.path)} is not the one it was written with"
         return row, None
 
-    def load(self, key: str) -> dict | None:
+    def load(self, key: str, expect: dict | None = None) -> dict | None:
         """The case's row if its record passes every check, else None.
+
+        Parameters
+        ----------
+        key : str
+        expect : dict, optional
+            Fields the record must have, with these values (the identity of the case
+            it is loaded for: :func:`studies.records.identity`).
 
         A record that fails is moved to ``corrupt/`` (after re-checking under the
         case's lock, so a record being written is not mistaken for a bad one) and
         reported in one line; the case then counts as missing.
         """
-        row, reason = self._problem(key)
+        row, reason = self._problem(key, expect)
         if reason is None:
             return row
         try:
             with self.lock(key):
-                row, reason = self._problem(key)
+                row, reason = self._problem(key, expect)
                 if reason is None:
                     return row
                 self._quarantine(key, reason)
@@ -331,8 +361,9 @@ class Store:
             return set()
         return {p.stem for p in self.cases_dir.glob("*.json") if self.load(p.stem) is not None}
 
-    def row(self, key: str) -> dict:
-        row = self.load(key)
+    def row(self, key: str, expect: dict | None = None) -> dict:
+        """The case's row (:meth:`load`); KeyError when there is none that passes the checks."""
+        row = self.load(key, expect)
         if row is None:
             raise KeyError(f"no finished case {key!r} in {self.path}")
         return row
@@ -368,8 +399,8 @@ class Store:
                 with contextlib.suppress(FileNotFoundError):
                     (self.traj_dir / f"{key}.npz").unlink()  # no stale arrays beside a new row
             record = {**row, "key": key, "traj_sha256": digest}
-            _atomic_write(self.cases_dir / f"{key}.json",
-                          json.dumps(record, default=_json_default, sort_keys=True).encode())
+            record["record_sha256"] = record_digest(record)
+            _atomic_write(self.cases_dir / f"{key}.json", _canonical(record))
 
     def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
         """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""
@@ -384,6 +415,13 @@ class Store:
         if p.is_file() and p.read_text(errors="replace") == text:
             return  # unchanged: a complete store may be read-only
         _atomic_write(p, text.encode())
+
+
+def _same_value(a, b) -> bool:
+    """Equality of two JSON values, NaN equal to NaN (a free flight time, say)."""
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True
+    return type(a) is type(b) and a == b
 
 
 def _json_default(o):

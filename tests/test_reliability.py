@@ -136,3 +136,53 @@ def test_a_damaged_record_mid_chain_is_recomputed_from_its_stored_neighbour(tmp_
     assert (res.ran, res.skipped) == (1, 2)
     assert "moved to" in capfd.readouterr().err
     assert_as_reference(res, ref)
+
+
+# -- 2. records that check themselves ---------------------------------------------------
+
+
+def _key_of(st, p0_suffix):
+    (key,) = [k for k in st.keys() if st.row(k)["case"].endswith(p0_suffix)]
+    return key
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("edit", ["cost", "verified", "copied", "copied-and-resigned"])
+def test_an_altered_record_is_moved_aside_and_recomputed(tmp_path, warm_reference, edit, capfd):
+    from studies.store import record_digest
+
+    ref, ref_store = warm_reference
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    st = Store(store, "warm", report=lambda msg: None)
+    key = _key_of(st, "P0=0.045")  # the chain's last case: recomputed from its stored neighbour
+    path = st.cases_dir / f"{key}.json"
+    row = json.loads(path.read_text())
+    if edit == "cost":
+        row["cost"] = 1.0
+    elif edit == "verified":
+        row["verified"] = False  # a verified case made to look failed (and the reverse below)
+    else:  # another case's record and trajectory under this key, only `key` edited
+        other = _key_of(st, "P0=0.035")
+        row = {**json.loads((st.cases_dir / f"{other}.json").read_text()), "key": key}
+        shutil.copy(st.traj_dir / f"{other}.npz", st.traj_dir / f"{key}.npz")
+        if edit == "copied-and-resigned":  # with a digest made to match: the identity check refuses it
+            row["record_sha256"] = record_digest(row)
+    path.write_text(json.dumps(row))
+    res = run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
+    err = capfd.readouterr().err
+    assert (res.ran, res.skipped) == (1, 2)
+    assert sum(path.name in ln and "moved to" in ln for ln in err.splitlines()) == 1, err
+    assert ("another case" in err) == (edit == "copied-and-resigned")
+    assert len(list((store / "warm" / "corrupt").glob("*.json"))) == 1
+    assert_as_reference(res, ref)
+
+
+def test_a_record_whose_verified_was_set_is_not_counted(tmp_path):
+    st = Store(tmp_path, "s", report=lambda msg: None)
+    st.write_case("k" * 20, {"case": "c", "status": "Infeasible_Problem_Detected", "verified": False,
+                             "success": False, "cost": 3.0}, None)
+    assert st.load("k" * 20)["verified"] is False
+    path = st.cases_dir / f"{'k' * 20}.json"
+    path.write_text(path.read_text().replace('"verified": false', '"verified": true'))
+    assert st.load("k" * 20) is None and not path.exists()
