@@ -27,6 +27,7 @@ from typing import Any, Callable, ClassVar
 import casadi as ca
 import numpy as np
 
+from . import ipopt_options, size
 from .cache import LRUCache
 from .mesh import (REFINE_MARGIN, Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual,
                    switch_times)
@@ -196,9 +197,16 @@ class Method:
         Solution
             Non-convergence is ``success=False`` with the solver's status, never an
             exception.
+
+        Raises
+        ------
+        ValueError
+            A problem larger than :data:`methods.size.LIMITS` (its unknowns or its
+            estimated memory), before any work.
         """
         if not isinstance(ocp, OCP):
             raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+        size.check(self, ocp.n_x, ocp.n_u)  # before any work: a million nodes is refused at once
         guess = Guess.from_user(ocp, guess)
         sol = self._solve(ocp, guess)
         sol.stats.setdefault("method", self.name)
@@ -579,7 +587,7 @@ class DirectMethod(Method):
 
     options = {
         **COMMON_OPTIONS,
-        "ipopt": Option(None, (dict, type(None)), None, "a dict of IPOPT options",
+        "ipopt": Option(None, (dict, type(None)), ipopt_options.check, "a dict of IPOPT options",
                         "extra IPOPT options, passed through"),
         "dual_warm_start": Option(True, bool, None, "True or False",
                                   "when the guess is a converged solution of the same NLP (a sweep's "

@@ -60,6 +60,9 @@ def _bounds(value, n: int, field: str) -> tuple[tuple, tuple]:
     lo = _vector(value[0], n, f"{field}[0]", allow_none=False, allow_inf=True)
     hi = _vector(value[1], n, f"{field}[1]", allow_none=False, allow_inf=True)
     for i, (a, b) in enumerate(zip(lo, hi)):
+        if a == _INF or b == -_INF:  # no value satisfies it: CasADi's "Ill-posed problem detected"
+            raise ValueError(f"`{field}`: at index {i} the lower bound is {a} and the upper {b}; an infinite "
+                             "bound must be -inf below or +inf above")
         if a > b:
             raise ValueError(f"`{field}`: lower bound {a} > upper bound {b} at index {i}")
     return lo, hi

@@ -2,51 +2,46 @@
 
 Each limit has an override (``max_cases``, ``max_memory_bytes``; on the command line
 ``--max-cases`` and ``--max-memory``), so a limit never forbids what a user means.
+The estimate of a case's size is :func:`methods.size.estimate`, the one
+:func:`methods.solve` applies to every solve.
 """
 
 from __future__ import annotations
 
-import os
+from methods.size import physical_memory_bytes
 
 __all__ = ["MAX_CASES", "nlp_memory_bytes", "physical_memory_bytes", "check_nlp_memory"]
 
 #: The most cases a study may expand to unless ``max_cases`` raises it.
 MAX_CASES = 100_000
 
-#: Bytes per (collocation point)^2 of one pseudospectral segment: its dense
-#: differentiation matrix enters every state's defects, and CasADi's expression
-#: graph, the Jacobian and IPOPT/MUMPS hold it several times over. Measured: `hopstudy
-#: solve seed-umax15 --nodes N --option max_iter=3` peaked at 0.90 GB (N = 500) and
-#: 2.69 GB (N = 1000) resident, 2.4 kB per N^2 between the two.
-PSEUDOSPECTRAL_BYTES_PER_NODE2 = 2.4e3
+#: The hopper's states and controls (:func:`hopmodel.flight_ocp`), for the estimate
+#: of a case before its problem is built.
+HOPPER_N_X, HOPPER_N_U = 3, 2
 
 
-def physical_memory_bytes() -> int:
-    """This machine's RAM (bytes)."""
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+def nlp_memory_bytes(method, options: dict) -> float:
+    """Estimated peak memory (bytes) of building and solving one case
+    (:func:`methods.size.estimate`)."""
+    from methods import get_method, size
 
-
-def nlp_memory_bytes(method, options: dict) -> float | None:
-    """Estimated peak memory (bytes) of building and solving one case, or None where
-    the method's memory grows only linearly with its mesh (no estimate is needed)."""
-    from methods import get_method
-    from methods.pseudospectral import Pseudospectral
-
-    cls = get_method(method)
-    if not issubclass(cls, Pseudospectral):
-        return None
-    n = int(options.get("nodes", cls.options["nodes"].default))
-    segments = int(options.get("segments", cls.options["segments"].default))
-    return PSEUDOSPECTRAL_BYTES_PER_NODE2 * n * n * segments
+    return size.estimate(get_method(method)(**options), HOPPER_N_X, HOPPER_N_U)[1]
 
 
 def check_nlp_memory(method, options: dict, max_memory_bytes: float | None = None) -> None:
-    """Raise ValueError when the case's NLP would not fit in ``max_memory_bytes``
-    (default: this machine's RAM), with the estimate."""
-    need = nlp_memory_bytes(method, options)
+    """Raise ValueError when the case's problem would not fit in ``max_memory_bytes``
+    (default: this machine's RAM), or has more unknowns than
+    ``methods.size.LIMITS["max_variables"]``, with the estimate."""
+    from methods import get_method, size
+
+    m = get_method(method)(**options)
+    n, need = size.estimate(m, HOPPER_N_X, HOPPER_N_U)
     limit = physical_memory_bytes() if max_memory_bytes is None else max_memory_bytes
-    if need is not None and need > limit:
-        raise ValueError(f"`nodes` = {options.get('nodes')}: the NLP would need about {need / 2**30:.3g} GiB "
-                         f"(about {PSEUDOSPECTRAL_BYTES_PER_NODE2:g} bytes per node^2 per segment), more than "
-                         f"{limit / 2**30:.3g} GiB; use more `segments` of fewer nodes, or raise the limit "
-                         f"with --max-memory GIB")
+    if need > limit:
+        raise ValueError(f"`nodes` = {options.get('nodes')}: the NLP would need about {need / 2**30:.3g} GiB, "
+                         f"more than {limit / 2**30:.3g} GiB; use more `segments` of fewer nodes, or raise the "
+                         f"limit with --max-memory GIB")
+    if n > size.LIMITS["max_variables"]:
+        raise ValueError(f"`nodes` = {options.get('nodes')}: method {m.name!r} would have {n:,} unknowns, more "
+                         f"than {size.LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']), about "
+                         f"{need / 2**30:.3g} GiB; use fewer nodes")

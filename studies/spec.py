@@ -8,7 +8,7 @@ Format (every key, its unit and default)::
     [study]
     name = "paper"              # str, required: the results folder's name
     title = "..."               # str, default "": for reports
-    case_timeout_s = 300.0      # float s > 0, default 600: a case running longer is failed
+    case_timeout_s = 300.0      # float s in (0, 604800] (a week), default 600: a case running longer is failed
     verify_tol = 1e-6           # float > 0, optional: passed to every method
     report = "methods"          # str, optional: which report `hopstudy report` builds; the
                                 # report layer checks the name (reports.REPORT_KINDS) and picks
@@ -76,6 +76,14 @@ __all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_st
 
 KINDS = ("solve", "min_control_bound", "flight_time_window")
 BUILTIN_STUDIES = ("paper", "methods")
+#: The longest study name or group id: each becomes part of file names (the store's
+#: folder, a report's files and their temporaries), which a file system limits to 255
+#: bytes.
+MAX_NAME_LENGTH = 100
+#: The longest ``case_timeout_s`` (s), a week: beyond it the time limit means "none",
+#: and a limit near 1e20 s overflows the clock (a timestamp out of range).
+MAX_CASE_TIMEOUT_S = 7 * 86400.0
+
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
                "repeats", "T_cap", "margin", "global_search", "screen"}
@@ -328,6 +336,9 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise StudyFileError(f"{path}: not a study file: its arrays or tables are nested too deeply "
+                             "for Python's TOML parser") from None
     bad = sorted(set(doc) - {"study", "scenarios", "group", "readings"})
     if bad:
         raise _err(path, bad[0], "one of the sections [study], [scenarios.NAME], [[group]], [readings.NAME]")
@@ -339,15 +350,19 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         if k not in _STUDY_KEYS:
             raise _err(path, f"study.{k}", f"one of {sorted(_STUDY_KEYS)}")
     name = st.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.startswith("."):
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]{1,%d}" % MAX_NAME_LENGTH, name) \
+            or name.startswith("."):
         # The name is a folder of the store: no separator, and not "." or ".." (which
         # would write into the store's root or its parent) nor any hidden name.
-        raise _err(path, "study.name", "a folder name of letters, digits, '.', '-', '_', not starting "
-                                       "with '.'", name)
+        raise _err(path, "study.name", f"a folder name of at most {MAX_NAME_LENGTH} letters, digits, '.', '-', "
+                                       "'_', not starting with '.'", name)
     title = st.get("title", "")
     if not isinstance(title, str):
         raise _err(path, "study.title", "a string", title)
     timeout = _number(path, "study.case_timeout_s", st.get("case_timeout_s", 600.0), positive=True)
+    if timeout > MAX_CASE_TIMEOUT_S:
+        raise _err(path, "study.case_timeout_s", f"a number of seconds in (0, {MAX_CASE_TIMEOUT_S:g}] (a week)",
+                   timeout)
     # Which reports exist is the report layer's business (reports.report_kind); here only the type.
     report = st.get("report")
     if report is not None and not isinstance(report, str):
@@ -373,8 +388,8 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
             if k not in _GROUP_KEYS:
                 raise _err(path, f"{gkey}.{k}", f"one of {sorted(_GROUP_KEYS)}")
         gid = g.get("id")
-        if not isinstance(gid, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", gid):
-            raise _err(path, f"{gkey}.id", "a name of letters, digits, '-', '_'", gid)
+        if not isinstance(gid, str) or not re.fullmatch(r"[A-Za-z0-9_-]{1,%d}" % MAX_NAME_LENGTH, gid):
+            raise _err(path, f"{gkey}.id", f"a name of at most {MAX_NAME_LENGTH} letters, digits, '-', '_'", gid)
         if gid in seen:
             raise _err(path, f"{gkey}.id", "a unique group id", gid)
         seen.add(gid)

@@ -8,6 +8,7 @@ has a verified case stored before it: the warm start then comes from the store.
 
 import json
 import os
+import re
 import shutil
 import textwrap
 
@@ -186,3 +187,97 @@ def test_a_record_whose_verified_was_set_is_not_counted(tmp_path):
     path = st.cases_dir / f"{'k' * 20}.json"
     path.write_text(path.read_text().replace('"verified": false', '"verified": true'))
     assert st.load("k" * 20) is None and not path.exists()
+
+
+# -- 3. bad input named before any work, in the API and in study files -------------------
+
+
+def test_an_infinite_bound_on_the_wrong_side_is_refused_by_ocp_naming_the_field():
+    from methods import OCP
+
+    inf = float("inf")
+    common = dict(n_x=1, n_u=1, dynamics=lambda t, x, u: u, running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0,
+                  x_initial=[0.0], x_final=[1.0])
+    for field, bounds in (("u_bounds", ([inf], [inf])), ("u_bounds", ([-inf], [-inf])), ("x_bounds", ([inf], [inf]))):
+        with pytest.raises(ValueError, match=f"`{field}`.*index 0"):
+            OCP(**common, **{field: bounds})
+    OCP(**common, u_bounds=([-inf], [inf]))  # unbounded is fine
+
+
+def test_the_shipped_ipopt_table_is_ipopts_own_option_list():
+    from methods import ipopt_options
+
+    live = ipopt_options.documented()
+    assert len(live) > 200 and live == json.loads(ipopt_options.TABLE_FILE.read_text())
+    assert live["max_iter"]["type"] == "integer" and live["tol"]["type"] == "real"
+    assert live["mu_strategy"] == {"type": "string", "values": ["monotone", "adaptive"]}
+
+
+@pytest.mark.parametrize("ipopt, message", [
+    ({"max_iter": "x"}, "`max_iter` is an integer option"),
+    ({"tol": "small"}, "`tol`.*number"),
+    ({"print_level": True}, "`print_level`.*integer"),
+    ({"mu_strategy": "fast"}, "`mu_strategy` must be one of"),
+    ({"max_itr": 5}, "'max_itr' is not an IPOPT option.*'max_iter'"),
+])
+def test_ipopt_options_are_checked_against_ipopts_list_with_their_name(tmp_path, ipopt, message):
+    import hopmodel
+    import methods
+    from studies import StudyFileError, load_study
+
+    ocp = hopmodel.flight_ocp(hopmodel.paper_scenario("seed-umax15"))
+    for m in ("lgl", "trapezoid", "multiple-shooting"):
+        with pytest.raises(ValueError, match=message):
+            methods.solve(ocp, method=m, ipopt=ipopt)
+    value = json.dumps(next(iter(ipopt.values())))  # TOML spells these values as JSON does
+    text = SWEEP.format(values="0.04").replace("ipopt = {{ print_level = 0 }}", "").replace(
+        "ipopt = { print_level = 0 }", f"ipopt = {{ {next(iter(ipopt))} = {value} }}")
+    p = tmp_path / "bad.toml"
+    p.write_text(textwrap.dedent(text))
+    with pytest.raises(StudyFileError, match=message) as err:
+        load_study(p)
+    assert str(p) in str(err.value)
+    methods.get_method("lgl")(ipopt={"print_level": 0, "sb": "yes", "tol": 1, "linear_solver": "ma27"})  # valid
+
+
+@pytest.mark.parametrize("edit, field", [
+    (("case_timeout_s = 120", "case_timeout_s = 1e20"), "study.case_timeout_s"),
+    (("case_timeout_s = 120", "case_timeout_s = 0"), "study.case_timeout_s"),
+    (('name = "warm"', 'name = "' + "n" * 250 + '"'), "study.name"),
+    (('id = "p0"', 'id = "' + "g" * 250 + '"'), "group[0].id"),
+])
+def test_study_values_that_would_fail_later_are_refused_naming_the_field(tmp_path, edit, field):
+    from studies import StudyFileError, load_study
+
+    p = tmp_path / "s.toml"
+    p.write_text(textwrap.dedent(SWEEP.format(values="0.04")).replace(*edit))
+    with pytest.raises(StudyFileError, match=f"{p}: `{re.escape(field)}`"):
+        load_study(p)
+
+
+def test_a_deeply_nested_study_file_is_an_error_naming_the_file(tmp_path):
+    from studies import StudyFileError, load_study
+
+    p = tmp_path / "deep.toml"
+    p.write_text(textwrap.dedent(SWEEP.format(values="0.04")) + "x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(StudyFileError, match=f"{p}: .*nested too deeply"):
+        load_study(p)
+
+
+def test_a_million_nodes_is_refused_at_once_by_solve_for_every_method_with_the_estimate():
+    import hopmodel
+    import methods
+
+    ocp = hopmodel.flight_ocp(hopmodel.paper_scenario("seed-umax15"))
+    for m in methods.available_methods():  # a ValueError before any work, not numpy's MemoryError
+        with pytest.raises(ValueError, match=r"`nodes` = 1000000.*unknowns.*GiB"):
+            methods.solve(ocp, method=m, nodes=10 ** 6)
+    n, need = methods.size.estimate(methods.get_method("lgl")(nodes=10 ** 6), 3, 2)
+    assert n == 5 * 10 ** 6 and need == methods.size.PSEUDOSPECTRAL_BYTES_PER_NODE2 * 1e12
+
+
+def test_the_command_line_refuses_a_million_nodes_in_one_line():
+    from tests.test_faults import cli, one_line_error
+
+    line = one_line_error(cli("solve", "seed-umax15", "--method", "trapezoid", "--nodes", "1000000"))
+    assert "`nodes` = 1000000" in line and "GiB" in line
