@@ -806,7 +806,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.check(write=True)
         st.clean_temporaries()
         st.clean_stale_locks()
-        st.path.mkdir(parents=True, exist_ok=True)
+        st.make_folder()
         st.write_study_file(study.text)
     progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet)
     try:

@@ -30,7 +30,14 @@ Guarantees
   by the kernel when the holder dies), so two runs on one store never interleave a
   case's files. The holder removes the lock file as it releases it; the files of
   holders that died are removed by :meth:`Store.clean_stale_locks`.
-- Files are created with mode ``0666`` less the umask (``0644`` usually).
+- Files are created with mode ``0666`` less the umask (``0644`` usually). In a
+  shared store, one whose folder (or its nearest existing parent) has the setgid bit
+  (``chmod g+s``), every file and folder the store makes is group-readable and
+  -writable whatever the umask, so that the group's members resume each other's runs
+  (README, "Sharing a store").
+- A lock file left by a dead process never blocks another user: it is locked through
+  a read-only descriptor when it cannot be opened for writing, and one that cannot be
+  removed stays, free, for the next holder.
 """
 
 from __future__ import annotations
@@ -43,6 +50,7 @@ import json
 import os
 import secrets
 import socket
+import stat
 import sys
 import time
 from pathlib import Path
@@ -107,12 +115,45 @@ def _same_file(fd: int, path: Path) -> bool:
     return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+#: Mode bits added to every file (and, with search and setgid, folder) of a shared store.
+GROUP_RW = stat.S_IRGRP | stat.S_IWGRP
+
+
+def _is_shared(path: Path) -> bool:
+    """Whether ``path`` (or its nearest existing parent) has the setgid bit: a group's store."""
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    try:
+        return bool(p.stat().st_mode & stat.S_ISGID)
+    except OSError:
+        return False
+
+
+def _make_dirs(d: Path, shared: bool) -> None:
+    """``mkdir -p``; in a shared store each folder made is also group-writable and setgid."""
+    if d.is_dir():
+        return
+    _make_dirs(d.parent, shared)
+    with contextlib.suppress(FileExistsError):
+        d.mkdir()
+        if shared:
+            os.chmod(d, d.stat().st_mode | GROUP_RW | stat.S_IXGRP | stat.S_ISGID)
+
+
+def _share(fd: int, shared: bool) -> None:
+    """Make a file this process created group-readable and -writable in a shared store."""
+    if shared:
+        os.fchmod(fd, os.fstat(fd).st_mode & 0o777 | GROUP_RW)
+
+
+def _atomic_write(path: Path, data: bytes, shared: bool = False) -> None:
     """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    _make_dirs(path.parent, shared)
     tmp = _temp_name(path)
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
     try:
+        _share(fd, shared)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -122,6 +163,21 @@ def _atomic_write(path: Path, data: bytes) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _open_lock(path: Path, create: bool) -> int:
+    """A descriptor to ``flock`` a lock file through: read-write, or read-only where
+    the file is another user's (``flock`` needs no write access)."""
+    try:
+        return os.open(path, os.O_RDWR | (os.O_CREAT if create else 0), 0o666)
+    except PermissionError:
+        return os.open(path, os.O_RDONLY)
+
+
+def _share_lock(fd: int, shared: bool) -> None:
+    """A lock file made group-writable in a shared store (when this user owns it)."""
+    if shared and os.fstat(fd).st_uid == os.geteuid():
+        _share(fd, shared)
 
 
 def _default_report(message: str) -> None:
@@ -150,6 +206,11 @@ class Store:
         self.corrupt_dir = self.path / "corrupt"
         self.report = report or _default_report
         self._held: dict[str, int] = {}  # key -> the locked file's descriptor
+        self.shared = _is_shared(self.path)
+
+    def make_folder(self) -> None:
+        """Create the study's folder (group-writable in a shared store)."""
+        _make_dirs(self.path, self.shared)
 
     # -- checks before any work ------------------------------------------------
 
@@ -209,10 +270,11 @@ class Store:
         """
         if key in self._held:
             return
-        self.locks_dir.mkdir(parents=True, exist_ok=True)
+        _make_dirs(self.locks_dir, self.shared)
         path = self.locks_dir / f"{key}.lock"
         while True:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+            fd = _open_lock(path, create=True)
+            _share_lock(fd, self.shared)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX)
                 if _same_file(fd, path):
@@ -229,8 +291,10 @@ class Store:
         if fd is None:
             return
         try:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(self.locks_dir / f"{key}.lock")  # before unlocking: no one holds it then
+            # Before unlocking: no one holds it then. (A file the folder does not let this
+            # user remove stays, free, for the next holder.)
+            with contextlib.suppress(FileNotFoundError, PermissionError):
+                os.unlink(self.locks_dir / f"{key}.lock")
             fcntl.flock(fd, fcntl.LOCK_UN)
         finally:
             os.close(fd)
@@ -260,8 +324,8 @@ class Store:
         n = 0
         for path in self.locks_dir.glob("*.lock"):
             try:
-                fd = os.open(path, os.O_RDWR)
-            except FileNotFoundError:
+                fd = _open_lock(path, create=False)
+            except (FileNotFoundError, PermissionError):  # gone, or unreadable: not ours to judge
                 continue
             try:
                 try:
@@ -269,7 +333,10 @@ class Store:
                 except BlockingIOError:  # a live holder
                     continue
                 if _same_file(fd, path):
-                    path.unlink()
+                    try:
+                        path.unlink()
+                    except PermissionError:  # another user's, in a folder this one cannot change
+                        continue
                     n += 1
             finally:
                 os.close(fd)
@@ -343,7 +410,7 @@ class Store:
         return None
 
     def _quarantine(self, key: str, reason: str) -> None:
-        self.corrupt_dir.mkdir(parents=True, exist_ok=True)
+        _make_dirs(self.corrupt_dir, self.shared)
         stamp = time.strftime("%Y%m%dT%H%M%S")
         for p in (self.cases_dir / f"{key}.json", self.traj_dir / f"{key}.npz"):
             if p.exists():
@@ -394,27 +461,27 @@ class Store:
                 np.savez_compressed(buf, **arrays)
                 data = buf.getvalue()
                 digest = hashlib.sha256(data).hexdigest()
-                _atomic_write(self.traj_dir / f"{key}.npz", data)
+                _atomic_write(self.traj_dir / f"{key}.npz", data, self.shared)
             else:
                 with contextlib.suppress(FileNotFoundError):
                     (self.traj_dir / f"{key}.npz").unlink()  # no stale arrays beside a new row
             record = {**row, "key": key, "traj_sha256": digest}
             record["record_sha256"] = record_digest(record)
-            _atomic_write(self.cases_dir / f"{key}.json", _canonical(record))
+            _atomic_write(self.cases_dir / f"{key}.json", _canonical(record), self.shared)
 
     def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
         """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""
         p = self.path / f"{name}.parquet"
         buf = io.BytesIO()
         df.to_parquet(buf, index=False)
-        _atomic_write(p, buf.getvalue())
+        _atomic_write(p, buf.getvalue(), self.shared)
         return p
 
     def write_study_file(self, text: str) -> None:
         p = self.path / "study.toml"
         if p.is_file() and p.read_text(errors="replace") == text:
             return  # unchanged: a complete store may be read-only
-        _atomic_write(p, text.encode())
+        _atomic_write(p, text.encode(), self.shared)
 
 
 def _same_value(a, b) -> bool:

@@ -11,6 +11,7 @@ import os
 import re
 import shutil
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -281,3 +282,86 @@ def test_the_command_line_refuses_a_million_nodes_in_one_line():
 
     line = one_line_error(cli("solve", "seed-umax15", "--method", "trapezoid", "--nodes", "1000000"))
     assert "`nodes` = 1000000" in line and "GiB" in line
+
+
+# -- 4. shared stores ----------------------------------------------------------------------
+
+
+def as_user(uid: int, gid: int) -> list | None:
+    """A command prefix that runs as user ``uid`` of group ``gid`` (no other groups)
+    with umask 022, able to read everything (the interpreter lives under /root) but
+    to write only where the files' modes let it; None when not root or no setpriv."""
+    if os.geteuid() != 0 or shutil.which("setpriv") is None:
+        return None
+    return ["setpriv", f"--reuid={uid}", f"--regid={gid}", "--clear-groups", "--inh-caps=+dac_read_search",
+            "--ambient-caps=+dac_read_search"]
+
+
+USER_RUN = """
+import os, sys
+import numpy as np
+from studies.store import Store
+os.umask(0o022)
+st = Store(sys.argv[1], "s")
+row = {"case": "c", "status": "Solve_Succeeded", "verified": True, "success": True, "cost": 1.0}
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(as_user(1001, 1500) is None, reason="needs root and setpriv to act as two users")
+def test_a_setgid_store_is_shared_by_two_users_with_umask_022(tmp_path):
+    import subprocess
+    import sys
+    import tempfile
+
+    from tests.test_faults import ENV
+
+    shared = Path(tempfile.mkdtemp(dir="/tmp"))
+    try:
+        os.chown(shared, 0, 1500)
+        shared.chmod(0o2775)  # the group's folder: setgid, group-writable
+        # User A writes a case, then dies holding the lock of another.
+        a = subprocess.run([*as_user(1001, 1500), sys.executable, "-c", USER_RUN + textwrap.dedent("""
+            st.write_case("a" * 20, row, {"t": np.arange(3.0)})
+            st.claim("b" * 20)
+            os.kill(os.getpid(), 9)
+        """), shared], env=ENV, capture_output=True, text=True)
+        assert a.returncode == -9, a.stderr
+        lock = shared / "s" / "locks" / f"{'b' * 20}.lock"
+        for p in (lock, shared / "s" / "cases" / f"{'a' * 20}.json", shared / "s" / "locks"):
+            assert p.stat().st_uid == 1001 and p.stat().st_gid == 1500
+            assert p.stat().st_mode & 0o060 == 0o060, (p, oct(p.stat().st_mode))  # despite umask 022
+        # User B reads A's case, clears A's stale lock, computes that case and redoes A's.
+        b = subprocess.run([*as_user(1002, 1500), sys.executable, "-c", USER_RUN + textwrap.dedent("""
+            assert st.load("a" * 20)["cost"] == 1.0
+            assert st.clean_stale_locks() == 1
+            st.write_case("b" * 20, row, {"t": np.arange(3.0)})
+            st.write_case("a" * 20, {**row, "cost": 2.0}, None)
+            assert st.load("a" * 20)["cost"] == 2.0 and st.load("b" * 20) is not None
+        """), shared], env=ENV, capture_output=True, text=True)
+        assert b.returncode == 0, b.stderr
+        assert not lock.exists()
+    finally:
+        shutil.rmtree(shared)
+
+
+def test_a_lock_file_another_user_left_is_locked_read_only(tmp_path, monkeypatch):
+    import stat as stat_mod
+
+    st = Store(tmp_path, "s")
+    st.locks_dir.mkdir(parents=True)
+    lock = st.locks_dir / "k.lock"
+    lock.write_text("")
+    lock.chmod(stat_mod.S_IRUSR | stat_mod.S_IRGRP | stat_mod.S_IROTH)  # 0444: as another user's 0644 looks
+    real_open = os.open
+
+    def no_write(path, flags, *args):  # root writes any file: refuse as the kernel would a non-owner
+        if str(path) == str(lock) and flags & (os.O_RDWR | os.O_WRONLY):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "open", no_write)
+    assert st.clean_stale_locks() == 1
+    lock.write_text("")
+    st.claim("k")  # not "Permission denied"
+    st.release("k")
