@@ -819,16 +819,28 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     finally:
         progress.close()
     tables = _tables(st, cases, keys)
-    if n_todo or not (st.path / "table.parquet").is_file():
-        whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
+    # The derived tables follow the records on every run, one with nothing to compute
+    # included: rewritten when their records changed or a file is missing or altered.
+    whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
+    digest = records_digest(whole.rows)
+    if not st.tables_current(digest):
         try:
-            st.write_table(whole.table)
-            for view in records.VIEWS.values():
-                st.write_table(getattr(whole, view), view)
+            st.write_tables({"table": whole.table, **{view: getattr(whole, view) for view in records.VIEWS.values()}},
+                            digest)
         except OSError:
             if n_todo:
                 raise  # else a complete, read-only store: its cases are the result
     return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
+
+
+def records_digest(rows) -> str:
+    """SHA-256 of the records the derived tables are built from: each row's case id and
+    content digest (``record_sha256``), in order."""
+    import hashlib
+    import json
+
+    ids = [[r["case"], r.get("record_sha256"), r.get("group")] for r in rows]
+    return hashlib.sha256(json.dumps(ids).encode()).hexdigest()
 
 
 def _tables(st: Store, cases, keys) -> records.Tables:

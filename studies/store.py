@@ -9,6 +9,9 @@ Layout of ``STORE/NAME/``::
     table.parquet     every case's common columns, rebuilt from cases/ after each run
     solves.parquet    the same for each kind's view (bounds.parquet, windows.parquet):
                       :class:`studies.records.Tables`
+    tables.json       the digest of the records the tables were built from and each
+                      table file's SHA-256, written after them: a run rebuilds the tables
+                      whenever either disagrees (:meth:`Store.tables_current`)
     study.toml        the study file of the last run
 
 Guarantees
@@ -468,6 +471,29 @@ class Store:
             record = {**row, "key": key, "traj_sha256": digest}
             record["record_sha256"] = record_digest(record)
             _atomic_write(self.cases_dir / f"{key}.json", _canonical(record), self.shared)
+
+    def tables_current(self, records_sha256: str) -> bool:
+        """Whether the derived tables were built from the records of digest
+        ``records_sha256`` and every table file is the one written then."""
+        try:
+            meta = json.loads((self.path / "tables.json").read_text())
+            if meta["records_sha256"] != records_sha256:
+                return False
+            return all(hashlib.sha256((self.path / name).read_bytes()).hexdigest() == digest
+                       for name, digest in meta["files"].items())
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return False
+
+    def write_tables(self, frames: dict, records_sha256: str) -> None:
+        """Write each frame as ``NAME.parquet``, then ``tables.json`` (their digests and
+        ``records_sha256``), each atomically."""
+        files = {}
+        for name, df in frames.items():
+            p = self.write_table(df, name)
+            files[p.name] = hashlib.sha256(p.read_bytes()).hexdigest()
+        _atomic_write(self.path / "tables.json",
+                      json.dumps({"records_sha256": records_sha256, "files": files}, sort_keys=True).encode(),
+                      self.shared)
 
     def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
         """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""

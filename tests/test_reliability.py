@@ -365,3 +365,40 @@ def test_a_lock_file_another_user_left_is_locked_read_only(tmp_path, monkeypatch
     lock.write_text("")
     st.claim("k")  # not "Permission denied"
     st.release("k")
+
+
+# -- 5. derived tables follow the records -------------------------------------------------
+
+
+@pytest.mark.parametrize("damage", ["truncated", "missing", "stale rows", "garbage meta"])
+def test_derived_tables_are_rebuilt_when_they_disagree_with_the_records(tmp_path, warm_reference, damage):
+    import pandas as pd
+
+    ref, ref_store = warm_reference
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    folder = store / "warm"
+    if damage == "truncated":
+        (folder / "table.parquet").write_bytes((folder / "table.parquet").read_bytes()[:50])
+    elif damage == "missing":
+        (folder / "windows.parquet").unlink()
+    elif damage == "stale rows":  # as a disk-full run leaves them: fewer rows than records
+        t = pd.read_parquet(folder / "solves.parquet")
+        t.iloc[:2].to_parquet(folder / "solves.parquet", index=False)
+    else:
+        (folder / "tables.json").write_text("[1, 2")
+    res = run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
+    assert res.ran == 0  # nothing to compute, and still the tables are rebuilt
+    for name in ("table", "solves", "bounds", "windows"):
+        got = pd.read_parquet(folder / f"{name}.parquet")
+        assert len(got) == len(getattr(res, name)), name
+    assert sorted(pd.read_parquet(folder / "solves.parquet")["cost"]) == sorted(c for _, c in ref.values())
+
+
+def test_tables_of_a_complete_store_are_not_rewritten(tmp_path, warm_reference):
+    _, ref_store = warm_reference
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    before = {p.name: p.stat().st_mtime_ns for p in (store / "warm").glob("*.parquet")}
+    run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
+    assert {p.name: p.stat().st_mtime_ns for p in (store / "warm").glob("*.parquet")} == before
