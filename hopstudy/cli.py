@@ -562,8 +562,9 @@ def _guarded(args) -> int:
     except KeyboardInterrupt:
         if args.debug:
             raise
-        print(f"hopstudy {args.command}: interrupted (finished cases are stored; a rerun resumes)",
-              file=sys.stderr)
+        # Only a study has a store to resume from.
+        resumes = " (finished cases are stored; a rerun resumes)" if args.command == "run" else ""
+        print(f"hopstudy {args.command}: interrupted{resumes}", file=sys.stderr)
         return 130
     except (ValueError, OSError, RuntimeError, MemoryError) as exc:
         # Bad input (ValueError), a store or folder the command cannot use (OSError),

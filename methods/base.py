@@ -18,16 +18,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
 import shutil
-import tempfile
 import time
 from typing import Any, Callable, ClassVar
 
 import casadi as ca
 import numpy as np
 
-from . import ipopt_options, size
+from . import ipopt_options, jit, size
 from .cache import LRUCache
 from .mesh import (REFINE_MARGIN, Mesh, count_or_list, place_switches, refine, segment_errors, switch_residual,
                    switch_times)
@@ -778,15 +776,16 @@ class DirectMethod(Method):
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's
         gradient, Jacobian and Hessian (:meth:`NLPBuilder.derivatives`). Sources and
-        libraries get unique names in the temporary folder, and CasADi removes them
-        when their functions are freed. (Given to ``nlpsol`` itself, the JIT leaves a
-        source file of the objective and constraints in the working folder.)"""
+        libraries get unique names in this process's JIT folder (:mod:`methods.jit`,
+        removed once the process is dead), and CasADi removes them when their functions
+        are freed. (Given to ``nlpsol`` itself, the JIT leaves a source file of the
+        objective and constraints in the working folder.)"""
         if not self.opts["compile"]:
             return {}
         return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
                 "jit_name": "hopstudy_jit",
                 "jit_options": {"compiler": JIT_COMPILER, "flags": ["-O1"], "verbose": False,
-                                "directory": tempfile.gettempdir() + os.sep}}
+                                "directory": jit.directory()}}
 
     def _key(self, ocp: OCP) -> tuple:
         return (type(self), self.structure_options, ocp.structure_key)

@@ -27,6 +27,7 @@ import math
 import os
 import signal
 import statistics
+import sys
 import threading
 import time
 import traceback
@@ -291,6 +292,8 @@ def _solution_arrays(sol) -> dict:
 #: continuation (or the cold start of a chain's first case), the backward pass's
 #: re-solve from the right neighbour, and the seeded perturbed starts.
 FORWARD, BACKWARD = "forward", "backward"
+#: Flag of a progress event for a case another run finished meanwhile (found stored).
+STORED = "stored"
 #: The kept optimum changed branch when its cost is below the forward one's by more
 #: than this (relative).
 BRANCH_REL = 1e-6
@@ -603,8 +606,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
                     screen.record(bool(row.get("verified")))
                 result = (row, traj, None, [])  # final: no backward re-solve
                 if not backward:
-                    if events is not None:
-                        events.put(("done", case.case_id, records.outcome(row)))
+                    if events is not None:  # another run's case: not solved by this one
+                        events.put(("done", case.case_id, records.outcome(row), STORED))
                     continue
             else:
                 result = solve(case, prev, screen=screen)
@@ -621,7 +624,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             (row, traj, sol, starts), was_stored = results[i]
             if was_stored:
                 if events is not None:
-                    events.put(("done", cases[i].case_id, records.outcome(row)))
+                    events.put(("done", cases[i].case_id, records.outcome(row), STORED))
                 continue
             right = results[i + 1][0][2] if i + 1 < len(results) else None
             if starts and right is not None and right.verified:
@@ -694,6 +697,31 @@ def _hold_nlps_of(cases) -> None:
     _HELD = owner
 
 
+#: Exit status of a worker process that found itself asked to run a study while it
+#: started (:func:`_refuse_in_a_starting_worker`); its parent then stops with
+#: :data:`UNGUARDED_MESSAGE` instead of starting more workers.
+UNGUARDED_EXIT = 86
+UNGUARDED_MESSAGE = ("studies.run was called again in a worker process as it started: the script {main} calls it "
+                     "at its top level, and every worker process imports that script. Put the call under "
+                     "`if __name__ == \"__main__\":` (as examples/sweep_study.py does)")
+
+
+def _main_file() -> str:
+    main = sys.modules.get("__mp_main__") or sys.modules.get("__main__")  # a starting worker's, or ours
+    return repr(getattr(main, "__file__", None) or "(the main script)")
+
+
+def _refuse_in_a_starting_worker() -> None:
+    """End a worker process whose start (spawn re-imports the main script) calls
+    :func:`run`: without the script's ``__main__`` guard every worker would start a
+    pool of its own. One line, and :data:`UNGUARDED_EXIT`."""
+    import multiprocessing as mp
+
+    if getattr(mp.current_process(), "_inheriting", False):
+        print(f"hopstudy: {UNGUARDED_MESSAGE.format(main=_main_file())}", file=sys.stderr, flush=True)
+        os._exit(UNGUARDED_EXIT)
+
+
 def _default_store(study: Study, given) -> Path:
     if given is not None:
         return Path(given)
@@ -754,6 +782,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     RuntimeError
         A Dask cluster that lost every worker, or a pool that kept losing workers.
     """
+    _refuse_in_a_starting_worker()
     study = load_study(name_or_path, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
@@ -809,13 +838,14 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.make_folder()
         st.write_study_file(study.text)
     progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet)
+    taken = 0
     try:
         if n_todo:
             if scheduler is not None:
                 _run_dask(jobs, scheduler, st, study, version, progress, reuse, cluster_timeout_s)
             else:
-                _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
-                          progress, reuse, st=st)
+                taken = _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
+                                  progress, reuse, st=st)
     finally:
         progress.close()
     tables = _tables(st, cases, keys)
@@ -830,7 +860,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         except OSError:
             if n_todo:
                 raise  # else a complete, read-only store: its cases are the result
-    return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
+    # A case a concurrent run finished while this one waited for its lock is "from the store".
+    return StudyResult(study, tables, st, keys, ran=n_todo - taken, skipped=n_skipped + taken)
 
 
 def records_digest(rows) -> str:
@@ -907,6 +938,7 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
     hard_limit = timeout_s * 1.1 + HARD_LIMIT_GRACE_S
     deaths: dict[str, int] = {}
     done: set[str] = set()  # case ids finished in this run
+    stored: set[str] = set()  # of these, those another run finished meanwhile
     pending, fruitless = list(jobs), 0
     while pending:
         events = ctx.Queue()  # a fresh queue: a worker killed mid-put may leave the old one locked
@@ -925,6 +957,8 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                         sink(*ev[1:])
                 elif ev[1] not in done:
                     done.add(ev[1])
+                    if ev[3:] == (STORED,):
+                        stored.add(ev[1])
                     progress.update(ev[1], ev[2])
 
         n_done_before = len(done)
@@ -935,8 +969,10 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                                  start, None, reuse, None if st is not None else _EventSink()): (todo, start)
                        for todo, start in pending}
             live = set(futures)
+            procs = {}  # pid -> worker Process, kept past a break (the pool forgets its workers)
             try:
                 while live:
+                    procs.update(getattr(ex, "_processes", None) or {})
                     drain()
                     _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress)
                     for f in [f for f in live if f.done()]:
@@ -960,6 +996,8 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
         drain()
         events.close()
         fruitless = 0 if len(done) > n_done_before else fruitless + 1
+        if broken and any(p.exitcode == UNGUARDED_EXIT for p in procs.values()):
+            raise RuntimeError(UNGUARDED_MESSAGE.format(main=_main_file()))
         if broken and fruitless >= 3:
             raise RuntimeError("the process pool lost its workers 3 times in a row without finishing a case")
         pending = []
@@ -981,6 +1019,7 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                 # The chain's own order (not position): a chain may run a sweep from either end.
                 before = todo[:todo.index(left[0])]
                 pending.append((left, (_stored_start(st, before, version) if st is not None else None) or start))
+    return len(stored)
 
 
 def _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress) -> None:

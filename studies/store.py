@@ -162,9 +162,11 @@ def _atomic_write(path: Path, data: bytes, shared: bool = False) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:  # a full disk: say which file
+            raise OSError(exc.errno, f"{exc.strerror or exc} (writing {path})", str(path)) from None
         raise
 
 

@@ -402,3 +402,146 @@ def test_tables_of_a_complete_store_are_not_rewritten(tmp_path, warm_reference):
     before = {p.name: p.stat().st_mtime_ns for p in (store / "warm").glob("*.parquet")}
     run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
     assert {p.name: p.stat().st_mtime_ns for p in (store / "warm").glob("*.parquet")} == before
+
+
+# -- 6. the small things -----------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="compile=True needs gcc")
+def test_jit_files_of_a_killed_compiled_case_are_removed_by_the_next_process():
+    import subprocess
+    import sys
+
+    import methods
+    from tests.test_faults import ENV
+
+    killed = subprocess.run([sys.executable, "-c", textwrap.dedent("""
+        import os, sys
+        import methods
+        from tests.problems import double_integrator
+        methods.solve(double_integrator()[0], method="trapezoid", nodes=10, compile=True)
+        print(methods.jit.directory(), flush=True)
+        os.kill(os.getpid(), 9)  # the compiled functions are alive: CasADi never frees their files
+    """)], env=ENV, capture_output=True, text=True, timeout=300)
+    assert killed.returncode == -9, killed.stderr
+    folder = Path(killed.stdout.strip())
+    assert folder.name.startswith(methods.jit.PREFIX) and any(folder.iterdir())  # what it left
+    assert methods.jit.clean_dead() >= 1
+    assert not folder.exists()
+
+
+def test_a_full_disk_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatch):
+    import errno
+
+    from hopstudy.cli import _one_line
+    from studies import store as store_mod
+
+    st = Store(tmp_path, "s")
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(store_mod.os, "fsync", full)
+    with pytest.raises(OSError) as err:
+        st.write_case("k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0},
+                      {"t": [0.0, 1.0]})
+    line = _one_line(err.value)
+    assert err.value.errno == errno.ENOSPC and str(st.traj_dir / f"{'k' * 20}.npz") in line
+    assert "No space left on device" in line
+    assert not list(st.path.rglob("*.tmp")) and not list(st.path.rglob(".*.tmp"))
+
+
+@pytest.mark.slow
+def test_concurrent_runs_count_each_case_once_as_solved(tmp_path):
+    import re as re_mod
+
+    from tests.test_faults import N_CASES, start, study_file
+
+    p, store = study_file(tmp_path), tmp_path / "store"
+    procs = [start("run", p, "--store", store, "--workers", "1") for _ in range(3)]
+    solved = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=400)
+        assert proc.returncode == 0, err
+        (m,) = re_mod.findall(r"(\d+) solved now, (\d+) from the store", out)
+        solved.append(int(m[0]))
+        assert int(m[0]) + int(m[1]) == N_CASES
+    assert sum(solved) == N_CASES  # each record was written once, by one of them
+
+
+@pytest.mark.slow
+def test_a_script_without_a_main_guard_is_told_so_in_a_few_lines(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.test_faults import ENV
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(f"import studies\nstudies.run({str(sweep_file(tmp_path, (0.04,)))!r}, workers=1, quiet=True, "
+                      f"store={str(tmp_path / 'store')!r})\n")
+    res = subprocess.run([sys.executable, str(script)], env=ENV, capture_output=True, text=True, timeout=300)
+    assert res.returncode != 0
+    assert 'if __name__ == "__main__":' in res.stderr and str(script) in res.stderr
+    assert "lost its workers" not in res.stderr
+    assert len([ln for ln in res.stderr.splitlines() if "__main__" in ln]) <= 2  # the worker's line and ours
+
+
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` (its /proc status SigCgt mask)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    return False
+
+
+@pytest.mark.slow
+def test_solve_on_sigterm_is_interrupted_without_talking_of_a_store():
+    import signal
+    import time
+
+    from tests.test_faults import start
+
+    proc = start("solve", "seed-umax15", "--method", "trapezoid", "--nodes", "20000")
+    try:
+        deadline = time.time() + 120
+        while proc.poll() is None and not _catches(proc.pid, signal.SIGTERM) and time.time() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # into the solve
+        os.kill(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "store" not in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_reruns_are_bit_identical_where_their_start_is_the_same(tmp_path, warm_reference):
+    """What docs/reliability.md states: a rerun with nothing to compute returns the
+    records as stored, and a recomputed case whose start is the same (a chain's first
+    case, a cold start) is bit-identical; a case recomputed mid-chain starts from its
+    neighbour's stored Solution instead of the one in memory (resampled interpolants,
+    no multipliers), so it reaches the same optimum within IPOPT's tolerance only
+    (measured: cost 7e-14 relative, states 1.3e-9 rad)."""
+    import numpy as np
+
+    _, ref_store = warm_reference
+    store = tmp_path / "store"
+    shutil.copytree(ref_store, store)
+    st = Store(store, "warm")
+    keys = {p0: _key_of(st, f"P0={p0:g}") for p0 in ALL}
+    before = {p0: (st.row(k), st.trajectory(k)) for p0, k in keys.items()}
+    cases = {p0: (st.cases_dir / f"{k}.json").read_bytes() for p0, k in keys.items()}
+    res = run(sweep_file(tmp_path), workers=1, quiet=True, store=store)
+    assert res.ran == 0 and all((st.cases_dir / f"{k}.json").read_bytes() == cases[p0] for p0, k in keys.items())
+    for p0 in (ALL[0], ALL[-1]):  # the chain's first case (cold) and its last (warm, mid-chain in effect)
+        (st.cases_dir / f"{keys[p0]}.json").unlink()
+        assert run(sweep_file(tmp_path), workers=1, quiet=True, store=store).ran == 1
+        row, traj = st.row(keys[p0]), st.trajectory(keys[p0])
+        if p0 == ALL[0]:
+            assert row["cost"] == before[p0][0]["cost"] and np.array_equal(traj["x"], before[p0][1]["x"])
+        else:
+            assert row["cost"] == pytest.approx(before[p0][0]["cost"], rel=1e-12, abs=0)
+            assert np.abs(traj["x"] - before[p0][1]["x"]).max() < 1e-7
