@@ -166,7 +166,7 @@ def _atomic_write(path: Path, data: bytes, shared: bool = False) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         if isinstance(exc, OSError) and exc.filename is None:  # a full disk: say which file
-            raise OSError(exc.errno, f"{exc.strerror or exc} (writing {path})", str(path)) from None
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
         raise
 
 
