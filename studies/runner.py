@@ -23,6 +23,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import fnmatch
+import hashlib
+import json
 import math
 import os
 import signal
@@ -867,9 +869,6 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
 def records_digest(rows) -> str:
     """SHA-256 of the records the derived tables are built from: each row's case id and
     content digest (``record_sha256``), in order."""
-    import hashlib
-    import json
-
     ids = [[r["case"], r.get("record_sha256"), r.get("group")] for r in rows]
     return hashlib.sha256(json.dumps(ids).encode()).hexdigest()
 
