@@ -983,6 +983,15 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                             raise exc
                     if live:
                         time.sleep(0.05)
+                # A worker exits only once its queue's feeder thread has written what it
+                # holds (a Dask chain's last case, trajectories and all, can exceed a
+                # pipe's buffer): read on until the workers are gone, or the pool's exit
+                # would wait for them forever.
+                procs.update(getattr(ex, "_processes", None) or {})
+                ex.shutdown(wait=False)
+                while any(p.is_alive() for p in procs.values()):
+                    drain()
+                    time.sleep(0.05)
             except BaseException:
                 # Ctrl-C, SIGTERM or an error: stop the workers now rather than wait
                 # (the pool's exit would let every running chain finish first).
