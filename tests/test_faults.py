@@ -435,7 +435,7 @@ def test_repeats_is_in_the_key_and_failed_cases_are_retried(tmp_path):
     assert again(120, 2) == 1
 
 
-def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
+def test_ipopt_table_in_a_study_file_and_an_unknown_ipopt_option_is_refused(tmp_path):
     p, store = study_file(tmp_path), tmp_path / "store"
     bad = study_file(tmp_path, name="bad", text=STUDY.format(name="bad", timeout=60, repeats=1).replace(
         "print_level = 0", "no_such_ipopt_option = 1"))
@@ -443,8 +443,10 @@ def test_ipopt_table_in_a_study_file_and_errors_make_the_run_fail(tmp_path):
                          for f in (p, bad)])
     assert ok.returncode == 0, ok.stderr
     assert [s for _, _, s in records(store).values()] == ["Solve_Succeeded"]
-    assert res.returncode == 1
-    assert "raised an error" in res.stderr
+    # An option IPOPT does not have is refused before any work (methods.ipopt_options),
+    # naming the file and the option, rather than failing every case at run time.
+    line = one_line_error(res)
+    assert str(bad) in line and "'no_such_ipopt_option' is not an IPOPT option" in line
 
 
 LIMIT_STUDY = """
