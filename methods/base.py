@@ -18,15 +18,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import os
 import shutil
-import tempfile
 import time
 from typing import Any, Callable, ClassVar
 
 import casadi as ca
 import numpy as np
 
+from . import ipopt_options, jit, size
 from .cache import LRUCache
 from .mesh import REFINE_MARGIN, Mesh, count_or_list
 from .refinement import HRule, MeshOutcome, PhRule, refine_adaptively
@@ -202,10 +201,17 @@ class Method:
         Solution
             Non-convergence is ``success=False`` with the solver's status, never an
             exception.
+
+        Raises
+        ------
+        ValueError
+            A problem larger than :data:`methods.size.LIMITS` (its unknowns or its
+            estimated memory), before any work.
         """
         if not isinstance(ocp, OCP):
             raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__} (a MultiPhaseOCP is solved "
                              "by methods.solve with a direct method)")
+        size.check(self, ocp.n_x, ocp.n_u)  # before any work: a million nodes is refused at once
         guess = Guess.from_user(ocp, guess)
         sol = self._solve(ocp, guess)
         sol.stats.setdefault("method", self.name)
@@ -610,7 +616,7 @@ class DirectMethod(Method):
 
     options = {
         **COMMON_OPTIONS,
-        "ipopt": Option(None, (dict, type(None)), None, "a dict of IPOPT options",
+        "ipopt": Option(None, (dict, type(None)), ipopt_options.check, "a dict of IPOPT options",
                         "extra IPOPT options, passed through"),
         "dual_warm_start": Option(True, bool, None, "True or False",
                                   "when the guess is a converged solution of the same NLP (a sweep's "
@@ -754,15 +760,16 @@ class DirectMethod(Method):
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's
         gradient, Jacobian and Hessian (:meth:`NLPBuilder.derivatives`). Sources and
-        libraries get unique names in the temporary folder, and CasADi removes them
-        when their functions are freed. (Given to ``nlpsol`` itself, the JIT leaves a
-        source file of the objective and constraints in the working folder.)"""
+        libraries get unique names in this process's JIT folder (:mod:`methods.jit`,
+        removed once the process is dead), and CasADi removes them when their functions
+        are freed. (Given to ``nlpsol`` itself, the JIT leaves a source file of the
+        objective and constraints in the working folder.)"""
         if not self.opts["compile"]:
             return {}
         return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
                 "jit_name": "hopstudy_jit",
                 "jit_options": {"compiler": JIT_COMPILER, "flags": ["-O1"], "verbose": False,
-                                "directory": tempfile.gettempdir() + os.sep}}
+                                "directory": jit.directory()}}
 
     def _key(self, ocp: OCP) -> tuple:
         return (type(self), self.structure_options, ocp.structure_key)

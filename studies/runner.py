@@ -23,10 +23,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import fnmatch
+import hashlib
+import json
 import math
 import os
 import signal
 import statistics
+import sys
 import threading
 import time
 import traceback
@@ -233,22 +236,57 @@ def _runtime_options(case: Case, timeout_s: float) -> dict:
     return dict(case.options)
 
 
-def _guess_from_arrays(traj: dict):
-    """A warm start from stored arrays (a resumed chain's last solved neighbour)."""
-    t = traj["t_dense"]
+@dataclasses.dataclass(frozen=True)
+class StoredStart:
+    """A chain's warm start from a stored case: plain arrays, so that it pickles to a
+    pool worker or a Dask worker, and becomes a guess only there (:meth:`guess`).
 
-    def make(values):  # on [0, T]; np.interp holds the end values outside it
-        return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
-                                           for i in range(values.shape[1])])
+    Attributes
+    ----------
+    arrays : dict of str to numpy.ndarray
+        The stored case's Solution (:meth:`methods.Solution.as_arrays`: nodes, mesh,
+        resampled interpolants) when its record has one, else its dense samples
+        ``t_dense`` (s), ``x_dense``, ``u_dense`` (records of older versions).
+    """
 
-    return {"x": make(traj["x_dense"]), "u": make(traj["u_dense"]), "T": float(t[-1])}
+    arrays: dict
+
+    @classmethod
+    def of(cls, traj: dict | None) -> "StoredStart | None":
+        """The start kept in a case's stored arrays (:meth:`Store.trajectory`), or None."""
+        if not traj:
+            return None
+        sol = {k[len(SOLUTION_PREFIX):]: v for k, v in traj.items() if k.startswith(SOLUTION_PREFIX)}
+        if sol:
+            return cls(sol)
+        if "t_dense" in traj:
+            return cls({k: traj[k] for k in ("t_dense", "x_dense", "u_dense")})
+        return None
+
+    def guess(self):
+        """A :class:`methods.Solution` (ocp None) or, from dense samples, a dict
+        ``{"x": x(t), "u": u(t), "T": horizon}`` for :func:`_as_guess`."""
+        if "t_dense" not in self.arrays:
+            from methods import Solution
+
+            return Solution.from_arrays(self.arrays)
+        t = self.arrays["t_dense"]
+
+        def make(values):  # on [0, T]; np.interp holds the end values outside it
+            return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
+                                               for i in range(values.shape[1])])
+
+        return {"x": make(self.arrays["x_dense"]), "u": make(self.arrays["u_dense"]), "T": float(t[-1])}
 
 
 def _as_guess(prev, ocp):
-    """Turn the previous case's result into a ``guess`` for ``ocp``."""
+    """Turn the previous case's result (a Solution, or a :class:`StoredStart`) into a
+    ``guess`` for ``ocp``."""
     if prev is None:
         return None
-    if isinstance(prev, dict):  # from stored arrays
+    if isinstance(prev, StoredStart):
+        prev = prev.guess()
+    if isinstance(prev, dict):  # from stored dense samples
         from methods.base import rescale_time
 
         T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
@@ -294,6 +332,8 @@ def _solution_arrays(sol) -> dict:
 #: continuation (or the cold start of a chain's first case), the backward pass's
 #: re-solve from the right neighbour, and the seeded perturbed starts.
 FORWARD, BACKWARD = "forward", "backward"
+#: Flag of a progress event for a case another run finished meanwhile (found stored).
+STORED = "stored"
 #: The kept optimum changed branch when its cost is below the forward one's by more
 #: than this (relative).
 BRANCH_REL = 1e-6
@@ -585,12 +625,12 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             return None
         key = case.key(version)
         store.claim(key)  # waits while another run computes the case
-        stored = store.load(key)
+        stored = store.load(key, records.identity(case))
         if not reuse.keeps(stored):
             return None
         store.release(key)
         traj = store.trajectory(key) if stored["verified"] else None
-        return stored, traj, (_guess_from_arrays(traj) if traj is not None and "t_dense" in traj else None)
+        return stored, traj, StoredStart.of(traj)
 
     def solve(case, prev, **kw):
         if events is not None:
@@ -602,7 +642,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         row["key"] = key
         if store is not None:
             store.claim(key)  # held since the case started, unless it was a stored one
-            if not reuse.keeps(store.load(key)):  # else a run that ignored the lock wrote it
+            # (else a run that ignored the lock wrote it)
+            if not reuse.keeps(store.load(key, records.identity(case))):
                 store.write_case(key, row, traj)
             store.release(key)  # the record is final: its lock file goes
         elif sink is not None:
@@ -623,8 +664,8 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
                     screen.record(bool(row.get("verified")))
                 result = (row, traj, None, [])  # final: no backward re-solve
                 if not backward:
-                    if events is not None:
-                        events.put(("done", case.case_id, records.outcome(row)))
+                    if events is not None:  # another run's case: not solved by this one
+                        events.put(("done", case.case_id, records.outcome(row), STORED))
                     continue
             else:
                 result = solve(case, prev, screen=screen)
@@ -641,7 +682,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             (row, traj, sol, starts), was_stored = results[i]
             if was_stored:
                 if events is not None:
-                    events.put(("done", cases[i].case_id, records.outcome(row)))
+                    events.put(("done", cases[i].case_id, records.outcome(row), STORED))
                 continue
             right = results[i + 1][0][2] if i + 1 < len(results) else None
             if starts and right is not None and right.verified:
@@ -714,6 +755,31 @@ def _hold_nlps_of(cases) -> None:
     _HELD = owner
 
 
+#: Exit status of a worker process that found itself asked to run a study while it
+#: started (:func:`_refuse_in_a_starting_worker`); its parent then stops with
+#: :data:`UNGUARDED_MESSAGE` instead of starting more workers.
+UNGUARDED_EXIT = 86
+UNGUARDED_MESSAGE = ("studies.run was called again in a worker process as it started: the script {main} calls it "
+                     "at its top level, and every worker process imports that script. Put the call under "
+                     "`if __name__ == \"__main__\":` (as examples/sweep_study.py does)")
+
+
+def _main_file() -> str:
+    main = sys.modules.get("__mp_main__") or sys.modules.get("__main__")  # a starting worker's, or ours
+    return repr(getattr(main, "__file__", None) or "(the main script)")
+
+
+def _refuse_in_a_starting_worker() -> None:
+    """End a worker process whose start (spawn re-imports the main script) calls
+    :func:`run`: without the script's ``__main__`` guard every worker would start a
+    pool of its own. One line, and :data:`UNGUARDED_EXIT`."""
+    import multiprocessing as mp
+
+    if getattr(mp.current_process(), "_inheriting", False):
+        print(f"hopstudy: {UNGUARDED_MESSAGE.format(main=_main_file())}", file=sys.stderr, flush=True)
+        os._exit(UNGUARDED_EXIT)
+
+
 def _default_store(study: Study, given) -> Path:
     if given is not None:
         return Path(given)
@@ -774,6 +840,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     RuntimeError
         A Dask cluster that lost every worker, or a pool that kept losing workers.
     """
+    _refuse_in_a_starting_worker()
     study = load_study(name_or_path, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
@@ -792,7 +859,8 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     st.check(write=False)
     keys = {c.case_id: c.key(version) for c in cases}
     reuse = Reuse(study.case_timeout_s, force=force, retry_failed=retry_failed)
-    done = {k for k in set(keys.values()) if reuse.keeps(st.load(k))}
+    # Each record is checked against the case it is loaded for (records.identity).
+    done = {keys[c.case_id] for c in cases if reuse.keeps(st.load(keys[c.case_id], records.identity(c)))}
     chains: dict[str, list[Case]] = {}
     for c in cases:
         chains.setdefault(c.chain, []).append(c)
@@ -810,10 +878,10 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         before = [c for c in chain if c.position < todo[0].position and keys[c.case_id] in done]
         start = None
         for c in reversed(before):
-            r = st.row(keys[c.case_id])
+            r = st.row(keys[c.case_id], records.identity(c))
             traj = st.trajectory(keys[c.case_id])
-            if r.get("verified") and traj is not None and "t_dense" in traj:
-                start = _guess_from_arrays(traj)
+            if r.get("verified") and StoredStart.of(traj) is not None:
+                start = StoredStart.of(traj)
                 break
         jobs.append((todo, start))
     # Longest first, so no long chain starts last while the other workers idle: the
@@ -825,28 +893,31 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.check(write=True)
         st.clean_temporaries()
         st.clean_stale_locks()
-        st.path.mkdir(parents=True, exist_ok=True)
+        st.make_folder()
         st.write_study_file(study.text)
     progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet,
                         weights={c.case_id: CASE_SECONDS.get(c.kind, CASE_SECONDS["solve"])
                                  for todo, _ in jobs for c in todo})
+    taken = 0
     try:
         if n_todo:
             if scheduler is not None:
                 _run_dask(jobs, scheduler, st, study, version, progress, reuse, cluster_timeout_s)
             else:
-                _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
-                          progress, reuse, st=st)
+                taken = _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
+                                  progress, reuse, st=st)
     finally:
         progress.close()
     reseeded = _best_optimum_pass(study, cases, st, version, quiet)
     tables = _tables(st, cases, keys)
-    if n_todo or reseeded or not (st.path / "table.parquet").is_file():
-        whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
+    # The derived tables follow the records on every run, one with nothing to compute
+    # included: rewritten when their records changed or a file is missing or altered.
+    whole = tables if not only else _tables(st, study.cases, {c.case_id: c.key(version) for c in study.cases})
+    digest = records_digest(whole.rows)
+    if not st.tables_current(digest):
         try:
-            st.write_table(whole.table)
-            for view in records.VIEWS.values():
-                st.write_table(getattr(whole, view), view)
+            st.write_tables({"table": whole.table, **{view: getattr(whole, view) for view in records.VIEWS.values()}},
+                            digest)
         except OSError:
             if n_todo or reseeded:
                 raise  # else a complete, read-only store: its cases are the result
@@ -854,7 +925,15 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         ran_now = {c.case_id for todo, _ in jobs for c in todo}
         for line in summary_lines(r for r in tables.rows if r.get("case") in ran_now):
             progress_logger.info(f"[{study.name}] solver messages: {line} (in the cases' solver_output)")
-    return StudyResult(study, tables, st, keys, ran=n_todo, skipped=n_skipped)
+    # A case a concurrent run finished while this one waited for its lock is "from the store".
+    return StudyResult(study, tables, st, keys, ran=n_todo - taken, skipped=n_skipped + taken)
+
+
+def records_digest(rows) -> str:
+    """SHA-256 of the records the derived tables are built from: each row's case id and
+    content digest (``record_sha256``), in order."""
+    ids = [[r["case"], r.get("record_sha256"), r.get("group")] for r in rows]
+    return hashlib.sha256(json.dumps(ids).encode()).hexdigest()
 
 
 def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool) -> int:
@@ -884,7 +963,7 @@ def _tables(st: Store, cases, keys) -> records.Tables:
     shared by several cases appears under each case's own id, group and sweep values."""
     rows = []
     for c in cases:
-        row = st.load(keys[c.case_id])
+        row = st.load(keys[c.case_id], records.identity(c))
         if row is not None:
             rows.append({**row, "case": c.case_id, "group": c.group,
                          **{f"sweep_{k}": v for k, v in c.sweep.items()}})
@@ -904,11 +983,11 @@ HARD_LIMIT_GRACE_S = 2.0
 def _stored_start(st: Store, chain: list, version: str):
     """A warm start from the last verified stored case of ``chain`` (or None)."""
     for c in reversed(chain):
-        row = st.load(c.key(version))
+        row = st.load(c.key(version), records.identity(c))
         if row is not None and row["verified"]:
-            traj = st.trajectory(c.key(version))
-            if traj is not None and "t_dense" in traj:
-                return _guess_from_arrays(traj)
+            found = StoredStart.of(st.trajectory(c.key(version)))
+            if found is not None:
+                return found
     return None
 
 
@@ -943,6 +1022,7 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
     hard_limit = timeout_s * 1.1 + HARD_LIMIT_GRACE_S
     deaths: dict[str, int] = {}
     done: set[str] = set()  # case ids finished in this run
+    stored: set[str] = set()  # of these, those another run finished meanwhile
     pending, fruitless = list(jobs), 0
     while pending:
         events = ctx.Queue()  # a fresh queue: a worker killed mid-put may leave the old one locked
@@ -961,6 +1041,8 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                         sink(*ev[1:])
                 elif ev[1] not in done:
                     done.add(ev[1])
+                    if ev[3:] == (STORED,):
+                        stored.add(ev[1])
                     progress.update(ev[1], ev[2])
 
         n_done_before = len(done)
@@ -971,8 +1053,10 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                                  start, None, reuse, None if st is not None else _EventSink()): (todo, start)
                        for todo, start in pending}
             live = set(futures)
+            procs = {}  # pid -> worker Process, kept past a break (the pool forgets its workers)
             try:
                 while live:
+                    procs.update(getattr(ex, "_processes", None) or {})
                     drain()
                     _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress)
                     for f in [f for f in live if f.done()]:
@@ -984,6 +1068,15 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                             raise exc
                     if live:
                         time.sleep(0.05)
+                # A worker exits only once its queue's feeder thread has written what it
+                # holds (a Dask chain's last case, trajectories and all, can exceed a
+                # pipe's buffer): read on until the workers are gone, or the pool's exit
+                # would wait for them forever.
+                procs.update(getattr(ex, "_processes", None) or {})
+                ex.shutdown(wait=False)
+                while any(p.is_alive() for p in procs.values()):
+                    drain()
+                    time.sleep(0.05)
             except BaseException:
                 # Ctrl-C, SIGTERM or an error: stop the workers now rather than wait
                 # (the pool's exit would let every running chain finish first).
@@ -996,6 +1089,8 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
         drain()
         events.close()
         fruitless = 0 if len(done) > n_done_before else fruitless + 1
+        if broken and any(p.exitcode == UNGUARDED_EXIT for p in procs.values()):
+            raise RuntimeError(UNGUARDED_MESSAGE.format(main=_main_file()))
         if broken and fruitless >= 3:
             raise RuntimeError("the process pool lost its workers 3 times in a row without finishing a case")
         pending = []
@@ -1017,6 +1112,7 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                 # The chain's own order (not position): a chain may run a sweep from either end.
                 before = todo[:todo.index(left[0])]
                 pending.append((left, (_stored_start(st, before, version) if st is not None else None) or start))
+    return len(stored)
 
 
 def _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, progress) -> None:

@@ -9,6 +9,9 @@ Layout of ``STORE/NAME/``::
     table.parquet     every case's common columns, rebuilt from cases/ after each run
     solves.parquet    the same for each kind's view (bounds.parquet, windows.parquet):
                       :class:`studies.records.Tables`
+    tables.json       the digest of the records the tables were built from and each
+                      table file's SHA-256, written after them: a run rebuilds the tables
+                      whenever either disagrees (:meth:`Store.tables_current`)
     study.toml        the study file of the last run
 
 Guarantees
@@ -18,14 +21,26 @@ Guarantees
   complete files. A temporary's name carries its writer's host and pid; it is removed
   only once that process is dead, so a second run never deletes a first run's file.
 - A record counts as done only if it parses, has the fields and types of
-  :data:`RECORD_FIELDS`, names its own key, and its trajectory file (when it has one)
-  is the very file it was written with (SHA-256). Anything else is moved to
-  ``corrupt/``, reported in one line that names the file, and treated as missing.
+  :data:`RECORD_FIELDS`, is the content it was written with (``record_sha256``, the
+  SHA-256 of its canonical JSON without that field: an edited ``cost`` or
+  ``verified`` fails), names its own key, describes the case it is loaded for (its
+  ``kind``, ``method``, ``options`` and scenario fields, ``param_*`` included, equal
+  to that case's: :meth:`Store.load`'s ``expect``), and its trajectory file (when it
+  has one) is the very file it was written with (``traj_sha256``). Anything else is
+  moved to ``corrupt/``, reported in one line that names the file, and treated as
+  missing, so the case is computed again.
 - A case is computed and its files written under its lock (``fcntl.flock``, released
   by the kernel when the holder dies), so two runs on one store never interleave a
   case's files. The holder removes the lock file as it releases it; the files of
   holders that died are removed by :meth:`Store.clean_stale_locks`.
-- Files are created with mode ``0666`` less the umask (``0644`` usually).
+- Files are created with mode ``0666`` less the umask (``0644`` usually). In a
+  shared store, one whose folder (or its nearest existing parent) has the setgid bit
+  (``chmod g+s``), every file and folder the store makes is group-readable and
+  -writable whatever the umask, so that the group's members resume each other's runs
+  (README, "Sharing a store").
+- A lock file left by a dead process never blocks another user: it is locked through
+  a read-only descriptor when it cannot be opened for writing, and one that cannot be
+  removed stays, free, for the next holder.
 """
 
 from __future__ import annotations
@@ -38,6 +53,7 @@ import json
 import os
 import secrets
 import socket
+import stat
 import sys
 import time
 from pathlib import Path
@@ -45,11 +61,23 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["Store", "StoreError", "RECORD_FIELDS"]
+__all__ = ["Store", "StoreError", "RECORD_FIELDS", "record_digest"]
 
 #: Fields every stored row has, with their types: what "matches the schema" means.
 RECORD_FIELDS = {"key": (str,), "case": (str,), "status": (str,), "verified": (bool,), "success": (bool,),
-                 "cost": (int, float), "traj_sha256": (str, type(None))}
+                 "cost": (int, float), "traj_sha256": (str, type(None)), "record_sha256": (str,)}
+
+
+def _canonical(row: dict) -> bytes:
+    """A record's JSON text with sorted keys (the bytes its digest is taken of)."""
+    return json.dumps(row, default=_json_default, sort_keys=True).encode()
+
+
+def record_digest(row: dict) -> str:
+    """SHA-256 (hex) of a record's content: its canonical JSON without ``record_sha256``,
+    as read back (so the digest of what was written equals the digest of what is read)."""
+    content = json.loads(_canonical({k: v for k, v in row.items() if k != "record_sha256"}))
+    return hashlib.sha256(_canonical(content)).hexdigest()
 
 _HOST = socket.gethostname().replace(".", "_")
 
@@ -90,21 +118,71 @@ def _same_file(fd: int, path: Path) -> bool:
     return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+#: Mode bits added to every file (and, with search and setgid, folder) of a shared store.
+GROUP_RW = stat.S_IRGRP | stat.S_IWGRP
+
+
+def _is_shared(path: Path) -> bool:
+    """Whether ``path`` (or its nearest existing parent) has the setgid bit: a group's store."""
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    try:
+        return bool(p.stat().st_mode & stat.S_ISGID)
+    except OSError:
+        return False
+
+
+def _make_dirs(d: Path, shared: bool) -> None:
+    """``mkdir -p``; in a shared store each folder made is also group-writable and setgid."""
+    if d.is_dir():
+        return
+    _make_dirs(d.parent, shared)
+    with contextlib.suppress(FileExistsError):
+        d.mkdir()
+        if shared:
+            os.chmod(d, d.stat().st_mode | GROUP_RW | stat.S_IXGRP | stat.S_ISGID)
+
+
+def _share(fd: int, shared: bool) -> None:
+    """Make a file this process created group-readable and -writable in a shared store."""
+    if shared:
+        os.fchmod(fd, os.fstat(fd).st_mode & 0o777 | GROUP_RW)
+
+
+def _atomic_write(path: Path, data: bytes, shared: bool = False) -> None:
     """Write ``data`` to a temporary file beside ``path``, then rename it over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    _make_dirs(path.parent, shared)
     tmp = _temp_name(path)
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
     try:
+        _share(fd, shared)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:  # a full disk: say which file
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
         raise
+
+
+def _open_lock(path: Path, create: bool) -> int:
+    """A descriptor to ``flock`` a lock file through: read-write, or read-only where
+    the file is another user's (``flock`` needs no write access)."""
+    try:
+        return os.open(path, os.O_RDWR | (os.O_CREAT if create else 0), 0o666)
+    except PermissionError:
+        return os.open(path, os.O_RDONLY)
+
+
+def _share_lock(fd: int, shared: bool) -> None:
+    """A lock file made group-writable in a shared store (when this user owns it)."""
+    if shared and os.fstat(fd).st_uid == os.geteuid():
+        _share(fd, shared)
 
 
 def _default_report(message: str) -> None:
@@ -133,6 +211,11 @@ class Store:
         self.corrupt_dir = self.path / "corrupt"
         self.report = report or _default_report
         self._held: dict[str, int] = {}  # key -> the locked file's descriptor
+        self.shared = _is_shared(self.path)
+
+    def make_folder(self) -> None:
+        """Create the study's folder (group-writable in a shared store)."""
+        _make_dirs(self.path, self.shared)
 
     # -- checks before any work ------------------------------------------------
 
@@ -192,10 +275,11 @@ class Store:
         """
         if key in self._held:
             return
-        self.locks_dir.mkdir(parents=True, exist_ok=True)
+        _make_dirs(self.locks_dir, self.shared)
         path = self.locks_dir / f"{key}.lock"
         while True:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+            fd = _open_lock(path, create=True)
+            _share_lock(fd, self.shared)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX)
                 if _same_file(fd, path):
@@ -212,8 +296,10 @@ class Store:
         if fd is None:
             return
         try:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(self.locks_dir / f"{key}.lock")  # before unlocking: no one holds it then
+            # Before unlocking: no one holds it then. (A file the folder does not let this
+            # user remove stays, free, for the next holder.)
+            with contextlib.suppress(FileNotFoundError, PermissionError):
+                os.unlink(self.locks_dir / f"{key}.lock")
             fcntl.flock(fd, fcntl.LOCK_UN)
         finally:
             os.close(fd)
@@ -243,8 +329,8 @@ class Store:
         n = 0
         for path in self.locks_dir.glob("*.lock"):
             try:
-                fd = os.open(path, os.O_RDWR)
-            except FileNotFoundError:
+                fd = _open_lock(path, create=False)
+            except (FileNotFoundError, PermissionError):  # gone, or unreadable: not ours to judge
                 continue
             try:
                 try:
@@ -252,7 +338,10 @@ class Store:
                 except BlockingIOError:  # a live holder
                     continue
                 if _same_file(fd, path):
-                    path.unlink()
+                    try:
+                        path.unlink()
+                    except PermissionError:  # another user's, in a folder this one cannot change
+                        continue
                     n += 1
             finally:
                 os.close(fd)
@@ -260,7 +349,7 @@ class Store:
 
     # -- reading, with checks ----------------------------------------------------
 
-    def _problem(self, key: str):
+    def _problem(self, key: str, expect: dict | None = None):
         """``(row, None)`` for a good record, ``(None, None)`` for none, ``(None, reason)`` for a bad one."""
         p = self.cases_dir / f"{key}.json"
         try:
@@ -279,8 +368,14 @@ class Store:
             v = row[field]
             if not isinstance(v, types) or (bool not in types and isinstance(v, bool)):
                 return None, f"field `{field}` is {repr(v)[:60]}"
+        if record_digest(row) != row["record_sha256"]:
+            return None, "its content is not what was written (record_sha256 differs): it was edited"
         if row["key"] != key:
             return None, f"its key is {row['key']!r}, not {key!r}"
+        for field, want in (expect or {}).items():
+            if not _same_value(row.get(field), json.loads(_canonical({"v": want}))["v"]):
+                return None, (f"it is the record of another case: its `{field}` is {repr(row.get(field))[:60]}, "
+                              f"not {repr(want)[:60]}")
         if row["traj_sha256"] is not None:
             t = self.traj_dir / f"{key}.npz"
             try:
@@ -291,19 +386,26 @@ class Store:
                 return None, f"its trajectory {t.relative_to(self.path)} is not the one it was written with"
         return row, None
 
-    def load(self, key: str) -> dict | None:
+    def load(self, key: str, expect: dict | None = None) -> dict | None:
         """The case's row if its record passes every check, else None.
+
+        Parameters
+        ----------
+        key : str
+        expect : dict, optional
+            Fields the record must have, with these values (the identity of the case
+            it is loaded for: :func:`studies.records.identity`).
 
         A record that fails is moved to ``corrupt/`` (after re-checking under the
         case's lock, so a record being written is not mistaken for a bad one) and
         reported in one line; the case then counts as missing.
         """
-        row, reason = self._problem(key)
+        row, reason = self._problem(key, expect)
         if reason is None:
             return row
         try:
             with self.lock(key):
-                row, reason = self._problem(key)
+                row, reason = self._problem(key, expect)
                 if reason is None:
                     return row
                 self._quarantine(key, reason)
@@ -313,7 +415,7 @@ class Store:
         return None
 
     def _quarantine(self, key: str, reason: str) -> None:
-        self.corrupt_dir.mkdir(parents=True, exist_ok=True)
+        _make_dirs(self.corrupt_dir, self.shared)
         stamp = time.strftime("%Y%m%dT%H%M%S")
         for p in (self.cases_dir / f"{key}.json", self.traj_dir / f"{key}.npz"):
             if p.exists():
@@ -331,8 +433,9 @@ class Store:
             return set()
         return {p.stem for p in self.cases_dir.glob("*.json") if self.load(p.stem) is not None}
 
-    def row(self, key: str) -> dict:
-        row = self.load(key)
+    def row(self, key: str, expect: dict | None = None) -> dict:
+        """The case's row (:meth:`load`); KeyError when there is none that passes the checks."""
+        row = self.load(key, expect)
         if row is None:
             raise KeyError(f"no finished case {key!r} in {self.path}")
         return row
@@ -363,27 +466,57 @@ class Store:
                 np.savez_compressed(buf, **arrays)
                 data = buf.getvalue()
                 digest = hashlib.sha256(data).hexdigest()
-                _atomic_write(self.traj_dir / f"{key}.npz", data)
+                _atomic_write(self.traj_dir / f"{key}.npz", data, self.shared)
             else:
                 with contextlib.suppress(FileNotFoundError):
                     (self.traj_dir / f"{key}.npz").unlink()  # no stale arrays beside a new row
             record = {**row, "key": key, "traj_sha256": digest}
-            _atomic_write(self.cases_dir / f"{key}.json",
-                          json.dumps(record, default=_json_default, sort_keys=True).encode())
+            record["record_sha256"] = record_digest(record)
+            _atomic_write(self.cases_dir / f"{key}.json", _canonical(record), self.shared)
+
+    def tables_current(self, records_sha256: str) -> bool:
+        """Whether the derived tables were built from the records of digest
+        ``records_sha256`` and every table file is the one written then."""
+        try:
+            meta = json.loads((self.path / "tables.json").read_text())
+            if meta["records_sha256"] != records_sha256:
+                return False
+            return all(hashlib.sha256((self.path / name).read_bytes()).hexdigest() == digest
+                       for name, digest in meta["files"].items())
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            return False
+
+    def write_tables(self, frames: dict, records_sha256: str) -> None:
+        """Write each frame as ``NAME.parquet``, then ``tables.json`` (their digests and
+        ``records_sha256``), each atomically."""
+        files = {}
+        for name, df in frames.items():
+            p = self.write_table(df, name)
+            files[p.name] = hashlib.sha256(p.read_bytes()).hexdigest()
+        _atomic_write(self.path / "tables.json",
+                      json.dumps({"records_sha256": records_sha256, "files": files}, sort_keys=True).encode(),
+                      self.shared)
 
     def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
         """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""
         p = self.path / f"{name}.parquet"
         buf = io.BytesIO()
         df.to_parquet(buf, index=False)
-        _atomic_write(p, buf.getvalue())
+        _atomic_write(p, buf.getvalue(), self.shared)
         return p
 
     def write_study_file(self, text: str) -> None:
         p = self.path / "study.toml"
         if p.is_file() and p.read_text(errors="replace") == text:
             return  # unchanged: a complete store may be read-only
-        _atomic_write(p, text.encode())
+        _atomic_write(p, text.encode(), self.shared)
+
+
+def _same_value(a, b) -> bool:
+    """Equality of two JSON values, NaN equal to NaN (a free flight time, say)."""
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True
+    return type(a) is type(b) and a == b
 
 
 def _json_default(o):
