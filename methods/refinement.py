@@ -48,7 +48,7 @@ class MeshOutcome(enum.Enum):
 #: the loop's target); ``stats["mesh_status"]`` is the formatted message.
 MESSAGES = {
     MeshOutcome.CONVERGED: "converged: max error estimate {max_error:.2e} <= mesh_tol {mesh_tol:.0e}{tightened}, "
-                           "every switch on a knot, verified, at iteration {iteration}",
+                           "switch residual {switch_residual:.1e}, verified, at iteration {iteration}",
     MeshOutcome.UNVERIFIED_AT_LIMIT: "not verified: the mesh meets mesh_tol {mesh_tol:.0e}{tightened} (max error "
                                      "estimate {max_error:.2e}) but its solution failed verification, and "
                                      "max_mesh_iterations is spent, at iteration {iteration}",
@@ -64,6 +64,11 @@ MESSAGES = {
 #: from the switch's estimate (estimates from a costate are accurate to a small fraction
 #: of the node spacing; a knot the NLP left loose slides by much more).
 SERVE_FRACTION = 0.25
+
+#: Free-knot solves in a row that may leave a switch unserved (no free knot near it, or
+#: one pressed against its bracket) before the rule places breaks at the switches by
+#: hand instead, as for ``knots="fixed"``.
+FREE_KNOT_ATTEMPTS = 3
 
 #: Where a segment's estimate is this far below the target and another segment needs
 #: a re-solve anyway, its degree falls (a neighbour's mesh may be larger than needed).
@@ -227,6 +232,7 @@ class PhRule:
                  free_knots: bool = True):
         self.min_nodes, self.max_nodes = min_nodes, max_nodes
         self.integrator, self.own_costate, self.free_knots = integrator, own_costate, free_knots
+        self._unserved = 0  # free-knot solves in a row that left a switch unserved
 
     def estimate(self, sol, mesh: Mesh) -> Estimate:
         solved = solved_mesh(mesh, sol)
@@ -287,6 +293,13 @@ class PhRule:
         coarse = self._coarsen(mesh, errors, target) if np.any(errors > target) else mesh
         refined = refine(coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes,
                          order=self.order)
+        if self.free_knots and mesh.free:
+            self._unserved = self._unserved + 1 if est.residual > 0 else 0
+            if self._unserved >= FREE_KNOT_ATTEMPTS:
+                # The switch structure does not settle (near a feasibility limit the arcs
+                # come and go): from here on, breaks are placed at the switches instead.
+                self.free_knots = False
+                refined = Mesh(refined.breaks, refined.nodes)
         if not self.free_knots:
             return place_switches(refined, est.switches, tf, default_nodes=self._split_nodes)
         # Each switch's knot: where the NLP put it, unless none serves the switch or it

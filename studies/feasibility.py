@@ -284,7 +284,11 @@ def _energy_options(name: str, opts: dict) -> dict:
     cls = methods.get_method(name)
     if "mesh" not in cls.options or "mesh" in opts:
         return opts
-    return {**opts, "mesh": "adaptive"}
+    # Breaks placed at the switches, not free knots: these flights lie next to a
+    # feasibility limit, where the arcs come and go between solves and free knots settle
+    # late (the seed at 1 % above its bound, lgl from 16 x 10: 68 s against 10 s).
+    return {**opts, "mesh": "adaptive", **({"knots": "fixed"} if "knots" in cls.options and "knots" not in opts
+                                           else {})}
 
 
 def solve_min_max(ocp: OCP, method: str = "lgl", formulation: str = "scaled",
