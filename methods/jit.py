@@ -23,7 +23,8 @@ _HOST = socket.gethostname().replace("-", "_")
 _MADE: dict[int, Path] = {}  # pid -> its folder (a forked child makes its own)
 
 
-def _alive(pid: int) -> bool:
+def alive(pid: int) -> bool:
+    """Whether a process of this id exists (one of another user's counts)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -39,7 +40,7 @@ def clean_dead(root: Path | None = None) -> int:
     n = 0
     for d in root.glob(f"{PREFIX}{_HOST}-*"):
         pid = d.name.rsplit("-", 1)[-1]
-        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+        if pid.isdigit() and int(pid) != os.getpid() and not alive(int(pid)):
             shutil.rmtree(d, ignore_errors=True)
             n += 1
     return n

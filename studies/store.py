@@ -61,6 +61,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from methods.jit import alive as _alive
+
 __all__ = ["Store", "StoreError", "RECORD_FIELDS", "record_digest"]
 
 #: Fields every stored row has, with their types: what "matches the schema" means.
@@ -96,16 +98,6 @@ def _temp_owner(p: Path):
     if len(parts) != 5 or parts[-1] != "tmp" or not parts[2].isdigit():
         return None
     return parts[1], int(parts[2])
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's live process
-        return True
-    return True
 
 
 def _same_file(fd: int, path: Path) -> bool:
