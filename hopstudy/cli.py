@@ -433,6 +433,8 @@ def _report_command(args) -> int:
     configure()  # progress lines (off a terminal) and messages on stderr
 
     _check_output_folder(args.out, "--out")
+    if args.quick and args.study not in ("paper", "suite"):
+        raise ValueError(f"--quick applies to the paper and suite studies only, not to {args.study!r}")
     quick_paper = args.quick and args.study == "paper"
     paths = build("paper-quick" if quick_paper else args.study, out=args.out, store=args.store, workers=args.workers,
                   quiet=args.quiet, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),

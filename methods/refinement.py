@@ -290,7 +290,8 @@ class PhRule:
         mesh, errors = est.solved, np.asarray(est.errors, dtype=float)
         if force:
             errors = np.maximum(errors, 10 * target)
-        coarse = self._coarsen(mesh, errors, target) if np.any(errors > target) else mesh
+        # (Coarsening goes with free knots: the placed-break loop is kept as it was.)
+        coarse = self._coarsen(mesh, errors, target) if self.free_knots and np.any(errors > target) else mesh
         refined = refine(coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes,
                          order=self.order)
         if self.free_knots and mesh.free:

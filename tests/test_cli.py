@@ -311,7 +311,7 @@ def test_quick_is_the_paper_study_only_and_a_stated_subset_of_it(tmp_path, capsy
     from studies import load_study
 
     assert main(["report", "methods", "--quick", "--out", str(tmp_path / "o"), "--quiet"]) == 2
-    assert "--quick applies to the paper study only" in capsys.readouterr().err
+    assert "--quick applies to the paper and suite studies only" in capsys.readouterr().err
     quick, full = load_study("paper-quick"), load_study("paper")
     # Every figure's group is there, each with fewer cases than the paper study's.
     groups = {c.group for c in quick.cases}
