@@ -755,7 +755,17 @@ class DirectMethod(Method):
         if self.mesh_order is not None:
             return HRule(order=self.mesh_order, integrator=o["verify_integrator"], own_costate=self.smooth_costate)
         return PhRule(min_nodes=o["mesh_min_nodes"], max_nodes=o["mesh_max_nodes"], integrator=o["verify_integrator"],
-                      own_costate=self.smooth_costate, free_knots=o["knots"] != "fixed")
+                      own_costate=self.smooth_costate, free_knots=self._free_knots())
+
+    def _free_knots(self) -> bool:
+        """Whether the adaptive loop puts free knots at the switches: on request
+        (``knots`` "free" or brackets), else (None) for the methods whose own costate
+        locates the switches (LG, LGR). LGL's and CGL's switch estimates come from the
+        adjoint costate and their costs converge more slowly with the degree; there free
+        knots settle late (seed-umax15 from 4 x 10 at mesh_tol 1e-8: 7 solves against
+        4), so their default places the breaks at the switches."""
+        knots = self.opts["knots"]
+        return knots != "fixed" and (knots is not None or self.smooth_costate)
 
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's

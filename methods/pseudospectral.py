@@ -240,8 +240,9 @@ class Pseudospectral(DirectMethod):
                     'segment breaks as decision variables: "free" lets the NLP place every interior break of '
                     "`segments` within the midpoints to its neighbours (Ross and Fahroo's soft knots); a list "
                     "gives each break's bracket (fractions of the final time) or None for a fixed break. "
-                    'Adaptive meshes put free knots at the switches unless knots="fixed" (breaks placed at the '
-                    "estimated switches instead); None: fixed on fixed meshes, free at the switches on adaptive ones"),
+                    'Adaptive meshes: "free" puts free knots at the switches, "fixed" places breaks at the '
+                    "estimated switches; None: fixed on fixed meshes, and on adaptive ones free for lg and lgr, "
+                    "placed for lgl and cgl"),
                 "bound_arcs": Option(
                     None, (list, tuple, type(None)), _bound_arcs_check,
                     "None, or one list per segment with one of -1, 0, +1 per control",

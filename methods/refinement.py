@@ -167,7 +167,10 @@ def solved_mesh(mesh: Mesh, sol) -> Mesh:
     breaks = list(mesh.breaks)
     for j, v in zip(mesh.free, sol.extras["knots"]):
         breaks[j] = float(v)
-    knots = tuple(None if k is None else (min(k[0], breaks[j + 1]), max(k[1], breaks[j + 1]))
+    # Each bracket, held within the solved neighbours (a neighbouring free knot may have
+    # moved into it) and around the knot itself.
+    knots = tuple(None if k is None else (min(max(k[0], breaks[j]), breaks[j + 1]),
+                                          max(min(k[1], breaks[j + 2]), breaks[j + 1]))
                   for j, k in enumerate(mesh.knots))
     return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs, mesh.state_arcs)
 

@@ -56,7 +56,7 @@ def test_knots_option_is_checked():
 
 @pytest.mark.parametrize("method", PSEUDOSPECTRAL)
 def test_adaptive_minimum_time(method):
-    sol = solve(min_time(), method=method, nodes=10, mesh="adaptive", mesh_tol=1e-9)
+    sol = solve(min_time(), method=method, nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.t_final - 2.0) < 1e-8
     assert len(sol.stats["mesh_history"]) <= 3
@@ -66,7 +66,7 @@ def test_adaptive_minimum_time(method):
 @pytest.mark.parametrize("method", PSEUDOSPECTRAL)
 def test_adaptive_moon_lander(method):
     ocp, J, ts, tf = moon_lander()
-    sol = solve(ocp, method=method, nodes=10, mesh="adaptive", mesh_tol=1e-9)
+    sol = solve(ocp, method=method, nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.cost - J) / J < 1e-8
     assert abs(sol.t_final - tf) < 1e-8
@@ -107,11 +107,11 @@ def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax1
 
 
 @pytest.mark.parametrize("method", ["lgl", "cgl"])
-def test_hopper_default_adaptive_lobatto_schemes(method, seed_umax15):
-    """LGL and CGL reach the same switches in 3 solves, verified, but their cost
-    converges more slowly with the degree than LG's and LGR's: within 1e-7."""
+def test_hopper_free_knots_lobatto_schemes(method, seed_umax15):
+    """LGL and CGL with free knots reach the same switches in 3 solves, verified, but
+    their cost converges more slowly with the degree than LG's and LGR's: within 1e-7."""
     ocp, J = seed_umax15
-    sol = solve(ocp, method=method, mesh="adaptive")
+    sol = solve(ocp, method=method, mesh="adaptive", knots="free")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.cost - J) / J < 1e-7
     assert len(sol.stats["mesh_history"]) <= 3
