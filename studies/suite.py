@@ -139,9 +139,9 @@ def is_suite(name_or_path) -> bool:
     """Whether a study name or file is a suite study (a TOML file with a ``[suite]`` table)."""
     p = _path(name_or_path)
     try:
-        return "suite" in tomllib.loads(p.read_text())
-    except (OSError, tomllib.TOMLDecodeError):
-        return False
+        return "suite" in tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, RecursionError, tomllib.TOMLDecodeError):
+        return False  # not a suite; the study loader says what is wrong with the file
 
 
 def _err(path, key, expected, got=None):

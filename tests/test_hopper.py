@@ -66,9 +66,10 @@ def test_cli_seed_exits_1_and_says_why():
 
 def test_cli_verified_solve_json_and_plot(tmp_path):
     png = tmp_path / "s.png"
-    assert main(["solve", "seed-umax15", "--nodes", "30", "--plot", str(png), "--json"]) == 0
+    # --nodes alone is the fixed mesh it names (mesh="auto"); adaptive from it verifies.
+    assert main(["solve", "seed-umax15", "--nodes", "30", "--mesh", "adaptive", "--plot", str(png), "--json"]) == 0
     assert png.stat().st_size > 10_000
-    r = _cli("solve", "seed-T1", "--json", "--nodes", "30")
+    r = _cli("solve", "seed-T1", "--json", "--nodes", "30", "--mesh", "adaptive")
     assert r.returncode == 0
     rec = json.loads(r.stdout)
     assert rec["verified"] is True and rec["success"] is True

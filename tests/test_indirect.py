@@ -188,7 +188,7 @@ def test_no_controls_raise():
     ({"warm_start": "cgl"}, r"option `warm_start`: method 'cgl' yields no costate"),
     ({"warm_start": "indirect"}, r"option `warm_start` must name a direct method"),
     ({"warm_start": "nope"}, r"option `warm_start`: unknown method 'nope'"),
-    ({"warm_start_options": {"knots": 3}}, r"option `warm_start_options`: unknown option\(s\) \['knots'\]"),
+    ({"warm_start_options": {"bogus": 3}}, r"option `warm_start_options`: unknown option\(s\) \['bogus'\]"),
     ({"max_iter": 0}, r"option `max_iter`"),
     ({"nodes": 1}, r"option `nodes`"),
     ({"tol": 0.0}, r"option `tol`"),

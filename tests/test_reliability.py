@@ -419,7 +419,7 @@ def test_jit_files_of_a_killed_compiled_case_are_removed_by_the_next_process():
     killed = subprocess.run([sys.executable, "-c", textwrap.dedent("""
         import os, sys
         import methods
-        from tests.problems import double_integrator
+        from problems.classic import double_integrator
         methods.solve(double_integrator()[0], method="trapezoid", nodes=10, compile=True)
         print(methods.jit.directory(), flush=True)
         os.kill(os.getpid(), 9)  # the compiled functions are alive: CasADi never frees their files
