@@ -147,8 +147,10 @@ def data_digest(result) -> str:
 
     import matplotlib
 
-    h = hashlib.sha256(result.study.text.encode() + matplotlib.__version__.encode())
-    for row in result.tables.rows:
+    h = hashlib.sha256(getattr(result.study, "text", repr(result.study)).encode() + matplotlib.__version__.encode())
+    tables = getattr(result, "tables", None)
+    rows = tables.rows if tables is not None else result.table.to_dict("records")  # a suite's one typed table
+    for row in rows:
         h.update(json.dumps(row, sort_keys=True, default=str).encode())
     here = Path(__file__).parent
     for p in sorted([*here.rglob("*.py"), *here.rglob("*.j2")]):
