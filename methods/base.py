@@ -16,7 +16,6 @@ as variable bounds, the fixed final time and the OCP's parameters as NLP paramet
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import shutil
 import time
