@@ -205,23 +205,26 @@ class CaseTimeout(BaseException):
 
 
 @contextlib.contextmanager
-def _time_limit(seconds: float):
-    """Raise CaseTimeout after ``seconds`` (where signals work: a main thread, as in a
-    chain's process); the hard limit of :func:`_run_pool` stops what this cannot."""
+def _time_limit(seconds: float, cpu: bool = False):
+    """Raise CaseTimeout after ``seconds`` of wall time, or of this process's CPU time
+    with ``cpu`` (``ITIMER_PROF``: on a shared machine a wall limit fails cases for the
+    load others put on it), where signals work (a main thread, as in a chain's process);
+    the hard limit of :func:`_run_pool` stops what this cannot."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return
 
     def handler(signum, frame):
-        raise CaseTimeout(f"timed out after {seconds:g} s (case_timeout_s)")
+        raise CaseTimeout(f"timed out after {seconds:g} s{' of CPU time' if cpu else ''} (case_timeout_s)")
 
-    old = signal.signal(signal.SIGALRM, handler)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    sig, timer = (signal.SIGPROF, signal.ITIMER_PROF) if cpu else (signal.SIGALRM, signal.ITIMER_REAL)
+    old = signal.signal(sig, handler)
+    signal.setitimer(timer, seconds)
     try:
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        signal.setitimer(timer, 0)
+        signal.signal(sig, old)
 
 
 def _runtime_options(case: Case, timeout_s: float) -> dict:

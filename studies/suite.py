@@ -35,14 +35,11 @@ method and a state bound); its row records outcome ``"not expressible"`` and the
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import json
 import math
 import os
-import signal
-import threading
 import time
 import tomllib
 from pathlib import Path
@@ -278,42 +275,19 @@ def outcome(success: bool, verified: bool, gap: float, threshold: float) -> str:
     return "solved" if gap <= threshold else "verified, not optimal"
 
 
-@contextlib.contextmanager
-def _cpu_time_limit(seconds: float):
-    """Raise :class:`studies.runner.CaseTimeout` after ``seconds`` of this process's CPU
-    time (``ITIMER_PROF``, every thread), not of wall time: on a shared machine a wall
-    limit would fail cases for the load the others put on it."""
-    from .runner import CaseTimeout
-
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
-        yield
-        return
-
-    def handler(signum, frame):
-        raise CaseTimeout(f"timed out after {seconds:g} s of CPU time (case_timeout_s)")
-
-    old = signal.signal(signal.SIGPROF, handler)
-    signal.setitimer(signal.ITIMER_PROF, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_PROF, 0)
-        signal.signal(signal.SIGPROF, old)
-
-
 def run_case(case: SuiteCase, timeout_s: float) -> dict:
     """Solve one case and return its row (never raises for a solver failure or a
     problem the method cannot express: those are outcomes)."""
     from methods import solve
 
-    from .runner import CaseTimeout
+    from .runner import CaseTimeout, _time_limit
 
     p = None
     try:
         p = _problem(case.problem)
         guess = _guess(p, case)
         t0, c0 = time.perf_counter(), time.process_time()
-        with _cpu_time_limit(timeout_s):
+        with _time_limit(timeout_s, cpu=True):
             sol = solve(p.ocp, method=case.method, guess=guess, **case.options)
         call, cpu = time.perf_counter() - t0, time.process_time() - c0
     except CaseTimeout as exc:
