@@ -577,12 +577,25 @@ def main(argv=None) -> int:
     # SIGTERM (a batch system, `kill`) ends a command as Ctrl-C does: finished cases
     # stay stored, workers are stopped, and the message is one line.
     on_main_thread = threading.current_thread() is threading.main_thread()
-    old_term = signal.signal(signal.SIGTERM, signal.default_int_handler) if on_main_thread else None
+    old_term = signal.signal(signal.SIGTERM, _on_sigterm) if on_main_thread else None
+    _SIGNALLED.clear()
     try:
         return _guarded(args)
     finally:
         if on_main_thread:
             signal.signal(signal.SIGTERM, old_term)
+
+
+# The signals that arrived during the command. An interrupt raised inside an
+# extension module's import (SciPy loads its modules lazily, mid-solve) comes out
+# as an ImportError ("initialization failed"), so the exception alone cannot say
+# that the user stopped the command.
+_SIGNALLED: set = set()
+
+
+def _on_sigterm(signum, frame):
+    _SIGNALLED.add(signum)
+    raise KeyboardInterrupt
 
 
 def _guarded(args) -> int:
@@ -597,23 +610,41 @@ def _guarded(args) -> int:
     except KeyboardInterrupt:
         if args.debug:
             raise
-        # Only a study has a store to resume from.
-        resumes = " (finished cases are stored; a rerun resumes)" if args.command == "run" else ""
-        print(f"hopstudy {args.command}: interrupted{resumes}", file=sys.stderr)
-        return 130
+        return _interrupted(args)
     except (ValueError, OSError, RuntimeError, MemoryError) as exc:
         # Bad input (ValueError), a store or folder the command cannot use (OSError),
         # a lost cluster or pool (RuntimeError): one line, unless --debug asks for more.
         if args.debug:
             raise
+        if _SIGNALLED or _caused_by_interrupt(exc):
+            return _interrupted(args)
         print(f"hopstudy {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:  # a bug: still one line, with the way to see more
         if args.debug:
             raise
+        if _SIGNALLED or _caused_by_interrupt(exc):
+            return _interrupted(args)
         print(f"hopstudy {args.command}: internal error: {_one_line(exc)} (rerun with --debug for the "
               f"traceback)", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _interrupted(args) -> int:
+    # Only a study has a store to resume from.
+    resumes = " (finished cases are stored; a rerun resumes)" if args.command == "run" else ""
+    print(f"hopstudy {args.command}: interrupted{resumes}", file=sys.stderr)
+    return 130
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _one_line(exc: BaseException) -> str:

@@ -545,3 +545,33 @@ def test_reruns_are_bit_identical_where_their_start_is_the_same(tmp_path, warm_r
         else:
             assert row["cost"] == pytest.approx(before[p0][0]["cost"], rel=1e-12, abs=0)
             assert np.abs(traj["x"] - before[p0][1]["x"]).max() < 1e-7
+
+
+def test_a_signal_that_lands_inside_an_import_is_still_an_interrupt(capsys):
+    """A SIGTERM raised while an extension module initialises comes out of the import
+    as ``ImportError: initialization failed`` (seen on CI, mid-solve, when SciPy loaded
+    a module lazily); the command still ends as interrupted, with 130."""
+    import argparse
+    import signal
+
+    from hopstudy import cli
+
+    def solve(args):
+        cli._SIGNALLED.add(signal.SIGTERM)
+        raise ImportError("initialization failed")
+
+    cli._SIGNALLED.clear()
+    try:
+        code = cli._guarded(argparse.Namespace(func=solve, debug=False, command="solve"))
+    finally:
+        cli._SIGNALLED.clear()
+    assert code == 130 and capsys.readouterr().err.strip() == "hopstudy solve: interrupted"
+
+    def chained(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed")
+
+    assert cli._guarded(argparse.Namespace(func=chained, debug=False, command="run")) == 130
+    assert "interrupted (finished cases are stored" in capsys.readouterr().err
