@@ -23,7 +23,7 @@ import importlib
 import math
 from typing import Callable
 
-from methods import OCP
+from methods import OCP, MultiPhaseOCP
 
 __all__ = ["Problem", "FEATURES", "available", "get", "load", "register"]
 
@@ -52,7 +52,7 @@ class Problem:
     ----------
     name : str
         Registry name, e.g. ``"bryson-denham"``.
-    ocp : methods.OCP
+    ocp : methods.OCP or methods.MultiPhaseOCP
         The problem (SI units where it has any; most are nondimensional).
     optimum : float or None
         The optimal cost J* of ``ocp`` (as :attr:`methods.Solution.cost` reports it,
@@ -89,8 +89,8 @@ class Problem:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"`name` must be a non-empty string, got {self.name!r}")
-        if not isinstance(self.ocp, OCP):
-            raise ValueError(f"`ocp` must be a methods.OCP, got {type(self.ocp).__name__}")
+        if not isinstance(self.ocp, (OCP, MultiPhaseOCP)):
+            raise ValueError(f"`ocp` must be a methods.OCP or MultiPhaseOCP, got {type(self.ocp).__name__}")
         if self.optimum is not None and not (isinstance(self.optimum, (int, float)) and math.isfinite(self.optimum)):
             raise ValueError(f"`optimum` must be a finite number or None, got {self.optimum!r}")
         if not (isinstance(self.tolerance, (int, float)) and self.tolerance > 0):

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hopmodel import flight_ocp, paper_scenario
-from methods import OCP
+from methods import OCP, MultiPhaseOCP
 
 from . import Problem, register
 from . import classic
@@ -88,6 +88,50 @@ def _min_time_asymmetric() -> Problem:
                    "bang-bang to x = 1 at speed 1/2: switch at t1 = sqrt(9/8), tf* = 2 t1 - 1/2 "
                    "(problems.classic.min_time_asymmetric)",
                    1e-12, ("bang-bang", "free-final-time"), switches={"switch": t1, "t_final": 2 * t1 - 0.5},
+                   known=known)
+
+
+def _di_dynamics(t, x, u):
+    return ca.vertcat(x[1], u[0])
+
+
+def _no_running_cost(t, x, u):
+    return 0
+
+
+def _final_time(tf, xf):
+    return tf
+
+
+@register("min-time-two-phase")
+def min_time_two_phase() -> Problem:
+    """The minimum-time double integrator as two phases of free duration:
+    ``x'' = u``, rest at 0 to rest at 1, ``0 <= u <= 1`` on the first phase and
+    ``-1 <= u <= 0`` on the second, ``J = t_f`` (the second phase's terminal cost sees
+    the absolute final time).
+
+    Notes
+    -----
+    Phase 1 (duration ``T1``) may only accelerate, phase 2 (``T2``) only brake, so a
+    feasible control also satisfies ``|u| <= 1`` and ``t_f >= 2``, the one-phase optimum
+    (``min-time-double-integrator``: ``u = +1`` then ``-1``, switch at 1, ``tf* = 2``).
+    That optimum is feasible here (``u = +1`` for ``T1 = 1``, ``u = -1`` for ``T2 = 1``:
+    ``x(1) = (1/2, 1)``, ``x(2) = (1, 0)``), so ``J* = tf* = 2``, with the phase boundary
+    at the switch, ``t = 1``. The one-phase optimum is unique, so the durations are too.
+    The phases hold the control's sign, not its value: the NLP still chooses ``u`` and
+    places the switch itself (what a phase per arc gives the local schemes). Only direct
+    methods solve multi-phase problems; indirect and python-control refuse before any work.
+    """
+    accelerate = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_no_running_cost, t_final=None,
+                     t_final_bounds=(0.1, 3.0), x_initial=[0.0, 0.0], u_bounds=([0.0], [1.0]),
+                     name="accelerate")
+    brake = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, terminal_cost=_final_time, t_final=None,
+                t_final_bounds=(0.1, 3.0), x_final=[1.0, 0.0], u_bounds=([-1.0], [0.0]), name="brake")
+    _, known = classic.min_time_double_integrator()  # the same optimal control and cost
+    return Problem("min-time-two-phase", MultiPhaseOCP([accelerate, brake], name="min-time two phases"), known.cost,
+                   "the one-phase minimum-time double integrator's optimum (bang-bang, tf* = 2) is feasible "
+                   "with the phase boundary at its switch, t = 1, and the phases only restrict it: J* = 2",
+                   1e-12, ("multi-phase", "bang-bang", "free-final-time"), switches={"switch": 1.0, "t_final": 2.0},
                    known=known)
 
 

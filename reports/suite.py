@@ -176,7 +176,36 @@ def _robustness(table) -> tuple[pd.DataFrame, pd.DataFrame]:
     return rob, local
 
 
-def _recommendations(table, features) -> list[str]:
+def _needs(own: pd.DataFrame, probs: list, solved_gap: float) -> str:
+    """What each method needs on these problems: the fewest total nodes that solved each
+    problem from its own start (and on which mesh mode), the most of those over the
+    problems; the largest mesh tried where it never solved; "not expressible" where it
+    cannot state them."""
+    rows = own[own["problem"].isin(probs)]
+    parts = []
+    for m, mr in rows.groupby("method", sort=True):
+        expressible = mr[mr["outcome"] != "not expressible"]
+        if expressible.empty:
+            parts.append(f"{m} cannot express them")
+            continue
+        n = expressible["problem"].nunique()
+        ok = expressible[_solved(expressible)]
+        if ok.empty:
+            tried = expressible["total_nodes"].max()
+            parts.append(f"{m} solves none" + ("" if pd.isna(tried) else f" (up to {int(tried)} nodes tried)"))
+            continue
+        fewest = ok.sort_values("total_nodes").groupby("problem").head(1)
+        worst = fewest.sort_values("total_nodes").iloc[-1]
+        text = f"{m} needs {int(worst['total_nodes'])} total nodes ({worst['mesh']}"
+        text += f", on {worst['problem']})" if len(fewest) > 1 else ")"
+        if len(fewest) < n:
+            text += f" and solves {len(fewest)} of {n}"
+        parts.append(text)
+    return (f"What each method needs for {solved_gap:g} (the fewest total nodes that solved a problem from its "
+            "own start, the most of those over the problems): " + "; ".join(parts) + ".")
+
+
+def _recommendations(table, features, solved_gap: float) -> list[str]:
     own = table[table["guess"] == 0]
     R = performance_ratios(table)
     lines = []
@@ -203,7 +232,7 @@ def _recommendations(table, features) -> list[str]:
                 f"at {geo[best]:.2f} times the fastest solver's time (geometric mean over those it solves).")
         if never:
             text += f" Never solved (though expressible): {', '.join(sorted(never))}."
-        lines.append(text)
+        lines.append(text + " " + _needs(own, probs, solved_gap))
     return lines
 
 
@@ -259,7 +288,8 @@ def sections(result, figdir: Path) -> list[Section]:
                table_html(local, caption="Verified answers more than 1e-3 from the optimum", float_format="{:.6g}".format)
                if len(local) else table_html(pd.DataFrame({"": ["none"]}), caption="Verified answers more than 1e-3 from the optimum")])
     rec = Section("recommendations", "Recommendation per feature",
-                  _recommendations(table, [f for f in FEATURES if f != "hopper"] + ["hopper"]))
+                  _recommendations(table, [f for f in FEATURES if f != "hopper"] + ["hopper"],
+                                   result.study.solved_gap))
     per = Section("problems", "Per problem: the fastest solver and every failure", [
         "For each problem: the fastest solver from its own start and every case that did not solve, with the "
         "reason (the solver's status, the failed verification figures, or the method's own refusal)."],

@@ -248,6 +248,9 @@ def _guess(p, case: SuiteCase):
     if case.guess == 0:
         return p.guess
     rng = np.random.default_rng([case.seed, case.guess])
+    phases = getattr(p.ocp, "phases", None)
+    if phases is not None:  # a MultiPhaseOCP: one perturbed guess per phase, on its own duration
+        return [perturbed_guess(ph, rng, amplitude=case.amplitude) for ph in phases]
     tf = p.guess.get("t_final") if p.guess else None
     return perturbed_guess(p.ocp, rng, t_final=tf, amplitude=case.amplitude)
 
@@ -305,9 +308,20 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
         return {**_row_head(case, p), "outcome": "timeout", "reason": f"timed out after {timeout_s:g} s "
                 f"(case_timeout_s; solver status {sol.status})", "success": False, "verified": False,
                 "status": "timeout", "cost": math.nan, "call_time_s": call, "cpu_time_s": cpu}
+    try:
+        return _solved_row(case, p, sol, call, cpu)
+    except Exception as exc:  # noqa: BLE001  (a bug in reading the solution: one row, not the whole run)
+        return {**_row_head(case, p), "outcome": "error", "reason": f"{type(exc).__name__}: {exc}",
+                "success": bool(sol.success), "verified": False, "status": "error", "cost": math.nan,
+                "call_time_s": call, "cpu_time_s": cpu}
+
+
+def _solved_row(case: SuiteCase, p, sol, call: float, cpu: float) -> dict:
+    """The row of a case whose solve returned: its outcome, figures and reason."""
     s = sol.stats
     history = s.get("mesh_history")
-    nodes = history[-1]["total_nodes"] if history else len(sol.t)
+    # A multi-phase history has no per-row total; the solution's nodes are every phase's, joined.
+    nodes = history[-1].get("total_nodes", len(sol.t)) if history else len(sol.t)
     gap = p.gap(sol.cost)
     threshold = max(case.solved_gap, p.tolerance)
     out = outcome(sol.success, sol.verified, gap, threshold)

@@ -23,11 +23,11 @@ from scipy.integrate import quad, solve_ivp
 from scipy.linalg import expm
 
 import problems
-from methods import solve
+from methods import OCP, MultiPhaseOCP, solve
 from problems.suite import brachistochrone_time, moon_lander_switch, unstable_gramian_cost
 
-CLOSED_FORM = [n for n in problems.available() if problems.get(n).known is not None
-               and problems.get(n).known.u is not None]
+CLOSED_FORM = [n for n in problems.available() if isinstance(problems.get(n).ocp, OCP)
+               and problems.get(n).known is not None and problems.get(n).known.u is not None]
 
 
 def test_the_registry_has_at_least_twelve_problems_each_valid():
@@ -40,7 +40,7 @@ def test_the_registry_has_at_least_twelve_problems_each_valid():
         assert p.optimum is not None, name
         covered.update(p.features)
     for tag in ("lq", "smooth", "bang-bang", "state-constraint", "singular-arc", "free-final-time",
-                "nonlinear", "unstable", "hopper"):
+                "nonlinear", "unstable", "hopper", "multi-phase"):
         assert tag in covered, tag
 
 
@@ -164,6 +164,41 @@ def test_brachistochrone_time_is_the_cycloids():
     # The descent time by quadrature of ds / v along the cycloid, v = sqrt(2 g y).
     ds_over_v = lambda p: R * math.sqrt(2 * (1 - math.cos(p))) / math.sqrt(2 * 9.81 * R * (1 - math.cos(p)))  # noqa: E731
     assert quad(ds_over_v, 0, phi)[0] == pytest.approx(tf, rel=1e-12)
+
+
+def test_the_two_phase_optimum_is_the_one_phase_bang_bang():
+    # The closed form through the phases: u = +1 on phase 1 (duration 1, within its bounds
+    # [0, 1]), u = -1 on phase 2 (duration 1, bounds [-1, 0]), each re-integrated with its
+    # own phase's dynamics; the state is continuous across the boundary, rest at 1 at the
+    # end, and J = t_f = 2, the one-phase problem's optimum (a lower bound: the phases only
+    # restrict its control).
+    p = problems.get("min-time-two-phase")
+    assert isinstance(p.ocp, MultiPhaseOCP) and "multi-phase" in p.features
+    one = problems.get("min-time-double-integrator")
+    assert p.optimum == one.optimum == one.known.t_final
+    x = np.array(p.ocp.phases[0].x_initial, dtype=float)
+    t0 = 0.0
+    for ph, (a, b) in zip(p.ocp.phases, ((0.0, p.switches["switch"]), (p.switches["switch"], p.switches["t_final"]))):
+        u = float(p.known.u(np.array([0.5 * (a + b)]))[0, 0])
+        lo, hi = (float(np.asarray(v)[0]) for v in ph.u_bounds)
+        assert lo <= u <= hi and ph.t_final_bounds[0] <= b - a <= ph.t_final_bounds[1]
+        fns, par = ph.functions(), ph.parameter_vector
+        x = solve_ivp(lambda t, y: np.asarray(fns.f(t, y, [u], par)).ravel(), (a, b), x,
+                      method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
+        t0 = b
+    np.testing.assert_allclose(x, p.ocp.phases[-1].x_final, atol=1e-10)
+    assert float(p.ocp.phases[-1].functions().M(t0, x, par)) == pytest.approx(p.optimum, abs=1e-12)
+    # A direct method places the phase boundary at the switch itself, verified: trapezoid
+    # integrates the quadratic arcs exactly. IPOPT relaxes bounds by 1e-8 relative
+    # (bound_relax_factor), so |u| = 1 + 1e-8 and t_f = 2 / sqrt(1 + 1e-8) = 2 - 1e-8.
+    sol = solve(p.ocp, method="trapezoid", nodes=4, tol=1e-12)
+    assert sol.verified, sol.verification.message
+    assert p.gap(sol.cost) <= 2e-8
+    np.testing.assert_allclose(sol.phase_times, [0.0, 1.0, 2.0], atol=2e-8)
+    # Methods that are not direct refuse it before any work (the suite's "not expressible").
+    for method in ("indirect", "python-control"):
+        with pytest.raises(ValueError, match="does not solve multi-phase problems"):
+            solve(p.ocp, method=method)
 
 
 # ---------------------------------------------------------------- a direct method, adaptive mesh

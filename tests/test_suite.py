@@ -82,6 +82,27 @@ def test_the_performance_profile_follows_its_definition():
     assert list(profile(R["b fine"], [1.5, 2.0, 1e9], 2)) == [0.0, 0.5, 0.5]
 
 
+def test_a_recommendation_says_what_mesh_each_method_needs():
+    from reports.suite import _needs
+
+    # a solves p1 on its coarse mesh (20 nodes; fine, 80, is more than it needs) and p2 only
+    # on the adaptive one (50): it needs 50, on p2. b solves nothing up to 100 nodes; c
+    # cannot express the problems; d solves p1 (30 nodes) and not p2.
+    rows = [("p1", "a", "coarse", 20, "solved"), ("p1", "a", "fine", 80, "solved"),
+            ("p2", "a", "coarse", 20, "not verified"), ("p2", "a", "adaptive", 50, "solved"),
+            ("p1", "b", "fine", 100, "not verified"), ("p2", "b", "fine", 100, "failed"),
+            ("p1", "c", "fine", None, "not expressible"), ("p2", "c", "fine", None, "not expressible"),
+            ("p1", "d", "fine", 30, "solved"), ("p2", "d", "fine", 30, "verified, not optimal")]
+    own = pd.DataFrame([{"problem": p, "method": m, "mesh": k, "guess": 0, "total_nodes": n, "outcome": o}
+                        for p, m, k, n, o in rows]).astype({"total_nodes": "Int64"})
+    text = _needs(own, ["p1", "p2"], 1e-6)
+    assert "for 1e-06" in text
+    assert "a needs 50 total nodes (adaptive, on p2);" in text
+    assert "b solves none (up to 100 nodes tried)" in text
+    assert "c cannot express them" in text
+    assert "d needs 30 total nodes (fine) and solves 1 of 2" in text
+
+
 def test_the_quick_suite_runs_and_its_report_renders(tmp_path):
     from hopstudy.report import build
 
@@ -92,7 +113,9 @@ def test_the_quick_suite_runs_and_its_report_renders(tmp_path):
     # The methods' own refusals, as rows.
     refused = t[t["outcome"] == "not expressible"]
     pairs = set(zip(refused["problem"], refused["method"]))
-    assert {("smooth-free-time", "python-control"), ("bryson-denham", "indirect")} <= pairs
+    assert {("smooth-free-time", "python-control"), ("bryson-denham", "indirect"),
+            ("min-time-two-phase", "indirect"), ("min-time-two-phase", "python-control")} <= pairs
+    assert refused[refused["problem"] == "min-time-two-phase"]["reason"].str.contains("multi-phase").all()
     assert refused["reason"].str.len().gt(0).all()
     # Solved means verified and within 1e-6 of the known optimum.
     solved = t[t["outcome"] == "solved"]
