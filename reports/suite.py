@@ -200,6 +200,8 @@ def _needs(own: pd.DataFrame, probs: list, solved_gap: float) -> str:
         text += f", on {worst['problem']})" if len(fewest) > 1 else ")"
         if len(fewest) < n:
             text += f" and solves {len(fewest)} of {n}"
+        if n < mr["problem"].nunique():
+            text += f" (expresses {n} of {mr['problem'].nunique()})"
         parts.append(text)
     return (f"What each method needs for {solved_gap:g} (the fewest total nodes that solved a problem from its "
             "own start, the most of those over the problems): " + "; ".join(parts) + ".")

@@ -87,12 +87,14 @@ def test_a_recommendation_says_what_mesh_each_method_needs():
 
     # a solves p1 on its coarse mesh (20 nodes; fine, 80, is more than it needs) and p2 only
     # on the adaptive one (50): it needs 50, on p2. b solves nothing up to 100 nodes; c
-    # cannot express the problems; d solves p1 (30 nodes) and not p2.
+    # cannot express the problems; d solves p1 (30 nodes) and not p2; e expresses only p1 and
+    # solves it (40 nodes).
     rows = [("p1", "a", "coarse", 20, "solved"), ("p1", "a", "fine", 80, "solved"),
             ("p2", "a", "coarse", 20, "not verified"), ("p2", "a", "adaptive", 50, "solved"),
             ("p1", "b", "fine", 100, "not verified"), ("p2", "b", "fine", 100, "failed"),
             ("p1", "c", "fine", None, "not expressible"), ("p2", "c", "fine", None, "not expressible"),
-            ("p1", "d", "fine", 30, "solved"), ("p2", "d", "fine", 30, "verified, not optimal")]
+            ("p1", "d", "fine", 30, "solved"), ("p2", "d", "fine", 30, "verified, not optimal"),
+            ("p1", "e", "fine", 40, "solved"), ("p2", "e", "fine", None, "not expressible")]
     own = pd.DataFrame([{"problem": p, "method": m, "mesh": k, "guess": 0, "total_nodes": n, "outcome": o}
                         for p, m, k, n, o in rows]).astype({"total_nodes": "Int64"})
     text = _needs(own, ["p1", "p2"], 1e-6)
@@ -100,7 +102,8 @@ def test_a_recommendation_says_what_mesh_each_method_needs():
     assert "a needs 50 total nodes (adaptive, on p2);" in text
     assert "b solves none (up to 100 nodes tried)" in text
     assert "c cannot express them" in text
-    assert "d needs 30 total nodes (fine) and solves 1 of 2" in text
+    assert "d needs 30 total nodes (fine) and solves 1 of 2;" in text
+    assert "e needs 40 total nodes (fine) (expresses 1 of 2)." in text
 
 
 def test_the_quick_suite_runs_and_its_report_renders(tmp_path):
