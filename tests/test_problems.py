@@ -177,7 +177,6 @@ def test_the_two_phase_optimum_is_the_one_phase_bang_bang():
     one = problems.get("min-time-double-integrator")
     assert p.optimum == one.optimum == one.known.t_final
     x = np.array(p.ocp.phases[0].x_initial, dtype=float)
-    t0 = 0.0
     for ph, (a, b) in zip(p.ocp.phases, ((0.0, p.switches["switch"]), (p.switches["switch"], p.switches["t_final"]))):
         u = float(p.known.u(np.array([0.5 * (a + b)]))[0, 0])
         lo, hi = (float(np.asarray(v)[0]) for v in ph.u_bounds)
@@ -185,9 +184,10 @@ def test_the_two_phase_optimum_is_the_one_phase_bang_bang():
         fns, par = ph.functions(), ph.parameter_vector
         x = solve_ivp(lambda t, y: np.asarray(fns.f(t, y, [u], par)).ravel(), (a, b), x,
                       method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
-        t0 = b
     np.testing.assert_allclose(x, p.ocp.phases[-1].x_final, atol=1e-10)
-    assert float(p.ocp.phases[-1].functions().M(t0, x, par)) == pytest.approx(p.optimum, abs=1e-12)
+    brake = p.ocp.phases[-1]
+    assert float(brake.functions().M(p.switches["t_final"], x, brake.parameter_vector)) == pytest.approx(
+        p.optimum, abs=1e-12)
     # A direct method places the phase boundary at the switch itself, verified: trapezoid
     # integrates the quadratic arcs exactly. IPOPT relaxes bounds by 1e-8 relative
     # (bound_relax_factor), so |u| = 1 + 1e-8 and t_f = 2 / sqrt(1 + 1e-8) = 2 - 1e-8.
