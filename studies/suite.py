@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .capture import captured, summary_lines
 from .spec import StudyFileError, builtin_study_path
 from .store import Store
 
@@ -66,7 +67,7 @@ COLUMNS = {
     "cost": "float64", "optimum": "float64", "tolerance": "float64", "gap": "float64",
     "t_final": "float64", "iterations": "Int64", "total_nodes": "Int64",
     "build_time_s": "float64", "solve_time_s": "float64", "verify_time_s": "float64", "call_time_s": "float64",
-    "cpu_time_s": "float64",
+    "cpu_time_s": "float64", "solver_messages": "string",
     "hopstudy": "string", "casadi": "string",
 }
 
@@ -352,10 +353,14 @@ def _worker_init() -> None:
 
 
 def _run_chain(cases, timeout_s, store_root, name, version):
-    """A worker's job: one problem x method's cases, in order, each written to the store."""
+    """A worker's job: one problem x method's cases, in order, each written to the store.
+    The solvers' own printing and Python's warnings are counted by kind in the row's
+    ``solver_messages``, as in a study (:mod:`studies.capture`), not printed."""
     st = Store(store_root, name)
     for case in cases:
-        row = run_case(case, timeout_s)
+        with captured() as output:
+            row = run_case(case, timeout_s)
+        row["solver_messages"] = output.messages
         st.write_case(case.key(version), {**row, "key": case.key(version)}, None)
     return len(cases)
 
@@ -440,6 +445,10 @@ def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, q
                 if not quiet:
                     print(f"suite {study.name}: {done}/{len(todo)} cases", flush=True)
     rows = [st.load(c.key(version)) for c in cases]
+    if todo and not quiet:
+        ran_now = {c.key(version) for c in todo}
+        for line in summary_lines(r for r in rows if r is not None and r.get("key") in ran_now):
+            print(f"suite {study.name}: solver messages: {line}", flush=True)
     table = typed_table([r for r in rows if r is not None])
     st.write_study_file(study.text)
     return SuiteResult(study, table, st, ran=len(todo), skipped=len(cases) - len(todo),

@@ -106,11 +106,18 @@ def test_a_recommendation_says_what_mesh_each_method_needs():
     assert "e needs 40 total nodes (fine) (expresses 1 of 2)." in text
 
 
-def test_the_quick_suite_runs_and_its_report_renders(tmp_path):
+def test_the_quick_suite_runs_and_its_report_renders(tmp_path, capfd):
+    import json
+
     from hopstudy.report import build
 
     paths = build("suite", out=tmp_path / "out", store=tmp_path / "store", workers=2, quiet=True, quick=True)
     t = paths["result"].table
+    # The solvers' own output (IPOPT banners, SciPy's OptimizeWarning from python-control's
+    # SLSQP) goes into each row's counts by kind, not onto the terminal.
+    printed = capfd.readouterr()
+    assert "Warning" not in printed.out + printed.err and "Ipopt" not in printed.out + printed.err
+    assert all(isinstance(json.loads(m), dict) for m in t["solver_messages"])
     assert len(t) == len(load_suite("suite").cases(quick=True))
     assert set(t["outcome"]) <= set(OUTCOMES)
     # The methods' own refusals, as rows.
