@@ -606,28 +606,32 @@ def place_switches(mesh: Mesh, switches, t_final: float, default_nodes: int | No
     """``mesh`` with a break at every switch (s).
 
     The nearest break moves to the switch when it lies within a quarter of its
-    neighbouring segments; otherwise the segment containing the switch splits there,
+    neighbouring segments and no earlier switch took it (two close switches are two
+    breaks); otherwise the segment containing the switch splits there,
     each part with ``default_nodes`` (None: the segment's own count). Breaks closer
     than ``min_width`` (a fraction of the final time) to a switch stay as they are.
     """
     breaks = list(mesh.breaks)
     nodes = list(mesh.nodes)
+    moved = set()  # breaks already put at a switch: another switch nearby splits instead
     for ts in switches:
         s = ts / t_final
         if not min_width < s < 1.0 - min_width:
             continue
         j = int(np.argmin([abs(b - s) for b in breaks]))
-        if 0 < j < len(breaks) - 1:
+        if 0 < j < len(breaks) - 1 and breaks[j] not in moved:
             room = min(breaks[j] - breaks[j - 1], breaks[j + 1] - breaks[j])
             if abs(breaks[j] - s) <= 0.25 * room:
                 if s - breaks[j - 1] > min_width and breaks[j + 1] - s > min_width:
                     breaks[j] = s
+                    moved.add(s)
                 continue
         if abs(breaks[j] - s) <= min_width:
             continue
         k = int(np.searchsorted(breaks, s) - 1)
         breaks.insert(k + 1, s)
         nodes.insert(k + 1, nodes[k] if default_nodes is None else default_nodes)
+        moved.add(s)
     return Mesh(tuple(breaks), tuple(nodes))
 
 

@@ -69,6 +69,9 @@ SERVE_FRACTION = 0.25
 #: one pressed against its bracket) before the rule places breaks at the switches by
 #: hand instead, as for ``knots="fixed"``.
 FREE_KNOT_ATTEMPTS = 3
+#: Switches closer than this (a fraction of the final time) are one junction, served by
+#: one knot (two controls leaving their bounds together, a control and a constraint).
+SAME_SWITCH = 1e-6
 
 #: Where a segment's estimate is this far below the target and another segment needs
 #: a re-solve anyway, its degree falls (a neighbour's mesh may be larger than needed).
@@ -249,13 +252,13 @@ class PhRule:
         return errors
 
     def _residual(self, mesh: Mesh, switches, tf: float) -> float:
-        """0 when every switch sits in a free knot's bracket, away from its ends (the
-        NLP then places the knot on it); else how far the hard breaks are from them."""
+        """0 when every switch sits in a free knot's bracket, away from its ends, one
+        knot per switch (the NLP then places the knot on it); else how far the hard
+        breaks are from them."""
         if not self.free_knots:
             return switch_residual(mesh, switches, tf)
         worst = 0.0
-        for ts in switches:
-            k = self._serving_knot(mesh, ts / tf)
+        for ts, k in zip(switches, self._serving_knots(mesh, switches, tf)):
             worst = max(worst, 0.0 if k is not None else switch_residual(Mesh(mesh.breaks, mesh.nodes), [ts], tf))
         # A knot pressed against its bracket wants to move beyond it.
         for j in mesh.free:
@@ -266,15 +269,36 @@ class PhRule:
         return worst
 
     @staticmethod
-    def _serving_knot(mesh: Mesh, s: float):
-        """The free knot that serves the switch at fraction ``s``: its bracket holds the
-        switch, and the NLP put it within :data:`SERVE_FRACTION` of the bracket's width
-        from it (a knot farther off slid away, loosely held); else None."""
-        for j in mesh.free:
-            lo, hi = mesh.knots[j - 1]
-            if lo < s < hi and abs(mesh.breaks[j] - s) <= SERVE_FRACTION * (hi - lo):
-                return j
-        return None
+    def _serving_knots(mesh: Mesh, switches, tf: float) -> list:
+        """Per switch (s), the free knot that serves it, or None. A knot serves a switch
+        its bracket holds when the NLP put it within :data:`SERVE_FRACTION` of the
+        bracket's width from it (a knot farther off slid away, loosely held), and it
+        serves one switch only: a bracket that holds two switches holds two junctions,
+        and its one knot, put between them, pins a single junction where the solve shows
+        an arc (seed-umax15 from 4 x 10 with lg: verified but 2.4e-4 above the
+        optimum), so it serves neither. Switches closer than :data:`SAME_SWITCH`
+        (fraction of the final time) are one."""
+        distinct = []
+        for ts in sorted(switches):
+            if not distinct or ts / tf - distinct[-1] > SAME_SWITCH:
+                distinct.append(ts / tf)
+        crowded = {j for j in mesh.free
+                   if sum(mesh.knots[j - 1][0] < d < mesh.knots[j - 1][1] for d in distinct) > 1}
+        out, taken, last = [], set(crowded), None
+        for ts in switches:
+            s = ts / tf
+            if last is not None and abs(s - last[0]) <= SAME_SWITCH:
+                out.append(last[1])
+                continue
+            near = [(abs(mesh.breaks[j] - s), j) for j in mesh.free if j not in taken
+                    and mesh.knots[j - 1][0] < s < mesh.knots[j - 1][1]
+                    and abs(mesh.breaks[j] - s) <= SERVE_FRACTION * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0])]
+            j = min(near)[1] if near else None
+            if j is not None:
+                taken.add(j)
+            out.append(j)
+            last = (s, j)
+        return out
 
     def converged(self, est: Estimate, target: float) -> bool:
         # Without free knots a break misplaced by d costs about d^2 in the objective.
@@ -310,9 +334,8 @@ class PhRule:
         # pressed against its bracket (then at the switch). A knot no switch claims
         # stays as a fixed break: free, it would be a flat direction of the NLP.
         wanted = []
-        for ts in est.switches:
+        for ts, j in zip(est.switches, self._serving_knots(mesh, est.switches, tf)):
             s = ts / tf
-            j = self._serving_knot(mesh, s)
             if j is None or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j]) \
                     < 1e-6 * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0]):
                 wanted.append(s)

@@ -128,3 +128,16 @@ def test_outcomes_have_one_message_each_and_unverified_meshes_are_not_handed_on(
     assert sol.stats["mesh_converged"] is False
     nxt = solve(ocp, method="lgr", nodes=10, mesh="adaptive", guess=sol)
     assert nxt.stats["mesh_history"][0]["mesh"]["nodes"] == [10]
+
+
+@pytest.mark.parametrize("method", ["lg", "lgr"])
+def test_two_switches_in_one_bracket_get_a_knot_each(method, seed_umax15):
+    """From 4 x 10 nodes the first solve sees two switches (0.128 s and 0.155 s) that the
+    next mesh's first bracket holds both; one knot between them pinned one junction
+    where the optimum has an arc, and the answer verified 2.4e-4 above the optimum.
+    Each switch gets its own knot, and the cost reaches the indirect optimum."""
+    ocp, J = seed_umax15
+    sol = solve(ocp, method=method, nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-6)
+    assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
+    assert abs(sol.cost - J) / J < 1e-9
+    assert len(sol.stats["mesh_history"][-1]["knots"]) == 6
