@@ -85,7 +85,7 @@ class Document:
 
 
 def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", classes: str = "data",
-               row_classes=None, float_format="{:.6g}".format, links: dict | None = None) -> str:
+               row_classes=None, float_format="{:.6g}".format, links: dict | None = None, fold: int = 1) -> str:
     """An escaped HTML table.
 
     Parameters
@@ -96,6 +96,10 @@ def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", class
         A CSS class per row (``"failed"`` marks failed or infeasible cases).
     links : dict, optional
         ``column -> list of hrefs``: that column's cells become links.
+    fold : int
+        Blocks side by side (default 1): a long, narrow table is cut into ``fold``
+        runs of consecutive rows, the second run to the right of the first and so on,
+        so that it reads down each block in turn in a ``fold``-th of the height.
     """
     def cell(v):
         if isinstance(v, float):
@@ -104,17 +108,45 @@ def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", class
             return "&ndash;"
         return html.escape(str(v))
 
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
-    rows = []
-    for i, (_, r) in enumerate(df.iterrows()):
-        cls = f' class="{html.escape(row_classes[i])}"' if row_classes is not None and row_classes[i] else ""
-        cells = []
-        for c in df.columns:
+    if not isinstance(fold, int) or fold < 1:
+        raise ValueError(f"`fold` must be an integer >= 1, got {fold!r}")
+
+    def cells_of(i: int, r, block: int) -> list[str]:
+        # Folded, a row's class goes on its own cells (one table row holds several).
+        cls = [row_classes[i]] if block >= 0 and row_classes is not None and row_classes[i] else []
+        out = []
+        for k, c in enumerate(df.columns):
             text = cell(r[c])
             if links and c in links and links[c][i]:
                 text = f'<a href="{html.escape(links[c][i])}">{text}</a>'
-            cells.append(f"<td>{text}</td>")
-        rows.append(f"<tr{cls}>{''.join(cells)}</tr>")
+            names = " ".join(cls + (["fold"] if block > 0 and k == 0 else []))
+            out.append(f'<td class="{html.escape(names)}">{text}</td>' if names else f"<td>{text}</td>")
+        return out
+
+    def head_cell(block: int, k: int, c) -> str:
+        return f'<th class="fold">{html.escape(str(c))}</th>' if block and not k else f"<th>{html.escape(str(c))}</th>"
+
+    records = list(df.iterrows())
+    if fold == 1:
+        head = "".join(head_cell(0, k, c) for k, c in enumerate(df.columns))
+        rows = []
+        for i, (_, r) in enumerate(records):
+            cls = f' class="{html.escape(row_classes[i])}"' if row_classes is not None and row_classes[i] else ""
+            rows.append(f"<tr{cls}>{''.join(cells_of(i, r, -1))}</tr>")
+    else:
+        per = max(1, -(-len(df) // fold))
+        blocks = max(1, -(-len(df) // per))
+        head = "".join(head_cell(b, k, c) for b in range(blocks) for k, c in enumerate(df.columns))
+        rows = []
+        for j in range(per):
+            cells = []
+            for b in range(blocks):
+                i = b * per + j
+                if i < len(records):
+                    cells += cells_of(i, records[i][1], b)
+                else:  # the last block's empty tail
+                    cells += ['<td class="fold"></td>' if b and not k else "<td></td>" for k in range(len(df.columns))]
+            rows.append(f"<tr>{''.join(cells)}</tr>")
     cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
     tid = f' id="{html.escape(table_id)}"' if table_id else ""
     return f'<table class="{classes}"{tid}>{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'

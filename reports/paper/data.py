@@ -137,7 +137,7 @@ def _mesh(row, prefix: str = "") -> str:
         total, final = _num(row.get(f"{prefix}mesh_total_nodes")), _num(row.get(f"{prefix}mesh_segments"))
         text = "adaptive from " + text
         if not math.isnan(total):
-            text += f", ended at {total:g} nodes on {final:g} segments"
+            text += f" to {total:g} nodes on {final:g}"
     return text
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies.records import flag, is_true
+from studies.records import NO_FLIGHT_TIME, flag, is_true
 from studies.screen import SCREENED_STATUS
 
 from ..document import Figure, Section, table_html
@@ -168,14 +168,15 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                                     f"longest flight reached the {cap:g} s search cap (at least that long). Red x on "
                                     "the axis: no feasible flight time found (infeasible).", "fig-5-window",
                               original=paper_box("5")))
+    # Three blocks side by side: a P0 a line, read down each block (the solver statuses
+    # of each case are in NAME_cases.csv).
     df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": rows["T_min"],
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
-                       "window": ["feasible" if o else "empty" for o in ok],
-                       "min-time solve": rows["window_min_status"],
-                       "max-time solve": rows["window_max_status"]})
-    sec.tables.append(table_html(df, caption="Flight-time window per P0", table_id="tab-fig5",
-                                 row_classes=["" if o else "failed" for o in ok]))
+                       "window": ["feasible" if o else _window_state(r) for o, (_, r) in zip(ok, rows.iterrows())]})
+    sec.tables.append(table_html(df, caption="Flight-time window per P0 (empty: no feasible flight time; the "
+                                 f"solvers' statuses are in {st.result.study.name}_cases.csv)", table_id="tab-fig5",
+                                 row_classes=["" if o else "failed" for o in ok], fold=3))
     sec.paragraphs.append(
         f"{int(ok.sum())} of {len(rows)} P0 values have a feasible flight; {int(capped[ok].sum())} of those reach "
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
@@ -183,6 +184,13 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         "the longest flight is unbounded and only the cap is reported.")
     sec.paragraphs += [t for t in [_branch_text(rows, "Figure 5")] if t]
     return sec
+
+
+def _window_state(r) -> str:
+    """A window case that is not feasible: "empty" when the search found no feasible
+    flight time, else its state (a timeout, an error)."""
+    state = _state(r)
+    return "empty" if state == NO_FLIGHT_TIME else state
 
 
 def _series_style(u_max) -> dict:
@@ -268,7 +276,7 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
                                     "problem on the energy solve's first mesh) above u_max by more than the margin, "
                                     "so no energy solve ran; the least such s* is written beside them.",
                               "fig-6-cost-P0", original=paper_box("6")))
-    table, classes = [], []
+    table = []
     for vals, g in series:
         v = g[g["_state"] == "verified"]
         pos = v[v["_x"] >= -P0_ZERO]
@@ -286,9 +294,11 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
                       "dJ/dP0 on P0 ≥ 0, greatest": pos["dJ_dP0"].astype(float).max() if len(pos) else math.nan,
                       "dJ/dP0 at min J": _num(best["dJ_dP0"]) if best is not None else math.nan,
                       "dJ/dT at min J (rad^2/s^2)": _num(best["dJ_dT"]) if best is not None else math.nan})
-        classes.append("" if len(v) else "failed")
-    sec.tables.append(table_html(pd.DataFrame(table), caption="J against P0: per series", table_id="tab-fig6",
-                                 row_classes=classes))
+    # One column a series, one row a quantity: a few series of many quantities.
+    wide = pd.DataFrame(table)
+    wide.index = [f"T = {t:g} s, u_max = {u}" for t, u in zip(wide.pop("T (s)"), wide.pop("u_max"))]
+    tall = wide.T.rename_axis("per series").reset_index()
+    sec.tables.append(table_html(tall, caption="J against P0: per series (T, u_max)", table_id="tab-fig6"))
     sec.paragraphs.append(
         "Only verified points count. The series are swept by continuation (each case started from its solved "
         "neighbour) without multistart, so a jump between neighbouring points can be a switch between local optima.")
@@ -357,7 +367,7 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
         sec.paragraphs.append(text + ".")
     sec.tables.append(table_html(df, caption="J (rad^2/s) against T at P0 = 0 where verified, else the case's state",
                                  table_id="tab-fig7", row_classes=["" if all_verified[T] else "warn"
-                                                                   for T in sorted(cells)]))
+                                                                   for T in sorted(cells)], fold=2))
     sec.paragraphs += [t for t in [_branch_text(rows, "Figure 7")] if t]
     return sec
 

@@ -119,8 +119,7 @@ def _variants_table(st: _Study, sec: Section) -> None:
                 starts.append("–")
                 continue
             marks = v if isinstance(v, (list, tuple)) else [None] * len(c)
-            starts.append(", ".join(_g(ci, 6) + ("" if m is None else (" (v)" if m else " (not verified)"))
-                                    for ci, m in zip(c, marks)))
+            starts.append(_start_costs(c, marks))
         frames.append(pd.DataFrame({
             "variant": name, "case": rows["case"], "method": rows["method"],
             "mesh": [_mesh(r) for _, r in rows.iterrows()], "T (s)": rows["T"].map(_num),
@@ -138,8 +137,19 @@ def _variants_table(st: _Study, sec: Section) -> None:
         sec.paragraphs.append(
             "Multistart: each variant row also solved from perturbed starts; the best verified solution is kept and "
             "the number of distinct verified optima (costs equal within 1e-5, relative) is counted. Final costs of "
-            "the starts are listed (where the store records it, each marked verified (v) or not); a start ending at "
-            "a higher cost that is not counted among the optima did not verify.")
+            "the starts are listed, equal ones once with their count (x4: four starts; where the store records it, "
+            "each marked verified (v) or not); a start ending at a higher cost that is not counted among the optima "
+            "did not verify.")
+
+
+def _start_costs(costs, marks) -> str:
+    """The starts' final costs, equal ones (to 6 digits) once with their count:
+    "132.48 (v) x4, 203.724 (not verified)"."""
+    counts: dict[str, int] = {}
+    for c, m in zip(costs, marks):
+        text = _g(c, 6) + ("" if m is None else (" (v)" if m else " (not verified)"))
+        counts[text] = counts.get(text, 0) + 1
+    return ", ".join(t + (f" x{n}" if n > 1 else "") for t, n in counts.items())
 
 
 def _errata_section(st: _Study, rows: list[dict]) -> Section:
