@@ -114,7 +114,7 @@ def render(result, out="report", quiet=False) -> dict:
         doc = Document(study.name, study.title or title, abstract, sections,
                        {**reproducibility(study.path, versions), **(extra(result) if extra else {})})
         with step(study.name, "report HTML and PDF", LOGGER, quiet):
-            html_path, pdf_path = render_document(doc, stage)
+            html_path, pdf_path = render_document(doc, stage, earlier=out, inputs=digest)
         final_files = out / figdir.name
         if final_files.exists():
             shutil.rmtree(final_files)

@@ -60,7 +60,7 @@ class Section:
         Plain text shown in a warning box at the top of the section (a timing taken
         on a loaded machine, say).
     appendix : bool
-        An appendix: it starts a new page in the PDF.
+        An appendix (its heading says so; the PDF runs on into it).
     """
 
     id: str
@@ -165,20 +165,60 @@ def reproducibility(study_path: Path, versions: dict) -> dict:
     }
 
 
-def render(doc: Document, out: Path) -> tuple[Path, Path]:
+#: Beside a rendered report: the SHA-256 of its HTML without the render date, so that a
+#: build of the same document reuses the earlier PDF (:func:`render`).
+PAGE_DIGEST_SUFFIX = ".page-digest"
+
+
+def render(doc: Document, out: Path, earlier: Path | None = None, inputs: str = "") -> tuple[Path, Path]:
     """Write ``out/NAME.html`` and ``out/NAME.pdf`` from the one template.
 
     Figures must already lie in ``out``'s ``NAME_files`` folder; links are relative,
     so the folder can be moved and opened with no network.
+
+    Parameters
+    ----------
+    doc : Document
+    out : Path
+        The folder written.
+    earlier : Path, optional
+        The folder of an earlier build. When its ``NAME.html`` and ``NAME.pdf`` are of
+        the same document (equal HTML but for the render date, by the digest beside
+        them), both are copied instead of laying the PDF out again (WeasyPrint takes
+        most of a warm build); they keep the earlier date, HTML and PDF alike.
+    inputs : str
+        A digest of what the figures are drawn from (``reports.build.data_digest``),
+        part of the document's digest: the HTML names its images but does not hold them.
     """
+    import hashlib
+    import shutil
+
     import jinja2
-    import weasyprint
 
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
                              undefined=jinja2.StrictUndefined)
-    page = env.get_template("report.html.j2").render(doc=doc, rel=lambda p: Path(p).relative_to(out).as_posix())
+    template = env.get_template("report.html.j2")
+
+    def page_of(d: Document) -> str:
+        return template.render(doc=d, rel=lambda p: Path(p).relative_to(out).as_posix())
+
+    page = page_of(doc)
+    undated = dataclasses.replace(doc, reproducibility={k: v for k, v in doc.reproducibility.items() if k != "date"})
+    digest = hashlib.sha256(inputs.encode() + page_of(undated).encode()).hexdigest()
     html_path = out / f"{doc.name}.html"
     pdf_path = out / f"{doc.name}.pdf"
+    digest_path = out / f".{doc.name}{PAGE_DIGEST_SUFFIX}"
+    if earlier is not None:
+        old = [Path(earlier) / p.name for p in (html_path, pdf_path, digest_path)]
+        if all(p.is_file() for p in old) and old[2].read_text().strip() == digest:
+            for src, dst in zip(old, (html_path, pdf_path, digest_path)):
+                shutil.copyfile(src, dst)
+            return html_path, pdf_path
+    import weasyprint
+
     html_path.write_text(page, encoding="utf-8")
-    weasyprint.HTML(filename=str(html_path), base_url=str(out)).write_pdf(str(pdf_path))
+    # Whole fonts: subsetting them (fontTools) took a third of the PDF's time, for some
+    # hundred kB less PDF.
+    weasyprint.HTML(filename=str(html_path), base_url=str(out)).write_pdf(str(pdf_path), full_fonts=True)
+    digest_path.write_text(digest + "\n")
     return html_path, pdf_path
