@@ -165,9 +165,9 @@ def reproducibility(study_path: Path, versions: dict) -> dict:
     }
 
 
-#: Beside a rendered report: the SHA-256 of its HTML without the render date, so that a
-#: build of the same document reuses the earlier PDF (:func:`render`).
-PAGE_DIGEST_SUFFIX = ".page-digest"
+#: In a report's ``NAME_files`` folder: the SHA-256 of its HTML without the render date,
+#: so that a build of the same document reuses the earlier PDF (:func:`render`).
+PAGE_DIGEST_FILE = ".page-digest"
 
 
 def render(doc: Document, out: Path, earlier: Path | None = None, inputs: str = "") -> tuple[Path, Path]:
@@ -184,7 +184,7 @@ def render(doc: Document, out: Path, earlier: Path | None = None, inputs: str = 
     earlier : Path, optional
         The folder of an earlier build. When its ``NAME.html`` and ``NAME.pdf`` are of
         the same document (equal HTML but for the render date, by the digest beside
-        them), both are copied instead of laying the PDF out again (WeasyPrint takes
+        them, in ``NAME_files``), both are copied instead of laying the PDF out again (WeasyPrint takes
         most of a warm build); they keep the earlier date, HTML and PDF alike.
     inputs : str
         A digest of what the figures are drawn from (``reports.build.data_digest``),
@@ -207,9 +207,9 @@ def render(doc: Document, out: Path, earlier: Path | None = None, inputs: str = 
     digest = hashlib.sha256(inputs.encode() + page_of(undated).encode()).hexdigest()
     html_path = out / f"{doc.name}.html"
     pdf_path = out / f"{doc.name}.pdf"
-    digest_path = out / f".{doc.name}{PAGE_DIGEST_SUFFIX}"
+    digest_path = out / f"{doc.name}_files" / PAGE_DIGEST_FILE
     if earlier is not None:
-        old = [Path(earlier) / p.name for p in (html_path, pdf_path, digest_path)]
+        old = [Path(earlier) / p.relative_to(out) for p in (html_path, pdf_path, digest_path)]
         if all(p.is_file() for p in old) and old[2].read_text().strip() == digest:
             for src, dst in zip(old, (html_path, pdf_path, digest_path)):
                 shutil.copyfile(src, dst)
