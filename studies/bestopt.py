@@ -8,8 +8,9 @@ scaling ``J(T, P0) = J(1, T P0) / T`` (``docs/symmetries.md``) makes two cases o
 group with the same ``T P0`` (and postures, parameters) the same problem: the lower
 optimum, scaled, is a start for the other (``x(t) = x'(t T'/T)``, ``u = u' T'/T``).
 
-:func:`improve` re-solves every case of a ``best_optimum`` group from each verified
-source (``seed-left``, ``seed-right``: the chain's neighbours; ``seed-scaled``: a
+:func:`improve` first gives each problem of the time scaling (one class of cases)
+``best_optimum_starts`` seeded random starts (``seed-random``), then re-solves every
+case of a ``best_optimum`` group from each verified source (``seed-left``, ``seed-right``: the chain's neighbours; ``seed-scaled``: a
 partner), keeps a start that verifies lower than the stored optimum by more than
 :data:`studies.runner.BRANCH_REL`, and repeats until a round improves nothing (a new
 optimum is a new source for its own neighbours). Each stored record gains the starts
@@ -25,10 +26,11 @@ import numpy as np
 
 from . import records
 
-__all__ = ["improve", "scaling_class", "scaled_guess", "SEED_LABELS", "MAX_ROUNDS"]
+__all__ = ["improve", "scaling_class", "scaled_guess", "random_hosts", "SEED_LABELS", "MAX_ROUNDS"]
 
-#: Labels of the starts the pass adds, one a kind of source.
-SEED_LABELS = ("seed-left", "seed-right", "seed-scaled")
+#: Labels of the starts the pass adds, one a kind of source (``seed-random``: a seeded
+#: random start, ``best_optimum_starts``).
+SEED_LABELS = ("seed-random", "seed-left", "seed-right", "seed-scaled")
 #: Rounds of the pass at most (each re-solves only from sources that changed); a round
 #: that improves nothing ends it first. The rounds run along the sweep alternately
 #: forward and backward, so an improvement travels the whole chain in either direction
@@ -99,7 +101,20 @@ def _sources(cases):
     return out
 
 
-def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
+def random_hosts(cases) -> dict:
+    """Per problem of the time scaling among ``cases``: the case that draws its random starts
+    (the first in chain order; its partners are the same problem and get the optimum as
+    ``seed-scaled``). Cases outside the scaling (bounded rates, toe clearance) draw none:
+    near a feasibility limit a random start is slow and rarely verifies."""
+    hosts: dict = {}
+    for c in sorted(cases, key=lambda c: (c.chain, c.position)):
+        cls = scaling_class(c.scenario)
+        if cls is not None:
+            hosts.setdefault((c.method, repr(sorted(c.options.items())), cls), c)
+    return {c.case_id: c for c in hosts.values()}
+
+
+def improve(cases, store, version: str, timeout_s: float, log=None, random_starts: int = 0) -> dict:
     """Re-seed the stored cases of one ``best_optimum`` group until no start lowers any.
 
     Parameters
@@ -113,17 +128,25 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
         IPOPT's wall-time limit of each solve, s (``case_timeout_s``).
     log : callable, optional
         Receives one line of text a round.
+    random_starts : int
+        Seeded random starts (:func:`studies.starts.perturbed_guess`, label ``seed-random``)
+        each problem of the time scaling gets first, at one of its cases
+        (:func:`random_hosts`), from the generator seeded with that case's ``seed``
+        (recorded as ``best_optimum_seed``, with ``best_optimum_starts``); the neighbours
+        and partners then carry a lower optimum along the sweep.
 
     Returns
     -------
     dict
-        ``solves`` (re-solves run), ``rounds``, and per label of :data:`SEED_LABELS`
-        the number of cases it lowered at least once (``improved_<label>``).
+        ``solves`` (re-solves run), ``random_solves`` (of them, from random starts),
+        ``rounds``, and per label of :data:`SEED_LABELS` the number of cases it lowered at
+        least once (``improved_<label>``).
     """
     import hopmodel
     from methods import get_method
 
     from .runner import BRANCH_REL, _runtime_options, _toe_metrics, _trajectory, distinct_optima
+    from .starts import perturbed_guess
 
     by_id = {c.case_id: c for c in cases}
     rows = {cid: store.load(c.key(version)) for cid, c in by_id.items()}
@@ -131,7 +154,56 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
     tried: set = set()  # (case, source, source cost): a source that did not change is not tried again
     improved = {label: set() for label in SEED_LABELS}
     dirty: set = set()
-    n_solves = rounds = 0
+    counts = {"solves": 0, "random": 0}
+
+    def offer(cid, label, make_guess) -> bool:
+        """Solve case ``cid`` from ``make_guess(ocp)``, record the start, keep it if lower."""
+        case, row = by_id[cid], rows[cid]
+        sc = hopmodel.Scenario.from_dict(case.scenario)
+        ocp = hopmodel.flight_ocp(sc, name=case.group)
+        counts["solves"] += 1
+        try:
+            sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(ocp, guess=make_guess(ocp))
+        except Exception:  # a failed start is no optimum; the stored one stands
+            sol = None
+        row = {**row,
+               "start_labels": [*(row.get("start_labels") or []), label],
+               "start_costs": [*(row.get("start_costs") or []), float(sol.cost) if sol else math.nan],
+               "start_verified": [*(row.get("start_verified") or []), bool(sol and sol.verified)],
+               "start_success": [*(row.get("start_success") or []), bool(sol and sol.success)]}
+        better = sol is not None and sol.verified and (
+            not row.get("verified") or sol.cost < row["cost"] * (1 - BRANCH_REL))
+        if better:
+            keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
+            row = {**row, **records.solution_fields(sol), **_toe_metrics(sc, sol), **keep,
+                   "kept_start": label, "branch_changed": True, "error": "",
+                   "seed_improvements": [*(row.get("seed_improvements") or []), label]}
+            store.write_case(case.key(version), {**row, "seed_checked": False}, _trajectory(sc, sol))
+            improved[label].add(cid)
+        costs = [c for c, v in zip(row["start_costs"], row["start_verified"]) if v]
+        row["distinct_optima"] = distinct_optima(costs) if costs else row.get("distinct_optima")
+        rows[cid] = row
+        dirty.add(cid)
+        return better
+
+    if random_starts:
+        for cid, case in random_hosts(cases).items():
+            row = rows[cid]
+            if row is None or row.get("status") == "error":
+                continue
+            done = (row.get("best_optimum_seed") == case.seed
+                    and (row.get("start_labels") or []).count("seed-random") >= random_starts)
+            if done:  # a rerun of the pass draws the same starts: they are recorded already
+                continue
+            rng = np.random.default_rng(case.seed)
+            for _ in range(random_starts):
+                offer(cid, "seed-random", lambda ocp: perturbed_guess(ocp, rng))
+                counts["random"] += 1
+            rows[cid] = {**rows[cid], "best_optimum_seed": case.seed, "best_optimum_starts": random_starts}
+        if log is not None:
+            log(f"best optimum, random starts: {len(improved['seed-random'])} case(s) lowered, "
+                f"{counts['random']} solve(s)")
+    rounds = 0
     order = sorted(by_id, key=lambda cid: (by_id[cid].chain, by_id[cid].position))
     for rounds in range(1, MAX_ROUNDS + 1):
         changed = 0
@@ -148,6 +220,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
                 if tag in tried:
                     continue
                 tried.add(tag)
+                row = rows[cid]
                 if row.get("verified") and label == "seed-scaled":
                     # A partner that is not lower once scaled cannot lower this one.
                     T, Ts = float(case.scenario["T"]), float(src.scenario["T"])
@@ -156,35 +229,10 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
                 traj = store.trajectory(src.key(version))
                 if traj is None or "t_dense" not in traj:
                     continue
-                sc = hopmodel.Scenario.from_dict(case.scenario)
-                ocp = hopmodel.flight_ocp(sc, name=case.group)
-                n_solves += 1
-                try:
-                    sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(
-                        ocp, guess=scaled_guess(traj, float(sc.T)))
-                except Exception:  # a failed start is no optimum; the stored one stands
-                    sol = None
-                row = {**row,
-                       "start_labels": [*(row.get("start_labels") or []), label],
-                       "start_costs": [*(row.get("start_costs") or []), float(sol.cost) if sol else math.nan],
-                       "start_verified": [*(row.get("start_verified") or []), bool(sol and sol.verified)],
-                       "start_success": [*(row.get("start_success") or []), bool(sol and sol.success)]}
-                better = sol is not None and sol.verified and (
-                    not row.get("verified") or sol.cost < row["cost"] * (1 - BRANCH_REL))
-                if better:
-                    keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
-                    row = {**row, **records.solution_fields(sol), **_toe_metrics(sc, sol), **keep,
-                           "kept_start": label, "branch_changed": True, "error": "",
-                           "seed_improvements": [*(row.get("seed_improvements") or []), label]}
-                    store.write_case(case.key(version), {**row, "seed_checked": False}, _trajectory(sc, sol))
-                    improved[label].add(cid)
-                    changed += 1
-                costs = [c for c, v in zip(row["start_costs"], row["start_verified"]) if v]
-                row["distinct_optima"] = distinct_optima(costs) if costs else row.get("distinct_optima")
-                rows[cid] = row
-                dirty.add(cid)
+                T = float(case.scenario["T"])
+                changed += offer(cid, label, lambda ocp, traj=traj, T=T: scaled_guess(traj, T))
         if log is not None:
-            log(f"best optimum, round {rounds}: {changed} case(s) lowered, {n_solves} re-solve(s) so far")
+            log(f"best optimum, round {rounds}: {changed} case(s) lowered, {counts['solves']} re-solve(s) so far")
         if not changed:
             break
     for cid in dirty:  # the starts tried, recorded with the kept optimum's own arrays
@@ -194,4 +242,5 @@ def improve(cases, store, version: str, timeout_s: float, log=None) -> dict:
         if row is not None and cid not in dirty and not row.get("seed_checked"):
             key = by_id[cid].key(version)
             store.write_case(key, {**row, "seed_checked": True}, store.trajectory(key))
-    return {"solves": n_solves, "rounds": rounds, **{f"improved_{lb}": len(v) for lb, v in improved.items()}}
+    return {"solves": counts["solves"], "random_solves": counts["random"], "rounds": rounds,
+            **{f"improved_{lb}": len(v) for lb, v in improved.items()}}

@@ -106,13 +106,15 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: kept optimum's sensitivities (:func:`methods.sensitivity`): ``dJ_dP0`` in rad^2/s per
 #: kg m^2/s and ``dJ_dT`` in rad^2/s^2 (NaN where the method gives none), and for a
 #: ``best_optimum`` group (:mod:`studies.bestopt`) the seeds that lowered the case
-#: (``seed_improvements``) and whether the pass has seen it (``seed_checked``).
+#: (``seed_improvements``), whether the pass has seen it (``seed_checked``) and, where it
+#: drew random starts, their number and generator seed (``best_optimum_starts``, ``best_optimum_seed``).
 SOLVE = {
     **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,
     "cpu_steal": FLOAT, "start_success": LIST, "seed_improvements": LIST, "seed_checked": BOOL,
+    "best_optimum_seed": INT, "best_optimum_starts": INT,
     **{f"screen_{k}": t for k, t in {"verdict": TEXT, "bound": FLOAT, "margin": FLOAT, "message": TEXT,
                                      "time_s": FLOAT, "iterations": INT}.items()},
 }
@@ -129,7 +131,8 @@ BOUND = {
         "success": BOOL, "bracketed": BOOL, "status": TEXT, "message": TEXT, "nodes": INT, "segments": INT,
         "formulation": TEXT, "control_overshoot": FLOAT, "margin": FLOAT, "time_s": FLOAT, "iterations": INT,
         "solve_time_s": FLOAT, "build_time_s": FLOAT}.items()},
-    **{f"bound_{side}_{k}": t for side in ("above", "below") for k, t in {"u_max": FLOAT, **_CHECK}.items()},
+    **{f"bound_{side}_{k}": t for side in ("above", "below")
+       for k, t in {"u_max": FLOAT, "start": TEXT, "starts": INT, **_CHECK}.items()},
     **SOLUTION, **_SEARCH, "start_costs": LIST,
 }
 

@@ -952,9 +952,13 @@ def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool
     for gid in dict.fromkeys(c.group for c in cases if c.best_optimum):
         group = [c for c in study.cases if c.group == gid]
         stored = [st.load(c.key(version)) for c in group]
-        if all(r is None or r.get("seed_checked") for r in stored):
+        starts = group[0].best_optimum_starts
+        hosts = bestopt.random_hosts(group) if starts else {}
+        # A host of random starts has seen the pass once it drew as many as the group asks.
+        if all(r is None or r.get("seed_checked") and (c.case_id not in hosts or (r.get("best_optimum_starts") or 0)
+                                                      >= starts) for c, r in zip(group, stored)):
             continue
-        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log)
+        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log, random_starts=starts)
         if log is not None:
             log(f"{gid}: {summary}")
         ran += 1

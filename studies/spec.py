@@ -38,6 +38,10 @@ Format (every key, its unit and default)::
                                 # J(T, P0) = J(1, T P0) / T makes the same problem
                                 # (docs/symmetries.md); the best verified one is kept
                                 # (studies.bestopt)
+    best_optimum_starts = 0     # with best_optimum only, int >= 0, default 0: seeded random
+                                # starts the pass adds to each problem of the time scaling
+                                # (unbounded rates: one set a class of cases that are the
+                                # same problem), before it re-seeds from neighbours and partners
     continuation = true         # bool, default true: solve groups continue along the first
                                 # sweep key from both ends (a forward pass from the left
                                 # neighbour, a backward pass from the right one; the best
@@ -94,10 +98,11 @@ MAX_CASE_TIMEOUT_S = 7 * 86400.0
 
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search", "screen", "best_optimum",
+               "repeats", "T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts",
                "samples", "seed", "blocks", "errors", "controllers"}  # the last five: studies.robustness
 _KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
-              "solve": {"screen", "best_optimum"}, "robustness": {"samples", "seed", "blocks", "errors", "controllers"}}
+              "solve": {"screen", "best_optimum", "best_optimum_starts"},
+              "robustness": {"samples", "seed", "blocks", "errors", "controllers"}}
 #: The readings a study may declare, and the keys of each.
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
@@ -136,6 +141,9 @@ class Case:
         Whether the study re-seeds the case from its neighbours and scaled partners
         after the chains (:mod:`studies.bestopt`); not part of the key, since the pass
         rewrites the stored record it improves.
+    best_optimum_starts : int
+        Seeded random starts the pass adds to the case's problem (:func:`studies.bestopt.improve`);
+        not part of the key either.
     """
 
     study: str
@@ -152,6 +160,7 @@ class Case:
     position: int
     sweep: dict
     best_optimum: bool = False
+    best_optimum_starts: int = 0
 
     @property
     def seed(self) -> int:
@@ -411,8 +420,8 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum", "samples", "seed", "blocks", "errors",
-                  "controllers"):
+        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts", "samples", "seed",
+                  "blocks", "errors", "controllers"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -470,6 +479,12 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise _err(path, f"{gkey}.{k}", f"an integer >= {lo}", v)
             flags[k] = v
+        v = g.get("best_optimum_starts", 0)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise _err(path, f"{gkey}.best_optimum_starts", "an integer >= 0", v)
+        if v and not flags["best_optimum"]:
+            raise _err(path, f"{gkey}.best_optimum_starts", "no random starts without `best_optimum = true`", v)
+        flags["best_optimum_starts"] = v
         groups.append(Group(gid, kind, tuple(_expand(path, name, gid, kind, base, entries, grid, kind_args,
                                                      flags, max_memory_bytes))))
     ids = [c.case_id for g in groups for c in g.cases]
@@ -579,5 +594,5 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_m
                     kind_args=dict(kind_args) if b is None else {**kind_args, "block": b},
                     multistart=flags["multistart"], repeats=flags["repeats"],
                     chain=chain if b is None else f"{chain}/{b}", position=pos, sweep=values,
-                    best_optimum=flags["best_optimum"],
+                    best_optimum=flags["best_optimum"], best_optimum_starts=flags["best_optimum_starts"],
                 )

@@ -82,3 +82,85 @@ def test_partners_agree_and_the_lowest_start_is_kept(scaled_run):
 def test_a_rerun_does_not_repeat_the_pass(scaled_run):
     again = run(scaled_run.study.path, workers=1, quiet=True, store=scaled_run.store.root)
     assert again.ran == 0
+
+
+AUDIT_POINT = """
+[study]
+name = "audit-point"
+case_timeout_s = 120
+
+[scenarios.s]
+base = "seed"
+u_max = inf
+
+[[group]]
+id = "a"
+scenario = "s"
+set = { T = 1.0, P0 = -0.08 }
+methods = [{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive", knots = "fixed" }]
+
+[[group]]
+id = "b"
+scenario = "s"
+set = { T = 0.5, P0 = -0.16 }
+methods = [{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive", knots = "fixed" }]
+"""
+#: The audit's (benchmarks/paper_audit.py) seed and start at fig6's T = 1 s, P0 = -0.08
+#: (the 0.4.0 case's seed): LGR from it verifies J = 1019.19, below the continuation's
+#: 1039.85 (measured; the audit listed this point).
+AUDIT_SEED, AUDIT_DRAW = 1564404124, 6
+
+
+def test_the_pass_reaches_a_lower_optimum_that_an_independent_random_start_verifies(tmp_path):
+    from studies.runner import _trajectory, run_case, versions
+    from studies.spec import load_study
+    from studies.starts import perturbed_guess
+    from studies.store import Store
+
+    p = tmp_path / "study.toml"
+    p.write_text(textwrap.dedent(AUDIT_POINT))
+    a, b = load_study(p).cases
+    version = versions()["hopstudy"]
+    st = Store(tmp_path / "results", "audit-point")
+    sc = UNBOUNDED.replace(T=1.0, P0=-0.08)
+    assert a.scenario == sc.as_dict()
+    ocp = flight_ocp(sc)
+    rng = np.random.default_rng(AUDIT_SEED)
+    guess = [perturbed_guess(ocp, rng) for _ in range(AUDIT_DRAW)][-1]
+    independent = solve(ocp, "lgr", guess=guess, **MESH)  # another method, its own start
+    assert independent.verified
+    # The continuation's optimum at the point (from the straight line) is local, above it.
+    row_a, traj_a, _, _ = run_case(a)
+    assert row_a["verified"] and row_a["cost"] > independent.cost * (1 + 1e-3)
+    st.write_case(a.key(version), row_a, traj_a)
+    # The partner T = 0.5 s, P0 = -0.16 (the same problem) holds the lower optimum, scaled.
+    ind = _trajectory(sc, independent)
+    row_b, traj_b, _, _ = run_case(b, prev={**bestopt.scaled_guess(ind, 0.5), "T": 0.5})
+    assert row_b["verified"] and row_b["cost"] == pytest.approx(2 * independent.cost, rel=1e-6)
+    st.write_case(b.key(version), row_b, traj_b)
+
+    summary = bestopt.improve([a, b], st, version, 120.0, random_starts=1)
+    kept = st.load(a.key(version))
+    assert summary["random_solves"] == 1 and "seed-scaled" in kept["seed_improvements"]
+    # The best of the starts is at or below every verified start's cost, the independent
+    # one included (two methods' adaptive meshes agree to 3e-7 here).
+    assert kept["verified"] and kept["cost"] <= independent.cost * (1 + 1e-6)
+    verified = [c for c, v in zip(kept["start_costs"], kept["start_verified"]) if v]
+    assert kept["cost"] <= min(verified) * (1 + 1e-12)
+    # The random start is drawn from the recorded seed: drawn again, it gives the recorded cost.
+    assert kept["best_optimum_seed"] == a.seed and kept["best_optimum_starts"] == 1
+    k = kept["start_labels"].index("seed-random")
+    again = solve(ocp, "lgl", guess=perturbed_guess(ocp, np.random.default_rng(kept["best_optimum_seed"])),
+                  **MESH, knots="fixed")
+    assert again.cost == pytest.approx(kept["start_costs"][k], rel=1e-9)
+
+
+def test_best_optimum_starts_needs_the_pass_and_a_count(tmp_path):
+    from studies.spec import load_study
+
+    for line, match in (("best_optimum_starts = 2", "best_optimum_starts"),
+                        ("best_optimum = true\nbest_optimum_starts = -1", "best_optimum_starts")):
+        p = tmp_path / "s.toml"
+        p.write_text(textwrap.dedent(AUDIT_POINT).replace('id = "a"', f'id = "a"\n{line}'))
+        with pytest.raises(ValueError, match=match):
+            load_study(p)

@@ -438,8 +438,8 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
 
 
 #: The best-optimum pass's seeds (studies.bestopt.SEED_LABELS) as the report names them.
-SEED_NAMES = {"seed-left": "the left neighbour's optimum", "seed-right": "the right neighbour's optimum",
-              "seed-scaled": "the time-scaled partner's optimum"}
+SEED_NAMES = {"seed-random": "a seeded random start", "seed-left": "the left neighbour's optimum",
+              "seed-right": "the right neighbour's optimum", "seed-scaled": "the time-scaled partner's optimum"}
 
 
 def _seeding_text(rows: pd.DataFrame) -> str:
@@ -451,7 +451,9 @@ def _seeding_text(rows: pd.DataFrame) -> str:
     counts = {k: sum(k in list(v) for v in lists) for k in SEED_NAMES}
     n = sum(1 for v in lists if len(v))
     parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items())
-    return (f" After the sweep every point was re-solved from its neighbours' optima and, with unbounded rates, "
+    drawn = pd.to_numeric(rows["best_optimum_starts"], errors="coerce").max() if "best_optimum_starts" in rows else 0
+    randoms = f" from {int(drawn)} seeded random starts a problem of the time scaling, then" if drawn > 0 else ""
+    return (f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded rates, "
             f"from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of {int(flag(rows['seed_checked']).sum())} "
             f"points were lowered ({parts}; a point can be lowered by more than one).")
 
