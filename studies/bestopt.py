@@ -10,12 +10,14 @@ optimum, scaled, is a start for the other (``x(t) = x'(t T'/T)``, ``u = u' T'/T`
 
 :func:`improve` first gives each problem of the time scaling (one class of cases)
 ``best_optimum_starts`` seeded random starts (``seed-random``), then re-solves every
-case of a ``best_optimum`` group from each verified source (``seed-left``, ``seed-right``: the chain's neighbours; ``seed-scaled``: a
-partner), keeps a start that verifies lower than the stored optimum by more than
+case of a ``best_optimum`` group from each verified source (``seed-left``,
+``seed-right``: the chain's neighbours; ``seed-scaled``: a partner), keeps a start
+that verifies lower than the stored optimum by more than
 :data:`studies.runner.BRANCH_REL`, and repeats until a round improves nothing (a new
 optimum is a new source for its own neighbours). Each stored record gains the starts
 it was given (``start_labels`` ...), ``seed_improvements`` (the labels that lowered it,
-in order) and ``seed_checked``.
+in order), ``seed_checked`` and, on a case that drew random starts,
+``best_optimum_starts`` and ``best_optimum_seed``.
 """
 
 from __future__ import annotations

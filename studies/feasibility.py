@@ -65,7 +65,7 @@ __all__ = [
     "control_bound", "time_window", "min_max_control_ocp", "time_extremal_ocp",
     "solve_min_max", "solve_time_extremal",
     "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
-    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "DISTINCT_REL", "start_times",
+    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "MAX_DESCENTS", "DISTINCT_REL", "start_times",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -85,6 +85,9 @@ GLOBAL_BOUND_STARTS = 2
 #: Relative steps above a converged, unverified minimum time at which an energy-optimal
 #: solve is tried as the proof of a feasible flight time (first verified one kept).
 CONFIRM_MARGINS = (1e-3, 1e-2)
+#: Times a bound is lowered, at most, because a flight verifies just below it (the
+#: min-max problem re-solved from that flight, :func:`control_bound`).
+MAX_DESCENTS = 3
 #: Two optima are the same when their costs agree to this (relative; with an absolute
 #: floor of the same size below a cost of 1).
 DISTINCT_REL = 1e-5
@@ -613,19 +616,24 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
     sol = _best(candidates, key=lambda s: s.cost) or candidates[0]
     u_max = _num(sol.cost) if sol.success else None
     evidence: dict[str, Any] = {"margin": float(margin), "above": None, "below": None}
-    if u_max is not None:
-        n = ocp.n_u
-        xs, us = _vectorised(sol.state_at, ocp.n_x + 1), _vectorised(sol.control_at, n)
-        s = sol.x[0, -1]
-        phys = (lambda t: us(t) * s) if formulation == "scaled" else us
-        for side, factor in (("above", 1 + margin), ("below", 1 - margin)):
-            b = u_max * factor
-            guess = {"x": lambda t: xs(t)[:, :-1], "u": lambda t, b=b: np.clip(phys(t), -b, b)}
-            if ocp.free_final_time:
-                guess["t_final"] = sol.t_final
-            e_sol = methods.solve(ocp.replace(u_bounds=([-b] * n, [b] * n)), method=name, guess=guess,
-                                  **_energy_options(name, opts))
-            evidence[side] = {"u_max": b, **_check(e_sol), "solution": e_sol}
+    descents = 0
+    while u_max is not None:
+        # With multistart, the infeasible side is also started from the search's other
+        # min-max solutions and perturbed starts (each a slow solve near the limit).
+        others = [c for c in candidates if c is not sol and c.success] if multistart else []
+        evidence = _bracket(ocp, name, opts, sol, u_max, margin, formulation, others, rng,
+                            _multistart_count(multistart))
+        below = evidence["below"]
+        if not below["verified"] or descents >= MAX_DESCENTS:
+            break
+        # A flight verifies below the bound: the min-max problem from it is lower.
+        lower = solve_min_max(ocp, name, formulation, start=below["solution"], **opts)
+        searches.append({"start": f"verified flight at {below['u_max']:.6g}", **_check(lower)})
+        descents += 1
+        if not (lower.success and lower.cost < u_max):
+            break  # the bound stays above a verified flight: not bracketed, and said so below
+        candidates.append(lower)
+        sol, u_max = lower, _num(lower.cost)
     v = sol.verification
     overshoot = None
     if v is not None and u_max is not None:
@@ -633,17 +641,62 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
     message = v.message if v is not None else "not verified"
     above, below = evidence["above"], evidence["below"]
     bracketed = bool(above and below and above["verified"] and not below["success"])
-    if bracketed and not sol.verified:
+    lower_flight = bool(below and below["verified"])
+    if lower_flight:
+        message = (f"a flight verifies at {below['u_max']:.6g} rad/s, below the bound ({below['start']}); "
+                   f"the min-max search from it did not lower the bound")
+    elif bracketed and not sol.verified:
         # The min-max control is bang-bang with singular arcs, which a fixed mesh
         # does not re-integrate to the tolerance; the verified energy solve just above
         # and the failure just below are the evidence then.
         message = f"bracketed by the energy solves (the min-max solution itself {message})"
     return MinControlBound(
-        u_max=u_max, success=bool(sol.verified or bracketed), solution=sol, evidence=evidence,
-        status=str(sol.status), message=message,
+        u_max=u_max, success=bool((sol.verified or bracketed) and not lower_flight), solution=sol,
+        evidence=evidence, status=str(sol.status), message=message,
         method=name, options=opts, formulation=formulation, control_overshoot=overshoot,
         time_s=time.perf_counter() - t_start, searches=searches,
     )
+
+
+def _bracket(ocp, name, opts, sol, u_max, margin, formulation, others, rng, n_random) -> dict:
+    """The energy solves that bracket the bound ``u_max`` of the min-max solution ``sol``.
+
+    Above, at ``u_max (1 + margin)``, from the min-max trajectory (expected feasible);
+    below, at ``u_max (1 - margin)``, from the min-max trajectory, then from each other
+    converged min-max solution ``others`` (other windings) and ``n_random`` perturbed
+    starts, until one converges (expected: none does; IPOPT's infeasibility is local,
+    so each start that fails is evidence, none a proof). Each side is a dict with
+    ``u_max`` (rad/s), ``start`` (the label of the start that decided it: the first that
+    converged, else the last), ``starts`` (how many were tried), the :func:`_check`
+    record and ``solution``.
+    """
+    n = ocp.n_u
+    bounded = {}
+
+    def from_min_max(mm, b):
+        xs, us = _vectorised(mm.state_at, ocp.n_x + 1), _vectorised(mm.control_at, n)
+        s = mm.x[0, -1]
+        phys = (lambda t: us(t) * s) if formulation == "scaled" else us
+        guess = {"x": lambda t: xs(t)[:, :-1], "u": lambda t: np.clip(phys(t), -b, b)}
+        if ocp.free_final_time:
+            guess["t_final"] = mm.t_final
+        return guess
+
+    evidence: dict[str, Any] = {"margin": float(margin)}
+    for side, factor in (("above", 1 + margin), ("below", 1 - margin)):
+        b = u_max * factor
+        bounded[side] = ocp.replace(u_bounds=([-b] * n, [b] * n))
+        starts = [("min-max solution", lambda b=b: from_min_max(sol, b))]
+        if side == "below":
+            starts += [(f"min-max solution {k + 1} of the search", lambda m=m, b=b: from_min_max(m, b))
+                       for k, m in enumerate(others)]
+            starts += [(f"random-{k + 1}", lambda: perturbed_guess(bounded["below"], rng)) for k in range(n_random)]
+        for k, (label, make) in enumerate(starts):
+            e_sol = methods.solve(bounded[side], method=name, guess=make(), **_energy_options(name, opts))
+            evidence[side] = {"u_max": b, "start": label, "starts": k + 1, **_check(e_sol), "solution": e_sol}
+            if e_sol.success:
+                break
+    return evidence
 
 
 def _search_count(value, default: int) -> int:
@@ -862,7 +915,9 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
         reached from :data:`GLOBAL_BOUND_STARTS` perturbed starts; an integer: that
         many perturbed starts; False: from the unbounded energy optimum only.
     multistart : int
-        Further perturbed starts (default 0).
+        Further perturbed starts (default 0): as many more for the min-max search, and
+        as many for the energy problem just below the bound (the infeasible side),
+        which is then also started from the search's other min-max solutions.
     seed : int
         Seed of the perturbed starts (default 0): the same seed draws the same starts.
     **options
@@ -898,8 +953,14 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
     13.456 rad/s. Its optimal controls are bang-bang on the seed (both joints
     saturated, with switches); ``s*`` is what is reported. The evidence then solves
     the energy-optimal problem at ``s* (1 +- margin)``, each started from the min-max
-    trajectory: feasible just above, infeasible just below. IPOPT's infeasibility is
-    local: it is evidence, not a proof; the min-max optimum is the primary figure and
+    trajectory: feasible just above, infeasible just below (with ``multistart``, the
+    one below is also started from every other min-max solution of the search and
+    from ``multistart`` perturbed starts). A flight that verifies below the bound
+    lowers it: the min-max problem is solved again from that flight and bracketed
+    again (at most :data:`MAX_DESCENTS` times), so the bound never stands above a
+    flight the analysis verified; one it cannot lower is reported unsuccessful, with
+    that flight's bound in the message. IPOPT's infeasibility is local: it is
+    evidence, not a proof; the min-max optimum is the primary figure and
     the spread across methods and meshes is what a report should quote.
 
     The NLP is cached: all scenarios with the same ``params`` and ``toe_clearance`` share

@@ -420,8 +420,8 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts", "samples", "seed",
-                  "blocks", "errors", "controllers"):
+        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts", "samples",
+                  "seed", "blocks", "errors", "controllers"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}

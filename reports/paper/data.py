@@ -453,8 +453,9 @@ def _seeding_text(rows: pd.DataFrame) -> str:
     parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items())
     drawn = pd.to_numeric(rows["best_optimum_starts"], errors="coerce").max() if "best_optimum_starts" in rows else 0
     randoms = f" from {int(drawn)} seeded random starts a problem of the time scaling, then" if drawn > 0 else ""
-    return (f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded rates, "
-            f"from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of {int(flag(rows['seed_checked']).sum())} "
+    return (f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded "
+            f"rates, from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of "
+            f"{int(flag(rows['seed_checked']).sum())} "
             f"points were lowered ({parts}; a point can be lowered by more than one).")
 
 
