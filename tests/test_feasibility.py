@@ -168,6 +168,8 @@ def test_seed_bound_above_6_and_bracketed(seed_bound):
         assert above["verified"], above["message"]  # feasible 1 % above
         assert not below["success"]  # infeasible 1 % below
         assert r.bracketed
+        # No flight the analysis solved verifies below the bound it reports.
+        assert not below["verified"] and below["starts"] == 1 and r.u_max < above["u_max"]
         assert above["u_max"] == pytest.approx(r.u_max * 1.01) and below["u_max"] == pytest.approx(r.u_max * 0.99)
         sol = r.solution
         assert sol.verification.invariant_drift["angular_momentum"] < 1e-9  # kg m^2/s
