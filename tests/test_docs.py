@@ -22,3 +22,31 @@ def test_the_readme_links_the_one_page_of_measured_times():
     assert "load average" in text and "2026-" in text
     # The benchmark that writes its sections exists and takes the flag the page names.
     assert "--performance" in text and "--performance" in (ROOT / "benchmarks" / "bench_paper.py").read_text()
+
+
+def _python_blocks(text: str) -> list[str]:
+    blocks, current = [], None
+    for line in text.splitlines():
+        if current is None and line.strip() == "```python":
+            current = []
+        elif current is not None and line.strip() == "```":
+            blocks.append("\n".join(current))
+            current = None
+        elif current is not None:
+            current.append(line)
+    return blocks
+
+
+def test_the_readme_first_snippet_and_its_hopper_snippet_run_and_verify(capsys):
+    """The README's first Python snippet prints what its comment says (J = 12, converged,
+    verified) and its hopper snippet, with the default mesh, prints a verified summary."""
+    import math
+
+    blocks = _python_blocks((ROOT / "README.md").read_text())
+    first = blocks[0]
+    hopper = next(b for b in blocks if "paper_scenario" in b and "summary()" in b)
+    exec(compile(first, "README.md:first", "exec"), {})
+    cost, success, verified = capsys.readouterr().out.splitlines()[0].split()
+    assert math.isclose(float(cost), 12.0, rel_tol=1e-9) and success == "True" and verified == "True"
+    exec(compile(hopper, "README.md:hopper", "exec"), {})
+    assert "verified=True" in capsys.readouterr().out.replace(" ", "")
