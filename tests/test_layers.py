@@ -52,3 +52,17 @@ def test_no_module_imports_a_layer_above_its_own(path):
     own = LAYERS.index(path.relative_to(ROOT).parts[0])
     above = sorted(n for n in imported_packages(path) if n in LAYERS and LAYERS.index(n) > own)
     assert not above, f"{path.relative_to(ROOT)} imports from {above}, above {LAYERS[own]}"
+
+
+def test_importing_methods_stays_light():
+    """``from methods import solve`` loads neither pandas nor matplotlib, Jinja2 or
+    WeasyPrint: a solve in a script pays for CasADi and SciPy only."""
+    import subprocess
+    import sys
+
+    heavy = ("pandas", "matplotlib", "jinja2", "weasyprint")
+    code = ("import sys; from methods import solve; "
+            f"print(' '.join(m for m in {heavy!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert out.stdout.strip() == ""
