@@ -282,7 +282,7 @@ class MultiPhaseSolution(Solution):
     link_errors: list = dataclasses.field(default_factory=list)
 
     def __repr__(self) -> str:
-        return (f"MultiPhaseSolution(method={self.method!r}, phases={len(self.phases)}, converged={self.success}, "
+        return (f"MultiPhaseSolution(method={self.method!r}, phases={len(self.phases)}, success={self.success}, "
                 f"verified={self.verified}, cost={self.cost:.10g}, t_final={self.t_final:.6g} s, "
                 f"max_error={self.max_error():.2e})")
 

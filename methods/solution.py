@@ -280,7 +280,7 @@ class Solution:
 
     def __repr__(self) -> str:
         status = "" if self.success else f", status={_short(self.status)!r}"
-        return (f"Solution(method={self.method!r}, converged={self.success}, verified={self.verified}, "
+        return (f"Solution(method={self.method!r}, success={self.success}, verified={self.verified}, "
                 f"cost={self.cost:.10g}, t_final={self.t_final:.6g} s, nodes={len(self.t)}, "
                 f"max_error={self.max_error():.2e}{status})")
 

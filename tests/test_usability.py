@@ -137,7 +137,7 @@ def test_repr_of_a_failure_carries_the_status():
     infeasible = OCP_DI.replace(u_bounds=([-1.0], [1.0]))  # |u| <= 1 cannot move 1 in 1 s and stop
     sol = solve(infeasible, method="lgl", nodes=8, max_iter=200)
     assert not sol.success
-    assert "converged=False" in repr(sol) and "status=" in repr(sol) and len(repr(sol)) < 300
+    assert "success=False" in repr(sol) and "status=" in repr(sol) and len(repr(sol)) < 300
 
 
 # -- save and load -----------------------------------------------------------------
