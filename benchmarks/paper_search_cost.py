@@ -33,6 +33,7 @@ def local_variant(text: str) -> str:
     text = text.replace('name = "paper"', 'name = "paper-local"', 1)
     text = re.sub(r'(kind = "(?:min_control_bound|flight_time_window)"\n)', r"\1global_search = false\n", text)
     text = re.sub(r"\nbest_optimum = true\n", "\n", text)  # nor the re-seeding pass (studies.bestopt)
+    text = re.sub(r"\nbest_optimum_starts = \d+\n", "\n", text)  # nor its random starts
     return re.sub(r"\nmultistart = \d+\n", "\n", text)
 
 

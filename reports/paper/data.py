@@ -450,8 +450,10 @@ def _seeding_text(rows: pd.DataFrame) -> str:
     lists = [v for v in rows.get("seed_improvements", pd.Series(dtype=object)) if isinstance(v, (list, np.ndarray))]
     counts = {k: sum(k in list(v) for v in lists) for k in SEED_NAMES}
     n = sum(1 for v in lists if len(v))
-    parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items())
     drawn = pd.to_numeric(rows["best_optimum_starts"], errors="coerce").max() if "best_optimum_starts" in rows else 0
+    drawn = drawn if drawn == drawn else 0  # NaN: no case of the group drew random starts
+    # Random starts are named only where the pass drew some.
+    parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items() if k != "seed-random" or drawn > 0)
     randoms = f" from {int(drawn)} seeded random starts a problem of the time scaling, then" if drawn > 0 else ""
     return (f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded "
             f"rates, from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of "
