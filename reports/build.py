@@ -10,7 +10,7 @@ import socket
 import tempfile
 from pathlib import Path
 
-__all__ = ["render", "report_kind", "REPORT_KINDS"]
+__all__ = ["render", "report_kind", "REPORT_KINDS", "REPORT_DIGEST_FILE"]
 
 #: Where a build reports its steps (:mod:`studies.progress`).
 LOGGER = logging.getLogger("hopstudy.reports")
@@ -84,6 +84,12 @@ def render(result, out="report", quiet=False) -> dict:
     place at the end, so a failed build leaves an earlier report as it was. The
     folder's name carries the builder's host and pid; a build removes the folders
     left by builders that were killed (whose pid is dead).
+
+    A build records in ``out/NAME_files/`` (:data:`REPORT_DIGEST_FILE`) the digest of
+    everything the report is made from (:func:`data_digest` and the reproducibility
+    rows but for the date) and the files it wrote. A build whose digest is that of
+    the report already in ``out``, with every one of those files still there, writes
+    nothing: the report is the same, date included.
     """
     import importlib
 
@@ -94,6 +100,8 @@ def render(result, out="report", quiet=False) -> dict:
 
     study = result.study
     module, title, abstract = REPORT_KINDS[report_kind(study)]
+    versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
+                if k in result.table and len(result.table)}
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _clean_stale_stages(out)
@@ -102,19 +110,25 @@ def render(result, out="report", quiet=False) -> dict:
         figdir = stage / f"{study.name}_files"
         figdir.mkdir()
         digest = data_digest(result)
-        with step(study.name, "report sections and figures", LOGGER, quiet), \
-                figure_cache(out / figdir.name, digest):
-            report_module = importlib.import_module(module)
-            sections = report_module.sections(result, figdir)
-        (figdir / DIGEST_FILE).write_text(digest + "\n")
-        versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
-                    if k in result.table and len(result.table)}
+        report_module = importlib.import_module(module)
         # A report may add rows of its own (the paper report: its audit's summary).
         extra = getattr(report_module, "reproducibility", None)
-        doc = Document(study.name, study.title or title, abstract, sections,
-                       {**reproducibility(study.path, versions), **(extra(result) if extra else {})})
+        rows = {**reproducibility(study.path, versions), **(extra(result) if extra else {})}
+        whole = _report_digest(digest, rows)
+        if _unchanged(out, study.name, whole):
+            if not quiet:
+                LOGGER.info("%s: report unchanged (same results, code and study file): %s", study.name,
+                            out / f"{study.name}.html")
+            return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
+        with step(study.name, "report sections and figures", LOGGER, quiet), \
+                figure_cache(out / figdir.name, digest):
+            sections = report_module.sections(result, figdir)
+        (figdir / DIGEST_FILE).write_text(digest + "\n")
+        doc = Document(study.name, study.title or title, abstract, sections, rows)
         with step(study.name, "report HTML and PDF", LOGGER, quiet):
-            html_path, pdf_path = render_document(doc, stage, earlier=out, inputs=digest)
+            render_document(doc, stage, earlier=out, inputs=digest)
+        written = sorted(f.name for f in stage.iterdir() if f.is_file())
+        (figdir / REPORT_DIGEST_FILE).write_text("\n".join([whole, *written]) + "\n")
         final_files = out / figdir.name
         if final_files.exists():
             shutil.rmtree(final_files)
@@ -126,6 +140,31 @@ def render(result, out="report", quiet=False) -> dict:
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
+
+
+#: In a report's ``NAME_files`` folder: the digest of all the report is made from, then
+#: the names of the files the build wrote beside the folder, a line each (:func:`render`).
+REPORT_DIGEST_FILE = ".report-digest"
+
+
+def _report_digest(data: str, rows: dict) -> str:
+    """SHA-256 of a report's inputs: the data digest and the reproducibility rows
+    without the render date (the git commit, the audit's summary, the machine)."""
+    import hashlib
+    import json
+
+    undated = {k: v for k, v in rows.items() if k != "date"}
+    return hashlib.sha256((data + json.dumps(undated, sort_keys=True, default=str)).encode()).hexdigest()
+
+
+def _unchanged(out: Path, name: str, digest: str) -> bool:
+    """``out`` holds the report of ``digest`` whole: its digest file and every file it names."""
+    f = out / f"{name}_files" / REPORT_DIGEST_FILE
+    try:
+        first, *files = f.read_text().splitlines()
+    except (OSError, ValueError):
+        return False
+    return first == digest and all((out / n).is_file() for n in files) and bool(files)
 
 
 def data_digest(result) -> str:

@@ -19,6 +19,7 @@ pypdf = pytest.importorskip("pypdf")
 from PIL import Image  # noqa: E402
 
 from hopstudy import build  # noqa: E402
+from reports.build import REPORT_DIGEST_FILE  # noqa: E402
 
 PAPER = """
 [study]
@@ -305,6 +306,33 @@ def test_paper_cases_csv_schema(paper):
     assert (df.loc[df["verified"], "cost"] > 0).all()
 
 
+def test_a_build_of_the_same_results_writes_nothing(paper, monkeypatch):
+    import reports.paper
+
+    out = Path(paper["html"]).parent
+    files = sorted(p for p in out.iterdir() if p.is_file())
+    assert {"tinypaper.html", "tinypaper.pdf", "tinypaper_claims.json"} <= {p.name for p in files}
+    stamps = {p: p.stat().st_mtime_ns for p in files}
+
+    def sections(*a, **k):
+        raise RuntimeError("sections drawn again")
+
+    monkeypatch.setattr(reports.paper, "sections", sections)
+    study = Path(paper["result"].study.path)
+    again = build(study, out=out, workers=1, quiet=True)
+    assert Path(again["html"]) == Path(paper["html"])
+    assert {p: p.stat().st_mtime_ns for p in files} == stamps
+    # A file of the report missing: the report is built again.
+    claims = out / "tinypaper_claims.json"
+    kept = claims.read_bytes()
+    claims.unlink()
+    try:
+        with pytest.raises(RuntimeError, match="sections drawn again"):
+            build(study, out=out, workers=1, quiet=True)
+    finally:
+        claims.write_bytes(kept)
+
+
 def test_a_failed_build_keeps_the_earlier_report(paper, tmp_path, monkeypatch):
     out = Path(paper["html"]).parent
     before = Path(paper["html"]).read_bytes()
@@ -315,6 +343,8 @@ def test_a_failed_build_keeps_the_earlier_report(paper, tmp_path, monkeypatch):
 
     monkeypatch.setattr(document, "render", broken)
     study = Path(paper["result"].study.path)
+    # Without its digest the report in `out` is not known to be this one: it is rebuilt.
+    (out / "tinypaper_files" / REPORT_DIGEST_FILE).unlink()
     with pytest.raises(RuntimeError):
         build(study, out=out, workers=1, quiet=True)
     assert Path(paper["html"]).read_bytes() == before
