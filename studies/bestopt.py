@@ -22,6 +22,7 @@ in order), ``seed_checked`` and, on a case that drew random starts,
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -116,7 +117,8 @@ def random_hosts(cases) -> dict:
     return {c.case_id: c for c in hosts.values()}
 
 
-def improve(cases, store, version: str, timeout_s: float, log=None, random_starts: int = 0) -> dict:
+def improve(cases, store, version: str, timeout_s: float, log=None, random_starts: int = 0,
+            workers: int = 1) -> dict:
     """Re-seed the stored cases of one ``best_optimum`` group until no start lowers any.
 
     Parameters
@@ -136,6 +138,10 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         (:func:`random_hosts`), from the generator seeded with that case's ``seed``
         (recorded as ``best_optimum_seed``, with ``best_optimum_starts``); the neighbours
         and partners then carry a lower optimum along the sweep.
+    workers : int
+        Processes the random starts run on (default 1: this one). The hosts are
+        independent problems, each with its own generator, so the pass keeps the same
+        optima on any number; the rounds that follow run here, in order.
 
     Returns
     -------
@@ -144,11 +150,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         ``rounds``, and per label of :data:`SEED_LABELS` the number of cases it lowered at
         least once (``improved_<label>``).
     """
-    import hopmodel
-    from methods import get_method
-
-    from .runner import BRANCH_REL, _runtime_options, _toe_metrics, _trajectory, distinct_optima
-    from .starts import perturbed_guess
+    from .runner import BRANCH_REL, distinct_optima
 
     by_id = {c.case_id: c for c in cases}
     rows = {cid: store.load(c.key(version)) for cid, c in by_id.items()}
@@ -158,29 +160,22 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
     dirty: set = set()
     counts = {"solves": 0, "random": 0}
 
-    def offer(cid, label, make_guess) -> bool:
-        """Solve case ``cid`` from ``make_guess(ocp)``, record the start, keep it if lower."""
+    def record(cid, label, attempt: dict) -> bool:
+        """Record one start's :func:`_attempt` on case ``cid``; keep it if lower."""
         case, row = by_id[cid], rows[cid]
-        sc = hopmodel.Scenario.from_dict(case.scenario)
-        ocp = hopmodel.flight_ocp(sc, name=case.group)
         counts["solves"] += 1
-        try:
-            sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(ocp, guess=make_guess(ocp))
-        except Exception:  # a failed start is no optimum; the stored one stands
-            sol = None
         row = {**row,
                "start_labels": [*(row.get("start_labels") or []), label],
-               "start_costs": [*(row.get("start_costs") or []), float(sol.cost) if sol else math.nan],
-               "start_verified": [*(row.get("start_verified") or []), bool(sol and sol.verified)],
-               "start_success": [*(row.get("start_success") or []), bool(sol and sol.success)]}
-        better = sol is not None and sol.verified and (
-            not row.get("verified") or sol.cost < row["cost"] * (1 - BRANCH_REL))
+               "start_costs": [*(row.get("start_costs") or []), attempt["cost"]],
+               "start_verified": [*(row.get("start_verified") or []), attempt["verified"]],
+               "start_success": [*(row.get("start_success") or []), attempt["success"]]}
+        better = attempt["verified"] and (not row.get("verified") or attempt["cost"] < row["cost"] * (1 - BRANCH_REL))
         if better:
             keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
-            row = {**row, **records.solution_fields(sol), **_toe_metrics(sc, sol), **keep,
+            row = {**row, **attempt["fields"], **keep,
                    "kept_start": label, "branch_changed": True, "error": "",
                    "seed_improvements": [*(row.get("seed_improvements") or []), label]}
-            store.write_case(case.key(version), {**row, "seed_checked": False}, _trajectory(sc, sol))
+            store.write_case(case.key(version), {**row, "seed_checked": False}, attempt["trajectory"])
             improved[label].add(cid)
         costs = [c for c, v in zip(row["start_costs"], row["start_verified"]) if v]
         row["distinct_optima"] = distinct_optima(costs) if costs else row.get("distinct_optima")
@@ -189,19 +184,22 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         return better
 
     if random_starts:
+        hosts = []
         for cid, case in random_hosts(cases).items():
             row = rows[cid]
             if row is None or row.get("status") == "error":
                 continue
             done = (row.get("best_optimum_seed") == case.seed
                     and (row.get("start_labels") or []).count("seed-random") >= random_starts)
-            if done:  # a rerun of the pass draws the same starts: they are recorded already
-                continue
-            rng = np.random.default_rng(case.seed)
-            for _ in range(random_starts):
-                offer(cid, "seed-random", lambda ocp: perturbed_guess(ocp, rng))
-                counts["random"] += 1
-            rows[cid] = {**rows[cid], "best_optimum_seed": case.seed, "best_optimum_starts": random_starts}
+            if not done:  # a rerun of the pass draws the same starts: they are recorded already
+                hosts.append(case)
+        with contextlib.closing(_random_attempts(hosts, timeout_s, random_starts, workers)) as results:
+            for case, attempts in zip(hosts, results):
+                for attempt in attempts:
+                    record(case.case_id, "seed-random", attempt)
+                    counts["random"] += 1
+                rows[case.case_id] = {**rows[case.case_id], "best_optimum_seed": case.seed,
+                                      "best_optimum_starts": random_starts}
         if log is not None:
             log(f"best optimum, random starts: {len(improved['seed-random'])} case(s) lowered, "
                 f"{counts['random']} solve(s)")
@@ -232,7 +230,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
                 if traj is None or "t_dense" not in traj:
                     continue
                 T = float(case.scenario["T"])
-                changed += offer(cid, label, lambda ocp, traj=traj, T=T: scaled_guess(traj, T))
+                changed += record(cid, label, _attempt(case, timeout_s, lambda ocp, traj=traj, T=T: scaled_guess(traj, T)))
         if log is not None:
             log(f"best optimum, round {rounds}: {changed} case(s) lowered, {counts['solves']} re-solve(s) so far")
         if not changed:
@@ -246,3 +244,58 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
             store.write_case(key, {**row, "seed_checked": True}, store.trajectory(key))
     return {"solves": counts["solves"], "random_solves": counts["random"], "rounds": rounds,
             **{f"improved_{lb}": len(v) for lb, v in improved.items()}}
+
+
+def _attempt(case, timeout_s: float, make_guess) -> dict:
+    """Solve ``case`` from ``make_guess(ocp)``: its ``cost``, ``verified`` and ``success``,
+    and for a verified solution the record's fields and trajectory (plain data, so that
+    a worker process can send it)."""
+    import hopmodel
+    from methods import get_method
+
+    from .runner import _runtime_options, _toe_metrics, _trajectory
+
+    sc = hopmodel.Scenario.from_dict(case.scenario)
+    ocp = hopmodel.flight_ocp(sc, name=case.group)
+    try:
+        sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(ocp, guess=make_guess(ocp))
+    except Exception:  # a failed start is no optimum; the stored one stands
+        sol = None
+    out = {"cost": float(sol.cost) if sol is not None else math.nan, "verified": bool(sol is not None and sol.verified),
+           "success": bool(sol is not None and sol.success)}
+    if out["verified"]:
+        out["fields"] = {**records.solution_fields(sol), **_toe_metrics(sc, sol)}
+        out["trajectory"] = _trajectory(sc, sol)
+    return out
+
+
+def _host_attempts(case, timeout_s: float, n: int) -> list:
+    """The ``n`` seeded random starts of one host, in the order its generator draws them."""
+    from .starts import perturbed_guess
+
+    rng = np.random.default_rng(case.seed)
+    return [_attempt(case, timeout_s, lambda ocp: perturbed_guess(ocp, rng)) for _ in range(n)]
+
+
+def _random_attempts(hosts, timeout_s: float, n: int, workers: int):
+    """Per host, in order: its :func:`_host_attempts`, on ``workers`` processes when there
+    are several hosts (spawned, as the runner's: a parent that has solved holds MUMPS's
+    OpenMP threads), else here, one host at a time."""
+    if workers <= 1 or len(hosts) <= 1:
+        yield from (_host_attempts(c, timeout_s, n) for c in hosts)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ex = ProcessPoolExecutor(max_workers=min(workers, len(hosts)), mp_context=mp.get_context("spawn"))
+    try:
+        yield from ex.map(_host_attempts, hosts, [timeout_s] * len(hosts), [n] * len(hosts))
+    except BaseException:
+        # Ctrl-C, SIGTERM or an error: stop the workers now (the pool's shutdown would let
+        # every running host finish first).
+        for proc in list((getattr(ex, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                proc.kill()
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)

@@ -911,7 +911,7 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
                                   progress, reuse, st=st)
     finally:
         progress.close()
-    reseeded = _best_optimum_pass(study, cases, st, version, quiet)
+    reseeded = _best_optimum_pass(study, cases, st, version, quiet, workers or os.cpu_count() or 1)
     tables = _tables(st, cases, keys)
     # The derived tables follow the records on every run, one with nothing to compute
     # included: rewritten when their records changed or a file is missing or altered.
@@ -939,10 +939,11 @@ def records_digest(rows) -> str:
     return hashlib.sha256(json.dumps(ids).encode()).hexdigest()
 
 
-def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool) -> int:
+def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool, workers: int = 1) -> int:
     """Run :func:`studies.bestopt.improve` on every ``best_optimum`` group among ``cases``
-    that has a stored case the pass has not seen; returns the number of groups it ran on
-    (so that the tables are written again)."""
+    that has a stored case the pass has not seen, its random starts on ``workers``
+    processes; returns the number of groups it ran on (so that the tables are written
+    again)."""
     import logging
 
     from . import bestopt
@@ -958,7 +959,8 @@ def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool
         if all(r is None or r.get("seed_checked") and (c.case_id not in hosts or (r.get("best_optimum_starts") or 0)
                                                       >= starts) for c, r in zip(group, stored)):
             continue
-        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log, random_starts=starts)
+        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log, random_starts=starts,
+                                  workers=workers)
         if log is not None:
             log(f"{gid}: {summary}")
         ran += 1

@@ -164,3 +164,47 @@ def test_best_optimum_starts_needs_the_pass_and_a_count(tmp_path):
         p.write_text(textwrap.dedent(AUDIT_POINT).replace('id = "a"', f'id = "a"\n{line}'))
         with pytest.raises(ValueError, match=match):
             load_study(p)
+
+
+TWO_HOSTS = """
+[study]
+name = "two-hosts"
+case_timeout_s = 120
+
+[scenarios.s]
+base = "seed"
+u_max = inf
+
+[[group]]
+id = "g"
+scenario = "s"
+sweep = { P0 = [-0.02, 0.02], T = [1.0] }
+best_optimum = true
+best_optimum_starts = 2
+methods = [{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive", knots = "fixed" }]
+"""
+
+
+def test_random_starts_on_two_processes_draw_and_keep_what_one_process_does(tmp_path):
+    # Two problems of the time scaling (T P0 = -0.02 and 0.02), so two hosts of random
+    # starts: on two worker processes each draws its own seeded starts, and the pass
+    # records the same starts, costs and optima as on this process alone.
+    p = tmp_path / "study.toml"
+    p.write_text(textwrap.dedent(TWO_HOSTS))
+    kept = {}
+    for workers in (1, 2):
+        res = run(p, store=tmp_path / f"store-{workers}", workers=workers, quiet=True)
+        rows = {r["case"]: r for r in res.tables.rows}
+        assert len(rows) == 2
+        kept[workers] = rows
+    for case, one in kept[1].items():
+        two = kept[2][case]
+        assert one["start_labels"].count("seed-random") == 2 and one["best_optimum_starts"] == 2
+        assert two["start_labels"] == one["start_labels"]
+        assert two["start_verified"] == one["start_verified"]
+        np.testing.assert_allclose(two["start_costs"], one["start_costs"], rtol=1e-9)
+        assert two["verified"] and one["verified"]
+        assert two["cost"] == pytest.approx(one["cost"], rel=1e-9)
+        # A start replaces the optimum only when lower by more than BRANCH_REL.
+        verified = [c for c, v in zip(one["start_costs"], one["start_verified"]) if v]
+        assert one["cost"] <= min(verified) * (1 + BRANCH_REL)
