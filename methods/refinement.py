@@ -169,7 +169,11 @@ def solved_mesh(mesh: Mesh, sol) -> Mesh:
         return mesh
     breaks = list(mesh.breaks)
     for j, v in zip(mesh.free, sol.extras["knots"]):
-        breaks[j] = float(v)
+        # Into its own bracket: IPOPT may end a variable up to its bound_relax_factor
+        # beyond a bound, and a bracket can end at a neighbouring break (measured at
+        # fig5's P0 = 0: a knot 1e-9 past its right neighbour, an invalid mesh).
+        lo, hi = mesh.knots[j - 1]
+        breaks[j] = min(max(float(v), lo), hi)
     # Each bracket, held within the solved neighbours (a neighbouring free knot may have
     # moved into it) and around the knot itself.
     knots = tuple(None if k is None else (min(max(k[0], breaks[j]), breaks[j + 1]),

@@ -141,3 +141,21 @@ def test_two_switches_in_one_bracket_get_a_knot_each(method, seed_umax15):
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.cost - J) / J < 1e-9
     assert len(sol.stats["mesh_history"][-1]["knots"]) == 6
+
+
+def test_a_knot_that_ends_just_past_its_bracket_stays_inside_it():
+    """IPOPT may end a variable up to its bound_relax_factor (1e-8) past a bound. A knot
+    whose bracket ends at the next break, solved 1e-9 past that end, must give a valid
+    mesh with the knot at the bracket's end, not a ValueError from the next refinement
+    (seen in the exact minimum time at fig5's P0 = 0)."""
+    from types import SimpleNamespace
+
+    from methods.mesh import Mesh
+    from methods.refinement import solved_mesh
+
+    mesh = Mesh((0.0, 0.4, 0.5, 1.0), (6, 6, 6), ((0.3, 0.5), None))
+    out = solved_mesh(mesh, SimpleNamespace(extras={"knots": [0.5 + 1e-9]}))
+    assert out.breaks == (0.0, 0.5, 0.5, 1.0)
+    assert out.knots[0] == (0.3, 0.5)
+    inside = solved_mesh(mesh, SimpleNamespace(extras={"knots": [0.45]}))
+    assert inside.breaks == (0.0, 0.45, 0.5, 1.0)
