@@ -116,6 +116,10 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
                                  "adaptive mesh: nodes of a segment made by splitting"),
         "mesh_max_nodes": Option(20, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
                                  "adaptive mesh (pseudospectral): the highest degree before a segment splits"),
+        "mesh_max_total_nodes": Option(None, (int, type(None)), lambda v: v is None or v >= 1,
+                                       "None or an integer >= 1",
+                                       "adaptive mesh: the loop stops (outcome node-limit) rather than solve a "
+                                       "mesh with more nodes in all; None (the default): no limit"),
         "mesh_from_guess": Option(True, bool, None, "True or False",
                                   "adaptive mesh: when the guess is a converged adaptive solution of the same method (a sweep's "
                                   "neighbour), the first refinement is the guess's final mesh"),
@@ -127,7 +131,7 @@ MESH_MODES = ("auto", "fixed", "adaptive")
 
 #: Options that only steer the adaptive mesh, not one NLP.
 MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes",
-                           "mesh_from_guess"})
+                           "mesh_max_total_nodes", "mesh_from_guess"})
 
 
 class Method:
@@ -737,7 +741,8 @@ class DirectMethod(Method):
 
         sol, outcome, status, history, final = refine_adaptively(
             solve_on, self._verify if o["verify"] else None, self._refinement_rule(), mesh, guess,
-            lambda s: Guess.from_user(ocp, s), tol=o["mesh_tol"], max_iterations=o["max_mesh_iterations"])
+            lambda s: Guess.from_user(ocp, s), tol=o["mesh_tol"], max_iterations=o["max_mesh_iterations"],
+            max_total_nodes=o["mesh_max_total_nodes"])
         converged = outcome is MeshOutcome.CONVERGED
         sol.stats.update(totals)
         # The next case starts from the final mesh with each free knot re-bracketed

@@ -42,6 +42,7 @@ class MeshOutcome(enum.Enum):
     NLP_FAILED = "nlp-failed"
     ITERATION_LIMIT = "iteration-limit"
     STALLED = "stalled"
+    NODE_LIMIT = "node-limit"
 
 
 #: One message per outcome (``str.format`` fields from the last :class:`MeshStep` and
@@ -58,6 +59,9 @@ MESSAGES = {
                                  "{switch_residual:.1e}",
     MeshOutcome.STALLED: "stalled at iteration {iteration}: the refinement returns the same mesh; max error "
                          "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
+    MeshOutcome.NODE_LIMIT: "stopped at iteration {iteration}: the next mesh has {next_nodes} nodes, more than "
+                            "mesh_max_total_nodes {node_limit}; max error estimate {max_error:.2e} (mesh_tol "
+                            "{mesh_tol:.0e}{tightened}), switch residual {switch_residual:.1e}",
 }
 
 #: A free knot serves a switch when it lies within this fraction of its bracket's width
@@ -381,7 +385,7 @@ class HRule(PhRule):
 
 
 def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule, mesh: Mesh, guess, make_guess,
-                      *, tol: float, max_iterations: int) -> tuple:
+                      *, tol: float, max_iterations: int, max_total_nodes: int | None = None) -> tuple:
     """Solve, estimate, refine, until the mesh meets ``tol`` and its solution verifies.
 
     Parameters
@@ -399,6 +403,9 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
         Option ``mesh_tol``.
     max_iterations : int
         Refinements after the first solve, at most.
+    max_total_nodes : int or None
+        Option ``mesh_max_total_nodes``: the loop stops (:attr:`MeshOutcome.NODE_LIMIT`)
+        rather than solve a mesh with more nodes; None for no limit.
 
     Returns
     -------
@@ -407,7 +414,7 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
         :class:`MeshStep` and the mesh that solution was solved on (free knots where
         the NLP put them).
     """
-    history, target, why = [], tol, ""
+    history, target, why, next_nodes = [], tol, "", None
     for it in range(max_iterations + 1):
         t0 = time.perf_counter()
         sol = solve_on(mesh, guess)
@@ -441,9 +448,13 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
         if nxt == mesh:
             outcome = MeshOutcome.STALLED
             break
+        if max_total_nodes is not None and nxt.total_nodes > max_total_nodes:
+            outcome, next_nodes = MeshOutcome.NODE_LIMIT, nxt.total_nodes
+            break
         mesh, guess = nxt, make_guess(sol)
     final = est.solved if est is not None else mesh
     tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
     status = MESSAGES[outcome].format(**{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
-                                      mesh_tol=tol, tightened=tightened, status=sol.status)
+                                      mesh_tol=tol, tightened=tightened, status=sol.status, next_nodes=next_nodes,
+                                      node_limit=max_total_nodes)
     return sol, outcome, status, [s.as_dict() for s in history], final
