@@ -108,13 +108,15 @@ def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax1
 
 @pytest.mark.parametrize("method", ["lgl", "cgl"])
 def test_hopper_free_knots_lobatto_schemes(method, seed_umax15):
-    """LGL and CGL with free knots reach the same switches in 3 solves, verified, but
-    their cost converges more slowly with the degree than LG's and LGR's: within 1e-7."""
+    """LGL and CGL with free knots reach the same switches in 3 or 4 solves, verified,
+    but their cost converges more slowly with the degree than LG's and LGR's: within
+    1e-7. (CGL took 3 solves on the Intel VM of 2026-12-18 and 4 on the AMD VM of
+    2026-12-24, at the landed code: the refinement path follows the rounding.)"""
     ocp, J = seed_umax15
     sol = solve(ocp, method=method, mesh="adaptive", knots="free")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.cost - J) / J < 1e-7
-    assert len(sol.stats["mesh_history"]) <= 3
+    assert len(sol.stats["mesh_history"]) <= 4
 
 
 def test_outcomes_have_one_message_each_and_unverified_meshes_are_not_handed_on():
@@ -159,3 +161,21 @@ def test_a_knot_that_ends_just_past_its_bracket_stays_inside_it():
     assert out.knots[0] == (0.3, 0.5)
     inside = solved_mesh(mesh, SimpleNamespace(extras={"knots": [0.45]}))
     assert inside.breaks == (0.0, 0.45, 0.5, 1.0)
+
+
+def test_the_loop_stops_before_a_mesh_over_its_node_limit():
+    """``mesh_max_total_nodes``: the loop keeps the last solve rather than solve a larger
+    mesh, says so, and still verifies what it returns; without the limit the same
+    problem reaches t_f = 2."""
+    free = solve(min_time(), method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free")
+    assert free.stats["mesh_outcome"] == "converged" and abs(free.t_final - 2.0) < 1e-8
+    grown = free.stats["mesh_history"][-1]["total_nodes"]
+    assert grown > 10
+    capped = solve(min_time(), method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free",
+                   mesh_max_total_nodes=grown - 1)
+    assert capped.stats["mesh_outcome"] == "node-limit", capped.stats["mesh_status"]
+    assert all(step["total_nodes"] <= grown - 1 for step in capped.stats["mesh_history"])
+    assert f"mesh_max_total_nodes {grown - 1}" in capped.stats["mesh_status"]
+    assert capped.verification is not None  # verified (or not) as any final solve
+    with pytest.raises(ValueError, match="mesh_max_total_nodes"):
+        solve(min_time(), method="lgr", mesh="adaptive", mesh_max_total_nodes=0)
