@@ -66,6 +66,7 @@ __all__ = [
     "solve_min_max", "solve_time_extremal",
     "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
     "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "MAX_DESCENTS", "DISTINCT_REL", "start_times",
+    "EXACT_METHOD", "EXACT_OPTIONS", "exact_options", "switch_times_of",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -85,6 +86,18 @@ GLOBAL_BOUND_STARTS = 2
 #: Relative steps above a converged, unverified minimum time at which an energy-optimal
 #: solve is tried as the proof of a feasible flight time (first verified one kept).
 CONFIRM_MARGINS = (1e-3, 1e-2)
+#: The method of the exact minimum-time solve (:func:`time_window`): LGR on an adaptive
+#: mesh with free knots at the switches. Measured on fig5 (P0 = 0.02-0.13, 2026-12-24):
+#: it verifies 12 of 12 from the shortest converged flight, 0.3-5 s each, where LGL
+#: on the fixed 16 x 10 mesh verifies 3 (its switches fall between nodes), and LGL's
+#: own adaptive minimum time does not verify (270 s at P0 = 0.04).
+EXACT_METHOD = "lgr"
+#: Options of the exact solve: its mesh, and caps on its work, after which the energy
+#: confirmation stands in as before. Where it verifies on fig5, each NLP took at most
+#: 101 IPOPT iterations and each mesh at most 22 segments; where it does not (P0 = -0.01
+#: to 0.01: flights of 1.1-2.8 s whose joints wind, with 12 to 146 switches estimated),
+#: the meshes grew to 3,600 nodes and one window took 229 s without the caps.
+EXACT_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 10, "max_iter": 150, "mesh_max_total_nodes": 400}
 #: Times a bound is lowered, at most, because a flight verifies just below it (the
 #: min-max problem re-solved from that flight, :func:`control_bound`).
 MAX_DESCENTS = 3
@@ -512,7 +525,10 @@ class FlightTimeWindow:
         ``"minimum time"`` (the minimum-time solution verified), ``"energy"`` (the
         shortest converged minimum-time solution did not verify, an energy-optimal
         solve at ``T_min`` just above it did; ``candidate_t_final`` is its time) or
-        ``"none"``.
+        ``"none"``; ``exact``: how the exact minimum-time solve ended (``"ok"`` when it
+        verified, else its verification message or solver status; absent when it did
+        not run), and ``switch_times``: the switches of a minimum-time ``T_min``, s
+        (text, comma-separated).
     u_max : float
         The control bound, rad/s.
     T_cap, T_lo : float
@@ -731,6 +747,34 @@ def start_times(T_lo: float, T_cap: float, n: int) -> list[float]:
     return [float(v) for v in np.geomspace(lo, T_cap, n)]
 
 
+def exact_options(exact_method: str | None, opts: dict) -> dict | None:
+    """The options of the exact minimum-time solve: :data:`EXACT_OPTIONS` and the
+    analysis's own tolerances (``tol``, ``verify_tol``, ``ipopt``); None for none."""
+    if exact_method is None:
+        return None
+    cls = methods.get_method(exact_method)  # ValueError listing the methods for an unknown name
+    if not issubclass(cls, methods.DirectMethod) or "mesh" not in cls.options:
+        raise ValueError(f"`exact_method` must be a direct method with an adaptive mesh, got {cls.name!r}")
+    return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt") if k in opts}}
+
+
+def switch_times_of(sol: Solution) -> list[float]:
+    """The control switches of a solution on an adaptive mesh, s: where the NLP put a
+    free knot for a switch, the knot (the junction it located); else the switch as the
+    last solve shows it (:func:`methods.mesh.switch_times`); [] without a mesh history."""
+    history = sol.stats.get("mesh_history") or []
+    if not history:
+        return []
+    last, tf = history[-1], float(sol.t_final)
+    brackets = [b for b in (sol.stats.get("mesh") or {}).get("knots") or [] if b is not None]
+    knots = [k * tf for k in last.get("knots") or []]
+    out = []
+    for s in last.get("switches") or []:
+        near = [k for k, (lo, hi) in zip(knots, brackets) if lo * tf <= s <= hi * tf]
+        out.append(near[0] if near else float(s))
+    return sorted(out)
+
+
 def _record(label, sol) -> dict:
     """One start's outcome, for ``FlightTimeWindow.searches``."""
     return {"start": label, **_check(sol)}
@@ -749,7 +793,7 @@ def _better(a: float, b: float | None, rel: float = 1e-6) -> bool:
 
 def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: float = 10.0,
                 T_lo: float = DEFAULT_T_LO, global_search: bool | int = True, multistart: int = 0,
-                seed: int = 0, **options) -> FlightTimeWindow:
+                seed: int = 0, exact_method: str | None = EXACT_METHOD, **options) -> FlightTimeWindow:
     """The shortest and longest final time for which ``ocp``'s constraints are feasible.
 
     The generic analysis behind :func:`flight_time_window` (which documents the
@@ -760,7 +804,8 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     ValueError
         Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``T_cap``
         or ``T_lo`` not positive and finite, ``T_lo >= T_cap``, ``global_search``,
-        ``multistart`` or ``seed`` not as documented, an unknown method or option.
+        ``multistart`` or ``seed`` not as documented, an unknown method or option, an
+        ``exact_method`` that is not a direct method with an adaptive mesh.
     """
     t_start = time.perf_counter()
     if not isinstance(ocp, OCP):
@@ -772,6 +817,7 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     n_spread, n_random = _search_count(global_search, GLOBAL_TIME_STARTS), _multistart_count(multistart)
     rng = np.random.default_rng(_seed(seed))
     name, opts = _resolve_options(method, nodes, options)
+    exact_opts = exact_options(exact_method, opts)
     bounds = (T_lo, T_cap)
     searches: dict[str, list] = {"min": [], "max": []}
 
@@ -800,6 +846,21 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
     T_min = float(sol_min.t_final) if sol_min is not None else None
     statuses = {"min": {**_check(sol_min if sol_min is not None else mins[0]), "attempts": len(mins),
                         "source": "minimum time" if sol_min is not None else "none"}}
+    # The exact minimum time: from the shortest converged flight, a minimum-time solve
+    # whose mesh puts a free knot at each switch, so the NLP places the junctions and
+    # the verified final time is the minimum to the mesh tolerance, not a margin above
+    # an unverified one. Kept unless a verified flight of the search is shorter.
+    shortest = min((s for s in mins if s.success), key=lambda s: s.t_final, default=None)
+    if exact_opts is not None and shortest is not None:
+        prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=float(shortest.t_final))
+        ex = methods.solve(prob, method=exact_method, guess=shortest, **exact_opts)
+        searches["min"].append(_record(f"{exact_method} adaptive from T={shortest.t_final:.6g}", ex))
+        statuses["min"]["exact"] = _check(ex)["message"] if ex.success else f"not converged: {ex.status}"
+        if ex.verified and (T_min is None or ex.t_final <= T_min * (1 + 1e-9)):
+            sol_min, T_min = ex, float(ex.t_final)
+            statuses["min"].update(_check(ex), source="minimum time", attempts=len(mins) + 1)
+    if sol_min is not None and sol_min.ocp is not None and sol_min.ocp.running_cost is None:
+        statuses["min"]["switch_times"] = ", ".join(f"{v:.9g}" for v in switch_times_of(sol_min))
     # A converged but unverified minimum-time solution shorter than every verified one
     # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
     # above its time proves that flight time feasible.
@@ -974,7 +1035,8 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
 
 def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
                        T_cap: float = 10.0, T_lo: float = DEFAULT_T_LO, global_search: bool | int = True,
-                       multistart: int = 0, seed: int = 0, **options) -> FlightTimeWindow:
+                       multistart: int = 0, seed: int = 0, exact_method: str | None = EXACT_METHOD,
+                       **options) -> FlightTimeWindow:
     """The shortest and the longest feasible flight time at the scenario's ``u_max``.
 
     Parameters
@@ -1000,8 +1062,12 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
         flight times in turn.
     seed : int
         Seed of the perturbed starts (default 0).
+    exact_method : str or None
+        The method of the exact minimum-time solve (default :data:`EXACT_METHOD`,
+        ``"lgr"``; see Notes), a direct method with an adaptive mesh; None skips it.
     **options
-        Further method options, passed to every solve unchanged.
+        Further method options, passed to every solve of ``method`` unchanged (the
+        exact solve takes ``tol``, ``verify_tol`` and ``ipopt`` from them).
 
     Returns
     -------
@@ -1014,7 +1080,7 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
         Before any solve: not a Scenario, ``toe_clearance`` set, ``nodes`` not an
         integer >= 2, ``T_cap`` or ``T_lo`` not positive and finite, ``T_lo >= T_cap``,
         ``global_search``, ``multistart`` or ``seed`` invalid, an unknown method or
-        option.
+        option, an ``exact_method`` without an adaptive mesh.
 
     Notes
     -----
@@ -1024,13 +1090,19 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
 
     The global search (default) starts the minimum-time problem at the scenario's
     ``T`` and at each of :func:`start_times` (geometric over ``[T_cap / 10, T_cap]``)
-    and keeps the shortest verified time. A converged minimum-time solution that is
-    shorter still but does not verify (its switches fall between fixed nodes; measured
-    at P0 = -0.01: 2.796 s, terminal error 2.4e-5 rad on 10 x 16 nodes) is no figure;
-    the energy-optimal problem at a fixed ``T`` just above it (:data:`CONFIRM_MARGINS`)
-    is solved from it, and a verified solution proves that ``T`` feasible: it is then
-    ``T_min`` (``statuses["min"]["source"] == "energy"``), an upper bound on the true
-    shortest time within 0.1-1 % of the unverified optimum. The maximum-time problem
+    and keeps the shortest verified time. Then the exact solve: from the shortest
+    converged flight (verified or not), the minimum-time problem on an adaptive mesh of
+    ``exact_method`` (:data:`EXACT_OPTIONS`), which puts a free knot at each switch, so
+    that the NLP locates the junctions; a verified result is ``T_min`` to the mesh
+    tolerance (``statuses["min"]["exact"]`` says how it ended, ``switch_times`` lists
+    the switches in s). Where it does not verify, a converged minimum-time solution
+    that is shorter than every verified one (its switches fall between fixed nodes;
+    measured at P0 = -0.01: 2.796 s, terminal error 2.4e-5 rad on 10 x 16 nodes) is no
+    figure; the energy-optimal problem at a fixed ``T`` just above it
+    (:data:`CONFIRM_MARGINS`) is solved from it, and a verified solution proves that
+    ``T`` feasible: it is then ``T_min`` (``statuses["min"]["source"] == "energy"``),
+    an upper bound on the true shortest time within 0.1-1 % of the unverified
+    optimum. The maximum-time problem
     starts from the shortest converged flight and, unless that reached ``T_cap``, from
     the straight line at ``T_cap``; the longest verified time is kept. A converged,
     unverified maximum time longer than that (measured at P0 = 0.14, u_max = 6:
@@ -1075,4 +1147,4 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
     ocp = flight_ocp(scenario.replace(T=scenario.T if scenario.T is not None else 0.5 * (T_lo + T_cap)))
     if not T_lo <= ocp.t_final <= T_cap:
         ocp = ocp.replace(t_final=0.5 * (T_lo + T_cap))
-    return time_window(ocp, method, nodes, T_cap, T_lo, global_search, multistart, seed, **options)
+    return time_window(ocp, method, nodes, T_cap, T_lo, global_search, multistart, seed, exact_method, **options)

@@ -139,7 +139,9 @@ BOUND = {
 #: A ``flight_time_window`` case's columns (:attr:`studies.StudyResult.windows`): the window
 #: (s), the analysis's record (``window_*``, :class:`studies.feasibility.FlightTimeWindow`;
 #: ``window_min_*``, ``window_max_*``, ``window_cap_*`` the solves behind each figure;
-#: ``window_max_reason`` says why a missing ``T_max`` is missing), and the minimum- and
+#: ``window_max_reason`` says why a missing ``T_max`` is missing; ``window_min_exact`` how
+#: the exact minimum-time solve ended, ``window_min_switch_times`` the switches of a
+#: minimum-time ``T_min`` in s, comma-separated), and the minimum- and
 #: maximum-time solutions' figures and searches (``min_*``, ``max_*``; their
 #: ``start_t_finals`` in s). The ``*_cost`` columns are energies J (rad^2/s) of the
 #: energy solves that confirm an extreme, NaN for a time-extremal solve (its flight
@@ -149,7 +151,8 @@ WINDOW = {
     "window_T_cap": FLOAT, "window_T_lo": FLOAT, "window_nodes": INT, "window_segments": INT,
     "window_time_s": FLOAT,
     **{f"window_{w}_{k}": t for w in ("min", "max") for k, t in {**_CHECK, "attempts": INT}.items()},
-    "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT,
+    "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT, "window_min_exact": TEXT,
+    "window_min_switch_times": TEXT,
     "window_max_source": TEXT, "window_max_candidate_t_final": FLOAT, "window_max_reason": TEXT,
     **{f"window_cap_{k}": t for k, t in {"T": FLOAT, **_CHECK}.items()},
     **{f"{w}_{k}": t for w in ("min", "max") for k, t in

@@ -51,6 +51,8 @@ Format (every key, its unit and default)::
                                 # distinct optima counted
     repeats = 1                 # int >= 1, default 1: solves of the same case (median time)
     T_cap = 10.0                # flight_time_window only: s, default 10
+    exact_method = "lgr"        # flight_time_window only: the exact minimum-time solve's method
+                                # (default "lgr", an adaptive mesh with free knots), or false
     margin = 0.01               # min_control_bound only: default 0.01
     screen = "min_control_bound"   # solve groups only, default none: decide a case at a finite
                                 # u_max by its min-max bound s* first; s* > u_max (1 + 0.05)
@@ -98,9 +100,11 @@ MAX_CASE_TIMEOUT_S = 7 * 86400.0
 
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
 _GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts",
+               "repeats", "T_cap", "margin", "global_search", "exact_method", "screen", "best_optimum",
+               "best_optimum_starts",
                "samples", "seed", "blocks", "errors", "controllers"}  # the last five: studies.robustness
-_KIND_KEYS = {"flight_time_window": {"T_cap", "global_search"}, "min_control_bound": {"margin", "global_search"},
+_KIND_KEYS = {"flight_time_window": {"T_cap", "global_search", "exact_method"},
+              "min_control_bound": {"margin", "global_search"},
               "solve": {"screen", "best_optimum", "best_optimum_starts"},
               "robustness": {"samples", "seed", "blocks", "errors", "controllers"}}
 #: The readings a study may declare, and the keys of each.
@@ -217,6 +221,24 @@ def _number(path, key, v, *, positive=False, allow_inf=False):
         raise _err(path, key, "a finite number", v)
     if positive and not v > 0:
         raise _err(path, key, "a number > 0", v)
+    return v
+
+
+def _exact_method(path, key, v) -> str | None:
+    """A window's ``exact_method``: true (the default method), false (none) or a direct
+    method with an adaptive mesh."""
+    from .feasibility import EXACT_METHOD, exact_options
+
+    if v is True:
+        return EXACT_METHOD
+    if v is False:
+        return None
+    if not isinstance(v, str):
+        raise _err(path, key, "true, false or a method name", v)
+    try:
+        exact_options(v, {})
+    except ValueError as exc:
+        raise _err(path, key, f"a direct method with an adaptive mesh ({exc})", v) from None
     return v
 
 
@@ -420,13 +442,14 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "screen", "best_optimum", "best_optimum_starts", "samples",
-                  "seed", "blocks", "errors", "controllers"):
+        for k in ("T_cap", "margin", "global_search", "exact_method", "screen", "best_optimum", "best_optimum_starts",
+                  "samples", "seed", "blocks", "errors", "controllers"):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
         if kind == "flight_time_window":
             kind_args["T_cap"] = _number(path, f"{gkey}.T_cap", g.get("T_cap", 10.0), positive=True)
+            kind_args["exact_method"] = _exact_method(path, f"{gkey}.exact_method", g.get("exact_method", True))
         if kind == "min_control_bound":
             m = _number(path, f"{gkey}.margin", g.get("margin", 0.01), positive=True)
             if not m < 0.5:

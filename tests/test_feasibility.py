@@ -100,6 +100,29 @@ def test_time_window_double_integrator(d):
     assert w.solutions["min"].verified and w.solutions["max"].verified
 
 
+def test_time_window_minimum_time_is_exact_where_the_switch_falls_between_breaks():
+    # x'' = u, |u| <= 1, from (0, 0.5) to rest at 1: u = +1 until t1, then -1, with
+    # t2 = t1 + 0.5 and t1^2 + t1 - 7/8 = 0, so t1 = (sqrt(4.5) - 1) / 2 and
+    # T_min = sqrt(4.5) - 0.5 = 1.62132 s. The switch (at 0.346 T) falls between the
+    # 16 segments' breaks, so LGL's minimum time does not verify; the exact solve (LGR,
+    # free knots) places it.
+    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=1.0,
+              x_initial=[0.0, 0.5], x_final=[1.0, 0.0], u_bounds=([-1.0], [1.0]), name="di-moving")
+    T_star, t1 = math.sqrt(4.5) - 0.5, (math.sqrt(4.5) - 1.0) / 2.0
+    w = time_window(ocp, "lgl", T_cap=10.0)
+    m = w.statuses["min"]
+    assert m["source"] == "minimum time" and m["exact"] == "ok" and w.solutions["min"].verified
+    assert w.T_min == pytest.approx(T_star, rel=1e-7)
+    # The switch is where the NLP put the free knot (measured 1.3e-6 relative from t1;
+    # the switch the controls show between nodes is 3e-3 off).
+    assert [float(v) for v in m["switch_times"].split(",")] == pytest.approx([t1], rel=1e-5)
+    assert w.searches["min"][-1]["start"].startswith("lgr adaptive")
+    # Without it, the figure is the energy confirmation a margin above the candidate.
+    margin = time_window(ocp, "lgl", T_cap=10.0, exact_method=None)
+    assert margin.statuses["min"]["source"] == "energy" and "exact" not in margin.statuses["min"]
+    assert T_star * (1 + 1e-4) < margin.T_min < T_star * (1 + 1.1e-3)
+
+
 def test_time_window_below_the_shortest_time_is_empty():
     w = time_window(_double_integrator(d=1.0, u_max=1.0), "lgl", T_cap=1.5)  # T_min = 2 > 1.5
     assert w.T_min is None and w.T_max is None
@@ -132,7 +155,8 @@ def test_time_window_multistart_is_seeded():
     a = time_window(ocp, "lgl", nodes=8, segments=4, T_cap=5.0, global_search=1, multistart=2, seed=7)
     b = time_window(ocp, "lgl", nodes=8, segments=4, T_cap=5.0, global_search=1, multistart=2, seed=7)
     labels = [r["start"] for r in a.searches["min"]]
-    assert labels[:2] == ["T=1", "T=0.5"] and labels[2].startswith("random-1") and len(labels) == 4
+    assert labels[:2] == ["T=1", "T=0.5"] and labels[2].startswith("random-1") and labels[3].startswith("random-2")
+    assert len(labels) == 5 and labels[4].startswith("lgr adaptive")  # the exact solve, from the shortest
     assert [r["t_final"] for r in a.searches["min"]] == [r["t_final"] for r in b.searches["min"]]
     assert a.T_min == pytest.approx(2.0, rel=1e-6)  # 2 sqrt(d), every start
 
@@ -292,6 +316,28 @@ def test_window_longest_flight_confirmed_below_an_unverified_maximum():
     assert math.isnan(row["min_cost"]) and row["max_cost"] == pytest.approx(sol.cost)
 
 
+def test_window_minimum_time_is_a_verified_minimum_time_flight_that_a_second_method_confirms():
+    # Issue 25: fig5's T_min is the exact solve's verified minimum time, not an energy
+    # confirmation 0.1 % above an unverified one. LGL's and LG's own adaptive minimum
+    # times from it (free knots) verify no shorter flight, and agree to 1e-5 (measured
+    # 2.0e-6 and 4.1e-6 above: their junctions converge more slowly, issue 21).
+    sc = SEED.replace(P0=0.12)
+    w = flight_time_window(sc, "lgl", global_search=False)
+    m = w.statuses["min"]
+    assert m["source"] == "minimum time" and m["exact"] == "ok" and w.solutions["min"].verified
+    switches = [float(v) for v in m["switch_times"].split(",")]
+    assert len(switches) >= 1 and all(0.0 < v < w.T_min for v in switches)
+    prob = feasibility.time_extremal_ocp(flight_ocp(sc), "min", (1e-3, 10.0), t_final_guess=w.T_min)
+    others = {m: solve(prob, m, mesh="adaptive", knots="free", guess=w.solutions["min"]) for m in ("lgl", "lg")}
+    verified = {m: s.t_final for m, s in others.items() if s.verified}
+    # Which of the two verifies depends on the rounding of their refinement paths (both
+    # did in one process, LGL alone did not after the rest of this file); one must.
+    assert verified, {m: s.stats["mesh_status"] for m, s in others.items()}
+    for t in verified.values():
+        assert w.T_min <= t * (1 + 1e-9)
+        assert abs(t - w.T_min) / w.T_min < 1e-5
+
+
 def test_zero_momentum_flight_time_is_free():
     # With P0 = 0 a resting robot (u = 0) does not rotate (dth1/dt = P0 / D1 = 0), so
     # any flight longer than the shortest one is feasible: reach xT, then wait.
@@ -354,6 +400,8 @@ def test_min_control_bound_validation(no_solve, kwargs, match):
     ({"global_search": 1.5}, "`global_search`"),
     ({"multistart": -1}, "`multistart`"),
     ({"seed": True}, "`seed`"),
+    ({"exact_method": "indirect"}, "`exact_method` must be a direct method with an adaptive mesh"),
+    ({"exact_method": "nope"}, "unknown method"),
 ])
 def test_flight_time_window_validation(no_solve, kwargs, match):
     kwargs = {"scenario": SEED, **kwargs}

@@ -221,7 +221,26 @@ BAD = [
      "global_search=-2\nmethods=[{method='lgl'}]\n", "global_search"),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='min_control_bound'\nscenario='s'\n"
      "global_search='all'\nmethods=[{method='lgl'}]\n", "global_search"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+     "exact_method='indirect'\nmethods=[{method='lgl'}]\n", "g\\].exact_method"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+     "exact_method=3\nmethods=[{method='lgl'}]\n", "exact_method"),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nexact_method='lgr'\n"
+     "methods=[{method='lgl'}]\n", "exact_method"),
 ]
+
+
+def test_a_window_group_names_its_exact_method_in_the_case_key(tmp_path):
+    """``exact_method`` reaches the analysis and the store key: a window case computed
+    with the exact solve is not reused for one without it."""
+    from studies import load_study
+
+    text = ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+            "methods=[{method='lgl'}]\n")
+    default = load_study(write(tmp_path, text)).cases[0]
+    none = load_study(write(tmp_path, text.replace("methods=", "exact_method=false\nmethods="))).cases[0]
+    assert default.kind_args["exact_method"] == "lgr" and none.kind_args["exact_method"] is None
+    assert default.key("v") != none.key("v")
 
 
 @pytest.mark.parametrize("text, key", BAD)

@@ -151,6 +151,12 @@ def _g(v, digits: int = 4) -> str:
     return "–" if math.isnan(v) else f"{v:.{digits}g}"
 
 
+def _seven(v) -> str:
+    """A flight time to 7 significant digits (the window is reported to 1e-6 relative)."""
+    v = _num(v)
+    return f"{v:.7g}" if math.isfinite(v) else "–"
+
+
 def _umax_text(u) -> str:
     u = _num(u)
     return "unbounded" if math.isinf(u) else f"{u:g} rad/s"

@@ -17,7 +17,8 @@ from .original import paper_box
 from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
-    _num, _p0, _g, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges, _saturation,
+    _num, _p0, _g, _seven, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges,
+    _saturation,
     _series, _fig6_series, _p0_window, _fig8_rows,
 )
 
@@ -170,13 +171,27 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                               original=paper_box("5")))
     # Three blocks side by side: a P0 a line, read down each block (the solver statuses
     # of each case are in NAME_cases.csv).
-    df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"], "T_min (s)": rows["T_min"],
+    exact = ok & (rows.get("window_min_source", pd.Series("", index=rows.index)) == "minimum time")
+    df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"],
+                       "T_min (s)": [_seven(v) if o else "–" for v, o in zip(rows["T_min"], ok)],
+                       "by": [("min. time" if e else "energy") if o else "" for o, e in zip(ok, exact)],
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
                        "window": ["feasible" if o else _window_state(r) for o, (_, r) in zip(ok, rows.iterrows())]})
     sec.tables.append(table_html(df, caption="Flight-time window per P0 (empty: no feasible flight time; the "
-                                 f"solvers' statuses are in {st.result.study.name}_cases.csv)", table_id="tab-fig5",
-                                 row_classes=["" if o else "failed" for o in ok], fold=3))
+                                 f"solvers' statuses are in {st.result.study.name}_cases.csv). T_min by "
+                                 "\"min. time\": a verified minimum-time flight; by \"energy\": a verified "
+                                 "energy-optimal flight just above an unverified minimum time, an upper bound",
+                                 table_id="tab-fig5", row_classes=["" if o else "failed" for o in ok], fold=3))
+    sec.paragraphs.append(_exact_text(rows, ok, exact))
+    if exact.any():
+        sw = rows[exact]
+        sec.tables.append(table_html(pd.DataFrame({
+            "P0 (kg m^2/s)": sw["_P0"], "T_min (s)": [_seven(v) for v in sw["T_min"]],
+            "switches (s)": [", ".join(f"{float(v):.6g}" for v in str(t).split(",") if v.strip())
+                             for t in sw["window_min_switch_times"].fillna("")]}),
+            caption="The control switches of each verified minimum-time flight (where the NLP put the free knots)",
+            table_id="tab-fig5-switches", fold=2))
     sec.paragraphs.append(
         f"{int(ok.sum())} of {len(rows)} P0 values have a feasible flight; {int(capped[ok].sum())} of those reach "
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
@@ -184,6 +199,26 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         "the longest flight is unbounded and only the cap is reported.")
     sec.paragraphs += [t for t in [_branch_text(rows, "Figure 5")] if t]
     return sec
+
+
+def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
+    """How each feasible T_min was found: a verified minimum-time flight, or the energy
+    confirmation where the exact solve did not verify (with what it said)."""
+    n_ok, n_exact = int(ok.sum()), int(exact.sum())
+    text = (f"T_min is a verified minimum-time flight at {n_exact} of the {n_ok} feasible P0 values: the "
+            "minimum-time problem solved on an adaptive mesh with a free knot at each switch, so that the NLP "
+            "places the junctions, and re-integrated with its own control.")
+    rest = rows[ok & ~exact]
+    if len(rest):
+        why = {}
+        for _, r in rest.iterrows():
+            # The first clause says why (the rest repeats it for the other checks).
+            reason = str(r.get("window_min_exact") or "the exact solve did not run").split(";")[0]
+            why.setdefault(reason, []).append(_g(r["_P0"]))
+        text += (" At the others the exact solve did not verify, and T_min is the verified energy-optimal flight "
+                 "just above the shortest unverified minimum time (an upper bound): "
+                 + "; ".join(f"P0 = {', '.join(v)}: {k}" for k, v in why.items()) + ".")
+    return text
 
 
 def _window_state(r) -> str:
