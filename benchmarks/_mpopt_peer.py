@@ -71,7 +71,8 @@ def solve(pr: dict) -> dict:
             "u": np.asarray(u, dtype=float).tolist(), "cost": float(sol["f"]),
             "success": bool(st.get("success")), "status": str(st.get("return_status", "")),
             "iterations": st.get("iter_count"), "solver_s": st.get("t_wall_total"),
-            "build_s": build, "python": sys.version.split()[0], "casadi": ca.__version__, "times": times, "degrees": [int(p) for p in opt.poly_orders],
+            "build_s": build, "python": sys.version.split()[0], "casadi": ca.__version__, "times": times,
+            "degrees": [int(p) for p in opt.poly_orders],
             "seg_widths": [float(h) for h in np.asarray(opt._nlp_sw_params, dtype=float).ravel()]}
 
 

@@ -138,7 +138,8 @@ QUICK_SLSQP_MAXITER = 15
 SLSQP_MAXITER = 3000
 TOL = 1e-10
 COLUMNS = ["scenario", "tool", "intervals", "nodes", "build_s", "solve_s", "solve_min_s", "solve_max_s",
-           "repeats", "solver_s", "verify_s", "call_s", "ratio", "iterations", "cost", "cost_vs_reference", "cost_reintegrated",
+           "repeats", "solver_s", "verify_s", "call_s", "ratio", "iterations", "cost", "cost_vs_reference",
+           "cost_reintegrated",
            "cost_error", "terminal_error", "boundary_error", "verified", "success", "status", "note"]
 #: The reference optimum of each scenario: hopstudy's indirect method (the exact
 #: multi-arc boundary-value problem, switching times as unknowns).
@@ -941,7 +942,8 @@ def main(argv=None) -> int:
              "subprocess timed out or died).",
              "YAPSS builds its NLP anew in every solve(), so its solve_s includes the build. YAPSS 0.2.3 pins "
              "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi, unless YAPSS has its own "
-             "interpreter (--yapss-python); YAPSS's and MPOPT's interpreters and CasADi are in their notes. MPOPT starts from its own guess built from the same end values (states "
+             "interpreter (--yapss-python); YAPSS's and MPOPT's interpreters and CasADi are in their notes. "
+             "MPOPT starts from its own guess built from the same end values (states "
              "linear in the node index, not in time).",
              *targets,
              "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")

@@ -5,7 +5,8 @@ fresh store, on ``seed-umax15`` with P0 off by 5 % and every other error on, ope
 and TVLQR, and reports the wall time and its parts: the plan's solve, the trackers
 (Riccati sweeps), the compiled flights, and the samples per second of the flights
 alone and of the whole run; beside them the CPU time of the flights and of the worker
-processes, which on the shared machine is the better estimate of an idle run's wall time. Issue 23's target: 1,000 samples in at most 60 s on the idle
+processes, which on the shared machine is the better estimate of an idle run's wall time.
+Issue 23's target: 1,000 samples in at most 60 s on the idle
 2-core machine.
 
     python benchmarks/robustness.py [--samples 1000] [--workers 1] [--blocks 1] [--out DIR]

@@ -51,7 +51,8 @@ WHOLE = "whole grid"
 TITLE = "fig6 chains: build once + continuation (with and without the screen) against rebuild + cold start"
 REL_TOL = 1e-6
 COLUMNS = ["setting", "arm", "cases", "wall_s", "cpu_s", "build_s", "solver_s", "screen_s", "per_case_ms",
-           "verified", "screened", "checked", "iterations", "ratio", "cpu_ratio", "agree", "disagree", "only_one_verified", "note"]
+           "verified", "screened", "checked", "iterations", "ratio", "cpu_ratio", "agree", "disagree",
+           "only_one_verified", "note"]
 NOTES = ["Grid, mesh and screen from studies/paper.toml's fig6 group (lgl, adaptive from 4 x 10 nodes). reuse: "
          "build once, each case warm-started from the last verified solution; screen: the same, each case first "
          "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped), "

@@ -27,7 +27,8 @@ from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
-    "OCP", "MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "Solution", "Verification", "Method", "DirectMethod", "Option",
+    "OCP", "MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "Solution", "Verification", "Method", "DirectMethod",
+    "Option",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
     "sensitivity", "tvlqr", "Tracker",
 ]

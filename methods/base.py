@@ -117,7 +117,8 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
         "mesh_max_nodes": Option(20, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
                                  "adaptive mesh (pseudospectral): the highest degree before a segment splits"),
         "mesh_from_guess": Option(True, bool, None, "True or False",
-                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method (a sweep's "
+                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method "
+                                  "(a sweep's "
                                   "neighbour), the first refinement is the guess's final mesh"),
     }
 

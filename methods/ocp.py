@@ -399,7 +399,9 @@ class OCPFunctions:
         self.fL = ca.Function("fL", args, [ca.vertcat(fx, Lx)], names, ["xdot_L"])
         self.f_u = ca.Function("f_u", args, [ca.jacobian(fx, u)], names, ["df_du"])
         self.invariants = {
-            k: ca.Function(f"inv_{k}", args, [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)], names, ["r"])
+            k: ca.Function(f"inv_{k}", args,
+                           [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)],
+                           names, ["r"])
             for k, fn in ocp.invariants.items()
         }
 

@@ -24,7 +24,8 @@ def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = Tr
 
     A state or control whose unit (``OCP.state_units``, ``control_units``) is rad or
     rad/s is drawn in deg or deg/s, as the reports show the hopper; the axis names the
-    unit where the row's components share one. Each state and control is a curve of :meth:`~methods.solution.Solution.state_at`
+    unit where the row's components share one. Each state and control is a curve of
+    :meth:`~methods.solution.Solution.state_at`
     or :meth:`~methods.solution.Solution.control_at` on a dense grid, labelled with
     its name in the OCP, with the method's nodes marked in the same colour and its
     finite bounds (``x_bounds``, ``u_bounds``) as dashed lines. The costate, known at

@@ -38,7 +38,8 @@ from matplotlib.lines import Line2D
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
-from .comparison_data import (_Scenario, _case_name, _finest, _finite, _has_costate, _own_mesh, _scenarios, _sorted_rows, _why_not_verified)
+from .comparison_data import (_Scenario, _case_name, _finest, _finite, _has_costate, _own_mesh, _scenarios,
+                              _sorted_rows, _why_not_verified)
 from .recommend import TARGETS, call_time
 
 __all__ = ["sections", "ACCURACY_TARGETS"]
@@ -165,7 +166,8 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
         paragraphs.append(_never_verified_sentence(sc))
     paragraphs.append("The same methods on a suite of problems with known optima (bang-bang, state-constrained, "
                       "singular, free-time, nonlinear and unstable ones, and these two hopper scenarios) are "
-                      "compared in the suite report (`hopstudy report suite`), linked below when built beside this one.")
+                      "compared in the suite report (`hopstudy report suite`), linked below when built beside this "
+                      "one.")
     return Section("summary", "Summary", paragraphs, tables=tables)
 
 

@@ -276,19 +276,21 @@ def sections(result, figdir: Path) -> list[Section]:
         "One curve per method (colour) and mesh mode (dotted coarse, dashed fine, solid adaptive).",
         "The quality profile: the share of problems each solver answers, verified, within a relative gap "
         "epsilon of J*, from the problem's own start.",
-    ], tables=[table_html(perf, caption="Problems each solver solves from the own start, and on how many it is the fastest")],
+    ], tables=[table_html(perf, caption="Problems each solver solves from the own start, and on how many it is the "
+                                        "fastest")],
         figures=[Figure(perf_path, "Performance profile: share of problems solved within tau times the best time",
                         "fig-performance"),
                  Figure(qual_path, "Quality profile: share of problems verified within a relative gap epsilon",
                         "fig-quality")])
     rob, local = _robustness(table)
+    far_caption = "Verified answers more than 1e-3 from the optimum"
     robust = Section("robustness", "Robustness over guesses", [
         "The share of each solver's starts (the problem's own start and the perturbed ones, where the method "
         "can express the problem) that solve. Verified answers more than 1e-3 from J* are other local optima "
         "(or a mesh far too coarse), listed below.",
     ], tables=[table_html(rob, caption="Starts that solve, per solver", float_format="{:.2f}".format),
-               table_html(local, caption="Verified answers more than 1e-3 from the optimum", float_format="{:.6g}".format)
-               if len(local) else table_html(pd.DataFrame({"": ["none"]}), caption="Verified answers more than 1e-3 from the optimum")])
+               table_html(local, caption=far_caption, float_format="{:.6g}".format)
+               if len(local) else table_html(pd.DataFrame({"": ["none"]}), caption=far_caption)])
     rec = Section("recommendations", "Recommendation per feature",
                   _recommendations(table, [f for f in FEATURES if f != "hopper"] + ["hopper"],
                                    result.study.solved_gap))

@@ -230,7 +230,8 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
                 if traj is None or "t_dense" not in traj:
                     continue
                 T = float(case.scenario["T"])
-                changed += record(cid, label, _attempt(case, timeout_s, lambda ocp, traj=traj, T=T: scaled_guess(traj, T)))
+                scaled = _attempt(case, timeout_s, lambda ocp, traj=traj, T=T: scaled_guess(traj, T))
+                changed += record(cid, label, scaled)
         if log is not None:
             log(f"best optimum, round {rounds}: {changed} case(s) lowered, {counts['solves']} re-solve(s) so far")
         if not changed:

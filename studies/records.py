@@ -32,9 +32,9 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 
-__all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES", "TIMEOUT_STATUSES",
-           "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "identity", "failed", "solution_fields",
-           "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
+__all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES",
+           "TIMEOUT_STATUSES", "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "identity", "failed",
+           "solution_fields", "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 
@@ -100,8 +100,8 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: A ``solve`` case's own columns (:attr:`studies.StudyResult.solves`): its solution,
 #: the timing of its ``repeats`` (``cpu_steal``: the share of CPU time the hypervisor
 #: took meanwhile), the min-max screen's verdict (``screen_*``, :mod:`studies.screen`;
-#: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``, ``kept_start``: which one was
-#: kept, ``branch_changed``: another than the forward continuation), its toe's lowest
+#: ``screen_bound`` s* in rad/s), its starts (``start_success``: each converged) (``start_*``,
+#: ``kept_start``: which one was kept, ``branch_changed``: another than the forward continuation), its toe's lowest
 #: height and ground penetration (m, s), the error of a failed backward re-solve, the
 #: kept optimum's sensitivities (:func:`methods.sensitivity`): ``dJ_dP0`` in rad^2/s per
 #: kg m^2/s and ``dJ_dT`` in rad^2/s^2 (NaN where the method gives none), and for a
@@ -109,7 +109,8 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: (``seed_improvements``), whether the pass has seen it (``seed_checked``) and, where it
 #: drew random starts, their number and generator seed (``best_optimum_starts``, ``best_optimum_seed``).
 SOLVE = {
-    **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT, "solve_time_max_s": FLOAT,
+    **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT,
+    "solve_time_max_s": FLOAT,
     "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
     "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
     "penetration_duration_s": FLOAT, "backward_error": TEXT,

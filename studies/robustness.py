@@ -185,7 +185,6 @@ def _plan(scenario_json: str, method: str, options_json: str):
 
 def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
     """Solve the plan, fly one block of samples with every controller; the case's row and arrays."""
-    import casadi as ca
 
     import hopmodel
     from hopmodel.uncertain import uncertain_functions

@@ -67,5 +67,6 @@ def test_an_install_knows_the_commit_it_was_built_from(wheel, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(target)}
     out = subprocess.run([sys.executable, "-c", "import methods, methods.provenance as p; "
                           "print(methods.__file__); print(p.source_commit())"],
-                         cwd=tmp_path, env=env, capture_output=True, text=True, check=True, timeout=120).stdout.split("\n")
+                         cwd=tmp_path, env=env, capture_output=True, text=True, check=True,
+                         timeout=120).stdout.split("\n")
     assert out[0].startswith(str(target)) and out[1] == head

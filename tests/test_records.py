@@ -69,7 +69,7 @@ def test_table_is_one_row_a_case_with_the_documented_dtypes(result):
     assert [g["T_bounds_lo"], g["T_bounds_hi"]] == [0.02, 5.0]
     assert all(str(t[c].dtype) == "float64" for c in t if c.startswith("param_"))
     # No flag or count is left as object or float: object only for lists, and the table has none.
-    assert not (t.dtypes == object).any()
+    assert "object" not in {str(d) for d in t.dtypes}
     assert set(t["outcome"]) <= set(OUTCOMES)
     # The seed at u_max = 6 rad/s is infeasible: a verdict, not an error.
     assert by.loc["seed/lgl[nodes=12]", "outcome"] == "infeasible"

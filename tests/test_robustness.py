@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import textwrap
 
 import numpy as np
 import pandas as pd
@@ -28,7 +27,8 @@ samples = 6
 seed = 5
 blocks = {blocks}
 errors = {{ P0_rel = 0.05, mass_rel = 0.05, inertia_rel = 0.1, posture_deg = 1.0 }}
-controllers = [{{ controller = "open-loop", steps = 200 }}, {{ controller = "tvlqr", Q = 1.0, R = 1.0, Qf = 1e3, steps = 200 }}]
+controllers = [{{ controller = "open-loop", steps = 200 }},
+               {{ controller = "tvlqr", Q = 1.0, R = 1.0, Qf = 1e3, steps = 200 }}]
 """
 
 COLUMNS = ["controller", "sample", "P0_sample", "m1", "I3", "x0_th12_deg", "landing_th1_deg", "landing_th23_deg",

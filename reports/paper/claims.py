@@ -181,7 +181,8 @@ def _judge_saturation(st, rd):
         if not math.isfinite(sc.u_max):
             return None, "unbounded"
         sat = _saturation(traj, sc.u_max)
-        return max(sat) >= SATURATION_NODES, f"hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])} nodes at {sc.u_max:g} rad/s"
+        return (max(sat) >= SATURATION_NODES,
+                f"hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])} nodes at {sc.u_max:g} rad/s")
     return _over_variants(st, rd, test)
 
 
@@ -215,7 +216,8 @@ def _judge_rise_fall(st, rd):
         if not turns:
             return False, f"{label} monotone from {y[0]:.1f} to {y[-1]:.1f} deg"
         desc = ", ".join(f"a {kind} of {y[k]:.1f} deg at t = {t[k]:.3f} s" for k, kind in turns)
-        return turns[0][1] == "max" and len(turns) == 1, f"{label} from {y[0]:.1f} deg through {desc} to {y[-1]:.1f} deg"
+        return (turns[0][1] == "max" and len(turns) == 1,
+                f"{label} from {y[0]:.1f} deg through {desc} to {y[-1]:.1f} deg")
     return _over_variants(st, rd, test)
 
 
@@ -466,8 +468,8 @@ def _strike(st: _Study, rd: Reading):
     if state != "verified":
         if "infeasible" in state.lower():
             w = _p0_window(st)
-            extra = (f"; the window at P0 = 0 starts at {_g(w['T_min'])} s" if w is not None and _same(_num(w["u_max"]), u)
-                     and is_true(w.get("feasible")) else "")
+            extra = (f"; the window at P0 = 0 starts at {_g(w['T_min'])} s"
+                     if w is not None and _same(_num(w["u_max"]), u) and is_true(w.get("feasible")) else "")
             return f"{r['case']}: {state}: no such flight at u_max = {_umax_text(u)}{extra}", NOT_REPRODUCED, ""
         return f"{r['case']}: {state}, so not counted", NOT_EVALUATED, ""
     traj = st.trajectory(r["case"])
@@ -568,7 +570,8 @@ CLAIMS = (
                       "own boundary values)"),
           ("p0", "angles"), _judge_width, _VAR, "figures-2-4"),
     Claim(5, lambda st: "The foot's joint first rises, then falls (Fig. 3).",
-          lambda st: (f"the third curve has exactly one turning point (reversals under {TURN_TOL_DEG:g} deg ignored) and it is a "
+          lambda st: (f"the third curve has exactly one turning point (reversals under {TURN_TOL_DEG:g} deg ignored) "
+                      "and it is a "
                       "maximum, on each verified variant; scoped to those where it holds"),
           ("p0", "angles"), _judge_rise_fall, _VAR, "figures-2-4"),
     Claim(6, lambda st: (f"The body swings between about {PAPER_BODY_DEG[0]:g} and {PAPER_BODY_DEG[1]:g} deg "

@@ -81,7 +81,8 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
         fig.suptitle(f"{name} ({row['case']}): T = {T:g} s, P0 = {_p0(row['P0']):g} kg m$^2$/s, "
                      f"u_max = {_umax_text(sc.u_max)}, J = {_num(row['cost']):.5g} rad$^2$/s, verified")
         path = _save(fig, figdir / f"fig-{name}.png")
-    sec.figures.append(Figure(path, f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the bounds "
+    sec.figures.append(Figure(path, f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the "
+                                    "bounds "
                                     f"+-{_umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
                                     f"centre-of-mass path, the toe path and the ground; from the stored {row['case']} "
                                     "solution (dots: nodes). Shaded: the paper's body range.", f"fig-{name}",
