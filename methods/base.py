@@ -121,7 +121,8 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
                                        "adaptive mesh: the loop stops (outcome node-limit) rather than solve a "
                                        "mesh with more nodes in all; None (the default): no limit"),
         "mesh_from_guess": Option(True, bool, None, "True or False",
-                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method (a sweep's "
+                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method "
+                                  "(a sweep's "
                                   "neighbour), the first refinement is the guess's final mesh"),
     }
 
