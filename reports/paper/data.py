@@ -157,6 +157,13 @@ def _seven(v) -> str:
     return f"{v:.7g}" if math.isfinite(v) else "–"
 
 
+def _switches_text(v) -> str:
+    """A window's stored switch times (comma-separated, s) to 6 significant digits."""
+    if not isinstance(v, str):
+        return ""
+    return ", ".join(f"{float(s):.6g}" for s in v.split(",") if s.strip())
+
+
 def _umax_text(u) -> str:
     u = _num(u)
     return "unbounded" if math.isinf(u) else f"{u:g} rad/s"

@@ -17,8 +17,8 @@ from .original import paper_box
 from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
-    _num, _p0, _g, _seven, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line, _variant, _ranges,
-    _saturation,
+    _num, _p0, _g, _seven, _switches_text, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line,
+    _variant, _ranges, _saturation,
     _series, _fig6_series, _p0_window, _fig8_rows,
 )
 
@@ -189,8 +189,7 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         sw = rows[exact]
         sec.tables.append(table_html(pd.DataFrame({
             "P0 (kg m^2/s)": sw["_P0"], "T_min (s)": [_seven(v) for v in sw["T_min"]],
-            "switches (s)": [", ".join(f"{float(v):.6g}" for v in str(t).split(",") if v.strip())
-                             for t in sw["window_min_switch_times"].fillna("")]}),
+            "switches (s)": [_switches_text(v) for v in sw["window_min_switch_times"]]}),
             caption="The control switches of each verified minimum-time flight (where the NLP put the free knots)",
             table_id="tab-fig5-switches", fold=2))
     sec.paragraphs.append(
