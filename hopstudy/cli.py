@@ -162,7 +162,9 @@ def _solve_command(args) -> int:
             print("the solver did not converge; checking the control bound ...", file=sys.stderr, flush=True)
         diagnosis = diagnose(sc)
     if args.json:
-        print(json.dumps(_solution_record(args.scenario, sc, sol, diagnosis), indent=2, default=_json_default))
+        from methods.solution_file import json_default
+
+        print(json.dumps(_solution_record(args.scenario, sc, sol, diagnosis), indent=2, default=json_default))
         return EXIT_OK if sol.verified else EXIT_FAILED
     print(f"scenario      {args.scenario}: {_scenario_text(sc.as_dict())}")
     if not sol.success:
@@ -264,16 +266,6 @@ def _solution_record(name, sc, sol, diagnosis=None) -> dict:
         # Why a failed solve failed (hopstudy.diagnose); None for a converged one.
         "diagnosis": diagnosis.as_dict() if diagnosis is not None else None,
     }
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-__all__ = ["FORMAT", "PiecewiseChebyshev", "ProblemInfo", "write", "read", "encode", "decode"]
+__all__ = ["FORMAT", "PiecewiseChebyshev", "ProblemInfo", "write", "read", "encode", "decode", "json_default"]
 
 #: Name and version of the format, stored in every file.
 FORMAT = {"format": "hopstudy-solution", "format_version": 1}
@@ -295,6 +295,18 @@ def _plain(value) -> bool:
 
 
 # -- plain data <-> JSON ------------------------------------------------------------
+
+def json_default(o):
+    """The ``default`` of :func:`json.dumps` for records (the study store's, the CLI's
+    ``--json``): numpy scalars as Python numbers and booleans (``np.bool_(True)`` is
+    ``true``, not ``"True"``), arrays as lists, anything else as its ``str``. Untagged,
+    unlike :func:`encode`: for rows read as JSON, not for round trips."""
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
 
 def encode(value):
     """``value`` as JSON-ready data: arrays and tuples tagged, numpy scalars as Python

@@ -62,6 +62,7 @@ import numpy as np
 import pandas as pd
 
 from methods.jit import alive as _alive
+from methods.solution_file import json_default
 
 __all__ = ["Store", "StoreError", "RECORD_FIELDS", "record_digest"]
 
@@ -72,7 +73,7 @@ RECORD_FIELDS = {"key": (str,), "case": (str,), "status": (str,), "verified": (b
 
 def _canonical(row: dict) -> bytes:
     """A record's JSON text with sorted keys (the bytes its digest is taken of)."""
-    return json.dumps(row, default=_json_default, sort_keys=True).encode()
+    return json.dumps(row, default=json_default, sort_keys=True).encode()
 
 
 def record_digest(row: dict) -> str:
@@ -511,11 +512,3 @@ def _same_value(a, b) -> bool:
     return type(a) is type(b) and a == b
 
 
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, float):
-        return o
-    return str(o)

@@ -7,6 +7,7 @@ nearest feasible variant, and its JSON holds the trajectory."""
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -180,6 +181,22 @@ def test_solve_json_holds_the_trajectory(method, capsys):
     else:
         assert rec["costate"] is None
     assert rec["diagnosis"] is None or not rec["success"]
+    # Flags are JSON booleans, never the text "True" (numpy booleans included).
+    assert isinstance(rec["success"], bool) and isinstance(rec["verified"], bool)
+
+
+def test_one_json_default_for_records():
+    """The store's records and the CLI's --json share methods.solution_file.json_default:
+    numpy booleans are booleans (the CLI's own encoder wrote np.bool_ as "True")."""
+    import json
+
+    from methods.solution_file import json_default
+
+    row = {"ok": np.bool_(True), "n": np.int64(3), "x": np.float64(0.5), "a": np.arange(2), "p": Path("r")}
+    assert json.loads(json.dumps(row, default=json_default)) == {"ok": True, "n": 3, "x": 0.5, "a": [0, 1], "p": "r"}
+    from studies.store import _canonical
+
+    assert json.loads(_canonical(row)) == {"ok": True, "n": 3, "x": 0.5, "a": [0, 1], "p": "r"}
 
 
 # -- hopstudy export -----------------------------------------------------------------------------
