@@ -50,3 +50,23 @@ def test_the_readme_first_snippet_and_its_hopper_snippet_run_and_verify(capsys):
     assert math.isclose(float(cost), 12.0, rel_tol=1e-9) and success == "True" and verified == "True"
     exec(compile(hopper, "README.md:hopper", "exec"), {})
     assert "verified=True" in capsys.readouterr().out.replace(" ", "")
+
+
+def test_the_doctests_of_every_methods_module_run():
+    """Issue 24: the examples in the docstrings of ``methods`` are run, not only shown
+    (the package's own example solves the minimum-energy double integrator: J = 12)."""
+    import doctest
+    import importlib
+    import pkgutil
+
+    import methods
+
+    attempted = 0
+    for info in pkgutil.iter_modules(methods.__path__, "methods."):
+        module = importlib.import_module(info.name)
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0, info.name
+        attempted += result.attempted
+    result = doctest.testmod(methods, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0
+    assert attempted + result.attempted >= 12  # methods, methods.nodes and methods.cache have examples

@@ -52,6 +52,7 @@ def test_wheel_ships_every_module_and_data_file(wheel):
     tracked = [f for f in tracked if f.split("/")[0] in PACKAGES]
     missing = sorted(f for f in tracked if f not in shipped)
     assert not missing, f"files of the packages missing from the wheel: {missing}"
+    assert "methods/py.typed" in shipped  # PEP 561: type checkers read methods' annotations
     entry_points = next(n for n in shipped if n.endswith("entry_points.txt"))
     assert "hopstudy = hopstudy.cli:main" in zipfile.ZipFile(path).read(entry_points).decode()
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in shipped)
