@@ -360,3 +360,23 @@ def test_cli_report_bad_study_exits_2(tmp_path, capsys):
     assert main(["report", str(p), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     assert "study.report" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_the_quick_look_runs_cold_and_prints_no_warning(tmp_path):
+    """Issue 27's first command of the hour, end to end in its own process: the quick
+    look from an empty store into an empty folder ends 0 with both documents and prints
+    no warning (matplotlib warned of an empty legend where the subset leaves a Fig. 8
+    panel without flights)."""
+    import os
+    import subprocess
+    import sys
+
+    out, store = tmp_path / "report", tmp_path / "store"
+    proc = subprocess.run([sys.executable, "-m", "hopstudy", "report", "paper", "--quick", "--out", str(out),
+                           "--store", str(store)], capture_output=True, text=True, timeout=900,
+                          env={**os.environ, "PYTHONPATH": os.getcwd()})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    said = proc.stdout + proc.stderr
+    assert "Warning" not in said and "Ipopt" not in said, said[-2000:]
+    assert (out / "paper-quick.html").is_file() and (out / "paper-quick.pdf").is_file()

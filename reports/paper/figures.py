@@ -441,7 +441,8 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
         axes[2].set_ylabel("toe height h (mm)")
         for ax in axes:
             ax.axhline(0.0, color="k", lw=1.2)
-            ax.legend(loc="best", fontsize=7)
+            if ax.get_legend_handles_labels()[0]:  # a subset (the quick look) may leave a panel empty
+                ax.legend(loc="best", fontsize=7)
         fig.suptitle("Toe height over the flight at P0 = 0 (Fig. 8 analogue); ground h = 0")
         path = _save(fig, figdir / "fig-8-toe.png")
     sec.figures.append(Figure(path, "Toe height above the ground against time for each flight time, without and with "
