@@ -18,6 +18,7 @@ from .base import DirectMethod, Method, Option
 from .collocation import HermiteSimpson, Trapezoid
 from .indirect import Indirect
 from .ocp import OCP
+from .outcome import Outcome
 from .peers import PythonControl
 from .phases import Endpoint, MultiPhaseOCP, MultiPhaseSolution, solve_phases
 from .pseudospectral import CGL, LG, LGL, LGR
@@ -28,7 +29,7 @@ from .solution import Solution, Verification, verify
 
 __all__ = [
     "OCP", "MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "Solution", "Verification", "Method", "DirectMethod",
-    "Option",
+    "Option", "Outcome",
     "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
     "sensitivity", "tvlqr", "Tracker",
 ]

@@ -17,6 +17,7 @@ from scipy.integrate import solve_ivp
 
 from . import solution_file
 from .ocp import NumericFunction
+from .outcome import Outcome, outcome_of
 from .solution_file import ProblemInfo
 
 __all__ = ["Solution", "Verification", "verify", "reintegrate", "ReintegrationError", "INTEGRATORS",
@@ -124,7 +125,8 @@ class Solution:
     success : bool
         The solver reports convergence to its tolerance.
     status : str
-        The solver's own status text (e.g. IPOPT's ``Infeasible_Problem_Detected``).
+        The solver's own status text (e.g. IPOPT's ``Infeasible_Problem_Detected``),
+        for people; programs read :attr:`outcome`.
     cost : float
         Objective value J of the discretised problem.
     t : ndarray, shape (K,)
@@ -277,6 +279,12 @@ class Solution:
         figures = [v.terminal_error, v.boundary_error, v.cost_error, v.max_state_deviation, v.path_violation,
                    v.state_bound_violation, *v.invariant_drift.values()]
         return float(max(figures, key=lambda e: math.inf if math.isnan(e) else e))
+
+    @property
+    def outcome(self) -> Outcome:
+        """How the solver ended, as data (:func:`methods.outcome.outcome_of` of
+        :attr:`status` and :attr:`success`); whether the answer holds is :attr:`verified`."""
+        return outcome_of(self.status, self.success)
 
     def __repr__(self) -> str:
         status = "" if self.success else f", status={_short(self.status)!r}"

@@ -32,6 +32,10 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 
+from methods.outcome import Outcome, outcome_of
+
+from .screen import SCREENED_STATUS
+
 __all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES",
            "TIMEOUT_STATUSES", "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "identity", "failed",
            "solution_fields", "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
@@ -315,7 +319,8 @@ def window_fields(res, distinct) -> dict:
 
 def outcome(row) -> str:
     """What became of a case (one of :data:`OUTCOMES`): ``verified``; ``infeasible``
-    (the solver's verdict, or a window without a feasible flight time); ``not verified``
+    (the solver's verdict, :attr:`methods.Outcome.INFEASIBLE` of its status, a case the
+    min-max screen decided, or a window without a feasible flight time); ``not verified``
     (another verdict: not converged, or converged but failing the verification);
     ``timeout``; ``error`` (an exception, a dead worker: the code failed, not the problem)."""
     status = str(row.get("status") or "")
@@ -325,7 +330,7 @@ def outcome(row) -> str:
         return "error"
     if status in TIMEOUT_STATUSES:
         return "timeout"
-    if "infeasib" in status.lower() or status == NO_FLIGHT_TIME:
+    if status in (NO_FLIGHT_TIME, SCREENED_STATUS) or outcome_of(status) is Outcome.INFEASIBLE:
         return "infeasible"
     return "not verified"
 
