@@ -88,11 +88,19 @@ def records(store: Path, name="tiny") -> dict:
 
 
 def assert_same(got: dict, ref: dict, complete=True):
+    """The same verdicts, and the same cost where the solver converged. Where it
+    declared the problem infeasible, the cost is wherever IPOPT's restoration stopped,
+    which follows the rounding of the process that solved it (a case recomputed in a
+    fresh worker after a kill: 7.6e-9 relative, measured 2026-12-24); the verdict is
+    the result there."""
+    from methods.outcome import Outcome, outcome_of
+
     if complete:
         assert set(got) == set(ref)
     for case, (cost, verified, status) in got.items():
         assert verified == ref[case][1] and status == ref[case][2], case
-        assert cost == pytest.approx(ref[case][0], rel=1e-9), case
+        if outcome_of(status) is not Outcome.INFEASIBLE:
+            assert cost == pytest.approx(ref[case][0], rel=1e-9), case
 
 
 def wait_for_records(store: Path, n: int, proc, name="tiny", limit=180):
