@@ -87,10 +87,10 @@ GLOBAL_BOUND_STARTS = 2
 #: solve is tried as the proof of a feasible flight time (first verified one kept).
 CONFIRM_MARGINS = (1e-3, 1e-2)
 #: The method of the exact minimum-time solve (:func:`time_window`): LGR on an adaptive
-#: mesh with free knots at the switches. Measured on fig5 (P0 = 0.02-0.13, 2026-12-24):
-#: it verifies 12 of 12 from the shortest converged flight, 0.3-5 s each, where LGL
-#: on the fixed 16 x 10 mesh verifies 3 (its switches fall between nodes), and LGL's
-#: own adaptive minimum time does not verify (270 s at P0 = 0.04).
+#: mesh with free knots at the switches. Measured on fig5 (2026-12-24): it verifies at
+#: every P0 from 0.02 to 0.15 (14 of 14), 0.3-5 s a solve, where LGL's minimum time on
+#: the fixed 16 x 10 mesh verifies at 3 of them (its switches fall between nodes) and
+#: LGL's own adaptive minimum time did not verify at P0 = 0.04 in 270 s (issue 21).
 EXACT_METHOD = "lgr"
 #: Options of the exact solve: its mesh, and caps on its work, after which the energy
 #: confirmation stands in as before. Where it verifies on fig5, each NLP took at most
