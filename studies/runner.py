@@ -636,6 +636,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
         return stored, traj, StoredStart.of(traj)
 
     def solve(case, prev, **kw):
+        _WORKER.exit_if_orphaned()
         if events is not None:
             events.put(("start", case.case_id, case.chain, os.getpid()))
         return run_case(case, prev, timeout_s, **kw)
@@ -643,6 +644,7 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
     def finish(case, row, traj):
         key = case.key(version)
         row["key"] = key
+        _WORKER.exit_if_orphaned()  # a killed run's worker writes nothing more
         if store is not None:
             store.claim(key)  # held since the case started, unless it was a stored one
             # (else a run that ignored the lock wrote it)
@@ -712,16 +714,25 @@ class _WorkerState:
     progress queue.
 
     A watchdog thread ends the process (``os._exit``) when its parent is gone, so a
-    killed CLI leaves no worker computing and writing. (The hard time limit is the
-    parent's: see :func:`_run_pool`.)
+    killed CLI leaves no worker computing and writing; and a worker looks again before
+    it starts or writes a case (:meth:`exit_if_orphaned`), since the watchdog waits up
+    to 0.2 s and cannot run while a solver holds the interpreter (measured: a worker
+    wrote 3 more cases of a small sweep after its CLI was killed). (The hard time limit
+    is the parent's: see :func:`_run_pool`.)
     """
 
     def __init__(self):
         self.events = None
+        self.parent_pid: int | None = None
 
     def start(self, parent_pid: int, events) -> None:
-        self.events = events
+        self.events, self.parent_pid = events, parent_pid
         threading.Thread(target=self._watch_parent, args=(parent_pid,), daemon=True).start()
+
+    def exit_if_orphaned(self) -> None:
+        """End this worker at once when its parent is gone (nothing in a plain process)."""
+        if self.parent_pid is not None and os.getppid() != self.parent_pid:
+            os._exit(3)
 
     @staticmethod
     def _watch_parent(parent_pid: int) -> None:
