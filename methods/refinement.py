@@ -31,7 +31,8 @@ import numpy as np
 from .mesh import (ACTIVE_TOL, REFINE_MARGIN, Mesh, place_switches, refine, saturated_arcs, segment_errors,
                    state_arcs, switch_residual, switch_times)
 
-__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively"]
+__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively",
+           "switch_times_of"]
 
 
 class MeshOutcome(enum.Enum):
@@ -458,3 +459,21 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
                                       mesh_tol=tol, tightened=tightened, status=sol.status, next_nodes=next_nodes,
                                       node_limit=max_total_nodes)
     return sol, outcome, status, [s.as_dict() for s in history], final
+
+
+def switch_times_of(sol) -> list[float]:
+    """The control switches of a solution on an adaptive mesh, s: where the NLP put a
+    free knot for a switch, the knot (the junction it located); else the switch as the
+    last solve shows it (:func:`methods.mesh.switch_times`); [] without a mesh history
+    (``stats["mesh_history"]`` and ``stats["mesh"]`` of :func:`refine_adaptively`'s caller)."""
+    history = sol.stats.get("mesh_history") or []
+    if not history:
+        return []
+    last, tf = history[-1], float(sol.t_final)
+    brackets = [b for b in (sol.stats.get("mesh") or {}).get("knots") or [] if b is not None]
+    knots = [k * tf for k in last.get("knots") or []]
+    out = []
+    for s in last.get("switches") or []:
+        near = [k for k, (lo, hi) in zip(knots, brackets) if lo * tf <= s <= hi * tf]
+        out.append(near[0] if near else float(s))
+    return sorted(out)

@@ -57,6 +57,7 @@ import methods
 from hopmodel import Scenario, flight_ocp
 from methods import OCP, Solution
 from methods.base import rescale_time
+from methods.refinement import switch_times_of
 
 from .starts import perturbed_guess
 
@@ -66,7 +67,7 @@ __all__ = [
     "solve_min_max", "solve_time_extremal",
     "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
     "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "MAX_DESCENTS", "DISTINCT_REL", "start_times",
-    "EXACT_METHOD", "EXACT_OPTIONS", "exact_options", "switch_times_of",
+    "EXACT_METHOD", "EXACT_OPTIONS", "exact_options",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -756,23 +757,6 @@ def exact_options(exact_method: str | None, opts: dict) -> dict | None:
     if not issubclass(cls, methods.DirectMethod) or "mesh" not in cls.options:
         raise ValueError(f"`exact_method` must be a direct method with an adaptive mesh, got {cls.name!r}")
     return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt") if k in opts}}
-
-
-def switch_times_of(sol: Solution) -> list[float]:
-    """The control switches of a solution on an adaptive mesh, s: where the NLP put a
-    free knot for a switch, the knot (the junction it located); else the switch as the
-    last solve shows it (:func:`methods.mesh.switch_times`); [] without a mesh history."""
-    history = sol.stats.get("mesh_history") or []
-    if not history:
-        return []
-    last, tf = history[-1], float(sol.t_final)
-    brackets = [b for b in (sol.stats.get("mesh") or {}).get("knots") or [] if b is not None]
-    knots = [k * tf for k in last.get("knots") or []]
-    out = []
-    for s in last.get("switches") or []:
-        near = [k for k, (lo, hi) in zip(knots, brackets) if lo * tf <= s <= hi * tf]
-        out.append(near[0] if near else float(s))
-    return sorted(out)
 
 
 def _record(label, sol) -> dict:
