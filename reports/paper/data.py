@@ -157,6 +157,13 @@ def _seven(v) -> str:
     return f"{v:.7g}" if math.isfinite(v) else "–"
 
 
+def _min_by(rows: pd.DataFrame) -> pd.Series:
+    """How each window's T_min was found, as the tables say it: "min. time" (a verified
+    minimum-time flight), "energy" (the confirmation above an unverified one) or ""."""
+    source = rows["window_min_source"] if "window_min_source" in rows else pd.Series("", index=rows.index)
+    return source.map({"minimum time": "min. time", "energy": "energy"}).fillna("")
+
+
 def _switches_text(v) -> str:
     """A window's stored switch times (comma-separated, s) to 6 significant digits."""
     if not isinstance(v, str):

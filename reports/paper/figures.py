@@ -17,7 +17,7 @@ from .original import paper_box
 from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG, STRIKE_WINDOW_S, T_SPLIT_S, SHORTEST_PAPER_T_S, P0_ZERO, _Study, _branch_text,
-    _num, _p0, _g, _seven, _switches_text, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line,
+    _num, _p0, _g, _seven, _min_by, _switches_text, _umax_text, _state, _row_class, _cap_text, _missing, _fit_line,
     _variant, _ranges, _saturation,
     _series, _fig6_series, _p0_window, _fig8_rows,
 )
@@ -172,10 +172,11 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                               original=paper_box("5")))
     # Three blocks side by side: a P0 a line, read down each block (the solver statuses
     # of each case are in NAME_cases.csv).
-    exact = ok & (rows.get("window_min_source", pd.Series("", index=rows.index)) == "minimum time")
+    by = _min_by(rows)
+    exact = ok & (by == "min. time")
     df = pd.DataFrame({"P0 (kg m^2/s)": rows["_P0"],
                        "T_min (s)": [_seven(v) if o else "–" for v, o in zip(rows["T_min"], ok)],
-                       "by": [("min. time" if e else "energy") if o else "" for o, e in zip(ok, exact)],
+                       "by": by.where(ok, ""),
                        "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
                                  for _, r in rows.iterrows()],
                        "window": ["feasible" if o else _window_state(r) for o, (_, r) in zip(ok, rows.iterrows())]})

@@ -16,7 +16,8 @@ from studies.records import flag, is_true
 from ..cases import PAPER_CASES, write_cases
 from ..document import Section, table_html
 from .data import (
-    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED, _Study, _num, _mesh, _g, _seven, _switches_text, _state,
+    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED, _Study, _num, _mesh, _g, _seven, _min_by,
+    _switches_text, _state,
     _row_class, _cap_text, _missing, _bound_summary, _window_summary, _window_text, _seed_infeasibility,
 )
 from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
@@ -78,8 +79,7 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
             "case": rows["case"], "method": rows["method"],
             "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
             "T_min (s)": [_seven(v) for v in rows["T_min"]],
-            "T_min by": [{"minimum time": "min. time", "energy": "energy"}.get(str(v), "")
-                         for v in rows.get("window_min_source", pd.Series("", index=rows.index))],
+            "T_min by": _min_by(rows),
             "switches (s)": [_switches_text(v) for v in rows.get("window_min_switch_times",
                                                                  pd.Series("", index=rows.index))],
             "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
