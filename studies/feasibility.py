@@ -96,7 +96,8 @@ EXACT_METHOD = "lgr"
 #: Options of the exact solve: its mesh, and caps on its work, after which the energy
 #: confirmation stands in as before. Where it verifies on fig5, each NLP took at most
 #: 101 IPOPT iterations and each mesh at most 22 segments; where it does not (P0 = -0.01
-#: to 0.01: flights of 1.1-2.8 s whose joints wind, with 12 to 146 switches estimated),
+#: to 0.01: flights of 1.1-2.8 s whose ankle rate stays off its bound for long stretches,
+#: possibly a singular arc, with 12 to 146 switches estimated),
 #: the meshes grew to 3,600 nodes and one window took 229 s without the caps.
 EXACT_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 10, "max_iter": 150, "mesh_max_total_nodes": 400}
 #: Times a bound is lowered, at most, because a flight verifies just below it (the
