@@ -41,9 +41,15 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "casadi": casadi.__version__, "numpy": numpy.__version__, "scipy": scipy.__version__,
-            "platform": platform.platform()}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "casadi": casadi.__version__,
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "platform": platform.platform(),
+    }
 
 
 class CpuSteal:
@@ -92,8 +98,15 @@ def fmt(value, digits=4) -> str:
     return str(value)
 
 
-def write_tables(rows: list[dict], columns: list[str], out: Path, stem: str, title: str,
-                 notes: list[str] = (), steal: float | None = None) -> tuple[Path, Path]:
+def write_tables(
+    rows: list[dict],
+    columns: list[str],
+    out: Path,
+    stem: str,
+    title: str,
+    notes: list[str] = (),
+    steal: float | None = None,
+) -> tuple[Path, Path]:
     """Write ``rows`` as ``out/stem.csv`` and ``out/stem.md`` (a markdown table with
     the machine and ``notes`` below it). Returns both paths."""
     out.mkdir(parents=True, exist_ok=True)
@@ -104,12 +117,14 @@ def write_tables(rows: list[dict], columns: list[str], out: Path, stem: str, tit
         for r in rows:
             w.writerow({c: r.get(c, "") for c in columns})
     m = machine()
-    lines = [f"# {title}", "",
-             "| " + " | ".join(columns) + " |", "|" + "|".join("---" for _ in columns) + "|"]
+    lines = [f"# {title}", "", "| " + " | ".join(columns) + " |", "|" + "|".join("---" for _ in columns) + "|"]
     lines += ["| " + " | ".join(fmt(r.get(c)).replace("|", "/") for c in columns) + " |" for r in rows]
-    lines += ["", f"Machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, CasADi {m['casadi']}, "
-                  f"NumPy {m['numpy']}, SciPy {m['scipy']} ({m['platform']})"
-                  + (f"; CPU steal during the run {100 * steal:.1f} %." if steal is not None else ".")]
+    lines += [
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, CasADi {m['casadi']}, "
+        f"NumPy {m['numpy']}, SciPy {m['scipy']} ({m['platform']})"
+        + (f"; CPU steal during the run {100 * steal:.1f} %." if steal is not None else "."),
+    ]
     lines += [""] + [f"- {n}" for n in notes] if notes else []
     md_path.write_text("\n".join(lines) + "\n")
     return csv_path, md_path
@@ -134,7 +149,7 @@ def write_performance(stem: str, md_path: Path, load_before: tuple | None = None
     section = f"{start}\nMeasured {date}; load average before the run {load}.\n\n{body}\n{end}"
     text = PERFORMANCE.read_text() if PERFORMANCE.is_file() else "# Measured times\n"
     if start in text and end in text:
-        text = text[:text.index(start)] + section + text[text.index(end) + len(end):]
+        text = text[: text.index(start)] + section + text[text.index(end) + len(end) :]
     else:
         text = text.rstrip() + "\n\n" + section + "\n"
     PERFORMANCE.write_text(text)

@@ -49,8 +49,9 @@ def solve(pr: dict) -> dict:
     ipopt = {"ipopt.tol": float(pr["tol"]), "record_time": True}
     adaptive = pr.get("adaptive")
     if adaptive:
-        opt = mp.mpopt_ph_adaptive(ocp, n_segments=K, poly_orders=[n] * K, scheme=pr["scheme"],
-                                   max_residual=float(adaptive["max_residual"]))
+        opt = mp.mpopt_ph_adaptive(
+            ocp, n_segments=K, poly_orders=[n] * K, scheme=pr["scheme"], max_residual=float(adaptive["max_residual"])
+        )
         t0 = time.perf_counter()
         sol = opt.solve_ph(max_iter=int(adaptive["max_iter"]), solve_dict={"nlp_solver_options": ipopt})
         build, times = None, [time.perf_counter() - t0]
@@ -67,13 +68,22 @@ def solve(pr: dict) -> dict:
     st = opt.nlp_solver.stats()
     post = opt.process_results(sol, plot=False, residual_dx=False)
     x, u, t, _ = post.get_data(interpolate=False)
-    return {"t": np.asarray(t, dtype=float).ravel().tolist(), "x": np.asarray(x, dtype=float).tolist(),
-            "u": np.asarray(u, dtype=float).tolist(), "cost": float(sol["f"]),
-            "success": bool(st.get("success")), "status": str(st.get("return_status", "")),
-            "iterations": st.get("iter_count"), "solver_s": st.get("t_wall_total"),
-            "build_s": build, "python": sys.version.split()[0], "casadi": ca.__version__, "times": times,
-            "degrees": [int(p) for p in opt.poly_orders],
-            "seg_widths": [float(h) for h in np.asarray(opt._nlp_sw_params, dtype=float).ravel()]}
+    return {
+        "t": np.asarray(t, dtype=float).ravel().tolist(),
+        "x": np.asarray(x, dtype=float).tolist(),
+        "u": np.asarray(u, dtype=float).tolist(),
+        "cost": float(sol["f"]),
+        "success": bool(st.get("success")),
+        "status": str(st.get("return_status", "")),
+        "iterations": st.get("iter_count"),
+        "solver_s": st.get("t_wall_total"),
+        "build_s": build,
+        "python": sys.version.split()[0],
+        "casadi": ca.__version__,
+        "times": times,
+        "degrees": [int(p) for p in opt.poly_orders],
+        "seg_widths": [float(h) for h in np.asarray(opt._nlp_sw_params, dtype=float).ravel()],
+    }
 
 
 if __name__ == "__main__":

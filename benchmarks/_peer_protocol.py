@@ -22,9 +22,18 @@ import sys
 import traceback
 
 #: The arithmetic operations, by tape name, the same in every algebra.
-ARITHMETIC = {"add": operator.add, "sub": operator.sub, "mul": operator.mul, "div": operator.truediv,
-              "pow": operator.pow, "neg": operator.neg, "sq": lambda a: a * a, "twice": lambda a: 2 * a,
-              "inv": lambda a: 1 / a, "assign": lambda a: a}
+ARITHMETIC = {
+    "add": operator.add,
+    "sub": operator.sub,
+    "mul": operator.mul,
+    "div": operator.truediv,
+    "pow": operator.pow,
+    "neg": operator.neg,
+    "sq": lambda a: a * a,
+    "twice": lambda a: 2 * a,
+    "inv": lambda a: 1 / a,
+    "assign": lambda a: a,
+}
 
 
 def tape(fn) -> dict:
@@ -38,8 +47,14 @@ def tape(fn) -> dict:
     ops = []
     for k in range(fn.n_instructions()):
         name = names[fn.instruction_id(k)]
-        ops.append([name, list(fn.instruction_input(k)), list(fn.instruction_output(k)),
-                    float(fn.instruction_constant(k)) if name == "const" else None])
+        ops.append(
+            [
+                name,
+                list(fn.instruction_input(k)),
+                list(fn.instruction_output(k)),
+                float(fn.instruction_constant(k)) if name == "const" else None,
+            ]
+        )
     return {"nnz_out": [fn.nnz_out(i) for i in range(fn.n_out())], "ops": ops}
 
 

@@ -36,8 +36,17 @@ def solve(pr: dict) -> dict:
     from yapss.math import arctan2
 
     # numpy's functions, which YAPSS's traced symbols support (arctan2 its own).
-    ops = {**ARITHMETIC, "atan2": arctan2, "sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt,
-           "exp": np.exp, "log": np.log, "fabs": np.abs}
+    ops = {
+        **ARITHMETIC,
+        "atan2": arctan2,
+        "sin": np.sin,
+        "cos": np.cos,
+        "tan": np.tan,
+        "sqrt": np.sqrt,
+        "exp": np.exp,
+        "log": np.log,
+        "fabs": np.abs,
+    }
     x0, xT, T = np.asarray(pr["x0"], dtype=float), np.asarray(pr["xT"], dtype=float), float(pr["T"])
     K, n = int(pr["segments"]), int(pr["points"])
     u_line = (xT - x0)[1:] / T
@@ -79,11 +88,20 @@ def solve(pr: dict) -> dict:
         p.solve()  # YAPSS builds its NLP anew in every solve()
         times.append(time.perf_counter() - t0)
     ph = sol.phase[0]
-    return {"t": np.asarray(ph.time, dtype=float).tolist(), "x": np.asarray(ph.state, dtype=float).T.tolist(),
-            "t_c": np.asarray(ph.time_c, dtype=float).tolist(), "u_c": np.asarray(ph.control, dtype=float).T.tolist(),
-            "cost": float(sol.objective), "ipopt_status": int(sol.nlp_info.ipopt_status),
-            "message": str(sol.nlp_info.ipopt_status_message), "first_s": first, "times": times,
-            "python": sys.version.split()[0], "casadi": ca.__version__, "yapss": yapss.__version__}
+    return {
+        "t": np.asarray(ph.time, dtype=float).tolist(),
+        "x": np.asarray(ph.state, dtype=float).T.tolist(),
+        "t_c": np.asarray(ph.time_c, dtype=float).tolist(),
+        "u_c": np.asarray(ph.control, dtype=float).T.tolist(),
+        "cost": float(sol.objective),
+        "ipopt_status": int(sol.nlp_info.ipopt_status),
+        "message": str(sol.nlp_info.ipopt_status_message),
+        "first_s": first,
+        "times": times,
+        "python": sys.version.split()[0],
+        "casadi": ca.__version__,
+        "yapss": yapss.__version__,
+    }
 
 
 if __name__ == "__main__":

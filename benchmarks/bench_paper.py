@@ -38,8 +38,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, ROOT, CpuSteal, write_performance, write_tables  # noqa: E402
 
 QUICK_ONLY = "seed/*"
-COLUMNS = ["run", "only", "workers", "exit", "wall_s", "cpu_s", "cases", "solved_now", "from_store",
-           "verified", "peak_rss_single_MiB", "peak_pss_tree_MiB", "error"]
+COLUMNS = [
+    "run",
+    "only",
+    "workers",
+    "exit",
+    "wall_s",
+    "cpu_s",
+    "cases",
+    "solved_now",
+    "from_store",
+    "verified",
+    "peak_rss_single_MiB",
+    "peak_pss_tree_MiB",
+    "error",
+]
 
 
 def _tree_memory(root_pid: int) -> int:
@@ -54,7 +67,7 @@ def _tree_memory(root_pid: int) -> int:
             with open(f"/proc/{entry}/stat") as fh:
                 stat = fh.read()
             # The command name may hold spaces: the fields after its closing paren.
-            parents[int(entry)] = int(stat[stat.rindex(")") + 2:].split()[1])
+            parents[int(entry)] = int(stat[stat.rindex(")") + 2 :].split()[1])
         except (OSError, ValueError, IndexError):
             continue
     tree, todo = set(), [root_pid]
@@ -135,16 +148,21 @@ def run_once(store: Path, only: str | None, workers: int | None, timeout_s: floa
     # ru_maxrss is in KiB on Linux: the largest single process of the run (the CLI
     # or, once waited for, a pool worker), not their sum.
     return {
-        "only": only or "(all)", "workers": workers or os.cpu_count(), "exit": proc.returncode,
+        "only": only or "(all)",
+        "workers": workers or os.cpu_count(),
+        "exit": proc.returncode,
         "wall_s": wall,
         # The CLI's own CPU plus that of the workers it waited for: the work done,
         # which the hypervisor's steal inflates much less than the wall time.
         "cpu_s": usage.ru_utime + usage.ru_stime if usage else None,
-        "cases": int(m.group(1)) if m else None, "solved_now": int(m.group(2)) if m else None,
-        "from_store": int(m.group(3)) if m else None, "verified": int(m.group(4)) if m else None,
+        "cases": int(m.group(1)) if m else None,
+        "solved_now": int(m.group(2)) if m else None,
+        "from_store": int(m.group(3)) if m else None,
+        "verified": int(m.group(4)) if m else None,
         "peak_rss_single_MiB": usage.ru_maxrss / 1024 if usage else None,
-        "peak_pss_tree_MiB": sampler.peak / 2 ** 20 if sampler.available and sampler.peak else None,
-        "error": error, "output": text,
+        "peak_pss_tree_MiB": sampler.peak / 2**20 if sampler.available and sampler.peak else None,
+        "error": error,
+        "output": text,
     }
 
 
@@ -156,8 +174,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default benchmarks/results)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="s, per run (default 3600)")
     ap.add_argument("--study", default="paper", help="paper (default) or paper-quick, the quick look")
-    ap.add_argument("--performance", action="store_true",
-                    help="also write the table into docs/performance.md (the README's measured times)")
+    ap.add_argument(
+        "--performance",
+        action="store_true",
+        help="also write the table into docs/performance.md (the README's measured times)",
+    )
     args = ap.parse_args(argv)
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     only = args.only or (QUICK_ONLY if args.quick else None)
@@ -169,21 +190,27 @@ def main(argv=None) -> int:
             r = run_once(store, only, args.workers, args.timeout, args.study)
             r["run"] = label
             rows.append(r)
-            print(f"{label}: {r['wall_s']:.2f} s ({r['cpu_s'] or 0:.1f} s CPU), exit {r['exit']}, cases {r['cases']} "
-                  f"({r['solved_now']} solved, {r['from_store']} from the store), "
-                  f"peak RSS {r['peak_rss_single_MiB'] or 0:.0f} MiB single / "
-                  f"{r['peak_pss_tree_MiB'] or 0:.0f} MiB tree (PSS)" + (f"  [{r['error']}]" if r["error"] else ""))
-    notes = ["cold: empty store; warm: the same store again, every case cached.",
-             "cpu_s: user + system CPU time of the CLI and the workers it waited for (os.wait4), the work "
-             "done: steadier than wall_s when the hypervisor steals CPU.",
-             "peak_rss_single_MiB: ru_maxrss (os.wait4) of the largest single process of the run; "
-             "peak_pss_tree_MiB: peak of the summed PSS (shared pages counted once) of the CLI and its "
-             "workers, sampled every 50 ms.",
-             f"Command: python -m hopstudy run {args.study} --store TMP --quiet"
-             + (f" --only '{only}'" if only else "") + (f" --workers {args.workers}" if args.workers else "")]
+            print(
+                f"{label}: {r['wall_s']:.2f} s ({r['cpu_s'] or 0:.1f} s CPU), exit {r['exit']}, cases {r['cases']} "
+                f"({r['solved_now']} solved, {r['from_store']} from the store), "
+                f"peak RSS {r['peak_rss_single_MiB'] or 0:.0f} MiB single / "
+                f"{r['peak_pss_tree_MiB'] or 0:.0f} MiB tree (PSS)" + (f"  [{r['error']}]" if r["error"] else "")
+            )
+    notes = [
+        "cold: empty store; warm: the same store again, every case cached.",
+        "cpu_s: user + system CPU time of the CLI and the workers it waited for (os.wait4), the work "
+        "done: steadier than wall_s when the hypervisor steals CPU.",
+        "peak_rss_single_MiB: ru_maxrss (os.wait4) of the largest single process of the run; "
+        "peak_pss_tree_MiB: peak of the summed PSS (shared pages counted once) of the CLI and its "
+        "workers, sampled every 50 ms.",
+        f"Command: python -m hopstudy run {args.study} --store TMP --quiet"
+        + (f" --only '{only}'" if only else "")
+        + (f" --workers {args.workers}" if args.workers else ""),
+    ]
     stem = "bench_paper" if args.study == "paper" else f"bench_{args.study.replace('-', '_')}"
-    csv_path, md_path = write_tables(rows, COLUMNS, args.out, stem,
-                                     f"hopstudy run {args.study}: wall time and peak memory", notes, steal.stop())
+    csv_path, md_path = write_tables(
+        rows, COLUMNS, args.out, stem, f"hopstudy run {args.study}: wall time and peak memory", notes, steal.stop()
+    )
     print(f"wrote {csv_path} and {md_path}")
     if args.performance and not only:
         print(f"wrote {write_performance(stem, md_path, load)}")

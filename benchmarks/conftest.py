@@ -24,8 +24,9 @@ from _common import RESULTS, CpuSteal, full_mode, write_tables  # noqa: E402
 
 def pytest_addoption(parser):
     group = parser.getgroup("hopstudy benchmarks")
-    group.addoption("--bench-full", action="store_true", default=False,
-                    help="full benchmark grid (same as HOPSTUDY_BENCH_FULL=1)")
+    group.addoption(
+        "--bench-full", action="store_true", default=False, help="full benchmark grid (same as HOPSTUDY_BENCH_FULL=1)"
+    )
 
 
 class Tables:

@@ -42,8 +42,21 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, SCENARIOS, CpuSteal, median_spread, problem, straight_line_guess, write_tables  # noqa: E402
 
-COLUMNS = ["case", "scenario", "variables", "iterations", "solve_ms", "solve_min_ms", "solve_max_ms",
-           "ms_per_iteration", "function_ms", "floor_ms", "target_ms", "target_ms_per_iteration", "status"]
+COLUMNS = [
+    "case",
+    "scenario",
+    "variables",
+    "iterations",
+    "solve_ms",
+    "solve_min_ms",
+    "solve_max_ms",
+    "ms_per_iteration",
+    "function_ms",
+    "floor_ms",
+    "target_ms",
+    "target_ms_per_iteration",
+    "status",
+]
 TOL = 1e-10
 
 
@@ -54,9 +67,17 @@ def trivial(n: int, repeats: int) -> dict:
 
     x = ca.SX.sym("x", n)
     f = ca.sum1(100 * (x[1:] - x[:-1] ** 2) ** 2 + (1 - x[:-1]) ** 2)
-    solver = ca.nlpsol("trivial", "ipopt", {"x": x, "f": f, "g": ca.sumsqr(x)},
-                       {"print_time": False, "record_time": True, "error_on_fail": False,
-                        "ipopt": {"print_level": 0, "sb": "yes", "tol": TOL}})
+    solver = ca.nlpsol(
+        "trivial",
+        "ipopt",
+        {"x": x, "f": f, "g": ca.sumsqr(x)},
+        {
+            "print_time": False,
+            "record_time": True,
+            "error_on_fail": False,
+            "ipopt": {"print_level": 0, "sb": "yes", "tol": TOL},
+        },
+    )
     args = {"x0": np.full(n, -1.2), "lbx": -10.0, "ubx": 10.0, "lbg": 0.0, "ubg": float(n)}
     solver(**args)
     times = []
@@ -84,16 +105,25 @@ def hopper(method: str, segments: int, nodes: int, scenario: str, repeats: int) 
         times.append(time.perf_counter() - t0)
         fun.append(sol.stats["function_time_s"])
     case = method if segments == 1 else f"{method}/{segments}"
-    return _row(case, scenario, sol.stats["n_variables"], sol.stats["iterations"], times,
-                median_spread(fun)[0], sol.status)
+    return _row(
+        case, scenario, sol.stats["n_variables"], sol.stats["iterations"], times, median_spread(fun)[0], sol.status
+    )
 
 
 def _row(case, scenario, n, iterations, times, function_s, status) -> dict:
     med, lo, hi = median_spread(times)
-    return {"case": case, "scenario": scenario, "variables": n, "iterations": iterations,
-            "solve_ms": 1e3 * med, "solve_min_ms": 1e3 * lo, "solve_max_ms": 1e3 * hi,
-            "ms_per_iteration": 1e3 * med / iterations if iterations > 0 else math.nan,
-            "function_ms": 1e3 * function_s, "status": str(status)}
+    return {
+        "case": case,
+        "scenario": scenario,
+        "variables": n,
+        "iterations": iterations,
+        "solve_ms": 1e3 * med,
+        "solve_min_ms": 1e3 * lo,
+        "solve_max_ms": 1e3 * hi,
+        "ms_per_iteration": 1e3 * med / iterations if iterations > 0 else math.nan,
+        "function_ms": 1e3 * function_s,
+        "status": str(status),
+    }
 
 
 def targets(path: Path) -> dict:
@@ -104,8 +134,14 @@ def targets(path: Path) -> dict:
         rows = list(csv.DictReader(fh))
     out = {}
     for sc in {r["scenario"] for r in rows}:
-        peers = [r for r in rows if r["scenario"] == sc and not r["tool"].startswith("hopstudy:")
-                 and r.get("verified") in ("True", "yes") and r.get("solve_s")]
+        peers = [
+            r
+            for r in rows
+            if r["scenario"] == sc
+            and not r["tool"].startswith("hopstudy:")
+            and r.get("verified") in ("True", "yes")
+            and r.get("solve_s")
+        ]
         bounds = []
         if peers:
             bounds.append(min(float(r["solve_s"]) for r in peers) / 5)
@@ -122,8 +158,12 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="CI mode: one tiny case of each kind, three repeats")
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default benchmarks/results)")
     ap.add_argument("--repeats", type=int, default=None, help="timed re-solves per row (default 15; quick 3)")
-    ap.add_argument("--peers", type=Path, default=RESULTS / "peers.csv",
-                    help="peers table to read issue 6's targets from (default benchmarks/results/peers.csv)")
+    ap.add_argument(
+        "--peers",
+        type=Path,
+        default=RESULTS / "peers.csv",
+        help="peers table to read issue 6's targets from (default benchmarks/results/peers.csv)",
+    )
     args = ap.parse_args(argv)
     if args.repeats is not None and args.repeats < 1:
         ap.error("--repeats must be a positive integer")
@@ -131,12 +171,17 @@ def main(argv=None) -> int:
     steal = CpuSteal().start()
     rows = [trivial(n, repeats) for n in ((2,) if args.quick else (2, 10))]
     floor = min(r["ms_per_iteration"] for r in rows)
-    cases = ([("lgl", 1, 10, "seed-umax15")] if args.quick else
-             [(m, k, 40, sc) for sc in SCENARIOS for m in ("lgl", "lgr") for k in (1, 2, 4)])
+    cases = (
+        [("lgl", 1, 10, "seed-umax15")]
+        if args.quick
+        else [(m, k, 40, sc) for sc in SCENARIOS for m in ("lgl", "lgr") for k in (1, 2, 4)]
+    )
     for method, k, nodes, sc in cases:
         rows.append(hopper(method, k, nodes, sc, repeats))
-        print(f"{rows[-1]['case']:8s} {sc}: {rows[-1]['solve_ms']:.1f} ms, {rows[-1]['iterations']} iterations",
-              flush=True)
+        print(
+            f"{rows[-1]['case']:8s} {sc}: {rows[-1]['solve_ms']:.1f} ms, {rows[-1]['iterations']} iterations",
+            flush=True,
+        )
     bound = targets(args.peers)
     for r in rows:
         if r["scenario"]:
@@ -144,13 +189,22 @@ def main(argv=None) -> int:
             r["target_ms"] = bound.get(r["scenario"])
             if r["target_ms"] is not None and r["iterations"] > 0:
                 r["target_ms_per_iteration"] = r["target_ms"] / r["iterations"]
-    notes = [f"floor_ms: iterations x {floor:.3f} ms, the cheapest trivial iteration; target_ms: issue 6's bound "
-             f"(fastest verified peer / 5, rockit DirectCollocation / 10, the smaller) from {args.peers.name}"
-             + ("" if bound else " (not found: no targets)") + ".",
-             "Command: python benchmarks/ipopt_floor.py" + (" --quick" if args.quick else "")]
-    csv_path, md_path = write_tables(rows, COLUMNS, args.out, "ipopt_floor",
-                                     "IPOPT's floor: one iteration on a trivial NLP against the hopper's", notes,
-                                     steal.stop())
+    notes = [
+        f"floor_ms: iterations x {floor:.3f} ms, the cheapest trivial iteration; target_ms: issue 6's bound "
+        f"(fastest verified peer / 5, rockit DirectCollocation / 10, the smaller) from {args.peers.name}"
+        + ("" if bound else " (not found: no targets)")
+        + ".",
+        "Command: python benchmarks/ipopt_floor.py" + (" --quick" if args.quick else ""),
+    ]
+    csv_path, md_path = write_tables(
+        rows,
+        COLUMNS,
+        args.out,
+        "ipopt_floor",
+        "IPOPT's floor: one iteration on a trivial NLP against the hopper's",
+        notes,
+        steal.stop(),
+    )
     print(f"wrote {md_path} and {csv_path}")
     return 0
 

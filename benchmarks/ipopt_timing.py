@@ -48,8 +48,9 @@ def main(argv=None) -> int:
     sc, ocp = problem(args.scenario)
     guess = straight_line_guess(sc)
     seg = {} if args.segments is None else {"segments": args.segments}
-    loud = get_method(args.method)(nodes=args.nodes, verify=False, **seg,
-                                   ipopt={**extra, "print_level": 5, "print_timing_statistics": "yes"})
+    loud = get_method(args.method)(
+        nodes=args.nodes, verify=False, **seg, ipopt={**extra, "print_level": 5, "print_timing_statistics": "yes"}
+    )
     loud.solve(ocp, guess=guess)  # builds the NLP (and prints a first log, ignore it)
     print("\n==== the re-solve ====\n", flush=True)
     t0 = time.perf_counter()
@@ -57,10 +58,12 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     s = sol.stats
     sys.stdout.flush()
-    print(f"\n{args.method} nodes={args.nodes} on {args.scenario} {extra or ''}: wall {wall * 1e3:.1f} ms, "
-          f"nlpsol {s['solver_time_s'] * 1e3:.1f} ms (functions {s['function_time_s'] * 1e3:.1f} ms), "
-          f"{s['iterations']} iterations, {s['n_variables']} variables, {s['n_constraints']} constraints, "
-          f"cost {sol.cost:.10g}, {sol.status}")
+    print(
+        f"\n{args.method} nodes={args.nodes} on {args.scenario} {extra or ''}: wall {wall * 1e3:.1f} ms, "
+        f"nlpsol {s['solver_time_s'] * 1e3:.1f} ms (functions {s['function_time_s'] * 1e3:.1f} ms), "
+        f"{s['iterations']} iterations, {s['n_variables']} variables, {s['n_constraints']} constraints, "
+        f"cost {sol.cost:.10g}, {sol.status}"
+    )
     return 0
 
 

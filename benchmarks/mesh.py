@@ -74,32 +74,57 @@ def main(argv=None) -> int:
                 wall = time.perf_counter() - t0
                 err = abs(sol.cost - ref.cost) / abs(ref.cost) if math.isfinite(sol.cost) else math.inf
                 mesh = sol.stats.get("mesh")
-                row = {"scenario": name, "method": method, "mesh": label, "verified": sol.verified,
-                       "cost_error": err, "time_s": wall,
-                       "total_nodes": sum(mesh["nodes"]) if mesh else opts["nodes"] * opts.get("segments", 1),
-                       "mesh_iterations": len(sol.stats.get("mesh_history", [])) or 1,
-                       "message": sol.verification.message if sol.verification else ""}
+                row = {
+                    "scenario": name,
+                    "method": method,
+                    "mesh": label,
+                    "verified": sol.verified,
+                    "cost_error": err,
+                    "time_s": wall,
+                    "total_nodes": sum(mesh["nodes"]) if mesh else opts["nodes"] * opts.get("segments", 1),
+                    "mesh_iterations": len(sol.stats.get("mesh_history", [])) or 1,
+                    "message": sol.verification.message if sol.verification else "",
+                }
                 rows.append(row)
                 mine.append(row)
-                print(f"{name:12s} {method:16s} {label:16s} verified={sol.verified!s:5s} err={err:.1e} "
-                      f"{wall:6.2f} s", flush=True)
+                print(
+                    f"{name:12s} {method:16s} {label:16s} verified={sol.verified!s:5s} err={err:.1e} {wall:6.2f} s",
+                    flush=True,
+                )
             for kind in ("fixed", "adaptive", "placed"):
                 entry = {"scenario": name, "method": method, "mesh": kind}
                 for acc in ACCURACIES:
                     ok = [r for r in mine if r["mesh"].startswith(kind) and r["verified"] and r["cost_error"] <= acc]
                     best = min(ok, key=lambda r: r["time_s"], default=None)
-                    entry[f"within {acc:.0e}"] = (f"{best['time_s']:.2f} s ({best['mesh']}, {best['total_nodes']} "
-                                                  f"nodes)" if best else "none verified")
+                    entry[f"within {acc:.0e}"] = (
+                        f"{best['time_s']:.2f} s ({best['mesh']}, {best['total_nodes']} nodes)"
+                        if best
+                        else "none verified"
+                    )
                 if any(r["mesh"].startswith(kind) for r in mine):
                     fastest.append(entry)
     s = steal.stop()
-    write_tables(rows, ["scenario", "method", "mesh", "verified", "cost_error", "time_s", "total_nodes",
-                        "mesh_iterations", "message"], _out(args), "mesh", "Every mesh configuration", steal=s)
-    write_tables(fastest, ["scenario", "method", "mesh"] + [f"within {a:.0e}" for a in ACCURACIES], _out(args),
-                 "mesh_fastest", "Time to a verified answer within 1e-6 and 1e-8 of J* (indirect), cold build",
-                 notes=["Whole solve() call: build, IPOPT, mesh refinement and verification, from the "
-                        "straight-line guess, NLP cache cleared before each configuration.",
-                        "Command: python benchmarks/mesh.py"], steal=s)
+    write_tables(
+        rows,
+        ["scenario", "method", "mesh", "verified", "cost_error", "time_s", "total_nodes", "mesh_iterations", "message"],
+        _out(args),
+        "mesh",
+        "Every mesh configuration",
+        steal=s,
+    )
+    write_tables(
+        fastest,
+        ["scenario", "method", "mesh"] + [f"within {a:.0e}" for a in ACCURACIES],
+        _out(args),
+        "mesh_fastest",
+        "Time to a verified answer within 1e-6 and 1e-8 of J* (indirect), cold build",
+        notes=[
+            "Whole solve() call: build, IPOPT, mesh refinement and verification, from the "
+            "straight-line guess, NLP cache cleared before each configuration.",
+            "Command: python benchmarks/mesh.py",
+        ],
+        steal=s,
+    )
     return 0
 
 

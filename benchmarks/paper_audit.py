@@ -62,13 +62,27 @@ def _audit_one(args):
                 best, best_label = float(sol.cost), label
     stored = case["cost"]
     lower = math.isfinite(best) and best < stored * (1 - AUDIT_REL)
-    return {"case": case["case"], "stored": stored, "audit": best if math.isfinite(best) else None,
-            "start": best_label, "verified_starts": n_ok, "starts": len(guesses), "lower": bool(lower),
-            "rel": (stored - best) / stored if math.isfinite(best) else None}
+    return {
+        "case": case["case"],
+        "stored": stored,
+        "audit": best if math.isfinite(best) else None,
+        "start": best_label,
+        "verified_starts": n_ok,
+        "starts": len(guesses),
+        "lower": bool(lower),
+        "rel": (stored - best) / stored if math.isfinite(best) else None,
+    }
 
 
-def audit(store: Path, groups=("fig6", "fig7"), method: str = "lgr", starts: int = 10, sample: int = 0,
-          workers: int = 1, timeout_s: float = 120.0) -> dict:
+def audit(
+    store: Path,
+    groups=("fig6", "fig7"),
+    method: str = "lgr",
+    starts: int = 10,
+    sample: int = 0,
+    workers: int = 1,
+    timeout_s: float = 120.0,
+) -> dict:
     """Re-check the stored optima of ``groups``; returns (and writes) the summary.
 
     Parameters
@@ -115,8 +129,21 @@ def audit(store: Path, groups=("fig6", "fig7"), method: str = "lgr", starts: int
                     traj = st.trajectory(src.key(version))
                     if traj is not None and "t_dense" in traj:
                         trajs.append((label, {k: traj[k] for k in ("t_dense", "x_dense", "u_dense")}))
-            jobs.append(({"case": c.case_id, "scenario": by_id[c.case_id].scenario, "options": c.options,
-                          "seed": c.seed, "cost": float(row["cost"])}, trajs, method, starts, timeout_s))
+            jobs.append(
+                (
+                    {
+                        "case": c.case_id,
+                        "scenario": by_id[c.case_id].scenario,
+                        "options": c.options,
+                        "seed": c.seed,
+                        "cost": float(row["cost"]),
+                    },
+                    trajs,
+                    method,
+                    starts,
+                    timeout_s,
+                )
+            )
     if sample and sample < len(jobs):
         jobs = [jobs[i] for i in np.unique(np.linspace(0, len(jobs) - 1, sample).round().astype(int))]
     if workers > 1:
@@ -125,11 +152,20 @@ def audit(store: Path, groups=("fig6", "fig7"), method: str = "lgr", starts: int
     else:
         points = [_audit_one(j) for j in jobs]
     lower = [p for p in points if p["lower"]]
-    summary = {"groups": list(groups), "method": method, "random_starts": starts, "rel": AUDIT_REL,
-               "verified_points": n_verified, "audited": len(points),
-               "with_lower_optimum": len(lower), "lower": lower,
-               "max_rel_above_audit": max((p["rel"] for p in points if p["rel"] is not None), default=None),
-               "hopstudy": version, "time_s": time.perf_counter() - t0, "points": points}
+    summary = {
+        "groups": list(groups),
+        "method": method,
+        "random_starts": starts,
+        "rel": AUDIT_REL,
+        "verified_points": n_verified,
+        "audited": len(points),
+        "with_lower_optimum": len(lower),
+        "lower": lower,
+        "max_rel_above_audit": max((p["rel"] for p in points if p["rel"] is not None), default=None),
+        "hopstudy": version,
+        "time_s": time.perf_counter() - t0,
+        "points": points,
+    }
     (st.path / AUDIT_FILE).write_text(json.dumps(summary, indent=1))
     return summary
 
@@ -146,8 +182,10 @@ def main(argv=None) -> int:
     if a.starts < 0 or a.sample < 0 or a.workers < 1:
         ap.error("--starts and --sample must be >= 0, --workers >= 1")
     s = audit(Path(a.store), tuple(g for g in a.groups.split(",") if g), a.method, a.starts, a.sample, a.workers)
-    print(f"audited {s['audited']} of {s['verified_points']} verified points ({s['method']}, {s['random_starts']} "
-          f"random starts, neighbours, scaled partners): {s['with_lower_optimum']} with a lower verified optimum")
+    print(
+        f"audited {s['audited']} of {s['verified_points']} verified points ({s['method']}, {s['random_starts']} "
+        f"random starts, neighbours, scaled partners): {s['with_lower_optimum']} with a lower verified optimum"
+    )
     for p in s["lower"]:
         print(f"  {p['case']}: stored {p['stored']:.6g}, audit {p['audit']:.6g} ({p['start']}, {100 * p['rel']:.3g} %)")
     return 0

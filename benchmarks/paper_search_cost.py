@@ -69,22 +69,37 @@ def main(argv=None) -> int:
         g, g_time = timed_run(ROOT / "studies" / "paper.toml", tmp / "global")
         loc, l_time = timed_run(local, tmp / "local")
     runs = {"global search (as shipped)": g_time, "local search": l_time}
-    lines = ["# The paper study with and without the best-optimum search (cold runs)", "",
-             "| search | wall (s) | CPU (s) | CPU steal |", "|---|---|---|---|"]
+    lines = [
+        "# The paper study with and without the best-optimum search (cold runs)",
+        "",
+        "| search | wall (s) | CPU (s) | CPU steal |",
+        "|---|---|---|---|",
+    ]
     lines += [f"| {k} | {v['wall_s']:.1f} | {v['cpu_s']:.0f} | {100 * v['steal']:.2f} % |" for k, v in runs.items()]
     lines += ["", "| group | cases' wall, global (s) | local (s) |", "|---|---|---|"]
     sums = g.table.groupby("group").wall_time_s.sum(), loc.table.groupby("group").wall_time_s.sum()
     lines += [f"| {grp} | {sums[0][grp]:.1f} | {sums[1].get(grp, float('nan')):.1f} |" for grp in sums[0].index]
     differ = []
-    for view, col, rel in (("solves", "cost", True), ("windows", "T_min", False), ("windows", "T_max", False),
-                           ("bounds", "bound_above_u_max", False)):
+    for view, col, rel in (
+        ("solves", "cost", True),
+        ("windows", "T_min", False),
+        ("windows", "T_max", False),
+        ("bounds", "bound_above_u_max", False),
+    ):
         both = getattr(g, view).merge(getattr(loc, view), on="case", suffixes=("_g", "_l"))
         a, b = both[f"{col}_g"].astype(float), both[f"{col}_l"].astype(float)
         gap = (b - a).abs() / (a.abs() if rel else 1.0)
-        differ += [f"- {case}: {col} {x:.6g} (global) against {y:.6g} (local)"
-                   for case, x, y in zip(both.case[gap > 1e-6], a[gap > 1e-6], b[gap > 1e-6])]
-    lines += ["", "Answers that differ:" if differ else "No answer differs.", *differ, "",
-              "Command: python benchmarks/paper_search_cost.py"]
+        differ += [
+            f"- {case}: {col} {x:.6g} (global) against {y:.6g} (local)"
+            for case, x, y in zip(both.case[gap > 1e-6], a[gap > 1e-6], b[gap > 1e-6])
+        ]
+    lines += [
+        "",
+        "Answers that differ:" if differ else "No answer differs.",
+        *differ,
+        "",
+        "Command: python benchmarks/paper_search_cost.py",
+    ]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "paper_search_cost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

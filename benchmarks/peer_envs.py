@@ -39,9 +39,17 @@ from pathlib import Path
 #: name says the package's version, and a valid env has exactly these).
 REQUIREMENTS = {"yapss": ("yapss==0.2.3", "casadi==3.7.2")}
 #: pip's words when it cannot reach an index: the failure is the network's.
-NETWORK_ERRORS = ("NewConnectionError", "Failed to establish a new connection", "Temporary failure in name resolution",
-                  "Name or service not known", "Network is unreachable", "ConnectTimeoutError", "ProxyError",
-                  "Connection refused", "Read timed out")
+NETWORK_ERRORS = (
+    "NewConnectionError",
+    "Failed to establish a new connection",
+    "Temporary failure in name resolution",
+    "Name or service not known",
+    "Network is unreachable",
+    "ConnectTimeoutError",
+    "ProxyError",
+    "Connection refused",
+    "Read timed out",
+)
 #: pip's patience per index request (s) and its retries: without a network, the
 #: build fails in about a minute at most instead of pip's default quarter-hour.
 PIP_TIMEOUT_S, PIP_RETRIES = 20, 2
@@ -82,8 +90,10 @@ def _problem(folder: Path, package: str) -> str | None:
     if not python.exists():
         return f"no interpreter {python}"
     names = [r.partition("==")[0] for r in REQUIREMENTS[package]]
-    code = ("import importlib, importlib.metadata as m\n"
-            f"for n in {names!r}:\n    importlib.import_module(n); print(n + '==' + m.version(n))")
+    code = (
+        "import importlib, importlib.metadata as m\n"
+        f"for n in {names!r}:\n    importlib.import_module(n); print(n + '==' + m.version(n))"
+    )
     proc = subprocess.run([str(python), "-c", code], capture_output=True, text=True)
     found = tuple(proc.stdout.split())
     if proc.returncode != 0 or found != REQUIREMENTS[package]:
@@ -96,9 +106,24 @@ def _build(folder: Path, package: str) -> None:
     folder.chmod(0o755)  # mkdtemp's folder is private; a venv is not
     venv.EnvBuilder(system_site_packages=True, symlinks=os.name != "nt", with_pip=False).create(folder)
     # This interpreter's pip installs into the env (the env has none of its own).
-    proc = subprocess.run([sys.executable, "-m", "pip", "--python", str(_python(folder)), "install", "--quiet",
-                           "--retries", str(PIP_RETRIES), "--timeout", str(PIP_TIMEOUT_S), *REQUIREMENTS[package]],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            str(_python(folder)),
+            "install",
+            "--quiet",
+            "--retries",
+            str(PIP_RETRIES),
+            "--timeout",
+            str(PIP_TIMEOUT_S),
+            *REQUIREMENTS[package],
+        ],
+        capture_output=True,
+        text=True,
+    )
     if proc.returncode != 0:
         lines = (proc.stdout + proc.stderr).strip().splitlines()
         errors = [line for line in lines if line.startswith("ERROR")] or lines[-1:]

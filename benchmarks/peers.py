@@ -106,8 +106,16 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import (RESULTS, ROOT, SCENARIOS, CpuSteal, median_spread, problem,  # noqa: E402
-                     straight_line_guess, write_tables)
+from _common import (
+    RESULTS,
+    ROOT,
+    SCENARIOS,
+    CpuSteal,
+    median_spread,
+    problem,  # noqa: E402
+    straight_line_guess,
+    write_tables,
+)
 import _peer_protocol as protocol  # noqa: E402
 
 HOPSTUDY_METHODS = ("lgl", "lgr", "lg", "cgl", "trapezoid", "hermite-simpson", "multiple-shooting")
@@ -123,24 +131,56 @@ ADAPTIVE_MESH_TOL = 1e-8
 #: (``yapss:LGR/2``: 2 segments of intervals / 2 collocation points).
 SEGMENTS = ("", "/2", "/4")
 TOOLS = tuple(f"hopstudy:{m}" for m in HOPSTUDY_METHODS + HOPSTUDY_SEGMENTED + HOPSTUDY_ADAPTIVE) + (
-    "rockit:MultipleShooting", "rockit:DirectCollocation", "pycollo:Radau",
-    "dymos:GaussLobatto", "dymos:Radau", "python-control:collocation",
+    "rockit:MultipleShooting",
+    "rockit:DirectCollocation",
+    "pycollo:Radau",
+    "dymos:GaussLobatto",
+    "dymos:Radau",
+    "python-control:collocation",
     *(f"yapss:{s}{k}" for s in ("LG", "LGR", "LGL") for k in SEGMENTS),
-    *(f"mpopt:{s}{k}" for s in ("LGR", "LGL") for k in SEGMENTS), "mpopt:LG", "mpopt:ph-adaptive",
+    *(f"mpopt:{s}{k}" for s in ("LGR", "LGL") for k in SEGMENTS),
+    "mpopt:LG",
+    "mpopt:ph-adaptive",
 )
 #: Repeats are capped for the slow SLSQP-based tools (minutes each otherwise) and
 #: for the mesh refinements (a whole loop is one repeat).
-MAX_REPEATS = {"dymos": 1, "python-control": 1, "mpopt:ph-adaptive": 1,
-               **{f"hopstudy:{m}": 1 for m in HOPSTUDY_ADAPTIVE}}
+MAX_REPEATS = {
+    "dymos": 1,
+    "python-control": 1,
+    "mpopt:ph-adaptive": 1,
+    **{f"hopstudy:{m}": 1 for m in HOPSTUDY_ADAPTIVE},
+}
 #: In --quick mode the SLSQP-based tools stop after this many iterations (CI only
 #: shows that the adapters and the verification still run).
 QUICK_SLSQP_MAXITER = 15
 SLSQP_MAXITER = 3000
 TOL = 1e-10
-COLUMNS = ["scenario", "tool", "intervals", "nodes", "build_s", "solve_s", "solve_min_s", "solve_max_s",
-           "repeats", "solver_s", "verify_s", "call_s", "ratio", "iterations", "cost", "cost_vs_reference",
-           "cost_reintegrated",
-           "cost_error", "terminal_error", "boundary_error", "verified", "success", "status", "note"]
+COLUMNS = [
+    "scenario",
+    "tool",
+    "intervals",
+    "nodes",
+    "build_s",
+    "solve_s",
+    "solve_min_s",
+    "solve_max_s",
+    "repeats",
+    "solver_s",
+    "verify_s",
+    "call_s",
+    "ratio",
+    "iterations",
+    "cost",
+    "cost_vs_reference",
+    "cost_reintegrated",
+    "cost_error",
+    "terminal_error",
+    "boundary_error",
+    "verified",
+    "success",
+    "status",
+    "note",
+]
 #: The reference optimum of each scenario: hopstudy's indirect method (the exact
 #: multi-arc boundary-value problem, switching times as unknowns).
 REFERENCE_METHOD = "indirect"
@@ -227,11 +267,22 @@ def peer_solution(ocp, name, t, x, u, cost, success, status, state_fn, control_f
 
     t = np.asarray(t, dtype=float).ravel()
     keep = np.concatenate([[True], np.diff(t) > 1e-14 * max(1.0, t[-1])])
-    return Solution(success=bool(success), status=str(status), cost=float(cost), t=t[keep],
-                    x=np.asarray(x, dtype=float)[keep], u=np.asarray(u, dtype=float)[keep],
-                    t_final=float(t[-1]), costate=None, stats={}, method=name, ocp=ocp,
-                    state_interpolant=state_fn, control_interpolant=control_fn,
-                    breakpoints=np.asarray(breakpoints, dtype=float))
+    return Solution(
+        success=bool(success),
+        status=str(status),
+        cost=float(cost),
+        t=t[keep],
+        x=np.asarray(x, dtype=float)[keep],
+        u=np.asarray(u, dtype=float)[keep],
+        t_final=float(t[-1]),
+        costate=None,
+        stats={},
+        method=name,
+        ocp=ocp,
+        state_interpolant=state_fn,
+        control_interpolant=control_fn,
+        breakpoints=np.asarray(breakpoints, dtype=float),
+    )
 
 
 # ---------------------------------------------------------------------------------
@@ -277,9 +328,16 @@ def run_hopstudy(method, sc, ocp, intervals, repeats):
     note = ", ".join(f"{a}={b}" for a, b in mesh.items()) + "; IPOPT via CasADi"
     if k.startswith("adaptive"):
         note += f"; {sol.stats.get('mesh_status')}; solve_s is the whole refinement"
-    return {"build_s": build, "first_call_s": first, "times": times, "call_s": median_spread(calls)[0],
-            "solver_s": median_spread(solver)[0], "iterations": sol.stats.get("iterations"),
-            "nodes": sol.t.size, "note": note}, sol
+    return {
+        "build_s": build,
+        "first_call_s": first,
+        "times": times,
+        "call_s": median_spread(calls)[0],
+        "solver_s": median_spread(solver)[0],
+        "iterations": sol.stats.get("iterations"),
+        "nodes": sol.t.size,
+        "note": note,
+    }, sol
 
 
 def run_rockit(kind, sc, ocp, intervals, repeats):
@@ -298,10 +356,18 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
     o.add_objective(o.integral(u[0] ** 2 + u[1] ** 2))
     o.set_initial(x, ca.DM(sc.x0) + ca.DM(sc.xT - sc.x0) * o.t / sc.T)
     o.set_initial(u, ca.DM((sc.xT - sc.x0)[1:] / sc.T))
-    o.solver("ipopt", {"expand": True, "print_time": False, "record_time": True,
-                       "ipopt.tol": TOL, "ipopt.print_level": 0, "ipopt.sb": "yes"})
-    o.method(MultipleShooting(N=intervals, intg="rk") if kind == "MultipleShooting"
-             else DirectCollocation(N=intervals))
+    o.solver(
+        "ipopt",
+        {
+            "expand": True,
+            "print_time": False,
+            "record_time": True,
+            "ipopt.tol": TOL,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+        },
+    )
+    o.method(MultipleShooting(N=intervals, intg="rk") if kind == "MultipleShooting" else DirectCollocation(N=intervals))
     try:
         sol = o.solve()
     except RuntimeError:  # rockit raises when IPOPT does not succeed
@@ -328,24 +394,58 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
         tr, xr = sol.sample(x, grid="integrator_roots")
         tr, xr = np.asarray(tr, dtype=float).ravel(), np.asarray(xr, dtype=float).reshape(-1, 3)
         d = tr.size // intervals
-        state = PiecewiseLagrange([(np.concatenate([[tg[k]], tr[k * d:(k + 1) * d]]),
-                                    np.vstack([xs[k], xr[k * d:(k + 1) * d]])) for k in range(intervals)])
+        state = PiecewiseLagrange(
+            [
+                (np.concatenate([[tg[k]], tr[k * d : (k + 1) * d]]), np.vstack([xs[k], xr[k * d : (k + 1) * d]]))
+                for k in range(intervals)
+            ]
+        )
     else:
         state = HermiteState(ocp, tg, xs, us)
-    ps = peer_solution(ocp, f"rockit:{kind}", tg, xs, us, cost, st.get("success", False),
-                       st.get("return_status", ""), state, PiecewiseConstant(tg, us), tg)
-    note = ("MultipleShooting(N=%d, intg='rk')" % intervals if kind == "MultipleShooting"
-            else "DirectCollocation(N=%d) (degree 4, radau)" % intervals)
-    return {"build_s": build, "first_call_s": first, "times": times, "solver_s": median_spread(solver)[0],
-            "iterations": st.get("iter_count"), "nodes": tg.size, "note": note}, ps
+    ps = peer_solution(
+        ocp,
+        f"rockit:{kind}",
+        tg,
+        xs,
+        us,
+        cost,
+        st.get("success", False),
+        st.get("return_status", ""),
+        state,
+        PiecewiseConstant(tg, us),
+        tg,
+    )
+    note = (
+        "MultipleShooting(N=%d, intg='rk')" % intervals
+        if kind == "MultipleShooting"
+        else "DirectCollocation(N=%d) (degree 4, radau)" % intervals
+    )
+    return {
+        "build_s": build,
+        "first_call_s": first,
+        "times": times,
+        "solver_s": median_spread(solver)[0],
+        "iterations": st.get("iter_count"),
+        "nodes": tg.size,
+        "note": note,
+    }, ps
 
 
 def sx_to_sympy(fn, inputs):
     """The outputs of a CasADi SX function as sympy expressions."""
     import sympy as sp
 
-    ops = {**protocol.ARITHMETIC, "atan2": sp.atan2, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt,
-           "exp": sp.exp, "log": sp.log, "fabs": sp.Abs}
+    ops = {
+        **protocol.ARITHMETIC,
+        "atan2": sp.atan2,
+        "sin": sp.sin,
+        "cos": sp.cos,
+        "tan": sp.tan,
+        "sqrt": sp.sqrt,
+        "exp": sp.exp,
+        "log": sp.log,
+        "fabs": sp.Abs,
+    }
     return protocol.replay(protocol.tape(fn), inputs, ops, constant=lambda v: sp.Float(v, 17))
 
 
@@ -410,13 +510,29 @@ def run_pycollo(sc, ocp, intervals, repeats):
     step = n_sec_nodes - 1
     ends = [(a, a + step + 1) for a in range(0, t.size - 1, step)]
     xseg, useg = _segments_from(t, x, u, ends)
-    ps = peer_solution(ocp, "pycollo:Radau", t, x, u, float(sol.objective), st.get("success", False),
-                       st.get("return_status", ""), PiecewiseLagrange(xseg), PiecewiseLagrange(useg),
-                       [seg[0][0] for seg in xseg] + [t[-1]])
-    return {"build_s": build, "first_call_s": first, "times": times, "solver_s": None,
-            "iterations": st.get("iter_count"), "nodes": t.size,
-            "note": f"{ph.mesh.number_mesh_sections} sections x {n_sec_nodes} nodes, radau; "
-                    "solve_s: pycollo's NLP call only (its post-processing excluded)"}, ps
+    ps = peer_solution(
+        ocp,
+        "pycollo:Radau",
+        t,
+        x,
+        u,
+        float(sol.objective),
+        st.get("success", False),
+        st.get("return_status", ""),
+        PiecewiseLagrange(xseg),
+        PiecewiseLagrange(useg),
+        [seg[0][0] for seg in xseg] + [t[-1]],
+    )
+    return {
+        "build_s": build,
+        "first_call_s": first,
+        "times": times,
+        "solver_s": None,
+        "iterations": st.get("iter_count"),
+        "nodes": t.size,
+        "note": f"{ph.mesh.number_mesh_sections} sections x {n_sec_nodes} nodes, radau; "
+        "solve_s: pycollo's NLP call only (its post-processing excluded)",
+    }, ps
 
 
 def _dymos_ode(ocp):
@@ -475,8 +591,11 @@ def run_dymos(kind, sc, ocp, intervals, repeats):
 
     t_start = time.perf_counter()
     segments = max(1, intervals // 2)
-    tx = dm.GaussLobatto(num_segments=segments, order=3) if kind == "GaussLobatto" \
+    tx = (
+        dm.GaussLobatto(num_segments=segments, order=3)
+        if kind == "GaussLobatto"
         else dm.Radau(num_segments=segments, order=3)
+    )
     p = om.Problem(reports=False)
     traj = dm.Trajectory()
     phase = dm.Phase(ode_class=_dymos_ode(ocp), transcription=tx)
@@ -485,8 +604,9 @@ def run_dymos(kind, sc, ocp, intervals, repeats):
     phase.set_time_options(fix_initial=True, fix_duration=True, units="s")
     phase.add_state("x", rate_source="xdot", shape=(3,), fix_initial=True, fix_final=True, units="rad")
     phase.add_state("J", rate_source="Ldot", fix_initial=True, units="rad**2/s")
-    phase.add_control("u", shape=(2,), lower=-sc.u_max, upper=sc.u_max, continuity=True,
-                      rate_continuity=False, units="rad/s")
+    phase.add_control(
+        "u", shape=(2,), lower=-sc.u_max, upper=sc.u_max, continuity=True, rate_continuity=False, units="rad/s"
+    )
     phase.add_objective("J", loc="final")
     p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=TOL, maxiter=SLSQP_MAXITER, disp=False)
     p.driver.declare_coloring()
@@ -514,13 +634,29 @@ def run_dymos(kind, sc, ocp, intervals, repeats):
     u = np.asarray(p.get_val("traj.phase0.timeseries.u")).reshape(t.size, 2)
     J = float(np.asarray(p.get_val("traj.phase0.timeseries.J")).ravel()[-1])
     xseg, useg = _segments_from(t, x, u)
-    ps = peer_solution(ocp, f"dymos:{kind}", t, x, u, J, bool(res.success), str(res.exit_status),
-                       PiecewiseLagrange(xseg), PiecewiseLagrange(useg),
-                       [seg[0][0] for seg in xseg] + [t[-1]])
-    return {"build_s": build, "first_call_s": build + times[0], "times": times, "solver_s": None,
-            "iterations": int(res.iter_count), "nodes": int(np.unique(t).size),
-            "note": f"{type(tx).__name__}(num_segments={segments}, order=3), ScipyOptimizeDriver SLSQP "
-                    "(pyoptsparse, for IPOPT, is not on PyPI); first solve includes the coloring"}, ps
+    ps = peer_solution(
+        ocp,
+        f"dymos:{kind}",
+        t,
+        x,
+        u,
+        J,
+        bool(res.success),
+        str(res.exit_status),
+        PiecewiseLagrange(xseg),
+        PiecewiseLagrange(useg),
+        [seg[0][0] for seg in xseg] + [t[-1]],
+    )
+    return {
+        "build_s": build,
+        "first_call_s": build + times[0],
+        "times": times,
+        "solver_s": None,
+        "iterations": int(res.iter_count),
+        "nodes": int(np.unique(t).size),
+        "note": f"{type(tx).__name__}(num_segments={segments}, order=3), ScipyOptimizeDriver SLSQP "
+        "(pyoptsparse, for IPOPT, is not on PyPI); first solve includes the coloring",
+    }, ps
 
 
 def run_python_control(sc, ocp, intervals, repeats):
@@ -533,9 +669,15 @@ def run_python_control(sc, ocp, intervals, repeats):
         t0 = time.perf_counter()
         sol = m.solve(ocp, guess=guess)
         times.append(time.perf_counter() - t0)
-    return {"build_s": sol.stats.get("build_time_s"), "first_call_s": times[0], "times": times,
-            "solver_s": None, "iterations": sol.stats.get("iterations"), "nodes": sol.t.size,
-            "note": f"hopstudy's python-control method, {intervals + 1} time points, SLSQP ftol={TOL:g}"}, sol
+    return {
+        "build_s": sol.stats.get("build_time_s"),
+        "first_call_s": times[0],
+        "times": times,
+        "solver_s": None,
+        "iterations": sol.stats.get("iterations"),
+        "nodes": sol.t.size,
+        "note": f"hopstudy's python-control method, {intervals + 1} time points, SLSQP ftol={TOL:g}",
+    }, sol
 
 
 def _scheme_and_segments(kind):
@@ -570,11 +712,13 @@ def peer_answer(package, pr) -> dict:
     python = PEER_PYTHON.get(package)
     if python:
         script = Path(__file__).resolve().parent / f"_{package}_peer.py"
-        proc = subprocess.run([python, str(script)], input=json.dumps(pr), capture_output=True, text=True,
-                              timeout=PEER_TIMEOUT_S)
+        proc = subprocess.run(
+            [python, str(script)], input=json.dumps(pr), capture_output=True, text=True, timeout=PEER_TIMEOUT_S
+        )
         if proc.returncode != 0 or not proc.stdout.strip():
-            raise PeerError(f"{python} exited with {proc.returncode}: "
-                            f"{(proc.stderr.strip().splitlines() or [''])[-1][:200]}")
+            raise PeerError(
+                f"{python} exited with {proc.returncode}: {(proc.stderr.strip().splitlines() or [''])[-1][:200]}"
+            )
         ans = json.loads(proc.stdout)
     else:
         ans = protocol.answer(importlib.import_module(f"_{package}_peer").solve, pr)
@@ -588,29 +732,55 @@ def peer_answer(package, pr) -> dict:
 def run_yapss(kind, sc, ocp, intervals, repeats):
     scheme, K = _scheme_and_segments(kind)
     n = intervals // K
-    pr = {"F": protocol.tape(hopper_rhs(ocp)), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
-          "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K, "points": n,
-          "tol": TOL, "repeats": repeats}
+    pr = {
+        "F": protocol.tape(hopper_rhs(ocp)),
+        "x0": list(map(float, sc.x0)),
+        "xT": list(map(float, sc.xT)),
+        "T": float(sc.T),
+        "u_max": float(sc.u_max),
+        "scheme": scheme,
+        "segments": K,
+        "points": n,
+        "tol": TOL,
+        "repeats": repeats,
+    }
     ans = peer_answer("yapss", pr)
     t, x, tc, uc = (np.asarray(ans[k], dtype=float) for k in ("t", "x", "t_c", "u_c"))
     # Each segment's support points (YAPSS's layout): LGL shares the segment ends; LGR
     # collocates the start, not the end; LG neither (its end state comes by quadrature).
     stride, count = {"LGL": (n - 1, n), "LGR": (n, n + 1), "LG": (n + 1, n + 1)}[scheme]
-    x_seg = [(t[k * stride:k * stride + count], x[k * stride:k * stride + count]) for k in range(K)]
+    x_seg = [(t[k * stride : k * stride + count], x[k * stride : k * stride + count]) for k in range(K)]
     mc = n - 1 if scheme == "LGL" else n
-    u_seg = [(tc[k * mc:k * mc + n], uc[k * mc:k * mc + n]) for k in range(K)]
+    u_seg = [(tc[k * mc : k * mc + n], uc[k * mc : k * mc + n]) for k in range(K)]
     breaks = np.linspace(0.0, float(sc.T), K + 1)
     control = PiecewiseLagrange(u_seg, ends=breaks[1:])
     u = control(t)
     own = np.isin(t, tc)  # where a state node is a control node, the tool's own value
     u[own] = uc[np.searchsorted(tc, t[own])]
-    ps = peer_solution(ocp, f"yapss:{kind}", t, x, u, ans["cost"], ans["ipopt_status"] == 0, ans["message"],
-                       PiecewiseLagrange(x_seg), control, breaks)
-    return {"build_s": None, "first_call_s": ans["first_s"], "times": ans["times"], "solver_s": None,
-            "iterations": None, "nodes": t.size,
-            "note": f"{scheme.lower()}, {K} x {n} collocation points, derivatives 'auto' (CasADi), IPOPT "
-                    "through YAPSS's own binding; solve_s includes the NLP build, which every solve() repeats; "
-                    f"YAPSS {ans['yapss']}, Python {ans['python']}, CasADi {ans['casadi']}"}, ps
+    ps = peer_solution(
+        ocp,
+        f"yapss:{kind}",
+        t,
+        x,
+        u,
+        ans["cost"],
+        ans["ipopt_status"] == 0,
+        ans["message"],
+        PiecewiseLagrange(x_seg),
+        control,
+        breaks,
+    )
+    return {
+        "build_s": None,
+        "first_call_s": ans["first_s"],
+        "times": ans["times"],
+        "solver_s": None,
+        "iterations": None,
+        "nodes": t.size,
+        "note": f"{scheme.lower()}, {K} x {n} collocation points, derivatives 'auto' (CasADi), IPOPT "
+        "through YAPSS's own binding; solve_s includes the NLP build, which every solve() repeats; "
+        f"YAPSS {ans['yapss']}, Python {ans['python']}, CasADi {ans['casadi']}",
+    }, ps
 
 
 #: MPOPT's ph-adaptive refinement: its residual target and iterations (its own
@@ -621,12 +791,24 @@ MPOPT_MAX_RESIDUAL, MPOPT_MAX_ITER = 1e-6, 10
 def run_mpopt(kind, sc, ocp, intervals, repeats):
     adaptive = {"max_residual": MPOPT_MAX_RESIDUAL, "max_iter": MPOPT_MAX_ITER} if kind == "ph-adaptive" else None
     scheme, K = _scheme_and_segments("LGR/4" if adaptive else kind)  # the refinement starts from LGR 4 x n/4
-    pr = {"F": hopper_rhs(ocp).serialize(), "x0": list(map(float, sc.x0)), "xT": list(map(float, sc.xT)),
-          "T": float(sc.T), "u_max": float(sc.u_max), "scheme": scheme, "segments": K,
-          "degree": intervals // K, "tol": TOL, "repeats": repeats, "adaptive": adaptive}
+    pr = {
+        "F": hopper_rhs(ocp).serialize(),
+        "x0": list(map(float, sc.x0)),
+        "xT": list(map(float, sc.xT)),
+        "T": float(sc.T),
+        "u_max": float(sc.u_max),
+        "scheme": scheme,
+        "segments": K,
+        "degree": intervals // K,
+        "tol": TOL,
+        "repeats": repeats,
+        "adaptive": adaptive,
+    }
     if "mpopt" not in PEER_PYTHON and sys.version_info < (3, 12):
-        raise PeerSkipped(f"MPOPT needs Python >= 3.12, this is {sys.version.split()[0]}: "
-                          "pass --python PATH to an interpreter with mpopt")
+        raise PeerSkipped(
+            f"MPOPT needs Python >= 3.12, this is {sys.version.split()[0]}: "
+            "pass --python PATH to an interpreter with mpopt"
+        )
     ans = peer_answer("mpopt", pr)
     t, x, u = (np.asarray(ans[k], dtype=float) for k in ("t", "x", "u"))
     # MPOPT's layout: segment j holds degree_j + 1 nodes and shares its ends with its
@@ -634,17 +816,40 @@ def run_mpopt(kind, sc, ocp, intervals, repeats):
     starts = np.concatenate([[0], np.cumsum(ans["degrees"])])
     ends = [(a, b + 1) for a, b in zip(starts[:-1], starts[1:])]
     x_seg, u_seg = _segments_from(t, x, u, ends)
-    ps = peer_solution(ocp, f"mpopt:{kind}", t, x, u, ans["cost"], ans["success"], ans["status"],
-                       PiecewiseLagrange(x_seg), PiecewiseLagrange(u_seg), t[starts])
-    mesh = (f"{len(ans['degrees'])} segments of degrees {ans['degrees']}" if adaptive
-            else f"{K} x degree {intervals // K}")
-    note = (f"{scheme}, {mesh}, MPOPT's defaults (control bounds also at the midpoints, midu = 1); "
-            f"Python {ans['python']}, CasADi {ans['casadi']}")
+    ps = peer_solution(
+        ocp,
+        f"mpopt:{kind}",
+        t,
+        x,
+        u,
+        ans["cost"],
+        ans["success"],
+        ans["status"],
+        PiecewiseLagrange(x_seg),
+        PiecewiseLagrange(u_seg),
+        t[starts],
+    )
+    mesh = (
+        f"{len(ans['degrees'])} segments of degrees {ans['degrees']}" if adaptive else f"{K} x degree {intervals // K}"
+    )
+    note = (
+        f"{scheme}, {mesh}, MPOPT's defaults (control bounds also at the midpoints, midu = 1); "
+        f"Python {ans['python']}, CasADi {ans['casadi']}"
+    )
     if adaptive:
-        note = (f"mpopt_ph_adaptive from 4 x degree {intervals // 4}, max_residual {MPOPT_MAX_RESIDUAL:g}, "
-                f"max_iter {MPOPT_MAX_ITER}; solve_s is the whole refinement; " + note)
-    return {"build_s": ans["build_s"], "first_call_s": None, "times": ans["times"], "solver_s": ans["solver_s"],
-            "iterations": ans["iterations"], "nodes": int(np.unique(t).size), "note": note}, ps
+        note = (
+            f"mpopt_ph_adaptive from 4 x degree {intervals // 4}, max_residual {MPOPT_MAX_RESIDUAL:g}, "
+            f"max_iter {MPOPT_MAX_ITER}; solve_s is the whole refinement; " + note
+        )
+    return {
+        "build_s": ans["build_s"],
+        "first_call_s": None,
+        "times": ans["times"],
+        "solver_s": ans["solver_s"],
+        "iterations": ans["iterations"],
+        "nodes": int(np.unique(t).size),
+        "note": note,
+    }, ps
 
 
 def run_tool(tool, sc_name, intervals, repeats):
@@ -684,24 +889,39 @@ def run_tool(tool, sc_name, intervals, repeats):
         row.update(status="error", note=str(exc)[:300])
         return row
     except Exception as exc:  # a peer failing is a result, not a crash
-        row.update(status="error", note=f"{type(exc).__name__}: {exc}"[:300],
-                   traceback=traceback.format_exc(limit=3))
+        row.update(status="error", note=f"{type(exc).__name__}: {exc}"[:300], traceback=traceback.format_exc(limit=3))
         return row
     med, lo, hi = median_spread(timing["times"])
-    row.update(build_s=timing["build_s"], first_call_s=timing["first_call_s"], solve_s=med, solve_min_s=lo,
-               solve_max_s=hi, repeats=len(timing["times"]), solver_s=timing["solver_s"],
-               iterations=timing["iterations"], nodes=timing["nodes"], note=timing["note"],
-               cost=float(sol.cost), success=bool(sol.success), status=sol.status)
+    row.update(
+        build_s=timing["build_s"],
+        first_call_s=timing["first_call_s"],
+        solve_s=med,
+        solve_min_s=lo,
+        solve_max_s=hi,
+        repeats=len(timing["times"]),
+        solver_s=timing["solver_s"],
+        iterations=timing["iterations"],
+        nodes=timing["nodes"],
+        note=timing["note"],
+        cost=float(sol.cost),
+        success=bool(sol.success),
+        status=sol.status,
+    )
     try:
         t0 = time.perf_counter()
         v = verify(sol)
         row["verify_s"] = time.perf_counter() - t0
         # hopstudy's call verifies itself; a peer's answer is its own call, verified here.
         row["call_s"] = timing.get("call_s", med)
-        row.update(cost_reintegrated=v.cost_reintegrated, cost_error=v.cost_error,
-                   terminal_error=v.terminal_error, boundary_error=v.boundary_error,
-                   max_state_deviation=v.max_state_deviation,
-                   verified=bool(sol.success and v.passed), verification=v.message)
+        row.update(
+            cost_reintegrated=v.cost_reintegrated,
+            cost_error=v.cost_error,
+            terminal_error=v.terminal_error,
+            boundary_error=v.boundary_error,
+            max_state_deviation=v.max_state_deviation,
+            verified=bool(sol.success and v.passed),
+            verification=v.message,
+        )
         if v.reintegration != "cvodes":  # a control CVODES could not be fed exactly
             row["note"] += f"; re-integrated by {v.reintegration}"
         if not v.passed:
@@ -734,27 +954,44 @@ def _target_line(rows, sc_name, ref) -> str:
     mesh of ``intervals`` nodes) that is verified and within ``TARGET_COST_REL`` of
     the reference cost, against the fastest verified peer and rockit's
     DirectCollocation."""
-    mine = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
-            and r["tool"].split(":")[1].split("/")[0] in ("lgl", "lgr")
-            and (r.get("cost_vs_reference") or math.inf) <= TARGET_COST_REL]
-    peers = [r for r in rows if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified")
-             and not r["tool"].startswith("hopstudy:")]
-    dc = next((r for r in rows if r["scenario"] == sc_name and r["tool"] == "rockit:DirectCollocation"
-               and r.get("solve_s")), None)
+    mine = [
+        r
+        for r in rows
+        if r["scenario"] == sc_name
+        and r.get("solve_s")
+        and r.get("verified")
+        and r["tool"].split(":")[1].split("/")[0] in ("lgl", "lgr")
+        and (r.get("cost_vs_reference") or math.inf) <= TARGET_COST_REL
+    ]
+    peers = [
+        r
+        for r in rows
+        if r["scenario"] == sc_name and r.get("solve_s") and r.get("verified") and not r["tool"].startswith("hopstudy:")
+    ]
+    dc = next(
+        (r for r in rows if r["scenario"] == sc_name and r["tool"] == "rockit:DirectCollocation" and r.get("solve_s")),
+        None,
+    )
     if not mine:
         return f"{sc_name}: no lgl/lgr row is verified and within {TARGET_COST_REL:g} of the reference cost."
     best = min(mine, key=lambda r: r["solve_s"])
-    text = (f"{sc_name}: fastest lgl/lgr row verified and within {TARGET_COST_REL:g} of J_ref is {best['tool']} "
-            f"at {best['solve_s'] * 1e3:.1f} ms")
+    text = (
+        f"{sc_name}: fastest lgl/lgr row verified and within {TARGET_COST_REL:g} of J_ref is {best['tool']} "
+        f"at {best['solve_s'] * 1e3:.1f} ms"
+    )
     if ref is not None:
         text += f" (cost {best['cost_vs_reference']:.1e} from J_ref = {ref:.10g})"
     if peers:
         fp = min(peers, key=lambda r: r["solve_s"])
-        text += (f"; fastest verified peer {fp['tool']} {fp['solve_s'] * 1e3:.1f} ms "
-                 f"(ratio {best['solve_s'] / fp['solve_s']:.2f}, target <= 0.2)")
+        text += (
+            f"; fastest verified peer {fp['tool']} {fp['solve_s'] * 1e3:.1f} ms "
+            f"(ratio {best['solve_s'] / fp['solve_s']:.2f}, target <= 0.2)"
+        )
     if dc:
-        text += (f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms "
-                 f"(ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)")
+        text += (
+            f"; rockit:DirectCollocation {dc['solve_s'] * 1e3:.1f} ms "
+            f"(ratio {best['solve_s'] / dc['solve_s']:.2f}, target <= 0.1)"
+        )
     return text + "."
 
 
@@ -778,8 +1015,14 @@ def time_to_accuracy(rows, sc_name) -> list[dict]:
     out = []
     here = [r for r in rows if r["scenario"] == sc_name]
     for package in dict.fromkeys(r["tool"].split(":")[0] for r in here):
-        ok = [r for r in here if r["tool"].split(":")[0] == package and r.get("verified")
-              and r.get("cost_vs_reference") is not None and _answer_time(r)]
+        ok = [
+            r
+            for r in here
+            if r["tool"].split(":")[0] == package
+            and r.get("verified")
+            and r.get("cost_vs_reference") is not None
+            and _answer_time(r)
+        ]
         picks = [("best verified", min(ok, key=lambda r: (r["cost_vs_reference"], _answer_time(r))) if ok else None)]
         if package == "hopstudy":
             for target in ACCURACY_TARGETS:
@@ -790,8 +1033,13 @@ def time_to_accuracy(rows, sc_name) -> list[dict]:
             if r is None:
                 row["tool"] = "none verified"
             else:
-                row.update(tool=r["tool"], time_s=_answer_time(r), cost_vs_reference=r["cost_vs_reference"],
-                           nodes=r.get("nodes"), verify_s=r.get("verify_s"))
+                row.update(
+                    tool=r["tool"],
+                    time_s=_answer_time(r),
+                    cost_vs_reference=r["cost_vs_reference"],
+                    nodes=r.get("nodes"),
+                    verify_s=r.get("verify_s"),
+                )
             out.append(row)
     return out
 
@@ -799,18 +1047,30 @@ def time_to_accuracy(rows, sc_name) -> list[dict]:
 def _accuracy_target_line(acc, sc_name) -> str:
     """Issue 15's target read off this run: hopstudy's fastest verified answer within
     1e-6 of J_ref (its whole call) against the fastest verified peer's answer."""
-    mine = next((r for r in acc if r["scenario"] == sc_name and r["package"] == "hopstudy"
-                 and r["answer"] == f"fastest verified within {ACCURACY_TARGETS[0]:g}"), None)
+    mine = next(
+        (
+            r
+            for r in acc
+            if r["scenario"] == sc_name
+            and r["package"] == "hopstudy"
+            and r["answer"] == f"fastest verified within {ACCURACY_TARGETS[0]:g}"
+        ),
+        None,
+    )
     peers = [r for r in acc if r["scenario"] == sc_name and r["package"] != "hopstudy" and r.get("time_s")]
     if mine is None or not mine.get("time_s"):
         return f"{sc_name}: no hopstudy answer is verified and within {ACCURACY_TARGETS[0]:g} of J_ref."
-    text = (f"{sc_name}: hopstudy's fastest verified answer within {ACCURACY_TARGETS[0]:g} of J_ref is "
-            f"{mine['tool']}, {mine['time_s'] * 1e3:.0f} ms for the whole verified call")
+    text = (
+        f"{sc_name}: hopstudy's fastest verified answer within {ACCURACY_TARGETS[0]:g} of J_ref is "
+        f"{mine['tool']}, {mine['time_s'] * 1e3:.0f} ms for the whole verified call"
+    )
     if peers:
         fp = min(peers, key=lambda r: r["time_s"])
-        text += (f"; the fastest verified peer answer is {fp['tool']}, {fp['time_s'] * 1e3:.0f} ms at "
-                 f"{fp['cost_vs_reference']:.1e} from J_ref (ratio {mine['time_s'] / fp['time_s']:.2f}, "
-                 "target <= 0.2)")
+        text += (
+            f"; the fastest verified peer answer is {fp['tool']}, {fp['time_s'] * 1e3:.0f} ms at "
+            f"{fp['cost_vs_reference']:.1e} from J_ref (ratio {mine['time_s'] / fp['time_s']:.2f}, "
+            "target <= 0.2)"
+        )
     return text + "."
 
 
@@ -822,8 +1082,20 @@ def _worker(tools, sc_name, intervals, repeats) -> int:
 
 
 def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick, interpreters=()) -> list[dict]:
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", ",".join(tools), "--scenarios", sc_name,
-           "--intervals", str(intervals), "--repeats", str(repeats), "--timeout", str(timeout_s)]
+    cmd = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--worker",
+        ",".join(tools),
+        "--scenarios",
+        sc_name,
+        "--intervals",
+        str(intervals),
+        "--repeats",
+        str(repeats),
+        "--timeout",
+        str(timeout_s),
+    ]
     cmd += (["--quick"] if quick else []) + list(interpreters)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     timed_out = False
@@ -840,29 +1112,45 @@ def _run_group(tools, sc_name, intervals, repeats, timeout_s, quick, interpreter
         if line.startswith("ROW "):
             r = json.loads(line[4:])
             rows[r["tool"]] = r
-    why = (f"timed out after {timeout_s:g} s (--timeout)" if timed_out
-           else f"worker exited with {code}: {(err.strip().splitlines() or [''])[-1][:200]}")
-    return [rows.get(t) or {"scenario": sc_name, "tool": t, "intervals": intervals, "status": "not run",
-                            "note": why} for t in tools]
+    why = (
+        f"timed out after {timeout_s:g} s (--timeout)"
+        if timed_out
+        else f"worker exited with {code}: {(err.strip().splitlines() or [''])[-1][:200]}"
+    )
+    return [
+        rows.get(t) or {"scenario": sc_name, "tool": t, "intervals": intervals, "status": "not run", "note": why}
+        for t in tools
+    ]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true",
-                    help="CI mode: one scenario, 10 intervals, one repeat (times are not meaningful)")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="CI mode: one scenario, 10 intervals, one repeat (times are not meaningful)",
+    )
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default benchmarks/results)")
     ap.add_argument("--repeats", type=int, default=None, help="timed re-solves per tool (default 7; quick 1)")
     ap.add_argument("--intervals", type=int, default=None, help="mesh intervals / nodes (default 40; quick 10)")
     ap.add_argument("--tools", default=None, help=f"comma-separated subset of {','.join(TOOLS)}")
     ap.add_argument("--scenarios", default=None, help=f"comma-separated (default {','.join(SCENARIOS)})")
-    ap.add_argument("--timeout", type=float, default=None,
-                    help="s per package and scenario subprocess (default 1800; quick 45)")
-    ap.add_argument("--python", default=None, metavar="PATH",
-                    help="interpreter for the MPOPT peer (Python >= 3.12 with mpopt, casadi, numpy); "
-                         "default: this one")
-    ap.add_argument("--yapss-python", default=None, metavar="PATH",
-                    help="interpreter for the YAPSS peer (with yapss, its casadi <= 3.7.2, numpy), e.g. the one "
-                         "`python benchmarks/peer_envs.py yapss` prints; default: this one")
+    ap.add_argument(
+        "--timeout", type=float, default=None, help="s per package and scenario subprocess (default 1800; quick 45)"
+    )
+    ap.add_argument(
+        "--python",
+        default=None,
+        metavar="PATH",
+        help="interpreter for the MPOPT peer (Python >= 3.12 with mpopt, casadi, numpy); default: this one",
+    )
+    ap.add_argument(
+        "--yapss-python",
+        default=None,
+        metavar="PATH",
+        help="interpreter for the YAPSS peer (with yapss, its casadi <= 3.7.2, numpy), e.g. the one "
+        "`python benchmarks/peer_envs.py yapss` prints; default: this one",
+    )
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     intervals = args.intervals or (10 if args.quick else 40)
@@ -870,8 +1158,11 @@ def main(argv=None) -> int:
     scenarios = args.scenarios.split(",") if args.scenarios else (["seed-umax15"] if args.quick else list(SCENARIOS))
     timeout = args.timeout or (45.0 if args.quick else 1800.0)
     # Each peer's interpreter given (PEER_PYTHON), and the options that pass them on to a worker.
-    peer_python = {package: path for package, option in PEER_PYTHON_OPTIONS.items()
-                   if (path := getattr(args, option[2:].replace("-", "_")))}
+    peer_python = {
+        package: path
+        for package, option in PEER_PYTHON_OPTIONS.items()
+        if (path := getattr(args, option[2:].replace("-", "_")))
+    }
     interpreters = [a for package, path in peer_python.items() for a in (PEER_PYTHON_OPTIONS[package], path)]
     if args.worker:
         global SLSQP_MAXITER, PEER_TIMEOUT_S
@@ -894,8 +1185,9 @@ def main(argv=None) -> int:
     # Full runs one subprocess at a time, so the timings do not compete for the cores.
     steal = CpuSteal().start()
     with ThreadPoolExecutor(max_workers=2 if args.quick else 1) as pool:
-        results = list(pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick,
-                                                     interpreters), groups))
+        results = list(
+            pool.map(lambda g: _run_group(g[0], g[1], intervals, repeats, timeout, args.quick, interpreters), groups)
+        )
     rows = [r for group in results for r in group]
     steal = steal.stop()
     targets, accuracy = [], []
@@ -907,8 +1199,11 @@ def main(argv=None) -> int:
         targets.append(_target_line(rows, sc_name, ref))
         accuracy += time_to_accuracy(rows, sc_name)
         targets.append(_accuracy_target_line(accuracy, sc_name))
-        ours = [r for r in rows if r["scenario"] == sc_name and r["tool"].startswith("hopstudy:")
-                and r.get("verified") and r.get("solve_s")]
+        ours = [
+            r
+            for r in rows
+            if r["scenario"] == sc_name and r["tool"].startswith("hopstudy:") and r.get("verified") and r.get("solve_s")
+        ]
         best = min(ours, key=lambda r: r["solve_s"]) if ours else None
         for r in rows:
             if r["scenario"] == sc_name and best and r.get("solve_s"):
@@ -916,49 +1211,67 @@ def main(argv=None) -> int:
         if best:
             print(f"{sc_name}: hopstudy's fastest verified method is {best['tool']} ({best['solve_s'] * 1e3:.1f} ms)")
     for r in rows:
-        print(f"{r['scenario']:<12s} {r['tool']:<28s} build {r.get('build_s') or float('nan'):8.3f} s  "
-              f"solve {r.get('solve_s') or float('nan'):8.4f} s  cost {r.get('cost') or float('nan'):11.6g}  "
-              f"verified {r.get('verified')}  {r.get('status', '')}")
-    notes = [f"tolerance {TOL:g} where the tool takes one; {intervals} intervals; straight-line initial guess "
-             "(states linear from x0 to xT, joint rates (xT - x0)[1:] / T); repeats: "
-             f"{repeats} (dymos and python-control: 1).",
-             "build_s: set-up until the first solve could start (hopstudy: NLP build; rockit, pycollo: first call "
-             "minus its NLP solve); solve_s: median wall time of the re-solves from the same guess, verification "
-             "excluded; solver_s: the solver's own clock (IPOPT t_wall_total) where exposed; verify_s: hopstudy's "
-             "verification of the answer (CVODES); call_s: hopstudy's whole solve() call with its verification "
-             "(median of the same repeats), for a peer its solve_s.",
-             "ratio: solve_s / solve_s of hopstudy's fastest verified method on the same scenario.",
-             "verified: hopstudy's verification (methods.solution.verify: re-integration of the tool's own "
-             "control by CVODES at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
-             f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
-             "(exact multi-arc boundary-value problem) on the same scenario.",
-             "Controls between nodes, as each tool represents them (what verify re-integrates): on each "
-             "segment the Lagrange polynomial through that segment's control nodes for hopstudy's pseudospectral "
-             "methods, YAPSS, MPOPT, pycollo and dymos (for LGR and LG, whose control nodes exclude the segment "
-             "end, extended to it); piecewise constant for rockit.",
-             "A failure is a row: verified = no with the failed checks in the note (the answer came back and "
-             "does not re-integrate); status error with the tool's own exception message (a crash, for MPOPT "
-             "raised in its own interpreter); skipped with the reason; not installed; not run (the tool's "
-             "subprocess timed out or died).",
-             "YAPSS builds its NLP anew in every solve(), so its solve_s includes the build. YAPSS 0.2.3 pins "
-             "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi, unless YAPSS has its own "
-             "interpreter (--yapss-python); YAPSS's and MPOPT's interpreters and CasADi are in their notes. "
-             "MPOPT starts from its own guess built from the same end values (states "
-             "linear in the node index, not in time).",
-             *targets,
-             "Command: python benchmarks/peers.py" + (" --quick" if args.quick else "")
-             + "".join(f" {a}" for a in interpreters)]
-    csv_path, md_path = write_tables(rows, COLUMNS, args.out, "peers",
-                                     "hopstudy and the peer tools on the hopper's flight phase", notes, steal)
+        print(
+            f"{r['scenario']:<12s} {r['tool']:<28s} build {r.get('build_s') or float('nan'):8.3f} s  "
+            f"solve {r.get('solve_s') or float('nan'):8.4f} s  cost {r.get('cost') or float('nan'):11.6g}  "
+            f"verified {r.get('verified')}  {r.get('status', '')}"
+        )
+    notes = [
+        f"tolerance {TOL:g} where the tool takes one; {intervals} intervals; straight-line initial guess "
+        "(states linear from x0 to xT, joint rates (xT - x0)[1:] / T); repeats: "
+        f"{repeats} (dymos and python-control: 1).",
+        "build_s: set-up until the first solve could start (hopstudy: NLP build; rockit, pycollo: first call "
+        "minus its NLP solve); solve_s: median wall time of the re-solves from the same guess, verification "
+        "excluded; solver_s: the solver's own clock (IPOPT t_wall_total) where exposed; verify_s: hopstudy's "
+        "verification of the answer (CVODES); call_s: hopstudy's whole solve() call with its verification "
+        "(median of the same repeats), for a peer its solve_s.",
+        "ratio: solve_s / solve_s of hopstudy's fastest verified method on the same scenario.",
+        "verified: hopstudy's verification (methods.solution.verify: re-integration of the tool's own "
+        "control by CVODES at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
+        f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
+        "(exact multi-arc boundary-value problem) on the same scenario.",
+        "Controls between nodes, as each tool represents them (what verify re-integrates): on each "
+        "segment the Lagrange polynomial through that segment's control nodes for hopstudy's pseudospectral "
+        "methods, YAPSS, MPOPT, pycollo and dymos (for LGR and LG, whose control nodes exclude the segment "
+        "end, extended to it); piecewise constant for rockit.",
+        "A failure is a row: verified = no with the failed checks in the note (the answer came back and "
+        "does not re-integrate); status error with the tool's own exception message (a crash, for MPOPT "
+        "raised in its own interpreter); skipped with the reason; not installed; not run (the tool's "
+        "subprocess timed out or died).",
+        "YAPSS builds its NLP anew in every solve(), so its solve_s includes the build. YAPSS 0.2.3 pins "
+        "casadi <= 3.7.2, so with '.[peers]' every tool here runs on that CasADi, unless YAPSS has its own "
+        "interpreter (--yapss-python); YAPSS's and MPOPT's interpreters and CasADi are in their notes. "
+        "MPOPT starts from its own guess built from the same end values (states "
+        "linear in the node index, not in time).",
+        *targets,
+        "Command: python benchmarks/peers.py"
+        + (" --quick" if args.quick else "")
+        + "".join(f" {a}" for a in interpreters),
+    ]
+    csv_path, md_path = write_tables(
+        rows, COLUMNS, args.out, "peers", "hopstudy and the peer tools on the hopper's flight phase", notes, steal
+    )
     acc_csv, acc_md = write_tables(
-        accuracy, ACCURACY_COLUMNS, args.out, "peers_accuracy", "Time to accuracy: each tool's best verified answer",
-        ["time_s: hopstudy's whole verified solve() call (call_s: build reused, refinement and verification "
-         "included); a peer's own re-solve (solve_s), hopstudy's verification of it (verify_s) not counted.",
-         "cost_vs_reference: |cost - J_ref| / J_ref; best verified: the smallest, among the package's verified "
-         "configurations in this run.", *targets[1::2], notes[-1]], steal)
+        accuracy,
+        ACCURACY_COLUMNS,
+        args.out,
+        "peers_accuracy",
+        "Time to accuracy: each tool's best verified answer",
+        [
+            "time_s: hopstudy's whole verified solve() call (call_s: build reused, refinement and verification "
+            "included); a peer's own re-solve (solve_s), hopstudy's verification of it (verify_s) not counted.",
+            "cost_vs_reference: |cost - J_ref| / J_ref; best verified: the smallest, among the package's verified "
+            "configurations in this run.",
+            *targets[1::2],
+            notes[-1],
+        ],
+        steal,
+    )
     for r in accuracy:
-        print(f"{r['scenario']:<12s} {r['package']:<15s} {r['answer']:<32s} {r['tool']:<30s} "
-              f"{(r.get('time_s') or float('nan')) * 1e3:9.1f} ms  {r.get('cost_vs_reference') or float('nan'):.1e}")
+        print(
+            f"{r['scenario']:<12s} {r['package']:<15s} {r['answer']:<32s} {r['tool']:<30s} "
+            f"{(r.get('time_s') or float('nan')) * 1e3:9.1f} ms  {r.get('cost_vs_reference') or float('nan'):.1e}"
+        )
     print(f"wrote {csv_path}, {md_path}, {acc_csv} and {acc_md}")
     return 0
 

@@ -67,13 +67,23 @@ def main(argv=None) -> list[dict]:
         r = res.robustness
         n = len(samples(res))
     flights = float(r["rollout_time_s"].sum())
-    row = {"samples": a.samples, "controllers": n // a.samples if a.samples else 0, "workers": a.workers,
-           "blocks": a.blocks, "wall_s": wall, "case_wall_s": float(r["wall_time_s"].max()),
-           "plan_s": float(r["plan_solve_time_s"].max()), "trackers_s": float(r["tracker_time_s"].sum()),
-           "flights_s": flights, "flights_per_s": n / flights if flights else float("nan"),
-           "flights_cpu_s": float(r["rollout_cpu_s"].sum()), "workers_cpu_s": cpu_s,
-           "samples_per_s_whole_run": a.samples / wall, "load_avg_1min_before": load,
-           **{k: machine()[k] for k in ("cpu", "cores")}}
+    row = {
+        "samples": a.samples,
+        "controllers": n // a.samples if a.samples else 0,
+        "workers": a.workers,
+        "blocks": a.blocks,
+        "wall_s": wall,
+        "case_wall_s": float(r["wall_time_s"].max()),
+        "plan_s": float(r["plan_solve_time_s"].max()),
+        "trackers_s": float(r["tracker_time_s"].sum()),
+        "flights_s": flights,
+        "flights_per_s": n / flights if flights else float("nan"),
+        "flights_cpu_s": float(r["rollout_cpu_s"].sum()),
+        "workers_cpu_s": cpu_s,
+        "samples_per_s_whole_run": a.samples / wall,
+        "load_avg_1min_before": load,
+        **{k: machine()[k] for k in ("cpu", "cores")},
+    }
     cols = list(row)
     write_tables([row], cols, a.out, "robustness", "Monte Carlo robustness: samples per second", steal=stolen)
     print(" | ".join(f"{k} = {fmt(v) if isinstance(v, float) else v}" for k, v in row.items()))

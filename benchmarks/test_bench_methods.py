@@ -31,9 +31,26 @@ import pytest
 
 from _common import SCENARIOS, bench_median, full_mode, problem, straight_line_guess
 
-COLUMNS = ["scenario", "method", "nodes", "build_s", "solve_median_s", "solve_min_s", "solve_max_s", "rounds",
-           "solver_s", "function_s", "ipopt_internal_s", "overhead_s", "overhead_share", "iterations",
-           "n_variables", "cost", "verified", "status"]
+COLUMNS = [
+    "scenario",
+    "method",
+    "nodes",
+    "build_s",
+    "solve_median_s",
+    "solve_min_s",
+    "solve_max_s",
+    "rounds",
+    "solver_s",
+    "function_s",
+    "ipopt_internal_s",
+    "overhead_s",
+    "overhead_share",
+    "iterations",
+    "n_variables",
+    "cost",
+    "verified",
+    "status",
+]
 NOTES = [
     "solve_median_s (min, max over `rounds`): wall time of the re-solve, Method.solve with verification off "
     "and the NLP built before (pytest-benchmark's median where it timed). solver_s, function_s: medians of "
@@ -108,18 +125,33 @@ def test_resolve(benchmark, bench_tables, bench_full, scenario, method, nodes):
     solver, function = med(2), med(3)
     overhead = _median([r[0] - r[2] for r in records if r[2] is not None])
     info = {
-        "build_s": build, "solve_median_s": bench_median(benchmark, _median(walls)),
-        "solve_min_s": min(walls), "solve_max_s": max(walls), "rounds": len(walls), "solve_s": med(1),
-        "solver_s": solver, "function_s": function,
+        "build_s": build,
+        "solve_median_s": bench_median(benchmark, _median(walls)),
+        "solve_min_s": min(walls),
+        "solve_max_s": max(walls),
+        "rounds": len(walls),
+        "solve_s": med(1),
+        "solver_s": solver,
+        "function_s": function,
         "ipopt_internal_s": solver - function if solver is not None and function is not None else None,
-        "overhead_s": overhead, "overhead_share": overhead / solver if solver and overhead is not None else None,
-        "iterations": sol.stats.get("iterations"), "n_variables": sol.stats.get("n_variables"),
-        "cost": sol.cost, "verified": bool(sol.success and v.passed), "status": sol.status,
-        "verify_s": verify_s, "verification": v.message,
+        "overhead_s": overhead,
+        "overhead_share": overhead / solver if solver and overhead is not None else None,
+        "iterations": sol.stats.get("iterations"),
+        "n_variables": sol.stats.get("n_variables"),
+        "cost": sol.cost,
+        "verified": bool(sol.success and v.passed),
+        "status": sol.status,
+        "verify_s": verify_s,
+        "verification": v.message,
     }
     benchmark.extra_info.update({k: v for k, v in info.items() if v is not None})
-    bench_tables.add("methods", "Per-method re-solve time on the paper scenarios", COLUMNS,
-                     {"scenario": scenario, "method": method, "nodes": nodes, **info}, NOTES)
+    bench_tables.add(
+        "methods",
+        "Per-method re-solve time on the paper scenarios",
+        COLUMNS,
+        {"scenario": scenario, "method": method, "nodes": nodes, **info},
+        NOTES,
+    )
 
 
 def _median(values):

@@ -43,29 +43,53 @@ import pytest
 
 from _common import full_mode
 
-SETTINGS = {"T0.5-unbounded": {"T": 0.5, "u_max": math.inf}, "T0.5-umax6": {"T": 0.5, "u_max": 6.0},
-            "T1.0-unbounded": {"T": 1.0, "u_max": math.inf}, "T1.0-umax6": {"T": 1.0, "u_max": 6.0}}
+SETTINGS = {
+    "T0.5-unbounded": {"T": 0.5, "u_max": math.inf},
+    "T0.5-umax6": {"T": 0.5, "u_max": 6.0},
+    "T1.0-unbounded": {"T": 1.0, "u_max": math.inf},
+    "T1.0-umax6": {"T": 1.0, "u_max": 6.0},
+}
 QUICK_SETTING = "T0.5-umax6"
 ARMS = ("reuse", "screen", "rebuild")
 WHOLE = "whole grid"
 TITLE = "fig6 chains: build once + continuation (with and without the screen) against rebuild + cold start"
 REL_TOL = 1e-6
-COLUMNS = ["setting", "arm", "cases", "wall_s", "cpu_s", "build_s", "solver_s", "screen_s", "per_case_ms",
-           "verified", "screened", "checked", "iterations", "ratio", "cpu_ratio", "agree", "disagree",
-           "only_one_verified", "note"]
-NOTES = ["Grid, mesh and screen from studies/paper.toml's fig6 group (lgl, adaptive from 4 x 10 nodes). reuse: "
-         "build once, each case warm-started from the last verified solution; screen: the same, each case first "
-         "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped), "
-         "except after a verified case, and a screened case next to a verified right neighbour solved from it "
-         "(checked; the runner's neighbour rule); screen_s: wall time of the screen's own solves; screened: cases "
-         "decided by s* in the end; "
-         "rebuild: build cache emptied before every case, straight-line guess, no screen.",
-         "wall_s, cpu_s: the solve calls only (builds and the screen's solves included; cpu_s = time.process_time), "
-         "verification outside; ratio = rebuild wall_s / arm's wall_s, cpu_ratio the same for cpu_s "
-         "(issue 15's target on the u_max = 6 chains: screen >= 5x); whole grid: the settings' sums.",
-         "agree / disagree / only_one_verified: the arm against rebuild, case by case (costs within 1e-6 where "
-         "both verified).",
-         "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py"]
+COLUMNS = [
+    "setting",
+    "arm",
+    "cases",
+    "wall_s",
+    "cpu_s",
+    "build_s",
+    "solver_s",
+    "screen_s",
+    "per_case_ms",
+    "verified",
+    "screened",
+    "checked",
+    "iterations",
+    "ratio",
+    "cpu_ratio",
+    "agree",
+    "disagree",
+    "only_one_verified",
+    "note",
+]
+NOTES = [
+    "Grid, mesh and screen from studies/paper.toml's fig6 group (lgl, adaptive from 4 x 10 nodes). reuse: "
+    "build once, each case warm-started from the last verified solution; screen: the same, each case first "
+    "screened by its min-max bound s* (infeasible when s* > u_max (1 + margin), energy solve skipped), "
+    "except after a verified case, and a screened case next to a verified right neighbour solved from it "
+    "(checked; the runner's neighbour rule); screen_s: wall time of the screen's own solves; screened: cases "
+    "decided by s* in the end; "
+    "rebuild: build cache emptied before every case, straight-line guess, no screen.",
+    "wall_s, cpu_s: the solve calls only (builds and the screen's solves included; cpu_s = time.process_time), "
+    "verification outside; ratio = rebuild wall_s / arm's wall_s, cpu_ratio the same for cpu_s "
+    "(issue 15's target on the u_max = 6 chains: screen >= 5x); whole grid: the settings' sums.",
+    "agree / disagree / only_one_verified: the arm against rebuild, case by case (costs within 1e-6 where "
+    "both verified).",
+    "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_sweep.py",
+]
 
 _RESULTS: dict = {}
 
@@ -170,17 +194,25 @@ def test_sweep(benchmark, bench_tables, bench_full, setting, arm):
     benchmark.pedantic(run, rounds=1, iterations=1)
     _RESULTS[(setting, arm)] = out
     n = len(P0s)
-    row = {"setting": setting, "arm": arm, "cases": n, **{k: out[k] for k in ("wall_s", "cpu_s", "build_s",
-                                                                               "solver_s", "iterations")},
-           "per_case_ms": 1e3 * out["wall_s"] / n, "verified": sum(out["verified"]),
-           "screened": out["screened"] if arm == "screen" else None,
-           "screen_s": out["screen_s"] if arm == "screen" else None,
-           "checked": out["checked"] if arm == "screen" else None}
+    row = {
+        "setting": setting,
+        "arm": arm,
+        "cases": n,
+        **{k: out[k] for k in ("wall_s", "cpu_s", "build_s", "solver_s", "iterations")},
+        "per_case_ms": 1e3 * out["wall_s"] / n,
+        "verified": sum(out["verified"]),
+        "screened": out["screened"] if arm == "screen" else None,
+        "screen_s": out["screen_s"] if arm == "screen" else None,
+        "checked": out["checked"] if arm == "screen" else None,
+    }
     if arm == "screen":
         s = [(p, b, v) for p, b, v in zip(out["P0"], out["bounds"], out["verified"])]
         feas = [b for _, b, v in s if v and math.isfinite(b)]
-        row["note"] = (f"s* (rad/s) on the verified cases: max {max(feas):.4g}; " if feas else "") + \
-            "s* per P0: " + ", ".join(f"{p:+.2f}: {b:.4g}" for p, b, _ in s)
+        row["note"] = (
+            (f"s* (rad/s) on the verified cases: max {max(feas):.4g}; " if feas else "")
+            + "s* per P0: "
+            + ", ".join(f"{p:+.2f}: {b:.4g}" for p, b, _ in s)
+        )
     benchmark.extra_info.update({k: v for k, v in row.items() if k not in ("setting", "arm", "note")})
     bench_tables.add("sweep", TITLE, COLUMNS, row, NOTES)
 
@@ -211,13 +243,27 @@ def test_sweep_agreement(bench_tables, setting):
         agree, disagree, one = _compare(a, ref)
         ratio = ref["wall_s"] / a["wall_s"] if a["wall_s"] else math.nan
         cpu_ratio = ref["cpu_s"] / a["cpu_s"] if a["cpu_s"] else math.nan
-        bench_tables.add("sweep", TITLE, COLUMNS,
-                         {"setting": setting, "arm": f"{arm} vs rebuild", "cases": len(a["P0"]), "ratio": ratio,
-                          "cpu_ratio": cpu_ratio, "agree": agree, "disagree": len(disagree),
-                          "only_one_verified": len(one), "note": "; ".join(disagree + one) or "all verdicts agree"},
-                         NOTES)
-        print(f"{setting}: rebuild/{arm} = {ratio:.2f}x wall, {cpu_ratio:.2f}x CPU; {agree} agree, "
-              f"{len(disagree)} disagree, {len(one)} verified by one arm only")
+        bench_tables.add(
+            "sweep",
+            TITLE,
+            COLUMNS,
+            {
+                "setting": setting,
+                "arm": f"{arm} vs rebuild",
+                "cases": len(a["P0"]),
+                "ratio": ratio,
+                "cpu_ratio": cpu_ratio,
+                "agree": agree,
+                "disagree": len(disagree),
+                "only_one_verified": len(one),
+                "note": "; ".join(disagree + one) or "all verdicts agree",
+            },
+            NOTES,
+        )
+        print(
+            f"{setting}: rebuild/{arm} = {ratio:.2f}x wall, {cpu_ratio:.2f}x CPU; {agree} agree, "
+            f"{len(disagree)} disagree, {len(one)} verified by one arm only"
+        )
 
 
 def test_sweep_whole_grid(bench_tables, bench_full):
@@ -228,12 +274,31 @@ def test_sweep_whole_grid(bench_tables, bench_full):
     total = {arm: {k: sum(_RESULTS[(s, arm)][k] for s in settings) for k in keys} for arm in ARMS}
     n = sum(len(_RESULTS[(s, "reuse")]["P0"]) for s in settings)
     for arm, t in total.items():
-        bench_tables.add("sweep", TITLE, COLUMNS,
-                         {"setting": WHOLE + f" ({', '.join(settings)})", "arm": arm, "cases": n, **t,
-                          "per_case_ms": 1e3 * t["wall_s"] / n,
-                          "verified": sum(sum(_RESULTS[(s, arm)]["verified"]) for s in settings)}, NOTES)
+        bench_tables.add(
+            "sweep",
+            TITLE,
+            COLUMNS,
+            {
+                "setting": WHOLE + f" ({', '.join(settings)})",
+                "arm": arm,
+                "cases": n,
+                **t,
+                "per_case_ms": 1e3 * t["wall_s"] / n,
+                "verified": sum(sum(_RESULTS[(s, arm)]["verified"]) for s in settings),
+            },
+            NOTES,
+        )
     for arm in ("reuse", "screen"):
-        bench_tables.add("sweep", TITLE, COLUMNS,
-                         {"setting": WHOLE + f" ({', '.join(settings)})", "arm": f"{arm} vs rebuild", "cases": n,
-                          "ratio": total["rebuild"]["wall_s"] / total[arm]["wall_s"],
-                          "cpu_ratio": total["rebuild"]["cpu_s"] / total[arm]["cpu_s"]}, NOTES)
+        bench_tables.add(
+            "sweep",
+            TITLE,
+            COLUMNS,
+            {
+                "setting": WHOLE + f" ({', '.join(settings)})",
+                "arm": f"{arm} vs rebuild",
+                "cases": n,
+                "ratio": total["rebuild"]["wall_s"] / total[arm]["wall_s"],
+                "cpu_ratio": total["rebuild"]["cpu_s"] / total[arm]["cpu_s"],
+            },
+            NOTES,
+        )

@@ -36,14 +36,30 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, SCENARIOS, CpuSteal, problem, straight_line_guess, write_tables  # noqa: E402
 
 #: (label, method, options): the meshes of about 40 nodes the README's tables use.
-CASES = (("lgl 2 x 20", "lgl", {"nodes": 20, "segments": 2}),
-         ("lgr 4 x 10", "lgr", {"nodes": 10, "segments": 4}),
-         ("lgl 1 x 40", "lgl", {"nodes": 40}),
-         ("trapezoid 40", "trapezoid", {"nodes": 40}),
-         ("hermite-simpson 40", "hermite-simpson", {"nodes": 40}),
-         ("multiple-shooting 40", "multiple-shooting", {"nodes": 40}))
-COLUMNS = ["scenario", "case", "ipopt_s", "verify_cvodes_s", "cvodes_ratio", "verify_scipy_s", "scipy_ratio",
-           "solve_cpu_s", "verify_cpu_s", "cpu_ratio", "cvodes_compile_s", "call_s", "verified", "agree"]
+CASES = (
+    ("lgl 2 x 20", "lgl", {"nodes": 20, "segments": 2}),
+    ("lgr 4 x 10", "lgr", {"nodes": 10, "segments": 4}),
+    ("lgl 1 x 40", "lgl", {"nodes": 40}),
+    ("trapezoid 40", "trapezoid", {"nodes": 40}),
+    ("hermite-simpson 40", "hermite-simpson", {"nodes": 40}),
+    ("multiple-shooting 40", "multiple-shooting", {"nodes": 40}),
+)
+COLUMNS = [
+    "scenario",
+    "case",
+    "ipopt_s",
+    "verify_cvodes_s",
+    "cvodes_ratio",
+    "verify_scipy_s",
+    "scipy_ratio",
+    "solve_cpu_s",
+    "verify_cpu_s",
+    "cpu_ratio",
+    "cvodes_compile_s",
+    "call_s",
+    "verified",
+    "agree",
+]
 
 
 def _median(fn, repeats, clock=time.perf_counter):
@@ -81,13 +97,24 @@ def measure(sc_name, label, method, options, repeats) -> dict:
     whole.solve(ocp, guess=guess)
     call = _median(lambda: whole.solve(ocp, guess=guess), repeats)
     ip = statistics.median(ipopt)
-    return {"scenario": sc_name, "case": label, "ipopt_s": ip, "verify_cvodes_s": v_cvodes,
-            "cvodes_ratio": v_cvodes / ip, "verify_scipy_s": v_scipy, "scipy_ratio": v_scipy / ip,
-            "solve_cpu_s": statistics.median(ipopt_cpu), "verify_cpu_s": cpu,
-            "cpu_ratio": cpu / statistics.median(ipopt_cpu),
-            "cvodes_compile_s": max(0.0, compile_s - v_cvodes), "call_s": call, "verified": fast.passed,
-            "agree": max(abs(fast.terminal_error - ref.terminal_error),
-                         abs(fast.max_state_deviation - ref.max_state_deviation))}
+    return {
+        "scenario": sc_name,
+        "case": label,
+        "ipopt_s": ip,
+        "verify_cvodes_s": v_cvodes,
+        "cvodes_ratio": v_cvodes / ip,
+        "verify_scipy_s": v_scipy,
+        "scipy_ratio": v_scipy / ip,
+        "solve_cpu_s": statistics.median(ipopt_cpu),
+        "verify_cpu_s": cpu,
+        "cpu_ratio": cpu / statistics.median(ipopt_cpu),
+        "cvodes_compile_s": max(0.0, compile_s - v_cvodes),
+        "call_s": call,
+        "verified": fast.passed,
+        "agree": max(
+            abs(fast.terminal_error - ref.terminal_error), abs(fast.max_state_deviation - ref.max_state_deviation)
+        ),
+    }
 
 
 def main(argv=None) -> int:
@@ -102,20 +129,28 @@ def main(argv=None) -> int:
         for label, method, options in CASES:
             r = measure(sc_name, label, method, options, args.repeats)
             rows.append(r)
-            print(f"{sc_name:<12s} {label:<22s} IPOPT {r['ipopt_s'] * 1e3:7.1f} ms  verify cvodes "
-                  f"{r['verify_cvodes_s'] * 1e3:6.1f} ms ({r['cvodes_ratio']:.2f}; CPU {r['cpu_ratio']:.2f})  scipy "
-                  f"{r['verify_scipy_s'] * 1e3:6.1f} ms ({r['scipy_ratio']:.2f})  call {r['call_s'] * 1e3:7.1f} ms",
-                  flush=True)
+            print(
+                f"{sc_name:<12s} {label:<22s} IPOPT {r['ipopt_s'] * 1e3:7.1f} ms  verify cvodes "
+                f"{r['verify_cvodes_s'] * 1e3:6.1f} ms ({r['cvodes_ratio']:.2f}; CPU {r['cpu_ratio']:.2f})  scipy "
+                f"{r['verify_scipy_s'] * 1e3:6.1f} ms ({r['scipy_ratio']:.2f})  call {r['call_s'] * 1e3:7.1f} ms",
+                flush=True,
+            )
     steal, load1 = steal.stop(), os.getloadavg()
-    notes = [f"Medians of {args.repeats} calls; tolerance 1e-10; straight-line guess. cvodes_ratio and "
-             "scipy_ratio: verification time over IPOPT's own (target of issue 15: cvodes_ratio <= 0.25 at "
-             "40 nodes).",
-             f"Load average (1 min) {load0[0]:.2f} at the start, {load1[0]:.2f} at the end: "
-             + ("other processes shared the cores, so every time is inflated; re-measure idle."
-                if max(load0[0], load1[0]) > 1.0 else "the machine was about idle."),
-             "Command: python benchmarks/verify_speed.py" + (f" --repeats {args.repeats}" if args.repeats != 7 else "")]
-    csv_path, md_path = write_tables(rows, COLUMNS, args.out, "verify_speed",
-                                     "Verification's time against IPOPT's", notes, steal)
+    notes = [
+        f"Medians of {args.repeats} calls; tolerance 1e-10; straight-line guess. cvodes_ratio and "
+        "scipy_ratio: verification time over IPOPT's own (target of issue 15: cvodes_ratio <= 0.25 at "
+        "40 nodes).",
+        f"Load average (1 min) {load0[0]:.2f} at the start, {load1[0]:.2f} at the end: "
+        + (
+            "other processes shared the cores, so every time is inflated; re-measure idle."
+            if max(load0[0], load1[0]) > 1.0
+            else "the machine was about idle."
+        ),
+        "Command: python benchmarks/verify_speed.py" + (f" --repeats {args.repeats}" if args.repeats != 7 else ""),
+    ]
+    csv_path, md_path = write_tables(
+        rows, COLUMNS, args.out, "verify_speed", "Verification's time against IPOPT's", notes, steal
+    )
     print(f"wrote {csv_path} and {md_path}")
     return 0
 

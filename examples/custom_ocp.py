@@ -12,11 +12,15 @@ import numpy as np
 from methods import OCP, solve
 
 ocp = OCP(
-    n_x=2, n_u=1,
+    n_x=2,
+    n_u=1,
     dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),  # position' = velocity, velocity' = force
     running_cost=lambda t, x, u: u[0] ** 2,
-    t_final=1.0, x_initial=[0.0, 0.0], x_final=[1.0, 0.0],
-    state_names=["position", "velocity"], control_names=["force"],
+    t_final=1.0,
+    x_initial=[0.0, 0.0],
+    x_final=[1.0, 0.0],
+    state_names=["position", "velocity"],
+    control_names=["force"],
 )
 
 t = np.linspace(0.0, 1.0, 11)

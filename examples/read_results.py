@@ -25,8 +25,10 @@ def main() -> None:
 
     path = sol.save(out / "best.npz")
     back = Solution.load(path)
-    print(f"saved to {path} and read back: same cost {back.cost == sol.cost}, "
-          f"same verification {back.verification == sol.verification}")
+    print(
+        f"saved to {path} and read back: same cost {back.cost == sol.cost}, "
+        f"same verification {back.verification == sol.verification}"
+    )
 
 
 if __name__ == "__main__":  # studies.run starts worker processes, which import this file

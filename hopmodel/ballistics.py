@@ -19,8 +19,13 @@ if TYPE_CHECKING:  # a type only; scenarios imports this module
     from .scenarios import Scenario
 
 __all__ = [
-    "yG0", "vy0", "com_trajectory", "toe_height", "toe_height_from_states",
-    "toe_position_from_states", "toe_height_expression",
+    "yG0",
+    "vy0",
+    "com_trajectory",
+    "toe_height",
+    "toe_height_from_states",
+    "toe_position_from_states",
+    "toe_height_expression",
 ]
 
 

@@ -49,9 +49,7 @@ def _evaluate(fn: ca.Function, *args) -> tuple:
         if arr.ndim == 2 and ((arr.shape == (n, 1) and n > 1) or (isinstance(a, ca.DM) and a.is_vector())):
             arr = arr.ravel()
         if arr.ndim > 2 or arr.shape[-1:] not in ((n,), ()) or (arr.ndim == 0 and n != 1):
-            raise ValueError(
-                f"`{fn.name_in(i)}` must have shape ({n},) or (N, {n}), got {arr.shape}"
-            )
+            raise ValueError(f"`{fn.name_in(i)}` must have shape ({n},) or (N, {n}), got {arr.shape}")
         if arr.ndim == 2:
             if batch is not None and arr.shape[0] != batch:
                 raise ValueError(f"`{fn.name_in(i)}` has {arr.shape[0]} rows, another input has {batch}")

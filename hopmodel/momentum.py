@@ -48,8 +48,7 @@ def _functions(params: HopperParams) -> dict:
     return {
         "mu": ca.Function("angular_momentum", [x, xdot], [mu], ["x", "xdot"], ["mu"]),
         "Delta": ca.Function("Delta", [x], [D[0], D[1], D[2]], ["x"], ["D1", "D2", "D3"]),
-        "f": ca.Function("flight_dynamics", [x, u, P0], [ca.vertcat(th1dot, u[0], u[1])],
-                         ["x", "u", "P0"], ["xdot"]),
+        "f": ca.Function("flight_dynamics", [x, u, P0], [ca.vertcat(th1dot, u[0], u[1])], ["x", "u", "P0"], ["xdot"]),
     }
 
 

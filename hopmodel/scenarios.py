@@ -102,8 +102,7 @@ class Scenario:
             raise ValueError(f"`toe_clearance` must be True or False, got {self.toe_clearance!r}")
         set_("toe_clearance", bool(self.toe_clearance))
         if self.toe_clearance and self.T is None:
-            raise ValueError("`toe_clearance` needs a fixed flight time `T`: the take-off "
-                             "velocity vy0 depends on T")
+            raise ValueError("`toe_clearance` needs a fixed flight time `T`: the take-off velocity vy0 depends on T")
 
     @classmethod
     def fields(cls) -> tuple[str, ...]:
@@ -210,8 +209,7 @@ def _flight_callables(params: HopperParams, toe_clearance: bool) -> tuple:
     def momentum_residual(t, x, u, p):
         return angular_momentum(x, dynamics(x, u, p["P0"], params), params) - p["P0"]
 
-    return (flight_dynamics, control_energy, toe_above_ground if toe_clearance else None,
-            momentum_residual)
+    return (flight_dynamics, control_energy, toe_above_ground if toe_clearance else None, momentum_residual)
 
 
 def flight_ocp(scenario: Scenario, name: str | None = None):
@@ -249,14 +247,20 @@ def flight_ocp(scenario: Scenario, name: str | None = None):
         parameters.update(yG0=yG0(scenario), vy0=vy0(scenario))
     u = scenario.u_max
     return OCP(
-        n_x=3, n_u=2,
-        dynamics=f, running_cost=L, path_constraints=g,
+        n_x=3,
+        n_u=2,
+        dynamics=f,
+        running_cost=L,
+        path_constraints=g,
         t_final=scenario.T,
         t_final_bounds=scenario.T_bounds if scenario.free_time else None,
-        x_initial=list(scenario.x0), x_final=list(scenario.xT),
+        x_initial=list(scenario.x0),
+        x_final=list(scenario.xT),
         u_bounds=([-u, -u], [u, u]),
-        state_names=["th1", "th12", "th23"], control_names=["u1", "u2"],
-        state_units=["rad"] * 3, control_units=["rad/s"] * 2,
+        state_names=["th1", "th12", "th23"],
+        control_names=["u1", "u2"],
+        state_units=["rad"] * 3,
+        control_units=["rad/s"] * 2,
         parameters=parameters,
         invariants={"angular_momentum": residual},
         name=name or "hopper-flight",

@@ -31,8 +31,9 @@ def _symbolic_params(params: HopperParams, theta):
     m, inertia = [theta[1 + i] for i in range(3)], [theta[4 + i] for i in range(3)]
     fields = {f: getattr(params, f) for f in HopperParams.fields()}
     fields.update(m1=m[0], m2=m[1], m3=m[2], I1=inertia[0], I2=inertia[1], I3=inertia[2])
-    return types.SimpleNamespace(**fields, m=tuple(m), I=tuple(inertia), total_mass=m[0] + m[1] + m[2],
-                                 l=params.l, lS=params.lS)
+    return types.SimpleNamespace(
+        **fields, m=tuple(m), I=tuple(inertia), total_mass=m[0] + m[1] + m[2], l=params.l, lS=params.lS
+    )
 
 
 @functools.lru_cache(maxsize=None)
@@ -60,10 +61,14 @@ def uncertain_functions(params: HopperParams | None = None) -> dict:
     th1dot = (theta[0] - D[1] * u[0] - D[2] * u[1]) / D[0]
     pts = _point_expressions(x, sp)
     return {
-        "f": ca.Function("flight_dynamics_theta", [t, x, u, theta], [ca.vertcat(th1dot, u[0], u[1])],
-                         ["t", "x", "u", "theta"], ["xdot"]),
-        "toe_y": ca.Function("toe_rel_com_y_theta", [x, theta], [pts["F"][1] - pts["G"][1]],
-                             ["x", "theta"], ["toe_y"]),
+        "f": ca.Function(
+            "flight_dynamics_theta",
+            [t, x, u, theta],
+            [ca.vertcat(th1dot, u[0], u[1])],
+            ["t", "x", "u", "theta"],
+            ["xdot"],
+        ),
+        "toe_y": ca.Function("toe_rel_com_y_theta", [x, theta], [pts["F"][1] - pts["G"][1]], ["x", "theta"], ["toe_y"]),
     }
 
 

@@ -63,8 +63,13 @@ def live() -> dict:
         }
     for name in hopmodel.paper_scenarios():
         sc = hopmodel.paper_scenario(name)
-        out["scenarios"][name] = {"x0_deg": list(sc.x0_deg), "xT_deg": list(sc.xT_deg), "T": sc.T,
-                                  "P0": sc.P0, "u_max": sc.u_max}
+        out["scenarios"][name] = {
+            "x0_deg": list(sc.x0_deg),
+            "xT_deg": list(sc.xT_deg),
+            "T": sc.T,
+            "P0": sc.P0,
+            "u_max": sc.u_max,
+        }
     return out
 
 

@@ -53,8 +53,9 @@ def parse_scenario_value(key: str, text: str):
     if key.startswith("params."):
         name = key.split(".", 1)[1]
         if name not in HopperParams.fields():
-            raise ValueError(f"unknown --set key {key!r}; physical parameters: "
-                             f"{['params.' + f for f in HopperParams.fields()]}")
+            raise ValueError(
+                f"unknown --set key {key!r}; physical parameters: {['params.' + f for f in HopperParams.fields()]}"
+            )
         return _number(text, key)
     if key not in Scenario.fields() or key == "params":
         valid = [f for f in Scenario.fields() if f != "params"] + ["params.NAME"]
@@ -185,8 +186,10 @@ def _summary(sol) -> str:
     """``Solution.summary()``, its cost line marked when the solver did not converge."""
     if sol.success:
         return sol.summary()
-    return "\n".join(line + "  (last iterate, not a result)" if line.startswith("cost J") else line
-                     for line in sol.summary().splitlines())
+    return "\n".join(
+        line + "  (last iterate, not a result)" if line.startswith("cost J") else line
+        for line in sol.summary().splitlines()
+    )
 
 
 def _check_finite_dynamics(ocp) -> None:
@@ -196,11 +199,12 @@ def _check_finite_dynamics(ocp) -> None:
 
     for which, x in (("initial", ocp.x_initial), ("final", ocp.x_final)):
         with np.errstate(all="ignore"):
-            xdot = np.asarray(ocp.f(0.0, np.asarray(x, dtype=float), np.zeros(ocp.n_u), ocp.parameters),
-                              dtype=float)
+            xdot = np.asarray(ocp.f(0.0, np.asarray(x, dtype=float), np.zeros(ocp.n_u), ocp.parameters), dtype=float)
         if not np.all(np.isfinite(xdot)):
-            raise ValueError(f"the scenario's dynamics are not finite at its {which} posture (xdot = "
-                             f"{xdot.tolist()}): check the --set values (physical parameters in SI units)")
+            raise ValueError(
+                f"the scenario's dynamics are not finite at its {which} posture (xdot = "
+                f"{xdot.tolist()}): check the --set values (physical parameters in SI units)"
+            )
 
 
 def _gib(value):
@@ -238,8 +242,10 @@ def _check_output_folder(path, flag) -> None:
 def _scenario_text(fields) -> str:
     """One line of a scenario's fields (a mapping, e.g. ``Scenario.as_dict()``)."""
     T = "free" if fields["T"] is None else f"{fields['T']:g} s"
-    return (f"x0 = {list(fields['x0_deg'])} deg, xT = {list(fields['xT_deg'])} deg, T = {T}, "
-            f"P0 = {fields['P0']:g} kg m^2/s, u_max = {fields['u_max']:g} rad/s")
+    return (
+        f"x0 = {list(fields['x0_deg'])} deg, xT = {list(fields['xT_deg'])} deg, T = {T}, "
+        f"P0 = {fields['P0']:g} kg m^2/s, u_max = {fields['u_max']:g} rad/s"
+    )
 
 
 def _solution_record(name, sc, sol, diagnosis=None) -> dict:
@@ -273,36 +279,61 @@ def build_parser() -> argparse.ArgumentParser:
 
     # From the catalog, not the registry and the model: --help needs no CasADi.
     known = catalog.load()
-    p = _Parser(prog="hopstudy", description="Compare optimal-control methods on the flight phase "
-                                             "of a three-link hopping robot.")
+    p = _Parser(
+        prog="hopstudy",
+        description="Compare optimal-control methods on the flight phase of a three-link hopping robot.",
+    )
     p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    s = sub.add_parser("solve", help="solve one scenario with one method and verify it",
-                       description="Solve one scenario with one method, verify it by re-integration, and "
-                                   "print cost, solver status, verification figures and timing. Exit status: "
-                                   "0 verified, 1 not converged or not verified, 2 bad input.")
+    s = sub.add_parser(
+        "solve",
+        help="solve one scenario with one method and verify it",
+        description="Solve one scenario with one method, verify it by re-integration, and "
+        "print cost, solver status, verification figures and timing. Exit status: "
+        "0 verified, 1 not converged or not verified, 2 bad input.",
+    )
     s.add_argument("scenario", help=f"a paper scenario: {', '.join(known['scenarios'])}")
     s.add_argument("--method", default="lgl", help="method name (default lgl; see `hopstudy methods`)")
     s.add_argument("--nodes", type=int, default=None, help="collocation points or intervals (method default: 40)")
     s.add_argument("--segments", type=int, default=None, help="mesh segments of pseudospectral methods")
-    s.add_argument("--mesh", choices=("auto", "adaptive", "fixed"), default=None,
-                   help="auto (default, as in methods.solve: adaptive from the method's default mesh unless "
-                        "--nodes or --segments is given, then fixed), adaptive or fixed, for methods with a mesh")
-    s.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="change a scenario field, e.g. --set u_max=15 --set T=1.0 --set x0_deg=-5,-25,-18")
-    s.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="a method option, e.g. --option tol=1e-10 --option max_iter=500")
+    s.add_argument(
+        "--mesh",
+        choices=("auto", "adaptive", "fixed"),
+        default=None,
+        help="auto (default, as in methods.solve: adaptive from the method's default mesh unless "
+        "--nodes or --segments is given, then fixed), adaptive or fixed, for methods with a mesh",
+    )
+    s.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="change a scenario field, e.g. --set u_max=15 --set T=1.0 --set x0_deg=-5,-25,-18",
+    )
+    s.add_argument(
+        "--option",
+        action="append",
+        metavar="KEY=VALUE",
+        help="a method option, e.g. --option tol=1e-10 --option max_iter=500",
+    )
     s.add_argument("--plot", metavar="FILE.png", help="write joint angles, joint rates and postures")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
-    s.add_argument("--max-memory", type=float, metavar="GIB", default=None,
-                   help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
+    s.add_argument(
+        "--max-memory",
+        type=float,
+        metavar="GIB",
+        default=None,
+        help="refuse a mesh whose NLP would need more (default: this machine's RAM)",
+    )
     s.set_defaults(func=_solve_command)
-    r = sub.add_parser("run", help="run a study (paper, methods or a TOML file) into the results store",
-                       description="Run a study: every case is solved, verified and stored; finished cases "
-                                   "are skipped on a rerun (resume). Exit status: 0 when every case ran "
-                                   "(infeasible and timed-out cases are results), 1 when a case raised an "
-                                   "error, 2 for a malformed study file, bad arguments, or a store or "
-                                   "cluster that cannot be used.")
+    r = sub.add_parser(
+        "run",
+        help="run a study (paper, methods or a TOML file) into the results store",
+        description="Run a study: every case is solved, verified and stored; finished cases "
+        "are skipped on a rerun (resume). Exit status: 0 when every case ran "
+        "(infeasible and timed-out cases are results), 1 when a case raised an "
+        "error, 2 for a malformed study file, bad arguments, or a store or "
+        "cluster that cannot be used.",
+    )
     r.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
     r.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     r.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://HOST:PORT")
@@ -311,46 +342,68 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--only", metavar="CASE-GLOB", help="only the cases whose id matches, e.g. 'fig6/*'")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     _verbose_argument(r)
-    r.add_argument("--retry-failed", action="store_true",
-                   help="solve again the stored cases that did not verify (failed, timed out, errors)")
+    r.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="solve again the stored cases that did not verify (failed, timed out, errors)",
+    )
     r.add_argument("--quick", action="store_true", help="a suite study: only its quick subset (CI)")
     _limit_arguments(r, known["max_cases"])
-    r.add_argument("--cluster-timeout", type=float, default=30.0, metavar="S",
-                   help="seconds a Dask cluster may go without workers (default 30); a scheduler must "
-                        "answer within this or 10 s")
+    r.add_argument(
+        "--cluster-timeout",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="seconds a Dask cluster may go without workers (default 30); a scheduler must answer within this or 10 s",
+    )
     r.set_defaults(func=_run_command)
-    rp = sub.add_parser("report", help="build a study's report as HTML and PDF (runs what is missing)",
-                        description="Build OUT/NAME.html and OUT/NAME.pdf for a study, running the cases "
-                                    "missing from its store first. Exit status 0 when the report was "
-                                    "written, 2 for a malformed study file or bad arguments.")
+    rp = sub.add_parser(
+        "report",
+        help="build a study's report as HTML and PDF (runs what is missing)",
+        description="Build OUT/NAME.html and OUT/NAME.pdf for a study, running the cases "
+        "missing from its store first. Exit status 0 when the report was "
+        "written, 2 for a malformed study file or bad arguments.",
+    )
     rp.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
-    rp.add_argument("--out", default="report", metavar="DIR",
-                    help="output folder (default: report, in the current folder)")
+    rp.add_argument(
+        "--out", default="report", metavar="DIR", help="output folder (default: report, in the current folder)"
+    )
     rp.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     rp.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     _verbose_argument(rp)
-    rp.add_argument("--quick", action="store_true",
-                    help="paper: the quick look, a stated subset of every figure (the study paper-quick), marked as "
-                         "a subset in the report; suite: its quick subset (CI)")
+    rp.add_argument(
+        "--quick",
+        action="store_true",
+        help="paper: the quick look, a stated subset of every figure (the study paper-quick), marked as "
+        "a subset in the report; suite: its quick subset (CI)",
+    )
     _limit_arguments(rp, known["max_cases"])
     rp.set_defaults(func=_report_command)
-    e = sub.add_parser("export", help="write a study's table (one row a case) as CSV or Parquet",
-                       description="Write the table of a study's results (studies.StudyResult.table) to "
-                                   "FILE, running the cases missing from its store first. Exit status 0 "
-                                   "when the file was written, 2 for an unknown format, an --out that is a "
-                                   "folder or not writable, or a malformed study file.")
+    e = sub.add_parser(
+        "export",
+        help="write a study's table (one row a case) as CSV or Parquet",
+        description="Write the table of a study's results (studies.StudyResult.table) to "
+        "FILE, running the cases missing from its store first. Exit status 0 "
+        "when the file was written, 2 for an unknown format, an --out that is a "
+        "folder or not writable, or a malformed study file.",
+    )
     e.add_argument("study", help="paper, methods, or a path to a study file (.toml)")
     e.add_argument("--out", required=True, metavar="FILE", help="the file to write")
-    e.add_argument("--format", default=None, metavar="FORMAT",
-                   help=f"{' or '.join(EXPORT_FORMATS)} (default: from the suffix of --out)")
+    e.add_argument(
+        "--format",
+        default=None,
+        metavar="FORMAT",
+        help=f"{' or '.join(EXPORT_FORMATS)} (default: from the suffix of --out)",
+    )
     e.add_argument("--store", metavar="DIR", help="results folder (default: results/ beside the study)")
     e.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     e.set_defaults(func=_export_command)
     for sp in (s, r, rp, e):  # also after the command; SUPPRESS keeps a --debug given before it
-        sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                        help="show the traceback of an error")
+        sp.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error"
+        )
     m = sub.add_parser("methods", help="list the registered methods and their options")
     m.set_defaults(func=_methods_command)
     sc = sub.add_parser("scenarios", help="list the paper scenarios")
@@ -359,9 +412,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _verbose_argument(p) -> None:
-    p.add_argument("--verbose", action="store_true",
-                   help="print each case's solver output (IPOPT, CasADi, CVODES, warnings), which is "
-                        "otherwise only kept in its record (solver_output) and counted by kind")
+    p.add_argument(
+        "--verbose",
+        action="store_true",
+        help="print each case's solver output (IPOPT, CasADi, CVODES, warnings), which is "
+        "otherwise only kept in its record (solver_output) and counted by kind",
+    )
 
 
 def _print_solver_output(result) -> None:
@@ -373,10 +429,16 @@ def _print_solver_output(result) -> None:
 
 
 def _limit_arguments(p, max_cases) -> None:
-    p.add_argument("--max-cases", type=int, default=None, metavar="N",
-                   help=f"refuse a study with more cases (default {max_cases})")
-    p.add_argument("--max-memory", type=float, default=None, metavar="GIB",
-                   help="refuse a mesh whose NLP would need more (default: this machine's RAM)")
+    p.add_argument(
+        "--max-cases", type=int, default=None, metavar="N", help=f"refuse a study with more cases (default {max_cases})"
+    )
+    p.add_argument(
+        "--max-memory",
+        type=float,
+        default=None,
+        metavar="GIB",
+        help="refuse a mesh whose NLP would need more (default: this machine's RAM)",
+    )
 
 
 def _run_command(args) -> int:
@@ -390,30 +452,47 @@ def _run_command(args) -> int:
     # A report name the reports lack is a malformed study file: refused before any case runs.
     load_checked(args.study, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory))
     if is_suite(args.study):  # problems x methods x meshes x guesses (studies.suite)
-        res = run_suite(args.study, store=args.store, workers=args.workers, quick=args.quick, force=args.force,
-                        quiet=args.quiet)
+        res = run_suite(
+            args.study, store=args.store, workers=args.workers, quick=args.quick, force=args.force, quiet=args.quiet
+        )
         n = res.table["outcome"].value_counts()
-        print(f"suite {res.study.name}: {len(res.table)} cases ({res.ran} solved now, {res.skipped} from the "
-              f"store), " + ", ".join(f"{int(v)} {k}" for k, v in n.items()))
+        print(
+            f"suite {res.study.name}: {len(res.table)} cases ({res.ran} solved now, {res.skipped} from the "
+            f"store), " + ", ".join(f"{int(v)} {k}" for k, v in n.items())
+        )
         print(f"results: {res.store.path}")
         return EXIT_FAILED if int(n.get("error", 0)) else EXIT_OK
-    res = run(args.study, workers=args.workers, scheduler=args.scheduler, store=args.store,
-              force=args.force, only=args.only, quiet=args.quiet, retry_failed=args.retry_failed,
-              max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
-              cluster_timeout_s=args.cluster_timeout)
+    res = run(
+        args.study,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        store=args.store,
+        force=args.force,
+        only=args.only,
+        quiet=args.quiet,
+        retry_failed=args.retry_failed,
+        max_cases=args.max_cases,
+        max_memory_bytes=_gib(args.max_memory),
+        cluster_timeout_s=args.cluster_timeout,
+    )
     if args.verbose:
         _print_solver_output(res)
     t = res.table
     n = t["outcome"].value_counts()
     errors = int(n.get("error", 0))
-    print(f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
-          + ", ".join(f"{int(n.get(k, 0))} {dict(timeout='timed out', error='errors').get(k, k)}" for k in OUTCOMES))
+    print(
+        f"study {res.study.name}: {len(t)} cases ({res.ran} solved now, {res.skipped} from the store), "
+        + ", ".join(f"{int(n.get(k, 0))} {dict(timeout='timed out', error='errors').get(k, k)}" for k in OUTCOMES)
+    )
     print(f"results: {res.store.path}")
     if errors:
         # An error is the code or the study failing, not a result of the problem: say so in the status.
         first = t[t["outcome"] == "error"].iloc[0]
-        print(f"hopstudy run: {errors} cases raised an error; the first, {first['case']}: "
-              f"{str(first['error']).splitlines()[0]}", file=sys.stderr)
+        print(
+            f"hopstudy run: {errors} cases raised an error; the first, {first['case']}: "
+            f"{str(first['error']).splitlines()[0]}",
+            file=sys.stderr,
+        )
         return EXIT_FAILED
     return EXIT_OK
 
@@ -428,9 +507,16 @@ def _report_command(args) -> int:
     if args.quick and args.study not in ("paper", "suite"):
         raise ValueError(f"--quick applies to the paper and suite studies only, not to {args.study!r}")
     quick_paper = args.quick and args.study == "paper"
-    paths = build("paper-quick" if quick_paper else args.study, out=args.out, store=args.store, workers=args.workers,
-                  quiet=args.quiet, max_cases=args.max_cases, max_memory_bytes=_gib(args.max_memory),
-                  quick=args.quick and not quick_paper)
+    paths = build(
+        "paper-quick" if quick_paper else args.study,
+        out=args.out,
+        store=args.store,
+        workers=args.workers,
+        quiet=args.quiet,
+        max_cases=args.max_cases,
+        max_memory_bytes=_gib(args.max_memory),
+        quick=args.quick and not quick_paper,
+    )
     if args.verbose:
         _print_solver_output(paths["result"])
     print(f"report: {paths['html']}")
@@ -449,8 +535,7 @@ def _export_format(fmt, out) -> str:
         by_suffix = {suffix: name for name, suffix in EXPORT_FORMATS.items()}
         fmt = by_suffix.get(Path(out).suffix.lower())
         if fmt is None:
-            raise ValueError(f"--out {out}: no --format given and the suffix is not one of "
-                             f"{list(by_suffix)}")
+            raise ValueError(f"--out {out}: no --format given and the suffix is not one of {list(by_suffix)}")
     if fmt not in EXPORT_FORMATS:
         raise ValueError(f"unknown --format {fmt!r}; one of {list(EXPORT_FORMATS)}")
     return fmt
@@ -533,8 +618,9 @@ def methods_text(methods: dict, width: int = 88) -> list[str]:
 
     def option(row):
         key, default, doc = row
-        return [f"  {key} (default {default})"] + textwrap.wrap(doc, width, initial_indent=" " * 6,
-                                                               subsequent_indent=" " * 6)
+        return [f"  {key} (default {default})"] + textwrap.wrap(
+            doc, width, initial_indent=" " * 6, subsequent_indent=" " * 6
+        )
 
     out = ["Options of every method (hopstudy solve --option KEY=VALUE):"]
     for row in common:
@@ -617,8 +703,10 @@ def _guarded(args) -> int:
             raise
         if _SIGNALLED or _caused_by_interrupt(exc):
             return _interrupted(args)
-        print(f"hopstudy {args.command}: internal error: {_one_line(exc)} (rerun with --debug for the "
-              f"traceback)", file=sys.stderr)
+        print(
+            f"hopstudy {args.command}: internal error: {_one_line(exc)} (rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
 
 

@@ -63,18 +63,25 @@ class Diagnosis:
         if est is None:
             return [f"the quick analysis of the control bound did not converge either {how}"]
         if self.bound_is_the_issue:
-            out = [f"INFEASIBLE at u_max = {self.u_max:g} rad/s: this flight needs u_max of about "
-                   f"{est:.4g} rad/s {how}"]
+            out = [
+                f"INFEASIBLE at u_max = {self.u_max:g} rad/s: this flight needs u_max of about {est:.4g} rad/s {how}"
+            ]
             if self.nearest_feasible:
-                out.append(f"nearest feasible variant: {self.nearest_feasible} (u_max = {self.nearest_u_max:g} "
-                           f"rad/s), e.g. hopstudy solve {self.nearest_feasible}")
+                out.append(
+                    f"nearest feasible variant: {self.nearest_feasible} (u_max = {self.nearest_u_max:g} "
+                    f"rad/s), e.g. hopstudy solve {self.nearest_feasible}"
+                )
             else:
                 out.append(f"no registered scenario is known feasible; try --set u_max={math.ceil(est * 1.05)}")
-            out.append("or change the flight time: studies.flight_time_window(scenario) finds the feasible "
-                       "window at this bound")
+            out.append(
+                "or change the flight time: studies.flight_time_window(scenario) finds the feasible "
+                "window at this bound"
+            )
             return out
-        return [f"the control bound is not the obstacle: about {est:.4g} rad/s suffices {how}; the solver "
-                f"failed on this mesh (try more --nodes or --segments, or --mesh adaptive)"]
+        return [
+            f"the control bound is not the obstacle: about {est:.4g} rad/s suffices {how}; the solver "
+            f"failed on this mesh (try more --nodes or --segments, or --mesh adaptive)"
+        ]
 
 
 def diagnose(scenario) -> Diagnosis | None:
@@ -112,6 +119,12 @@ def diagnose(scenario) -> Diagnosis | None:
                 best = (name, other.u_max)
     q = QUICK_ANALYSIS
     analysis = f"min-max solve, {q['method']} on {q['segments']} x {q['nodes']} nodes, fixed mesh, one start"
-    return Diagnosis(u_max=float(scenario.u_max), min_control_bound=est, bound_is_the_issue=issue,
-                     nearest_feasible=best[0] if best else None, nearest_u_max=best[1] if best else None,
-                     analysis=analysis, time_s=time.perf_counter() - t0)
+    return Diagnosis(
+        u_max=float(scenario.u_max),
+        min_control_bound=est,
+        bound_is_the_issue=issue,
+        nearest_feasible=best[0] if best else None,
+        nearest_u_max=best[1] if best else None,
+        analysis=analysis,
+        time_s=time.perf_counter() - t0,
+    )

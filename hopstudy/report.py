@@ -33,14 +33,16 @@ def load_checked(name, max_cases=None, max_memory_bytes=None):
     from studies import load_study
     from studies.suite import is_suite, load_suite
 
-    study = (load_suite(name) if is_suite(name)
-             else load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes))
+    study = (
+        load_suite(name) if is_suite(name) else load_study(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
+    )
     report_kind(study)
     return study
 
 
-def build(name, out="report", store=None, workers=None, quiet=False, max_cases=None,
-          max_memory_bytes=None, quick=False) -> dict:
+def build(
+    name, out="report", store=None, workers=None, quiet=False, max_cases=None, max_memory_bytes=None, quick=False
+) -> dict:
     """Build ``out/NAME.html`` and ``out/NAME.pdf`` for a study, running what is missing.
 
     Parameters
@@ -68,6 +70,7 @@ def build(name, out="report", store=None, workers=None, quiet=False, max_cases=N
     load_checked(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     if is_suite(name):
         return render(run_suite(name, store=store, workers=workers, quiet=quiet, quick=quick), out=out, quiet=quiet)
-    result = run(name, store=store, workers=workers, quiet=quiet, max_cases=max_cases,
-                 max_memory_bytes=max_memory_bytes)
+    result = run(
+        name, store=store, workers=workers, quiet=quiet, max_cases=max_cases, max_memory_bytes=max_memory_bytes
+    )
     return render(result, out=out, quiet=quiet)

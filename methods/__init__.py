@@ -28,10 +28,26 @@ from .shooting import MultipleShooting
 from .solution import Solution, Verification, verify
 
 __all__ = [
-    "OCP", "MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "Solution", "Verification", "Method", "DirectMethod",
-    "Option", "Outcome",
-    "METHODS", "available_methods", "clear_build_cache", "get_method", "register", "solve", "verify",
-    "sensitivity", "tvlqr", "Tracker",
+    "OCP",
+    "MultiPhaseOCP",
+    "MultiPhaseSolution",
+    "Endpoint",
+    "Solution",
+    "Verification",
+    "Method",
+    "DirectMethod",
+    "Option",
+    "Outcome",
+    "METHODS",
+    "available_methods",
+    "clear_build_cache",
+    "get_method",
+    "register",
+    "solve",
+    "verify",
+    "sensitivity",
+    "tvlqr",
+    "Tracker",
 ]
 
 #: The registry: name -> Method subclass (``solve_ivp``'s ``METHODS`` in spirit).

@@ -74,17 +74,31 @@ class Option:
 
 
 COMMON_OPTIONS = {
-    "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)",
-                  "solver tolerance (IPOPT `tol`)"),
+    "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "solver tolerance (IPOPT `tol`)"),
     "max_iter": Option(3000, int, lambda v: v >= 1, "an integer >= 1", "iteration limit"),
-    "verify_tol": Option(1e-6, float, lambda v: v > 0, "a positive number",
-                         "verification tolerance: terminal and boundary error (state units), "
-                         "relative cost error, invariant drift, path violation"),
-    "deviation_tol": Option(1e-4, float, lambda v: v > 0, "a positive number",
-                            "verification tolerance of the largest state deviation between nodes (state units)"),
+    "verify_tol": Option(
+        1e-6,
+        float,
+        lambda v: v > 0,
+        "a positive number",
+        "verification tolerance: terminal and boundary error (state units), "
+        "relative cost error, invariant drift, path violation",
+    ),
+    "deviation_tol": Option(
+        1e-4,
+        float,
+        lambda v: v > 0,
+        "a positive number",
+        "verification tolerance of the largest state deviation between nodes (state units)",
+    ),
     "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
-    "verify_integrator": Option("cvodes", str, lambda v: v in INTEGRATORS, 'one of "cvodes", "scipy"',
-                                "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853"),
+    "verify_integrator": Option(
+        "cvodes",
+        str,
+        lambda v: v in INTEGRATORS,
+        'one of "cvodes", "scipy"',
+        "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853",
+    ),
     "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
 }
 
@@ -96,34 +110,72 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
     interval between a minimum and a maximum) as dymos spells refinement options.
     """
     return {
-        "nodes": Option(default_nodes, (int, list, tuple), count_or_list(min_nodes),
-                        f"an integer >= {min_nodes} or a list of them (one per segment)",
-                        f"{nodes_doc}, or one count per segment"),
-        "segments": Option(1, (int, list, tuple), count_or_list(1),
-                           "an integer >= 1 or a list of breakpoints in [0, 1]",
-                           "equal mesh segments, or their breakpoints as fractions of the final time"),
-        "mesh": Option("auto", str, lambda v: v in MESH_MODES, 'one of "auto", "fixed", "adaptive"',
-                       '"adaptive": refine the mesh from the one above until every segment\'s '
-                       "relative error estimate is below mesh_tol, with a free knot at every switch; "
-                       '"fixed": solve exactly that mesh; "auto" (the default, for solve() and the '
-                       'command line alike): "adaptive" from the default mesh when neither `nodes` nor '
-                       '`segments` is given, so a bounded problem verifies, else "fixed"'),
-        "mesh_tol": Option(1e-7, float, lambda v: 0 < v < 1, "a number in (0, 1)",
-                           "adaptive mesh: target of each segment's relative state error estimate"),
-        "max_mesh_iterations": Option(10, int, lambda v: v >= 0, "an integer >= 0",
-                                      "adaptive mesh: refinements after the first solve, at most"),
-        "mesh_min_nodes": Option(6, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
-                                 "adaptive mesh: nodes of a segment made by splitting"),
-        "mesh_max_nodes": Option(20, int, lambda v: v >= min_nodes, f"an integer >= {min_nodes}",
-                                 "adaptive mesh (pseudospectral): the highest degree before a segment splits"),
-        "mesh_max_total_nodes": Option(None, (int, type(None)), lambda v: v is None or v >= 1,
-                                       "None or an integer >= 1",
-                                       "adaptive mesh: the loop stops (outcome node-limit) rather than solve a "
-                                       "mesh with more nodes in all; None (the default): no limit"),
-        "mesh_from_guess": Option(True, bool, None, "True or False",
-                                  "adaptive mesh: when the guess is a converged adaptive solution of the same method "
-                                  "(a sweep's "
-                                  "neighbour), the first refinement is the guess's final mesh"),
+        "nodes": Option(
+            default_nodes,
+            (int, list, tuple),
+            count_or_list(min_nodes),
+            f"an integer >= {min_nodes} or a list of them (one per segment)",
+            f"{nodes_doc}, or one count per segment",
+        ),
+        "segments": Option(
+            1,
+            (int, list, tuple),
+            count_or_list(1),
+            "an integer >= 1 or a list of breakpoints in [0, 1]",
+            "equal mesh segments, or their breakpoints as fractions of the final time",
+        ),
+        "mesh": Option(
+            "auto",
+            str,
+            lambda v: v in MESH_MODES,
+            'one of "auto", "fixed", "adaptive"',
+            '"adaptive": refine the mesh from the one above until every segment\'s '
+            "relative error estimate is below mesh_tol, with a free knot at every switch; "
+            '"fixed": solve exactly that mesh; "auto" (the default, for solve() and the '
+            'command line alike): "adaptive" from the default mesh when neither `nodes` nor '
+            '`segments` is given, so a bounded problem verifies, else "fixed"',
+        ),
+        "mesh_tol": Option(
+            1e-7,
+            float,
+            lambda v: 0 < v < 1,
+            "a number in (0, 1)",
+            "adaptive mesh: target of each segment's relative state error estimate",
+        ),
+        "max_mesh_iterations": Option(
+            10, int, lambda v: v >= 0, "an integer >= 0", "adaptive mesh: refinements after the first solve, at most"
+        ),
+        "mesh_min_nodes": Option(
+            6,
+            int,
+            lambda v: v >= min_nodes,
+            f"an integer >= {min_nodes}",
+            "adaptive mesh: nodes of a segment made by splitting",
+        ),
+        "mesh_max_nodes": Option(
+            20,
+            int,
+            lambda v: v >= min_nodes,
+            f"an integer >= {min_nodes}",
+            "adaptive mesh (pseudospectral): the highest degree before a segment splits",
+        ),
+        "mesh_max_total_nodes": Option(
+            None,
+            (int, type(None)),
+            lambda v: v is None or v >= 1,
+            "None or an integer >= 1",
+            "adaptive mesh: the loop stops (outcome node-limit) rather than solve a "
+            "mesh with more nodes in all; None (the default): no limit",
+        ),
+        "mesh_from_guess": Option(
+            True,
+            bool,
+            None,
+            "True or False",
+            "adaptive mesh: when the guess is a converged adaptive solution of the same method "
+            "(a sweep's "
+            "neighbour), the first refinement is the guess's final mesh",
+        ),
     }
 
 
@@ -131,8 +183,17 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
 MESH_MODES = ("auto", "fixed", "adaptive")
 
 #: Options that only steer the adaptive mesh, not one NLP.
-MESH_STEERING = frozenset({"mesh", "mesh_tol", "max_mesh_iterations", "mesh_min_nodes", "mesh_max_nodes",
-                           "mesh_max_total_nodes", "mesh_from_guess"})
+MESH_STEERING = frozenset(
+    {
+        "mesh",
+        "mesh_tol",
+        "max_mesh_iterations",
+        "mesh_min_nodes",
+        "mesh_max_nodes",
+        "mesh_max_total_nodes",
+        "mesh_from_guess",
+    }
+)
 
 
 class Method:
@@ -181,8 +242,7 @@ class Method:
 
     #: Options that act after the solve (or choose between solvers of one NLP), so
     #: they are not part of :attr:`structure_options`.
-    solve_time_options: ClassVar[frozenset] = frozenset({"verify", "verify_tol", "deviation_tol",
-                                                         "verify_integrator"})
+    solve_time_options: ClassVar[frozenset] = frozenset({"verify", "verify_tol", "deviation_tol", "verify_integrator"})
 
     @property
     def structure_options(self) -> tuple:
@@ -213,8 +273,10 @@ class Method:
             estimated memory), before any work.
         """
         if not isinstance(ocp, OCP):
-            raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__} (a MultiPhaseOCP is solved "
-                             "by methods.solve with a direct method)")
+            raise ValueError(
+                f"`ocp` must be a methods.OCP, got {type(ocp).__name__} (a MultiPhaseOCP is solved "
+                "by methods.solve with a direct method)"
+            )
         size.check(self, ocp.n_x, ocp.n_u)  # before any work: a million nodes is refused at once
         guess = Guess.from_user(ocp, guess)
         sol = self._solve(ocp, guess)
@@ -228,8 +290,12 @@ class Method:
         """Verify ``sol`` with this method's options; sets ``sol.verification`` and
         ``stats["verify_time_s"]`` and returns the verification."""
         t0 = time.perf_counter()
-        sol.verification = verify(sol, tol=self.opts["verify_tol"], deviation_tol=self.opts["deviation_tol"],
-                                  integrator=self.opts["verify_integrator"])
+        sol.verification = verify(
+            sol,
+            tol=self.opts["verify_tol"],
+            deviation_tol=self.opts["deviation_tol"],
+            integrator=self.opts["verify_integrator"],
+        )
         sol.stats["verify_time_s"] = time.perf_counter() - t0
         return sol.verification
 
@@ -274,8 +340,12 @@ class Guess:
                 lo, hi = ocp.t_final_bounds
                 t_final = min(max(tf_g, lo), hi)
             # A guess from another horizon still spans [0, t_final].
-            return cls(rescale_time(guess.state_at, tf_g, t_final), rescale_time(guess.control_at, tf_g, t_final),
-                       t_final, guess)
+            return cls(
+                rescale_time(guess.state_at, tf_g, t_final),
+                rescale_time(guess.control_at, tf_g, t_final),
+                t_final,
+                guess,
+            )
         if isinstance(guess, dict):
             unknown = sorted(set(guess) - {"x", "u", "t_final"})
             if unknown:
@@ -286,13 +356,16 @@ class Guess:
         elif isinstance(guess, (tuple, list)) and len(guess) == 2:
             xf, uf = guess
         else:
-            raise ValueError("`guess` must be a Solution, a pair of callables (x(t), u(t)), "
-                             "a dict with keys 'x', 'u', 't_final', or None")
+            raise ValueError(
+                "`guess` must be a Solution, a pair of callables (x(t), u(t)), "
+                "a dict with keys 'x', 'u', 't_final', or None"
+            )
         for label, fn in (("x", xf), ("u", uf)):
             if fn is not None and not callable(fn):
                 raise ValueError(f"`guess` {label} must be callable")
-        return cls(_vectorised(xf, ocp.n_x, "x") if xf else line_x,
-                   _vectorised(uf, ocp.n_u, "u") if uf else zero_u, t_final)
+        return cls(
+            _vectorised(xf, ocp.n_x, "x") if xf else line_x, _vectorised(uf, ocp.n_u, "u") if uf else zero_u, t_final
+        )
 
     @staticmethod
     def straight_line(ocp: OCP, t_final: float):
@@ -305,10 +378,12 @@ class Guess:
         dynamics: a guess whose controls contradict its states costs IPOPT many
         short steps. Everything is clipped into the bounds.
         """
-        x0 = np.array([a if a is not None else (b if b is not None else 0.0)
-                       for a, b in zip(ocp.x_initial, ocp.x_final)])
-        x1 = np.array([b if b is not None else (a if a is not None else 0.0)
-                       for a, b in zip(ocp.x_initial, ocp.x_final)])
+        x0 = np.array(
+            [a if a is not None else (b if b is not None else 0.0) for a, b in zip(ocp.x_initial, ocp.x_final)]
+        )
+        x1 = np.array(
+            [b if b is not None else (a if a is not None else 0.0) for a, b in zip(ocp.x_initial, ocp.x_final)]
+        )
         xlo, xhi = (np.asarray(v, dtype=float) for v in ocp.x_bounds)
         ulo, uhi = (np.asarray(v, dtype=float) for v in ocp.u_bounds)
         u0 = np.clip(np.zeros(ocp.n_u), ulo, uhi)
@@ -420,8 +495,9 @@ class NLPBuilder:
             self._tf_param = sym.sym("tf")
             self.tf = self._tf_param
 
-    def variable(self, name, rows, cols, kind, s=None, initial=False, final=False, guess=0.0,
-                 lb=-math.inf, ub=math.inf):
+    def variable(
+        self, name, rows, cols, kind, s=None, initial=False, final=False, guess=0.0, lb=-math.inf, ub=math.inf
+    ):
         """Declare a block of decision variables and return its symbol (rows x cols).
 
         ``kind="x"`` rows are states at normalised times ``s`` (bounds from
@@ -430,8 +506,20 @@ class NLPBuilder:
         ``kind="free"`` are other variables with constant bounds and guess.
         """
         sym = self.sym.sym(name, rows, cols)
-        self.blocks.append(_Block(name, sym, kind, None if s is None else np.asarray(s, dtype=float),
-                                  initial, final, guess, lb, ub, self._n_w))
+        self.blocks.append(
+            _Block(
+                name,
+                sym,
+                kind,
+                None if s is None else np.asarray(s, dtype=float),
+                initial,
+                final,
+                guess,
+                lb,
+                ub,
+                self._n_w,
+            )
+        )
         self._n_w += rows * cols
         return sym
 
@@ -457,8 +545,12 @@ class NLPBuilder:
         self.g_linear.append(self.sym.zeros(n, 1) if linear is None else ca.vec(self.sym(linear)))
         if self.g_linear[-1].shape[0] != n:
             raise ValueError(f"constraint {name!r}: `linear` has {self.g_linear[-1].shape[0]} rows, `expr` {n}")
-        self.g_bounds.append((np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
-                              np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy()))
+        self.g_bounds.append(
+            (
+                np.broadcast_to(np.asarray(lb, dtype=float), (n,)).copy(),
+                np.broadcast_to(np.asarray(ub, dtype=float), (n,)).copy(),
+            )
+        )
         self.g_names.append((name, start, start + n))
 
     def times(self, s):
@@ -514,8 +606,9 @@ class NLPBuilder:
         jac = ca.Function("nlp_jac_g", [w, p], [nlp["g"], jac_g], ["x", "p"], ["g", "jac_g_x"], fopts)
         lam_f, lam_g = self.sym.sym("lam_f"), self.sym.sym("lam_g", g_nl.shape[0])
         hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g_nl), w)[0])
-        hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
-                               ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"], fopts)
+        hess_lag = ca.Function(
+            "nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"], fopts
+        )
         return {"grad_f": grad_f, "jac_g": jac, "hess_lag": hess_lag}
 
     def constraint_rows(self, name):
@@ -554,23 +647,21 @@ class NLPBuilder:
             else:
                 lb = np.full(shape, b.lb)
                 ub = np.full(shape, b.ub)
-                g0 = np.broadcast_to(np.asarray(b.guess(guess) if callable(b.guess) else b.guess, dtype=float),
-                                     shape)
+                g0 = np.broadcast_to(np.asarray(b.guess(guess) if callable(b.guess) else b.guess, dtype=float), shape)
             # CasADi's vec() is column-major.
             for arr, out in ((lb, lbw), (ub, ubw), (g0, w0)):
                 out.append(np.asarray(arr, dtype=float).reshape(shape).ravel(order="F"))
         p = np.concatenate([ocp.parameter_vector, [] if ocp.free_final_time else [ocp.t_final]])
         lbg = np.concatenate([b[0] for b in self.g_bounds]) if self.g_bounds else np.zeros(0)
         ubg = np.concatenate([b[1] for b in self.g_bounds]) if self.g_bounds else np.zeros(0)
-        return dict(lbx=np.concatenate(lbw), ubx=np.concatenate(ubw), x0=np.concatenate(w0),
-                    p=p, lbg=lbg, ubg=ubg)
+        return dict(lbx=np.concatenate(lbw), ubx=np.concatenate(ubw), x0=np.concatenate(w0), p=p, lbg=lbg, ubg=ubg)
 
     def value(self, sym_or_name, w):
         """Numeric value of a declared block (by name or symbol) from the vector ``w``."""
         for b in self.blocks:
             if b.name == sym_or_name or b.sym is sym_or_name:
                 r, c = b.sym.shape
-                return np.asarray(w[b.offset:b.offset + r * c]).reshape((r, c), order="F")
+                return np.asarray(w[b.offset : b.offset + r * c]).reshape((r, c), order="F")
         raise KeyError(sym_or_name)
 
 
@@ -620,23 +711,43 @@ class DirectMethod(Method):
 
     options = {
         **COMMON_OPTIONS,
-        "ipopt": Option(None, (dict, type(None)), ipopt_options.check, "a dict of IPOPT options",
-                        "extra IPOPT options, passed through"),
-        "dual_warm_start": Option(True, bool, None, "True or False",
-                                  "when the guess is a converged solution of the same NLP (a sweep's "
-                                  "neighbour), start IPOPT from its multipliers too"),
-        "compile": Option(False, bool, None, "True or False",
-                          "generate C code for the NLP's gradient, Jacobian and Hessian and compile it "
-                          "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes "
-                          "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
-                          "(see benchmarks/README.md), so it pays only for thousands of re-solves"),
-        "symbolic": Option("auto", str, lambda v: v in SYMBOLIC, 'one of "auto", "mx", "sx"',
-                           'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
-                           'sweeps that re-solve it), "mx" (SX model functions mapped in an MX graph: '
-                           '5-10x faster to build, 1.1-1.5x slower to solve) or "auto" (MX for a '
-                           "structure's first two solves, SX from its third: an adaptive mesh's one-off "
-                           "refinements build fast, the NLP a sweep solves again and again runs fast; "
-                           "SX at once with compile)"),
+        "ipopt": Option(
+            None,
+            (dict, type(None)),
+            ipopt_options.check,
+            "a dict of IPOPT options",
+            "extra IPOPT options, passed through",
+        ),
+        "dual_warm_start": Option(
+            True,
+            bool,
+            None,
+            "True or False",
+            "when the guess is a converged solution of the same NLP (a sweep's "
+            "neighbour), start IPOPT from its multipliers too",
+        ),
+        "compile": Option(
+            False,
+            bool,
+            None,
+            "True or False",
+            "generate C code for the NLP's gradient, Jacobian and Hessian and compile it "
+            "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes "
+            "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
+            "(see benchmarks/README.md), so it pays only for thousands of re-solves",
+        ),
+        "symbolic": Option(
+            "auto",
+            str,
+            lambda v: v in SYMBOLIC,
+            'one of "auto", "mx", "sx"',
+            'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
+            'sweeps that re-solve it), "mx" (SX model functions mapped in an MX graph: '
+            '5-10x faster to build, 1.1-1.5x slower to solve) or "auto" (MX for a '
+            "structure's first two solves, SX from its third: an adaptive mesh's one-off "
+            "refinements build fast, the NLP a sweep solves again and again runs fast; "
+            "SX at once with compile)",
+        ),
     }
 
     #: IPOPT options of this problem class, under the user's ``ipopt`` option (each
@@ -657,9 +768,13 @@ class DirectMethod(Method):
     #: IPOPT options of a warm start (option ``dual_warm_start``): start from the given
     #: multipliers, push the start only slightly into the bounds, and begin with a
     #: small barrier parameter so the start is not pulled back to the central path.
-    warm_start_ipopt: ClassVar[dict] = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-6,
-                                        "warm_start_slack_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
-                                        "mu_init": 1e-4}
+    warm_start_ipopt: ClassVar[dict] = {
+        "warm_start_init_point": "yes",
+        "warm_start_bound_push": 1e-6,
+        "warm_start_slack_bound_push": 1e-6,
+        "warm_start_mult_bound_push": 1e-6,
+        "mu_init": 1e-4,
+    }
 
     # Built NLPs, shared across instances so a sweep through solve() builds once.
     _cache: ClassVar[LRUCache] = LRUCache(32)
@@ -676,11 +791,22 @@ class DirectMethod(Method):
     def _solver_options(self, graph: str) -> dict:
         """``nlpsol`` options of this method for an NLP built as ``graph`` ("mx" or "sx")."""
         o = self.opts
-        ipopt = {"tol": o["tol"], "max_iter": o["max_iter"], "print_level": 5 if o["verbose"] else 0,
-                 "sb": "yes", "hessian_approximation": "exact", **self.ipopt_defaults}
+        ipopt = {
+            "tol": o["tol"],
+            "max_iter": o["max_iter"],
+            "print_level": 5 if o["verbose"] else 0,
+            "sb": "yes",
+            "hessian_approximation": "exact",
+            **self.ipopt_defaults,
+        }
         ipopt.update(o["ipopt"] or {})
-        return {"ipopt": ipopt, "print_time": bool(o["verbose"]), "expand": graph == "sx",
-                "error_on_fail": False, "record_time": True}
+        return {
+            "ipopt": ipopt,
+            "print_time": bool(o["verbose"]),
+            "expand": graph == "sx",
+            "error_on_fail": False,
+            "record_time": True,
+        }
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -726,8 +852,12 @@ class DirectMethod(Method):
         t_start = time.perf_counter()
         mesh = self.mesh
         prior = guess.solution
-        if o["mesh_from_guess"] and prior is not None and prior.method == self.name \
-                and prior.stats.get("mesh_converged"):
+        if (
+            o["mesh_from_guess"]
+            and prior is not None
+            and prior.method == self.name
+            and prior.stats.get("mesh_converged")
+        ):
             mesh = Mesh.from_dict(prior.stats["mesh"])
         elif self.mesh_order is not None:  # local schemes refine interval by interval
             grid = mesh.interval_grid()
@@ -741,17 +871,29 @@ class DirectMethod(Method):
             return sol
 
         sol, outcome, status, history, final = refine_adaptively(
-            solve_on, self._verify if o["verify"] else None, self._refinement_rule(), mesh, guess,
-            lambda s: Guess.from_user(ocp, s), tol=o["mesh_tol"], max_iterations=o["max_mesh_iterations"],
-            max_total_nodes=o["mesh_max_total_nodes"])
+            solve_on,
+            self._verify if o["verify"] else None,
+            self._refinement_rule(),
+            mesh,
+            guess,
+            lambda s: Guess.from_user(ocp, s),
+            tol=o["mesh_tol"],
+            max_iterations=o["max_mesh_iterations"],
+            max_total_nodes=o["mesh_max_total_nodes"],
+        )
         converged = outcome is MeshOutcome.CONVERGED
         sol.stats.update(totals)
         # The next case starts from the final mesh with each free knot re-bracketed
         # around where this solve put it.
         handed = final.with_free_knots(final.free) if final.free else final
-        sol.stats.update(mesh=handed.as_dict(), mesh_history=history, mesh_status=status,
-                         mesh_outcome=outcome.value, mesh_converged=converged,
-                         mesh_time_s=time.perf_counter() - t_start)
+        sol.stats.update(
+            mesh=handed.as_dict(),
+            mesh_history=history,
+            mesh_status=status,
+            mesh_outcome=outcome.value,
+            mesh_converged=converged,
+            mesh_time_s=time.perf_counter() - t_start,
+        )
         return sol
 
     def _refinement_rule(self):
@@ -759,8 +901,13 @@ class DirectMethod(Method):
         o = self.opts
         if self.mesh_order is not None:
             return HRule(order=self.mesh_order, integrator=o["verify_integrator"], own_costate=self.smooth_costate)
-        return PhRule(min_nodes=o["mesh_min_nodes"], max_nodes=o["mesh_max_nodes"], integrator=o["verify_integrator"],
-                      own_costate=self.smooth_costate, free_knots=self._free_knots())
+        return PhRule(
+            min_nodes=o["mesh_min_nodes"],
+            max_nodes=o["mesh_max_nodes"],
+            integrator=o["verify_integrator"],
+            own_costate=self.smooth_costate,
+            free_knots=self._free_knots(),
+        )
 
     def _free_knots(self) -> bool:
         """Whether the adaptive loop puts free knots at the switches: on request
@@ -781,10 +928,14 @@ class DirectMethod(Method):
         objective and constraints in the working folder.)"""
         if not self.opts["compile"]:
             return {}
-        return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
-                "jit_name": "hopstudy_jit",
-                "jit_options": {"compiler": JIT_COMPILER, "flags": ["-O1"], "verbose": False,
-                                "directory": jit.directory()}}
+        return {
+            "jit": True,
+            "compiler": "shell",
+            "jit_cleanup": True,
+            "jit_temp_suffix": True,
+            "jit_name": "hopstudy_jit",
+            "jit_options": {"compiler": JIT_COMPILER, "flags": ["-O1"], "verbose": False, "directory": jit.directory()},
+        }
 
     def _key(self, ocp: OCP) -> tuple:
         return (type(self), self.structure_options, ocp.structure_key)
@@ -809,8 +960,12 @@ class DirectMethod(Method):
         b = NLPBuilder(ocp, ca.MX if graph == "mx" else ca.SX)
         layout = self._transcribe(b)
         # CasADi names allow letters, digits and single underscores, not the registry's hyphens.
-        solver = ca.nlpsol(f"{self.name.replace('-', '_')}_nlp", "ipopt", b.nlp(),
-                           {**self._solver_options(graph), **b.derivatives(self._jit())})
+        solver = ca.nlpsol(
+            f"{self.name.replace('-', '_')}_nlp",
+            "ipopt",
+            b.nlp(),
+            {**self._solver_options(graph), **b.derivatives(self._jit())},
+        )
         built = _Built(b, solver, layout, time.perf_counter() - t0, ocp, graph)
         self._cache.put(key, built)
         return built
@@ -820,9 +975,13 @@ class DirectMethod(Method):
         derivative functions, so it costs a fraction of the first build."""
         if built.warm_solver is None:
             cold, options = built.solver, self._solver_options(built.graph)
-            opts = {**options, "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
-                    "grad_f": cold.get_function("nlp_grad_f"), "jac_g": cold.get_function("nlp_jac_g"),
-                    "hess_lag": cold.get_function("nlp_hess_l")}
+            opts = {
+                **options,
+                "ipopt": {**options["ipopt"], **self.warm_start_ipopt},
+                "grad_f": cold.get_function("nlp_grad_f"),
+                "jac_g": cold.get_function("nlp_jac_g"),
+                "hess_lag": cold.get_function("nlp_hess_l"),
+            }
             built.warm_solver = ca.nlpsol(f"{cold.name()}_warm", "ipopt", built.builder.nlp(), opts)
         return built.warm_solver
 
@@ -841,16 +1000,16 @@ class DirectMethod(Method):
         # A converged solution of this very NLP carries its multipliers: a sweep's
         # neighbour is then a warm start of the whole primal-dual point.
         prior = guess.solution.extras.get("nlp_point") if guess.solution is not None else None
-        warm = bool(self.opts["dual_warm_start"] and prior is not None and prior["key"] == key
-                    and guess.solution.success)
+        warm = bool(
+            self.opts["dual_warm_start"] and prior is not None and prior["key"] == key and guess.solution.success
+        )
         solver = built.solver
         if warm:
             t0 = time.perf_counter()
             first_warm = built.warm_solver is None
             solver = self._warm_solver(built)
             warm_build = time.perf_counter() - t0 if first_warm else 0.0
-            args.update(x0=np.clip(prior["w"], args["lbx"], args["ubx"]),
-                        lam_x0=prior["lam_x"], lam_g0=prior["lam_g"])
+            args.update(x0=np.clip(prior["w"], args["lbx"], args["ubx"]), lam_x0=prior["lam_x"], lam_g0=prior["lam_g"])
         t0 = time.perf_counter()
         res = solver(**args)
         solve_time = time.perf_counter() - t0
@@ -877,16 +1036,28 @@ class DirectMethod(Method):
             success=bool(st.get("success", False)),
             status=str(st.get("return_status", "unknown")),
             cost=float(res["f"]),
-            t=parts["t"], x=parts["x"], u=parts["u"], t_final=tf,
+            t=parts["t"],
+            x=parts["x"],
+            u=parts["u"],
+            t_final=tf,
             costate=parts.get("costate"),
-            stats=stats, method=self.name, ocp=ocp,
+            stats=stats,
+            method=self.name,
+            ocp=ocp,
             state_interpolant=parts["state_interpolant"],
             control_interpolant=parts["control_interpolant"],
             breakpoints=parts.get("breakpoints"),
-            extras={**parts.get("extras", {}),
-                    "nlp_point": {"key": key, "w": w, "lam_x": np.asarray(res["lam_x"]).ravel(), "lam_g": lam_g,
-                                  # -dJ*/dp of the NLP parameters (methods.sensitivity)
-                                  "lam_p": np.asarray(res["lam_p"]).ravel()}},
+            extras={
+                **parts.get("extras", {}),
+                "nlp_point": {
+                    "key": key,
+                    "w": w,
+                    "lam_x": np.asarray(res["lam_x"]).ravel(),
+                    "lam_g": lam_g,
+                    # -dJ*/dp of the NLP parameters (methods.sensitivity)
+                    "lam_p": np.asarray(res["lam_p"]).ravel(),
+                },
+            },
         )
 
     def _transcribe(self, b: NLPBuilder):

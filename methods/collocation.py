@@ -104,8 +104,7 @@ class Trapezoid(_LocalCollocation):
         U = b.variable("U", s.size, ocp.n_u, "u", s=s)
         F, L, G = _at_points(b, s, X, U)
         h = b.tf * ca.DM(np.diff(s)).T  # (1, N): interval lengths
-        b.constrain(X[1:, :] - X[:-1, :] - (ca.repmat(h, ocp.n_x, 1) / 2 * (F[:, :-1] + F[:, 1:])).T,
-                    name="defect")
+        b.constrain(X[1:, :] - X[:-1, :] - (ca.repmat(h, ocp.n_x, 1) / 2 * (F[:, :-1] + F[:, 1:])).T, name="defect")
         b.add_cost(ca.sum2(h / 2 * (L[:, :-1] + L[:, 1:])))
         if b.fns.n_g:
             b.constrain(G, 0.0, math.inf, name="path")
@@ -120,8 +119,7 @@ class Trapezoid(_LocalCollocation):
         # PPoly coefficients run from the highest power down, in powers of t - t_k.
         state = PPoly(np.stack([np.diff(F, axis=0) / (2 * h), F[:-1], X[:-1]]), t)
         control = PPoly(np.stack([np.diff(U, axis=0) / h, U[:-1]]), t)
-        return {"t": t, "x": X, "u": U, "state_interpolant": state, "control_interpolant": control,
-                "breakpoints": t}
+        return {"t": t, "x": X, "u": U, "state_interpolant": state, "control_interpolant": control, "breakpoints": t}
 
 
 class HermiteSimpson(_LocalCollocation):
@@ -199,5 +197,4 @@ class HermiteSimpson(_LocalCollocation):
         uk, um, uk1 = U[:-1:2], U[1::2], U[2::2]
         h = np.diff(tg)[:, None]
         control = PPoly(np.stack([2 * (uk1 - 2 * um + uk) / h**2, (4 * um - 3 * uk - uk1) / h, uk]), tg)
-        return {"t": t, "x": X, "u": U, "state_interpolant": state, "control_interpolant": control,
-                "breakpoints": tg}
+        return {"t": t, "x": X, "u": U, "state_interpolant": state, "control_interpolant": control, "breakpoints": tg}

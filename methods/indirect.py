@@ -42,10 +42,29 @@ __all__ = ["Indirect"]
 
 # Operations whose derivative jumps or vanishes almost everywhere: Pontryagin's
 # conditions as derived here need L, f and M continuously differentiable.
-_NONSMOOTH_OPS = {getattr(ca, name): name[3:].lower() for name in (
-    "OP_FABS", "OP_FMIN", "OP_FMAX", "OP_SIGN", "OP_FLOOR", "OP_CEIL", "OP_FMOD", "OP_REMAINDER",
-    "OP_COPYSIGN", "OP_IF_ELSE_ZERO", "OP_LT", "OP_LE", "OP_EQ", "OP_NE", "OP_NOT", "OP_AND", "OP_OR",
-) if hasattr(ca, name)}
+_NONSMOOTH_OPS = {
+    getattr(ca, name): name[3:].lower()
+    for name in (
+        "OP_FABS",
+        "OP_FMIN",
+        "OP_FMAX",
+        "OP_SIGN",
+        "OP_FLOOR",
+        "OP_CEIL",
+        "OP_FMOD",
+        "OP_REMAINDER",
+        "OP_COPYSIGN",
+        "OP_IF_ELSE_ZERO",
+        "OP_LT",
+        "OP_LE",
+        "OP_EQ",
+        "OP_NE",
+        "OP_NOT",
+        "OP_AND",
+        "OP_OR",
+    )
+    if hasattr(ca, name)
+}
 
 #: Gauss-Legendre points per final-mesh interval for the cost quadrature.
 _COST_GAUSS_POINTS = 8
@@ -59,8 +78,13 @@ _SATURATED_STAGE_TOL = 1e-6
 
 def _nonsmooth_ops(fn: ca.Function) -> list[str]:
     """Names of the non-smooth operations in an SX function's instruction list."""
-    return sorted({_NONSMOOTH_OPS[op] for op in (fn.instruction_id(k) for k in range(fn.n_instructions()))
-                   if op in _NONSMOOTH_OPS})
+    return sorted(
+        {
+            _NONSMOOTH_OPS[op]
+            for op in (fn.instruction_id(k) for k in range(fn.n_instructions()))
+            if op in _NONSMOOTH_OPS
+        }
+    )
 
 
 @dataclasses.dataclass
@@ -111,8 +135,10 @@ def _derive(ocp: OCP) -> _BVPFunctions:
     for field, fn in (("running_cost", fns.L), ("dynamics", fns.f), ("terminal_cost", fns.M)):
         bad = _nonsmooth_ops(fn)
         if bad:
-            raise ValueError(f"`{field}` uses non-smooth operations {bad}: non-smooth or unsupported cost "
-                             "for the indirect method (it needs continuously differentiable L, f and M)")
+            raise ValueError(
+                f"`{field}` uses non-smooth operations {bad}: non-smooth or unsupported cost "
+                "for the indirect method (it needs continuously differentiable L, f and M)"
+            )
     n, m_u = ocp.n_x, ocp.n_u
     t, tf = ca.SX.sym("t"), ca.SX.sym("tf")
     x, lam, u = ca.SX.sym("x", n), ca.SX.sym("lam", n), ca.SX.sym("u", m_u)
@@ -120,14 +146,15 @@ def _derive(ocp: OCP) -> _BVPFunctions:
 
     f = fns.f(t, x, u, p)
     if ca.depends_on(ca.jacobian(f, u), u):
-        raise ValueError("`dynamics` must be affine in the controls (df/du independent of u) "
-                         "for the indirect method")
+        raise ValueError("`dynamics` must be affine in the controls (df/du independent of u) for the indirect method")
     H = fns.L(t, x, u, p) + ca.dot(lam, f)
     Hu = ca.gradient(H, u)
     Huu = ca.jacobian(Hu, u)
     if ca.depends_on(Huu, u):
-        raise ValueError("`running_cost` must be quadratic in the controls (dH/du linear in u): "
-                         "non-smooth or unsupported cost for the indirect method")
+        raise ValueError(
+            "`running_cost` must be quadratic in the controls (dH/du linear in u): "
+            "non-smooth or unsupported cost for the indirect method"
+        )
     diagonal = all(Huu[i, j].is_zero() for i in range(m_u) for j in range(m_u) if i != j)
     # dH/du = Hu0 + Huu u is linear in u, so its root is one linear solve.
     Hu0 = ca.substitute(Hu, u, ca.DM.zeros(m_u))
@@ -135,8 +162,9 @@ def _derive(ocp: OCP) -> _BVPFunctions:
     clo, chi, pin, val = (ca.SX.sym(k, m_u) for k in ("clo", "chi", "m", "v"))
     # Saturating each component is the exact box-constrained minimiser when H is
     # separable in u (diagonal Huu); the solve checks that before using bounds.
-    law = ca.Function("law", [t, x, lam, p, clo, chi, pin, val],
-                      [(1 - pin) * ca.fmin(ca.fmax(u_free, clo), chi) + pin * val])
+    law = ca.Function(
+        "law", [t, x, lam, p, clo, chi, pin, val], [(1 - pin) * ca.fmin(ca.fmax(u_free, clo), chi) + pin * val]
+    )
     H_fn = ca.Function("H", [t, x, u, lam, p], [H])
     costate_rhs = ca.Function("lam_dot", [t, x, u, lam, p], [-ca.gradient(H, x)])
     law_args = [clo, chi, pin, val]
@@ -150,8 +178,7 @@ def _derive(ocp: OCP) -> _BVPFunctions:
     dyds = (tb - ta) * ca.vertcat(fns.f(ts, xs, us, p), costate_rhs(ts, xs, us, ls, p))
     arc_args = [sigma, y, ta, tb, p, *law_args]
     arc = ca.Function("arc", arc_args, [dyds])
-    arc_jac = ca.Function("arc_jac", arc_args,
-                          [ca.jacobian(dyds, y), ca.jacobian(dyds, ta), ca.jacobian(dyds, tb)])
+    arc_jac = ca.Function("arc_jac", arc_args, [ca.jacobian(dyds, y), ca.jacobian(dyds, ta), ca.jacobian(dyds, tb)])
     integrand = ca.Function("arc_L", arc_args, [fns.L(ts, xs, us, p)])
     control = ca.Function("arc_u", arc_args, [us])
 
@@ -172,8 +199,22 @@ def _derive(ocp: OCP) -> _BVPFunctions:
     hamilton = ca.Function("hamilton", ham_args, [r_H])
     hamilton_jac = ca.Function("hamilton_jac", ham_args, [ca.jacobian(r_H, yb), ca.jacobian(r_H, tf)])
     huu = ca.Function("Huu", [t, x, p], [ca.substitute(Huu, lam, ca.DM.zeros(n))])
-    return _BVPFunctions(arc, arc_jac, integrand, control, ufree, ufree_jac, final, final_jac,
-                         hamilton, hamilton_jac, huu, diagonal, time.perf_counter() - t0, ocp)
+    return _BVPFunctions(
+        arc,
+        arc_jac,
+        integrand,
+        control,
+        ufree,
+        ufree_jac,
+        final,
+        final_jac,
+        hamilton,
+        hamilton_jac,
+        huu,
+        diagonal,
+        time.perf_counter() - t0,
+        ocp,
+    )
 
 
 @dataclasses.dataclass
@@ -230,7 +271,7 @@ class _Problem:
         """``tau_0 = 0, tau_1, ..., tau_K = t_f``."""
         K = self.arcs.K
         tf = float(q[-1]) if self.free_tf else self.ocp.t_final
-        return np.concatenate([[0.0], np.asarray(q[:K - 1], dtype=float), [tf]])
+        return np.concatenate([[0.0], np.asarray(q[: K - 1], dtype=float), [tf]])
 
     def _q_index(self, j):
         """Index of ``tau_j`` in the parameter vector, or None where it is a constant."""
@@ -246,8 +287,9 @@ class _Problem:
         tau, N = self.times(q), self.N
         out = np.empty_like(Y)
         for k in range(self.arcs.K):
-            out[k * N:(k + 1) * N] = self.bf.arc(s[None, :], Y[k * N:(k + 1) * N], tau[k], tau[k + 1], self.pvec,
-                                                 *self.arcs.law(k)).full()
+            out[k * N : (k + 1) * N] = self.bf.arc(
+                s[None, :], Y[k * N : (k + 1) * N], tau[k], tau[k + 1], self.pvec, *self.arcs.law(k)
+            ).full()
         return out
 
     def fun_jac(self, s, Y, q=()):
@@ -257,8 +299,9 @@ class _Problem:
         dfdq = np.zeros((N * K, self.n_q, M))
         for k in range(K):
             rows = slice(k * N, (k + 1) * N)
-            Jy, Ja, Jb = (J.full() for J in self.bf.arc_jac(s[None, :], Y[rows], tau[k], tau[k + 1], self.pvec,
-                                                              *self.arcs.law(k)))
+            Jy, Ja, Jb = (
+                J.full() for J in self.bf.arc_jac(s[None, :], Y[rows], tau[k], tau[k + 1], self.pvec, *self.arcs.law(k))
+            )
             dfdy[rows, rows] = Jy.reshape(N, M, N).transpose(0, 2, 1)
             for j, J in ((k, Ja), (k + 1, Jb)):
                 iq = self._q_index(j)
@@ -269,11 +312,11 @@ class _Problem:
     def bc(self, Ya, Yb, q=()):
         tau, n, N, K = self.times(q), self.n, self.N, self.arcs.K
         r = [self.m0 * (Ya[:n] - self.x0) + (1 - self.m0) * Ya[n:N]]  # x_i(0) = x0_i, or lam_i(0) = 0
-        r += [Ya[k * N:(k + 1) * N] - Yb[(k - 1) * N:k * N] for k in range(1, K)]  # continuity
-        yK = Yb[(K - 1) * N:]
+        r += [Ya[k * N : (k + 1) * N] - Yb[(k - 1) * N : k * N] for k in range(1, K)]  # continuity
+        yK = Yb[(K - 1) * N :]
         r.append(self.bf.final(yK, tau[-1], self.pvec, self.xf, self.mf).full().ravel())
         for k, (i, bound) in enumerate(self.arcs.switches, start=1):
-            r.append([float(self.bf.ufree(tau[k], Yb[(k - 1) * N:k * N], self.pvec)[i]) - bound])
+            r.append([float(self.bf.ufree(tau[k], Yb[(k - 1) * N : k * N], self.pvec)[i]) - bound])
         if self.free_tf:
             r.append(self.bf.hamilton(yK, tau[-1], self.pvec, *self.arcs.law(K - 1)).full().ravel())
         return np.concatenate(r)
@@ -286,23 +329,23 @@ class _Problem:
         dA[np.arange(n), n + np.arange(n)] = 1 - self.m0
         row = n
         for k in range(1, K):
-            dA[row:row + N, k * N:(k + 1) * N] = np.eye(N)
-            dB[row:row + N, (k - 1) * N:k * N] = -np.eye(N)
+            dA[row : row + N, k * N : (k + 1) * N] = np.eye(N)
+            dB[row : row + N, (k - 1) * N : k * N] = -np.eye(N)
             row += N
-        yK, iK = Yb[(K - 1) * N:], self._q_index(K)
+        yK, iK = Yb[(K - 1) * N :], self._q_index(K)
         Jy, Jt = (J.full() for J in self.bf.final_jac(yK, tau[-1], self.pvec, self.xf, self.mf))
-        dB[row:row + n, (K - 1) * N:] = Jy
+        dB[row : row + n, (K - 1) * N :] = Jy
         if iK is not None:
-            dQ[row:row + n, iK] = Jt.ravel()
+            dQ[row : row + n, iK] = Jt.ravel()
         row += n
         for k, (i, _) in enumerate(self.arcs.switches, start=1):
-            Jt, Jy = (J.full() for J in self.bf.ufree_jac(tau[k], Yb[(k - 1) * N:k * N], self.pvec))
-            dB[row, (k - 1) * N:k * N] = Jy[i]
+            Jt, Jy = (J.full() for J in self.bf.ufree_jac(tau[k], Yb[(k - 1) * N : k * N], self.pvec))
+            dB[row, (k - 1) * N : k * N] = Jy[i]
             dQ[row, k - 1] = Jt[i, 0]
             row += 1
         if self.free_tf:
             Jy, Jt = (J.full() for J in self.bf.hamilton_jac(yK, tau[-1], self.pvec, *self.arcs.law(K - 1)))
-            dB[row, (K - 1) * N:] = Jy.ravel()
+            dB[row, (K - 1) * N :] = Jy.ravel()
             dQ[row, iK] = Jt[0, 0]
         return (dA, dB, dQ) if self.n_q else (dA, dB)
 
@@ -310,8 +353,12 @@ class _Problem:
         if self.n_q:
             args = dict(fun=self.fun, bc=self.bc, fun_jac=self.fun_jac, bc_jac=self.bc_jac, p=q0)
         else:  # solve_bvp calls fun(x, y) without the parameter argument when p is None
-            args = dict(fun=lambda s, Y: self.fun(s, Y), bc=lambda a, b: self.bc(a, b),
-                        fun_jac=lambda s, Y: self.fun_jac(s, Y), bc_jac=lambda a, b: self.bc_jac(a, b))
+            args = dict(
+                fun=lambda s, Y: self.fun(s, Y),
+                bc=lambda a, b: self.bc(a, b),
+                fun_jac=lambda s, Y: self.fun_jac(s, Y),
+                bc_jac=lambda a, b: self.bc_jac(a, b),
+            )
         # A diverging Newton iteration overflows on the way to its failure status; the
         # status reports it, floating-point warnings would only repeat it.
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -346,8 +393,18 @@ class _Trajectory:
         Y = self.res.sol(sigma)
         for kk in np.unique(k):
             j = np.nonzero(k == kk)[0]
-            out[j] = bf.control(sigma[j][None, :], Y[kk * N:(kk + 1) * N, j], self.tau[kk], self.tau[kk + 1],
-                                self.prob.pvec, *self.prob.arcs.law(kk)).full().T
+            out[j] = (
+                bf.control(
+                    sigma[j][None, :],
+                    Y[kk * N : (kk + 1) * N, j],
+                    self.tau[kk],
+                    self.tau[kk + 1],
+                    self.prob.pvec,
+                    *self.prob.arcs.law(kk),
+                )
+                .full()
+                .T
+            )
         return out
 
     def nodes(self):
@@ -357,7 +414,7 @@ class _Trajectory:
         for k in range(K):
             keep = slice(0 if k == 0 else 1, None)
             ts.append((self.tau[k] + s * (self.tau[k + 1] - self.tau[k]))[keep])
-            ys.append(self.res.y[k * N:(k + 1) * N, keep])
+            ys.append(self.res.y[k * N : (k + 1) * N, keep])
         return np.concatenate(ts), np.hstack(ys)
 
     def cost(self):
@@ -370,10 +427,15 @@ class _Trajectory:
         Yq = self.res.sol(sq)
         J = 0.0
         for k in range(prob.arcs.K):
-            L = prob.bf.integrand(sq[None, :], Yq[k * N:(k + 1) * N], self.tau[k], self.tau[k + 1], prob.pvec,
-                                  *prob.arcs.law(k)).full().ravel()
+            L = (
+                prob.bf.integrand(
+                    sq[None, :], Yq[k * N : (k + 1) * N], self.tau[k], self.tau[k + 1], prob.pvec, *prob.arcs.law(k)
+                )
+                .full()
+                .ravel()
+            )
             J += (self.tau[k + 1] - self.tau[k]) * float(L @ wq)
-        x_end = self.res.y[(prob.arcs.K - 1) * N:(prob.arcs.K - 1) * N + prob.n, -1]
+        x_end = self.res.y[(prob.arcs.K - 1) * N : (prob.arcs.K - 1) * N + prob.n, -1]
         return J + float(prob.ocp.functions().M(self.tau[-1], x_end, prob.pvec))
 
 
@@ -397,8 +459,13 @@ def _arc_structure(ocp: OCP, bf: _BVPFunctions, traj: _Trajectory) -> tuple[_Arc
     events = []
     for i in range(ocp.n_u):
         for j in np.nonzero(np.diff(mode[i]))[0]:
-            for bound in sorted({lo[i] if -1 in (mode[i, j], mode[i, j + 1]) else None,
-                                 hi[i] if 1 in (mode[i, j], mode[i, j + 1]) else None} - {None}):
+            for bound in sorted(
+                {
+                    lo[i] if -1 in (mode[i, j], mode[i, j + 1]) else None,
+                    hi[i] if 1 in (mode[i, j], mode[i, j + 1]) else None,
+                }
+                - {None}
+            ):
                 g = lambda t, i=i, bound=bound: float(v(t)[i, 0]) - bound  # noqa: E731
                 events.append((brentq(g, grid[j], grid[j + 1], xtol=1e-14, rtol=1e-14), i, bound))
     events.sort()
@@ -519,15 +586,21 @@ class Indirect(Method):
     own_mesh = True
     options = {
         **COMMON_OPTIONS,
-        "nodes": Option(40, int, lambda v: v >= 2, "an integer >= 2",
-                        "nodes of the warm-start direct solve (solve_bvp refines its own mesh)"),
-        "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)",
-                      "solve_bvp's tol (relative collocation residual)"),
+        "nodes": Option(
+            40,
+            int,
+            lambda v: v >= 2,
+            "an integer >= 2",
+            "nodes of the warm-start direct solve (solve_bvp refines its own mesh)",
+        ),
+        "tol": Option(
+            1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "solve_bvp's tol (relative collocation residual)"
+        ),
         "max_nodes": Option(20000, int, lambda v: v >= 3, "an integer >= 3", "mesh-node limit of solve_bvp"),
-        "warm_start": Option("lgr", str, None, "a registered method name",
-                             "direct method giving the initial states and costates"),
-        "warm_start_options": Option({}, dict, None, "a dict of options",
-                                     "further options of the warm-start method"),
+        "warm_start": Option(
+            "lgr", str, None, "a registered method name", "direct method giving the initial states and costates"
+        ),
+        "warm_start_options": Option({}, dict, None, "a dict of options", "further options of the warm-start method"),
     }
 
     # Derived BVP functions by OCP structure, shared across instances.
@@ -547,8 +620,14 @@ class Indirect(Method):
         if not cls.has_costate:
             raise ValueError(f"option `warm_start`: method {name!r} yields no costate estimate")
         try:
-            self._warm = cls(**{"verify": False, "nodes": self.opts["nodes"], "max_iter": self.opts["max_iter"],
-                                **self.opts["warm_start_options"]})
+            self._warm = cls(
+                **{
+                    "verify": False,
+                    "nodes": self.opts["nodes"],
+                    "max_iter": self.opts["max_iter"],
+                    **self.opts["warm_start_options"],
+                }
+            )
         except ValueError as exc:
             raise ValueError(f"option `warm_start_options`: {exc}") from None
 
@@ -574,17 +653,21 @@ class Indirect(Method):
     def _check_values(ocp: OCP, bf: _BVPFunctions, guess: Guess):
         """Convexity along the guess and the bounded case's diagonal ``d2H/du2``."""
         if not bf.huu_diagonal and np.isfinite(np.concatenate(ocp.u_bounds)).any():
-            raise ValueError("`u_bounds` need a running cost whose Hessian d2H/du2 is diagonal "
-                             "(controls not coupled in L), so that saturating each component "
-                             "minimises H; this one couples them")
+            raise ValueError(
+                "`u_bounds` need a running cost whose Hessian d2H/du2 is diagonal "
+                "(controls not coupled in L), so that saturating each component "
+                "minimises H; this one couples them"
+            )
         # H_uu depends on (t, x) at most; test it where the solution is expected to be.
         ts = np.linspace(0.0, guess.t_final, 5)
         for ti, xi in zip(ts, guess.x(ts)):
             Huu = bf.huu(ti, xi, ocp.parameter_vector).full()
             if not np.all(np.isfinite(Huu)) or np.any(np.linalg.eigvalsh(0.5 * (Huu + Huu.T)) <= 0):
-                raise ValueError(f"`running_cost` is not strictly convex in the controls: d2H/du2 = "
-                                 f"{Huu.tolist()} at t = {ti:.4g} s is not positive definite, so "
-                                 "dH/du = 0 has no unique minimiser (non-smooth or unsupported cost)")
+                raise ValueError(
+                    f"`running_cost` is not strictly convex in the controls: d2H/du2 = "
+                    f"{Huu.tolist()} at t = {ti:.4g} s is not positive definite, so "
+                    "dH/du = 0 has no unique minimiser (non-smooth or unsupported cost)"
+                )
 
     def _initial_mesh(self, ocp: OCP, guess: Guess):
         """Mesh ``s``, ``y = [x; lam]`` and ``t_f`` guesses from a direct solve or a given Solution."""
@@ -594,8 +677,12 @@ class Indirect(Method):
         else:
             t0 = time.perf_counter()
             start = self._warm.solve(ocp, guess=guess)
-            info = {"method": start.method, "cost": start.cost, "success": start.success,
-                    "time_s": time.perf_counter() - t0}
+            info = {
+                "method": start.method,
+                "cost": start.cost,
+                "success": start.success,
+                "time_s": time.perf_counter() - t0,
+            }
             if start.costate is None:
                 raise ValueError(f"option `warm_start`: method {start.method!r} returned no costate estimate")
         tf_start = start.t_final
@@ -634,8 +721,12 @@ class Indirect(Method):
         success, status = bool(res.success), str(res.message)
 
         if bounded:
-            extras["saturated_stage"] = {"bvp_message": res.message, "iterations": int(res.niter),
-                                         "mesh_nodes": int(res.x.size), "solve_time_s": solve_time}
+            extras["saturated_stage"] = {
+                "bvp_message": res.message,
+                "iterations": int(res.niter),
+                "mesh_nodes": int(res.x.size),
+                "solve_time_s": solve_time,
+            }
         if bounded and res.success:
             arcs, tau = _arc_structure(ocp, bf, traj)
             prob = _Problem(ocp, bf, arcs)
@@ -653,8 +744,13 @@ class Indirect(Method):
                 multi = None
             solve_time += time.perf_counter() - t0
             if multi is None:
-                success, status = False, ("multi-arc stage: solve_bvp ran out of memory factorising the Newton "
-                                          "system (tol too tight?); returning the saturated stage's solution")
+                success, status = (
+                    False,
+                    (
+                        "multi-arc stage: solve_bvp ran out of memory factorising the Newton "
+                        "system (tol too tight?); returning the saturated stage's solution"
+                    ),
+                )
             else:
                 res, traj, iterations = multi, _Trajectory(prob, multi), iterations + int(multi.niter)
                 success, status = bool(res.success), str(res.message)
@@ -686,22 +782,40 @@ class Indirect(Method):
             "n_constraints": n_var,
         }
         return Solution(
-            success=success, status=status, cost=traj.cost(),
-            t=t, x=Y[:n].T.copy(), u=traj.u(t), t_final=tf, costate=Y[n:].T.copy(),
-            stats=stats, method=self.name, ocp=ocp,
-            state_interpolant=state_interpolant, control_interpolant=traj.u,
+            success=success,
+            status=status,
+            cost=traj.cost(),
+            t=t,
+            x=Y[:n].T.copy(),
+            u=traj.u(t),
+            t_final=tf,
+            costate=Y[n:].T.copy(),
+            stats=stats,
+            method=self.name,
+            ocp=ocp,
+            state_interpolant=state_interpolant,
+            control_interpolant=traj.u,
             breakpoints=traj.tau.copy() if prob.arcs.K > 1 else None,
-            extras={"warm_start": warm_info, "bvp_message": res.message, "bvp_status": int(res.status),
-                    "mesh_nodes": int(res.x.size),
-                    "max_rms_residual": float(np.max(res.rms_residuals)) if res.rms_residuals.size else 0.0,
-                    **extras},
+            extras={
+                "warm_start": warm_info,
+                "bvp_message": res.message,
+                "bvp_status": int(res.status),
+                "mesh_nodes": int(res.x.size),
+                "max_rms_residual": float(np.max(res.rms_residuals)) if res.rms_residuals.size else 0.0,
+                **extras,
+            },
         )
 
 
 def _modes(arcs: _Arcs, lo: np.ndarray) -> list[tuple[str, ...]]:
     """Per arc, each component's mode: ``"free"``, ``"lower"`` or ``"upper"``."""
-    return [tuple("free" if not arcs.pin[k, i] else ("lower" if arcs.value[k, i] == lo[i] else "upper")
-                  for i in range(arcs.pin.shape[1])) for k in range(arcs.K)]
+    return [
+        tuple(
+            "free" if not arcs.pin[k, i] else ("lower" if arcs.value[k, i] == lo[i] else "upper")
+            for i in range(arcs.pin.shape[1])
+        )
+        for k in range(arcs.K)
+    ]
 
 
 def _structure_violation(ocp: OCP, bf: _BVPFunctions, traj: _Trajectory, lo, hi, tol) -> str:
@@ -714,12 +828,20 @@ def _structure_violation(ocp: OCP, bf: _BVPFunctions, traj: _Trajectory, lo, hi,
     V = bf.ufree(t[None, :], Y, ocp.parameter_vector).full()
     _, k, _ = traj._locate(t)
     arcs = traj.prob.arcs
-    margin = 100 * tol * np.maximum(1.0, np.maximum(np.abs(np.where(np.isfinite(lo), lo, 0)),
-                                                    np.abs(np.where(np.isfinite(hi), hi, 0))))
+    margin = (
+        100
+        * tol
+        * np.maximum(
+            1.0, np.maximum(np.abs(np.where(np.isfinite(lo), lo, 0)), np.abs(np.where(np.isfinite(hi), hi, 0)))
+        )
+    )
     for i in range(ocp.n_u):
         pin, val, v = arcs.pin[k, i], arcs.value[k, i], V[i]
-        bad = np.where(pin == 1, np.where(val == lo[i], v > lo[i] + margin[i], v < hi[i] - margin[i]),
-                       (v < lo[i] - margin[i]) | (v > hi[i] + margin[i]))
+        bad = np.where(
+            pin == 1,
+            np.where(val == lo[i], v > lo[i] + margin[i], v < hi[i] - margin[i]),
+            (v < lo[i] - margin[i]) | (v > hi[i] + margin[i]),
+        )
         if bad.any():
             j = int(np.argmax(bad))
             return f"control {i} at t = {t[j]:.6g} s (u_free = {v[j]:.6g}, arc {int(k[j])})"

@@ -50,8 +50,7 @@ ca.nlpsol("options_doc", "ipopt", {"x": x, "f": x ** 2},
 
 def documented() -> dict:
     """IPOPT's option list as the linked IPOPT prints it (``print_options_documentation``)."""
-    text = subprocess.run([sys.executable, "-c", _PRINT_OPTIONS], capture_output=True, text=True,
-                          check=True).stdout
+    text = subprocess.run([sys.executable, "-c", _PRINT_OPTIONS], capture_output=True, text=True, check=True).stdout
     found = {}
     for block in text.split("\\anchor OPT_")[1:]:
         name = re.search(r"<strong>([^<]+)</strong>", block).group(1)
@@ -60,8 +59,11 @@ def documented() -> dict:
         values = None
         if listed:
             inline = listed.group(1).strip().splitlines()[0] if listed.group(1).strip() else ""
-            values = ([v.strip() for v in inline.split(",")] if not inline.startswith("- ")
-                      else re.findall(r"^ - ([^:\s]+):", listed.group(1), flags=re.M))
+            values = (
+                [v.strip() for v in inline.split(",")]
+                if not inline.startswith("- ")
+                else re.findall(r"^ - ([^:\s]+):", listed.group(1), flags=re.M)
+            )
             if "*" in values:  # "*: any string" (a file name, say)
                 values = None
         found[name] = {"type": kind, "values": values}
@@ -93,11 +95,15 @@ def check(ipopt) -> bool:
         spec = known.get(name)
         if spec is None:
             near = difflib.get_close_matches(str(name), known, n=3)
-            raise ValueError(f"option `ipopt`: {name!r} is not an IPOPT option"
-                             + (f" (did you mean {', '.join(map(repr, near))}?)" if near else ""))
+            raise ValueError(
+                f"option `ipopt`: {name!r} is not an IPOPT option"
+                + (f" (did you mean {', '.join(map(repr, near))}?)" if near else "")
+            )
         if not _kind_ok(spec["type"], value):
-            raise ValueError(f"option `ipopt`: IPOPT's `{name}` is {expect[spec['type']].split()[0]} "
-                             f"{spec['type']} option, so it must be {expect[spec['type']]}, got {value!r}")
+            raise ValueError(
+                f"option `ipopt`: IPOPT's `{name}` is {expect[spec['type']].split()[0]} "
+                f"{spec['type']} option, so it must be {expect[spec['type']]}, got {value!r}"
+            )
         if spec["values"] and value not in spec["values"]:
             raise ValueError(f"option `ipopt`: IPOPT's `{name}` must be one of {spec['values']}, got {value!r}")
     return True
@@ -105,6 +111,7 @@ def check(ipopt) -> bool:
 
 if __name__ == "__main__":
     found = documented()
-    TABLE_FILE.write_text("{\n" + ",\n".join(f"{json.dumps(k)}: {json.dumps(found[k])}" for k in sorted(found))
-                          + "\n}\n")
+    TABLE_FILE.write_text(
+        "{\n" + ",\n".join(f"{json.dumps(k)}: {json.dumps(found[k])}" for k in sorted(found)) + "\n}\n"
+    )
     print(f"wrote {TABLE_FILE}")

@@ -114,8 +114,10 @@ class Mesh:
             object.__setattr__(self, "knots", ())
         for j, k in enumerate(self.knots):
             if k is not None and not (self.breaks[j] <= k[0] <= self.breaks[j + 1] <= k[1] <= self.breaks[j + 2]):
-                raise ValueError(f"option `knots`: the bracket {list(k)} of break {j + 1} must hold its estimate "
-                                 f"{self.breaks[j + 1]} and lie within its neighbours")
+                raise ValueError(
+                    f"option `knots`: the bracket {list(k)} of break {j + 1} must hold its estimate "
+                    f"{self.breaks[j + 1]} and lie within its neighbours"
+                )
 
     @property
     def free(self) -> list[int]:
@@ -171,10 +173,18 @@ class Mesh:
                 breaks = np.linspace(0.0, 1.0, len(nodes) + 1)  # segments left at its default
         else:
             breaks = np.asarray(segments, dtype=float)
-        if breaks.ndim != 1 or breaks.size < 2 or not np.all(np.isfinite(breaks)) \
-                or breaks[0] != 0.0 or breaks[-1] != 1.0 or np.any(np.diff(breaks) <= 0):
-            raise ValueError("option `segments` must be an integer >= 1 or breakpoints in [0, 1] "
-                             f"from 0 to 1, strictly increasing; got {segments!r}")
+        if (
+            breaks.ndim != 1
+            or breaks.size < 2
+            or not np.all(np.isfinite(breaks))
+            or breaks[0] != 0.0
+            or breaks[-1] != 1.0
+            or np.any(np.diff(breaks) <= 0)
+        ):
+            raise ValueError(
+                "option `segments` must be an integer >= 1 or breakpoints in [0, 1] "
+                f"from 0 to 1, strictly increasing; got {segments!r}"
+            )
         K = breaks.size - 1
         counts = [nodes] * K if isinstance(nodes, numbers.Integral) else list(nodes)
         if len(counts) != K:
@@ -204,8 +214,13 @@ class Mesh:
     def from_dict(cls, d: dict) -> "Mesh":
         """The inverse of :meth:`as_dict`."""
         knots = tuple(None if k is None else tuple(k) for k in d.get("knots") or ())
-        return cls(tuple(d["breaks"]), tuple(d["nodes"]), knots, tuple(tuple(r) for r in d.get("bound_arcs") or ()),
-                   tuple(tuple(r) for r in d.get("state_arcs") or ()))
+        return cls(
+            tuple(d["breaks"]),
+            tuple(d["nodes"]),
+            knots,
+            tuple(tuple(r) for r in d.get("bound_arcs") or ()),
+            tuple(tuple(r) for r in d.get("state_arcs") or ()),
+        )
 
 
 def count_or_list(minimum):
@@ -366,8 +381,11 @@ def state_arcs(sol, mesh: "Mesh") -> tuple:
         for i in range(x.shape[1]):
             side = 0
             for bound, sgn in ((hi[i], 1), (lo[i], -1)):
-                if np.isfinite(bound) and inside.sum() >= 2 and \
-                        np.all(np.abs(x[inside, i] - bound) <= ACTIVE_TOL * max(1.0, abs(bound))):
+                if (
+                    np.isfinite(bound)
+                    and inside.sum() >= 2
+                    and np.all(np.abs(x[inside, i] - bound) <= ACTIVE_TOL * max(1.0, abs(bound)))
+                ):
                     side = sgn
             row.append(side)
         out.append(tuple(row))
@@ -459,14 +477,14 @@ def adjoint_costate(sol, t) -> np.ndarray | None:
     A_l = np.asarray(d["fx_Lx"].map(m)(st, sol.state_at(st).T, us.T, np.repeat(p[:, None], m, axis=1)))
     if not np.all(np.isfinite(A_l)):
         return None
-    M_all = -A_l[:n_x * n_x].T.reshape(m, n_x, n_x)  # -f_x^T (the rows hold vec(f_x), column-major)
-    C_all = -A_l[n_x * n_x:].T  # -L_x
+    M_all = -A_l[: n_x * n_x].T.reshape(m, n_x, n_x)  # -f_x^T (the rows hold vec(f_x), column-major)
+    C_all = -A_l[n_x * n_x :].T  # -L_x
     Z = np.hstack([np.eye(n_x), np.zeros((n_x, 1))])  # at the start
     Z_at = np.empty((t.size, n_x, n_x + 1))
     start = 0
     for inside, knots, grid in pieces:
         steps = grid.size - 1
-        M, C = M_all[start:start + 2 * steps + 1], C_all[start:start + 2 * steps + 1]
+        M, C = M_all[start : start + 2 * steps + 1], C_all[start : start + 2 * steps + 1]
         start += 2 * steps + 1
 
         def slope(j, Y):  # dZ/dt at stage j: M Z, plus -L_x in the psi column
@@ -531,8 +549,9 @@ def _derivative_functions(fns, n_x, n_u) -> dict:
         targs = [t, x, u, p]
         cached = {
             # Dense: adjoint_costate reads its rows as full vectors (vec(f_x), then L_x).
-            "fx_Lx": ca.Function("fx_Lx", targs, [ca.densify(ca.vertcat(ca.vec(ca.jacobian(f, x)),
-                                                                         ca.gradient(L, x)))]),
+            "fx_Lx": ca.Function(
+                "fx_Lx", targs, [ca.densify(ca.vertcat(ca.vec(ca.jacobian(f, x)), ca.gradient(L, x)))]
+            ),
             "fu": ca.Function("fu", targs, [ca.densify(ca.vec(ca.jacobian(f, u)))]),
             "Lu": ca.Function("Lu", targs, [ca.gradient(L, u)]),
             "Mx": ca.Function("Mx", [tf, x, p], [ca.gradient(fns.M(tf, x, p), x)]),
@@ -601,8 +620,7 @@ def switch_residual(mesh: Mesh, switches, t_final: float) -> float:
     return worst
 
 
-def place_switches(mesh: Mesh, switches, t_final: float, default_nodes: int | None,
-                   min_width: float = 1e-6) -> Mesh:
+def place_switches(mesh: Mesh, switches, t_final: float, default_nodes: int | None, min_width: float = 1e-6) -> Mesh:
     """``mesh`` with a break at every switch (s).
 
     The nearest break moves to the switch when it lies within a quarter of its

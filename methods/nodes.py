@@ -64,9 +64,7 @@ def _check_count(n, minimum: int, family: str) -> int:
     # bool is an Integral subclass, but lgl(True) is a bug, not a request for
     # one point.
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < minimum:
-        raise ValueError(
-            f"`n` must be an integer >= {minimum} for {family}, got {n!r}"
-        )
+        raise ValueError(f"`n` must be an integer >= {minimum} for {family}, got {n!r}")
     return int(n)
 
 
@@ -91,10 +89,7 @@ def _as_points(name: str, values, *, distinct: bool) -> np.ndarray:
         ordered = np.sort(points)
         repeated = ordered[1:][np.diff(ordered) == 0]
         if repeated.size:
-            raise ValueError(
-                f"`{name}` points must be distinct, got {float(repeated[0])!r} "
-                "more than once"
-            )
+            raise ValueError(f"`{name}` points must be distinct, got {float(repeated[0])!r} more than once")
     return points
 
 
@@ -278,7 +273,7 @@ def lgr(n: int) -> tuple[np.ndarray, np.ndarray]:
     """
     n = _check_count(n, 1, "LGR")
     radau = np.zeros(n + 1)
-    radau[n - 1:] = 1.0
+    radau[n - 1 :] = 1.0
     # -1 is an exact root (P_k(-1) = (-1)^k), which the eigenvalue solver
     # returns only to ~1e-15; it is replaced by the exact value because
     # callers test tau[0] == -1 to find the initial point.
@@ -286,9 +281,7 @@ def lgr(n: int) -> tuple[np.ndarray, np.ndarray]:
     # The other roots are off by up to 8.5e-15 at n = 81, and the weights
     # amplify a node error near +1 by ~n^2; one Newton step brings them to
     # ~1e-16 (measured against 40-digit references).
-    interior = roots - legendre.legval(roots, radau) / legendre.legval(
-        roots, legendre.legder(radau)
-    )
+    interior = roots - legendre.legval(roots, radau) / legendre.legval(roots, legendre.legder(radau))
     tau = np.concatenate(([-1.0], interior))
     # The closed form (1 - tau) / (n^2 P_{n-1}^2) varies fast near +1, which
     # turns a 1-ulp node error into a 3e-12 weight error at n = 81; the
@@ -494,9 +487,7 @@ def interpolation_matrix(support: np.ndarray, at: np.ndarray) -> np.ndarray:
     return L
 
 
-def differentiation_matrix(
-    support: np.ndarray, at: np.ndarray | None = None
-) -> np.ndarray:
+def differentiation_matrix(support: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
     r"""Matrix that differentiates the interpolant on `support` at `at`.
 
     Parameters

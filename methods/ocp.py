@@ -61,8 +61,10 @@ def _bounds(value, n: int, field: str) -> tuple[tuple, tuple]:
     hi = _vector(value[1], n, f"{field}[1]", allow_none=False, allow_inf=True)
     for i, (a, b) in enumerate(zip(lo, hi)):
         if a == _INF or b == -_INF:  # no value satisfies it: CasADi's "Ill-posed problem detected"
-            raise ValueError(f"`{field}`: at index {i} the lower bound is {a} and the upper {b}; an infinite "
-                             "bound must be -inf below or +inf above")
+            raise ValueError(
+                f"`{field}`: at index {i} the lower bound is {a} and the upper {b}; an infinite "
+                "bound must be -inf below or +inf above"
+            )
         if a > b:
             raise ValueError(f"`{field}`: lower bound {a} > upper bound {b} at index {i}")
     return lo, hi
@@ -286,9 +288,14 @@ class OCP:
         Two OCPs with equal keys differ only in numbers, so one transcription serves both.
         """
         return (
-            self.n_x, self.n_u, self.free_final_time,
-            id(self.dynamics), id(self.running_cost), id(self.terminal_cost),
-            id(self.path_constraints), tuple(self.parameters),
+            self.n_x,
+            self.n_u,
+            self.free_final_time,
+            id(self.dynamics),
+            id(self.running_cost),
+            id(self.terminal_cost),
+            id(self.path_constraints),
+            tuple(self.parameters),
             tuple((k, id(f)) for k, f in self.invariants.items()),
         )
 
@@ -383,8 +390,10 @@ class OCPFunctions:
             except ValueError:
                 raise
             except Exception as exc:
-                raise ValueError(f"`{field}` failed on CasADi symbols ({type(exc).__name__}: {exc}); "
-                                 "write it with casadi operations (ca.sin, ca.vertcat, ...)") from exc
+                raise ValueError(
+                    f"`{field}` failed on CasADi symbols ({type(exc).__name__}: {exc}); "
+                    "write it with casadi operations (ca.sin, ca.vertcat, ...)"
+                ) from exc
 
         fx = trace("dynamics", call("dynamics", ocp.f, t, x, u, pd), ocp.n_x)
         Lx = trace("running_cost", call("running_cost", ocp.L, t, x, u, pd), 1)
@@ -399,9 +408,13 @@ class OCPFunctions:
         self.fL = ca.Function("fL", args, [ca.vertcat(fx, Lx)], names, ["xdot_L"])
         self.f_u = ca.Function("f_u", args, [ca.jacobian(fx, u)], names, ["df_du"])
         self.invariants = {
-            k: ca.Function(f"inv_{k}", args,
-                           [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)],
-                           names, ["r"])
+            k: ca.Function(
+                f"inv_{k}",
+                args,
+                [trace(f"invariants[{k!r}]", call(f"invariants[{k!r}]", fn, t, x, u, *ocp._args(pd)), 1)],
+                names,
+                ["r"],
+            )
             for k, fn in ocp.invariants.items()
         }
 

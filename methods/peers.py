@@ -91,21 +91,24 @@ class PythonControl(Method):
         if ocp.n_u == 0:
             raise ValueError("`n_u` = 0: python-control's solve_ocp needs at least one input")
         if ocp.free_final_time:
-            raise ValueError("`t_final` = None (free final time) cannot be expressed in python-control's "
-                             "solve_ocp: it optimises over fixed time points")
+            raise ValueError(
+                "`t_final` = None (free final time) cannot be expressed in python-control's "
+                "solve_ocp: it optimises over fixed time points"
+            )
         free = [i for i, v in enumerate(ocp.x_initial) if v is None]
         if free:
-            raise ValueError(f"`x_initial` entries {free} are free: python-control's solve_ocp fixes the "
-                             "whole initial state")
+            raise ValueError(
+                f"`x_initial` entries {free} are free: python-control's solve_ocp fixes the whole initial state"
+            )
         fns = ocp.functions()
         t, x, u = ca.SX.sym("t"), ca.SX.sym("x", ocp.n_x), ca.SX.sym("u", ocp.n_u)
         p = ca.SX.sym("p", len(ocp.parameters))
         if ca.depends_on(fns.L(t, x, u, p), t):
-            raise ValueError("`running_cost` depends on t: python-control's integral cost is a function "
-                             "of (x, u) only")
+            raise ValueError("`running_cost` depends on t: python-control's integral cost is a function of (x, u) only")
         if fns.n_g and ca.depends_on(fns.g(t, x, u, p), t):
-            raise ValueError("`path_constraints` depend on t: python-control's trajectory constraints "
-                             "are functions of (x, u) only")
+            raise ValueError(
+                "`path_constraints` depend on t: python-control's trajectory constraints are functions of (x, u) only"
+            )
 
     def _solve(self, ocp: OCP, guess: Guess) -> Solution:
         self._check_expressible(ocp)
@@ -134,8 +137,7 @@ class PythonControl(Method):
                 trajectory.append(make(sys, lo, hi))
                 n_rows += finite
         if fns.n_g:
-            trajectory.append(scipy.optimize.NonlinearConstraint(
-                lambda x, u: g(0.0, x, u, pvec), 0.0, np.inf))
+            trajectory.append(scipy.optimize.NonlinearConstraint(lambda x, u: g(0.0, x, u, pvec), 0.0, np.inf))
             n_rows += fns.n_g
         fixed = [i for i, v in enumerate(ocp.x_final) if v is not None]
         terminal = []
@@ -152,13 +154,23 @@ class PythonControl(Method):
             # A failed solve is reported as success=False with SLSQP's message.
             warnings.filterwarnings("ignore", message="unable to solve optimal control problem")
             res = opt.solve_ocp(
-                sys, timepts, np.array(ocp.x_initial, dtype=float), integral_cost,
-                trajectory_constraints=trajectory or None, terminal_cost=terminal_cost,
-                terminal_constraints=terminal or None, initial_guess=initial_guess,
-                trajectory_method="collocation", squeeze=False, print_summary=self.opts["verbose"],
+                sys,
+                timepts,
+                np.array(ocp.x_initial, dtype=float),
+                integral_cost,
+                trajectory_constraints=trajectory or None,
+                terminal_cost=terminal_cost,
+                terminal_constraints=terminal or None,
+                initial_guess=initial_guess,
+                trajectory_method="collocation",
+                squeeze=False,
+                print_summary=self.opts["verbose"],
                 minimize_method="SLSQP",
-                minimize_options={"ftol": self.opts["tol"], "maxiter": self.opts["max_iter"],
-                                  "disp": self.opts["verbose"]},
+                minimize_options={
+                    "ftol": self.opts["tol"],
+                    "maxiter": self.opts["max_iter"],
+                    "disp": self.opts["verbose"],
+                },
             )
         solve_time = time.perf_counter() - t0
 
@@ -178,8 +190,17 @@ class PythonControl(Method):
             "n_constraints": n_x * N + n_rows * N + len(fixed),
         }
         return Solution(
-            success=bool(res.success), status=str(res.message), cost=float(res.cost),
-            t=timepts, x=X, u=U, t_final=tf, costate=None, stats=stats, method=self.name, ocp=ocp,
+            success=bool(res.success),
+            status=str(res.message),
+            cost=float(res.cost),
+            t=timepts,
+            x=X,
+            u=U,
+            t_final=tf,
+            costate=None,
+            stats=stats,
+            method=self.name,
+            ocp=ocp,
             state_interpolant=_TrapezoidState(timepts, X, F),
             control_interpolant=lambda t: np.column_stack([np.interp(t, timepts, U[:, i]) for i in range(n_u)]),
             breakpoints=timepts.copy(),
@@ -201,4 +222,4 @@ class _TrapezoidState:
         h = (self.t[k + 1] - self.t[k])[:, None]
         tau = (t - self.t[k])[:, None]
         fk, fk1 = self.f[k], self.f[k + 1]
-        return self.x[k] + fk * tau + (fk1 - fk) * tau ** 2 / (2 * h)
+        return self.x[k] + fk * tau + (fk1 - fk) * tau**2 / (2 * h)

@@ -132,8 +132,10 @@ class MultiPhaseOCP:
             if not isinstance(ph, OCP):
                 raise ValueError(f"`phases[{i}]` must be a methods.OCP, got {type(ph).__name__}")
             if (ph.n_x, ph.n_u) != (phases[0].n_x, phases[0].n_u):
-                raise ValueError(f"`phases[{i}]` has n_x={ph.n_x}, n_u={ph.n_u}; `phases[0]` has "
-                                 f"n_x={phases[0].n_x}, n_u={phases[0].n_u}: all phases must have the same sizes")
+                raise ValueError(
+                    f"`phases[{i}]` has n_x={ph.n_x}, n_u={ph.n_u}; `phases[0]` has "
+                    f"n_x={phases[0].n_x}, n_u={phases[0].n_u}: all phases must have the same sizes"
+                )
         params = {}
         for k, v in dict(self.parameters or {}).items():
             if not isinstance(k, str) or not k:
@@ -148,8 +150,10 @@ class MultiPhaseOCP:
         shared = []
         for i, ph in enumerate(phases):
             if ph.parameters and set(ph.parameters) != set(params):
-                raise ValueError(f"`phases[{i}].parameters` {sorted(ph.parameters)} must be empty or the shared "
-                                 f"`parameters` {sorted(params)}")
+                raise ValueError(
+                    f"`phases[{i}].parameters` {sorted(ph.parameters)} must be empty or the shared "
+                    f"`parameters` {sorted(params)}"
+                )
             # The same callables, so the same structure: only the values change.
             shared.append(dataclasses.replace(ph, parameters=dict(params)) if params or ph.parameters else ph)
         set_("phases", tuple(shared))
@@ -165,8 +169,10 @@ class MultiPhaseOCP:
                     raise ValueError(f"`links[{j}]` must be a pair (i, fn)")
                 i, fn = item
                 if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n - 1:
-                    raise ValueError(f"`links[{j}]`: the phase index must be an integer in [0, {n - 2}] "
-                                     f"(the end of phase i meets the start of phase i + 1), got {i!r}")
+                    raise ValueError(
+                        f"`links[{j}]`: the phase index must be an integer in [0, {n - 2}] "
+                        f"(the end of phase i meets the start of phase i + 1), got {i!r}"
+                    )
                 if not callable(fn):
                     raise ValueError(f"`links[{j}]`: the link function must be callable: fn(end, start, p)")
                 links.append((int(i), fn))
@@ -179,15 +185,26 @@ class MultiPhaseOCP:
     def _trace(self, j: int, fn: Callable) -> ca.Function:
         """Link ``j`` as ``F(t_e, x_e, u_e, t_s, x_s, u_s, p) -> residual`` (SX, traced once)."""
         ph = self.phases[0]
-        args = [ca.SX.sym(n, k) for n, k in (("t_end", 1), ("x_end", ph.n_x), ("u_end", ph.n_u),
-                                               ("t_start", 1), ("x_start", ph.n_x), ("u_start", ph.n_u))]
+        args = [
+            ca.SX.sym(n, k)
+            for n, k in (
+                ("t_end", 1),
+                ("x_end", ph.n_x),
+                ("u_end", ph.n_u),
+                ("t_start", 1),
+                ("x_start", ph.n_x),
+                ("u_start", ph.n_u),
+            )
+        ]
         p = ca.SX.sym("p", len(self.parameters))
         try:
             r = fn(Endpoint(*args[:3]), Endpoint(*args[3:]), {k: p[i] for i, k in enumerate(self.parameters)})
             r = ca.SX(r) if not isinstance(r, ca.SX) else r
         except Exception as exc:
-            raise ValueError(f"`links[{j}]` failed on CasADi symbols ({type(exc).__name__}: {exc}); it must "
-                             "return a scalar or column vector written with casadi operations") from exc
+            raise ValueError(
+                f"`links[{j}]` failed on CasADi symbols ({type(exc).__name__}: {exc}); it must "
+                "return a scalar or column vector written with casadi operations"
+            ) from exc
         if r.is_row() and not r.is_column():
             r = r.T
         if not r.is_column() or r.numel() == 0:
@@ -282,9 +299,11 @@ class MultiPhaseSolution(Solution):
     link_errors: list = dataclasses.field(default_factory=list)
 
     def __repr__(self) -> str:
-        return (f"MultiPhaseSolution(method={self.method!r}, phases={len(self.phases)}, success={self.success}, "
-                f"verified={self.verified}, cost={self.cost:.10g}, t_final={self.t_final:.6g} s, "
-                f"max_error={self.max_error():.2e})")
+        return (
+            f"MultiPhaseSolution(method={self.method!r}, phases={len(self.phases)}, success={self.success}, "
+            f"verified={self.verified}, cost={self.cost:.10g}, t_final={self.t_final:.6g} s, "
+            f"max_error={self.max_error():.2e})"
+        )
 
 
 class _Across:
@@ -328,8 +347,9 @@ class _Composite(NLPBuilder):
                 self.g_names.append((f"{name}@{i}", start + a, start + c))
             start += sum(len(lb) for lb, _ in b.g_bounds)
         self.objective = sum((b.objective for b in builders), sym(0))
-        self.pvec = ca.vertcat(*[ca.vertcat(b.pvec, b._tf_param if b._tf_param is not None else sym(0, 1))
-                                 for b in builders])
+        self.pvec = ca.vertcat(
+            *[ca.vertcat(b.pvec, b._tf_param if b._tf_param is not None else sym(0, 1)) for b in builders]
+        )
         self._tf_param = None
         self._n_w = sum(b._n_w for b in builders)
 
@@ -353,7 +373,7 @@ def _endpoints(method: DirectMethod, b: NLPBuilder, layout) -> tuple[Endpoint, E
         first, last = segs[0], segs[-1]
         n0, n1 = len(first["colloc"]), len(last["colloc"])
         u0 = (_at(first, -1.0) @ U[:n0, :]).T
-        u1 = (_at(last, 1.0) @ U[U.shape[0] - n1:, :]).T
+        u1 = (_at(last, 1.0) @ U[U.shape[0] - n1 :, :]).T
     t_start = 0 if b.t0 is None else b.t0
     return Endpoint(t_start, X[0, :].T, u0), Endpoint(b.times(1), X[-1, :].T, u1)
 
@@ -391,13 +411,18 @@ def solve_phases(mp: MultiPhaseOCP, method: type, guess=None, phase_options=None
     """
     name = getattr(method, "name", method)
     if not (isinstance(method, type) and issubclass(method, DirectMethod)):
-        raise ValueError(f"method {name!r} does not solve multi-phase problems (MultiPhaseOCP); use a direct "
-                         "method: lgl, lg, lgr, cgl, trapezoid, hermite-simpson or multiple-shooting")
+        raise ValueError(
+            f"method {name!r} does not solve multi-phase problems (MultiPhaseOCP); use a direct "
+            "method: lgl, lg, lgr, cgl, trapezoid, hermite-simpson or multiple-shooting"
+        )
     n = mp.n_phases
     if phase_options is None:
         phase_options = [{}] * n
-    if not isinstance(phase_options, (list, tuple)) or len(phase_options) != n \
-            or not all(isinstance(o, dict) for o in phase_options):
+    if (
+        not isinstance(phase_options, (list, tuple))
+        or len(phase_options) != n
+        or not all(isinstance(o, dict) for o in phase_options)
+    ):
         raise ValueError(f"`phase_options` must be a list of one dict per phase ({n} phases), got {phase_options!r}")
     methods = [method(**{**options, **o}) for o in phase_options]
     guesses = _phase_guesses(mp, guess)
@@ -420,8 +445,10 @@ def _phase_guesses(mp: MultiPhaseOCP, guess) -> list[Guess]:
     if guess is None:
         guess = [None] * mp.n_phases
     if not isinstance(guess, (list, tuple)) or len(guess) != mp.n_phases:
-        raise ValueError("`guess` of a MultiPhaseOCP must be a MultiPhaseSolution, a list of one guess per "
-                         f"phase ({mp.n_phases}), or None")
+        raise ValueError(
+            "`guess` of a MultiPhaseOCP must be a MultiPhaseSolution, a list of one guess per "
+            f"phase ({mp.n_phases}), or None"
+        )
     return [Guess.from_user(ph, g) for ph, g in zip(mp.phases, guess)]
 
 
@@ -431,8 +458,11 @@ def _stretched(ph: OCP, sol: Solution) -> Guess:
     d_old = sol.t_final - sol.t_initial
     d_new = ph.t_final if ph.t_final is not None else min(max(d_old, ph.t_final_bounds[0]), ph.t_final_bounds[1])
     k, t0 = d_old / d_new, sol.t_initial
-    return Guess(lambda t: sol.state_at(t0 + np.asarray(t, dtype=float) * k),
-                 lambda t: sol.control_at(t0 + np.asarray(t, dtype=float) * k), d_new)
+    return Guess(
+        lambda t: sol.state_at(t0 + np.asarray(t, dtype=float) * k),
+        lambda t: sol.control_at(t0 + np.asarray(t, dtype=float) * k),
+        d_new,
+    )
 
 
 def _key(mp: MultiPhaseOCP, methods) -> tuple:
@@ -464,10 +494,20 @@ def _build(mp: MultiPhaseOCP, methods) -> _Built:
         nlp.constrain(F(e.t, e.x, e.u, s.t, s.x, s.u, pvec), name=f"link_{j}")
     w, p = nlp.nlp()["x"], nlp.nlp()["p"]
     costs = ca.Function("phase_costs", [w, p], [ca.vertcat(*[b.objective for b in builders])])
-    solver = ca.nlpsol(f"{m0.name.replace('-', '_')}_phases_nlp", "ipopt", nlp.nlp(),
-                       {**m0._solver_options(graph), **nlp.derivatives(m0._jit())})
-    built = _Built(nlp, solver, {"builders": builders, "layouts": layouts, "costs": costs},
-                   time.perf_counter() - t_start, mp, graph)
+    solver = ca.nlpsol(
+        f"{m0.name.replace('-', '_')}_phases_nlp",
+        "ipopt",
+        nlp.nlp(),
+        {**m0._solver_options(graph), **nlp.derivatives(m0._jit())},
+    )
+    built = _Built(
+        nlp,
+        solver,
+        {"builders": builders, "layouts": layouts, "costs": costs},
+        time.perf_counter() - t_start,
+        mp,
+        graph,
+    )
     DirectMethod._cache.put(key, built)
     return built
 
@@ -505,37 +545,68 @@ def _solve_once(mp: MultiPhaseOCP, methods, guesses, prior=None) -> MultiPhaseSo
     ow = og = 0
     for i, (m, b, lay, ph) in enumerate(zip(methods, builders, layouts, mp.phases)):
         n_w, n_g = b._n_w, sum(len(lb) for lb, _ in b.g_bounds)
-        wi, gi = w[ow:ow + n_w], lam_g[og:og + n_g]
+        wi, gi = w[ow : ow + n_w], lam_g[og : og + n_g]
         ow, og = ow + n_w, og + n_g
         dur = float(b.value("tf", wi)[0, 0]) if ph.free_final_time else ph.t_final
         pp = m._unpack(b, lay, wi, gi, dur, ph.parameter_vector, t0=times[-1])
         times.append(times[-1] + dur)
-        phases.append(Solution(
-            success=success, status=status, cost=float(costs[i]), t=pp["t"], x=pp["x"], u=pp["u"],
-            t_final=times[-1], costate=pp.get("costate"), stats={"method": m.name, "phase": i}, method=m.name,
-            ocp=ph, state_interpolant=pp["state_interpolant"], control_interpolant=pp["control_interpolant"],
-            breakpoints=pp.get("breakpoints"), extras=pp.get("extras", {}), t_initial=times[-2]))
+        phases.append(
+            Solution(
+                success=success,
+                status=status,
+                cost=float(costs[i]),
+                t=pp["t"],
+                x=pp["x"],
+                u=pp["u"],
+                t_final=times[-1],
+                costate=pp.get("costate"),
+                stats={"method": m.name, "phase": i},
+                method=m.name,
+                ocp=ph,
+                state_interpolant=pp["state_interpolant"],
+                control_interpolant=pp["control_interpolant"],
+                breakpoints=pp.get("breakpoints"),
+                extras=pp.get("extras", {}),
+                t_initial=times[-2],
+            )
+        )
     times = np.array(times)
     lams = [ph.costate for ph in phases]
     stats = {
-        "method": m0.name, "phases": mp.n_phases,
-        "build_time_s": built.build_time_s if fresh else 0.0, "graph": built.graph,
-        "dual_warm_start": warm, "dual_warm_start_build_time_s": warm_build,
-        "solve_time_s": solve_time, **_solver_times(st),
+        "method": m0.name,
+        "phases": mp.n_phases,
+        "build_time_s": built.build_time_s if fresh else 0.0,
+        "graph": built.graph,
+        "dual_warm_start": warm,
+        "dual_warm_start_build_time_s": warm_build,
+        "solve_time_s": solve_time,
+        **_solver_times(st),
         "iterations": it if 0 <= (it := int(st.get("iter_count", -1))) <= m0.opts["max_iter"] else -1,
-        "n_variables": w.size, "n_constraints": lam_g.size,
+        "n_variables": w.size,
+        "n_constraints": lam_g.size,
     }
     return MultiPhaseSolution(
-        success=success, status=status, cost=float(res["f"]),
-        t=np.concatenate([ph.t for ph in phases]), x=np.vstack([ph.x for ph in phases]),
-        u=np.vstack([np.asarray(ph.u).reshape(len(ph.t), -1) for ph in phases]), t_final=float(times[-1]),
+        success=success,
+        status=status,
+        cost=float(res["f"]),
+        t=np.concatenate([ph.t for ph in phases]),
+        x=np.vstack([ph.x for ph in phases]),
+        u=np.vstack([np.asarray(ph.u).reshape(len(ph.t), -1) for ph in phases]),
+        t_final=float(times[-1]),
         costate=None if any(lam is None for lam in lams) else np.vstack(lams),
-        stats=stats, method=m0.name, ocp=mp,
-        state_interpolant=_Across(phases, times, "state_at"), control_interpolant=_Across(phases, times, "control_at"),
-        breakpoints=np.unique(np.concatenate([ph.breakpoints for ph in phases if ph.breakpoints is not None]
-                                             + [times])),
+        stats=stats,
+        method=m0.name,
+        ocp=mp,
+        state_interpolant=_Across(phases, times, "state_at"),
+        control_interpolant=_Across(phases, times, "control_at"),
+        breakpoints=np.unique(
+            np.concatenate([ph.breakpoints for ph in phases if ph.breakpoints is not None] + [times])
+        ),
         extras={"nlp_point": {"key": key, "w": w, "lam_x": np.asarray(res["lam_x"]).ravel(), "lam_g": lam_g}},
-        problem=ProblemInfo.of(mp.phases[0]), phases=phases, phase_times=times)
+        problem=ProblemInfo.of(mp.phases[0]),
+        phases=phases,
+        phase_times=times,
+    )
 
 
 def _verify(sol: MultiPhaseSolution, methods, mp: MultiPhaseOCP) -> Verification:
@@ -545,8 +616,9 @@ def _verify(sol: MultiPhaseSolution, methods, mp: MultiPhaseOCP) -> Verification
     checks = []
     for m, ph in zip(methods, sol.phases):
         o = m.opts
-        ph.verification = verify(ph, tol=o["verify_tol"], deviation_tol=o["deviation_tol"],
-                                 integrator=o["verify_integrator"])
+        ph.verification = verify(
+            ph, tol=o["verify_tol"], deviation_tol=o["deviation_tol"], integrator=o["verify_integrator"]
+        )
         checks.append(ph.verification)
 
     def applied(ph, t):
@@ -563,22 +635,31 @@ def _verify(sol: MultiPhaseSolution, methods, mp: MultiPhaseOCP) -> Verification
         if not err <= tol:
             failed.append(f"link {j} (phase {i} to {i + 1}) residual {err:.2e} > {tol:.0e}")
     failed = [f"phase {i}: {c.message}" for i, c in enumerate(checks) if not c.passed] + failed
-    worst = lambda field: float(max((getattr(c, field) for c in checks),  # noqa: E731
-                                    key=lambda e: math.inf if math.isnan(e) else e))
+
+    def worst(field):
+        return float(max((getattr(c, field) for c in checks), key=lambda e: math.inf if math.isnan(e) else e))
+
     drift = {}
     for c in checks:
         for k, d in c.invariant_drift.items():
             drift[k] = max(drift.get(k, 0.0), d, key=lambda e: math.inf if math.isnan(e) else e)
     cost_re = float(sum(c.cost_reintegrated for c in checks))
     sol.verification = Verification(
-        terminal_error=worst("terminal_error"), boundary_error=worst("boundary_error"),
-        max_state_deviation=worst("max_state_deviation"), cost_reintegrated=cost_re,
+        terminal_error=worst("terminal_error"),
+        boundary_error=worst("boundary_error"),
+        max_state_deviation=worst("max_state_deviation"),
+        cost_reintegrated=cost_re,
         cost_error=abs(cost_re - sol.cost) / max(1.0, abs(sol.cost)) if math.isfinite(sol.cost) else math.inf,
-        invariant_drift=drift, path_violation=worst("path_violation"),
-        state_bound_violation=worst("state_bound_violation"), control_overshoot=worst("control_overshoot"),
-        tol=checks[0].tol, deviation_tol=checks[0].deviation_tol, passed=not failed,
+        invariant_drift=drift,
+        path_violation=worst("path_violation"),
+        state_bound_violation=worst("state_bound_violation"),
+        control_overshoot=worst("control_overshoot"),
+        tol=checks[0].tol,
+        deviation_tol=checks[0].deviation_tol,
+        passed=not failed,
         message="ok" if not failed else "failed: " + "; ".join(failed),
-        reintegration="+".join(sorted({c.reintegration for c in checks})))
+        reintegration="+".join(sorted({c.reintegration for c in checks})),
+    )
     sol.stats["verify_time_s"] = time.perf_counter() - t_start
     return sol.verification
 
@@ -599,8 +680,12 @@ def _next_mesh(m: DirectMethod, mesh: Mesh, estimate, target: float, force: bool
     """The refined mesh of one phase; ``force``: every segment refined as if its error
     were ten times the target when the estimates alone change nothing."""
     errors, switches, _, duration = estimate
-    step = lambda e: refine(mesh, e, target, min_nodes=m.opts["mesh_min_nodes"],  # noqa: E731
-                            max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order)
+
+    def step(e):
+        return refine(
+            mesh, e, target, min_nodes=m.opts["mesh_min_nodes"], max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order
+        )
+
     refined = step(errors)
     if refined == mesh and force:
         refined = step(np.maximum(errors, 10 * target))
@@ -632,26 +717,33 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
         sol = _solve_once(mp, fixed, guesses, prior)
         for k in totals:
             totals[k] += max(0, sol.stats.get(k) or 0)
-        row = {"iteration": it, "meshes": [None if mesh is None else mesh.as_dict() for mesh in meshes],
-               "success": sol.success}
+        row = {
+            "iteration": it,
+            "meshes": [None if mesh is None else mesh.as_dict() for mesh in meshes],
+            "success": sol.success,
+        }
         history.append(row)
         if not sol.success:
             status = f"stopped: the NLP failed on mesh iteration {it} ({sol.status})"
             break
-        estimates = [_estimate(m, mesh, ph) if m.adaptive else None
-                     for m, mesh, ph in zip(methods, meshes, sol.phases)]
-        row.update(max_errors=[None if e is None else float(np.max(e[0])) for e in estimates],
-                   switch_residuals=[None if e is None else e[2] for e in estimates])
-        within = [e is None or (float(np.max(e[0])) <= t and e[2] <= math.sqrt(10 * t))
-                  for e, t in zip(estimates, targets)]
+        estimates = [_estimate(m, mesh, ph) if m.adaptive else None for m, mesh, ph in zip(methods, meshes, sol.phases)]
+        row.update(
+            max_errors=[None if e is None else float(np.max(e[0])) for e in estimates],
+            switch_residuals=[None if e is None else e[2] for e in estimates],
+        )
+        within = [
+            e is None or (float(np.max(e[0])) <= t and e[2] <= math.sqrt(10 * t)) for e, t in zip(estimates, targets)
+        ]
         failed = set()
         if all(within):
             check = _verify(sol, methods, mp) if o["verify"] else None
             row["verified"] = None if check is None else bool(check.passed)
             if check is None or check.passed or it == o["max_mesh_iterations"]:
-                status = (f"converged: every phase within its mesh_tol at iteration {it}"
-                          + ("" if check is None or check.passed else
-                             "; its solution failed verification, and max_mesh_iterations is spent"))
+                status = f"converged: every phase within its mesh_tol at iteration {it}" + (
+                    ""
+                    if check is None or check.passed
+                    else "; its solution failed verification, and max_mesh_iterations is spent"
+                )
                 break
             # Within the estimates but not verified (they restart each segment from the
             # solution's state, so over many segments they can add up past verify_tol):
@@ -659,21 +751,31 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
             failed = {i for i, ph in enumerate(sol.phases) if not ph.verification.passed} or set(range(len(meshes)))
             targets = [t / REFINE_MARGIN if i in failed else t for i, t in enumerate(targets)]
         elif it == o["max_mesh_iterations"]:
-            status = (f"not converged after {it} refinements (max_mesh_iterations): max error estimates "
-                      f"{row['max_errors']}, switch residuals {row['switch_residuals']}")
+            status = (
+                f"not converged after {it} refinements (max_mesh_iterations): max error estimates "
+                f"{row['max_errors']}, switch residuals {row['switch_residuals']}"
+            )
             break
-        new = [mesh if e is None else _next_mesh(m, mesh, e, t, force=i in failed)
-               for i, (m, mesh, e, t) in enumerate(zip(methods, meshes, estimates, targets))]
+        new = [
+            mesh if e is None else _next_mesh(m, mesh, e, t, force=i in failed)
+            for i, (m, mesh, e, t) in enumerate(zip(methods, meshes, estimates, targets))
+        ]
         if new == meshes:
-            status = f"stalled at iteration {it}: the refinement returns the same meshes; max error estimates " \
-                     f"{row['max_errors']}"
+            status = (
+                f"stalled at iteration {it}: the refinement returns the same meshes; max error estimates "
+                f"{row['max_errors']}"
+            )
             break
         meshes, prior = new, sol
         guesses = [_stretched(ph_ocp, ph) for ph_ocp, ph in zip(mp.phases, sol.phases)]
     if o["verify"] and sol.verification is None:
         _verify(sol, methods, mp)
     sol.stats.update(totals)
-    sol.stats.update(mesh=[None if mesh is None else mesh.as_dict() for mesh in meshes], mesh_history=history,
-                     mesh_status=status, mesh_converged=status.startswith("converged"),
-                     mesh_time_s=time.perf_counter() - t_start)
+    sol.stats.update(
+        mesh=[None if mesh is None else mesh.as_dict() for mesh in meshes],
+        mesh_history=history,
+        mesh_status=status,
+        mesh_converged=status.startswith("converged"),
+        mesh_time_s=time.perf_counter() - t_start,
+    )
     return sol

@@ -75,8 +75,9 @@ def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = Tr
     else:
         axes = [ax] if isinstance(ax, Axes) else list(np.ravel(np.asarray(ax, dtype=object)))
         if len(axes) != len(kinds) or not all(isinstance(a, Axes) for a in axes):
-            raise ValueError(f"`ax` must hold {len(kinds)} matplotlib Axes, one for each of {list(kinds)}; "
-                             f"got {len(axes)} item(s)")
+            raise ValueError(
+                f"`ax` must hold {len(kinds)} matplotlib Axes, one for each of {list(kinds)}; got {len(axes)} item(s)"
+            )
         fig = axes[0].figure
 
     td = np.unique(np.concatenate([np.linspace(0.0, sol.t_final, DENSE_POINTS), sol.t]))
@@ -85,12 +86,20 @@ def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = Tr
         label = KINDS[kind]
         if kind == "x":
             scale, unit = _display(getattr(info, "state_units", None), len(sol.state_names))
-            _curves(a, sol.state_names, td, sol.state_at(td) * scale, sol.t, sol.x * scale,
-                    _scaled(info.x_bounds, scale))
+            _curves(
+                a, sol.state_names, td, sol.state_at(td) * scale, sol.t, sol.x * scale, _scaled(info.x_bounds, scale)
+            )
         elif kind == "u":
             scale, unit = _display(getattr(info, "control_units", None), len(sol.control_names))
-            _curves(a, sol.control_names, td, sol.control_at(td) * scale, sol.t,
-                    np.asarray(sol.u, dtype=float).reshape(len(sol.t), -1) * scale, _scaled(info.u_bounds, scale))
+            _curves(
+                a,
+                sol.control_names,
+                td,
+                sol.control_at(td) * scale,
+                sol.t,
+                np.asarray(sol.u, dtype=float).reshape(len(sol.t), -1) * scale,
+                _scaled(info.u_bounds, scale),
+            )
         else:
             unit = None
             for name, lam in zip(sol.state_names, sol.costate.T):

@@ -26,6 +26,7 @@ def git_head(root: Path) -> tuple[str, bool] | None:
 
     A folder inside some other repository (a copy of the sources unpacked in one,
     say) is not taken for a checkout of its own."""
+
     def git(*args):
         return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10)
 

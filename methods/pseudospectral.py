@@ -232,31 +232,44 @@ class Pseudospectral(DirectMethod):
             m = cls.scheme.min_nodes
             cls.min_nodes = m
             cls.options = {
-                **DirectMethod.options, **mesh_options(m, 40, "collocation points per segment"),
+                **DirectMethod.options,
+                **mesh_options(m, 40, "collocation points per segment"),
                 "knots": Option(
-                    None, (str, list, tuple, type(None)), _knots_check,
-                    'None, one of "fixed", "free", or one entry per interior break: None (fixed) or a bracket '
-                    "[lo, hi]",
+                    None,
+                    (str, list, tuple, type(None)),
+                    _knots_check,
+                    'None, one of "fixed", "free", or one entry per interior break: None (fixed) or a bracket [lo, hi]',
                     'segment breaks as decision variables: "free" lets the NLP place every interior break of '
                     "`segments` within the midpoints to its neighbours (Ross and Fahroo's soft knots); a list "
                     "gives each break's bracket (fractions of the final time) or None for a fixed break. "
                     'Adaptive meshes: "free" puts free knots at the switches, "fixed" places breaks at the '
                     "estimated switches; None: fixed on fixed meshes, and on adaptive ones free for lg and lgr, "
-                    "placed for lgl and cgl"),
+                    "placed for lgl and cgl",
+                ),
                 "bound_arcs": Option(
-                    None, (list, tuple, type(None)), _bound_arcs_check,
+                    None,
+                    (list, tuple, type(None)),
+                    _bound_arcs_check,
                     "None, or one list per segment with one of -1, 0, +1 per control",
                     "fix a control to its upper (+1) or lower (-1) bound on a segment (an arc known to be "
-                    "saturated: adaptive meshes set it, so a free knot at the arc's end finds the switch)"),
+                    "saturated: adaptive meshes set it, so a free knot at the arc's end finds the switch)",
+                ),
                 "state_arcs": Option(
-                    None, (list, tuple, type(None)), _bound_arcs_check,
+                    None,
+                    (list, tuple, type(None)),
+                    _bound_arcs_check,
                     "None, or one list per segment with one of -1, 0, +1 per state",
                     "hold a state on its upper (+1) or lower (-1) bound over a segment (an arc on a state bound: "
-                    "adaptive meshes set it, so free knots at the arc's ends find its junctions)"),
+                    "adaptive meshes set it, so free knots at the arc's ends find its junctions)",
+                ),
                 "control_bounds_between": Option(
-                    None, (bool, type(None)), None, "True, False or None",
+                    None,
+                    (bool, type(None)),
+                    None,
+                    "True, False or None",
                     "also bound the control polynomial midway between its points and at the segment ends "
-                    "(None: on adaptive meshes only), so it cannot overshoot a bound there"),
+                    "(None: on adaptive meshes only), so it cannot overshoot a bound there",
+                ),
             }
 
     def __init__(self, **options):
@@ -265,15 +278,20 @@ class Pseudospectral(DirectMethod):
         if knots == "free":
             self.mesh = self.mesh.with_free_knots()
         elif isinstance(knots, (list, tuple)):
-            self.mesh = Mesh(self.mesh.breaks, self.mesh.nodes,
-                             tuple(None if k is None else (float(k[0]), float(k[1])) for k in knots))
+            self.mesh = Mesh(
+                self.mesh.breaks,
+                self.mesh.nodes,
+                tuple(None if k is None else (float(k[0]), float(k[1])) for k in knots),
+            )
         if self.opts["bound_arcs"] is not None:
-            self.mesh = dataclasses.replace(self.mesh, bound_arcs=tuple(tuple(int(v) for v in r)
-                                                                        for r in self.opts["bound_arcs"]))
+            self.mesh = dataclasses.replace(
+                self.mesh, bound_arcs=tuple(tuple(int(v) for v in r) for r in self.opts["bound_arcs"])
+            )
             self.opts["bound_arcs"] = [list(r) for r in self.mesh.bound_arcs] or None
         if self.opts["state_arcs"] is not None:
-            self.mesh = dataclasses.replace(self.mesh, state_arcs=tuple(tuple(int(v) for v in r)
-                                                                        for r in self.opts["state_arcs"]))
+            self.mesh = dataclasses.replace(
+                self.mesh, state_arcs=tuple(tuple(int(v) for v in r) for r in self.opts["state_arcs"])
+            )
             self.opts["state_arcs"] = [list(r) for r in self.mesh.state_arcs] or None
         # One spelling per mesh, so equal meshes share one built NLP.
         if self.mesh.knots:
@@ -293,15 +311,18 @@ class Pseudospectral(DirectMethod):
         for k, sg in enumerate(segs):
             colloc, poly, w = sg["colloc"], sg["poly"], sg["w"]
             m, nc = len(sg["pts"]) - 1, len(colloc)
-            Xk = X[x0:x0 + m + 1, :]
-            Uk = U[u0:u0 + nc, :]
+            Xk = X[x0 : x0 + m + 1, :]
+            Uk = U[u0 : u0 + nc, :]
             x0, u0 = x0 + m, u0 + nc
             Xc = Xk[colloc.tolist(), :]
             # A control collocated at a segment's end stays free there: with both ends
             # collocated (LGL, CGL) and every control fixed, the defects would outnumber
             # the free states.
-            ends = [j for j, c in enumerate(colloc) if sg["pts"][c] in (-1.0, 1.0)] if self.scheme.points in \
-                (nodes_mod.lgl, nodes_mod.cgl) else []
+            ends = (
+                [j for j, c in enumerate(colloc) if sg["pts"][c] in (-1.0, 1.0)]
+                if self.scheme.points in (nodes_mod.lgl, nodes_mod.cgl)
+                else []
+            )
             pinned = [u0 - nc + j for j in range(nc) if j not in ends]
             for i, side in enumerate(mesh.bound_arcs[k] if mesh.bound_arcs else ()):
                 if side:
@@ -326,10 +347,14 @@ class Pseudospectral(DirectMethod):
                 knots = np.unique(np.concatenate([[-1.0], pts_u, [1.0]]))
                 between = [knots[:-1] + (knots[1:] - knots[:-1]) * f for f in CHECK_FRACTIONS]
                 check = np.setdiff1d(np.concatenate(between + [knots]), pts_u)
-                V = b.variable(f"U_between_{k}", check.size, ocp.n_u, "u",
-                               s=breaks[k] + (check + 1) / 2 * (breaks[k + 1] - breaks[k]))
-                b.constrain(-V, linear=ca.DM(nodes_mod.interpolation_matrix(pts_u, check)) @ Uk,
-                            name="control_between")
+                V = b.variable(
+                    f"U_between_{k}",
+                    check.size,
+                    ocp.n_u,
+                    "u",
+                    s=breaks[k] + (check + 1) / 2 * (breaks[k + 1] - breaks[k]),
+                )
+                b.constrain(-V, linear=ca.DM(nodes_mod.interpolation_matrix(pts_u, check)) @ Uk, name="control_between")
         b.add_cost(cost)
         b.mayer(X[-1, :].T)
         return {"segs": segs}
@@ -345,17 +370,18 @@ class Pseudospectral(DirectMethod):
         x0 = u0 = 0
         for sg in segs:
             m, nc = len(sg["pts"]) - 1, len(sg["colloc"])
-            Xs.append(X[x0:x0 + m + 1])
-            Us.append(U[u0:u0 + nc])
+            Xs.append(X[x0 : x0 + m + 1])
+            Us.append(U[u0 : u0 + nc])
             x0, u0 = x0 + m, u0 + nc
-        state = PiecewisePolynomial(tf, [sg["pts"][sg["poly"]] for sg in segs],
-                                    [Xk[sg["poly"]] for Xk, sg in zip(Xs, segs)], breaks, t0)
+        state = PiecewisePolynomial(
+            tf, [sg["pts"][sg["poly"]] for sg in segs], [Xk[sg["poly"]] for Xk, sg in zip(Xs, segs)], breaks, t0
+        )
         control = PiecewisePolynomial(tf, [sg["pts"][sg["colloc"]] for sg in segs], Us, breaks, t0)
         # Where a node is collocated, report the NLP's own control, not the interpolant's.
         row = 0
         for k, (sg, Uk) in enumerate(zip(segs, Us)):
             m, colloc = len(sg["pts"]) - 1, sg["colloc"]
-            uk = control(t[row:row + m])
+            uk = control(t[row : row + m])
             uk[colloc[colloc < m]] = Uk[colloc < m]
             u_nodes.append(uk)
             row += m
@@ -368,11 +394,17 @@ class Pseudospectral(DirectMethod):
         nu_end = [lam_g[a:b_] for a, b_ in b.constraint_rows("end")]
         costate = self._costate(segs, nu, nu_end, X.shape[0]) if self.has_costate else None
         return {
-            "t": t, "x": X, "u": u_nodes, "costate": costate,
-            "state_interpolant": state, "control_interpolant": control,
+            "t": t,
+            "x": X,
+            "u": u_nodes,
+            "costate": costate,
+            "state_interpolant": state,
+            "control_interpolant": control,
             "breakpoints": t0 + breaks * tf,
-            "extras": {"defect_multipliers": nu,
-                       **({"knots": [float(breaks[j]) for j in mesh.free]} if mesh.free else {})},
+            "extras": {
+                "defect_multipliers": nu,
+                **({"knots": [float(breaks[j]) for j in mesh.free]} if mesh.free else {}),
+            },
         }
 
     def _costate(self, segs, nu, nu_end, rows):
@@ -422,8 +454,15 @@ def _knots_check(v) -> bool:
         return True
     if isinstance(v, str):
         return v in ("fixed", "free")
-    return all(k is None or (isinstance(k, (list, tuple)) and len(k) == 2
-                             and all(isinstance(e, (int, float)) and np.isfinite(e) for e in k)) for k in v)
+    return all(
+        k is None
+        or (
+            isinstance(k, (list, tuple))
+            and len(k) == 2
+            and all(isinstance(e, (int, float)) and np.isfinite(e) for e in k)
+        )
+        for k in v
+    )
 
 
 def _bound_arcs_check(v) -> bool:
@@ -456,8 +495,9 @@ def _break_symbols(b: NLPBuilder, mesh: Mesh) -> list:
 def _node_fractions(segs, breaks):
     """Normalised times of the state rows (each segment adds all its points but the
     last, which is the next segment's first) and, per segment, of its control rows."""
-    s = np.concatenate([breaks[k] + (sg["pts"][:-1] + 1) / 2 * (breaks[k + 1] - breaks[k])
-                        for k, sg in enumerate(segs)] + [[1.0]])
+    s = np.concatenate(
+        [breaks[k] + (sg["pts"][:-1] + 1) / 2 * (breaks[k + 1] - breaks[k]) for k, sg in enumerate(segs)] + [[1.0]]
+    )
     s_u = [breaks[k] + (sg["pts"][sg["colloc"]] + 1) / 2 * (breaks[k + 1] - breaks[k]) for k, sg in enumerate(segs)]
     return s, s_u
 

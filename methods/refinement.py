@@ -28,11 +28,20 @@ from typing import Callable
 
 import numpy as np
 
-from .mesh import (ACTIVE_TOL, REFINE_MARGIN, Mesh, place_switches, refine, saturated_arcs, segment_errors,
-                   state_arcs, switch_residual, switch_times)
+from .mesh import (
+    ACTIVE_TOL,
+    REFINE_MARGIN,
+    Mesh,
+    place_switches,
+    refine,
+    saturated_arcs,
+    segment_errors,
+    state_arcs,
+    switch_residual,
+    switch_times,
+)
 
-__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively",
-           "switch_times_of"]
+__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively", "switch_times_of"]
 
 
 class MeshOutcome(enum.Enum):
@@ -50,19 +59,19 @@ class MeshOutcome(enum.Enum):
 #: the loop's target); ``stats["mesh_status"]`` is the formatted message.
 MESSAGES = {
     MeshOutcome.CONVERGED: "converged: max error estimate {max_error:.2e} <= mesh_tol {mesh_tol:.0e}{tightened}, "
-                           "switch residual {switch_residual:.1e}, verified, at iteration {iteration}",
+    "switch residual {switch_residual:.1e}, verified, at iteration {iteration}",
     MeshOutcome.UNVERIFIED_AT_LIMIT: "not verified: the mesh meets mesh_tol {mesh_tol:.0e}{tightened} (max error "
-                                     "estimate {max_error:.2e}) but its solution failed verification, and "
-                                     "max_mesh_iterations is spent, at iteration {iteration}",
+    "estimate {max_error:.2e}) but its solution failed verification, and "
+    "max_mesh_iterations is spent, at iteration {iteration}",
     MeshOutcome.NLP_FAILED: "stopped: the NLP failed on mesh iteration {iteration} ({status})",
     MeshOutcome.ITERATION_LIMIT: "not converged after {iteration} refinements (max_mesh_iterations): max error "
-                                 "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}{tightened}), switch residual "
-                                 "{switch_residual:.1e}",
+    "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}{tightened}), switch residual "
+    "{switch_residual:.1e}",
     MeshOutcome.STALLED: "stalled at iteration {iteration}: the refinement returns the same mesh; max error "
-                         "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
+    "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
     MeshOutcome.NODE_LIMIT: "stopped at iteration {iteration}: the next mesh has {next_nodes} nodes, more than "
-                            "mesh_max_total_nodes {node_limit}; max error estimate {max_error:.2e} (mesh_tol "
-                            "{mesh_tol:.0e}{tightened}), switch residual {switch_residual:.1e}",
+    "mesh_max_total_nodes {node_limit}; max error estimate {max_error:.2e} (mesh_tol "
+    "{mesh_tol:.0e}{tightened}), switch residual {switch_residual:.1e}",
 }
 
 #: A free knot serves a switch when it lies within this fraction of its bracket's width
@@ -181,9 +190,10 @@ def solved_mesh(mesh: Mesh, sol) -> Mesh:
         breaks[j] = min(max(float(v), lo), hi)
     # Each bracket, held within the solved neighbours (a neighbouring free knot may have
     # moved into it) and around the knot itself.
-    knots = tuple(None if k is None else (min(max(k[0], breaks[j]), breaks[j + 1]),
-                                          max(min(k[1], breaks[j + 2]), breaks[j + 1]))
-                  for j, k in enumerate(mesh.knots))
+    knots = tuple(
+        None if k is None else (min(max(k[0], breaks[j]), breaks[j + 1]), max(min(k[1], breaks[j + 2]), breaks[j + 1]))
+        for j, k in enumerate(mesh.knots)
+    )
     return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs, mesh.state_arcs)
 
 
@@ -243,8 +253,7 @@ class PhRule:
 
     order = None
 
-    def __init__(self, *, min_nodes: int, max_nodes: int, integrator: str, own_costate: bool,
-                 free_knots: bool = True):
+    def __init__(self, *, min_nodes: int, max_nodes: int, integrator: str, own_costate: bool, free_knots: bool = True):
         self.min_nodes, self.max_nodes = min_nodes, max_nodes
         self.integrator, self.own_costate, self.free_knots = integrator, own_costate, free_knots
         self._unserved = 0  # free-knot solves in a row that left a switch unserved
@@ -254,8 +263,9 @@ class PhRule:
         errors = segment_errors(sol, solved, self.integrator)
         switches = sorted(switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
         arcs = (saturated_arcs(sol, solved, self.own_costate), state_arcs(sol, solved)) if self.free_knots else ()
-        return Estimate(solved, self._scale(errors, solved), switches, self._residual(solved, switches, sol.t_final),
-                        sol, arcs)
+        return Estimate(
+            solved, self._scale(errors, solved), switches, self._residual(solved, switches, sol.t_final), sol, arcs
+        )
 
     def _scale(self, errors, mesh):
         return errors
@@ -291,17 +301,20 @@ class PhRule:
         for ts in sorted(switches):
             if not distinct or ts / tf - distinct[-1] > SAME_SWITCH:
                 distinct.append(ts / tf)
-        crowded = {j for j in mesh.free
-                   if sum(mesh.knots[j - 1][0] < d < mesh.knots[j - 1][1] for d in distinct) > 1}
+        crowded = {j for j in mesh.free if sum(mesh.knots[j - 1][0] < d < mesh.knots[j - 1][1] for d in distinct) > 1}
         out, taken, last = [], set(crowded), None
         for ts in switches:
             s = ts / tf
             if last is not None and abs(s - last[0]) <= SAME_SWITCH:
                 out.append(last[1])
                 continue
-            near = [(abs(mesh.breaks[j] - s), j) for j in mesh.free if j not in taken
-                    and mesh.knots[j - 1][0] < s < mesh.knots[j - 1][1]
-                    and abs(mesh.breaks[j] - s) <= SERVE_FRACTION * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0])]
+            near = [
+                (abs(mesh.breaks[j] - s), j)
+                for j in mesh.free
+                if j not in taken
+                and mesh.knots[j - 1][0] < s < mesh.knots[j - 1][1]
+                and abs(mesh.breaks[j] - s) <= SERVE_FRACTION * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0])
+            ]
             j = min(near)[1] if near else None
             if j is not None:
                 taken.add(j)
@@ -316,8 +329,9 @@ class PhRule:
         # With free knots, every switch must lie in a knot's bracket, and the arcs the
         # solve shows saturated must be the ones it fixed (else a knot is only loosely
         # held: a free control on a saturated arc lets it slide).
-        return est.worst <= target and est.residual == 0.0 and \
-            est.arcs == (est.solved.bound_arcs, est.solved.state_arcs)
+        return (
+            est.worst <= target and est.residual == 0.0 and est.arcs == (est.solved.bound_arcs, est.solved.state_arcs)
+        )
 
     def next_mesh(self, est: Estimate, tf: float, target: float, force: bool = False) -> Mesh:
         """The mesh of the next solve: the ph rule on the errors, then a free knot at
@@ -328,8 +342,9 @@ class PhRule:
             errors = np.maximum(errors, 10 * target)
         # (Coarsening goes with free knots: the placed-break loop is kept as it was.)
         coarse = self._coarsen(mesh, errors, target) if self.free_knots and np.any(errors > target) else mesh
-        refined = refine(coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes,
-                         order=self.order)
+        refined = refine(
+            coarse, errors, tol=target, min_nodes=self.min_nodes, max_nodes=self.max_nodes, order=self.order
+        )
         if self.free_knots and mesh.free:
             self._unserved = self._unserved + 1 if est.residual > 0 else 0
             if self._unserved >= FREE_KNOT_ATTEMPTS:
@@ -345,23 +360,30 @@ class PhRule:
         wanted = []
         for ts, j in zip(est.switches, self._serving_knots(mesh, est.switches, tf)):
             s = ts / tf
-            if j is None or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j]) \
-                    < 1e-6 * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0]):
+            if j is None or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j]) < 1e-6 * (
+                mesh.knots[j - 1][1] - mesh.knots[j - 1][0]
+            ):
                 wanted.append(s)
             else:
                 wanted.append(mesh.breaks[j])
-        placed = place_switches(refined, [w * tf for w in sorted(wanted)], tf, default_nodes=self._split_nodes,
-                                min_width=1e-9)
+        placed = place_switches(
+            refined, [w * tf for w in sorted(wanted)], tf, default_nodes=self._split_nodes, min_width=1e-9
+        )
         free = [int(np.argmin(np.abs(np.asarray(placed.breaks) - w))) for w in wanted]
         placed = placed.with_free_knots([j for j in sorted(set(free)) if 0 < j < len(placed.breaks) - 1])
-        return dataclasses.replace(placed, bound_arcs=saturated_arcs(est.sol, placed, self.own_costate),
-                                   state_arcs=state_arcs(est.sol, placed))
+        return dataclasses.replace(
+            placed, bound_arcs=saturated_arcs(est.sol, placed, self.own_costate), state_arcs=state_arcs(est.sol, placed)
+        )
 
     _split_nodes = None
 
     def _coarsen(self, mesh: Mesh, errors, target: float) -> Mesh:
-        nodes = [max(self.min_nodes, n - max(1, math.ceil(math.log(target / e) / math.log(max(n, 2)))) + 1)
-                 if 0 < e < COARSEN_BELOW * target else n for n, e in zip(mesh.nodes, errors)]
+        nodes = [
+            max(self.min_nodes, n - max(1, math.ceil(math.log(target / e) / math.log(max(n, 2)))) + 1)
+            if 0 < e < COARSEN_BELOW * target
+            else n
+            for n, e in zip(mesh.nodes, errors)
+        ]
         return Mesh(mesh.breaks, tuple(nodes), mesh.knots)
 
 
@@ -385,8 +407,18 @@ class HRule(PhRule):
         return mesh
 
 
-def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule, mesh: Mesh, guess, make_guess,
-                      *, tol: float, max_iterations: int, max_total_nodes: int | None = None) -> tuple:
+def refine_adaptively(
+    solve_on: Callable,
+    verify: Callable | None,
+    rule: PhRule,
+    mesh: Mesh,
+    guess,
+    make_guess,
+    *,
+    tol: float,
+    max_iterations: int,
+    max_total_nodes: int | None = None,
+) -> tuple:
     """Solve, estimate, refine, until the mesh meets ``tol`` and its solution verifies.
 
     Parameters
@@ -420,11 +452,20 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
         t0 = time.perf_counter()
         sol = solve_on(mesh, guess)
         est = rule.estimate(sol, mesh) if sol.success else None
-        step = MeshStep(it, mesh.as_dict(), mesh.segments, mesh.total_nodes,
-                        est.worst if est else math.nan, [float(e) for e in est.errors] if est else [],
-                        bool(sol.success), sol.stats.get("iterations"), time.perf_counter() - t0,
-                        est.residual if est else None, [float(v) for v in sol.extras.get("knots", [])],
-                        est.switches if est else [])
+        step = MeshStep(
+            it,
+            mesh.as_dict(),
+            mesh.segments,
+            mesh.total_nodes,
+            est.worst if est else math.nan,
+            [float(e) for e in est.errors] if est else [],
+            bool(sol.success),
+            sol.stats.get("iterations"),
+            time.perf_counter() - t0,
+            est.residual if est else None,
+            [float(v) for v in sol.extras.get("knots", [])],
+            est.switches if est else [],
+        )
         history.append(step)
         if est is None:
             outcome = MeshOutcome.NLP_FAILED
@@ -455,9 +496,14 @@ def refine_adaptively(solve_on: Callable, verify: Callable | None, rule: PhRule,
         mesh, guess = nxt, make_guess(sol)
     final = est.solved if est is not None else mesh
     tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
-    status = MESSAGES[outcome].format(**{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
-                                      mesh_tol=tol, tightened=tightened, status=sol.status, next_nodes=next_nodes,
-                                      node_limit=max_total_nodes)
+    status = MESSAGES[outcome].format(
+        **{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
+        mesh_tol=tol,
+        tightened=tightened,
+        status=sol.status,
+        next_nodes=next_nodes,
+        node_limit=max_total_nodes,
+    )
     return sol, outcome, status, [s.as_dict() for s in history], final
 
 

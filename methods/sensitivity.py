@@ -85,14 +85,17 @@ def sensitivity(sol, ocp=None, names=None) -> dict:
         names = [names] if isinstance(names, str) else list(names)
         for n in names:
             if n == T_FINAL and ocp.free_final_time:
-                raise ValueError("`names`: 't_final' has no sensitivity for a free final time (dJ*/dT = 0 "
-                                 "at a free optimum)")
+                raise ValueError(
+                    "`names`: 't_final' has no sensitivity for a free final time (dJ*/dT = 0 at a free optimum)"
+                )
             if n not in available:
                 raise ValueError(f"`names`: unknown name {n!r}; this OCP has {available}")
     point = sol.extras.get("nlp_point") if sol.extras else None
     if point is None and sol.method != "indirect":
-        raise ValueError(f"`sol` ({sol.method}) carries no NLP multipliers (extras['nlp_point']) and no "
-                         "indirect costate: solve it with a direct method or 'indirect' in this session")
+        raise ValueError(
+            f"`sol` ({sol.method}) carries no NLP multipliers (extras['nlp_point']) and no "
+            "indirect costate: solve it with a direct method or 'indirect' in this session"
+        )
     if not sol.success:
         return {n: math.nan for n in names}
     if point is not None:
@@ -104,8 +107,10 @@ def sensitivity(sol, ocp=None, names=None) -> dict:
 def _indirect(sol, ocp, names) -> dict:
     """``dJ*/dp`` by quadrature of ``dH/dp`` along the BVP solution, ``dJ*/dT = H(T) + dM/dT``."""
     fns = ocp.functions()
-    t, x, u, lam, p = (ca.SX.sym(k, n) for k, n in
-                       (("t", 1), ("x", ocp.n_x), ("u", ocp.n_u), ("lam", ocp.n_x), ("p", len(ocp.parameters))))
+    t, x, u, lam, p = (
+        ca.SX.sym(k, n)
+        for k, n in (("t", 1), ("x", ocp.n_x), ("u", ocp.n_u), ("lam", ocp.n_x), ("p", len(ocp.parameters)))
+    )
     H = fns.L(t, x, u, p) + ca.dot(lam, fns.f(t, x, u, p))
     H_fn = ca.Function("H", [t, x, u, lam, p], [H])
     Hp = ca.Function("H_p", [t, x, u, lam, p], [ca.gradient(H, p)])

@@ -87,10 +87,12 @@ class MultipleShooting(DirectMethod):
     options = {
         **DirectMethod.options,
         "nodes": Option(40, int, lambda v: v >= 1, "an integer >= 1", "shooting intervals N"),
-        "integrator": Option("rk4", str, lambda v: v in _INTEGRATORS, 'one of "rk4", "cvodes"',
-                             "integrator of one shooting interval"),
-        "substeps": Option(4, int, lambda v: v >= 1, "an integer >= 1",
-                           "RK4 steps per shooting interval (ignored by cvodes)"),
+        "integrator": Option(
+            "rk4", str, lambda v: v in _INTEGRATORS, 'one of "rk4", "cvodes"', "integrator of one shooting interval"
+        ),
+        "substeps": Option(
+            4, int, lambda v: v >= 1, "an integer >= 1", "RK4 steps per shooting interval (ignored by cvodes)"
+        ),
     }
 
     def _interval(self, fns, n_x, n_u, n_p) -> ca.Function:
@@ -116,8 +118,14 @@ class MultipleShooting(DirectMethod):
             tau, zs = ca.SX.sym("tau"), ca.SX.sym("z", n_x + 1)
             theta = ca.vertcat(u, t0, h, p)
             ode = h * rhs(t0 + h * tau, zs)
-            intg = ca.integrator("cvodes", "cvodes", {"x": zs, "p": theta, "t": tau, "ode": ode}, 0.0, 1.0,
-                                 {"abstol": CVODES_TOL, "reltol": CVODES_TOL})
+            intg = ca.integrator(
+                "cvodes",
+                "cvodes",
+                {"x": zs, "p": theta, "t": tau, "ode": ode},
+                0.0,
+                1.0,
+                {"abstol": CVODES_TOL, "reltol": CVODES_TOL},
+            )
             # CasADi (>= 3.7) embeds the integrator call in the SX graph, derivatives included.
             z = intg(x0=ca.vertcat(x, 0), p=theta)["xf"]
         return ca.Function("interval", [x, u, t0, h, p], [z[:n_x], z[n_x]], ["x", "u", "t0", "h", "p"], ["F", "Q"])
@@ -130,14 +138,17 @@ class MultipleShooting(DirectMethod):
         U = b.variable("U", N, ocp.n_u, "u", s=(np.arange(N) + 0.5) / N)
         h = b.tf / N
         interval = self._interval(b.fns, ocp.n_x, ocp.n_u, b.pvec.shape[0]).map(N)
-        F, Q = interval(X[:-1, :].T, U.T, b.times(ca.DM(s[:-1]).T), ca.repmat(h, 1, N),
-                        ca.repmat(b.pvec, 1, N))
+        F, Q = interval(X[:-1, :].T, U.T, b.times(ca.DM(s[:-1]).T), ca.repmat(h, 1, N), ca.repmat(b.pvec, 1, N))
         b.constrain(X[1:, :] - F.T, name="continuity")
         b.add_cost(ca.sum2(Q))
         if b.fns.n_g:
             U_nodes = ca.horzcat(U.T, U[-1, :].T)
-            b.constrain(b.fns.g.map(N + 1)(b.times(ca.DM(s).T), X.T, U_nodes, ca.repmat(b.pvec, 1, N + 1)),
-                        0.0, math.inf, name="path")
+            b.constrain(
+                b.fns.g.map(N + 1)(b.times(ca.DM(s).T), X.T, U_nodes, ca.repmat(b.pvec, 1, N + 1)),
+                0.0,
+                math.inf,
+                name="path",
+            )
         b.mayer(X[-1, :].T)
         return s
 
@@ -167,12 +178,25 @@ class MultipleShooting(DirectMethod):
                     out[sel] = X[j]
                     continue
                 te = np.unique(times)
-                r = solve_ivp(lambda ti, xi: np.asarray(f(ti, xi, U[j], p)).ravel(), (t[j], te[-1]), X[j],
-                              method="DOP853", t_eval=te, rtol=REINTEGRATION_TOL, atol=REINTEGRATION_TOL)
+                r = solve_ivp(
+                    lambda ti, xi: np.asarray(f(ti, xi, U[j], p)).ravel(),
+                    (t[j], te[-1]),
+                    X[j],
+                    method="DOP853",
+                    t_eval=te,
+                    rtol=REINTEGRATION_TOL,
+                    atol=REINTEGRATION_TOL,
+                )
                 y = np.full((te.size, X.shape[1]), np.nan)  # NaN where the integration failed
-                y[:r.y.shape[1]] = r.y.T
+                y[: r.y.shape[1]] = r.y.T
                 out[sel] = y[np.searchsorted(te, times)]
             return out
 
-        return {"t": t, "x": X, "u": np.vstack([U, U[-1:]]), "state_interpolant": state,
-                "control_interpolant": control, "breakpoints": t}
+        return {
+            "t": t,
+            "x": X,
+            "u": np.vstack([U, U[-1:]]),
+            "state_interpolant": state,
+            "control_interpolant": control,
+            "breakpoints": t,
+        }

@@ -10,8 +10,14 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["LIMITS", "estimate", "check", "physical_memory_bytes", "PSEUDOSPECTRAL_BYTES_PER_NODE2",
-           "LOCAL_BYTES_PER_VARIABLE"]
+__all__ = [
+    "LIMITS",
+    "estimate",
+    "check",
+    "physical_memory_bytes",
+    "PSEUDOSPECTRAL_BYTES_PER_NODE2",
+    "LOCAL_BYTES_PER_VARIABLE",
+]
 
 #: Bytes per (collocation point)^2 of one pseudospectral segment: its dense
 #: differentiation matrix enters every state's defects, and CasADi's expression
@@ -57,10 +63,10 @@ def estimate(method, n_x: int, n_u: int) -> tuple[int, float]:
     points = _points(method)
     total = sum(points)
     if isinstance(method, Indirect):  # states and costates on the mesh
-        return 2 * n_x * total, DENSE_BYTES_PER_ENTRY * total ** 2
+        return 2 * n_x * total, DENSE_BYTES_PER_ENTRY * total**2
     if isinstance(method, PythonControl):  # SLSQP: dense in the variables
         n = (n_x + n_u) * (total + 1)
-        return n, DENSE_BYTES_PER_ENTRY * n ** 2
+        return n, DENSE_BYTES_PER_ENTRY * n**2
     n = (n_x + n_u) * total
     if isinstance(method, Pseudospectral):
         return n, PSEUDOSPECTRAL_BYTES_PER_NODE2 * sum(p * p for p in points)
@@ -74,11 +80,15 @@ def check(method, n_x: int, n_u: int) -> None:
     limit = LIMITS["max_memory_bytes"] or physical_memory_bytes()
     nodes = method.opts.get("nodes")
     if n > LIMITS["max_variables"]:
-        raise ValueError(f"option `nodes` = {nodes}: method {method.name!r} would have {n:,} unknowns, more "
-                         f"than {LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']); about "
-                         f"{need / 2**30:.3g} GiB. Use fewer nodes, or raise the limit")
+        raise ValueError(
+            f"option `nodes` = {nodes}: method {method.name!r} would have {n:,} unknowns, more "
+            f"than {LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']); about "
+            f"{need / 2**30:.3g} GiB. Use fewer nodes, or raise the limit"
+        )
     if need > limit:
-        raise ValueError(f"option `nodes` = {nodes}: method {method.name!r} would need about "
-                         f"{need / 2**30:.3g} GiB, more than {limit / 2**30:.3g} GiB "
-                         f"(methods.size.LIMITS['max_memory_bytes'], default this machine's RAM); "
-                         f"use more `segments` of fewer nodes, or raise the limit")
+        raise ValueError(
+            f"option `nodes` = {nodes}: method {method.name!r} would need about "
+            f"{need / 2**30:.3g} GiB, more than {limit / 2**30:.3g} GiB "
+            f"(methods.size.LIMITS['max_memory_bytes'], default this machine's RAM); "
+            f"use more `segments` of fewer nodes, or raise the limit"
+        )

@@ -20,8 +20,15 @@ from .ocp import NumericFunction
 from .outcome import Outcome, outcome_of
 from .solution_file import ProblemInfo
 
-__all__ = ["Solution", "Verification", "verify", "reintegrate", "ReintegrationError", "INTEGRATORS",
-           "clear_integrator_cache"]
+__all__ = [
+    "Solution",
+    "Verification",
+    "verify",
+    "reintegrate",
+    "ReintegrationError",
+    "INTEGRATORS",
+    "clear_integrator_cache",
+]
 
 #: The default rows of :meth:`Solution.plot` (states, controls, costate).
 PLOT_KINDS = ("x", "u", "costate")
@@ -256,9 +263,10 @@ class Solution:
             lines += [f"  drift {k:<16s} {d:.3e}" for k, d in v.invariant_drift.items()]
             if self.problem.has_path_constraints:
                 lines.append(f"  path violation        {v.path_violation:.3e}")
-            lines += [f"  state bound violation {v.state_bound_violation:.3e}",
-                      f"  control overshoot     {v.control_overshoot:.3e}  (of control_at; the applied "
-                      "control is clipped)"]
+            lines += [
+                f"  state bound violation {v.state_bound_violation:.3e}",
+                f"  control overshoot     {v.control_overshoot:.3e}  (of control_at; the applied control is clipped)",
+            ]
         s = self.stats
         lines.append(
             f"time          build {s.get('build_time_s', 0):.3f} s, solve {s.get('solve_time_s', 0):.3f} s, "
@@ -276,8 +284,15 @@ class Solution:
         v = self.verification
         if v is None:
             return math.nan
-        figures = [v.terminal_error, v.boundary_error, v.cost_error, v.max_state_deviation, v.path_violation,
-                   v.state_bound_violation, *v.invariant_drift.values()]
+        figures = [
+            v.terminal_error,
+            v.boundary_error,
+            v.cost_error,
+            v.max_state_deviation,
+            v.path_violation,
+            v.state_bound_violation,
+            *v.invariant_drift.values(),
+        ]
         return float(max(figures, key=lambda e: math.inf if math.isnan(e) else e))
 
     @property
@@ -288,21 +303,33 @@ class Solution:
 
     def __repr__(self) -> str:
         status = "" if self.success else f", status={_short(self.status)!r}"
-        return (f"Solution(method={self.method!r}, success={self.success}, verified={self.verified}, "
-                f"cost={self.cost:.10g}, t_final={self.t_final:.6g} s, nodes={len(self.t)}, "
-                f"max_error={self.max_error():.2e}{status})")
+        return (
+            f"Solution(method={self.method!r}, success={self.success}, verified={self.verified}, "
+            f"cost={self.cost:.10g}, t_final={self.t_final:.6g} s, nodes={len(self.t)}, "
+            f"max_error={self.max_error():.2e}{status})"
+        )
 
     def _repr_html_(self) -> str:
         v = self.verification
-        rows = [("method", self.method), ("status", self.status), ("converged", self.success),
-                ("verified", self.verified), ("cost J", f"{self.cost:.10g}"), ("t_final", f"{self.t_final:.6g} s"),
-                ("nodes", len(self.t)), ("states", ", ".join(self.state_names)),
-                ("controls", ", ".join(self.control_names) or "none"),
-                ("verification", v.message if v is not None else "not run"),
-                ("max error", f"{self.max_error():.2e}"),
-                ("solve time", f"{self.stats.get('solve_time_s', math.nan):.3g} s")]
-        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
-                       f"{html.escape(str(val))}</td></tr>" for k, val in rows)
+        rows = [
+            ("method", self.method),
+            ("status", self.status),
+            ("converged", self.success),
+            ("verified", self.verified),
+            ("cost J", f"{self.cost:.10g}"),
+            ("t_final", f"{self.t_final:.6g} s"),
+            ("nodes", len(self.t)),
+            ("states", ", ".join(self.state_names)),
+            ("controls", ", ".join(self.control_names) or "none"),
+            ("verification", v.message if v is not None else "not run"),
+            ("max error", f"{self.max_error():.2e}"),
+            ("solve time", f"{self.stats.get('solve_time_s', math.nan):.3g} s"),
+        ]
+        body = "".join(
+            f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+            f"{html.escape(str(val))}</td></tr>"
+            for k, val in rows
+        )
         return f"<table><caption>Solution</caption>{body}</table>"
 
     def to_dataframe(self, dense=False):
@@ -338,8 +365,11 @@ class Solution:
         if points:
             t = np.linspace(0.0, self.t_final, points)
             x, u = self.state_at(t), self.control_at(t)
-            lam = None if self.costate is None else np.column_stack(
-                [np.interp(t, self.t, self.costate[:, i]) for i in range(self.costate.shape[1])])
+            lam = (
+                None
+                if self.costate is None
+                else np.column_stack([np.interp(t, self.t, self.costate[:, i]) for i in range(self.costate.shape[1])])
+            )
         else:
             t, x, u, lam = self.t, self.x, self.u, self.costate
         columns = {"t": t}
@@ -347,8 +377,12 @@ class Solution:
         columns.update(zip(self.control_names, np.asarray(u, dtype=float).reshape(len(t), -1).T))
         if lam is not None:
             columns.update(zip((f"lambda_{n}" for n in self.state_names), np.asarray(lam, dtype=float).T))
-        names = ["t", *self.state_names, *self.control_names,
-                 *((f"lambda_{n}" for n in self.state_names) if lam is not None else ())]
+        names = [
+            "t",
+            *self.state_names,
+            *self.control_names,
+            *((f"lambda_{n}" for n in self.state_names) if lam is not None else ()),
+        ]
         if len(set(names)) != len(names):
             clash = sorted({n for n in names if names.count(n) > 1})
             raise ValueError(f"column names clash: {clash}; give the OCP distinct `state_names` and `control_names`")
@@ -462,7 +496,7 @@ class Solution:
 
 
 def _short(text: str, limit: int = 60) -> str:
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _options_text(options: dict) -> str:
@@ -472,8 +506,11 @@ def _options_text(options: dict) -> str:
 def _evaluate(fn, t, t_final, t_initial=0.0):
     scalar = np.ndim(t) == 0
     slack = 1e-12 * max(1.0, t_final)
-    outside = (f"`t` must lie in [0, t_final] = [0, {t_final}] s" if t_initial == 0.0 else
-               f"`t` must lie in [t_initial, t_final] = [{t_initial}, {t_final}] s")
+    outside = (
+        f"`t` must lie in [0, t_final] = [0, {t_final}] s"
+        if t_initial == 0.0
+        else f"`t` must lie in [t_initial, t_final] = [{t_initial}, {t_final}] s"
+    )
     point = getattr(fn, "point", None)
     if scalar and point is not None:  # re-integration's case: one time per call
         tt = float(t)
@@ -490,8 +527,9 @@ def _evaluate(fn, t, t_final, t_initial=0.0):
     return out[0] if scalar else out
 
 
-def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40,
-           integrator: str = "cvodes") -> Verification:
+def verify(
+    sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense: int = 40, integrator: str = "cvodes"
+) -> Verification:
     """Re-integrate the dynamics with the control an actuator would apply, and compare.
 
     Parameters
@@ -550,8 +588,9 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     t0 = sol.t_initial  # a later phase of a multi-phase problem starts after 0
     bps = np.unique(np.concatenate([[t0, tf], np.asarray(sol.breakpoints if sol.breakpoints is not None else [])]))
     bps = bps[(bps >= t0) & (bps <= tf)]
-    pieces = [(a, b, _comparison_grid(a, b, sol.t, dense)) for a, b in zip(bps[:-1], bps[1:])
-              if b - a > 1e-14 * max(1.0, tf)]
+    pieces = [
+        (a, b, _comparison_grid(a, b, sol.t, dense)) for a, b in zip(bps[:-1], bps[1:]) if b - a > 1e-14 * max(1.0, tf)
+    ]
     why = "" if pieces else "re-integration produced no points"
     t_check, x_check, used = [], [], set()
     if pieces:
@@ -562,8 +601,22 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     reintegration = "+".join(k for k in INTEGRATORS if k in used) or integrator
     if why:
         nan = math.nan
-        return Verification(nan, nan, nan, nan, nan, {k: nan for k in fns.invariants}, nan, nan, nan,
-                            tol, deviation_tol, False, why, reintegration)
+        return Verification(
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            {k: nan for k in fns.invariants},
+            nan,
+            nan,
+            nan,
+            tol,
+            deviation_tol,
+            False,
+            why,
+            reintegration,
+        )
 
     tt = np.concatenate(t_check)
     zz = np.vstack(x_check)
@@ -580,8 +633,14 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
 
     def along(fn):
         # A mapped function evaluates at all points in one call.
-        return np.asarray(_mapped(fn, tt.size)(tt, xx.T, np.atleast_2d(uu.T) if ocp.n_u else np.zeros((0, tt.size)),
-                                           np.repeat(p[:, None], tt.size, axis=1)))
+        return np.asarray(
+            _mapped(fn, tt.size)(
+                tt,
+                xx.T,
+                np.atleast_2d(uu.T) if ocp.n_u else np.zeros((0, tt.size)),
+                np.repeat(p[:, None], tt.size, axis=1),
+            )
+        )
 
     drift = {k: float(np.max(np.abs(along(fn)))) for k, fn in fns.invariants.items()}
     path_violation = float(max(0.0, -np.min(along(fns.g)))) if fns.n_g else 0.0
@@ -600,11 +659,19 @@ def verify(sol: Solution, tol: float = 1e-6, deviation_tol: float = 1e-4, dense:
     }
     failed = [f"{k} {v:.2e} > {lim:.0e}" for k, (v, lim) in gated.items() if not v <= lim]
     return Verification(
-        terminal_error=terminal_error, boundary_error=boundary_error, max_state_deviation=deviation,
-        cost_reintegrated=cost_re, cost_error=cost_error, invariant_drift=drift,
-        path_violation=path_violation, state_bound_violation=state_bound_violation,
-        control_overshoot=overshoot, tol=tol, deviation_tol=deviation_tol,
-        passed=not failed, message="ok" if not failed else "failed: " + "; ".join(failed),
+        terminal_error=terminal_error,
+        boundary_error=boundary_error,
+        max_state_deviation=deviation,
+        cost_reintegrated=cost_re,
+        cost_error=cost_error,
+        invariant_drift=drift,
+        path_violation=path_violation,
+        state_bound_violation=state_bound_violation,
+        control_overshoot=overshoot,
+        tol=tol,
+        deviation_tol=deviation_tol,
+        passed=not failed,
+        message="ok" if not failed else "failed: " + "; ".join(failed),
         reintegration=reintegration,
     )
 
@@ -613,8 +680,9 @@ class ReintegrationError(RuntimeError):
     """The re-integration of a piece failed (the integrator's own message)."""
 
 
-def reintegrate(sol: Solution, z0, pieces, integrator: str = "cvodes", tol: float = REINTEGRATION_TOL,
-                with_cost: bool = True):
+def reintegrate(
+    sol: Solution, z0, pieces, integrator: str = "cvodes", tol: float = REINTEGRATION_TOL, with_cost: bool = True
+):
     """Integrate ``sol``'s dynamics with its applied control over consecutive pieces.
 
     Parameters
@@ -695,7 +763,7 @@ def reintegrate(sol: Solution, z0, pieces, integrator: str = "cvodes", tol: floa
         m = len(key[1])
         for k in range(i, j):
             a, h = pieces[k][0], pieces[k][1] - pieces[k][0]
-            zk = np.vstack([z, zf[:, (k - i) * m:(k - i + 1) * m].T])
+            zk = np.vstack([z, zf[:, (k - i) * m : (k - i + 1) * m].T])
             out_t.append(a + np.concatenate([[0.0], key[1]]) * h)
             out_z.append(zk)
             z = zk[-1]
@@ -716,7 +784,7 @@ def _scipy_piece(sol, z0, a, b, t_eval, tol, with_cost):
     def rhs(t, z):
         # The control's left limit at the piece's end: DOP853's last stage sits on the
         # breakpoint, where a jumping control already holds the next piece's value.
-        return fn(t, z[:ocp.n_x], np.clip(sol.control_at(min(t, end)), ulo, uhi), p)
+        return fn(t, z[: ocp.n_x], np.clip(sol.control_at(min(t, end)), ulo, uhi), p)
 
     try:
         r = solve_ivp(rhs, (a, b), z0, method="DOP853", t_eval=t_eval, rtol=tol, atol=tol)
@@ -752,15 +820,15 @@ def _cvodes_plan(sol: Solution, pieces) -> list:
         for d in np.unique(degrees):
             ks = np.flatnonzero(degrees == d)
             d = int(d)
-            S = np.stack([parts[k] for k in ks])                      # (G, d + 1, n_u)
-            C = np.einsum("ij,gjn->gin", _chebyshev_inverse(d), S)     # (G, d + 1, n_u)
+            S = np.stack([parts[k] for k in ks])  # (G, d + 1, n_u)
+            C = np.einsum("ij,gjn->gin", _chebyshev_inverse(d), S)  # (G, d + 1, n_u)
             counts = np.array([inner[k].size for k in ks])
             pid = np.repeat(np.arange(ks.size), counts)
             t_in = np.concatenate([inner[k] for k in ks])
             own = np.concatenate([parts[n + k] for k in ks]) if t_in.size else np.zeros((0, n_u))
             with np.errstate(all="ignore"):
                 x = np.clip(2 * (t_in - a[ks][pid]) / h[ks][pid] - 1, -1.0, 1.0)
-                V = np.cos(np.arccos(x)[:, None] * np.arange(d + 1))   # T_j(x), (M, d + 1)
+                V = np.cos(np.arccos(x)[:, None] * np.arange(d + 1))  # T_j(x), (M, d + 1)
                 err = np.abs(np.einsum("mj,mjn->mn", V, C[pid]) - own).max(axis=1, initial=0.0)
                 worst = np.zeros(ks.size)
                 np.maximum.at(worst, pid, err)
@@ -769,8 +837,9 @@ def _cvodes_plan(sol: Solution, pieces) -> list:
             good[ks] = ok
             for g, k in enumerate(ks):
                 coefs[k] = C[g]
-    tail = np.concatenate([np.asarray(ocp.u_bounds[0], dtype=float), np.asarray(ocp.u_bounds[1], dtype=float),
-                           ocp.parameter_vector])
+    tail = np.concatenate(
+        [np.asarray(ocp.u_bounds[0], dtype=float), np.asarray(ocp.u_bounds[1], dtype=float), ocp.parameter_vector]
+    )
     plan = []
     for k in range(n):
         if not good[k]:
@@ -835,14 +904,27 @@ def _cvodes(ocp, piece_key: tuple, tol: float, with_cost: bool, count: int) -> c
         for _ in range(2, degree + 1):
             T.append(2 * s * T[-1] - T[-2])
         # c holds the (degree + 1, n_u) coefficients row by row: column-major (n_u, degree + 1).
-        u = ca.fmin(ca.fmax(ca.reshape(c, n_u, degree + 1) @ ca.vertcat(*T[:degree + 1]), lo), hi) \
-            if n_u else ca.SX(0, 1)
+        u = (
+            ca.fmin(ca.fmax(ca.reshape(c, n_u, degree + 1) @ ca.vertcat(*T[: degree + 1]), lo), hi)
+            if n_u
+            else ca.SX(0, 1)
+        )
         rhs = (fns.fL if with_cost else fns.f)(a + h * tau, z[:n_x], u, p)
         par = ca.vertcat(c, a, h, lo, hi, p)
-        intg = ca.integrator("reintegrate", "cvodes", {"x": z, "t": tau, "p": par, "ode": h * rhs}, 0.0,
-                             list(tau_out), {"abstol": tol, "reltol": tol, "linear_multistep_method": "adams",
-                                             "nonlinear_solver_iteration": "functional",
-                                             "disable_internal_warnings": True})
+        intg = ca.integrator(
+            "reintegrate",
+            "cvodes",
+            {"x": z, "t": tau, "p": par, "ode": h * rhs},
+            0.0,
+            list(tau_out),
+            {
+                "abstol": tol,
+                "reltol": tol,
+                "linear_multistep_method": "adams",
+                "nonlinear_solver_iteration": "functional",
+                "disable_internal_warnings": True,
+            },
+        )
         z0, pp = ca.MX.sym("z0", z.shape[0]), ca.MX.sym("par", par.shape[0])
         F = ca.Function("piece", [z0, pp], [intg(x0=z0, p=pp)["xf"]])
     _INTEGRATOR_CACHE[key] = (ocp.functions(), F)  # keeps the OCP, so the ids in the key, alive

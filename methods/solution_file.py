@@ -77,18 +77,30 @@ class ProblemInfo:
 
     @classmethod
     def of(cls, ocp) -> "ProblemInfo":
-        return cls(name=ocp.name, state_names=tuple(ocp.state_names), control_names=tuple(ocp.control_names),
-                   x_bounds=_bound_pair(ocp.x_bounds), u_bounds=_bound_pair(ocp.u_bounds),
-                   has_path_constraints=ocp.path_constraints is not None,
-                   state_units=getattr(ocp, "state_units", None), control_units=getattr(ocp, "control_units", None))
+        return cls(
+            name=ocp.name,
+            state_names=tuple(ocp.state_names),
+            control_names=tuple(ocp.control_names),
+            x_bounds=_bound_pair(ocp.x_bounds),
+            u_bounds=_bound_pair(ocp.u_bounds),
+            has_path_constraints=ocp.path_constraints is not None,
+            state_units=getattr(ocp, "state_units", None),
+            control_units=getattr(ocp, "control_units", None),
+        )
 
     @classmethod
     def from_dict(cls, d: dict) -> "ProblemInfo":
-        return cls(name=d["name"], state_names=tuple(d["state_names"]), control_names=tuple(d["control_names"]),
-                   x_bounds=_bound_pair(d["x_bounds"]), u_bounds=_bound_pair(d["u_bounds"]),
-                   has_path_constraints=bool(d["has_path_constraints"]),
-                   # files written before units were kept have none
-                   state_units=_units(d.get("state_units")), control_units=_units(d.get("control_units")))
+        return cls(
+            name=d["name"],
+            state_names=tuple(d["state_names"]),
+            control_names=tuple(d["control_names"]),
+            x_bounds=_bound_pair(d["x_bounds"]),
+            u_bounds=_bound_pair(d["u_bounds"]),
+            has_path_constraints=bool(d["has_path_constraints"]),
+            # files written before units were kept have none
+            state_units=_units(d.get("state_units")),
+            control_units=_units(d.get("control_units")),
+        )
 
 
 def _units(units):
@@ -143,8 +155,12 @@ class PiecewiseChebyshev:
         return out
 
     def arrays(self, prefix: str) -> dict:
-        return {f"{prefix}edges": self.edges, f"{prefix}sizes": self.sizes, f"{prefix}values": self.values,
-                f"{prefix}knot_values": self.knot_values}
+        return {
+            f"{prefix}edges": self.edges,
+            f"{prefix}sizes": self.sizes,
+            f"{prefix}values": self.values,
+            f"{prefix}knot_values": self.knot_values,
+        }
 
     @classmethod
     def from_arrays(cls, z, prefix: str, knots) -> "PiecewiseChebyshev":
@@ -211,17 +227,16 @@ def _fit_pieces(fn, edges: np.ndarray, n: int):
 
     # One call for the checks and the first degree: some interpolants integrate per call.
     first = at(np.concatenate([_CHECK, _chebyshev(DEGREES[0])[0]]), np.arange(a.size))
-    checks = first[:, :_CHECK.size]
+    checks = first[:, : _CHECK.size]
     done: dict[int, tuple] = {}
     for m in DEGREES:
         todo = np.array([i for i in range(a.size) if i not in done or done[i][3] > FIT_TOL], dtype=int)
         if todo.size == 0:
             break
-        vals = first[todo, _CHECK.size:] if m == DEGREES[0] else at(_chebyshev(m)[0], todo)
+        vals = first[todo, _CHECK.size :] if m == DEGREES[0] else at(_chebyshev(m)[0], todo)
         fit = _barycentric(np.tile(_CHECK, todo.size), np.repeat(vals, _CHECK.size, axis=0), m)
         fit = fit.reshape(todo.size, _CHECK.size, n)
-        scale = np.maximum(1.0, np.max(np.abs(np.concatenate([vals, checks[todo]], axis=1)), axis=(1, 2),
-                                       initial=0.0))
+        scale = np.maximum(1.0, np.max(np.abs(np.concatenate([vals, checks[todo]], axis=1)), axis=(1, 2), initial=0.0))
         err = np.max(np.abs(fit - checks[todo]), axis=(1, 2), initial=0.0) / scale
         for i, v, e in zip(todo, vals, err):
             e = float(e) if math.isfinite(e) else math.inf
@@ -234,21 +249,36 @@ def _fit_pieces(fn, edges: np.ndarray, n: int):
 def write(sol) -> dict:
     """The arrays of :meth:`Solution.as_arrays <methods.solution.Solution.as_arrays>`."""
     knots = np.unique(np.concatenate([sol.t, [0.0, sol.t_final]]))
-    edges = np.unique(np.concatenate([[0.0, sol.t_final],
-                                      [] if sol.breakpoints is None else np.asarray(sol.breakpoints)]))
+    edges = np.unique(
+        np.concatenate([[0.0, sol.t_final], [] if sol.breakpoints is None else np.asarray(sol.breakpoints)])
+    )
     edges = edges[(edges >= 0.0) & (edges <= sol.t_final)]
     state, state_error = PiecewiseChebyshev.fit(sol.state_at, edges, knots, sol.x.shape[1])
     control, control_error = PiecewiseChebyshev.fit(sol.control_at, edges, knots, sol.u.shape[1])
     dropped = [k for k, v in sol.extras.items() if k == "nlp_point" or not _plain(v)]
     meta = {
-        **FORMAT, "success": sol.success, "status": sol.status, "cost": sol.cost, "t_final": sol.t_final,
-        "method": sol.method, "stats": sol.stats,
+        **FORMAT,
+        "success": sol.success,
+        "status": sol.status,
+        "cost": sol.cost,
+        "t_final": sol.t_final,
+        "method": sol.method,
+        "stats": sol.stats,
         "verification": None if sol.verification is None else dataclasses.asdict(sol.verification),
-        "problem": dataclasses.asdict(sol.problem), "fit_error": {"state": state_error, "control": control_error},
-        "extras": {k: v for k, v in sol.extras.items() if k not in dropped}, "extras_not_saved": dropped,
+        "problem": dataclasses.asdict(sol.problem),
+        "fit_error": {"state": state_error, "control": control_error},
+        "extras": {k: v for k, v in sol.extras.items() if k not in dropped},
+        "extras_not_saved": dropped,
     }
-    arrays = {"meta": np.array(json.dumps(encode(meta))), "t": sol.t, "x": sol.x, "u": sol.u, "knots": state.knots,
-              **state.arrays("state_"), **control.arrays("control_")}
+    arrays = {
+        "meta": np.array(json.dumps(encode(meta))),
+        "t": sol.t,
+        "x": sol.x,
+        "u": sol.u,
+        "knots": state.knots,
+        **state.arrays("state_"),
+        **control.arrays("control_"),
+    }
     if sol.costate is not None:
         arrays["costate"] = sol.costate
     if sol.breakpoints is not None:
@@ -270,18 +300,29 @@ def read(arrays) -> dict:
     if meta.get("format") != FORMAT["format"]:
         raise ValueError(f"not a saved hopstudy Solution: format {meta.get('format')!r}")
     if meta["format_version"] > FORMAT["format_version"]:
-        raise ValueError(f"a Solution saved in format version {meta['format_version']}, newer than this "
-                         f"hopstudy's {FORMAT['format_version']}: upgrade hopstudy to read it")
+        raise ValueError(
+            f"a Solution saved in format version {meta['format_version']}, newer than this "
+            f"hopstudy's {FORMAT['format_version']}: upgrade hopstudy to read it"
+        )
     knots = arrays["knots"]
     return dict(
-        success=meta["success"], status=meta["status"], cost=meta["cost"],
-        t=np.asarray(arrays["t"]), x=np.asarray(arrays["x"]), u=np.asarray(arrays["u"]), t_final=meta["t_final"],
+        success=meta["success"],
+        status=meta["status"],
+        cost=meta["cost"],
+        t=np.asarray(arrays["t"]),
+        x=np.asarray(arrays["x"]),
+        u=np.asarray(arrays["u"]),
+        t_final=meta["t_final"],
         costate=np.asarray(arrays["costate"]) if "costate" in arrays else None,
-        stats=meta["stats"], method=meta["method"], ocp=None,
+        stats=meta["stats"],
+        method=meta["method"],
+        ocp=None,
         state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
         control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
         breakpoints=np.asarray(arrays["breakpoints"]) if "breakpoints" in arrays else None,
-        verification=meta["verification"], extras=meta["extras"], problem=ProblemInfo.from_dict(meta["problem"]),
+        verification=meta["verification"],
+        extras=meta["extras"],
+        problem=ProblemInfo.from_dict(meta["problem"]),
     )
 
 
@@ -295,6 +336,7 @@ def _plain(value) -> bool:
 
 
 # -- plain data <-> JSON ------------------------------------------------------------
+
 
 def json_default(o):
     """The ``default`` of :func:`json.dumps` for records (the study store's, the CLI's

@@ -61,8 +61,9 @@ def _matrix(value, n: int, field: str) -> np.ndarray:
     elif a.ndim == 1 and a.size == n:
         a = np.diag(a)
     if a.shape != (n, n) or not np.all(np.isfinite(a)):
-        raise ValueError(f"`{field}` must be a finite number, a vector of {n} or an {n} x {n} matrix, "
-                         f"got shape {a.shape}")
+        raise ValueError(
+            f"`{field}` must be a finite number, a vector of {n} or an {n} x {n} matrix, got shape {a.shape}"
+        )
     if not np.allclose(a, a.T, rtol=0, atol=1e-12 * max(1.0, np.abs(a).max())):
         raise ValueError(f"`{field}` must be symmetric")
     return a
@@ -158,14 +159,25 @@ class Tracker:
         ts = np.linspace(0.0, self.t_final, 2 * steps + 1)
         xr, ur = self.x_ref(ts), self.u_ref(ts)
         n_x, n_u = self.ocp.n_x, self.ocp.n_u
-        K = (self.gains(ts).transpose(0, 2, 1).reshape(ts.size, n_u * n_x) if feedback  # column-major, as ca.reshape
-             else np.zeros((ts.size, n_u * n_x)))
+        K = (
+            self.gains(ts).transpose(0, 2, 1).reshape(ts.size, n_u * n_x)
+            if feedback  # column-major, as ca.reshape
+            else np.zeros((ts.size, n_u * n_x))
+        )
         point = np.hstack([xr, ur, K])  # one row a time
         return np.vstack([point[0:-1:2].T, point[1::2].T, point[2::2].T])
 
-    def rollout(self, dynamics: ca.Function, running_cost: ca.Function | None = None, *,
-                steps: int = ROLLOUT_STEPS, feedback: bool = True, clip: bool = True,
-                u_bounds=None, samples: int = 1) -> ca.Function:
+    def rollout(
+        self,
+        dynamics: ca.Function,
+        running_cost: ca.Function | None = None,
+        *,
+        steps: int = ROLLOUT_STEPS,
+        feedback: bool = True,
+        clip: bool = True,
+        u_bounds=None,
+        samples: int = 1,
+    ) -> ca.Function:
         """A compiled run of the plan under other dynamics, mapped over ``samples``.
 
         Parameters
@@ -214,8 +226,8 @@ class Tracker:
         z, k, d, th = ca.SX.sym("z", n_x + 1), ca.SX.sym("k"), ca.SX.sym("d", 3 * n_pt), ca.SX.sym("th", n_theta)
 
         def law(x, j):
-            xr, ur = d[j * n_pt:j * n_pt + n_x], d[j * n_pt + n_x:j * n_pt + n_x + n_u]
-            K = ca.reshape(d[j * n_pt + n_x + n_u:(j + 1) * n_pt], n_u, n_x)
+            xr, ur = d[j * n_pt : j * n_pt + n_x], d[j * n_pt + n_x : j * n_pt + n_x + n_u]
+            K = ca.reshape(d[j * n_pt + n_x + n_u : (j + 1) * n_pt], n_u, n_x)
             u = ur - ca.mtimes(K, x - xr)
             return ca.fmin(ca.fmax(u, lo), hi) if clip else u
 
@@ -236,12 +248,14 @@ class Tracker:
         x0, th_in = ca.MX.sym("x0", n_x), ca.MX.sym("theta", n_theta)
         Z, U = roll(ca.vertcat(x0, 0), ca.DM(np.arange(steps)).T, data, ca.repmat(th_in, 1, steps))
         X = ca.horzcat(x0, Z[:n_x, :])
-        one = ca.Function("flight", [x0, th_in], [X, ca.reshape(U, n_u, 3 * steps), Z[n_x, -1]],
-                          ["x0", "theta"], ["x", "u", "cost"])
+        one = ca.Function(
+            "flight", [x0, th_in], [X, ca.reshape(U, n_u, 3 * steps), Z[n_x, -1]], ["x0", "theta"], ["x", "u", "cost"]
+        )
         return one if samples == 1 else one.map(samples)
 
-    def simulate(self, ocp=None, x0=None, clip: bool = True, steps: int = ROLLOUT_STEPS,
-                 feedback: bool = True) -> TrackingResult:
+    def simulate(
+        self, ocp=None, x0=None, clip: bool = True, steps: int = ROLLOUT_STEPS, feedback: bool = True
+    ) -> TrackingResult:
         """Run the plan with this feedback on ``ocp`` (default the plan's own).
 
         Parameters
@@ -266,8 +280,10 @@ class Tracker:
         """
         ocp = self.ocp if ocp is None else ocp
         if (ocp.n_x, ocp.n_u) != (self.ocp.n_x, self.ocp.n_u):
-            raise ValueError(f"`ocp` must have {self.ocp.n_x} states and {self.ocp.n_u} controls like the plan, "
-                             f"got {ocp.n_x} and {ocp.n_u}")
+            raise ValueError(
+                f"`ocp` must have {self.ocp.n_x} states and {self.ocp.n_u} controls like the plan, "
+                f"got {ocp.n_x} and {ocp.n_u}"
+            )
         plan_x0 = self.x_ref(0.0)[0]
         if x0 is None:
             x0 = [plan_x0[i] if v is None else v for i, v in enumerate(ocp.x_initial)]
@@ -277,7 +293,7 @@ class Tracker:
         fns, p = ocp.functions(), ocp.parameter_vector
         t_, x_, u_ = ca.SX.sym("t"), ca.SX.sym("x", ocp.n_x), ca.SX.sym("u", ocp.n_u)
         th_ = ca.SX.sym("th", max(1, p.size))
-        pp = th_[:p.size]
+        pp = th_[: p.size]
         f = ca.Function("f", [t_, x_, u_, th_], [fns.f(t_, x_, u_, pp)])
         L = ca.Function("L", [t_, x_, u_, th_], [fns.L(t_, x_, u_, pp)])
         run = self.rollout(f, L, steps=steps, feedback=feedback, clip=clip, u_bounds=ocp.u_bounds)
@@ -307,20 +323,21 @@ class _Reference:
         f = fns.f(t, x, u, p)
         jac = ca.Function("AB", [t, x, u, p], [ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, u))])
         self._jac, self._p = jac, ocp.parameter_vector
-        self._one = NumericFunction(ca.Function("AB_flat", [t, x, u, p],
-                                                [ca.vertcat(ca.vec(ca.jacobian(f, x)), ca.vec(ca.jacobian(f, u)))]))
+        self._one = NumericFunction(
+            ca.Function("AB_flat", [t, x, u, p], [ca.vertcat(ca.vec(ca.jacobian(f, x)), ca.vec(ca.jacobian(f, u)))])
+        )
 
     def at(self, t: float):
         """``(A, B)`` at one time (s), by one buffered call (the Riccati sweep's inner loop)."""
         xu = self.spline(t)
-        flat = self._one(t, xu[:self.n_x], xu[self.n_x:], self._p)
+        flat = self._one(t, xu[: self.n_x], xu[self.n_x :], self._p)
         n_x = self.n_x
-        return flat[:n_x * n_x].reshape(n_x, n_x, order="F"), flat[n_x * n_x:].reshape(n_x, self.n_u, order="F")
+        return flat[: n_x * n_x].reshape(n_x, n_x, order="F"), flat[n_x * n_x :].reshape(n_x, self.n_u, order="F")
 
     def AB(self, t: np.ndarray):
         """``A``, ``B`` at an array of times: shapes (len(t), n_x, n_x), (len(t), n_x, n_u)."""
         xu = self.spline(t)
-        A, B = self._jac.map(t.size)(t, xu[:, :self.n_x].T, xu[:, self.n_x:].T, self._p)
+        A, B = self._jac.map(t.size)(t, xu[:, : self.n_x].T, xu[:, self.n_x :].T, self._p)
         n_x, n_u = self.n_x, self.n_u
         # A mapped output puts the evaluations side by side: [A(t0) | A(t1) | ...].
         A = np.asarray(A).reshape(n_x, t.size, n_x).transpose(1, 0, 2)
@@ -395,8 +412,9 @@ def tvlqr(sol, ocp=None, Q=1.0, R=1.0, Qf=None) -> Tracker:
 
     # Backwards from T to 0; the plan's breakpoints (control switches) are where A, B
     # jump, so the adaptive steps land on them.
-    res = solve_ivp(riccati, (T, 0.0), Qf.ravel(), method="DOP853", rtol=RICCATI_RTOL, atol=RICCATI_ATOL,
-                    dense_output=True)
+    res = solve_ivp(
+        riccati, (T, 0.0), Qf.ravel(), method="DOP853", rtol=RICCATI_RTOL, atol=RICCATI_ATOL, dense_output=True
+    )
     if not res.success:
         raise ValueError(f"the Riccati sweep failed: {res.message}")
     return Tracker(sol, ocp, Q, R, Qf, source, res, reference)

@@ -117,9 +117,11 @@ _REGISTRY: dict[str, Callable[[], Problem]] = {}
 
 def register(name: str):
     """Decorator: add a factory ``() -> Problem`` to the registry under ``name``."""
+
     def deco(fn):
         _REGISTRY[name] = fn
         return fn
+
     return deco
 
 

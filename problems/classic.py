@@ -21,12 +21,22 @@ from scipy.integrate import solve_ivp
 from methods import OCP
 
 __all__ = [
-    "trapezoid_double_integrator_cost", "trapezoid_double_integrator_control",
-    "multiple_shooting_double_integrator_cost", "mayer_discrete_cost",
-    "Known", "double_integrator", "bounded_double_integrator", "lq_scalar", "min_time_double_integrator",
+    "trapezoid_double_integrator_cost",
+    "trapezoid_double_integrator_control",
+    "multiple_shooting_double_integrator_cost",
+    "mayer_discrete_cost",
+    "Known",
+    "double_integrator",
+    "bounded_double_integrator",
+    "lq_scalar",
+    "min_time_double_integrator",
     "min_time_asymmetric",
-    "smooth_free_time", "smooth_problem", "mayer_problem", "infeasible_problem",
-    "DIRECT_FAMILIES", "PSEUDOSPECTRAL",
+    "smooth_free_time",
+    "smooth_problem",
+    "mayer_problem",
+    "infeasible_problem",
+    "DIRECT_FAMILIES",
+    "PSEUDOSPECTRAL",
 ]
 
 #: Methods that transcribe to one NLP over a mesh (free final time, bounds, Mayer terms
@@ -88,11 +98,21 @@ def double_integrator(T: float = 1.0):
     The OCP's callables are module-level functions, so every instance shares one
     :attr:`OCP.structure_key` (a second solve reuses the built NLP).
     """
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_u_squared, t_final=T,
-              x_initial=[0.0, 0.0], x_final=[1.0, 0.0], state_names=["pos", "vel"],
-              control_names=["acc"], name="double integrator")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_u_squared,
+        t_final=T,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+        state_names=["pos", "vel"],
+        control_names=["acc"],
+        name="double integrator",
+    )
     known = Known(
-        cost=12.0 / T**3, t_final=T,
+        cost=12.0 / T**3,
+        t_final=T,
         x=_cols(lambda t: 3 * (t / T) ** 2 - 2 * (t / T) ** 3, lambda t: (6 * t / T - 6 * (t / T) ** 2) / T),
         u=_cols(lambda t: 6 / T**2 - 12 * t / T**3),
         lam=_cols(lambda t: -24.0 / T**3 + 0 * t, lambda t: -12 / T**2 + 24 * t / T**3),
@@ -118,11 +138,22 @@ def bounded_double_integrator(u_max: float = 5.0):
         raise ValueError("u_max must lie in (4, 6): at 6 the bound is inactive, at 4 infeasible")
     c = math.sqrt(0.75 - 3.0 / u_max)
     a = 0.5 - c
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_u_squared, t_final=1.0,
-              x_initial=[0.0, 0.0], x_final=[1.0, 0.0], u_bounds=([-u_max], [u_max]),
-              name="bounded double integrator")
-    known = Known(cost=u_max**2 * (2 * a + 2 * c / 3), t_final=1.0,
-                  u=_cols(lambda t: np.clip(u_max * (1 - 2 * t) / (1 - 2 * a), -u_max, u_max)))
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_u_squared,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+        u_bounds=([-u_max], [u_max]),
+        name="bounded double integrator",
+    )
+    known = Known(
+        cost=u_max**2 * (2 * a + 2 * c / 3),
+        t_final=1.0,
+        u=_cols(lambda t: np.clip(u_max * (1 - 2 * t) / (1 - 2 * a), -u_max, u_max)),
+    )
     return ocp, known, (a, 1.0 - a)
 
 
@@ -137,9 +168,18 @@ def min_time_asymmetric():
     1.62132``; the switch at ``t1 / tf = 0.6542`` is on no equal mesh.
     """
     t1 = math.sqrt(9.0 / 8.0)
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, terminal_cost=lambda tf, xf: tf,
-              t_final=None, t_final_bounds=(0.1, 10.0), x_initial=[0.0, 0.0], x_final=[1.0, 0.5],
-              u_bounds=([-1.0], [1.0]), name="asymmetric min-time double integrator")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        terminal_cost=lambda tf, xf: tf,
+        t_final=None,
+        t_final_bounds=(0.1, 10.0),
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.5],
+        u_bounds=([-1.0], [1.0]),
+        name="asymmetric min-time double integrator",
+    )
     known = Known(cost=2 * t1 - 0.5, t_final=2 * t1 - 0.5, u=_cols(lambda t: np.where(t < t1, 1.0, -1.0)))
     return ocp, known, t1
 
@@ -158,19 +198,30 @@ def lq_scalar(a=1.0, b=1.0, q=1.0, r=1.0, s=2.0, T=1.0, x0=1.0):
     ``u* = -(b / r) P x``, ``x' = (a - b^2 P / r) x`` and ``lam = dV/dx = 2 P x``
     (indeed ``H_u = 2 r u + b lam = 0`` with ``u = -(b/r) P x``).
     """
-    ric = solve_ivp(lambda t, P: -2 * a * P - q + (b * b / r) * P * P, (T, 0.0), [s],
-                    rtol=1e-12, atol=1e-12, dense_output=True)
+    ric = solve_ivp(
+        lambda t, P: -2 * a * P - q + (b * b / r) * P * P, (T, 0.0), [s], rtol=1e-12, atol=1e-12, dense_output=True
+    )
     P = lambda t: ric.sol(np.asarray(t, dtype=float))[0]  # noqa: E731
-    cl = solve_ivp(lambda t, x: (a - b * b * P(t) / r) * x, (0.0, T), [x0],
-                   rtol=1e-12, atol=1e-12, dense_output=True)
+    cl = solve_ivp(lambda t, x: (a - b * b * P(t) / r) * x, (0.0, T), [x0], rtol=1e-12, atol=1e-12, dense_output=True)
     X = lambda t: cl.sol(np.asarray(t, dtype=float))[0]  # noqa: E731
-    ocp = OCP(n_x=1, n_u=1,
-              dynamics=lambda t, x, u: a * x[0] + b * u[0],
-              running_cost=lambda t, x, u: q * x[0] ** 2 + r * u[0] ** 2,
-              terminal_cost=lambda tf, xf: s * xf[0] ** 2,
-              t_final=T, x_initial=[x0], x_final=[None], name="scalar LQ")
-    known = Known(cost=float(P(0.0)) * x0**2, t_final=T, x=_cols(X),
-                  u=_cols(lambda t: -(b / r) * P(t) * X(t)), lam=_cols(lambda t: 2 * P(t) * X(t)))
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: a * x[0] + b * u[0],
+        running_cost=lambda t, x, u: q * x[0] ** 2 + r * u[0] ** 2,
+        terminal_cost=lambda tf, xf: s * xf[0] ** 2,
+        t_final=T,
+        x_initial=[x0],
+        x_final=[None],
+        name="scalar LQ",
+    )
+    known = Known(
+        cost=float(P(0.0)) * x0**2,
+        t_final=T,
+        x=_cols(X),
+        u=_cols(lambda t: -(b / r) * P(t) * X(t)),
+        lam=_cols(lambda t: 2 * P(t) * X(t)),
+    )
     return ocp, known
 
 
@@ -185,11 +236,19 @@ def min_time_double_integrator():
     Bang-bang: ``u = +1`` then ``-1``, switching at half time; ``x(tf/2) = tf^2/8 =
     1/2`` gives ``tf* = 2`` and ``J* = 2``.
     """
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, terminal_cost=lambda tf, xf: tf,
-              t_final=None, t_final_bounds=(0.1, 10.0), x_initial=[0.0, 0.0], x_final=[1.0, 0.0],
-              u_bounds=([-1.0], [1.0]), name="min-time double integrator")
-    known = Known(cost=2.0, t_final=2.0,
-                  u=_cols(lambda t: np.where(t < 1.0, 1.0, -1.0)))
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        terminal_cost=lambda tf, xf: tf,
+        t_final=None,
+        t_final_bounds=(0.1, 10.0),
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+        u_bounds=([-1.0], [1.0]),
+        name="min-time double integrator",
+    )
+    known = Known(cost=2.0, t_final=2.0, u=_cols(lambda t: np.where(t < 1.0, 1.0, -1.0)))
     return ocp, known
 
 
@@ -204,12 +263,21 @@ def smooth_free_time():
     Smooth, unlike the minimum-time problem, so every direct method should get it
     to solver tolerance.
     """
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0],
-              running_cost=lambda t, x, u: 1 + u[0] ** 2,
-              t_final=None, t_final_bounds=(0.2, 5.0), t_final_guess=2.0,
-              x_initial=[0.0], x_final=[1.0], name="smooth free time")
-    known = Known(cost=2.0, t_final=1.0, x=_cols(lambda t: t), u=_cols(lambda t: 1.0 + 0 * t),
-                  lam=_cols(lambda t: -2.0 + 0 * t))
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: 1 + u[0] ** 2,
+        t_final=None,
+        t_final_bounds=(0.2, 5.0),
+        t_final_guess=2.0,
+        x_initial=[0.0],
+        x_final=[1.0],
+        name="smooth free time",
+    )
+    known = Known(
+        cost=2.0, t_final=1.0, x=_cols(lambda t: t), u=_cols(lambda t: 1.0 + 0 * t), lam=_cols(lambda t: -2.0 + 0 * t)
+    )
     return ocp, known
 
 
@@ -227,13 +295,24 @@ def smooth_problem():
     ``lam = 2 P x = 2 sinh(1 - t) / cosh(1)``. No polynomial is exact, so the
     discretisation error is visible at every node count.
     """
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0],
-              running_cost=lambda t, x, u: x[0] ** 2 + u[0] ** 2,
-              t_final=1.0, x_initial=[1.0], x_final=[None], name="smooth")
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: x[0] ** 2 + u[0] ** 2,
+        t_final=1.0,
+        x_initial=[1.0],
+        x_final=[None],
+        name="smooth",
+    )
     c = math.cosh(1.0)
-    known = Known(cost=math.tanh(1.0), t_final=1.0,
-                  x=_cols(lambda t: np.cosh(1 - t) / c), u=_cols(lambda t: -np.sinh(1 - t) / c),
-                  lam=_cols(lambda t: 2 * np.sinh(1 - t) / c))
+    known = Known(
+        cost=math.tanh(1.0),
+        t_final=1.0,
+        x=_cols(lambda t: np.cosh(1 - t) / c),
+        u=_cols(lambda t: -np.sinh(1 - t) / c),
+        lam=_cols(lambda t: 2 * np.sinh(1 - t) / c),
+    )
     return ocp, known
 
 
@@ -250,18 +329,36 @@ def mayer_problem():
     ``J* = x*(1) = 2/e - 1``. The state is not a polynomial, so methods are exact
     only to their discretisation error.
     """
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: -x[0] + u[0],
-              terminal_cost=lambda tf, xf: xf[0], t_final=1.0, x_initial=[1.0], x_final=[None],
-              u_bounds=([-1.0], [1.0]), name="mayer")
-    known = Known(cost=2 / math.e - 1, t_final=1.0, x=_cols(lambda t: -1 + 2 * np.exp(-t)),
-                  u=_cols(lambda t: -1.0 + 0 * t))
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: -x[0] + u[0],
+        terminal_cost=lambda tf, xf: xf[0],
+        t_final=1.0,
+        x_initial=[1.0],
+        x_final=[None],
+        u_bounds=([-1.0], [1.0]),
+        name="mayer",
+    )
+    known = Known(
+        cost=2 / math.e - 1, t_final=1.0, x=_cols(lambda t: -1 + 2 * np.exp(-t)), u=_cols(lambda t: -1.0 + 0 * t)
+    )
     return ocp, known
 
 
 def infeasible_problem():
     """``x' = u``, ``|u| <= 1``, ``x(0) = 0``, ``x(1) = 5``: no admissible control reaches 5."""
-    return OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-               t_final=1.0, x_initial=[0.0], x_final=[5.0], u_bounds=([-1.0], [1.0]), name="infeasible")
+    return OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[5.0],
+        u_bounds=([-1.0], [1.0]),
+        name="infeasible",
+    )
 
 
 # -- exact optima of the discretised problems -------------------------------------------

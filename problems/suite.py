@@ -20,8 +20,13 @@ from . import Problem, register
 from . import classic
 
 __all__ = [
-    "GODDARD", "CART_POLE", "HOPPER_OPTIMA",
-    "bryson_denham_cost", "moon_lander_switch", "unstable_gramian_cost", "brachistochrone_time",
+    "GODDARD",
+    "CART_POLE",
+    "HOPPER_OPTIMA",
+    "bryson_denham_cost",
+    "moon_lander_switch",
+    "unstable_gramian_cost",
+    "brachistochrone_time",
 ]
 
 INF = math.inf
@@ -33,62 +38,105 @@ INF = math.inf
 @register("double-integrator")
 def _double_integrator() -> Problem:
     ocp, known = classic.double_integrator()
-    return Problem("double-integrator", ocp, known.cost,
-                   "minimum energy rest to rest, u* = 6 - 12 t, J* = 12 (problems.classic.double_integrator)",
-                   1e-12, ("lq", "smooth"), known=known)
+    return Problem(
+        "double-integrator",
+        ocp,
+        known.cost,
+        "minimum energy rest to rest, u* = 6 - 12 t, J* = 12 (problems.classic.double_integrator)",
+        1e-12,
+        ("lq", "smooth"),
+        known=known,
+    )
 
 
 @register("lq-scalar")
 def _lq_scalar() -> Problem:
     ocp, known = classic.lq_scalar()
-    return Problem("lq-scalar", ocp, known.cost,
-                   "Riccati equation integrated backward at rtol = atol = 1e-12, J* = P(0) x0^2 "
-                   "(problems.classic.lq_scalar)", 1e-10, ("lq", "smooth"), known=known)
+    return Problem(
+        "lq-scalar",
+        ocp,
+        known.cost,
+        "Riccati equation integrated backward at rtol = atol = 1e-12, J* = P(0) x0^2 (problems.classic.lq_scalar)",
+        1e-10,
+        ("lq", "smooth"),
+        known=known,
+    )
 
 
 @register("smooth")
 def _smooth() -> Problem:
     ocp, known = classic.smooth_problem()
-    return Problem("smooth", ocp, known.cost,
-                   "LQ with P = tanh(1 - t), J* = tanh(1) (problems.classic.smooth_problem)",
-                   1e-12, ("lq", "smooth"), known=known)
+    return Problem(
+        "smooth",
+        ocp,
+        known.cost,
+        "LQ with P = tanh(1 - t), J* = tanh(1) (problems.classic.smooth_problem)",
+        1e-12,
+        ("lq", "smooth"),
+        known=known,
+    )
 
 
 @register("smooth-free-time")
 def _smooth_free_time() -> Problem:
     ocp, known = classic.smooth_free_time()
-    return Problem("smooth-free-time", ocp, known.cost,
-                   "J(tf) = tf + 1/tf is least at tf* = 1, J* = 2 (problems.classic.smooth_free_time)",
-                   1e-12, ("smooth", "free-final-time"), switches={"t_final": 1.0}, known=known)
+    return Problem(
+        "smooth-free-time",
+        ocp,
+        known.cost,
+        "J(tf) = tf + 1/tf is least at tf* = 1, J* = 2 (problems.classic.smooth_free_time)",
+        1e-12,
+        ("smooth", "free-final-time"),
+        switches={"t_final": 1.0},
+        known=known,
+    )
 
 
 @register("bounded-double-integrator")
 def _bounded_double_integrator() -> Problem:
     ocp, known, (a, b) = classic.bounded_double_integrator(5.0)
-    return Problem("bounded-double-integrator", ocp, known.cost,
-                   "|u| <= 5: u = sat(-lam2/2), bound arcs to a = 1/2 - sqrt(3/4 - 3/5) and from 1 - a, "
-                   "J* = 25 (2a + 2c/3) (problems.classic.bounded_double_integrator)",
-                   1e-12, ("lq", "control-constraint"), switches={"leave_bound": a, "reach_bound": b},
-                   known=known)
+    return Problem(
+        "bounded-double-integrator",
+        ocp,
+        known.cost,
+        "|u| <= 5: u = sat(-lam2/2), bound arcs to a = 1/2 - sqrt(3/4 - 3/5) and from 1 - a, "
+        "J* = 25 (2a + 2c/3) (problems.classic.bounded_double_integrator)",
+        1e-12,
+        ("lq", "control-constraint"),
+        switches={"leave_bound": a, "reach_bound": b},
+        known=known,
+    )
 
 
 @register("min-time-double-integrator")
 def _min_time_double_integrator() -> Problem:
     ocp, known = classic.min_time_double_integrator()
-    return Problem("min-time-double-integrator", ocp, known.cost,
-                   "bang-bang +1 then -1, switch at tf/2 = 1, tf* = J* = 2 "
-                   "(problems.classic.min_time_double_integrator)",
-                   1e-12, ("bang-bang", "free-final-time"), switches={"switch": 1.0, "t_final": 2.0}, known=known)
+    return Problem(
+        "min-time-double-integrator",
+        ocp,
+        known.cost,
+        "bang-bang +1 then -1, switch at tf/2 = 1, tf* = J* = 2 (problems.classic.min_time_double_integrator)",
+        1e-12,
+        ("bang-bang", "free-final-time"),
+        switches={"switch": 1.0, "t_final": 2.0},
+        known=known,
+    )
 
 
 @register("min-time-asymmetric")
 def _min_time_asymmetric() -> Problem:
     ocp, known, t1 = classic.min_time_asymmetric()
-    return Problem("min-time-asymmetric", ocp, known.cost,
-                   "bang-bang to x = 1 at speed 1/2: switch at t1 = sqrt(9/8), tf* = 2 t1 - 1/2 "
-                   "(problems.classic.min_time_asymmetric)",
-                   1e-12, ("bang-bang", "free-final-time"), switches={"switch": t1, "t_final": 2 * t1 - 0.5},
-                   known=known)
+    return Problem(
+        "min-time-asymmetric",
+        ocp,
+        known.cost,
+        "bang-bang to x = 1 at speed 1/2: switch at t1 = sqrt(9/8), tf* = 2 t1 - 1/2 "
+        "(problems.classic.min_time_asymmetric)",
+        1e-12,
+        ("bang-bang", "free-final-time"),
+        switches={"switch": t1, "t_final": 2 * t1 - 0.5},
+        known=known,
+    )
 
 
 def _di_dynamics(t, x, u):
@@ -122,26 +170,54 @@ def min_time_two_phase() -> Problem:
     places the switch itself (what a phase per arc gives the local schemes). Only direct
     methods solve multi-phase problems; indirect and python-control refuse before any work.
     """
-    accelerate = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_no_running_cost, t_final=None,
-                     t_final_bounds=(0.1, 3.0), x_initial=[0.0, 0.0], u_bounds=([0.0], [1.0]),
-                     name="accelerate")
-    brake = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, terminal_cost=_final_time, t_final=None,
-                t_final_bounds=(0.1, 3.0), x_final=[1.0, 0.0], u_bounds=([-1.0], [0.0]), name="brake")
+    accelerate = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_no_running_cost,
+        t_final=None,
+        t_final_bounds=(0.1, 3.0),
+        x_initial=[0.0, 0.0],
+        u_bounds=([0.0], [1.0]),
+        name="accelerate",
+    )
+    brake = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        terminal_cost=_final_time,
+        t_final=None,
+        t_final_bounds=(0.1, 3.0),
+        x_final=[1.0, 0.0],
+        u_bounds=([-1.0], [0.0]),
+        name="brake",
+    )
     _, known = classic.min_time_double_integrator()  # the same optimal control and cost
-    return Problem("min-time-two-phase", MultiPhaseOCP([accelerate, brake], name="min-time two phases"), known.cost,
-                   "the one-phase minimum-time double integrator's optimum (bang-bang, tf* = 2) is feasible "
-                   "with the phase boundary at its switch, t = 1, and the phases only restrict it: J* = 2",
-                   1e-12, ("multi-phase", "bang-bang", "free-final-time"), switches={"switch": 1.0, "t_final": 2.0},
-                   known=known)
+    return Problem(
+        "min-time-two-phase",
+        MultiPhaseOCP([accelerate, brake], name="min-time two phases"),
+        known.cost,
+        "the one-phase minimum-time double integrator's optimum (bang-bang, tf* = 2) is feasible "
+        "with the phase boundary at its switch, t = 1, and the phases only restrict it: J* = 2",
+        1e-12,
+        ("multi-phase", "bang-bang", "free-final-time"),
+        switches={"switch": 1.0, "t_final": 2.0},
+        known=known,
+    )
 
 
 @register("mayer")
 def _mayer() -> Problem:
     ocp, known = classic.mayer_problem()
-    return Problem("mayer", ocp, known.cost,
-                   "min x(1) of x' = -x + u, |u| <= 1: u = -1 throughout, J* = 2/e - 1 "
-                   "(problems.classic.mayer_problem)",
-                   1e-12, ("mayer", "control-constraint"), known=known)
+    return Problem(
+        "mayer",
+        ocp,
+        known.cost,
+        "min x(1) of x' = -x + u, |u| <= 1: u = -1 throughout, J* = 2/e - 1 (problems.classic.mayer_problem)",
+        1e-12,
+        ("mayer", "control-constraint"),
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ state constraint
@@ -180,9 +256,19 @@ def bryson_denham(ell: float = 1.0 / 9.0) -> Problem:
     the junctions.
     """
     J, t1, t2 = bryson_denham_cost(ell)
-    ocp = OCP(n_x=2, n_u=1, dynamics=_bd_dynamics, running_cost=_half_u_squared, t_final=1.0,
-              x_initial=[0.0, 1.0], x_final=[0.0, -1.0], x_bounds=([-INF, -INF], [ell, INF]),
-              state_names=["x", "v"], control_names=["u"], name="bryson-denham")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_bd_dynamics,
+        running_cost=_half_u_squared,
+        t_final=1.0,
+        x_initial=[0.0, 1.0],
+        x_final=[0.0, -1.0],
+        x_bounds=([-INF, -INF], [ell, INF]),
+        state_names=["x", "v"],
+        control_names=["u"],
+        name="bryson-denham",
+    )
 
     def u_star(t):
         t = np.asarray(t, dtype=float)
@@ -197,10 +283,17 @@ def bryson_denham(ell: float = 1.0 / 9.0) -> Problem:
         return np.where(t < t1, xe, np.where(t > t2, xx, ell))
 
     known = classic.Known(cost=J, t_final=1.0, x=classic._cols(x_star), u=classic._cols(u_star))
-    return Problem("bryson-denham", ocp, J,
-                   f"Bryson & Ho (1975) sec. 3.11: J* = 4/(9 l) = {J:g} for l = {ell:.6g} <= 1/6, "
-                   "boundary arc u = 0 between the junctions 3l and 1 - 3l",
-                   1e-12, ("state-constraint", "lq"), switches={"entry": t1, "exit": t2}, known=known)
+    return Problem(
+        "bryson-denham",
+        ocp,
+        J,
+        f"Bryson & Ho (1975) sec. 3.11: J* = 4/(9 l) = {J:g} for l = {ell:.6g} <= 1/6, "
+        "boundary arc u = 0 between the junctions 3l and 1 - 3l",
+        1e-12,
+        ("state-constraint", "lq"),
+        switches={"entry": t1, "exit": t2},
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ the moon lander
@@ -253,16 +346,34 @@ def moon_lander() -> Problem:
     express it (H is linear in u).
     """
     s, tf, J = moon_lander_switch(**MOON)
-    ocp = OCP(n_x=2, n_u=1, dynamics=_moon_dynamics, running_cost=_thrust, t_final=None,
-              t_final_bounds=(1.0, 10.0), t_final_guess=5.0, x_initial=[MOON["h0"], MOON["v0"]],
-              x_final=[0.0, 0.0], x_bounds=([0.0, -INF], [INF, INF]), u_bounds=([0.0], [MOON["u_max"]]),
-              state_names=["h", "v"], control_names=["u"], name="moon-lander")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_moon_dynamics,
+        running_cost=_thrust,
+        t_final=None,
+        t_final_bounds=(1.0, 10.0),
+        t_final_guess=5.0,
+        x_initial=[MOON["h0"], MOON["v0"]],
+        x_final=[0.0, 0.0],
+        x_bounds=([0.0, -INF], [INF, INF]),
+        u_bounds=([0.0], [MOON["u_max"]]),
+        state_names=["h", "v"],
+        control_names=["u"],
+        name="moon-lander",
+    )
     known = classic.Known(cost=J, t_final=tf, u=classic._cols(lambda t: np.where(t < s, 0.0, MOON["u_max"])))
-    return Problem("moon-lander", ocp, J,
-                   "Meditch (1964), normalised without mass: fuel = g tf - v0, so coast then full thrust; "
-                   "switch s = (sqrt(68) - 4)/3, tf = s + sqrt(17)/1.5, J* = 2 sqrt(17)",
-                   1e-12, ("bang-bang", "free-final-time"), switches={"switch": s, "t_final": tf},
-                   known=known)
+    return Problem(
+        "moon-lander",
+        ocp,
+        J,
+        "Meditch (1964), normalised without mass: fuel = g tf - v0, so coast then full thrust; "
+        "switch s = (sqrt(68) - 4)/3, tf = s + sqrt(17)/1.5, J* = 2 sqrt(17)",
+        1e-12,
+        ("bang-bang", "free-final-time"),
+        switches={"switch": s, "t_final": tf},
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ Goddard's rocket
@@ -276,7 +387,7 @@ def _goddard_dynamics(t, x, u):
     h, v, m = x[0], x[1], x[2]
     c = 0.5 * math.sqrt(p["g0"] * p["h0"])
     Dc = 0.5 * p["vc"] * p["m0"] / p["g0"]
-    drag = Dc * v ** 2 * ca.exp(-p["hc"] * (h - p["h0"]) / p["h0"])
+    drag = Dc * v**2 * ca.exp(-p["hc"] * (h - p["h0"]) / p["h0"])
     g = p["g0"] * (p["h0"] / h) ** 2
     return ca.vertcat(v, (u[0] - drag) / m - g, -u[0] / c)
 
@@ -315,23 +426,42 @@ def goddard() -> Problem:
     p = GODDARD
     Tmax = p["Tc"] * p["g0"] * p["m0"]
     mf = p["mc"] * p["m0"]
-    ocp = OCP(n_x=3, n_u=1, dynamics=_goddard_dynamics, terminal_cost=_minus_height, t_final=None,
-              t_final_bounds=(0.05, 1.0), t_final_guess=0.2,
-              x_initial=[p["h0"], p["v0"], p["m0"]], x_final=[None, None, mf],
-              x_bounds=([p["h0"], 0.0, mf], [INF, INF, p["m0"]]), u_bounds=([0.0], [Tmax]),
-              state_names=["h", "v", "m"], control_names=["T"], name="goddard")
+    ocp = OCP(
+        n_x=3,
+        n_u=1,
+        dynamics=_goddard_dynamics,
+        terminal_cost=_minus_height,
+        t_final=None,
+        t_final_bounds=(0.05, 1.0),
+        t_final_guess=0.2,
+        x_initial=[p["h0"], p["v0"], p["m0"]],
+        x_final=[None, None, mf],
+        x_bounds=([p["h0"], 0.0, mf], [INF, INF, p["m0"]]),
+        u_bounds=([0.0], [Tmax]),
+        state_names=["h", "v", "m"],
+        control_names=["T"],
+        name="goddard",
+    )
     # COPS's start: h = 1, v = t(1 - t) on the scaled horizon, m linear, half thrust.
     tf0 = 0.2
-    guess = {"t_final": tf0,
-             "x": lambda t: np.column_stack([np.ones_like(t), (t / tf0) * (1 - t / tf0),
-                                             p["m0"] + (mf - p["m0"]) * t / tf0]),
-             "u": lambda t: np.full((np.size(t), 1), Tmax / 2)}
-    return Problem("goddard", ocp, GODDARD_OPTIMUM,
-                   "COPS 3.0 (Dolan, More & Munson 2004, sec. 10): h(tf) = 1.01283 on their meshes; "
-                   "h(tf) = 1.012836 +- 1e-6 from lgr adaptive and Hermite-Simpson 400/800 agreeing",
-                   GODDARD_TOLERANCE, ("nonlinear", "singular-arc", "free-final-time",
-                                       "mayer"),
-                   guess=guess, switches=dict(GODDARD_SWITCHES))
+    guess = {
+        "t_final": tf0,
+        "x": lambda t: np.column_stack(
+            [np.ones_like(t), (t / tf0) * (1 - t / tf0), p["m0"] + (mf - p["m0"]) * t / tf0]
+        ),
+        "u": lambda t: np.full((np.size(t), 1), Tmax / 2),
+    }
+    return Problem(
+        "goddard",
+        ocp,
+        GODDARD_OPTIMUM,
+        "COPS 3.0 (Dolan, More & Munson 2004, sec. 10): h(tf) = 1.01283 on their meshes; "
+        "h(tf) = 1.012836 +- 1e-6 from lgr adaptive and Hermite-Simpson 400/800 agreeing",
+        GODDARD_TOLERANCE,
+        ("nonlinear", "singular-arc", "free-final-time", "mayer"),
+        guess=guess,
+        switches=dict(GODDARD_SWITCHES),
+    )
 
 
 #: -h(tf) at the optimum, its relative tolerance, and the switch times in s (see goddard()).
@@ -365,15 +495,35 @@ def singular_tracking() -> Problem:
     ``H = (x - t/2)^2 + lam u`` with ``lam = 0`` there, so H does not fix u; the
     singular control 1/2 lies inside the bounds.
     """
-    ocp = OCP(n_x=1, n_u=1, dynamics=_integrator, running_cost=_track_cost, t_final=2.0,
-              x_initial=[1.0], x_final=[None], u_bounds=([-1.0], [1.0]),
-              state_names=["x"], control_names=["u"], name="singular-tracking")
-    known = classic.Known(cost=2.0 / 9.0, t_final=2.0,
-                          x=classic._cols(lambda t: np.where(t < 2 / 3, 1 - t, t / 2)),
-                          u=classic._cols(lambda t: np.where(t < 2 / 3, -1.0, 0.5)))
-    return Problem("singular-tracking", ocp, 2.0 / 9.0,
-                   "pointwise bound (x - t/2) >= 1 - 3t/2: u = -1 until 2/3, then the singular u = 1/2; J* = 2/9",
-                   1e-12, ("singular-arc", "bang-bang"), switches={"singular_entry": 2.0 / 3.0}, known=known)
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=_integrator,
+        running_cost=_track_cost,
+        t_final=2.0,
+        x_initial=[1.0],
+        x_final=[None],
+        u_bounds=([-1.0], [1.0]),
+        state_names=["x"],
+        control_names=["u"],
+        name="singular-tracking",
+    )
+    known = classic.Known(
+        cost=2.0 / 9.0,
+        t_final=2.0,
+        x=classic._cols(lambda t: np.where(t < 2 / 3, 1 - t, t / 2)),
+        u=classic._cols(lambda t: np.where(t < 2 / 3, -1.0, 0.5)),
+    )
+    return Problem(
+        "singular-tracking",
+        ocp,
+        2.0 / 9.0,
+        "pointwise bound (x - t/2) >= 1 - 3t/2: u = -1 until 2/3, then the singular u = 1/2; J* = 2/9",
+        1e-12,
+        ("singular-arc", "bang-bang"),
+        switches={"singular_entry": 2.0 / 3.0},
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ max range, bang-bang
@@ -402,13 +552,30 @@ def max_range_drag(T: float = 2.0) -> Problem:
     ``J* = T - 2 s = -0.867561``.
     """
     s = math.log((math.exp(T) + 1) / 2)
-    ocp = OCP(n_x=2, n_u=1, dynamics=_drag_dynamics, terminal_cost=_minus_range, t_final=T,
-              x_initial=[0.0, 0.0], x_final=[None, 0.0], u_bounds=([-1.0], [1.0]),
-              state_names=["x", "v"], control_names=["u"], name="max-range-drag")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_drag_dynamics,
+        terminal_cost=_minus_range,
+        t_final=T,
+        x_initial=[0.0, 0.0],
+        x_final=[None, 0.0],
+        u_bounds=([-1.0], [1.0]),
+        state_names=["x", "v"],
+        control_names=["u"],
+        name="max-range-drag",
+    )
     known = classic.Known(cost=T - 2 * s, t_final=T, u=classic._cols(lambda t: np.where(t < s, 1.0, -1.0)))
-    return Problem("max-range-drag", ocp, T - 2 * s,
-                   "Pontryagin: one switch at s = ln((e^T + 1)/2), x(T) = 2 s - T, J* = T - 2 s (T = 2)",
-                   1e-12, ("bang-bang", "mayer"), switches={"switch": s}, known=known)
+    return Problem(
+        "max-range-drag",
+        ocp,
+        T - 2 * s,
+        "Pontryagin: one switch at s = ln((e^T + 1)/2), x(T) = 2 s - T, J* = T - 2 s (T = 2)",
+        1e-12,
+        ("bang-bang", "mayer"),
+        switches={"switch": s},
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ unstable LQ
@@ -421,8 +588,12 @@ def unstable_gramian_cost(w: float, T: float) -> float:
     ``d^T G^-1 d`` with ``d = -Phi(T) x0`` and the reachability Gramian ``G`` in closed form
     (see :func:`unstable`)."""
     sh2, ch2 = math.sinh(2 * w * T), math.cosh(2 * w * T)
-    G = np.array([[(sh2 / (2 * w) - T) / (2 * w * w), (ch2 - 1) / (4 * w * w)],
-                  [(ch2 - 1) / (4 * w * w), (sh2 / (2 * w) + T) / 2]])
+    G = np.array(
+        [
+            [(sh2 / (2 * w) - T) / (2 * w * w), (ch2 - 1) / (4 * w * w)],
+            [(ch2 - 1) / (4 * w * w), (sh2 / (2 * w) + T) / 2],
+        ]
+    )
     d = -np.array([math.cosh(w * T), w * math.sinh(w * T)])
     return float(d @ np.linalg.solve(G, d))
 
@@ -451,12 +622,26 @@ def unstable() -> Problem:
     """
     w, T = UNSTABLE["w"], UNSTABLE["T"]
     J = unstable_gramian_cost(w, T)
-    ocp = OCP(n_x=2, n_u=1, dynamics=_unstable_dynamics, running_cost=_u_squared, t_final=T,
-              x_initial=[1.0, 0.0], x_final=[0.0, 0.0], state_names=["x", "v"], control_names=["u"],
-              name="unstable")
-    return Problem("unstable", ocp, J,
-                   "minimum energy via the reachability Gramian in closed form, J* = d^T G^-1 d (w = 3, T = 2)",
-                   1e-11, ("unstable", "lq", "smooth"))
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_unstable_dynamics,
+        running_cost=_u_squared,
+        t_final=T,
+        x_initial=[1.0, 0.0],
+        x_final=[0.0, 0.0],
+        state_names=["x", "v"],
+        control_names=["u"],
+        name="unstable",
+    )
+    return Problem(
+        "unstable",
+        ocp,
+        J,
+        "minimum energy via the reachability Gramian in closed form, J* = d^T G^-1 d (w = 3, T = 2)",
+        1e-11,
+        ("unstable", "lq", "smooth"),
+    )
 
 
 # ------------------------------------------------------------------ brachistochrone
@@ -467,8 +652,13 @@ BRACH = {"xf": 2.0, "yf": 1.0, "g": 9.81}
 def brachistochrone_time(xf: float, yf: float, g: float) -> tuple[float, float, float]:
     """``(tf, R, phi_f)``: the cycloid ``x = R (phi - sin phi)``, ``y = R (1 - cos phi)``
     through ``(xf, yf)`` (``y`` down, m) and its descent time ``tf = phi_f sqrt(R/g)`` in s."""
-    phi = brentq(lambda p: (p - math.sin(p)) - (xf / yf) * (1 - math.cos(p)), 1e-3, 2 * math.pi - 1e-9,
-                 xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    phi = brentq(
+        lambda p: (p - math.sin(p)) - (xf / yf) * (1 - math.cos(p)),
+        1e-3,
+        2 * math.pi - 1e-9,
+        xtol=1e-15,
+        rtol=4 * np.finfo(float).eps,
+    )
     R = yf / (1 - math.cos(phi))
     return phi * math.sqrt(R / g), R, phi
 
@@ -499,19 +689,37 @@ def brachistochrone() -> Problem:
     end point.
     """
     tf, R, phi = brachistochrone_time(BRACH["xf"], BRACH["yf"], BRACH["g"])
-    ocp = OCP(n_x=3, n_u=1, dynamics=_brach_dynamics, terminal_cost=_time, t_final=None,
-              t_final_bounds=(0.1, 5.0), t_final_guess=1.0, x_initial=[0.0, 0.0, 0.0],
-              x_final=[BRACH["xf"], BRACH["yf"], None], u_bounds=([-math.pi], [math.pi]),
-              state_names=["x", "y", "v"], control_names=["th"], name="brachistochrone")
+    ocp = OCP(
+        n_x=3,
+        n_u=1,
+        dynamics=_brach_dynamics,
+        terminal_cost=_time,
+        t_final=None,
+        t_final_bounds=(0.1, 5.0),
+        t_final_guess=1.0,
+        x_initial=[0.0, 0.0, 0.0],
+        x_final=[BRACH["xf"], BRACH["yf"], None],
+        u_bounds=([-math.pi], [math.pi]),
+        state_names=["x", "y", "v"],
+        control_names=["th"],
+        name="brachistochrone",
+    )
     w = math.sqrt(BRACH["g"] / R)
     known = classic.Known(cost=tf, t_final=tf, u=classic._cols(lambda t: w * t / 2))
     # A start that is not the straight line's zero angle (straight down): the chord's angle.
     chord = math.atan2(BRACH["xf"], BRACH["yf"])
     guess = {"t_final": 1.0, "u": lambda t: np.full((np.size(t), 1), chord)}
-    return Problem("brachistochrone", ocp, tf,
-                   "Bernoulli (1696): the cycloid through (2, 1), tf* = phi_f sqrt(R/g), phi_f by Brent's method",
-                   1e-12, ("nonlinear", "free-final-time", "smooth"), guess=guess,
-                   switches={"t_final": tf}, known=known)
+    return Problem(
+        "brachistochrone",
+        ocp,
+        tf,
+        "Bernoulli (1696): the cycloid through (2, 1), tf* = phi_f sqrt(R/g), phi_f by Brent's method",
+        1e-12,
+        ("nonlinear", "free-final-time", "smooth"),
+        guess=guess,
+        switches={"t_final": tf},
+        known=known,
+    )
 
 
 # ------------------------------------------------------------------ cart-pole swing-up
@@ -525,9 +733,9 @@ def _cart_pole_dynamics(t, x, u):
     p = CART_POLE
     q2, dq2 = x[1], x[3]
     s, c = ca.sin(q2), ca.cos(q2)
-    den = p["m1"] + p["m2"] * (1 - c ** 2)
-    ddq1 = (p["l"] * p["m2"] * s * dq2 ** 2 + u[0] + p["m2"] * p["g"] * c * s) / den
-    ddq2 = -(p["l"] * p["m2"] * c * s * dq2 ** 2 + u[0] * c + (p["m1"] + p["m2"]) * p["g"] * s) / (p["l"] * den)
+    den = p["m1"] + p["m2"] * (1 - c**2)
+    ddq1 = (p["l"] * p["m2"] * s * dq2**2 + u[0] + p["m2"] * p["g"] * c * s) / den
+    ddq2 = -(p["l"] * p["m2"] * c * s * dq2**2 + u[0] * c + (p["m1"] + p["m2"]) * p["g"] * s) / (p["l"] * den)
     return ca.vertcat(x[2], x[3], ddq1, ddq2)
 
 
@@ -545,14 +753,28 @@ def cart_pole() -> Problem:
     tests/test_problems.py).
     """
     p = CART_POLE
-    ocp = OCP(n_x=4, n_u=1, dynamics=_cart_pole_dynamics, running_cost=_u_squared, t_final=p["T"],
-              x_initial=[0.0, 0.0, 0.0, 0.0], x_final=[p["d"], math.pi, 0.0, 0.0],
-              x_bounds=([-p["d_max"], -INF, -INF, -INF], [p["d_max"], INF, INF, INF]),
-              u_bounds=([-p["u_max"]], [p["u_max"]]),
-              state_names=["q1", "q2", "dq1", "dq2"], control_names=["F"], name="cart-pole")
-    return Problem("cart-pole", ocp, CART_POLE_OPTIMUM,
-                   "Kelly (2017) sec. 6; no closed form: lgr adaptive and Hermite-Simpson 400 agree",
-                   CART_POLE_TOLERANCE, ("nonlinear",))
+    ocp = OCP(
+        n_x=4,
+        n_u=1,
+        dynamics=_cart_pole_dynamics,
+        running_cost=_u_squared,
+        t_final=p["T"],
+        x_initial=[0.0, 0.0, 0.0, 0.0],
+        x_final=[p["d"], math.pi, 0.0, 0.0],
+        x_bounds=([-p["d_max"], -INF, -INF, -INF], [p["d_max"], INF, INF, INF]),
+        u_bounds=([-p["u_max"]], [p["u_max"]]),
+        state_names=["q1", "q2", "dq1", "dq2"],
+        control_names=["F"],
+        name="cart-pole",
+    )
+    return Problem(
+        "cart-pole",
+        ocp,
+        CART_POLE_OPTIMUM,
+        "Kelly (2017) sec. 6; no closed form: lgr adaptive and Hermite-Simpson 400 agree",
+        CART_POLE_TOLERANCE,
+        ("nonlinear",),
+    )
 
 
 #: J* in N^2 s: lgr adaptive (mesh_tol 1e-8, verified) 58.8076674583, Hermite-Simpson at
@@ -571,9 +793,14 @@ HOPPER_OPTIMA = {"seed-umax15": 132.48038507382222, "seed-T1": 35.06837055668057
 
 def _hopper(name: str) -> Problem:
     feats = ("hopper", "nonlinear", "control-constraint") if name == "seed-umax15" else ("hopper", "nonlinear")
-    return Problem(name, flight_ocp(paper_scenario(name)), HOPPER_OPTIMA[name],
-                   "the indirect method's cost (verified), matched by lgr adaptive at mesh_tol 1e-8 to 1.5e-9",
-                   1e-8, feats)
+    return Problem(
+        name,
+        flight_ocp(paper_scenario(name)),
+        HOPPER_OPTIMA[name],
+        "the indirect method's cost (verified), matched by lgr adaptive at mesh_tol 1e-8 to 1.5e-9",
+        1e-8,
+        feats,
+    )
 
 
 register("seed-umax15")(lambda: _hopper("seed-umax15"))

@@ -17,21 +17,33 @@ LOGGER = logging.getLogger("hopstudy.reports")
 
 #: Report kind -> (module with ``sections(result, figdir)``, title, abstract).
 REPORT_KINDS = {
-    "paper": ("reports.paper", "Reproducing Ni & Meng: energy-optimal flight of a three-link hopper",
-              "Every figure and checkable claim of the paper's Sections 4 and 5, recomputed under the "
-              "model of docs/model.md with independently verified solutions; where the model "
-              "makes a scenario infeasible, the evidence and the nearest feasible variants."),
-    "methods": ("reports.comparison", "Transcriptions compared on the flight-phase hopper",
-                "Every registered method on the same scenarios: cost, accuracy against the finest "
-                "verified solution, independent verification, runtime and NLP size."),
-    "robustness": ("reports.robustness", "The flight plan under errors",
-                   "The energy-optimal plan flown by robots whose angular momentum, masses, inertias and "
-                   "take-off posture differ from the planned ones, open loop and tracked by time-varying "
-                   "LQR; and the optimum's own slope dJ/dP0 from the NLP's multipliers."),
-    "suite": ("reports.suite", "Transcriptions compared on a suite of problems with known optima",
-              "Every method on benchmark problems whose optima are derived or cited (problems/): "
-              "performance and quality profiles, robustness over initial guesses, every failure with "
-              "its reason, and a recommendation per problem feature."),
+    "paper": (
+        "reports.paper",
+        "Reproducing Ni & Meng: energy-optimal flight of a three-link hopper",
+        "Every figure and checkable claim of the paper's Sections 4 and 5, recomputed under the "
+        "model of docs/model.md with independently verified solutions; where the model "
+        "makes a scenario infeasible, the evidence and the nearest feasible variants.",
+    ),
+    "methods": (
+        "reports.comparison",
+        "Transcriptions compared on the flight-phase hopper",
+        "Every registered method on the same scenarios: cost, accuracy against the finest "
+        "verified solution, independent verification, runtime and NLP size.",
+    ),
+    "robustness": (
+        "reports.robustness",
+        "The flight plan under errors",
+        "The energy-optimal plan flown by robots whose angular momentum, masses, inertias and "
+        "take-off posture differ from the planned ones, open loop and tracked by time-varying "
+        "LQR; and the optimum's own slope dJ/dP0 from the NLP's multipliers.",
+    ),
+    "suite": (
+        "reports.suite",
+        "Transcriptions compared on a suite of problems with known optima",
+        "Every method on benchmark problems whose optima are derived or cited (problems/): "
+        "performance and quality profiles, robustness over initial guesses, every failure with "
+        "its reason, and a recommendation per problem feature.",
+    ),
 }
 
 
@@ -54,8 +66,7 @@ def report_kind(study) -> str:
 
     kind = study.report or ("paper" if study.name == "paper" else "methods")
     if kind not in REPORT_KINDS:
-        raise StudyFileError(f"{study.path}: `study.report`: expected one of {list(REPORT_KINDS)}, "
-                             f"got {kind!r}")
+        raise StudyFileError(f"{study.path}: `study.report`: expected one of {list(REPORT_KINDS)}, got {kind!r}")
     return kind
 
 
@@ -100,8 +111,11 @@ def render(result, out="report", quiet=False) -> dict:
 
     study = result.study
     module, title, abstract = REPORT_KINDS[report_kind(study)]
-    versions = {k: result.table[k].iloc[0] for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
-                if k in result.table and len(result.table)}
+    versions = {
+        k: result.table[k].iloc[0]
+        for k in ("hopstudy", "casadi", "numpy", "scipy", "python")
+        if k in result.table and len(result.table)
+    }
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _clean_stale_stages(out)
@@ -117,11 +131,13 @@ def render(result, out="report", quiet=False) -> dict:
         whole = _report_digest(digest, rows)
         if _unchanged(out, study.name, whole):
             if not quiet:
-                LOGGER.info("%s: report unchanged (same results, code and study file): %s", study.name,
-                            out / f"{study.name}.html")
+                LOGGER.info(
+                    "%s: report unchanged (same results, code and study file): %s",
+                    study.name,
+                    out / f"{study.name}.html",
+                )
             return {"html": out / f"{study.name}.html", "pdf": out / f"{study.name}.pdf", "result": result}
-        with step(study.name, "report sections and figures", LOGGER, quiet), \
-                figure_cache(out / figdir.name, digest):
+        with step(study.name, "report sections and figures", LOGGER, quiet), figure_cache(out / figdir.name, digest):
             sections = report_module.sections(result, figdir)
         (figdir / DIGEST_FILE).write_text(digest + "\n")
         doc = Document(study.name, study.title or title, abstract, sections, rows)

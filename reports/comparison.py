@@ -38,8 +38,17 @@ from matplotlib.lines import Line2D
 
 from .document import Figure, Section, table_html
 from .figures import STYLE
-from .comparison_data import (_Scenario, _case_name, _finest, _finite, _has_costate, _own_mesh, _scenarios,
-                              _sorted_rows, _why_not_verified)
+from .comparison_data import (
+    _Scenario,
+    _case_name,
+    _finest,
+    _finite,
+    _has_costate,
+    _own_mesh,
+    _scenarios,
+    _sorted_rows,
+    _why_not_verified,
+)
 from .recommend import TARGETS, call_time
 
 __all__ = ["sections", "ACCURACY_TARGETS"]
@@ -117,14 +126,16 @@ def _never_verified_sentence(sc: _Scenario) -> str:
     for method, g in sc.rows.groupby("method", sort=False):
         if g["verified"].any():
             continue
-        statuses = "; ".join(f"{n} x {s}" for s, n in g["status"].fillna("unknown")
-                             .astype(str).value_counts().items())
+        statuses = "; ".join(f"{n} x {s}" for s, n in g["status"].fillna("unknown").astype(str).value_counts().items())
         converged = "all converged" if g["success"].all() else f"{int(g['success'].sum())} of {len(g)} converged"
         finest = _finest(g)
-        where = "" if _own_mesh(finest["method"]) or not _finite(finest["nodes"]) \
-            else f" at {int(finest['nodes'])} nodes"
-        parts.append(f"{method} ({len(g)} case{'s' if len(g) != 1 else ''}, {converged}: {statuses}; "
-                     f"finest{where}: {_why_not_verified(finest)})")
+        where = (
+            "" if _own_mesh(finest["method"]) or not _finite(finest["nodes"]) else f" at {int(finest['nodes'])} nodes"
+        )
+        parts.append(
+            f"{method} ({len(g)} case{'s' if len(g) != 1 else ''}, {converged}: {statuses}; "
+            f"finest{where}: {_why_not_verified(finest)})"
+        )
     if not parts:
         return "Every method verified on at least one case."
     return "Never verified: " + "; ".join(parts) + "."
@@ -141,8 +152,11 @@ def _never_accurate_sentence(sc: _Scenario) -> str:
             parts.append(f"{method} (best {best['err']:.1e}, {_case_name(best)})")
     if not parts:
         return ""
-    return (f"Verified but never within {_exp(loosest)} of the reference: " + "; ".join(parts)
-            + ": a verified solution is consistent with its own discretisation, not necessarily optimal.")
+    return (
+        f"Verified but never within {_exp(loosest)} of the reference: "
+        + "; ".join(parts)
+        + ": a verified solution is consistent with its own discretisation, not necessarily optimal."
+    )
 
 
 def _summary_section(scenarios: list[_Scenario]) -> Section:
@@ -164,10 +178,12 @@ def _summary_section(scenarios: list[_Scenario]) -> Section:
             if _never_accurate_sentence(sc):
                 paragraphs.append(_never_accurate_sentence(sc))
         paragraphs.append(_never_verified_sentence(sc))
-    paragraphs.append("The same methods on a suite of problems with known optima (bang-bang, state-constrained, "
-                      "singular, free-time, nonlinear and unstable ones, and these two hopper scenarios) are "
-                      "compared in the suite report (`hopstudy report suite`), linked below when built beside this "
-                      "one.")
+    paragraphs.append(
+        "The same methods on a suite of problems with known optima (bang-bang, state-constrained, "
+        "singular, free-time, nonlinear and unstable ones, and these two hopper scenarios) are "
+        "compared in the suite report (`hopstudy report suite`), linked below when built beside this "
+        "one."
+    )
     return Section("summary", "Summary", paragraphs, tables=tables)
 
 
@@ -181,13 +197,21 @@ def _accuracy_table(sc: _Scenario) -> str:
         ok = ok.assign(_call=call_time(ok)).sort_values(["_call", "err"], kind="stable") if not ok.empty else ok
         best = ok.iloc[0] if not ok.empty else None
         others = ok.drop_duplicates("method").iloc[1:] if not ok.empty else ok
-        out.append({"cost error <=": _exp(target), "fastest verified case": _case_name(best) if best is not None
-                    else None, "solve + verify (s)": _seconds(best["_call"]) if best is not None else None,
-                    "its cost error": _fmt(best["err"], ".1e") if best is not None else None,
-                    "then (s)": "; ".join(f"{_case_name(r)} ({_seconds(r['_call'])})" for _, r in others.iterrows())
-                    or None})
-    return table_html(pd.DataFrame(out), caption=f"{sc.label}: the fastest verified case per accuracy target",
-                      table_id=f"table-accuracy-{sc.slug}")
+        out.append(
+            {
+                "cost error <=": _exp(target),
+                "fastest verified case": _case_name(best) if best is not None else None,
+                "solve + verify (s)": _seconds(best["_call"]) if best is not None else None,
+                "its cost error": _fmt(best["err"], ".1e") if best is not None else None,
+                "then (s)": "; ".join(f"{_case_name(r)} ({_seconds(r['_call'])})" for _, r in others.iterrows())
+                or None,
+            }
+        )
+    return table_html(
+        pd.DataFrame(out),
+        caption=f"{sc.label}: the fastest verified case per accuracy target",
+        table_id=f"table-accuracy-{sc.slug}",
+    )
 
 
 # ---------------------------------------------------------------- tables
@@ -222,8 +246,10 @@ def _verified_cell(r: pd.Series) -> str:
     if not message.startswith("failed:"):
         return "NO" + (f": {message}" if message not in ("", "nan", "ok") else "")
     # "failed: terminal error 1.39e-05 > 1e-06; cost error ..." -> "terminal, cost"
-    names = [re.sub(r"(\s+error)?\s+[-+0-9.eE]+\s*>.*$", "", part.strip())
-             for part in message.removeprefix("failed:").split(";")]
+    names = [
+        re.sub(r"(\s+error)?\s+[-+0-9.eE]+\s*>.*$", "", part.strip())
+        for part in message.removeprefix("failed:").split(";")
+    ]
     return "NO: " + ", ".join(_SHORT_CHECKS.get(n, n.replace("_", " ")) for n in names if n)
 
 
@@ -242,62 +268,89 @@ def _tables(sc: _Scenario) -> list[str]:
     rows = sc.rows.sort_values("verified", ascending=False, kind="stable")
     accuracy, cost = [], []
     for _, r in rows.iterrows():
-        size = (f"{int(r['n_variables'])} / {int(r['n_constraints'])}"
-                if _finite(r.get("n_variables")) and _finite(r.get("n_constraints")) else None)
-        accuracy.append({
-            **_mesh_cells(r),
-            "verified": _verified_cell(r),
-            "cost J (rad^2/s)": _fmt(r["cost"], ".8g"),
-            "cost error": "0 (ref.)" if r["is_reference"] else _fmt(r["err"], ".1e"),
-            "x(T) error (rad)": _fmt(r.get("terminal_error"), ".1e"),
-            "drift (kg m^2/s)": _fmt(r.get("drift_angular_momentum"), ".1e"),
-            "costate error (rad/s)": "0 (ref.)" if r["is_reference"] and _has_costate(r["traj"])
-            else _fmt(r["costate_err"], ".1e"),
-        })
+        size = (
+            f"{int(r['n_variables'])} / {int(r['n_constraints'])}"
+            if _finite(r.get("n_variables")) and _finite(r.get("n_constraints"))
+            else None
+        )
+        accuracy.append(
+            {
+                **_mesh_cells(r),
+                "verified": _verified_cell(r),
+                "cost J (rad^2/s)": _fmt(r["cost"], ".8g"),
+                "cost error": "0 (ref.)" if r["is_reference"] else _fmt(r["err"], ".1e"),
+                "x(T) error (rad)": _fmt(r.get("terminal_error"), ".1e"),
+                "drift (kg m^2/s)": _fmt(r.get("drift_angular_momentum"), ".1e"),
+                "costate error (rad/s)": "0 (ref.)"
+                if r["is_reference"] and _has_costate(r["traj"])
+                else _fmt(r["costate_err"], ".1e"),
+            }
+        )
         build = r.get("build_time_s")
-        cost.append({
-            **_mesh_cells(r),
-            "success": _success_cell(r),
-            "build (s)": "reused" if _finite(build) and build == 0 else _seconds(build),
-            "solve median (s)": _seconds(r["t_med"]),
-            "solve min (s)": _seconds(r["t_min"]),
-            "solve max (s)": _seconds(r["t_max"]),
-            "verify (s)": _seconds(r.get("verify_time_s")),
-            "rep.": _count(r.get("repeats")),
-            "steal": _fmt(100 * r["cpu_steal"], ".1f") + " %" if _finite(r.get("cpu_steal")) else None,
-            "iter.": _count(r.get("iterations")),
-            "NLP size: var. / con.": size,
-        })
+        cost.append(
+            {
+                **_mesh_cells(r),
+                "success": _success_cell(r),
+                "build (s)": "reused" if _finite(build) and build == 0 else _seconds(build),
+                "solve median (s)": _seconds(r["t_med"]),
+                "solve min (s)": _seconds(r["t_min"]),
+                "solve max (s)": _seconds(r["t_max"]),
+                "verify (s)": _seconds(r.get("verify_time_s")),
+                "rep.": _count(r.get("repeats")),
+                "steal": _fmt(100 * r["cpu_steal"], ".1f") + " %" if _finite(r.get("cpu_steal")) else None,
+                "iter.": _count(r.get("iterations")),
+                "NLP size: var. / con.": size,
+            }
+        )
     classes = ["" if v else "failed" for v in rows["verified"]]
-    return [table_html(pd.DataFrame(accuracy), caption=f"{sc.label}: accuracy and verification. Reference: "
-                       f"{sc.reference_text}.", table_id=f"table-{sc.slug}", row_classes=classes),
-            table_html(pd.DataFrame(cost), caption=f"{sc.label}: build, solve and verification times, solver "
-                       "iterations and NLP size.", table_id=f"table-cost-{sc.slug}", row_classes=classes,
-                       classes="data wide")]
+    return [
+        table_html(
+            pd.DataFrame(accuracy),
+            caption=f"{sc.label}: accuracy and verification. Reference: {sc.reference_text}.",
+            table_id=f"table-{sc.slug}",
+            row_classes=classes,
+        ),
+        table_html(
+            pd.DataFrame(cost),
+            caption=f"{sc.label}: build, solve and verification times, solver iterations and NLP size.",
+            table_id=f"table-cost-{sc.slug}",
+            row_classes=classes,
+            classes="data wide",
+        ),
+    ]
 
 
 def _tables_section(scenarios: list[_Scenario]) -> Section:
     has_indirect = any((sc.rows["method"] == "indirect").any() for sc in scenarios)
-    text = ("Two tables per scenario, every timed case of it in each: what it found, then what it cost. Shaded "
-            "rows did not verify; 'verified' then names the "
-            "verification figures that failed (state dev.: the state deviation between nodes), and 'success' "
-            "the solver status of a case that did not converge. Method and mesh: 'p' one polynomial, 'hK' K equal "
-            "segments, 'adaptive' the method's own mesh refinement (nodes and seg. are then the final mesh's: "
-            "all its nodes, its segments). Seg.: mesh segments. "
-            "Cost error is relative to the scenario's reference (see the caption; its own row reads '0 (ref.)'). "
-            "The x(T) error is the terminal re-integration error, the largest difference of the re-integrated "
-            "final state from the method's own. Drift: largest deviation of the angular momentum from P0 along "
-            "the re-integration. Costate error: largest absolute difference of the method's costate estimate at "
-            "its nodes from the reference's costate interpolated there; a dash where the method (or the "
-            "reference) gives no costate. Build: the NLP's construction, paid once per problem structure ('reused' "
-            "where a built NLP served); solve: the solver call over the timed repeats (rep.); verify: the "
-            "re-integration check; steal: the share of CPU time the hypervisor gave other guests during the "
-            "repeats. Iter.: solver iterations. NLP size: decision variables / constraints.")
+    text = (
+        "Two tables per scenario, every timed case of it in each: what it found, then what it cost. Shaded "
+        "rows did not verify; 'verified' then names the "
+        "verification figures that failed (state dev.: the state deviation between nodes), and 'success' "
+        "the solver status of a case that did not converge. Method and mesh: 'p' one polynomial, 'hK' K equal "
+        "segments, 'adaptive' the method's own mesh refinement (nodes and seg. are then the final mesh's: "
+        "all its nodes, its segments). Seg.: mesh segments. "
+        "Cost error is relative to the scenario's reference (see the caption; its own row reads '0 (ref.)'). "
+        "The x(T) error is the terminal re-integration error, the largest difference of the re-integrated "
+        "final state from the method's own. Drift: largest deviation of the angular momentum from P0 along "
+        "the re-integration. Costate error: largest absolute difference of the method's costate estimate at "
+        "its nodes from the reference's costate interpolated there; a dash where the method (or the "
+        "reference) gives no costate. Build: the NLP's construction, paid once per problem structure ('reused' "
+        "where a built NLP served); solve: the solver call over the timed repeats (rep.); verify: the "
+        "re-integration check; steal: the share of CPU time the hypervisor gave other guests during the "
+        "repeats. Iter.: solver iterations. NLP size: decision variables / constraints."
+    )
     if has_indirect:
-        text += (" For the indirect method, nodes are the points of solve_bvp's final adaptive mesh and the "
-                 "NLP size is the size of its final Newton system.")
-    return Section("scenario-tables", "Appendix: per-case results", [text],
-                   tables=[t for sc in scenarios for t in _tables(sc)], appendix=True)
+        text += (
+            " For the indirect method, nodes are the points of solve_bvp's final adaptive mesh and the "
+            "NLP size is the size of its final Newton system."
+        )
+    return Section(
+        "scenario-tables",
+        "Appendix: per-case results",
+        [text],
+        tables=[t for sc in scenarios for t in _tables(sc)],
+        appendix=True,
+    )
 
 
 # ---------------------------------------------------------------- figures
@@ -333,20 +386,32 @@ def _mesh_style(label: str) -> str:
 def _targets(ax) -> None:
     for target in ACCURACY_TARGETS:
         ax.axhline(target, color="0.5", ls=":", lw=0.9)
-        ax.annotate(_exp(target), (1.0, target), xycoords=("axes fraction", "data"), xytext=(2, 0),
-                    textcoords="offset points", va="center", fontsize=7, color="0.4")
+        ax.annotate(
+            _exp(target),
+            (1.0, target),
+            xycoords=("axes fraction", "data"),
+            xytext=(2, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize=7,
+            color="0.4",
+        )
 
 
 def _marker_legend(ax, colours: dict, methods, markers: dict | None = None, meshes: bool = False) -> None:
     markers = markers or {}
     handles = [Line2D([], [], color=colours[m], marker=markers.get(m, "o"), ls="", label=m) for m in methods]
     if meshes:
-        handles += [Line2D([], [], color="0.3", ls=ls, label=name) for ls, name in
-                    (("-", "p / uniform"), ("--", "h2"), ("-.", "h4"), (":", "h8"))]
+        handles += [
+            Line2D([], [], color="0.3", ls=ls, label=name)
+            for ls, name in (("-", "p / uniform"), ("--", "h2"), ("-.", "h4"), (":", "h8"))
+        ]
         handles.append(Line2D([], [], color="0.3", marker="o", ms=8, ls="", label="adaptive (large)"))
-    handles += [Line2D([], [], color="k", marker="o", ls="", label="verified"),
-                Line2D([], [], color="k", marker="o", mfc="none", ls="", label="not verified"),
-                Line2D([], [], color="k", marker="x", ls="", label="did not converge")]
+    handles += [
+        Line2D([], [], color="k", marker="o", ls="", label="verified"),
+        Line2D([], [], color="k", marker="o", mfc="none", ls="", label="not verified"),
+        Line2D([], [], color="k", marker="x", ls="", label="did not converge"),
+    ]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.06, 1.0))
 
 
@@ -359,8 +424,16 @@ def _points(ax, x, y, colour, verified, marker="o", ms=5) -> None:
 
 def _failed_points(ax, x, colour) -> None:
     # y in axes coordinates: below every solved point whatever the error range.
-    ax.plot(x, np.full(len(x), _FAILED_Y), "x", color=colour, ms=6, mew=1.5, transform=ax.get_xaxis_transform(),
-            clip_on=False)
+    ax.plot(
+        x,
+        np.full(len(x), _FAILED_Y),
+        "x",
+        color=colour,
+        ms=6,
+        mew=1.5,
+        transform=ax.get_xaxis_transform(),
+        clip_on=False,
+    )
 
 
 def _drawable(rows: pd.DataFrame):
@@ -398,8 +471,15 @@ def _convergence_figure(sc: _Scenario, colours: dict, markers: dict, path: Path)
                 continue
             if style != "none":
                 ax.plot(g["total_nodes"], g["err"], ls=style, color=colours[method], lw=1)
-            _points(ax, g["total_nodes"], g["err"], colours[method], g["verified"], markers[method],
-                    ms=8 if style == "none" else 5)
+            _points(
+                ax,
+                g["total_nodes"],
+                g["err"],
+                colours[method],
+                g["verified"],
+                markers[method],
+                ms=8 if style == "none" else 5,
+            )
         if solved.empty:
             _no_data(ax, "no cost errors to draw" if sc.reference is not None else "no reference: no cost errors")
         else:
@@ -414,8 +494,9 @@ def _convergence_figure(sc: _Scenario, colours: dict, markers: dict, path: Path)
     return int((~np.isfinite(solved["total_nodes"])).sum() + (~np.isfinite(failed["total_nodes"])).sum())
 
 
-def _finish_error_figure(fig, ax, sc: _Scenario, colours: dict, frames: list, path: Path, markers=None,
-                         meshes: bool = False) -> None:
+def _finish_error_figure(
+    fig, ax, sc: _Scenario, colours: dict, frames: list, path: Path, markers=None, meshes: bool = False
+) -> None:
     """The cost-error axis label, the scenario's title, the legend of the methods drawn
     in ``frames``; then write the figure to ``path`` and free it."""
     ax.set_ylabel("relative cost error |J - J_ref| / max(1, |J_ref|)")
@@ -464,15 +545,30 @@ def _pareto_figure(sc: _Scenario, colours: dict, markers: dict, path: Path) -> t
             ax.plot(front["t_med"], front["err"], "o", ms=9, mfc="none", mec="k", mew=1.2)
             for k, (_, r) in enumerate(front.iterrows()):
                 # Alternately above and below: neighbours on the front are often close in time.
-                ax.annotate(_point_label(r), (r["t_med"], r["err"]), xytext=(7, 5 if k % 2 == 0 else -5),
-                            textcoords="offset points", va="center", fontsize=7)
+                ax.annotate(
+                    _point_label(r),
+                    (r["t_med"], r["err"]),
+                    xytext=(7, 5 if k % 2 == 0 else -5),
+                    textcoords="offset points",
+                    va="center",
+                    fontsize=7,
+                )
         for method, g in failed.groupby("kind", sort=False):
             _failed_points(ax, g["t_med"][np.isfinite(g["t_med"])], colours[method])
         ref = sc.reference
         if ref is not None and _finite(ref["t_med"]):
             ax.axvline(ref["t_med"], color="0.3", ls="--", lw=0.9)
-            ax.annotate(f"reference ({ref['method']})", (ref["t_med"], 0.97), xycoords=("data", "axes fraction"),
-                        xytext=(-3, 0), textcoords="offset points", rotation=90, ha="right", va="top", fontsize=7)
+            ax.annotate(
+                f"reference ({ref['method']})",
+                (ref["t_med"], 0.97),
+                xycoords=("data", "axes fraction"),
+                xytext=(-3, 0),
+                textcoords="offset points",
+                rotation=90,
+                ha="right",
+                va="top",
+                fontsize=7,
+            )
         ax.set_xscale("log")
         ax.set_xlabel("median solve time (s)")
         _finish_error_figure(fig, ax, sc, colours, [timed, failed], path, markers)
@@ -497,36 +593,60 @@ def _convergence_section(scenarios, colours, markers, figdir: Path) -> Section:
         fig_id = f"fig-convergence-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         undrawn = _convergence_figure(sc, colours, markers, path)
-        figures.append(Figure(path, (
-            f"Cost error against nodes, {sc.label}. Filled: verified; hollow: converged but not verified; "
-            f"x at the bottom: did not converge (no cost). Dotted lines: the accuracies {_targets_text()}. The "
-            f"reference ({_short_reference(sc)}) has no error by definition and is not drawn."
-            + _undrawn_note(undrawn)), fig_id))
-    text = ("Relative cost error against the number of nodes of the whole mesh for each method and mesh (log "
-            "scales), one figure per scenario: colour and marker shape name the method, the line style its mesh. "
-            "The node counts of different families are not the same unit: a pseudospectral node is a "
-            "collocation point, a trapezoid or Hermite-Simpson node a mesh interval, a multiple-shooting node "
-            "a shooting interval.")
+        figures.append(
+            Figure(
+                path,
+                (
+                    f"Cost error against nodes, {sc.label}. Filled: verified; hollow: converged but not verified; "
+                    f"x at the bottom: did not converge (no cost). Dotted lines: the accuracies {_targets_text()}. The "
+                    f"reference ({_short_reference(sc)}) has no error by definition and is not drawn."
+                    + _undrawn_note(undrawn)
+                ),
+                fig_id,
+            )
+        )
+    text = (
+        "Relative cost error against the number of nodes of the whole mesh for each method and mesh (log "
+        "scales), one figure per scenario: colour and marker shape name the method, the line style its mesh. "
+        "The node counts of different families are not the same unit: a pseudospectral node is a "
+        "collocation point, a trapezoid or Hermite-Simpson node a mesh interval, a multiple-shooting node "
+        "a shooting interval."
+    )
     return Section("convergence", "Convergence with the number of nodes", [text], figures=figures)
 
 
 def _pareto_section(scenarios, colours, markers, figdir: Path) -> Section:
-    figures, paragraphs = [], [
-        "Relative cost error against median solve time (log-log), one figure per scenario. The black step "
-        "line joins the Pareto-optimal verified cases: no other verified case is both faster and more "
-        "accurate. Unverified cases are drawn hollow and never join the front."]
+    figures, paragraphs = (
+        [],
+        [
+            "Relative cost error against median solve time (log-log), one figure per scenario. The black step "
+            "line joins the Pareto-optimal verified cases: no other verified case is both faster and more "
+            "accurate. Unverified cases are drawn hollow and never join the front."
+        ],
+    )
     if any((sc.rows["method"] == "indirect").any() for sc in scenarios):
-        paragraphs.append("The indirect method's time is that of solve_bvp alone; its direct warm start is not "
-                          "included.")
+        paragraphs.append(
+            "The indirect method's time is that of solve_bvp alone; its direct warm start is not included."
+        )
     for sc in scenarios:
         fig_id = f"fig-pareto-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         undrawn, front = _pareto_figure(sc, colours, markers, path)
         listed = ", ".join(f"{_point_label(r)} ({r['t_med']:.3g} s, {r['err']:.1e})" for _, r in front.iterrows())
-        paragraphs.append(f"{sc.label}: Pareto front " + (listed if listed else "empty (no verified case with an "
-                                                                               "error and a time)") + ".")
-        figures.append(Figure(path, (
-            f"Accuracy against solve time, {sc.label}. Filled: verified; hollow: not verified; x at the bottom: "
-            f"did not converge; rings and step line: the Pareto front; dashed: the reference's solve time."
-            + _undrawn_note(undrawn)), fig_id))
+        paragraphs.append(
+            f"{sc.label}: Pareto front "
+            + (listed if listed else "empty (no verified case with an error and a time)")
+            + "."
+        )
+        figures.append(
+            Figure(
+                path,
+                (
+                    f"Accuracy against solve time, {sc.label}. Filled: verified; hollow: not verified; "
+                    "x at the bottom: did not converge; rings and step line: the Pareto front; "
+                    "dashed: the reference's solve time." + _undrawn_note(undrawn)
+                ),
+                fig_id,
+            )
+        )
     return Section("pareto", "Accuracy against solve time", paragraphs, figures=figures)

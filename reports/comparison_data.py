@@ -17,6 +17,7 @@ from .recommend import rates
 
 _UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "T_bounds_lo": "s", "T_bounds_hi": "s"}
 
+
 @dataclasses.dataclass
 class _Scenario:
     """The cases of one scenario with their errors against its reference.
@@ -48,7 +49,6 @@ class _Scenario:
     reference: pd.Series | None
     reference_text: str
     robust: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
-
 
 
 # ---------------------------------------------------------------- data
@@ -128,8 +128,7 @@ def _prepare(result) -> pd.DataFrame:
     df["success"] = flag(df["success"])
     df["verified"] = flag(df["verified"])
     df["failed"] = ~df["success"] | ~np.isfinite(df["cost"])
-    for short, name in (("t_med", "solve_time_median_s"), ("t_min", "solve_time_min_s"),
-                        ("t_max", "solve_time_max_s")):
+    for short, name in (("t_med", "solve_time_median_s"), ("t_min", "solve_time_min_s"), ("t_max", "solve_time_max_s")):
         df[short] = df[name].fillna(df["solve_time_s"])
     return df
 
@@ -193,8 +192,11 @@ def _number(v) -> str:
 
 
 def _scenario_label(first: pd.Series, varying: list[str]) -> str:
-    parts = ["T free" if not _finite(first.get("T")) else f"T={_number(first.get('T'))} s",
-             f"P0={_number(first.get('P0'))} kg m^2/s", f"u_max={_number(first.get('u_max'))} rad/s"]
+    parts = [
+        "T free" if not _finite(first.get("T")) else f"T={_number(first.get('T'))} s",
+        f"P0={_number(first.get('P0'))} kg m^2/s",
+        f"u_max={_number(first.get('u_max'))} rad/s",
+    ]
     postures = set()
     for c in varying:
         posture = re.fullmatch(r"(x0|xT)_\w+_deg", c)
@@ -223,8 +225,11 @@ def _scenarios(result) -> list[_Scenario]:
     for key in order:
         rows = df[df["_scenario"] == key].drop(columns="_scenario")
         first = rows.iloc[0]
-        slug = re.sub(r"[^A-Za-z0-9._]+", "-", f"T{_number(first.get('T'))}-P0_{_number(first.get('P0'))}"
-                                                f"-umax{_number(first.get('u_max'))}")
+        slug = re.sub(
+            r"[^A-Za-z0-9._]+",
+            "-",
+            f"T{_number(first.get('T'))}-P0_{_number(first.get('P0'))}-umax{_number(first.get('u_max'))}",
+        )
         if slug in slugs:
             slug = f"{slug}-{len(out) + 1}"
         slugs.add(slug)
@@ -236,8 +241,7 @@ def _scenarios(result) -> list[_Scenario]:
 
 def _config(r: pd.Series) -> str:
     """A case's configuration: its label and mesh size (the robustness cases' key)."""
-    size = "" if r["mesh"] == "adaptive" or _own_mesh(r["method"]) or not _finite(r["nodes"]) \
-        else f" {int(r['nodes'])}"
+    size = "" if r["mesh"] == "adaptive" or _own_mesh(r["method"]) or not _finite(r["nodes"]) else f" {int(r['nodes'])}"
     return f"{r['label']}{size}" + (f"x{int(r['segments'])}" if size and _finite(r["segments"]) else "")
 
 
@@ -245,15 +249,19 @@ def _with_robustness(sc: _Scenario, robust: pd.DataFrame) -> _Scenario:
     """``sc`` with its robustness cases, their errors and start shares, and the shares
     copied onto the timed cases of the same configuration."""
     robust = robust.copy()
-    shares = [rates(*(r.get(c) for c in ("start_labels", "start_success", "start_verified")))
-              for _, r in robust.iterrows()]
+    shares = [
+        rates(*(r.get(c) for c in ("start_labels", "start_success", "start_verified"))) for _, r in robust.iterrows()
+    ]
     robust["success_rate"] = [s[0] for s in shares]
     robust["verified_rate"] = [s[1] for s in shares]
     robust["n_starts"] = [s[2] for s in shares]
     ref = sc.reference
     J_ref = float(ref["cost"]) if ref is not None else np.nan
-    robust["err"] = np.where(robust["failed"], np.nan, np.abs(robust["cost"] - J_ref) / max(1.0, abs(J_ref))) \
-        if ref is not None else np.nan
+    robust["err"] = (
+        np.where(robust["failed"], np.nan, np.abs(robust["cost"] - J_ref) / max(1.0, abs(J_ref)))
+        if ref is not None
+        else np.nan
+    )
     robust["is_reference"] = False
     rows = sc.rows.copy()
     by_config = {_config(r): r for _, r in robust.iterrows()}
@@ -274,11 +282,13 @@ def _finest(rows: pd.DataFrame) -> pd.Series | None:
     re-integration cost error, the most self-consistent solution)."""
     if rows.empty:
         return None
-    resolution = rows["total_nodes"].fillna(0) if "total_nodes" in rows \
-        else rows["nodes"].fillna(0) * rows["segments"].fillna(1)
+    resolution = (
+        rows["total_nodes"].fillna(0) if "total_nodes" in rows else rows["nodes"].fillna(0) * rows["segments"].fillna(1)
+    )
     self_error = rows["cost_error"].fillna(np.inf)
-    ranked = pd.DataFrame({"rank": rows["method"].map(_order),
-                           "resolution": resolution, "self": -self_error}, index=rows.index)
+    ranked = pd.DataFrame(
+        {"rank": rows["method"].map(_order), "resolution": resolution, "self": -self_error}, index=rows.index
+    )
     return rows.loc[ranked.sort_values(["rank", "resolution", "self"], ascending=False).index[0]]
 
 
@@ -290,14 +300,21 @@ def _choose_reference(rows: pd.DataFrame) -> tuple[pd.Series | None, str]:
         return ref, f"the verified indirect (PMP) solution, J = {ref['cost']:.9g} rad^2/s"
     ref = _finest(verified)
     if ref is not None:
-        why = "no verified indirect solution on this scenario" if (rows["method"] == "indirect").any() \
+        why = (
+            "no verified indirect solution on this scenario"
+            if (rows["method"] == "indirect").any()
             else "no indirect case in this study"
-        return ref, (f"{_case_name(ref)} (verified; {why}: the verified solution of the highest-order method "
-                     f"at the most nodes), J = {ref['cost']:.9g} rad^2/s")
+        )
+        return ref, (
+            f"{_case_name(ref)} (verified; {why}: the verified solution of the highest-order method "
+            f"at the most nodes), J = {ref['cost']:.9g} rad^2/s"
+        )
     ref = _finest(rows[~rows["failed"]])
     if ref is not None:
-        return ref, (f"{_case_name(ref)}, NOT verified (no case of this scenario verified: a provisional "
-                     f"reference, the finest converged solution), J = {ref['cost']:.9g} rad^2/s")
+        return ref, (
+            f"{_case_name(ref)}, NOT verified (no case of this scenario verified: a provisional "
+            f"reference, the finest converged solution), J = {ref['cost']:.9g} rad^2/s"
+        )
     return None, "none (no case of this scenario converged, so no cost errors)"
 
 
@@ -329,8 +346,9 @@ def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> _Scenario:
     # Cases that are the reference's own stored problem (shared by several groups) are the reference too.
     same = rows["key"] == ref["key"] if "key" in rows else rows["case"] == ref["case"]
     rows["is_reference"] = same.to_numpy() | (rows["case"] == ref["case"]).to_numpy()
-    rows["costate_err"] = [np.nan if is_ref else _costate_error(tr, ref["traj"])
-                           for tr, is_ref in zip(rows["traj"], rows["is_reference"])]
+    rows["costate_err"] = [
+        np.nan if is_ref else _costate_error(tr, ref["traj"]) for tr, is_ref in zip(rows["traj"], rows["is_reference"])
+    ]
     return _Scenario(label, slug, rows, ref, text)
 
 
@@ -352,5 +370,3 @@ def _why_not_verified(r: pd.Series) -> str:
         why = f"not converged: {r.get('status', 'unknown status')}"
         return why + (f" ({error.splitlines()[0]})" if error else "")
     return str(r.get("verification_message") or "verification failed")
-
-

@@ -84,8 +84,17 @@ class Document:
     reproducibility: dict
 
 
-def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", classes: str = "data",
-               row_classes=None, float_format="{:.6g}".format, links: dict | None = None, fold: int = 1) -> str:
+def table_html(
+    df: pd.DataFrame,
+    *,
+    caption: str = "",
+    table_id: str = "",
+    classes: str = "data",
+    row_classes=None,
+    float_format="{:.6g}".format,
+    links: dict | None = None,
+    fold: int = 1,
+) -> str:
     """An escaped HTML table.
 
     Parameters
@@ -101,6 +110,7 @@ def table_html(df: pd.DataFrame, *, caption: str = "", table_id: str = "", class
         runs of consecutive rows, the second run to the right of the first and so on,
         so that it reads down each block in turn in a ``fold``-th of the height.
     """
+
     def cell(v):
         if isinstance(v, float):
             return html.escape(float_format(v)) if pd.notna(v) else "&ndash;"
@@ -195,8 +205,9 @@ def render(doc: Document, out: Path, earlier: Path | None = None, inputs: str = 
 
     import jinja2
 
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
-                             undefined=jinja2.StrictUndefined)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True, undefined=jinja2.StrictUndefined
+    )
     template = env.get_template("report.html.j2")
 
     def page_of(d: Document) -> str:

@@ -26,8 +26,17 @@ from .document import Figure, Section, table_html
 from .figures import STYLE
 from .recommend import TARGETS, call_time, recommend
 
-__all__ = ["write_cases_csv", "recommendation_section", "timing_section", "reference_section",
-           "plateau_section", "trajectories_section", "robustness_section", "STEAL_WARN", "MIN_REPEATS"]
+__all__ = [
+    "write_cases_csv",
+    "recommendation_section",
+    "timing_section",
+    "reference_section",
+    "plateau_section",
+    "trajectories_section",
+    "robustness_section",
+    "STEAL_WARN",
+    "MIN_REPEATS",
+]
 
 #: A case whose share of stolen CPU time exceeds this gets a visible warning: its times
 #: measure the machine's other guests as much as the solver.
@@ -59,10 +68,16 @@ def write_cases_csv(scenarios, path: Path) -> Path:
         for rows in (sc.rows, sc.robust):
             if rows.empty:
                 continue
-            frames.append(rows.assign(scenario=sc.label, cost_error=rows["err"],
-                                      solve_time_median_s=rows["t_med"], solve_time_min_s=rows["t_min"],
-                                      starts_success_rate=data._column(rows, "success_rate"),
-                                      starts_verified_rate=data._column(rows, "verified_rate")))
+            frames.append(
+                rows.assign(
+                    scenario=sc.label,
+                    cost_error=rows["err"],
+                    solve_time_median_s=rows["t_med"],
+                    solve_time_min_s=rows["t_min"],
+                    starts_success_rate=data._column(rows, "success_rate"),
+                    starts_verified_rate=data._column(rows, "verified_rate"),
+                )
+            )
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(METHODS_CASES))
     if len(df):  # the verified configurations first, in the study's order within each
         df = df.sort_values("verified", ascending=False, kind="stable", key=lambda v: v.fillna(False).astype(bool))
@@ -80,7 +95,8 @@ def recommendation_section(scenarios) -> Section:
         "Most robust: the highest share of verified solves from the perturbed starts of the robustness groups "
         "(same method and mesh), ties to the faster. A dash: no verified case reaches the target, or none that "
         "reaches it was run from perturbed starts. The accuracy is measured against the reference, so it is "
-        "only as good as the reference's own (see 'The reference's accuracy')."]
+        "only as good as the reference's own (see 'The reference's accuracy')."
+    ]
     tables = []
     for sc in scenarios:
         if sc.reference is None or not sc.reference["verified"]:
@@ -89,20 +105,28 @@ def recommendation_section(scenarios) -> Section:
         records = []
         for choice in recommend(sc.rows, TARGETS):
             f, r = choice.fastest, choice.robust
-            records.append({
-                "target": cmp._exp(choice.target),
-                "fastest verified": None if f is None else data._case_name(f),
-                "time (s)": None if f is None else f"{float(call_time(f.to_frame().T).iloc[0]):.3g}",
-                "build (s)": None if f is None else cmp._fmt(f.get("build_time_s"), ".3g"),
-                "error": None if f is None else _short(f["err"]),
-                "most robust": None if r is None else data._case_name(r),
-                "verified starts": None if r is None else f"{r['verified_rate']:.0%} of {int(r['n_starts'])}",
-                "its time (s)": None if r is None else f"{float(call_time(r.to_frame().T).iloc[0]):.3g}",
-                "its error": None if r is None else _short(r["err"]),
-                "candidates": str(choice.candidates),
-            })
-        tables.append(table_html(pd.DataFrame(records), caption=f"Recommendation, {sc.label}",
-                                 table_id=f"table-recommend-{sc.slug}", classes="data wide"))
+            records.append(
+                {
+                    "target": cmp._exp(choice.target),
+                    "fastest verified": None if f is None else data._case_name(f),
+                    "time (s)": None if f is None else f"{float(call_time(f.to_frame().T).iloc[0]):.3g}",
+                    "build (s)": None if f is None else cmp._fmt(f.get("build_time_s"), ".3g"),
+                    "error": None if f is None else _short(f["err"]),
+                    "most robust": None if r is None else data._case_name(r),
+                    "verified starts": None if r is None else f"{r['verified_rate']:.0%} of {int(r['n_starts'])}",
+                    "its time (s)": None if r is None else f"{float(call_time(r.to_frame().T).iloc[0]):.3g}",
+                    "its error": None if r is None else _short(r["err"]),
+                    "candidates": str(choice.candidates),
+                }
+            )
+        tables.append(
+            table_html(
+                pd.DataFrame(records),
+                caption=f"Recommendation, {sc.label}",
+                table_id=f"table-recommend-{sc.slug}",
+                classes="data wide",
+            )
+        )
     return Section("recommendation", "Recommendation", paragraphs, tables=tables)
 
 
@@ -112,14 +136,17 @@ def recommendation_section(scenarios) -> Section:
 def _build_figure(sc, colours, markers, path: Path) -> int:
     """Build time against the mesh's nodes, per method; returns the cases drawn."""
     rows = sc.rows
-    built = rows[np.isfinite(pd.to_numeric(data._column(rows, "build_time_s"), errors="coerce"))
-                 & (pd.to_numeric(data._column(rows, "build_time_s"), errors="coerce") > 0)
-                 & np.isfinite(rows["total_nodes"])]
+    built = rows[
+        np.isfinite(pd.to_numeric(data._column(rows, "build_time_s"), errors="coerce"))
+        & (pd.to_numeric(data._column(rows, "build_time_s"), errors="coerce") > 0)
+        & np.isfinite(rows["total_nodes"])
+    ]
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(7.6, 3.8))
         for method, g in built.groupby("kind", sort=False):
-            ax.plot(g["total_nodes"], g["build_time_s"], markers[method], color=colours[method], ls="none",
-                    label=method)
+            ax.plot(
+                g["total_nodes"], g["build_time_s"], markers[method], color=colours[method], ls="none", label=method
+            )
             ax.plot(g["total_nodes"], g["t_med"], markers[method], mfc="none", mec=colours[method], ls="none")
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -145,43 +172,57 @@ def timing_section(scenarios, colours, markers, figdir: Path) -> Section:
         "excludes the build (the first call's NLP construction, paid once per problem structure and reused by "
         "later solves) and the verification (timed once). The CPU steal of each case is the share of CPU time "
         "the hypervisor gave to other guests while its repeats ran (/proc/stat); the machine load of other "
-        "processes is not recorded, so compare cases within one run."]
+        "processes is not recorded, so compare cases within one run."
+    ]
     warnings = []
     if repeats.notna().any() and repeats.min() < MIN_REPEATS:
         few = rows[repeats < MIN_REPEATS]
-        warnings.append(f"{len(few)} case(s) timed with fewer than {MIN_REPEATS} repeats (e.g. "
-                        f"{data._case_name(few.iloc[0])}, {cmp._count(few.iloc[0].get('repeats'))}): their "
-                        "minimum and median are not robust.")
+        warnings.append(
+            f"{len(few)} case(s) timed with fewer than {MIN_REPEATS} repeats (e.g. "
+            f"{data._case_name(few.iloc[0])}, {cmp._count(few.iloc[0].get('repeats'))}): their "
+            "minimum and median are not robust."
+        )
     if steal.notna().any():
-        paragraphs.append(f"CPU steal over the timed cases: median {100 * steal.median():.2f} %, "
-                          f"largest {100 * steal.max():.2f} %.")
+        paragraphs.append(
+            f"CPU steal over the timed cases: median {100 * steal.median():.2f} %, largest {100 * steal.max():.2f} %."
+        )
         high = rows[steal > STEAL_WARN]
         if not high.empty:
             listed = ", ".join(f"{data._case_name(r)} ({100 * r['cpu_steal']:.1f} %)" for _, r in high.iterrows())
-            warnings.append(f"CPU steal above {100 * STEAL_WARN:g} % in {len(high)} case(s): {listed}. Their "
-                            "times are inflated by other guests of the machine; rerun them on a quiet machine "
-                            "before relying on them.")
+            warnings.append(
+                f"CPU steal above {100 * STEAL_WARN:g} % in {len(high)} case(s): {listed}. Their "
+                "times are inflated by other guests of the machine; rerun them on a quiet machine "
+                "before relying on them."
+            )
     else:
-        warnings.append("No CPU steal recorded (a store written before it was, or not Linux): the times "
-                        "cannot be checked for a loaded machine.")
+        warnings.append(
+            "No CPU steal recorded (a store written before it was, or not Linux): the times "
+            "cannot be checked for a loaded machine."
+        )
     figures = []
     for sc in scenarios:
         fig_id = f"fig-build-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         if _build_figure(sc, colours, markers, path):
-            figures.append(Figure(path, f"Build time (filled) and median solve time (hollow) against the mesh's "
-                                        f"nodes, {sc.label}. Cases whose NLP was reused (build 0) are not drawn.",
-                                  fig_id))
+            figures.append(
+                Figure(
+                    path,
+                    f"Build time (filled) and median solve time (hollow) against the mesh's "
+                    f"nodes, {sc.label}. Cases whose NLP was reused (build 0) are not drawn.",
+                    fig_id,
+                )
+            )
         ratio = (sc.rows["build_time_s"] / sc.rows["t_med"]) if "build_time_s" in sc.rows else pd.Series(dtype=float)
         ratio = ratio[np.isfinite(ratio) & (ratio > 0)]
         if not ratio.empty:
             worst = sc.rows.loc[ratio.idxmax()]
-            paragraphs.append(f"{sc.label}: the build takes longer than the median solve in {int((ratio > 1).sum())} "
-                              f"of {len(ratio)} built cases; at most {ratio.max():.3g} times longer "
-                              f"({data._case_name(worst)}: build {_seconds(worst['build_time_s'])}, solve "
-                              f"{_seconds(worst['t_med'])}).")
-    return Section("timing", "Timing: build, repeats and the machine", paragraphs, figures=figures,
-                   warnings=warnings)
+            paragraphs.append(
+                f"{sc.label}: the build takes longer than the median solve in {int((ratio > 1).sum())} "
+                f"of {len(ratio)} built cases; at most {ratio.max():.3g} times longer "
+                f"({data._case_name(worst)}: build {_seconds(worst['build_time_s'])}, solve "
+                f"{_seconds(worst['t_med'])})."
+            )
+    return Section("timing", "Timing: build, repeats and the machine", paragraphs, figures=figures, warnings=warnings)
 
 
 # ---------------------------------------------------------------- the reference
@@ -207,11 +248,24 @@ def _max_difference(traj, ref_traj, key: str) -> float:
 def _stated_accuracy(ref: pd.Series) -> str:
     opts = parse_options(ref.get("options"))
     tol = opts.get("tol", data._option_default(ref["method"], "tol"))
-    what = (f"solve_bvp's tolerance {tol:g} on the boundary-value residual" if ref["method"] == "indirect"
-            else f"the solver tolerance {tol:g}") if data._finite(tol) else "an unknown solver tolerance"
-    checks = [f"{name} {_short(ref.get(col))}" for name, col in
-              (("cost error", "cost_error"), ("terminal error", "terminal_error"),
-               ("state deviation", "max_state_deviation")) if data._finite(ref.get(col))]
+    what = (
+        (
+            f"solve_bvp's tolerance {tol:g} on the boundary-value residual"
+            if ref["method"] == "indirect"
+            else f"the solver tolerance {tol:g}"
+        )
+        if data._finite(tol)
+        else "an unknown solver tolerance"
+    )
+    checks = [
+        f"{name} {_short(ref.get(col))}"
+        for name, col in (
+            ("cost error", "cost_error"),
+            ("terminal error", "terminal_error"),
+            ("state deviation", "max_state_deviation"),
+        )
+        if data._finite(ref.get(col))
+    ]
     return f"stated: {what}" + (f"; its own verification: {', '.join(checks)}" if checks else "")
 
 
@@ -221,11 +275,15 @@ def _resolution_sentence(agreement: float) -> str:
     plus the direct solution's error, so a target looser than it is resolved."""
     resolved = [t for t in TARGETS if t > agreement]
     if not resolved:
-        return (f"No target is resolved: the reference and the closest direct solution differ by more than "
-                f"{cmp._exp(min(TARGETS))}.")
-    return (f"Two independent solutions agree within {_short(agreement)}, so (barring errors that cancel) the "
-            f"reference's own cost error is of that order or smaller, and the targets down to "
-            f"{cmp._exp(min(resolved))} are resolved against it.")
+        return (
+            f"No target is resolved: the reference and the closest direct solution differ by more than "
+            f"{cmp._exp(min(TARGETS))}."
+        )
+    return (
+        f"Two independent solutions agree within {_short(agreement)}, so (barring errors that cancel) the "
+        f"reference's own cost error is of that order or smaller, and the targets down to "
+        f"{cmp._exp(min(resolved))} are resolved against it."
+    )
 
 
 def reference_section(scenarios) -> Section:
@@ -234,26 +292,30 @@ def reference_section(scenarios) -> Section:
         "bounds what the report can resolve. Stated: the tolerance the reference was solved to and its own "
         "verification figures. Measured: its agreement with the finest verified direct solution (the "
         "highest-order method on the largest mesh), in cost (relative), states (rad) and controls (rad/s) on "
-        "the dense grid, and with the closest verified direct solution in cost."]
+        "the dense grid, and with the closest verified direct solution in cost."
+    ]
     for sc in scenarios:
         ref = sc.reference
         if ref is None:
             paragraphs.append(f"{sc.label}: no reference.")
             continue
         rows = sc.rows
-        direct = rows[rows["verified"] & ~rows["is_reference"] & (rows["method"] != ref["method"])
-                      & np.isfinite(rows["err"])]
+        direct = rows[
+            rows["verified"] & ~rows["is_reference"] & (rows["method"] != ref["method"]) & np.isfinite(rows["err"])
+        ]
         text = f"{sc.label}: reference {data._case_name(ref)}; {_stated_accuracy(ref)}."
         if direct.empty:
             text += " Measured: no other verified solution to compare with."
         else:
             finest = data._finest(direct)
             closest = direct.loc[direct["err"].idxmin()]
-            text += (f" Measured: the finest verified direct solution, {data._case_name(finest)}, agrees to "
-                     f"{_short(finest['err'])} in cost, {_short(_max_difference(finest['traj'], ref['traj'], 'x'))} "
-                     f"rad in the states and {_short(_max_difference(finest['traj'], ref['traj'], 'u'))} rad/s in "
-                     f"the controls; the closest in cost, {data._case_name(closest)}, to {_short(closest['err'])}. "
-                     + _resolution_sentence(float(closest["err"])))
+            text += (
+                f" Measured: the finest verified direct solution, {data._case_name(finest)}, agrees to "
+                f"{_short(finest['err'])} in cost, {_short(_max_difference(finest['traj'], ref['traj'], 'x'))} "
+                f"rad in the states and {_short(_max_difference(finest['traj'], ref['traj'], 'u'))} rad/s in "
+                f"the controls; the closest in cost, {data._case_name(closest)}, to {_short(closest['err'])}. "
+                + _resolution_sentence(float(closest["err"]))
+            )
         paragraphs.append(text)
     return Section("reference-accuracy", "The reference's accuracy", paragraphs)
 
@@ -272,9 +334,11 @@ def _saturation(ref_traj, u_max: float):
 
 
 def _mesh_family(r: pd.Series) -> str:
-    return "adaptive" if r["mesh"] == "adaptive" else ("one polynomial" if not (data._finite(r["segments"])
-                                                                              and r["segments"] > 1)
-                                                       else "equal segments")
+    return (
+        "adaptive"
+        if r["mesh"] == "adaptive"
+        else ("one polynomial" if not (data._finite(r["segments"]) and r["segments"] > 1) else "equal segments")
+    )
 
 
 def _plateau_figure(sc, ps: pd.DataFrame, path: Path) -> None:
@@ -298,9 +362,17 @@ def _plateau_figure(sc, ps: pd.DataFrame, path: Path) -> None:
                 if t is None:
                     continue
                 ur = np.column_stack([np.interp(t, t_ref, u_ref[:, i]) for i in range(u_ref.shape[1])])
-                ax_u.semilogy(t, np.maximum(np.max(np.abs(u - ur), axis=1), 1e-12), ls=ls if ls != "none" else ":",
-                              color="0.2", lw=1, marker=marker, markevery=max(1, len(t) // 15), ms=3.5,
-                              label=f"{fam}: {cmp._point_label(case)}")
+                ax_u.semilogy(
+                    t,
+                    np.maximum(np.max(np.abs(u - ur), axis=1), 1e-12),
+                    ls=ls if ls != "none" else ":",
+                    color="0.2",
+                    lw=1,
+                    marker=marker,
+                    markevery=max(1, len(t) // 15),
+                    ms=3.5,
+                    label=f"{fam}: {cmp._point_label(case)}",
+                )
             ax_u.set_xlabel("t (s)")
             ax_u.set_ylabel("max |u - u_ref| (rad/s), unclipped")
             ax_u.legend(loc="lower left", fontsize=7)
@@ -337,7 +409,8 @@ def plateau_section(scenarios, figdir: Path) -> Section:
         "and leaves the bound. One global polynomial cannot follow a corner: it overshoots between its nodes, "
         "the clipped control then misses the end state, and its cost error stops falling with more nodes (a "
         "plateau). Mesh breaks at or near the corners make every segment smooth again. The data of each bounded "
-        "scenario, across every pseudospectral method:"]
+        "scenario, across every pseudospectral method:"
+    ]
     figures = []
     for sc in scenarios:
         if sc.reference is None or "u_max" not in sc.rows or not data._finite(sc.rows["u_max"].iloc[0]):
@@ -348,9 +421,14 @@ def plateau_section(scenarios, figdir: Path) -> Section:
             continue
         shares, arcs = sat
         u_max = float(sc.rows["u_max"].iloc[0])
-        text = (f"{sc.label}: the reference's controls are on the bound |u| = {u_max:g} rad/s for "
-                + ", ".join(f"{100 * s:.0f} % of the flight in {a} arc{'s' if a != 1 else ''} (u{i + 1})"
-                            for i, (s, a) in enumerate(zip(shares, arcs))) + ".")
+        text = (
+            f"{sc.label}: the reference's controls are on the bound |u| = {u_max:g} rad/s for "
+            + ", ".join(
+                f"{100 * s:.0f} % of the flight in {a} arc{'s' if a != 1 else ''} (u{i + 1})"
+                for i, (s, a) in enumerate(zip(shares, arcs))
+            )
+            + "."
+        )
         if not any(arcs):
             paragraphs.append(text + " No saturated arc, so no plateau is expected.")
             continue
@@ -368,8 +446,9 @@ def plateau_section(scenarios, figdir: Path) -> Section:
                 piece += f", best converged {_short(best_any['err'])} ({data._case_name(best_any)}, not verified)"
             if fam == "one polynomial":
                 ladder = g[~g["failed"]].sort_values("err").groupby("total_nodes").head(1).sort_values("total_nodes")
-                piece += "; best error at " + ", ".join(f"{int(n)} nodes {_short(e)}" for n, e in
-                                                        zip(ladder["total_nodes"], ladder["err"]))
+                piece += "; best error at " + ", ".join(
+                    f"{int(n)} nodes {_short(e)}" for n, e in zip(ladder["total_nodes"], ladder["err"])
+                )
                 over = pd.to_numeric(data._column(ladder, "control_overshoot"), errors="coerce")
                 if over.notna().any():
                     piece += f"; overshoot of the bound between nodes up to {over.max():.2g} (relative)"
@@ -378,11 +457,19 @@ def plateau_section(scenarios, figdir: Path) -> Section:
         fig_id = f"fig-plateau-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         _plateau_figure(sc, ps, path)
-        figures.append(Figure(path, (f"{sc.label}. Left: how far the method's own (unclipped) control is from the "
-                                     "reference's, for the largest one-polynomial case and the most accurate "
-                                     "equal-segment and adaptive cases; shaded: the reference on its bound. Right: "
-                                     "the best cost error at each mesh size of the pseudospectral methods, by mesh "
-                                     "family; filled: verified, hollow: not verified."), fig_id))
+        figures.append(
+            Figure(
+                path,
+                (
+                    f"{sc.label}. Left: how far the method's own (unclipped) control is from the "
+                    "reference's, for the largest one-polynomial case and the most accurate "
+                    "equal-segment and adaptive cases; shaded: the reference on its bound. Right: "
+                    "the best cost error at each mesh size of the pseudospectral methods, by mesh "
+                    "family; filled: verified, hollow: not verified."
+                ),
+                fig_id,
+            )
+        )
     if len(paragraphs) == 1:
         paragraphs.append("No scenario of this study has an active bound and a pseudospectral case.")
     return Section("plateau", "Why one polynomial stalls on a bounded control", paragraphs, figures=figures)
@@ -416,8 +503,15 @@ def _costate_figure(sc, shown, colours, markers, path: Path) -> bool:
             for r in with_costate:
                 lam, t = np.asarray(r["traj"]["costate"], dtype=float), np.asarray(r["traj"]["t"], dtype=float)
                 if lam.ndim == 2 and lam.shape[1] == n and len(t) == len(lam):
-                    ax.plot(t, lam[:, i], markers[r["kind"]], color=colours[r["kind"]], ms=3.5, ls="none",
-                            label=f"{cmp._point_label(r)} (error {_short(r['costate_err'])})")
+                    ax.plot(
+                        t,
+                        lam[:, i],
+                        markers[r["kind"]],
+                        color=colours[r["kind"]],
+                        ms=3.5,
+                        ls="none",
+                        label=f"{cmp._point_label(r)} (error {_short(r['costate_err'])})",
+                    )
             ax.set_xlabel("t (s)")
             ax.set_title(f"costate {i + 1}", fontsize=9)
         axes[0][-1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))
@@ -456,17 +550,19 @@ def _overlay_figure(sc, shown, colours, markers, path: Path) -> None:
             for i in range(min(n_x, x.shape[1])):
                 axes[0][i].plot(t, np.degrees(x[:, i]), color=c, lw=0.9, marker=m, markevery=every, ms=3.5)
             for i in range(min(n_u, u.shape[1])):
-                axes[1][i].plot(t, u[:, i], color=c, lw=0.9, marker=m, markevery=every, ms=3.5,
-                                label=cmp._point_label(r))
+                axes[1][i].plot(
+                    t, u[:, i], color=c, lw=0.9, marker=m, markevery=every, ms=3.5, label=cmp._point_label(r)
+                )
             xr = np.column_stack([np.interp(t, t_ref, x_ref[:, i]) for i in range(n_x)])
-            dev.semilogy(t, np.maximum(np.max(np.abs(x - xr), axis=1), 1e-16), color=c, lw=0.9, marker=m,
-                         markevery=every, ms=3.5)
+            dev.semilogy(
+                t, np.maximum(np.max(np.abs(x - xr), axis=1), 1e-16), color=c, lw=0.9, marker=m, markevery=every, ms=3.5
+            )
         dev.set_title("max |x - x_ref| (rad)", fontsize=9)
         for ax in axes[1]:
             ax.set_xlabel("t (s)")
         handles, names = axes[1][0].get_legend_handles_labels()
         fig.legend(handles, names, loc="lower center", ncol=4)
-        for ax in [*axes[0][n_x:], *axes[1][n_u + 1:]]:
+        for ax in [*axes[0][n_x:], *axes[1][n_u + 1 :]]:
             ax.axis("off")
         fig.suptitle(sc.label, fontsize=9)
         rows_of_legend = -(-len(names) // 4)
@@ -481,7 +577,8 @@ def trajectories_section(scenarios, colours, markers, figdir: Path) -> Section:
         "against the reference: its states, controls and the largest state deviation from the reference on the "
         "dense grid, and, for the methods that estimate a costate from the NLP multipliers, that costate at its "
         "nodes against the reference's (the indirect solution's exact costate where the reference is indirect). "
-        "The costate error in the tables is the largest of these differences."]
+        "The costate error in the tables is the largest of these differences."
+    ]
     figures = []
     for sc in scenarios:
         if sc.reference is None or _dense(sc.reference["traj"], "x")[0] is None:
@@ -493,13 +590,24 @@ def trajectories_section(scenarios, colours, markers, figdir: Path) -> Section:
         fig_id = f"fig-overlay-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         _overlay_figure(sc, shown, colours, markers, path)
-        figures.append(Figure(path, f"States and controls against the reference (black), {sc.label}; bottom right: "
-                                    "the largest state deviation from the reference.", fig_id))
+        figures.append(
+            Figure(
+                path,
+                f"States and controls against the reference (black), {sc.label}; bottom right: "
+                "the largest state deviation from the reference.",
+                fig_id,
+            )
+        )
         fig_id = f"fig-costate-{sc.slug}"
         path = figdir / f"{fig_id}.png"
         if _costate_figure(sc, shown, colours, markers, path):
-            figures.append(Figure(path, f"Costate estimates at the nodes against the reference's costate (black "
-                                        f"line), {sc.label}.", fig_id))
+            figures.append(
+                Figure(
+                    path,
+                    f"Costate estimates at the nodes against the reference's costate (black line), {sc.label}.",
+                    fig_id,
+                )
+            )
         else:
             paragraphs.append(f"{sc.label}: the reference or the shown cases carry no costate.")
     return Section("trajectories", "Trajectories and costates against the reference", paragraphs, figures=figures)
@@ -512,25 +620,43 @@ def robustness_section(scenarios) -> Section:
     records, classes = [], []
     for sc in scenarios:
         for _, r in sc.robust.iterrows():
-            records.append({
-                "scenario": sc.label, "method and mesh": data._case_name(r),
-                "perturbed starts": cmp._count(r["n_starts"]),
-                "converged": f"{r['success_rate']:.0%}" if data._finite(r["success_rate"]) else None,
-                "verified": f"{r['verified_rate']:.0%}" if data._finite(r["verified_rate"]) else None,
-                "distinct verified optima": cmp._count(r.get("distinct_optima")),
-                "kept: cost error": _short(r["err"]) if r["verified"] else "none verified",
-            })
+            records.append(
+                {
+                    "scenario": sc.label,
+                    "method and mesh": data._case_name(r),
+                    "perturbed starts": cmp._count(r["n_starts"]),
+                    "converged": f"{r['success_rate']:.0%}" if data._finite(r["success_rate"]) else None,
+                    "verified": f"{r['verified_rate']:.0%}" if data._finite(r["verified_rate"]) else None,
+                    "distinct verified optima": cmp._count(r.get("distinct_optima")),
+                    "kept: cost error": _short(r["err"]) if r["verified"] else "none verified",
+                }
+            )
             classes.append("" if data._finite(r["verified_rate"]) and r["verified_rate"] == 1 else "warn")
     n = int(max((sc.robust["n_starts"].max() for sc in scenarios if not sc.robust.empty), default=0))
-    text = ("Each configuration below is solved from the straight-line guess and from "
-            f"{n if n else 'K'} perturbed starts (studies/starts.py: the straight line plus a random smooth bump "
-            "in each state, seeded by the case, with matching controls). Converged and verified: the shares of the "
-            "perturbed starts that did; distinct verified optima: how many different verified costs all its "
-            "starts found (more than one: local optima); kept: the best verified start's cost error against the "
-            "reference. Shaded: some perturbed start did not verify.")
+    text = (
+        "Each configuration below is solved from the straight-line guess and from "
+        f"{n if n else 'K'} perturbed starts (studies/starts.py: the straight line plus a random smooth bump "
+        "in each state, seeded by the case, with matching controls). Converged and verified: the shares of the "
+        "perturbed starts that did; distinct verified optima: how many different verified costs all its "
+        "starts found (more than one: local optima); kept: the best verified start's cost error against the "
+        "reference. Shaded: some perturbed start did not verify."
+    )
     if not records:
-        return Section("robustness", "Robustness to the initial guess",
-                       [text, "This study has no robustness cases (groups with multistart > 0)."])
-    return Section("robustness", "Robustness to the initial guess", [text],
-                   tables=[table_html(pd.DataFrame(records), caption="Success and verification from perturbed "
-                                      "starts", table_id="table-robustness", row_classes=classes)])
+        return Section(
+            "robustness",
+            "Robustness to the initial guess",
+            [text, "This study has no robustness cases (groups with multistart > 0)."],
+        )
+    return Section(
+        "robustness",
+        "Robustness to the initial guess",
+        [text],
+        tables=[
+            table_html(
+                pd.DataFrame(records),
+                caption="Success and verification from perturbed starts",
+                table_id="table-robustness",
+                row_classes=classes,
+            )
+        ],
+    )

@@ -21,8 +21,18 @@ import numpy as np  # noqa: E402
 
 import hopmodel  # noqa: E402
 
-__all__ = ["STYLE", "solution_figure", "stick_figure_axes", "posture_chains", "joint_angle_axes",
-           "joint_rate_axes", "posture_animation", "figure_cache", "from_cache", "DIGEST_FILE"]
+__all__ = [
+    "STYLE",
+    "solution_figure",
+    "stick_figure_axes",
+    "posture_chains",
+    "joint_angle_axes",
+    "joint_rate_axes",
+    "posture_animation",
+    "figure_cache",
+    "from_cache",
+    "DIGEST_FILE",
+]
 
 #: The file in a report's figure folder that holds the digest of the data drawn there.
 DIGEST_FILE = ".data-digest"
@@ -58,6 +68,7 @@ def from_cache(path) -> bool:
         return False
     shutil.copyfile(src, path)
     return True
+
 
 #: Shared matplotlib settings for every hopstudy figure.
 STYLE = {
@@ -140,8 +151,15 @@ def stick_figure_axes(ax, scenario, t, x, T, count: int = 9):
     for k in range(count):
         # The body drawn thick, so each posture reads as body - hip - leg - ankle - foot.
         ax.plot(chains[k, :2, 0], chains[k, :2, 1], "-", color=colours[k], lw=3.2, solid_capstyle="round")
-        ax.plot(chains[k, 1:, 0], chains[k, 1:, 1], "-o", color=colours[k], ms=2.5, lw=1.4,
-                label=f"t = {tk[k]:.2f} s" if k in (0, count - 1) else None)
+        ax.plot(
+            chains[k, 1:, 0],
+            chains[k, 1:, 1],
+            "-o",
+            color=colours[k],
+            ms=2.5,
+            lw=1.4,
+            label=f"t = {tk[k]:.2f} s" if k in (0, count - 1) else None,
+        )
     G = hopmodel.com_trajectory(scenario, t, T)
     ax.plot(G[:, 0], G[:, 1], "--", color="0.4", lw=1, label="centre of mass")
     toe = hopmodel.toe_position_from_states(scenario, t, x, T)
@@ -175,7 +193,7 @@ def joint_angle_axes(ax, t, x, t_nodes=None, x_nodes=None):
     """
     xs = np.degrees(np.asarray(x, dtype=float))
     for i, lab in enumerate(_JOINT_LABELS):
-        line, = ax.plot(t, xs[:, i], label=lab)
+        (line,) = ax.plot(t, xs[:, i], label=lab)
         if t_nodes is not None:
             ax.plot(t_nodes, np.degrees(np.asarray(x_nodes)[:, i]), ".", ms=3, color=line.get_color())
     ax.set_xlabel("t (s)")
@@ -200,7 +218,7 @@ def joint_rate_axes(ax, t, u, u_max, t_nodes=None, u_nodes=None):
     """
     u = np.asarray(u, dtype=float)
     for i, lab in enumerate(_RATE_LABELS):
-        line, = ax.plot(t, u[:, i], label=lab)
+        (line,) = ax.plot(t, u[:, i], label=lab)
         if t_nodes is not None:
             ax.plot(t_nodes, np.asarray(u_nodes)[:, i], ".", ms=3, color=line.get_color())
     if np.isfinite(u_max):
@@ -253,9 +271,9 @@ def posture_animation(scenario, t, x, T, path, frames: int = 40, title: str = ""
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.legend(loc="upper left")
-        body, = ax.plot([], [], "-", color="tab:blue", lw=4, solid_capstyle="round")
-        chain, = ax.plot([], [], "-o", color="tab:blue", ms=3, lw=2)
-        com, = ax.plot([], [], "o", color="k", ms=4)
+        (body,) = ax.plot([], [], "-", color="tab:blue", lw=4, solid_capstyle="round")
+        (chain,) = ax.plot([], [], "-o", color="tab:blue", ms=3, lw=2)
+        (com,) = ax.plot([], [], "o", color="k", ms=4)
         ax.set_title(f"{title}  t = {0.0:.3f} s".strip())  # room for the frames' titles in the layout
         fig.tight_layout()
 
@@ -297,8 +315,11 @@ def solution_figure(sol, scenario, path, title: str | None = None):
         ax_x.set_xlabel("")
         joint_rate_axes(ax_u, tt, sol.control_at(tt), scenario.u_max, sol.t, sol.u)
         stick_figure_axes(ax_s, scenario, tt, xs, T)
-        state = "verified" if sol.verified else ("converged, NOT verified" if sol.success
-                                                  else f"NOT converged ({sol.status})")
+        state = (
+            "verified"
+            if sol.verified
+            else ("converged, NOT verified" if sol.success else f"NOT converged ({sol.status})")
+        )
         fig.suptitle(title or f"{sol.method}: J = {sol.cost:.4g} rad$^2$/s, T = {T:.3g} s, {state}")
         fig.tight_layout()
         fig.savefig(path)

@@ -110,8 +110,7 @@ def recommend(rows: pd.DataFrame, targets=TARGETS) -> list[Choice]:
                 rated["_s"] = -pd.to_numeric(rated.get("success_rate", 0.0), errors="coerce").fillna(0.0)
                 robust = rated.sort_values(["_v", "_s", "_time", "err", "label"], kind="stable").iloc[0]
                 robust = robust.drop(["_v", "_s"])
-        out.append(Choice(target, fastest.drop("_time"), None if robust is None else robust.drop("_time"),
-                          len(ok)))
+        out.append(Choice(target, fastest.drop("_time"), None if robust is None else robust.drop("_time"), len(ok)))
     return out
 
 
@@ -120,6 +119,7 @@ def rates(labels, start_success, start_verified) -> tuple[float, float, int]:
     verified, and their number; NaN shares where there is none. The inputs are a row's
     ``start_labels``, ``start_success`` and ``start_verified`` lists (a store written
     before ``start_success`` existed gives NaN for that share)."""
+
     def listed(v):
         return list(v) if isinstance(v, (list, tuple, np.ndarray)) else []
 

@@ -35,15 +35,23 @@ def _summary(df: pd.DataFrame) -> pd.DataFrame:
     out = []
     for (gid, method, ctrl), g in df.groupby(["group", "method", "controller"], sort=True):
         e = g["landing_error_deg"]
-        out.append({"group": gid, "method": method, "controller": ctrl, "samples": len(g),
-                    "landing error median (deg)": e.median(), "95th percentile (deg)": e.quantile(0.95),
-                    "max (deg)": e.max(),
-                    f"within {LANDING_TOL_DEG:g} deg (%)": 100 * float((e <= LANDING_TOL_DEG).mean()),
-                    "extra energy median (rad^2/s)": g["extra_cost"].median(),
-                    "extra energy 95th pct (rad^2/s)": g["extra_cost"].quantile(0.95),
-                    "extra energy median (% of plan)": 100 * float((g["extra_cost"] / g["plan_cost"]).median()),
-                    "peak rate / u_max, max": g["peak_u_ratio"].max(),
-                    "early toe strikes (%)": 100 * float(g["toe_strike"].mean())})
+        out.append(
+            {
+                "group": gid,
+                "method": method,
+                "controller": ctrl,
+                "samples": len(g),
+                "landing error median (deg)": e.median(),
+                "95th percentile (deg)": e.quantile(0.95),
+                "max (deg)": e.max(),
+                f"within {LANDING_TOL_DEG:g} deg (%)": 100 * float((e <= LANDING_TOL_DEG).mean()),
+                "extra energy median (rad^2/s)": g["extra_cost"].median(),
+                "extra energy 95th pct (rad^2/s)": g["extra_cost"].quantile(0.95),
+                "extra energy median (% of plan)": 100 * float((g["extra_cost"] / g["plan_cost"]).median()),
+                "peak rate / u_max, max": g["peak_u_ratio"].max(),
+                "early toe strikes (%)": 100 * float(g["toe_strike"].mean()),
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -57,11 +65,16 @@ def _paired(g: pd.DataFrame) -> str:
     worse = {c: float((wide[c] > wide[loop[0]]).mean()) for c in wide.columns if not c.startswith("open-loop")}
     if not worse:
         return ""
-    text = ";".join(f" {c.split('[')[0]} lands farther off than open loop on {100 * w:.3g} % of the same samples"
-                    for c, w in worse.items())
+    text = ";".join(
+        f" {c.split('[')[0]} lands farther off than open loop on {100 * w:.3g} % of the same samples"
+        for c, w in worse.items()
+    )
     # A likely reason, not a measured one: the linear law assumes the correction is applied.
-    return text + (" (a correction the rate bound clips is not the one the Riccati equation assumed)."
-                   if any(w > 0 for w in worse.values()) else ".")
+    return text + (
+        " (a correction the rate bound clips is not the one the Riccati equation assumed)."
+        if any(w > 0 for w in worse.values())
+        else "."
+    )
 
 
 def _group_args(result, gid: str) -> dict:
@@ -115,29 +128,38 @@ def _monte_carlo(result, figdir: Path) -> Section:
             f"Group {gid}: the plan of T = {g['T'].iloc[0]:g} s, P0 = {g['P0'].iloc[0]:g} kg m^2/s, "
             f"u_max = {g['u_max'].iloc[0]:g} rad/s, flown by {g['sample'].nunique()} sampled robots "
             f"(seed {args.get('seed')}; standard deviations {_errors_text(args)}), every controller on the "
-            "same samples, rates clipped to u_max.")
+            "same samples, rates clipped to u_max."
+        )
         s = summary[summary["group"] == gid].set_index("controller")
-        parts = [f"{ctrl.split('[')[0]}: median landing error {r['landing error median (deg)']:.3g} deg "
-                 f"(95th percentile {r['95th percentile (deg)']:.3g} deg), "
-                 f"{r[f'within {LANDING_TOL_DEG:g} deg (%)']:.3g} % within {LANDING_TOL_DEG:g} deg, median extra "
-                 f"energy {r['extra energy median (rad^2/s)']:.3g} rad^2/s "
-                 f"({r['extra energy median (% of plan)']:.3g} % of the plan's), "
-                 f"early toe strikes in {r['early toe strikes (%)']:.3g} %"
-                 for ctrl, r in s.iterrows()]
+        parts = [
+            f"{ctrl.split('[')[0]}: median landing error {r['landing error median (deg)']:.3g} deg "
+            f"(95th percentile {r['95th percentile (deg)']:.3g} deg), "
+            f"{r[f'within {LANDING_TOL_DEG:g} deg (%)']:.3g} % within {LANDING_TOL_DEG:g} deg, median extra "
+            f"energy {r['extra energy median (rad^2/s)']:.3g} rad^2/s "
+            f"({r['extra energy median (% of plan)']:.3g} % of the plan's), "
+            f"early toe strikes in {r['early toe strikes (%)']:.3g} %"
+            for ctrl, r in s.iterrows()
+        ]
         sec.paragraphs.append(f"{gid}: " + "; ".join(parts) + "." + _paired(g))
-    sec.figures.append(Figure(_distribution_figure(df, figdir),
-                              "Landing posture error (the largest of the three landing angles' errors) of every "
-                              "sample, open loop and tracked by TVLQR: box plots (median, quartiles, 5th-95th "
-                              "percentile whiskers) and empirical distribution functions.",
-                              "robustness-landing-error"))
-    sec.tables.append(table_html(summary, caption="Monte Carlo summary per group and controller",
-                                 table_id="tab-robustness"))
+    sec.figures.append(
+        Figure(
+            _distribution_figure(df, figdir),
+            "Landing posture error (the largest of the three landing angles' errors) of every "
+            "sample, open loop and tracked by TVLQR: box plots (median, quartiles, 5th-95th "
+            "percentile whiskers) and empirical distribution functions.",
+            "robustness-landing-error",
+        )
+    )
+    sec.tables.append(
+        table_html(summary, caption="Monte Carlo summary per group and controller", table_id="tab-robustness")
+    )
     sec.paragraphs.append(
         "The extra energy is the run's integral of u1^2 + u2^2 minus the plan's; it can be negative where the "
         "sampled robot needs less (a larger P0 turns the body for free). An early toe strike is the toe below the "
         "ground before the planned landing time, the centre of mass flying the planned ballistic arc from the "
         "sampled posture's height. Where the plan rides the rate bound, the clipped feedback has no authority "
-        "left, which limits what TVLQR recovers.")
+        "left, which limits what TVLQR recovers."
+    )
     return sec
 
 
@@ -162,11 +184,19 @@ def _slope(result, figdir: Path) -> Section:
                 gap = np.abs(fd - d) / np.maximum(np.abs(d), 1e-12)
             else:
                 gap = np.full(p0.size, math.nan)
-            table.append({"group": gid, "T (s)": T, "u_max": u, "verified": len(g),
-                          "dJ/dP0 least": np.nanmin(d), "dJ/dP0 greatest": np.nanmax(d),
-                          "P0 where dJ/dP0 changes sign": ", ".join(
-                              f"{p:.3g}" for p in p0[1:][np.diff(np.sign(d)) != 0]) or "none",
-                          "median |sweep slope - dJ/dP0| / |dJ/dP0|": float(np.nanmedian(gap))})
+            table.append(
+                {
+                    "group": gid,
+                    "T (s)": T,
+                    "u_max": u,
+                    "verified": len(g),
+                    "dJ/dP0 least": np.nanmin(d),
+                    "dJ/dP0 greatest": np.nanmax(d),
+                    "P0 where dJ/dP0 changes sign": ", ".join(f"{p:.3g}" for p in p0[1:][np.diff(np.sign(d)) != 0])
+                    or "none",
+                    "median |sweep slope - dJ/dP0| / |dJ/dP0|": float(np.nanmedian(gap)),
+                }
+            )
         ax_j.set_xlabel("P0 (kg m$^2$/s)")
         ax_j.set_ylabel("J (rad$^2$/s)")
         ax_d.axhline(0, color="0.5", lw=0.6)
@@ -178,13 +208,20 @@ def _slope(result, figdir: Path) -> Section:
         path = figdir / "robustness-dJdP0.png"
         fig.savefig(path)
         plt.close(fig)
-    sec.figures.append(Figure(path, "Left: J against P0 (verified points). Right: dJ/dP0 of each optimum "
-                                    "(methods.sensitivity, the NLP's parameter multiplier on the final mesh) "
-                                    "and the sweep's own central-difference slope (crosses).", "robustness-dJdP0"))
+    sec.figures.append(
+        Figure(
+            path,
+            "Left: J against P0 (verified points). Right: dJ/dP0 of each optimum "
+            "(methods.sensitivity, the NLP's parameter multiplier on the final mesh) "
+            "and the sweep's own central-difference slope (crosses).",
+            "robustness-dJdP0",
+        )
+    )
     sec.tables.append(table_html(pd.DataFrame(table), caption="dJ/dP0 per series", table_id="tab-slope"))
     sec.paragraphs.append(
         "The derivative is the mesh's own; the sweep's central differences also straddle mesh changes "
-        "(an adaptive mesh per point), so the two agree to the sweep's spacing, not to the solver's tolerance.")
+        "(an adaptive mesh per point), so the two agree to the sweep's spacing, not to the solver's tolerance."
+    )
     return sec
 
 

@@ -59,8 +59,10 @@ def performance_ratios(table: pd.DataFrame) -> pd.DataFrame:
     """``r_ps``: problems x solvers, from the own-start rows (guess 0); ``inf`` where the
     solver did not solve the problem, NaN where no solver did."""
     own = table[table["guess"] == 0]
-    t = own.assign(solver=[solver_label(m, k) for m, k in zip(own["method"], own["mesh"])],
-                   time=np.where(_solved(own), own[time_column(table)], np.inf))
+    t = own.assign(
+        solver=[solver_label(m, k) for m, k in zip(own["method"], own["mesh"])],
+        time=np.where(_solved(own), own[time_column(table)], np.inf),
+    )
     T = t.pivot_table(index="problem", columns="solver", values="time", aggfunc="min")
     best = T.min(axis=1)
     return T.div(best.where(np.isfinite(best)), axis=0)
@@ -76,8 +78,9 @@ def _solver_styles(solvers):
     methods = sorted({s.rsplit(" ", 1)[0] for s in solvers})
     cmap = plt.get_cmap("tab10")
     colour = {m: cmap(i % 10) for i, m in enumerate(methods)}
-    return {s: dict(color=colour[s.rsplit(" ", 1)[0]], linestyle=_MESH_STYLE.get(s.rsplit(" ", 1)[1], "-"))
-            for s in solvers}
+    return {
+        s: dict(color=colour[s.rsplit(" ", 1)[0]], linestyle=_MESH_STYLE.get(s.rsplit(" ", 1)[1], "-")) for s in solvers
+    }
 
 
 def _outside_legend(fig, ax) -> None:
@@ -105,9 +108,13 @@ def _performance_figure(table, path: Path) -> tuple[pd.DataFrame, int]:
         _outside_legend(fig, ax)
         fig.savefig(path)
         plt.close(fig)
-    summary = pd.DataFrame({"solver": R.columns,
-                            "fastest on": [int((R[c] == 1.0).sum()) for c in R.columns],
-                            "solved": [int(np.isfinite(R[c]).sum()) for c in R.columns]})
+    summary = pd.DataFrame(
+        {
+            "solver": R.columns,
+            "fastest on": [int((R[c] == 1.0).sum()) for c in R.columns],
+            "solved": [int(np.isfinite(R[c]).sum()) for c in R.columns],
+        }
+    )
     return summary.sort_values(["solved", "fastest on"], ascending=False).reset_index(drop=True), n
 
 
@@ -148,15 +155,24 @@ def _problem_tables(table) -> list[str]:
         head = f"{p} ({rows['features'].iloc[0]}), J* = {rows['optimum'].iloc[0]:.10g}"
         if len(ok):
             b = ok.iloc[0]
-            head += (f": fastest solved by {solver_label(b['method'], b['mesh'])} in {b[tcol]:.3g} s "
-                     f"(gap {b['gap']:.1e}, {int(b['total_nodes'])} nodes)")
+            head += (
+                f": fastest solved by {solver_label(b['method'], b['mesh'])} in {b[tcol]:.3g} s "
+                f"(gap {b['gap']:.1e}, {int(b['total_nodes'])} nodes)"
+            )
         else:
             head += ": no solver solved it from its own start"
         bad = rows[~_solved(rows)]
         if len(bad):
-            df = pd.DataFrame({"method": bad["method"], "mesh": bad["mesh"], "guess": bad["guess"],
-                               "outcome": bad["outcome"], "gap": bad["gap"],
-                               "reason": [str(r)[:160] for r in bad["reason"]]})
+            df = pd.DataFrame(
+                {
+                    "method": bad["method"],
+                    "mesh": bad["mesh"],
+                    "guess": bad["guess"],
+                    "outcome": bad["outcome"],
+                    "gap": bad["gap"],
+                    "reason": [str(r)[:160] for r in bad["reason"]],
+                }
+            )
             out.append(table_html(df, caption=head + "; every case that did not solve:", float_format="{:.1e}".format))
         else:
             out.append(table_html(pd.DataFrame({"": ["every case solved"]}), caption=head))
@@ -203,8 +219,10 @@ def _needs(own: pd.DataFrame, probs: list, solved_gap: float) -> str:
         if n < mr["problem"].nunique():
             text += f" (expresses {n} of {mr['problem'].nunique()})"
         parts.append(text)
-    return (f"What each method needs for {solved_gap:g} (the fewest total nodes that solved a problem from its "
-            "own start, the most of those over the problems): " + "; ".join(parts) + ".")
+    return (
+        f"What each method needs for {solved_gap:g} (the fewest total nodes that solved a problem from its "
+        "own start, the most of those over the problems): " + "; ".join(parts) + "."
+    )
 
 
 def _recommendations(table, features, solved_gap: float) -> list[str]:
@@ -226,12 +244,23 @@ def _recommendations(table, features, solved_gap: float) -> list[str]:
         cands = [s for s in sub.columns if solved[s] == most]
         geo = {s: float(np.exp(np.log(sub[s][np.isfinite(sub[s])]).mean())) for s in cands}
         best = min(cands, key=geo.get)
-        never = [s for s in sub.columns if solved[s] == 0
-                 and not own[(own["problem"].isin(probs)) & (own["method"] == s.rsplit(" ", 1)[0])
-                             & (own["mesh"] == s.rsplit(" ", 1)[1])]["outcome"].eq("not expressible").all()]
+        never = [
+            s
+            for s in sub.columns
+            if solved[s] == 0
+            and not own[
+                (own["problem"].isin(probs))
+                & (own["method"] == s.rsplit(" ", 1)[0])
+                & (own["mesh"] == s.rsplit(" ", 1)[1])
+            ]["outcome"]
+            .eq("not expressible")
+            .all()
+        ]
         noun = "problem" if len(probs) == 1 else "problems"
-        text = (f"{tag} ({len(probs)} {noun}: {', '.join(probs)}): {best} solves {most} of {len(probs)}, "
-                f"at {geo[best]:.2f} times the fastest solver's time (geometric mean over those it solves).")
+        text = (
+            f"{tag} ({len(probs)} {noun}: {', '.join(probs)}): {best} solves {most} of {len(probs)}, "
+            f"at {geo[best]:.2f} times the fastest solver's time (geometric mean over those it solves)."
+        )
         if never:
             text += f" Never solved (though expressible): {', '.join(sorted(never))}."
         lines.append(text + " " + _needs(own, probs, solved_gap))
@@ -250,19 +279,23 @@ def sections(result, figdir: Path) -> list[Section]:
         return [Section("summary", "Summary", ["This suite study has no cases."])]
     counts = table["outcome"].value_counts()
     n_problems = table["problem"].nunique()
-    summary = Section("summary", "Summary", [
-        f"{n_problems} problems with known optima, {table['method'].nunique()} methods, "
-        f"{len(table)} cases: " + ", ".join(f"{int(v)} {k}" for k, v in counts.items()) + ".",
-        f"Solved means verified (the methods' own re-integration check) and within "
-        f"{result.study.solved_gap:g} of J*, relative, or the problem's tolerance where J* is known "
-        "less exactly. Times are whole solve() calls (build, solve, verification) from the problem's own "
-        f"start, measured as {time_column(table)} (cpu_time_s: the worker process's CPU time for the call, "
-        "which the load of a shared machine does not inflate as it does the wall time, call_time_s); every "
-        "case runs once.",
-        f"Every case's row is in {result.study.name}_cases.csv beside this report.",
-        "The hopper's own method comparison is the methods report (`hopstudy report methods`), linked "
-        "here when it is built beside this one.",
-    ])
+    summary = Section(
+        "summary",
+        "Summary",
+        [
+            f"{n_problems} problems with known optima, {table['method'].nunique()} methods, "
+            f"{len(table)} cases: " + ", ".join(f"{int(v)} {k}" for k, v in counts.items()) + ".",
+            f"Solved means verified (the methods' own re-integration check) and within "
+            f"{result.study.solved_gap:g} of J*, relative, or the problem's tolerance where J* is known "
+            "less exactly. Times are whole solve() calls (build, solve, verification) from the problem's own "
+            f"start, measured as {time_column(table)} (cpu_time_s: the worker process's CPU time for the call, "
+            "which the load of a shared machine does not inflate as it does the wall time, call_time_s); every "
+            "case runs once.",
+            f"Every case's row is in {result.study.name}_cases.csv beside this report.",
+            "The hopper's own method comparison is the methods report (`hopstudy report methods`), linked "
+            "here when it is built beside this one.",
+        ],
+    )
     # The stage folder is built inside the output folder: a methods report already there is linked.
     if (figdir.parent.parent / "methods.html").is_file():
         summary.links.append(("The hopper's method comparison (methods report)", "methods.html"))
@@ -270,32 +303,61 @@ def sections(result, figdir: Path) -> list[Section]:
     perf, n = _performance_figure(table, perf_path)
     qual_path = figdir / "quality_profile.png"
     _quality_figure(table, qual_path, result.study.solved_gap)
-    profiles = Section("profiles", "Performance and quality profiles", [
-        f"Dolan-More performance profile over the {n} problems: time to a verified answer within "
-        f"{result.study.solved_gap:g} of the known optimum, relative to the fastest solver on each problem. "
-        "One curve per method (colour) and mesh mode (dotted coarse, dashed fine, solid adaptive).",
-        "The quality profile: the share of problems each solver answers, verified, within a relative gap "
-        "epsilon of J*, from the problem's own start.",
-    ], tables=[table_html(perf, caption="Problems each solver solves from the own start, and on how many it is the "
-                                        "fastest")],
-        figures=[Figure(perf_path, "Performance profile: share of problems solved within tau times the best time",
-                        "fig-performance"),
-                 Figure(qual_path, "Quality profile: share of problems verified within a relative gap epsilon",
-                        "fig-quality")])
+    profiles = Section(
+        "profiles",
+        "Performance and quality profiles",
+        [
+            f"Dolan-More performance profile over the {n} problems: time to a verified answer within "
+            f"{result.study.solved_gap:g} of the known optimum, relative to the fastest solver on each problem. "
+            "One curve per method (colour) and mesh mode (dotted coarse, dashed fine, solid adaptive).",
+            "The quality profile: the share of problems each solver answers, verified, within a relative gap "
+            "epsilon of J*, from the problem's own start.",
+        ],
+        tables=[
+            table_html(
+                perf, caption="Problems each solver solves from the own start, and on how many it is the fastest"
+            )
+        ],
+        figures=[
+            Figure(
+                perf_path,
+                "Performance profile: share of problems solved within tau times the best time",
+                "fig-performance",
+            ),
+            Figure(
+                qual_path, "Quality profile: share of problems verified within a relative gap epsilon", "fig-quality"
+            ),
+        ],
+    )
     rob, local = _robustness(table)
     far_caption = "Verified answers more than 1e-3 from the optimum"
-    robust = Section("robustness", "Robustness over guesses", [
-        "The share of each solver's starts (the problem's own start and the perturbed ones, where the method "
-        "can express the problem) that solve. Verified answers more than 1e-3 from J* are other local optima "
-        "(or a mesh far too coarse), listed below.",
-    ], tables=[table_html(rob, caption="Starts that solve, per solver", float_format="{:.2f}".format),
-               table_html(local, caption=far_caption, float_format="{:.6g}".format)
-               if len(local) else table_html(pd.DataFrame({"": ["none"]}), caption=far_caption)])
-    rec = Section("recommendations", "Recommendation per feature",
-                  _recommendations(table, [f for f in FEATURES if f != "hopper"] + ["hopper"],
-                                   result.study.solved_gap))
-    per = Section("problems", "Per problem: the fastest solver and every failure", [
-        "For each problem: the fastest solver from its own start and every case that did not solve, with the "
-        "reason (the solver's status, the failed verification figures, or the method's own refusal)."],
-        tables=_problem_tables(table))
+    robust = Section(
+        "robustness",
+        "Robustness over guesses",
+        [
+            "The share of each solver's starts (the problem's own start and the perturbed ones, where the method "
+            "can express the problem) that solve. Verified answers more than 1e-3 from J* are other local optima "
+            "(or a mesh far too coarse), listed below.",
+        ],
+        tables=[
+            table_html(rob, caption="Starts that solve, per solver", float_format="{:.2f}".format),
+            table_html(local, caption=far_caption, float_format="{:.6g}".format)
+            if len(local)
+            else table_html(pd.DataFrame({"": ["none"]}), caption=far_caption),
+        ],
+    )
+    rec = Section(
+        "recommendations",
+        "Recommendation per feature",
+        _recommendations(table, [f for f in FEATURES if f != "hopper"] + ["hopper"], result.study.solved_gap),
+    )
+    per = Section(
+        "problems",
+        "Per problem: the fastest solver and every failure",
+        [
+            "For each problem: the fastest solver from its own start and every case that did not solve, with the "
+            "reason (the solver's status, the failed verification figures, or the method's own refusal)."
+        ],
+        tables=_problem_tables(table),
+    )
     return [summary, rec, profiles, robust, per]

@@ -10,6 +10,13 @@ from .runner import StudyResult, run
 from .spec import Study, StudyFileError, load_study
 from .store import Store
 
-__all__ = ["run", "StudyResult", "load_study", "Study", "StudyFileError", "Store",
-           "min_control_bound", "flight_time_window"]
-
+__all__ = [
+    "run",
+    "StudyResult",
+    "load_study",
+    "Study",
+    "StudyFileError",
+    "Store",
+    "min_control_bound",
+    "flight_time_window",
+]

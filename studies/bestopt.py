@@ -73,8 +73,12 @@ def scaled_guess(traj: dict, T_to: float) -> dict:
     r = float(t[-1]) / float(T_to)
 
     def make(values, factor):
-        return lambda tq: factor * np.column_stack([np.interp(np.asarray(tq, dtype=float) * r, t, values[:, i])
-                                                    for i in range(values.shape[1])])
+        return lambda tq: (
+            factor
+            * np.column_stack(
+                [np.interp(np.asarray(tq, dtype=float) * r, t, values[:, i]) for i in range(values.shape[1])]
+            )
+        )
 
     return {"x": make(np.asarray(traj["x_dense"]), 1.0), "u": make(np.asarray(traj["u_dense"]), r)}
 
@@ -117,8 +121,7 @@ def random_hosts(cases) -> dict:
     return {c.case_id: c for c in hosts.values()}
 
 
-def improve(cases, store, version: str, timeout_s: float, log=None, random_starts: int = 0,
-            workers: int = 1) -> dict:
+def improve(cases, store, version: str, timeout_s: float, log=None, random_starts: int = 0, workers: int = 1) -> dict:
     """Re-seed the stored cases of one ``best_optimum`` group until no start lowers any.
 
     Parameters
@@ -164,17 +167,25 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         """Record one start's :func:`_attempt` on case ``cid``; keep it if lower."""
         case, row = by_id[cid], rows[cid]
         counts["solves"] += 1
-        row = {**row,
-               "start_labels": [*(row.get("start_labels") or []), label],
-               "start_costs": [*(row.get("start_costs") or []), attempt["cost"]],
-               "start_verified": [*(row.get("start_verified") or []), attempt["verified"]],
-               "start_success": [*(row.get("start_success") or []), attempt["success"]]}
+        row = {
+            **row,
+            "start_labels": [*(row.get("start_labels") or []), label],
+            "start_costs": [*(row.get("start_costs") or []), attempt["cost"]],
+            "start_verified": [*(row.get("start_verified") or []), attempt["verified"]],
+            "start_success": [*(row.get("start_success") or []), attempt["success"]],
+        }
         better = attempt["verified"] and (not row.get("verified") or attempt["cost"] < row["cost"] * (1 - BRANCH_REL))
         if better:
             keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
-            row = {**row, **attempt["fields"], **keep,
-                   "kept_start": label, "branch_changed": True, "error": "",
-                   "seed_improvements": [*(row.get("seed_improvements") or []), label]}
+            row = {
+                **row,
+                **attempt["fields"],
+                **keep,
+                "kept_start": label,
+                "branch_changed": True,
+                "error": "",
+                "seed_improvements": [*(row.get("seed_improvements") or []), label],
+            }
             store.write_case(case.key(version), {**row, "seed_checked": False}, attempt["trajectory"])
             improved[label].add(cid)
         costs = [c for c, v in zip(row["start_costs"], row["start_verified"]) if v]
@@ -189,8 +200,10 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
             row = rows[cid]
             if row is None or row.get("status") == "error":
                 continue
-            done = (row.get("best_optimum_seed") == case.seed
-                    and (row.get("start_labels") or []).count("seed-random") >= random_starts)
+            done = (
+                row.get("best_optimum_seed") == case.seed
+                and (row.get("start_labels") or []).count("seed-random") >= random_starts
+            )
             if not done:  # a rerun of the pass draws the same starts: they are recorded already
                 hosts.append(case)
         with contextlib.closing(_random_attempts(hosts, timeout_s, random_starts, workers)) as results:
@@ -198,16 +211,21 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
                 for attempt in attempts:
                     record(case.case_id, "seed-random", attempt)
                     counts["random"] += 1
-                rows[case.case_id] = {**rows[case.case_id], "best_optimum_seed": case.seed,
-                                      "best_optimum_starts": random_starts}
+                rows[case.case_id] = {
+                    **rows[case.case_id],
+                    "best_optimum_seed": case.seed,
+                    "best_optimum_starts": random_starts,
+                }
         if log is not None:
-            log(f"best optimum, random starts: {len(improved['seed-random'])} case(s) lowered, "
-                f"{counts['random']} solve(s)")
+            log(
+                f"best optimum, random starts: {len(improved['seed-random'])} case(s) lowered, "
+                f"{counts['random']} solve(s)"
+            )
     rounds = 0
     order = sorted(by_id, key=lambda cid: (by_id[cid].chain, by_id[cid].position))
     for rounds in range(1, MAX_ROUNDS + 1):
         changed = 0
-        for cid in (order if rounds % 2 else order[::-1]):
+        for cid in order if rounds % 2 else order[::-1]:
             case = by_id[cid]
             row = rows[cid]
             if row is None or row.get("status") == "error":
@@ -243,8 +261,12 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         if row is not None and cid not in dirty and not row.get("seed_checked"):
             key = by_id[cid].key(version)
             store.write_case(key, {**row, "seed_checked": True}, store.trajectory(key))
-    return {"solves": counts["solves"], "random_solves": counts["random"], "rounds": rounds,
-            **{f"improved_{lb}": len(v) for lb, v in improved.items()}}
+    return {
+        "solves": counts["solves"],
+        "random_solves": counts["random"],
+        "rounds": rounds,
+        **{f"improved_{lb}": len(v) for lb, v in improved.items()},
+    }
 
 
 def _attempt(case, timeout_s: float, make_guess) -> dict:
@@ -262,8 +284,11 @@ def _attempt(case, timeout_s: float, make_guess) -> dict:
         sol = get_method(case.method)(**_runtime_options(case, timeout_s)).solve(ocp, guess=make_guess(ocp))
     except Exception:  # a failed start is no optimum; the stored one stands
         sol = None
-    out = {"cost": float(sol.cost) if sol is not None else math.nan, "verified": bool(sol is not None and sol.verified),
-           "success": bool(sol is not None and sol.success)}
+    out = {
+        "cost": float(sol.cost) if sol is not None else math.nan,
+        "verified": bool(sol is not None and sol.verified),
+        "success": bool(sol is not None and sol.success),
+    }
     if out["verified"]:
         out["fields"] = {**records.solution_fields(sol), **_toe_metrics(sc, sol)}
         out["trajectory"] = _trajectory(sc, sol)

@@ -85,8 +85,9 @@ def captured():
             try:
                 yield out
             finally:
-                out.warnings = [f"{w.category.__name__}: {str(w.message).splitlines()[0] if str(w.message) else ''}"
-                                for w in caught]
+                out.warnings = [
+                    f"{w.category.__name__}: {str(w.message).splitlines()[0] if str(w.message) else ''}" for w in caught
+                ]
     finally:
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
@@ -162,5 +163,7 @@ def summary_lines(rows) -> list[str]:
         for kind, n in _kinds(row.get("solver_messages")).items():
             times[kind] = times.get(kind, 0) + int(n)
             cases[kind] = cases.get(kind, 0) + 1
-    return [f"{k}: {times[k]} time{'s' if times[k] != 1 else ''} in {cases[k]} case{'s' if cases[k] != 1 else ''}"
-            for k in sorted(times, key=lambda k: (-times[k], k))]
+    return [
+        f"{k}: {times[k]} time{'s' if times[k] != 1 else ''} in {cases[k]} case{'s' if cases[k] != 1 else ''}"
+        for k in sorted(times, key=lambda k: (-times[k], k))
+    ]

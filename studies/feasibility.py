@@ -62,12 +62,30 @@ from methods.refinement import switch_times_of
 from .starts import perturbed_guess
 
 __all__ = [
-    "MinControlBound", "FlightTimeWindow", "min_control_bound", "flight_time_window",
-    "control_bound", "time_window", "min_max_control_ocp", "time_extremal_ocp",
-    "solve_min_max", "solve_time_extremal",
-    "FORMULATIONS", "SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DEFAULT_MARGIN", "DEFAULT_T_LO",
-    "GLOBAL_TIME_STARTS", "GLOBAL_BOUND_STARTS", "CONFIRM_MARGINS", "MAX_DESCENTS", "DISTINCT_REL", "start_times",
-    "EXACT_METHOD", "EXACT_OPTIONS", "exact_options",
+    "MinControlBound",
+    "FlightTimeWindow",
+    "min_control_bound",
+    "flight_time_window",
+    "control_bound",
+    "time_window",
+    "min_max_control_ocp",
+    "time_extremal_ocp",
+    "solve_min_max",
+    "solve_time_extremal",
+    "FORMULATIONS",
+    "SEGMENTED_DEFAULTS",
+    "OTHER_DEFAULTS",
+    "DEFAULT_MARGIN",
+    "DEFAULT_T_LO",
+    "GLOBAL_TIME_STARTS",
+    "GLOBAL_BOUND_STARTS",
+    "CONFIRM_MARGINS",
+    "MAX_DESCENTS",
+    "DISTINCT_REL",
+    "start_times",
+    "EXACT_METHOD",
+    "EXACT_OPTIONS",
+    "exact_options",
 ]
 
 #: Ways of writing ``|u_i| <= s`` (see :func:`min_max_control_ocp`).
@@ -127,12 +145,14 @@ def _min_max_callables(f, g, invariants: tuple, n_x: int, n_u: int, formulation:
     n = n_x
 
     if formulation == "scaled":
+
         def control(x, v):
             return x[n] * v
 
         def path(t, x, v, *p):
             return g(t, x[:n], control(x, v), *p)
     else:
+
         def control(x, u):
             return u
 
@@ -209,20 +229,28 @@ def min_max_control_ocp(ocp: OCP, formulation: str = "scaled", name: str | None 
         raise ValueError("`ocp` has no controls: there is no control bound to minimise")
     if formulation not in FORMULATIONS:
         raise ValueError(f"`formulation` must be one of {list(FORMULATIONS)}, got {formulation!r}")
-    c = _min_max_callables(ocp.dynamics, ocp.path_constraints, tuple(ocp.invariants.items()),
-                           ocp.n_x, ocp.n_u, formulation)
+    c = _min_max_callables(
+        ocp.dynamics, ocp.path_constraints, tuple(ocp.invariants.items()), ocp.n_x, ocp.n_u, formulation
+    )
     xlo, xhi = ocp.x_bounds
     scaled = formulation == "scaled"
     return OCP(
-        n_x=ocp.n_x + 1, n_u=ocp.n_u,
-        dynamics=c["dynamics"], terminal_cost=c["terminal_cost"], path_constraints=c["path_constraints"],
-        t_final=ocp.t_final, t_final_bounds=ocp.t_final_bounds, t_final_guess=ocp.t_final_guess,
-        x_initial=[*ocp.x_initial, None], x_final=[*ocp.x_final, None],
+        n_x=ocp.n_x + 1,
+        n_u=ocp.n_u,
+        dynamics=c["dynamics"],
+        terminal_cost=c["terminal_cost"],
+        path_constraints=c["path_constraints"],
+        t_final=ocp.t_final,
+        t_final_bounds=ocp.t_final_bounds,
+        t_final_guess=ocp.t_final_guess,
+        x_initial=[*ocp.x_initial, None],
+        x_final=[*ocp.x_final, None],
         x_bounds=((*xlo, 0.0), (*xhi, _INF)),
         u_bounds=(([-1.0] * ocp.n_u, [1.0] * ocp.n_u) if scaled else None),
         state_names=[*ocp.state_names, "u_bound"],
         control_names=[f"{k}/u_bound" for k in ocp.control_names] if scaled else list(ocp.control_names),
-        parameters=ocp.parameters, invariants=c["invariants"],
+        parameters=ocp.parameters,
+        invariants=c["invariants"],
         name=name or f"min-max {ocp.name or 'ocp'}",
     )
 
@@ -266,9 +294,13 @@ def time_extremal_ocp(ocp: OCP, sense: str, t_final_bounds: tuple, t_final_guess
         raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
     if sense not in ("min", "max"):
         raise ValueError(f"`sense` must be 'min' or 'max', got {sense!r}")
-    return ocp.replace(running_cost=None,
-                       terminal_cost=_final_time if sense == "min" else _negative_final_time,
-                       t_final=None, t_final_bounds=tuple(t_final_bounds), t_final_guess=t_final_guess)
+    return ocp.replace(
+        running_cost=None,
+        terminal_cost=_final_time if sense == "min" else _negative_final_time,
+        t_final=None,
+        t_final_bounds=tuple(t_final_bounds),
+        t_final_guess=t_final_guess,
+    )
 
 
 # ---------------------------------------------------------------------------------
@@ -305,12 +337,16 @@ def _energy_options(name: str, opts: dict) -> dict:
     # Breaks placed at the switches, not free knots: these flights lie next to a
     # feasibility limit, where the arcs come and go between solves and free knots settle
     # late (the seed at 1 % above its bound, lgl from 16 x 10: 68 s against 10 s).
-    return {**opts, "mesh": "adaptive", **({"knots": "fixed"} if "knots" in cls.options and "knots" not in opts
-                                           else {})}
+    return {
+        **opts,
+        "mesh": "adaptive",
+        **({"knots": "fixed"} if "knots" in cls.options and "knots" not in opts else {}),
+    }
 
 
-def solve_min_max(ocp: OCP, method: str = "lgl", formulation: str = "scaled",
-                  start: Solution | None = None, **options) -> Solution:
+def solve_min_max(
+    ocp: OCP, method: str = "lgl", formulation: str = "scaled", start: Solution | None = None, **options
+) -> Solution:
     """Solve :func:`min_max_control_ocp` of ``ocp``.
 
     Parameters
@@ -370,8 +406,9 @@ def _stretch(guess: dict, t_from: float) -> dict:
     return {**guess, "x": rescale_time(guess["x"], t_from, t_to), "u": rescale_time(guess["u"], t_from, t_to)}
 
 
-def solve_time_extremal(ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl",
-                        start: Solution | None = None, **options) -> Solution:
+def solve_time_extremal(
+    ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl", start: Solution | None = None, **options
+) -> Solution:
     """Solve :func:`time_extremal_ocp` of ``ocp`` (``sense`` ``"min"`` or ``"max"``).
 
     ``start`` (a solution of the same dynamics, any horizon) is the initial guess, its
@@ -397,12 +434,23 @@ def solve_time_extremal(ocp: OCP, sense: str, t_final_bounds: tuple, method: str
 def _check(sol: Solution | None) -> dict:
     """The scalar record of one solve (for evidence and statuses)."""
     if sol is None:
-        return {"success": False, "verified": False, "status": "not solved", "message": "not solved",
-                "cost": None, "t_final": None}
+        return {
+            "success": False,
+            "verified": False,
+            "status": "not solved",
+            "message": "not solved",
+            "cost": None,
+            "t_final": None,
+        }
     v = sol.verification
-    return {"success": bool(sol.success), "verified": bool(sol.verified), "status": str(sol.status),
-            "message": v.message if v is not None else "not verified", "cost": _num(sol.cost),
-            "t_final": _num(sol.t_final)}
+    return {
+        "success": bool(sol.success),
+        "verified": bool(sol.verified),
+        "status": str(sol.status),
+        "message": v.message if v is not None else "not verified",
+        "cost": _num(sol.cost),
+        "t_final": _num(sol.t_final),
+    }
 
 
 def _num(v) -> float | None:
@@ -485,15 +533,27 @@ class MinControlBound:
 
     def as_dict(self) -> dict:
         """One row of a results table: floats, None, bools and strings only."""
-        d = {"u_max": self.u_max, "success": self.success, "bracketed": self.bracketed,
-             "status": self.status, "message": self.message, "method": self.method,
-             "nodes": self.options.get("nodes"), "segments": self.options.get("segments"),
-             "formulation": self.formulation, "control_overshoot": self.control_overshoot,
-             "margin": self.evidence.get("margin"), "time_s": self.time_s}
+        d = {
+            "u_max": self.u_max,
+            "success": self.success,
+            "bracketed": self.bracketed,
+            "status": self.status,
+            "message": self.message,
+            "method": self.method,
+            "nodes": self.options.get("nodes"),
+            "segments": self.options.get("segments"),
+            "formulation": self.formulation,
+            "control_overshoot": self.control_overshoot,
+            "margin": self.evidence.get("margin"),
+            "time_s": self.time_s,
+        }
         if self.solution is not None:
             st = self.solution.stats
-            d.update(iterations=st.get("iterations"), solve_time_s=st.get("solve_time_s"),
-                     build_time_s=st.get("build_time_s"))
+            d.update(
+                iterations=st.get("iterations"),
+                solve_time_s=st.get("solve_time_s"),
+                build_time_s=st.get("build_time_s"),
+            )
         for side in ("above", "below"):
             e = self.evidence.get(side)
             d.update(_flat(f"{side}", e) if e else {f"{side}_u_max": None, f"{side}_verified": None})
@@ -561,10 +621,19 @@ class FlightTimeWindow:
 
     def as_dict(self) -> dict:
         """One row of a results table: floats, None, bools and strings only."""
-        d = {"T_min": self.T_min, "T_max": self.T_max, "T_max_capped": self.T_max_capped,
-             "feasible": self.feasible, "u_max": self.u_max, "T_cap": self.T_cap, "T_lo": self.T_lo,
-             "method": self.method, "nodes": self.options.get("nodes"),
-             "segments": self.options.get("segments"), "time_s": self.time_s}
+        d = {
+            "T_min": self.T_min,
+            "T_max": self.T_max,
+            "T_max_capped": self.T_max_capped,
+            "feasible": self.feasible,
+            "u_max": self.u_max,
+            "T_cap": self.T_cap,
+            "T_lo": self.T_lo,
+            "method": self.method,
+            "nodes": self.options.get("nodes"),
+            "segments": self.options.get("segments"),
+            "time_s": self.time_s,
+        }
         for k, rec in self.statuses.items():
             d.update(_flat(k, rec))
         return d
@@ -585,9 +654,17 @@ def _positive_finite(name, value) -> float:
     return float(value)
 
 
-def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
-                  margin: float = DEFAULT_MARGIN, formulation: str = "scaled", global_search: bool | int = True,
-                  multistart: int = 0, seed: int = 0, **options) -> MinControlBound:
+def control_bound(
+    ocp: OCP,
+    method: str = "lgl",
+    nodes: int | None = None,
+    margin: float = DEFAULT_MARGIN,
+    formulation: str = "scaled",
+    global_search: bool | int = True,
+    multistart: int = 0,
+    seed: int = 0,
+    **options,
+) -> MinControlBound:
     """The smallest common bound ``|u_i| <= s`` for which ``ocp``'s constraints are feasible.
 
     The generic analysis behind :func:`min_control_bound` (which documents the
@@ -624,8 +701,14 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
     for k, start in enumerate(starts):
         label = "energy optimum" if k == 0 else f"random-{k}"
         if k and (not start.success or any(abs(start.cost - c) <= DISTINCT_REL * max(1.0, abs(c)) for c in seen)):
-            searches.append({"start": label, "skipped": "start did not converge" if not start.success
-                             else "same energy optimum as an earlier start"})
+            searches.append(
+                {
+                    "start": label,
+                    "skipped": "start did not converge"
+                    if not start.success
+                    else "same energy optimum as an earlier start",
+                }
+            )
             continue
         seen.append(float(start.cost))
         mm = solve_min_max(ocp, name, formulation, start=start, **opts)
@@ -639,8 +722,9 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
         # With multistart, the infeasible side is also started from the search's other
         # min-max solutions and perturbed starts (each a slow solve near the limit).
         others = [c for c in candidates if c is not sol and c.success] if multistart else []
-        evidence = _bracket(ocp, name, opts, sol, u_max, margin, formulation, others, rng,
-                            _multistart_count(multistart))
+        evidence = _bracket(
+            ocp, name, opts, sol, u_max, margin, formulation, others, rng, _multistart_count(multistart)
+        )
         below = evidence["below"]
         if not below["verified"] or descents >= MAX_DESCENTS:
             break
@@ -661,18 +745,28 @@ def control_bound(ocp: OCP, method: str = "lgl", nodes: int | None = None,
     bracketed = bool(above and below and above["verified"] and not below["success"])
     lower_flight = bool(below and below["verified"])
     if lower_flight:
-        message = (f"a flight verifies at {below['u_max']:.6g} rad/s, below the bound ({below['start']}); "
-                   f"the min-max search from it did not lower the bound")
+        message = (
+            f"a flight verifies at {below['u_max']:.6g} rad/s, below the bound ({below['start']}); "
+            f"the min-max search from it did not lower the bound"
+        )
     elif bracketed and not sol.verified:
         # The min-max control is bang-bang with singular arcs, which a fixed mesh
         # does not re-integrate to the tolerance; the verified energy solve just above
         # and the failure just below are the evidence then.
         message = f"bracketed by the energy solves (the min-max solution itself {message})"
     return MinControlBound(
-        u_max=u_max, success=bool((sol.verified or bracketed) and not lower_flight), solution=sol,
-        evidence=evidence, status=str(sol.status), message=message,
-        method=name, options=opts, formulation=formulation, control_overshoot=overshoot,
-        time_s=time.perf_counter() - t_start, searches=searches,
+        u_max=u_max,
+        success=bool((sol.verified or bracketed) and not lower_flight),
+        solution=sol,
+        evidence=evidence,
+        status=str(sol.status),
+        message=message,
+        method=name,
+        options=opts,
+        formulation=formulation,
+        control_overshoot=overshoot,
+        time_s=time.perf_counter() - t_start,
+        searches=searches,
     )
 
 
@@ -706,8 +800,10 @@ def _bracket(ocp, name, opts, sol, u_max, margin, formulation, others, rng, n_ra
         bounded[side] = ocp.replace(u_bounds=([-b] * n, [b] * n))
         starts = [("min-max solution", lambda b=b: from_min_max(sol, b))]
         if side == "below":
-            starts += [(f"min-max solution {k + 1} of the search", lambda m=m, b=b: from_min_max(m, b))
-                       for k, m in enumerate(others)]
+            starts += [
+                (f"min-max solution {k + 1} of the search", lambda m=m, b=b: from_min_max(m, b))
+                for k, m in enumerate(others)
+            ]
             starts += [(f"random-{k + 1}", lambda: perturbed_guess(bounded["below"], rng)) for k in range(n_random)]
         for k, (label, make) in enumerate(starts):
             e_sol = methods.solve(bounded[side], method=name, guess=make(), **_energy_options(name, opts))
@@ -776,9 +872,18 @@ def _better(a: float, b: float | None, rel: float = 1e-6) -> bool:
     return b is None or a < b - rel * abs(b)
 
 
-def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: float = 10.0,
-                T_lo: float = DEFAULT_T_LO, global_search: bool | int = True, multistart: int = 0,
-                seed: int = 0, exact_method: str | None = EXACT_METHOD, **options) -> FlightTimeWindow:
+def time_window(
+    ocp: OCP,
+    method: str = "lgl",
+    nodes: int | None = None,
+    T_cap: float = 10.0,
+    T_lo: float = DEFAULT_T_LO,
+    global_search: bool | int = True,
+    multistart: int = 0,
+    seed: int = 0,
+    exact_method: str | None = EXACT_METHOD,
+    **options,
+) -> FlightTimeWindow:
     """The shortest and longest final time for which ``ocp``'s constraints are feasible.
 
     The generic analysis behind :func:`flight_time_window` (which documents the
@@ -829,8 +934,13 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
         searches["min"].append(_record(f"random-{k + 1} T={T0:.6g}", sol))
     sol_min = _best(mins, key=lambda s: s.t_final)
     T_min = float(sol_min.t_final) if sol_min is not None else None
-    statuses = {"min": {**_check(sol_min if sol_min is not None else mins[0]), "attempts": len(mins),
-                        "source": "minimum time" if sol_min is not None else "none"}}
+    statuses = {
+        "min": {
+            **_check(sol_min if sol_min is not None else mins[0]),
+            "attempts": len(mins),
+            "source": "minimum time" if sol_min is not None else "none",
+        }
+    }
     # The exact minimum time: from the shortest converged flight, a minimum-time solve
     # whose mesh puts a free knot at each switch, so the NLP places the junctions and
     # the verified final time is the minimum to the mesh tolerance, not a margin above
@@ -881,8 +991,11 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
         # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
         at_cap = sol_max.t_final >= T_cap * (1 - 1e-6)
         T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
-    statuses["max"] = {**_check(sol_max if sol_max is not None else maxs[0]), "attempts": len(maxs),
-                       "source": "maximum time" if sol_max is not None else "none"}
+    statuses["max"] = {
+        **_check(sol_max if sol_max is not None else maxs[0]),
+        "attempts": len(maxs),
+        "source": "maximum time" if sol_max is not None else "none",
+    }
     solutions["max"] = solutions["max_time"] = sol_max if sol_max is not None else maxs[0]
     # As for the minimum: a converged, unverified maximum-time solution longer than every
     # verified one (its bang-bang controls overshoot the bound between fixed nodes, so
@@ -905,15 +1018,23 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
                 break
     if statuses["max"]["source"] == "none" and cand is not None:
         v = cand.verification
-        why = (f"the maximum-time solve converged at T = {cand.t_final:.6g} s but does not verify ("
-               + (v.message if v is not None else "not verified")
-               + (f"; its controls overshoot the bound by {v.control_overshoot:.3g} rad/s between nodes"
-                  if v is not None and v.control_overshoot > 0 else "") + ")")
-        statuses["max"]["reason"] = why + (("; " + "; ".join(tried)) if tried else
-                                           "; no energy solve below it lies inside the window")
+        why = (
+            f"the maximum-time solve converged at T = {cand.t_final:.6g} s but does not verify ("
+            + (v.message if v is not None else "not verified")
+            + (
+                f"; its controls overshoot the bound by {v.control_overshoot:.3g} rad/s between nodes"
+                if v is not None and v.control_overshoot > 0
+                else ""
+            )
+            + ")"
+        )
+        statuses["max"]["reason"] = why + (
+            ("; " + "; ".join(tried)) if tried else "; no energy solve below it lies inside the window"
+        )
     elif statuses["max"]["source"] == "none":
         statuses["max"]["reason"] = "no maximum-time start converged: " + "; ".join(
-            f"{r['start']}: {r.get('status')}" for r in searches["max"])
+            f"{r['start']}: {r.get('status')}" for r in searches["max"]
+        )
     # When the maximum time reaches the cap, T sits at its bound and the controls are
     # not determined; an energy-optimal solve at the cap from that solution proves it.
     conv = [s for s in maxs if s.success and not s.verified]
@@ -927,17 +1048,33 @@ def time_window(ocp: OCP, method: str = "lgl", nodes: int | None = None, T_cap: 
             solutions["max"] = cap
     u_hi = ocp.u_bounds[1]
     return FlightTimeWindow(
-        T_min=T_min, T_max=T_max, T_max_capped=capped, feasible=T_min is not None or T_max is not None,
-        solutions=solutions, statuses=statuses, u_max=float(max(u_hi)) if u_hi else math.nan,
-        T_cap=T_cap, T_lo=T_lo, method=name, options=opts, time_s=time.perf_counter() - t_start,
+        T_min=T_min,
+        T_max=T_max,
+        T_max_capped=capped,
+        feasible=T_min is not None or T_max is not None,
+        solutions=solutions,
+        statuses=statuses,
+        u_max=float(max(u_hi)) if u_hi else math.nan,
+        T_cap=T_cap,
+        T_lo=T_lo,
+        method=name,
+        options=opts,
+        time_s=time.perf_counter() - t_start,
         searches=searches,
     )
 
 
-def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
-                      margin: float = DEFAULT_MARGIN, formulation: str = "scaled",
-                      global_search: bool | int = True, multistart: int = 0, seed: int = 0,
-                      **options) -> MinControlBound:
+def min_control_bound(
+    scenario: Scenario,
+    method: str = "lgl",
+    nodes: int | None = None,
+    margin: float = DEFAULT_MARGIN,
+    formulation: str = "scaled",
+    global_search: bool | int = True,
+    multistart: int = 0,
+    seed: int = 0,
+    **options,
+) -> MinControlBound:
     """The smallest ``u_max`` for which the scenario's fixed-time flight is feasible.
 
     Parameters
@@ -1014,14 +1151,23 @@ def min_control_bound(scenario: Scenario, method: str = "lgl", nodes: int | None
     second call re-solves the NLP built by the first (``build_time_s == 0``).
     """
     _check_scenario(scenario)
-    return control_bound(flight_ocp(scenario), method, nodes, margin, formulation, global_search, multistart,
-                         seed, **options)
+    return control_bound(
+        flight_ocp(scenario), method, nodes, margin, formulation, global_search, multistart, seed, **options
+    )
 
 
-def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | None = None,
-                       T_cap: float = 10.0, T_lo: float = DEFAULT_T_LO, global_search: bool | int = True,
-                       multistart: int = 0, seed: int = 0, exact_method: str | None = EXACT_METHOD,
-                       **options) -> FlightTimeWindow:
+def flight_time_window(
+    scenario: Scenario,
+    method: str = "lgl",
+    nodes: int | None = None,
+    T_cap: float = 10.0,
+    T_lo: float = DEFAULT_T_LO,
+    global_search: bool | int = True,
+    multistart: int = 0,
+    seed: int = 0,
+    exact_method: str | None = EXACT_METHOD,
+    **options,
+) -> FlightTimeWindow:
     """The shortest and the longest feasible flight time at the scenario's ``u_max``.
 
     Parameters
@@ -1123,8 +1269,10 @@ def flight_time_window(scenario: Scenario, method: str = "lgl", nodes: int | Non
     """
     _check_scenario(scenario)
     if scenario.toe_clearance:
-        raise ValueError("`scenario.toe_clearance` is not supported by flight_time_window: the "
-                         "take-off velocity vy0 of the toe-clearance constraint depends on T")
+        raise ValueError(
+            "`scenario.toe_clearance` is not supported by flight_time_window: the "
+            "take-off velocity vy0 of the toe-clearance constraint depends on T"
+        )
     T_cap = _positive_finite("T_cap", T_cap)
     T_lo = _positive_finite("T_lo", T_lo)
     if not T_lo < T_cap:

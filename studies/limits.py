@@ -38,10 +38,14 @@ def check_nlp_memory(method, options: dict, max_memory_bytes: float | None = Non
     n, need = size.estimate(m, HOPPER_N_X, HOPPER_N_U)
     limit = physical_memory_bytes() if max_memory_bytes is None else max_memory_bytes
     if need > limit:
-        raise ValueError(f"`nodes` = {options.get('nodes')}: the NLP would need about {need / 2**30:.3g} GiB, "
-                         f"more than {limit / 2**30:.3g} GiB; use more `segments` of fewer nodes, or raise the "
-                         f"limit with --max-memory GIB")
+        raise ValueError(
+            f"`nodes` = {options.get('nodes')}: the NLP would need about {need / 2**30:.3g} GiB, "
+            f"more than {limit / 2**30:.3g} GiB; use more `segments` of fewer nodes, or raise the "
+            f"limit with --max-memory GIB"
+        )
     if n > size.LIMITS["max_variables"]:
-        raise ValueError(f"`nodes` = {options.get('nodes')}: method {m.name!r} would have {n:,} unknowns, more "
-                         f"than {size.LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']), about "
-                         f"{need / 2**30:.3g} GiB; use fewer nodes")
+        raise ValueError(
+            f"`nodes` = {options.get('nodes')}: method {m.name!r} would have {n:,} unknowns, more "
+            f"than {size.LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']), about "
+            f"{need / 2**30:.3g} GiB; use fewer nodes"
+        )

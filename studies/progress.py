@@ -134,8 +134,15 @@ class Progress:
         them every case counts the same.
     """
 
-    def __init__(self, name: str, total: int, groups: dict | None = None, quiet: bool = False,
-                 logger: logging.Logger = LOGGER, weights: dict | None = None):
+    def __init__(
+        self,
+        name: str,
+        total: int,
+        groups: dict | None = None,
+        quiet: bool = False,
+        logger: logging.Logger = LOGGER,
+        weights: dict | None = None,
+    ):
         self.name, self.total, self.logger = name, total, logger
         self.weights = dict(weights or {})
         self.weight_left = float(sum(self.weights.values())) if self.weights else float(total)
@@ -166,8 +173,15 @@ class Progress:
             from tqdm import tqdm
 
             known = size[0] > 0 and size[1] > 0
-            self.bar = tqdm(total=total, unit="case", desc=f"[{name}]", file=stream, dynamic_ncols=known,
-                            ncols=None if known else _FALLBACK_COLUMNS, nrows=None if known else _FALLBACK_ROWS)
+            self.bar = tqdm(
+                total=total,
+                unit="case",
+                desc=f"[{name}]",
+                file=stream,
+                dynamic_ncols=known,
+                ncols=None if known else _FALLBACK_COLUMNS,
+                nrows=None if known else _FALLBACK_ROWS,
+            )
         else:
             self._ticker = threading.Thread(target=self._tick, daemon=True, name="hopstudy-progress")
             self._ticker.start()
@@ -176,8 +190,11 @@ class Progress:
         """``2 errors, 3 infeasible, 41 verified``: errors always, the other outcomes where any."""
         c = self.counts
         parts = [f"{c['error']} error{'s' if c['error'] != 1 else ''}"]
-        parts += [f"{c[k]} timed out" if k == "timeout" else f"{c[k]} {k}"
-                  for k in ("timeout", "infeasible", "not verified", "verified") if c[k]]
+        parts += [
+            f"{c[k]} timed out" if k == "timeout" else f"{c[k]} {k}"
+            for k in ("timeout", "infeasible", "not verified", "verified")
+            if c[k]
+        ]
         return ", ".join(parts)
 
     def line(self) -> str:

@@ -36,9 +36,30 @@ from methods.outcome import Outcome, outcome_of
 
 from .screen import SCREENED_STATUS
 
-__all__ = ["Tables", "COMMON", "SCENARIO", "STATE_NAMES", "SOLVE", "BOUND", "WINDOW", "VIEWS", "OUTCOMES",
-           "TIMEOUT_STATUSES", "NO_FLIGHT_TIME", "outcome", "flag", "versions", "head", "identity", "failed",
-           "solution_fields", "search_fields", "bound_fields", "window_fields", "sensitivity_fields"]
+__all__ = [
+    "Tables",
+    "COMMON",
+    "SCENARIO",
+    "STATE_NAMES",
+    "SOLVE",
+    "BOUND",
+    "WINDOW",
+    "VIEWS",
+    "OUTCOMES",
+    "TIMEOUT_STATUSES",
+    "NO_FLIGHT_TIME",
+    "outcome",
+    "flag",
+    "versions",
+    "head",
+    "identity",
+    "failed",
+    "solution_fields",
+    "search_fields",
+    "bound_fields",
+    "window_fields",
+    "sensitivity_fields",
+]
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 
@@ -67,20 +88,43 @@ OUTCOMES = ("verified", "infeasible", "not verified", "timeout", "error")
 #: (kg m^2/s), ``u_max`` (rad/s), ``vx0`` (m/s), ``toe_clearance``, and the postures
 #: ``x0_th1_deg`` ... ``xT_th23_deg`` (deg), one column a state component.
 SCENARIO = {
-    "T": FLOAT, "P0": FLOAT, "u_max": FLOAT, "vx0": FLOAT, "toe_clearance": BOOL,
+    "T": FLOAT,
+    "P0": FLOAT,
+    "u_max": FLOAT,
+    "vx0": FLOAT,
+    "toe_clearance": BOOL,
     **{f"{p}_{s}_deg": FLOAT for p in ("x0", "xT") for s in STATE_NAMES},
-    "T_bounds_lo": FLOAT, "T_bounds_hi": FLOAT,
+    "T_bounds_lo": FLOAT,
+    "T_bounds_hi": FLOAT,
 }
 
 #: ``solver_output`` is what the solvers printed during the case (IPOPT, CasADi, CVODES,
 #: Python's warnings; its head and tail when long) and ``solver_messages`` its messages
 #: counted by kind, JSON text of ``{kind: count}`` (:mod:`studies.capture`).
 COMMON = {
-    "case": TEXT, "study": TEXT, "group": TEXT, "kind": TEXT, "method": TEXT, "key": TEXT,
-    "options": TEXT, **SCENARIO,
-    "outcome": TEXT, "success": BOOL, "verified": BOOL, "status": TEXT, "cost": FLOAT, "error": TEXT,
-    "wall_time_s": FLOAT, "case_timeout_s": FLOAT, "solver_output": TEXT, "solver_messages": TEXT,
-    "hopstudy": TEXT, "casadi": TEXT, "numpy": TEXT, "scipy": TEXT, "python": TEXT,
+    "case": TEXT,
+    "study": TEXT,
+    "group": TEXT,
+    "kind": TEXT,
+    "method": TEXT,
+    "key": TEXT,
+    "options": TEXT,
+    **SCENARIO,
+    "outcome": TEXT,
+    "success": BOOL,
+    "verified": BOOL,
+    "status": TEXT,
+    "cost": FLOAT,
+    "error": TEXT,
+    "wall_time_s": FLOAT,
+    "case_timeout_s": FLOAT,
+    "solver_output": TEXT,
+    "solver_messages": TEXT,
+    "hopstudy": TEXT,
+    "casadi": TEXT,
+    "numpy": TEXT,
+    "scipy": TEXT,
+    "python": TEXT,
 }
 
 #: One solve's figures: a ``solve`` case's own, the bound's min-max solve, and the window's
@@ -88,13 +132,29 @@ COMMON = {
 #: verification figures as :class:`methods.Verification` documents them; ``mesh_*`` only
 #: for an adaptive mesh (its last iteration).
 SOLUTION = {
-    "t_final": FLOAT, "solve_time_s": FLOAT, "build_time_s": FLOAT, "verify_time_s": FLOAT,
-    "solver_time_s": FLOAT, "iterations": INT, "n_variables": INT, "n_constraints": INT,
-    "terminal_error": FLOAT, "boundary_error": FLOAT, "max_state_deviation": FLOAT,
-    "cost_reintegrated": FLOAT, "cost_error": FLOAT, "drift_angular_momentum": FLOAT,
-    "path_violation": FLOAT, "state_bound_violation": FLOAT, "control_overshoot": FLOAT,
-    "verification_message": TEXT, "reintegration": TEXT,
-    "mesh_status": TEXT, "mesh_iterations": INT, "mesh_max_error": FLOAT, "mesh_total_nodes": INT,
+    "t_final": FLOAT,
+    "solve_time_s": FLOAT,
+    "build_time_s": FLOAT,
+    "verify_time_s": FLOAT,
+    "solver_time_s": FLOAT,
+    "iterations": INT,
+    "n_variables": INT,
+    "n_constraints": INT,
+    "terminal_error": FLOAT,
+    "boundary_error": FLOAT,
+    "max_state_deviation": FLOAT,
+    "cost_reintegrated": FLOAT,
+    "cost_error": FLOAT,
+    "drift_angular_momentum": FLOAT,
+    "path_violation": FLOAT,
+    "state_bound_violation": FLOAT,
+    "control_overshoot": FLOAT,
+    "verification_message": TEXT,
+    "reintegration": TEXT,
+    "mesh_status": TEXT,
+    "mesh_iterations": INT,
+    "mesh_max_error": FLOAT,
+    "mesh_total_nodes": INT,
     "mesh_segments": INT,
 }
 #: The per-start record of a search (:func:`search_fields`): labels, values (costs, or
@@ -113,15 +173,39 @@ _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 #: (``seed_improvements``), whether the pass has seen it (``seed_checked``) and, where it
 #: drew random starts, their number and generator seed (``best_optimum_starts``, ``best_optimum_seed``).
 SOLVE = {
-    **SOLUTION, "dJ_dP0": FLOAT, "dJ_dT": FLOAT, "solve_time_median_s": FLOAT, "solve_time_min_s": FLOAT,
+    **SOLUTION,
+    "dJ_dP0": FLOAT,
+    "dJ_dT": FLOAT,
+    "solve_time_median_s": FLOAT,
+    "solve_time_min_s": FLOAT,
     "solve_time_max_s": FLOAT,
-    "repeats": INT, "multistart": INT, **_SEARCH, "start_costs": LIST, "kept_start": TEXT,
-    "branch_changed": BOOL, "toe_min_m": FLOAT, "penetration_depth_m": FLOAT,
-    "penetration_duration_s": FLOAT, "backward_error": TEXT,
-    "cpu_steal": FLOAT, "start_success": LIST, "seed_improvements": LIST, "seed_checked": BOOL,
-    "best_optimum_seed": INT, "best_optimum_starts": INT,
-    **{f"screen_{k}": t for k, t in {"verdict": TEXT, "bound": FLOAT, "margin": FLOAT, "message": TEXT,
-                                     "time_s": FLOAT, "iterations": INT}.items()},
+    "repeats": INT,
+    "multistart": INT,
+    **_SEARCH,
+    "start_costs": LIST,
+    "kept_start": TEXT,
+    "branch_changed": BOOL,
+    "toe_min_m": FLOAT,
+    "penetration_depth_m": FLOAT,
+    "penetration_duration_s": FLOAT,
+    "backward_error": TEXT,
+    "cpu_steal": FLOAT,
+    "start_success": LIST,
+    "seed_improvements": LIST,
+    "seed_checked": BOOL,
+    "best_optimum_seed": INT,
+    "best_optimum_starts": INT,
+    **{
+        f"screen_{k}": t
+        for k, t in {
+            "verdict": TEXT,
+            "bound": FLOAT,
+            "margin": FLOAT,
+            "message": TEXT,
+            "time_s": FLOAT,
+            "iterations": INT,
+        }.items()
+    },
 }
 
 _CHECK = {"success": BOOL, "verified": BOOL, "status": TEXT, "message": TEXT, "cost": FLOAT, "t_final": FLOAT}
@@ -132,13 +216,32 @@ _CHECK = {"success": BOOL, "verified": BOOL, "status": TEXT, "message": TEXT, "c
 #: the min-max solution's figures and its starts.
 BOUND = {
     "u_max_min": FLOAT,
-    **{f"bound_{k}": t for k, t in {
-        "success": BOOL, "bracketed": BOOL, "status": TEXT, "message": TEXT, "nodes": INT, "segments": INT,
-        "formulation": TEXT, "control_overshoot": FLOAT, "margin": FLOAT, "time_s": FLOAT, "iterations": INT,
-        "solve_time_s": FLOAT, "build_time_s": FLOAT}.items()},
-    **{f"bound_{side}_{k}": t for side in ("above", "below")
-       for k, t in {"u_max": FLOAT, "start": TEXT, "starts": INT, **_CHECK}.items()},
-    **SOLUTION, **_SEARCH, "start_costs": LIST,
+    **{
+        f"bound_{k}": t
+        for k, t in {
+            "success": BOOL,
+            "bracketed": BOOL,
+            "status": TEXT,
+            "message": TEXT,
+            "nodes": INT,
+            "segments": INT,
+            "formulation": TEXT,
+            "control_overshoot": FLOAT,
+            "margin": FLOAT,
+            "time_s": FLOAT,
+            "iterations": INT,
+            "solve_time_s": FLOAT,
+            "build_time_s": FLOAT,
+        }.items()
+    },
+    **{
+        f"bound_{side}_{k}": t
+        for side in ("above", "below")
+        for k, t in {"u_max": FLOAT, "start": TEXT, "starts": INT, **_CHECK}.items()
+    },
+    **SOLUTION,
+    **_SEARCH,
+    "start_costs": LIST,
 }
 
 #: A ``flight_time_window`` case's columns (:attr:`studies.StudyResult.windows`): the window
@@ -152,16 +255,30 @@ BOUND = {
 #: energy solves that confirm an extreme, NaN for a time-extremal solve (its flight
 #: time is ``*_t_final``).
 WINDOW = {
-    "T_min": FLOAT, "T_max": FLOAT, "T_max_capped": BOOL, "feasible": BOOL,
-    "window_T_cap": FLOAT, "window_T_lo": FLOAT, "window_nodes": INT, "window_segments": INT,
+    "T_min": FLOAT,
+    "T_max": FLOAT,
+    "T_max_capped": BOOL,
+    "feasible": BOOL,
+    "window_T_cap": FLOAT,
+    "window_T_lo": FLOAT,
+    "window_nodes": INT,
+    "window_segments": INT,
     "window_time_s": FLOAT,
     **{f"window_{w}_{k}": t for w in ("min", "max") for k, t in {**_CHECK, "attempts": INT}.items()},
-    "window_min_source": TEXT, "window_min_candidate_t_final": FLOAT, "window_min_exact": TEXT,
+    "window_min_source": TEXT,
+    "window_min_candidate_t_final": FLOAT,
+    "window_min_exact": TEXT,
     "window_min_switch_times": TEXT,
-    "window_max_source": TEXT, "window_max_candidate_t_final": FLOAT, "window_max_reason": TEXT,
+    "window_max_source": TEXT,
+    "window_max_candidate_t_final": FLOAT,
+    "window_max_reason": TEXT,
     **{f"window_cap_{k}": t for k, t in {"T": FLOAT, **_CHECK}.items()},
-    **{f"{w}_{k}": t for w in ("min", "max") for k, t in
-       {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items() if k != "message"},
+    **{
+        f"{w}_{k}": t
+        for w in ("min", "max")
+        for k, t in {**_CHECK, **SOLUTION, **_SEARCH, "start_t_finals": LIST}.items()
+        if k != "message"
+    },
 }
 
 #: A ``robustness`` case's columns (one block of samples, :mod:`studies.robustness`): the
@@ -170,13 +287,22 @@ WINDOW = {
 #: plan, the trackers and the compiled runs (wall, and the runs' CPU time: on a shared
 #: machine the one that says what an idle one would take). The samples themselves are the case's arrays
 #: (:func:`studies.robustness.samples`).
-ROBUST = {**SOLUTION, "samples": INT, "sample_start": INT, "block": INT, "controllers": LIST, "qf_sources": LIST,
-          "plan_solve_time_s": FLOAT, "tracker_time_s": FLOAT, "rollout_time_s": FLOAT, "rollout_cpu_s": FLOAT}
+ROBUST = {
+    **SOLUTION,
+    "samples": INT,
+    "sample_start": INT,
+    "block": INT,
+    "controllers": LIST,
+    "qf_sources": LIST,
+    "plan_solve_time_s": FLOAT,
+    "tracker_time_s": FLOAT,
+    "rollout_time_s": FLOAT,
+    "rollout_cpu_s": FLOAT,
+}
 
 #: Each kind's own columns, and the :class:`studies.StudyResult` attribute of its view.
 KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW, "robustness": ROBUST}
-VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows",
-         "robustness": "robustness"}
+VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows", "robustness": "robustness"}
 
 #: Families of columns with a name per member: prefix -> dtype.
 _FAMILIES = {"param_": FLOAT, "drift_": FLOAT, "min_drift_": FLOAT, "max_drift_": FLOAT}
@@ -195,26 +321,44 @@ def versions() -> dict:
 
     import methods
 
-    return {"hopstudy": methods.__version__, "casadi": casadi.__version__, "numpy": np.__version__,
-            "scipy": scipy.__version__, "python": platform.python_version()}
+    return {
+        "hopstudy": methods.__version__,
+        "casadi": casadi.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "python": platform.python_version(),
+    }
 
 
 def head(case, timeout_s: float) -> dict:
     """The fields of a case's row known before it runs: identity, method options (JSON
     text), scenario (postures and ``T_bounds`` as text, ``param_*``), sweep values,
     versions and the time limit."""
-    return {"study": case.study, "group": case.group, "case": case.case_id, "kind": case.kind,
-            "method": case.method, "options": json.dumps(case.options, sort_keys=True, default=str),
-            **_scenario_fields(case.scenario), **{f"sweep_{k}": v for k, v in case.sweep.items()},
-            **versions(), "error": "", "case_timeout_s": float(timeout_s)}
+    return {
+        "study": case.study,
+        "group": case.group,
+        "case": case.case_id,
+        "kind": case.kind,
+        "method": case.method,
+        "options": json.dumps(case.options, sort_keys=True, default=str),
+        **_scenario_fields(case.scenario),
+        **{f"sweep_{k}": v for k, v in case.sweep.items()},
+        **versions(),
+        "error": "",
+        "case_timeout_s": float(timeout_s),
+    }
 
 
 def identity(case) -> dict:
     """The fields of a case's row that say which problem it is (its kind, method,
     options and scenario, as :func:`head` writes them): what a stored record must
     match to be taken for this case (:meth:`studies.store.Store.load`)."""
-    return {"kind": case.kind, "method": case.method,
-            "options": json.dumps(case.options, sort_keys=True, default=str), **_scenario_fields(case.scenario)}
+    return {
+        "kind": case.kind,
+        "method": case.method,
+        "options": json.dumps(case.options, sort_keys=True, default=str),
+        **_scenario_fields(case.scenario),
+    }
 
 
 def _scenario_fields(d: dict) -> dict:
@@ -231,8 +375,16 @@ def _scenario_fields(d: dict) -> dict:
 
 def failed(case, key: str, timeout_s: float, status: str, error: str, **extra) -> dict:
     """The row of a case that ended without a result (``status`` ``"error"`` or ``"timeout"``)."""
-    return {**head(case, timeout_s), "key": key, "success": False, "verified": False, "status": status,
-            "cost": math.nan, "error": error, **extra}
+    return {
+        **head(case, timeout_s),
+        "key": key,
+        "success": False,
+        "verified": False,
+        "status": status,
+        "cost": math.nan,
+        "error": error,
+        **extra,
+    }
 
 
 def solution_fields(sol, prefix: str = "") -> dict:
@@ -240,11 +392,17 @@ def solution_fields(sol, prefix: str = "") -> dict:
     ``status``, ``verified`` and ``cost``), each name prefixed with ``prefix``."""
     v, s = sol.verification, sol.stats
     d = {
-        "success": bool(sol.success), "status": sol.status, "verified": bool(sol.verified),
-        "cost": float(sol.cost), "t_final": float(sol.t_final),
-        "solve_time_s": s.get("solve_time_s"), "build_time_s": s.get("build_time_s"),
-        "verify_time_s": s.get("verify_time_s"), "solver_time_s": s.get("solver_time_s"),
-        "iterations": s.get("iterations"), "n_variables": s.get("n_variables"),
+        "success": bool(sol.success),
+        "status": sol.status,
+        "verified": bool(sol.verified),
+        "cost": float(sol.cost),
+        "t_final": float(sol.t_final),
+        "solve_time_s": s.get("solve_time_s"),
+        "build_time_s": s.get("build_time_s"),
+        "verify_time_s": s.get("verify_time_s"),
+        "solver_time_s": s.get("solver_time_s"),
+        "iterations": s.get("iterations"),
+        "n_variables": s.get("n_variables"),
         "n_constraints": s.get("n_constraints"),
     }
     if v is not None:
@@ -252,9 +410,13 @@ def solution_fields(sol, prefix: str = "") -> dict:
         d["verification_message"] = d.pop("message")
     history = s.get("mesh_history")
     if history:  # an adaptive mesh: where it ended and why
-        d.update(mesh_status=s.get("mesh_status"), mesh_iterations=len(history),
-                 mesh_max_error=history[-1]["max_error"], mesh_total_nodes=history[-1]["total_nodes"],
-                 mesh_segments=history[-1]["segments"])
+        d.update(
+            mesh_status=s.get("mesh_status"),
+            mesh_iterations=len(history),
+            mesh_max_error=history[-1]["max_error"],
+            mesh_total_nodes=history[-1]["total_nodes"],
+            mesh_segments=history[-1]["segments"],
+        )
     return {prefix + k: val for k, val in d.items()}
 
 
@@ -277,9 +439,12 @@ def search_fields(searches, value: str, distinct) -> dict:
     whether it verified; and ``distinct(values)``, the number of distinct verified values."""
     vals = [r.get(value) if r.get(value) is not None else math.nan for r in searches]
     ok = [bool(r.get("verified")) for r in searches]
-    return {"start_labels": [r["start"] for r in searches],
-            "start_costs" if value == "cost" else "start_t_finals": vals, "start_verified": ok,
-            "distinct_optima": distinct([v for v, g in zip(vals, ok) if g])}
+    return {
+        "start_labels": [r["start"] for r in searches],
+        "start_costs" if value == "cost" else "start_t_finals": vals,
+        "start_verified": ok,
+        "distinct_optima": distinct([v for v, g in zip(vals, ok) if g]),
+    }
 
 
 def bound_fields(res, distinct) -> dict:
@@ -290,8 +455,12 @@ def bound_fields(res, distinct) -> dict:
     row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
     if res.solution is not None:
         row.update(solution_fields(res.solution))
-    row.update(success=bool(res.success), verified=bool(res.success), status=res.status,
-               **search_fields(res.searches, "cost", distinct))
+    row.update(
+        success=bool(res.success),
+        verified=bool(res.success),
+        status=res.status,
+        **search_fields(res.searches, "cost", distinct),
+    )
     return row
 
 
@@ -312,8 +481,9 @@ def window_fields(res, distinct) -> dict:
                 if row.get(f"window_{which}_source") != "energy":
                     row[f"window_{which}_cost"] = math.nan
         row.update({f"{which}_{k}": v for k, v in search_fields(res.searches[which], "t_final", distinct).items()})
-    row.update(success=bool(res.feasible), verified=bool(res.feasible),
-               status="feasible" if res.feasible else NO_FLIGHT_TIME)
+    row.update(
+        success=bool(res.feasible), verified=bool(res.feasible), status="feasible" if res.feasible else NO_FLIGHT_TIME
+    )
     return row
 
 
@@ -358,11 +528,9 @@ def _infer(values) -> str:
     present = [v for v in values if not is_missing(v)]
     if present and all(isinstance(v, (bool, np.bool_)) for v in present):
         return BOOL
-    if present and all(isinstance(v, (Integral, np.integer)) and not isinstance(v, (bool, np.bool_))
-                       for v in present):
+    if present and all(isinstance(v, (Integral, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in present):
         return INT
-    if all(isinstance(v, (Real, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_))
-           for v in present):
+    if all(isinstance(v, (Real, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in present):
         return FLOAT
     if all(isinstance(v, str) for v in present):
         return TEXT
@@ -374,8 +542,9 @@ def _column(values, dtype: str, index) -> pd.Series:
     if dtype == FLOAT:
         return pd.Series([math.nan if is_missing(v) else _float(v) for v in values], index=index, dtype=FLOAT)
     if dtype == INT:
-        return pd.Series(pd.array([None if is_missing(v) or not _integral(v) else int(v) for v in values],
-                                  dtype=INT), index=index)
+        return pd.Series(
+            pd.array([None if is_missing(v) or not _integral(v) else int(v) for v in values], dtype=INT), index=index
+        )
     if dtype == BOOL:
         return pd.Series(pd.array([None if is_missing(v) else bool(v) for v in values], dtype=BOOL), index=index)
     if dtype == TEXT:
@@ -500,8 +669,7 @@ class Tables:
 
     def _option_columns(self, index) -> dict:
         opts = [parse_options(r.get("options")) for r in self.rows]
-        names = [n for n in dict.fromkeys(k for o in opts for k, v in o.items() if _scalar(v))
-                 if n not in COMMON]
+        names = [n for n in dict.fromkeys(k for o in opts for k, v in o.items() if _scalar(v)) if n not in COMMON]
         used = list(dict.fromkeys(str(r.get("method")) for r in self.rows))
         out = {}
         for name in names:

@@ -48,8 +48,13 @@ __all__ = ["CONTROLLERS", "ERRORS", "LANDING_TOL_DEG", "parse", "run_block", "sa
 
 CONTROLLERS = ("open-loop", "tvlqr")
 #: Error keys and their meaning (standard deviations).
-ERRORS = {"P0_rel": "fraction of P0", "P0_abs": "kg m^2/s", "mass_rel": "fraction of each link's mass",
-          "inertia_rel": "fraction of each link's inertia", "posture_deg": "deg, each take-off angle"}
+ERRORS = {
+    "P0_rel": "fraction of P0",
+    "P0_abs": "kg m^2/s",
+    "mass_rel": "fraction of each link's mass",
+    "inertia_rel": "fraction of each link's inertia",
+    "posture_deg": "deg, each take-off angle",
+}
 #: Group keys of the kind.
 KEYS = {"samples", "seed", "blocks", "errors", "controllers"}
 #: A landing within this many degrees (each angle) counts as on target in the report.
@@ -76,8 +81,9 @@ def _nonneg(path, key, v):
 
 def _weight(path, key, v):
     vals = v if isinstance(v, list) else [v]
-    if not vals or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0
-                       for x in vals):
+    if not vals or any(
+        isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0 for x in vals
+    ):
         raise _fail(path, key, "a number >= 0 or a list of them (a diagonal)", v)
     return [float(x) for x in vals] if isinstance(v, list) else float(v)
 
@@ -110,8 +116,12 @@ def parse(path, gkey: str, g: dict) -> dict:
     for i, c in enumerate(ctrl):
         ckey = f"{gkey}.controllers[{i}]"
         if not isinstance(c, dict) or c.get("controller") not in CONTROLLERS:
-            raise _fail(path, f"{ckey}.controller", f"one of {list(CONTROLLERS)}",
-                        c.get("controller") if isinstance(c, dict) else c)
+            raise _fail(
+                path,
+                f"{ckey}.controller",
+                f"one of {list(CONTROLLERS)}",
+                c.get("controller") if isinstance(c, dict) else c,
+            )
         allowed = _TVLQR_KEYS if c["controller"] == "tvlqr" else {"controller", "steps"}
         for k in c:
             if k not in allowed:
@@ -166,8 +176,10 @@ def _perturbed(sc, errors: dict, z: np.ndarray):
     theta[1:4] *= 1 + errors.get("mass_rel", 0.0) * z[:, 1:4].T
     theta[4:7] *= 1 + errors.get("inertia_rel", 0.0) * z[:, 4:7].T
     if np.any(theta[1:] <= 0):
-        raise ValueError("a sampled mass or inertia is not positive: the relative error is too large for a normal "
-                         "draw (keep mass_rel, inertia_rel below about 0.25)")
+        raise ValueError(
+            "a sampled mass or inertia is not positive: the relative error is too large for a normal "
+            "draw (keep mass_rel, inertia_rel below about 0.25)"
+        )
     x0 = sc.x0[:, None] + np.radians(errors.get("posture_deg", 0.0) * z[:, 7:10].T)
     return theta, x0
 
@@ -195,17 +207,23 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
 
     args = case.kind_args
     t0 = time.perf_counter()
-    ocp, plan = _plan(json.dumps(case.scenario, sort_keys=True), case.method,
-                      json.dumps(runtime, sort_keys=True, default=str))
+    ocp, plan = _plan(
+        json.dumps(case.scenario, sort_keys=True), case.method, json.dumps(runtime, sort_keys=True, default=str)
+    )
     plan_time = time.perf_counter() - t0
     rows = _block_rows(args["samples"], args["blocks"], args["block"])
-    row = {**records.solution_fields(plan), "samples": len(rows), "sample_start": rows.start,
-           "block": args["block"], "plan_solve_time_s": plan_time,
-           "controllers": [label(e) for e in args["controllers"]]}
+    row = {
+        **records.solution_fields(plan),
+        "samples": len(rows),
+        "sample_start": rows.start,
+        "block": args["block"],
+        "plan_solve_time_s": plan_time,
+        "controllers": [label(e) for e in args["controllers"]],
+    }
     if not plan.success:
         row.update(status=f"plan not solved: {plan.status}", success=False, verified=False)
         return row, None
-    z = draws(args["seed"], args["samples"])[rows.start:rows.stop]
+    z = draws(args["seed"], args["samples"])[rows.start : rows.stop]
     theta, x0 = _perturbed(sc, args["errors"], z)
     theta_nominal = _perturbed(sc, {}, z[:1])[0][:, 0]
     fns = uncertain_functions(sc.params)
@@ -221,8 +239,9 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
         steps = entry.get("steps", ROLLOUT_STEPS)
         t1 = time.perf_counter()
         if entry["controller"] == "tvlqr":
-            tracker = tvlqr(plan, ocp, Q=_diag(entry["Q"]), R=_diag(entry["R"]),
-                            Qf=_diag(entry["Qf"]) if "Qf" in entry else None)
+            tracker = tvlqr(
+                plan, ocp, Q=_diag(entry["Q"]), R=_diag(entry["R"]), Qf=_diag(entry["Qf"]) if "Qf" in entry else None
+            )
             qf.append(tracker.qf_source)
         else:  # the open loop needs only the plan's references: no gains
             tracker = tvlqr(plan, ocp, Q=0.0, R=1.0, Qf=0.0)
@@ -232,26 +251,39 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
         X, U, cost = (np.asarray(v) for v in run(x0, theta))
         # The planned robot flown on the same grid: the extra energy is against this, so
         # that the grid's quadrature error does not show as a cost of the errors.
-        nominal = float(np.asarray(tracker.rollout(fns["f"], steps=steps, feedback=False)(
-            sc.x0, theta_nominal)[2]).ravel()[0])
+        nominal = float(
+            np.asarray(tracker.rollout(fns["f"], steps=steps, feedback=False)(sc.x0, theta_nominal)[2]).ravel()[0]
+        )
         t_roll += time.perf_counter() - t2
         cpu_roll += time.process_time() - c2
         t_tracker += t2 - t1
         X = X.reshape(3, n, steps + 1)
         U = U.reshape(2, n, 3 * steps)
         t = np.linspace(0.0, T, steps + 1)
-        h = (yG0[:, None] + vy0 * t[None, :] - 0.5 * sc.params.g * t[None, :] ** 2
-             + np.asarray(fns["toe_y"].map(n * (steps + 1))(X.reshape(3, -1), np.repeat(theta, steps + 1, axis=1)))
-             .reshape(n, steps + 1))
+        h = (
+            yG0[:, None]
+            + vy0 * t[None, :]
+            - 0.5 * sc.params.g * t[None, :] ** 2
+            + np.asarray(
+                fns["toe_y"].map(n * (steps + 1))(X.reshape(3, -1), np.repeat(theta, steps + 1, axis=1))
+            ).reshape(n, steps + 1)
+        )
         # Inside the flight only: at T a landing posture off by any amount puts the toe a
         # little above or below the ground, which the landing error already measures.
         inner = h[:, 1:-1]
         below = inner < -STRIKE_TOL_M
         first = np.where(below.any(axis=1), t[1:-1][np.argmax(below, axis=1)], np.nan)
-        arrays.update({f"c{i}_landing_error_deg": np.degrees(X[:, :, -1].T - sc.xT[None, :]),
-                       f"c{i}_cost": cost.ravel(), f"c{i}_nominal_cost": np.full(n, nominal),
-                       f"c{i}_peak_u": np.abs(U).max(axis=(0, 2)), f"c{i}_toe_min_m": inner.min(axis=1),
-                       f"c{i}_toe_final_m": h[:, -1], f"c{i}_strike_time_s": first})
+        arrays.update(
+            {
+                f"c{i}_landing_error_deg": np.degrees(X[:, :, -1].T - sc.xT[None, :]),
+                f"c{i}_cost": cost.ravel(),
+                f"c{i}_nominal_cost": np.full(n, nominal),
+                f"c{i}_peak_u": np.abs(U).max(axis=(0, 2)),
+                f"c{i}_toe_min_m": inner.min(axis=1),
+                f"c{i}_toe_final_m": h[:, -1],
+                f"c{i}_strike_time_s": first,
+            }
+        )
     row.update(qf_sources=qf, tracker_time_s=t_tracker, rollout_time_s=t_roll, rollout_cpu_s=cpu_roll)
     return row, arrays
 
@@ -297,25 +329,40 @@ def samples(result, group: str | None = None) -> pd.DataFrame:
             continue
         stored = result.store.row(result.keys[r["case"]])
         n = traj["sample"].size
-        base = {"group": r["group"], "case": r["case"], "method": r["method"], "T": r["T"], "P0": r["P0"],
-                "u_max": r["u_max"], "sample": traj["sample"],
-                **{("P0_sample" if k == "P0" else k): traj["theta"][:, j] for j, k in enumerate(THETA_NAMES)},
-                **{f"x0_{s}_deg": np.degrees(traj["x0"][:, j]) for j, s in enumerate(STATE_NAMES)}}
+        base = {
+            "group": r["group"],
+            "case": r["case"],
+            "method": r["method"],
+            "T": r["T"],
+            "P0": r["P0"],
+            "u_max": r["u_max"],
+            "sample": traj["sample"],
+            **{("P0_sample" if k == "P0" else k): traj["theta"][:, j] for j, k in enumerate(THETA_NAMES)},
+            **{f"x0_{s}_deg": np.degrees(traj["x0"][:, j]) for j, s in enumerate(STATE_NAMES)},
+        }
         for i, name in enumerate(stored.get("controllers") or []):
             err = traj[f"c{i}_landing_error_deg"]
             peak = traj[f"c{i}_peak_u"]
-            frames.append(pd.DataFrame({
-                **base, "controller": name,
-                **{f"landing_{s}_deg": err[:, j] for j, s in enumerate(STATE_NAMES)},
-                "landing_error_deg": np.abs(err).max(axis=1),
-                "cost": traj[f"c{i}_cost"], "plan_cost": traj[f"c{i}_nominal_cost"],
-                "extra_cost": traj[f"c{i}_cost"] - traj[f"c{i}_nominal_cost"],
-                "peak_u_ratio": peak / r["u_max"] if math.isfinite(r["u_max"]) else np.full(n, np.nan),
-                "toe_min_m": traj[f"c{i}_toe_min_m"], "toe_final_m": traj[f"c{i}_toe_final_m"],
-                "strike_time_s": traj[f"c{i}_strike_time_s"],
-                "toe_strike": np.isfinite(traj[f"c{i}_strike_time_s"]),
-            }))
+            frames.append(
+                pd.DataFrame(
+                    {
+                        **base,
+                        "controller": name,
+                        **{f"landing_{s}_deg": err[:, j] for j, s in enumerate(STATE_NAMES)},
+                        "landing_error_deg": np.abs(err).max(axis=1),
+                        "cost": traj[f"c{i}_cost"],
+                        "plan_cost": traj[f"c{i}_nominal_cost"],
+                        "extra_cost": traj[f"c{i}_cost"] - traj[f"c{i}_nominal_cost"],
+                        "peak_u_ratio": peak / r["u_max"] if math.isfinite(r["u_max"]) else np.full(n, np.nan),
+                        "toe_min_m": traj[f"c{i}_toe_min_m"],
+                        "toe_final_m": traj[f"c{i}_toe_final_m"],
+                        "strike_time_s": traj[f"c{i}_strike_time_s"],
+                        "toe_strike": np.isfinite(traj[f"c{i}_strike_time_s"]),
+                    }
+                )
+            )
     if not frames:
         return pd.DataFrame()
-    return pd.concat(frames, ignore_index=True).sort_values(["group", "method", "controller", "sample"],
-                                                             ignore_index=True)
+    return pd.concat(frames, ignore_index=True).sort_values(
+        ["group", "method", "controller", "sample"], ignore_index=True
+    )

@@ -47,8 +47,17 @@ from .spec import Case, Study, load_study
 from .starts import perturbed_guess
 from .store import Store
 
-__all__ = ["run", "StudyResult", "run_case", "run_chain", "distinct_optima", "versions", "Reuse", "ClusterError",
-           "TIMEOUT_STATUSES"]
+__all__ = [
+    "run",
+    "StudyResult",
+    "run_case",
+    "run_chain",
+    "distinct_optima",
+    "versions",
+    "Reuse",
+    "ClusterError",
+    "TIMEOUT_STATUSES",
+]
 
 #: Points of the dense trajectory sample kept for reports.
 DENSE_POINTS = 201
@@ -111,9 +120,11 @@ class StudyResult:
 
     def __repr__(self) -> str:
         counts = ", ".join(f"{n} {k}" for k, n in self.table["outcome"].value_counts().items())
-        return (f"StudyResult(study={self.study.name!r}, cases={len(self.table)} ({counts or 'none stored'}), "
-                f"groups={self.table['group'].nunique()}, ran={self.ran}, skipped={self.skipped}, "
-                f"store={str(self.store.path)!r})")
+        return (
+            f"StudyResult(study={self.study.name!r}, cases={len(self.table)} ({counts or 'none stored'}), "
+            f"groups={self.table['group'].nunique()}, ran={self.ran}, skipped={self.skipped}, "
+            f"store={str(self.store.path)!r})"
+        )
 
     def summary(self) -> pd.DataFrame:
         """Cases by group and outcome: one row a group (study order), one column an
@@ -145,8 +156,11 @@ class StudyResult:
         """Deprecated: :meth:`arrays` (the same dict); :meth:`solution` gives a Solution."""
         import warnings
 
-        warnings.warn("StudyResult.trajectory() is renamed arrays(); solution() gives the case's Solution",
-                      FutureWarning, stacklevel=2)
+        warnings.warn(
+            "StudyResult.trajectory() is renamed arrays(); solution() gives the case's Solution",
+            FutureWarning,
+            stacklevel=2,
+        )
         return self.arrays(case_id)
 
     def solution(self, case_id: str, which: str | None = None):
@@ -179,10 +193,12 @@ class StudyResult:
         if not windows and which is not None:
             raise ValueError(f"`which` applies to flight-time windows only, not to case {case_id!r}")
         prefix = (f"{which}_" if windows else "") + SOLUTION_PREFIX
-        arrays = {k[len(prefix):]: v for k, v in (traj or {}).items() if k.startswith(prefix)}
+        arrays = {k[len(prefix) :]: v for k, v in (traj or {}).items() if k.startswith(prefix)}
         if not arrays:
-            raise ValueError(f"case {case_id!r} has no stored solution (failed, or stored before hopstudy "
-                             "kept solutions: rerun it with force=True)")
+            raise ValueError(
+                f"case {case_id!r} has no stored solution (failed, or stored before hopstudy "
+                "kept solutions: rerun it with force=True)"
+            )
         return Solution.from_arrays(arrays)
 
     def row(self, case_id: str) -> pd.Series:
@@ -234,8 +250,7 @@ def _runtime_options(case: Case, timeout_s: float) -> dict:
     from methods import DirectMethod, get_method
 
     if issubclass(get_method(case.method), DirectMethod):
-        return {**case.options,
-                "ipopt": {**(case.options.get("ipopt") or {}), "max_wall_time": float(timeout_s)}}
+        return {**case.options, "ipopt": {**(case.options.get("ipopt") or {}), "max_wall_time": float(timeout_s)}}
     return dict(case.options)
 
 
@@ -259,7 +274,7 @@ class StoredStart:
         """The start kept in a case's stored arrays (:meth:`Store.trajectory`), or None."""
         if not traj:
             return None
-        sol = {k[len(SOLUTION_PREFIX):]: v for k, v in traj.items() if k.startswith(SOLUTION_PREFIX)}
+        sol = {k[len(SOLUTION_PREFIX) :]: v for k, v in traj.items() if k.startswith(SOLUTION_PREFIX)}
         if sol:
             return cls(sol)
         if "t_dense" in traj:
@@ -276,8 +291,9 @@ class StoredStart:
         t = self.arrays["t_dense"]
 
         def make(values):  # on [0, T]; np.interp holds the end values outside it
-            return lambda tq: np.column_stack([np.interp(np.asarray(tq, dtype=float), t, values[:, i])
-                                               for i in range(values.shape[1])])
+            return lambda tq: np.column_stack(
+                [np.interp(np.asarray(tq, dtype=float), t, values[:, i]) for i in range(values.shape[1])]
+            )
 
         return {"x": make(self.arrays["x_dense"]), "u": make(self.arrays["u_dense"]), "T": float(t[-1])}
 
@@ -293,8 +309,11 @@ def _as_guess(prev, ocp):
         from methods.base import rescale_time
 
         T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
-        return {"x": rescale_time(prev["x"], prev["T"], T_new), "u": rescale_time(prev["u"], prev["T"], T_new),
-                **({"t_final": prev["T"]} if ocp.t_final is None else {})}
+        return {
+            "x": rescale_time(prev["x"], prev["T"], T_new),
+            "u": rescale_time(prev["u"], prev["T"], T_new),
+            **({"t_final": prev["T"]} if ocp.t_final is None else {}),
+        }
     return prev
 
 
@@ -307,8 +326,11 @@ def _toe_metrics(sc, sol) -> dict:
     inner = h[1:-1]  # the toe is on the ground at both ends by construction
     below = inner < -1e-9
     dt = t[1] - t[0]
-    return {"toe_min_m": float(inner.min()), "penetration_depth_m": float(max(0.0, -inner.min())),
-            "penetration_duration_s": float(below.sum() * dt)}
+    return {
+        "toe_min_m": float(inner.min()),
+        "penetration_depth_m": float(max(0.0, -inner.min())),
+        "penetration_duration_s": float(below.sum() * dt),
+    }
 
 
 def _toe(sc, t, x, T):
@@ -320,8 +342,15 @@ def _toe(sc, t, x, T):
 def _trajectory(sc, sol) -> dict:
     td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
     xd = sol.state_at(td)
-    out = {"t": sol.t, "x": sol.x, "u": sol.u, "t_dense": td, "x_dense": xd, "u_dense": sol.control_at(td),
-           "toe_dense": _toe(sc, td, xd, sol.t_final)}
+    out = {
+        "t": sol.t,
+        "x": sol.x,
+        "u": sol.u,
+        "t_dense": td,
+        "x_dense": xd,
+        "u_dense": sol.control_at(td),
+        "toe_dense": _toe(sc, td, xd, sol.t_final),
+    }
     if sol.costate is not None:
         out["costate"] = sol.costate
     return {**out, **_solution_arrays(sol)}
@@ -358,13 +387,17 @@ def _solve_case(case: Case, sc, prev, runtime):
     sols = [method.solve(ocp, guess=guess) for _ in range(case.repeats)]
     times = [s.stats["solve_time_s"] for s in sols]
     # Steal over the timed repeats: a report warns where neighbours distorted the times.
-    extra = {"solve_time_median_s": statistics.median(times),
-             "solve_time_min_s": min(times), "solve_time_max_s": max(times), "repeats": case.repeats,
-             "multistart": case.multistart, "cpu_steal": steal_fraction(before, cpu_times())}
+    extra = {
+        "solve_time_median_s": statistics.median(times),
+        "solve_time_min_s": min(times),
+        "solve_time_max_s": max(times),
+        "repeats": case.repeats,
+        "multistart": case.multistart,
+        "cpu_steal": steal_fraction(before, cpu_times()),
+    }
     starts = [(FORWARD, sols[0])]
     rng = np.random.default_rng(case.seed)
-    starts += [(f"random-{k + 1}", method.solve(ocp, guess=perturbed_guess(ocp, rng)))
-               for k in range(case.multistart)]
+    starts += [(f"random-{k + 1}", method.solve(ocp, guess=perturbed_guess(ocp, rng))) for k in range(case.multistart)]
     return starts, extra
 
 
@@ -401,22 +434,28 @@ def _kept(case: Case, sc, starts, extra):
     if fwd.verified and not sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost):
         label, sol = starts[0]
     changed = bool(label != FORWARD and fwd.verified)
-    row = {**records.solution_fields(sol), **extra,
-           "start_labels": [lb for lb, _ in starts],
-           "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
-           "start_verified": [bool(s is not None and s.verified) for _, s in starts],
-           "start_success": [bool(s is not None and s.success) for _, s in starts],
-           "distinct_optima": distinct_optima([s.cost for _, s in good]),
-           "kept_start": label, "branch_changed": changed,
-           **_toe_metrics(sc, sol), **records.sensitivity_fields(sol)}
+    row = {
+        **records.solution_fields(sol),
+        **extra,
+        "start_labels": [lb for lb, _ in starts],
+        "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
+        "start_verified": [bool(s is not None and s.verified) for _, s in starts],
+        "start_success": [bool(s is not None and s.success) for _, s in starts],
+        "distinct_optima": distinct_optima([s.cost for _, s in good]),
+        "kept_start": label,
+        "branch_changed": changed,
+        **_toe_metrics(sc, sol),
+        **records.sensitivity_fields(sol),
+    }
     return row, _trajectory(sc, sol), sol
 
 
 def _bound_case(case: Case, sc, runtime):
     from .feasibility import min_control_bound
 
-    res = min_control_bound(sc, method=case.method, **runtime, **case.kind_args,
-                            multistart=case.multistart, seed=case.seed)
+    res = min_control_bound(
+        sc, method=case.method, **runtime, **case.kind_args, multistart=case.multistart, seed=case.seed
+    )
     row = records.bound_fields(res, distinct_optima)
     if res.solution is None:
         return row, None
@@ -424,16 +463,25 @@ def _bound_case(case: Case, sc, runtime):
     sol = res.solution
     td = np.linspace(0.0, sol.t_final, DENSE_POINTS)
     xd = sol.state_at(td)[:, :3]
-    traj = {"t": sol.t, "x": sol.x[:, :3], "u": res.control_at(sol.t), "t_dense": td, "x_dense": xd,
-            "u_dense": res.control_at(td), "toe_dense": _toe(sc, td, xd, sol.t_final), **_solution_arrays(sol)}
+    traj = {
+        "t": sol.t,
+        "x": sol.x[:, :3],
+        "u": res.control_at(sol.t),
+        "t_dense": td,
+        "x_dense": xd,
+        "u_dense": res.control_at(td),
+        "toe_dense": _toe(sc, td, xd, sol.t_final),
+        **_solution_arrays(sol),
+    }
     return row, traj
 
 
 def _window_case(case: Case, sc, runtime):
     from .feasibility import flight_time_window
 
-    res = flight_time_window(sc, method=case.method, **runtime, **case.kind_args,
-                             multistart=case.multistart, seed=case.seed)
+    res = flight_time_window(
+        sc, method=case.method, **runtime, **case.kind_args, multistart=case.multistart, seed=case.seed
+    )
     row = records.window_fields(res, distinct_optima)
     traj = {}
     for which in ("min", "max"):
@@ -452,8 +500,20 @@ def _screened_case(case: Case, sc, prev, runtime, screen):
     if verdict["screen_verdict"] == "infeasible":
         from .screen import SCREENED_STATUS
 
-        return {**verdict, "success": False, "verified": False, "status": SCREENED_STATUS, "cost": math.nan,
-                "t_final": float(sc.T), "iterations": verdict["screen_iterations"]}, None, None, []
+        return (
+            {
+                **verdict,
+                "success": False,
+                "verified": False,
+                "status": SCREENED_STATUS,
+                "cost": math.nan,
+                "t_final": float(sc.T),
+                "iterations": verdict["screen_iterations"],
+            },
+            None,
+            None,
+            [],
+        )
     starts, extra = _solve_case(case, sc, prev, runtime)
     result, traj, sol = _kept(case, sc, starts, extra)
     return {**result, **verdict}, traj, sol, starts
@@ -529,8 +589,9 @@ def _run_case(case: Case, row: dict, prev, timeout_s: float, earlier, screen):
                 if case.kind == "solve" and case.kind_args.get("screen") and screen is not False:
                     from .screen import BoundScreen
 
-                    result, traj, sol, starts = _screened_case(case, sc, prev, runtime,
-                                                               screen or BoundScreen(case.method))
+                    result, traj, sol, starts = _screened_case(
+                        case, sc, prev, runtime, screen or BoundScreen(case.method)
+                    )
                 elif case.kind == "solve":
                     starts, extra = _solve_case(case, sc, prev, runtime)
                     result, traj, sol = _kept(case, sc, starts, extra)
@@ -546,22 +607,30 @@ def _run_case(case: Case, row: dict, prev, timeout_s: float, earlier, screen):
     except CaseTimeout as exc:
         row.update(success=False, verified=False, status="timeout", error=str(exc))
     except Exception as exc:  # a case's failure is a result; the study goes on
-        row.update(success=False, verified=False, status="error",
-                   error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}")
+        row.update(
+            success=False,
+            verified=False,
+            status="error",
+            error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}",
+        )
     row["wall_time_s"] = time.perf_counter() - t0
     if row["wall_time_s"] > timeout_s and row["status"] != "timeout":
         # The alarm cannot interrupt compiled code (IPOPT): a case whose last solve
         # ended past the limit is a timeout all the same, its result discarded.
-        row.update(success=False, verified=False, status="timeout", cost=math.nan,
-                   error=f"timed out after {timeout_s:g} s (case_timeout_s): ran {row['wall_time_s']:.3g} s")
+        row.update(
+            success=False,
+            verified=False,
+            status="timeout",
+            cost=math.nan,
+            error=f"timed out after {timeout_s:g} s (case_timeout_s): ran {row['wall_time_s']:.3g} s",
+        )
         traj = sol = None
     row.setdefault("cost", math.nan)
     return row, traj, sol, starts
 
 
 #: Columns of the forward solve that a backward re-solve keeps.
-_FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart",
-                    "cpu_steal")
+_FORWARD_COLUMNS = ("solve_time_median_s", "solve_time_min_s", "solve_time_max_s", "repeats", "multistart", "cpu_steal")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -589,8 +658,17 @@ class Reuse:
         return not self.timeout_s > float(row.get("case_timeout_s", math.inf))
 
 
-def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=None, events=None,
-              reuse: Reuse | None = None, sink=None):
+def run_chain(
+    cases,
+    store_root,
+    study_name,
+    version,
+    timeout_s,
+    start_guess=None,
+    events=None,
+    reuse: Reuse | None = None,
+    sink=None,
+):
     """Run one chain: continuation from both ends, each case written once final.
 
     A forward pass solves the cases in order, each from the last verified solution
@@ -693,13 +771,21 @@ def run_chain(cases, store_root, study_name, version, timeout_s, start_guess=Non
             if starts and right is not None and right.verified:
                 row, traj, sol, starts = solve(cases[i], right, earlier=(row, starts))
                 results[i] = ((row, traj, sol, starts), False)
-            elif screen is not None and right is not None and right.verified \
-                    and row.get("screen_verdict") == "infeasible":
+            elif (
+                screen is not None
+                and right is not None
+                and right.verified
+                and row.get("screen_verdict") == "infeasible"
+            ):
                 # The screen's s* is a local optimum: next to a feasible case the energy solve decides.
                 bound = {k: v for k, v in row.items() if k.startswith("screen_")}
                 row, traj, sol, starts = solve(cases[i], right, screen=False)
-                row.update(bound, screen_verdict="solve", screen_message=bound["screen_message"]
-                           + "; next to a verified case, so solved from it (neighbour rule)")
+                row.update(
+                    bound,
+                    screen_verdict="solve",
+                    screen_message=bound["screen_message"]
+                    + "; next to a verified case, so solved from it (neighbour rule)",
+                )
                 results[i] = ((row, traj, sol, starts), False)
             finish(cases[i], row, traj)
     finally:  # an error or an interrupt: the cases not written are free for another run
@@ -773,9 +859,11 @@ def _hold_nlps_of(cases) -> None:
 #: started (:func:`_refuse_in_a_starting_worker`); its parent then stops with
 #: :data:`UNGUARDED_MESSAGE` instead of starting more workers.
 UNGUARDED_EXIT = 86
-UNGUARDED_MESSAGE = ("studies.run was called again in a worker process as it started: the script {main} calls it "
-                     "at its top level, and every worker process imports that script. Put the call under "
-                     "`if __name__ == \"__main__\":` (as examples/sweep_study.py does)")
+UNGUARDED_MESSAGE = (
+    "studies.run was called again in a worker process as it started: the script {main} calls it "
+    "at its top level, and every worker process imports that script. Put the call under "
+    '`if __name__ == "__main__":` (as examples/sweep_study.py does)'
+)
 
 
 def _main_file() -> str:
@@ -802,10 +890,20 @@ def _default_store(study: Study, given) -> Path:
     return study.path.parent / "results"
 
 
-def run(name_or_path, *, workers: int | None = None, scheduler: str | None = None, store=None,
-        force: bool = False, only: str | None = None, quiet: bool = False, retry_failed: bool = False,
-        max_cases: int | None = None, max_memory_bytes: float | None = None,
-        cluster_timeout_s: float = 30.0) -> StudyResult:
+def run(
+    name_or_path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    store=None,
+    force: bool = False,
+    only: str | None = None,
+    quiet: bool = False,
+    retry_failed: bool = False,
+    max_cases: int | None = None,
+    max_memory_bytes: float | None = None,
+    cluster_timeout_s: float = 30.0,
+) -> StudyResult:
     """Run a study (a built-in name ``paper``/``methods`` or a TOML file).
 
     Parameters
@@ -860,8 +958,11 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
     if scheduler is not None and not (isinstance(scheduler, str) and "://" in scheduler):
         raise ValueError(f"`scheduler` must be an address like tcp://HOST:PORT, got {scheduler!r}")
-    if isinstance(cluster_timeout_s, bool) or not isinstance(cluster_timeout_s, (int, float)) \
-            or not cluster_timeout_s > 0:
+    if (
+        isinstance(cluster_timeout_s, bool)
+        or not isinstance(cluster_timeout_s, (int, float))
+        or not cluster_timeout_s > 0
+    ):
         raise ValueError(f"`cluster_timeout_s` must be a number of seconds > 0, got {cluster_timeout_s!r}")
     cases = study.cases
     if only:
@@ -909,17 +1010,29 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
         st.clean_stale_locks()
         st.make_folder()
         st.write_study_file(study.text)
-    progress = Progress(study.name, n_todo, {c.case_id: c.group for todo, _ in jobs for c in todo}, quiet,
-                        weights={c.case_id: CASE_SECONDS.get(c.kind, CASE_SECONDS["solve"])
-                                 for todo, _ in jobs for c in todo})
+    progress = Progress(
+        study.name,
+        n_todo,
+        {c.case_id: c.group for todo, _ in jobs for c in todo},
+        quiet,
+        weights={c.case_id: CASE_SECONDS.get(c.kind, CASE_SECONDS["solve"]) for todo, _ in jobs for c in todo},
+    )
     taken = 0
     try:
         if n_todo:
             if scheduler is not None:
                 _run_dask(jobs, scheduler, st, study, version, progress, reuse, cluster_timeout_s)
             else:
-                taken = _run_pool(jobs, workers or os.cpu_count() or 1, study.name, version, study.case_timeout_s,
-                                  progress, reuse, st=st)
+                taken = _run_pool(
+                    jobs,
+                    workers or os.cpu_count() or 1,
+                    study.name,
+                    version,
+                    study.case_timeout_s,
+                    progress,
+                    reuse,
+                    st=st,
+                )
     finally:
         progress.close()
     reseeded = _best_optimum_pass(study, cases, st, version, quiet, workers or os.cpu_count() or 1)
@@ -930,8 +1043,9 @@ def run(name_or_path, *, workers: int | None = None, scheduler: str | None = Non
     digest = records_digest(whole.rows)
     if not st.tables_current(digest):
         try:
-            st.write_tables({"table": whole.table, **{view: getattr(whole, view) for view in records.VIEWS.values()}},
-                            digest)
+            st.write_tables(
+                {"table": whole.table, **{view: getattr(whole, view) for view in records.VIEWS.values()}}, digest
+            )
         except OSError:
             if n_todo or reseeded:
                 raise  # else a complete, read-only store: its cases are the result
@@ -967,11 +1081,16 @@ def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool
         starts = group[0].best_optimum_starts
         hosts = bestopt.random_hosts(group) if starts else {}
         # A host of random starts has seen the pass once it drew as many as the group asks.
-        if all(r is None or r.get("seed_checked") and (c.case_id not in hosts or (r.get("best_optimum_starts") or 0)
-                                                      >= starts) for c, r in zip(group, stored)):
+        if all(
+            r is None
+            or r.get("seed_checked")
+            and (c.case_id not in hosts or (r.get("best_optimum_starts") or 0) >= starts)
+            for c, r in zip(group, stored)
+        ):
             continue
-        summary = bestopt.improve(group, st, version, study.case_timeout_s, log=log, random_starts=starts,
-                                  workers=workers)
+        summary = bestopt.improve(
+            group, st, version, study.case_timeout_s, log=log, random_starts=starts, workers=workers
+        )
         if log is not None:
             log(f"{gid}: {summary}")
         ran += 1
@@ -985,8 +1104,7 @@ def _tables(st: Store, cases, keys) -> records.Tables:
     for c in cases:
         row = st.load(keys[c.case_id], records.identity(c))
         if row is not None:
-            rows.append({**row, "case": c.case_id, "group": c.group,
-                         **{f"sweep_{k}": v for k, v in c.sweep.items()}})
+            rows.append({**row, "case": c.case_id, "group": c.group, **{f"sweep_{k}": v for k, v in c.sweep.items()}})
     return records.Tables(rows)
 
 
@@ -1067,11 +1185,27 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
 
         n_done_before = len(done)
         broken = []
-        with ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
-                                 initializer=_worker_init, initargs=(os.getpid(), events)) as ex:
-            futures = {ex.submit(run_chain, todo, st.root if st is not None else None, name, version, timeout_s,
-                                 start, None, reuse, None if st is not None else _EventSink()): (todo, start)
-                       for todo, start in pending}
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(pending)),
+            mp_context=ctx,
+            initializer=_worker_init,
+            initargs=(os.getpid(), events),
+        ) as ex:
+            futures = {
+                ex.submit(
+                    run_chain,
+                    todo,
+                    st.root if st is not None else None,
+                    name,
+                    version,
+                    timeout_s,
+                    start,
+                    None,
+                    reuse,
+                    None if st is not None else _EventSink(),
+                ): (todo, start)
+                for todo, start in pending
+            }
             live = set(futures)
             procs = {}  # pid -> worker Process, kept past a break (the pool forgets its workers)
             try:
@@ -1123,14 +1257,22 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                 deaths[left[0].case_id] = deaths.get(left[0].case_id, 0) + 1
                 if deaths[left[0].case_id] >= MAX_WORKER_DEATHS:
                     c = left.pop(0)
-                    record(c.key(version), records.failed(
-                        c, c.key(version), timeout_s, "error",
-                        f"the worker process died while computing this case ({MAX_WORKER_DEATHS} times)"), None)
+                    record(
+                        c.key(version),
+                        records.failed(
+                            c,
+                            c.key(version),
+                            timeout_s,
+                            "error",
+                            f"the worker process died while computing this case ({MAX_WORKER_DEATHS} times)",
+                        ),
+                        None,
+                    )
                     done.add(c.case_id)
                     progress.update(c.case_id, "error")
             if left:
                 # The chain's own order (not position): a chain may run a sweep from either end.
-                before = todo[:todo.index(left[0])]
+                before = todo[: todo.index(left[0])]
                 pending.append((left, (_stored_start(st, before, version) if st is not None else None) or start))
     return len(stored)
 
@@ -1146,9 +1288,14 @@ def _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, 
             os.kill(pid, signal.SIGKILL)
         c = by_id[case_id]
         key = c.key(version)
-        row = records.failed(c, key, timeout_s, "timeout",
-                             f"timed out after {timeout_s:g} s (case_timeout_s): its worker was killed "
-                             f"after {now - t0:.3g} s", wall_time_s=now - t0)
+        row = records.failed(
+            c,
+            key,
+            timeout_s,
+            "timeout",
+            f"timed out after {timeout_s:g} s (case_timeout_s): its worker was killed after {now - t0:.3g} s",
+            wall_time_s=now - t0,
+        )
         record(key, row, None)  # a store's lock is released as the worker dies
         done.add(case_id)
         progress.update(case_id, "timeout")
@@ -1219,13 +1366,18 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
     try:
         client = Client(scheduler, timeout=connect_s)
     except (OSError, TimeoutError) as exc:
-        raise ClusterError(f"cannot reach the Dask scheduler at {scheduler} within {connect_s:g} s "
-                           f"({type(exc).__name__})") from None
+        raise ClusterError(
+            f"cannot reach the Dask scheduler at {scheduler} within {connect_s:g} s ({type(exc).__name__})"
+        ) from None
     with client:
         name = f"hopstudy-{uuid.uuid4().hex}"
         q = Queue(name, client=client)
-        futures = {client.submit(_dask_chain, todo, study.name, version, study.case_timeout_s, start, reuse, name,
-                                 pure=False): todo for todo, start in jobs}
+        futures = {
+            client.submit(
+                _dask_chain, todo, study.name, version, study.case_timeout_s, start, reuse, name, pure=False
+            ): todo
+            for todo, start in jobs
+        }
         received: set[str] = set()
         live, alone_since = set(futures), None
 
@@ -1246,13 +1398,28 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
                     for c in futures[f]:
                         if c.case_id not in received:
                             key = c.key(version)
-                            take([(key, records.failed(c, key, study.case_timeout_s, "error",
-                                                    f"the Dask task failed: {type(exc).__name__}: {exc}"), None)])
+                            take(
+                                [
+                                    (
+                                        key,
+                                        records.failed(
+                                            c,
+                                            key,
+                                            study.case_timeout_s,
+                                            "error",
+                                            f"the Dask task failed: {type(exc).__name__}: {exc}",
+                                        ),
+                                        None,
+                                    )
+                                ]
+                            )
             if not client.scheduler_info().get("workers"):
                 alone_since = alone_since or time.monotonic()
                 if time.monotonic() - alone_since > timeout_s:
-                    raise ClusterError(f"the Dask cluster at {scheduler} has had no worker for {timeout_s:g} s; "
-                                       f"{len(received)} cases were stored, rerun to resume")
+                    raise ClusterError(
+                        f"the Dask cluster at {scheduler} has had no worker for {timeout_s:g} s; "
+                        f"{len(received)} cases were stored, rerun to resume"
+                    )
             else:
                 alone_since = None
             if live:

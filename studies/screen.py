@@ -137,17 +137,24 @@ class BoundScreen:
 
         from .feasibility import solve_min_max
 
-        row = {"screen_bound": math.nan, "screen_margin": self.margin, "screen_time_s": 0.0,
-               "screen_iterations": 0, "screen_message": ""}
+        row = {
+            "screen_bound": math.nan,
+            "screen_margin": self.margin,
+            "screen_time_s": 0.0,
+            "screen_iterations": 0,
+            "screen_message": "",
+        }
         u_hi = None if ocp.u_bounds is None else np.abs(np.concatenate([np.ravel(b) for b in ocp.u_bounds]))
         if not issubclass(get_method(self.method), DirectMethod):
             return {**row, "screen_verdict": "not applicable", "screen_message": "not a direct method"}
         if u_hi is None or not np.all(np.isfinite(u_hi)) or np.ptp(u_hi) > 0:
-            return {**row, "screen_verdict": "not applicable",
-                    "screen_message": "no finite common control bound"}
+            return {**row, "screen_verdict": "not applicable", "screen_message": "no finite common control bound"}
         if self._after_verified:
-            return {**row, "screen_verdict": "not screened",
-                    "screen_message": "the previous case of the chain verified (neighbour rule)"}
+            return {
+                **row,
+                "screen_verdict": "not screened",
+                "screen_message": "the previous case of the chain verified (neighbour rule)",
+            }
         import methods
 
         t0 = time.perf_counter()
@@ -157,13 +164,21 @@ class BoundScreen:
             self._free = free
         sol = solve_min_max(ocp, self.method, start=free, **opts)
         u_max = float(u_hi[0])
-        row.update(screen_time_s=time.perf_counter() - t0,
-                   screen_iterations=int((free.stats.get("iterations") or 0) + (sol.stats.get("iterations") or 0)))
+        row.update(
+            screen_time_s=time.perf_counter() - t0,
+            screen_iterations=int((free.stats.get("iterations") or 0) + (sol.stats.get("iterations") or 0)),
+        )
         if not sol.success:
             return {**row, "screen_verdict": "not converged", "screen_message": str(sol.status)}
         s = float(sol.cost)
         infeasible = s > u_max * (1.0 + self.margin)
-        text = (f"min-max bound s* = {s:.6g} rad/s {'>' if infeasible else '<='} u_max (1 + {self.margin:g}) = "
-                f"{u_max * (1 + self.margin):.6g} rad/s")
-        return {**row, "screen_bound": s, "screen_verdict": "infeasible" if infeasible else "solve",
-                "screen_message": text}
+        text = (
+            f"min-max bound s* = {s:.6g} rad/s {'>' if infeasible else '<='} u_max (1 + {self.margin:g}) = "
+            f"{u_max * (1 + self.margin):.6g} rad/s"
+        )
+        return {
+            **row,
+            "screen_bound": s,
+            "screen_verdict": "infeasible" if infeasible else "solve",
+            "screen_message": text,
+        }

@@ -99,14 +99,35 @@ MAX_NAME_LENGTH = 100
 MAX_CASE_TIMEOUT_S = 7 * 86400.0
 
 _STUDY_KEYS = {"name": str, "title": str, "case_timeout_s": float, "verify_tol": float, "report": str}
-_GROUP_KEYS = {"id", "kind", "scenario", "set", "methods", "sweep", "continuation", "multistart",
-               "repeats", "T_cap", "margin", "global_search", "exact_method", "screen", "best_optimum",
-               "best_optimum_starts",
-               "samples", "seed", "blocks", "errors", "controllers"}  # the last five: studies.robustness
-_KIND_KEYS = {"flight_time_window": {"T_cap", "global_search", "exact_method"},
-              "min_control_bound": {"margin", "global_search"},
-              "solve": {"screen", "best_optimum", "best_optimum_starts"},
-              "robustness": {"samples", "seed", "blocks", "errors", "controllers"}}
+_GROUP_KEYS = {
+    "id",
+    "kind",
+    "scenario",
+    "set",
+    "methods",
+    "sweep",
+    "continuation",
+    "multistart",
+    "repeats",
+    "T_cap",
+    "margin",
+    "global_search",
+    "exact_method",
+    "screen",
+    "best_optimum",
+    "best_optimum_starts",
+    "samples",
+    "seed",
+    "blocks",
+    "errors",
+    "controllers",
+}  # the last five: studies.robustness
+_KIND_KEYS = {
+    "flight_time_window": {"T_cap", "global_search", "exact_method"},
+    "min_control_bound": {"margin", "global_search"},
+    "solve": {"screen", "best_optimum", "best_optimum_starts"},
+    "robustness": {"samples", "seed", "blocks", "errors", "controllers"},
+}
 #: The readings a study may declare, and the keys of each.
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
@@ -173,8 +194,20 @@ class Case:
 
     def key(self, version: str) -> str:
         """Store key: a hash of what determines the result, and the package version."""
-        payload = json.dumps([self.kind, self.scenario, self.method, self.options, self.kind_args,
-                              self.multistart, self.repeats, version], sort_keys=True, default=str)
+        payload = json.dumps(
+            [
+                self.kind,
+                self.scenario,
+                self.method,
+                self.options,
+                self.kind_args,
+                self.multistart,
+                self.repeats,
+                version,
+            ],
+            sort_keys=True,
+            default=str,
+        )
         return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
@@ -281,7 +314,8 @@ def _scenario(path, key, table, base_scenario=None):
                 raise _err(path, f"{key}.params.{bad[0]}", f"one of {list(hopmodel.HopperParams.fields())}")
             try:
                 changes["params"] = base_scenario.params.replace(
-                    **{pk: _number(path, f"{key}.params.{pk}", pv) for pk, pv in v.items()})
+                    **{pk: _number(path, f"{key}.params.{pk}", pv) for pk, pv in v.items()}
+                )
             except ValueError as exc:
                 if isinstance(exc, StudyFileError):
                     raise
@@ -311,8 +345,9 @@ def _grid(path, key, spec, max_cases):
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise _err(path, f"{key}.num", "an integer >= 1 (empty grid otherwise)", num)
         if num > max_cases:
-            raise _err(path, f"{key}.num", f"at most {max_cases} points (the case limit; raise it with "
-                                           f"--max-cases)", num)
+            raise _err(
+                path, f"{key}.num", f"at most {max_cases} points (the case limit; raise it with --max-cases)", num
+            )
         return [float(v) for v in np.linspace(start, stop, num)]
     raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
 
@@ -382,8 +417,9 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:  # tomllib parses nested arrays and inline tables recursively
-        raise StudyFileError(f"{path}: not a study file: its arrays or tables are nested too deeply "
-                             "for Python's TOML parser") from None
+        raise StudyFileError(
+            f"{path}: not a study file: its arrays or tables are nested too deeply for Python's TOML parser"
+        ) from None
     bad = sorted(set(doc) - {"study", "scenarios", "group", "readings"})
     if bad:
         raise _err(path, bad[0], "one of the sections [study], [scenarios.NAME], [[group]], [readings.NAME]")
@@ -395,19 +431,27 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         if k not in _STUDY_KEYS:
             raise _err(path, f"study.{k}", f"one of {sorted(_STUDY_KEYS)}")
     name = st.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]{1,%d}" % MAX_NAME_LENGTH, name) \
-            or name.startswith("."):
+    if (
+        not isinstance(name, str)
+        or not re.fullmatch(r"[A-Za-z0-9_.-]{1,%d}" % MAX_NAME_LENGTH, name)
+        or name.startswith(".")
+    ):
         # The name is a folder of the store: no separator, and not "." or ".." (which
         # would write into the store's root or its parent) nor any hidden name.
-        raise _err(path, "study.name", f"a folder name of at most {MAX_NAME_LENGTH} letters, digits, '.', '-', "
-                                       "'_', not starting with '.'", name)
+        raise _err(
+            path,
+            "study.name",
+            f"a folder name of at most {MAX_NAME_LENGTH} letters, digits, '.', '-', '_', not starting with '.'",
+            name,
+        )
     title = st.get("title", "")
     if not isinstance(title, str):
         raise _err(path, "study.title", "a string", title)
     timeout = _number(path, "study.case_timeout_s", st.get("case_timeout_s", 600.0), positive=True)
     if timeout > MAX_CASE_TIMEOUT_S:
-        raise _err(path, "study.case_timeout_s", f"a number of seconds in (0, {MAX_CASE_TIMEOUT_S:g}] (a week)",
-                   timeout)
+        raise _err(
+            path, "study.case_timeout_s", f"a number of seconds in (0, {MAX_CASE_TIMEOUT_S:g}] (a week)", timeout
+        )
     # Which reports exist is the report layer's business (reports.report_kind); here only the type.
     report = st.get("report")
     if report is not None and not isinstance(report, str):
@@ -442,8 +486,20 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in ("T_cap", "margin", "global_search", "exact_method", "screen", "best_optimum", "best_optimum_starts",
-                  "samples", "seed", "blocks", "errors", "controllers"):
+        for k in (
+            "T_cap",
+            "margin",
+            "global_search",
+            "exact_method",
+            "screen",
+            "best_optimum",
+            "best_optimum_starts",
+            "samples",
+            "seed",
+            "blocks",
+            "errors",
+            "controllers",
+        ):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
@@ -477,20 +533,20 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         methods_doc = g.get("methods")
         if not isinstance(methods_doc, list) or not methods_doc:
             raise _err(path, f"{gkey}.methods", "a non-empty list of { method = ..., options... }", methods_doc)
-        entries = [_method_entry(path, f"{gkey}.methods[{i}]", e, verify_tol)
-                   for i, e in enumerate(methods_doc)]
+        entries = [_method_entry(path, f"{gkey}.methods[{i}]", e, verify_tol) for i, e in enumerate(methods_doc)]
         sweep_doc = g.get("sweep", {})
         if not isinstance(sweep_doc, dict):
             raise _err(path, f"{gkey}.sweep", "a table of field = values", sweep_doc)
         grid = {k: _grid(path, f"{gkey}.sweep.{k}", v, max_cases) for k, v in sweep_doc.items()}
         n_cases += len(entries) * math.prod(len(v) for v in grid.values())
         if n_cases > max_cases:
-            raise StudyFileError(f"{path}: `{gkey}`: the study has {n_cases} cases or more, over the limit of "
-                                 f"{max_cases} (raise it with --max-cases)")
+            raise StudyFileError(
+                f"{path}: `{gkey}`: the study has {n_cases} cases or more, over the limit of "
+                f"{max_cases} (raise it with --max-cases)"
+            )
         for k in grid:
             if k not in hopmodel.Scenario.fields() and not all(k in _method_options(m) for m, _ in entries):
-                raise _err(path, f"{gkey}.sweep.{k}",
-                           "a Scenario field or an option every method of the group takes")
+                raise _err(path, f"{gkey}.sweep.{k}", "a Scenario field or an option every method of the group takes")
         flags = {}
         for k, default in (("continuation", True), ("best_optimum", False)):
             v = g.get(k, default)
@@ -508,8 +564,13 @@ def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: flo
         if v and not flags["best_optimum"]:
             raise _err(path, f"{gkey}.best_optimum_starts", "no random starts without `best_optimum = true`", v)
         flags["best_optimum_starts"] = v
-        groups.append(Group(gid, kind, tuple(_expand(path, name, gid, kind, base, entries, grid, kind_args,
-                                                     flags, max_memory_bytes))))
+        groups.append(
+            Group(
+                gid,
+                kind,
+                tuple(_expand(path, name, gid, kind, base, entries, grid, kind_args, flags, max_memory_bytes)),
+            )
+        )
     ids = [c.case_id for g in groups for c in g.cases]
     if len(set(ids)) != len(ids):
         dup = next(i for i in ids if ids.count(i) > 1)
@@ -580,8 +641,9 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_m
         for pos, combo in enumerate(combos):
             values = dict(zip(keys, combo))
             try:
-                sc = base.replace(**{k: _scenario_value(path, f"group[{gid}].sweep.{k}", k, values[k])
-                                     for k in scen_keys})
+                sc = base.replace(
+                    **{k: _scenario_value(path, f"group[{gid}].sweep.{k}", k, values[k]) for k in scen_keys}
+                )
             except ValueError as exc:
                 if isinstance(exc, StudyFileError):
                     raise
@@ -610,12 +672,21 @@ def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_m
             blocks = range(kind_args["blocks"]) if kind == "robustness" else [None]
             for b in blocks:
                 yield Case(
-                    study=study, group=gid, kind=kind,
-                    case_id=f"{gid}/{label}" + (f"/{sweep_label}" if sweep_label else "")
-                            + (f"/block={b}" if b is not None else ""),
-                    scenario=sc.as_dict(), method=method, options=opts,
+                    study=study,
+                    group=gid,
+                    kind=kind,
+                    case_id=f"{gid}/{label}"
+                    + (f"/{sweep_label}" if sweep_label else "")
+                    + (f"/block={b}" if b is not None else ""),
+                    scenario=sc.as_dict(),
+                    method=method,
+                    options=opts,
                     kind_args=dict(kind_args) if b is None else {**kind_args, "block": b},
-                    multistart=flags["multistart"], repeats=flags["repeats"],
-                    chain=chain if b is None else f"{chain}/{b}", position=pos, sweep=values,
-                    best_optimum=flags["best_optimum"], best_optimum_starts=flags["best_optimum_starts"],
+                    multistart=flags["multistart"],
+                    repeats=flags["repeats"],
+                    chain=chain if b is None else f"{chain}/{b}",
+                    position=pos,
+                    sweep=values,
+                    best_optimum=flags["best_optimum"],
+                    best_optimum_starts=flags["best_optimum_starts"],
                 )

@@ -67,8 +67,16 @@ from methods.solution_file import json_default
 __all__ = ["Store", "StoreError", "RECORD_FIELDS", "record_digest"]
 
 #: Fields every stored row has, with their types: what "matches the schema" means.
-RECORD_FIELDS = {"key": (str,), "case": (str,), "status": (str,), "verified": (bool,), "success": (bool,),
-                 "cost": (int, float), "traj_sha256": (str, type(None)), "record_sha256": (str,)}
+RECORD_FIELDS = {
+    "key": (str,),
+    "case": (str,),
+    "status": (str,),
+    "verified": (bool,),
+    "success": (bool,),
+    "cost": (int, float),
+    "traj_sha256": (str, type(None)),
+    "record_sha256": (str,),
+}
 
 
 def _canonical(row: dict) -> bytes:
@@ -81,6 +89,7 @@ def record_digest(row: dict) -> str:
     as read back (so the digest of what was written equals the digest of what is read)."""
     content = json.loads(_canonical({k: v for k, v in row.items() if k != "record_sha256"}))
     return hashlib.sha256(_canonical(content)).hexdigest()
+
 
 _HOST = socket.gethostname().replace(".", "_")
 
@@ -367,8 +376,10 @@ class Store:
             return None, f"its key is {row['key']!r}, not {key!r}"
         for field, want in (expect or {}).items():
             if not _same_value(row.get(field), json.loads(_canonical({"v": want}))["v"]):
-                return None, (f"it is the record of another case: its `{field}` is {repr(row.get(field))[:60]}, "
-                              f"not {repr(want)[:60]}")
+                return None, (
+                    f"it is the record of another case: its `{field}` is {repr(row.get(field))[:60]}, "
+                    f"not {repr(want)[:60]}"
+                )
         if row["traj_sha256"] is not None:
             t = self.traj_dir / f"{key}.npz"
             try:
@@ -403,8 +414,10 @@ class Store:
                     return row
                 self._quarantine(key, reason)
         except OSError as exc:  # a read-only store: report, and count the case as missing
-            self.report(f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}) "
-                        f"and cannot be moved aside: {exc.strerror or exc}")
+            self.report(
+                f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}) "
+                f"and cannot be moved aside: {exc.strerror or exc}"
+            )
         return None
 
     def _quarantine(self, key: str, reason: str) -> None:
@@ -414,8 +427,10 @@ class Store:
             if p.exists():
                 dest = self.corrupt_dir / f"{p.stem}.{stamp}.{secrets.token_hex(2)}{p.suffix}"
                 os.replace(p, dest)
-        self.report(f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}); "
-                    f"moved to {self.corrupt_dir}, the case will be recomputed")
+        self.report(
+            f"store record {self.cases_dir / (key + '.json')} is corrupt ({reason}); "
+            f"moved to {self.corrupt_dir}, the case will be recomputed"
+        )
 
     def has(self, key: str) -> bool:
         return self.load(key) is not None
@@ -474,8 +489,10 @@ class Store:
             meta = json.loads((self.path / "tables.json").read_text())
             if meta["records_sha256"] != records_sha256:
                 return False
-            return all(hashlib.sha256((self.path / name).read_bytes()).hexdigest() == digest
-                       for name, digest in meta["files"].items())
+            return all(
+                hashlib.sha256((self.path / name).read_bytes()).hexdigest() == digest
+                for name, digest in meta["files"].items()
+            )
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
             return False
 
@@ -486,9 +503,11 @@ class Store:
         for name, df in frames.items():
             p = self.write_table(df, name)
             files[p.name] = hashlib.sha256(p.read_bytes()).hexdigest()
-        _atomic_write(self.path / "tables.json",
-                      json.dumps({"records_sha256": records_sha256, "files": files}, sort_keys=True).encode(),
-                      self.shared)
+        _atomic_write(
+            self.path / "tables.json",
+            json.dumps({"records_sha256": records_sha256, "files": files}, sort_keys=True).encode(),
+            self.shared,
+        )
 
     def write_table(self, df: pd.DataFrame, name: str = "table") -> Path:
         """Write ``df`` as ``NAME.parquet`` (atomically) and return its path."""
@@ -510,5 +529,3 @@ def _same_value(a, b) -> bool:
     if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
         return True
     return type(a) is type(b) and a == b
-
-

@@ -51,8 +51,7 @@ from .capture import captured, summary_lines
 from .spec import StudyFileError, builtin_study_path
 from .store import Store
 
-__all__ = ["SuiteStudy", "SuiteCase", "SuiteResult", "is_suite", "load_suite", "run_suite", "OUTCOMES",
-           "COLUMNS"]
+__all__ = ["SuiteStudy", "SuiteCase", "SuiteResult", "is_suite", "load_suite", "run_suite", "OUTCOMES", "COLUMNS"]
 
 #: A case's outcome, in the report's order.
 OUTCOMES = ("solved", "verified, not optimal", "not verified", "failed", "timeout", "error", "not expressible")
@@ -61,14 +60,33 @@ MESHES = ("coarse", "fine", "adaptive")
 
 #: The columns of suite_cases.csv and their dtypes.
 COLUMNS = {
-    "case": "string", "problem": "string", "features": "string", "method": "string", "mesh": "string",
-    "guess": "int64", "options": "string", "outcome": "string", "reason": "string",
-    "success": "boolean", "verified": "boolean", "status": "string",
-    "cost": "float64", "optimum": "float64", "tolerance": "float64", "gap": "float64",
-    "t_final": "float64", "iterations": "Int64", "total_nodes": "Int64",
-    "build_time_s": "float64", "solve_time_s": "float64", "verify_time_s": "float64", "call_time_s": "float64",
-    "cpu_time_s": "float64", "solver_messages": "string",
-    "hopstudy": "string", "casadi": "string",
+    "case": "string",
+    "problem": "string",
+    "features": "string",
+    "method": "string",
+    "mesh": "string",
+    "guess": "int64",
+    "options": "string",
+    "outcome": "string",
+    "reason": "string",
+    "success": "boolean",
+    "verified": "boolean",
+    "status": "string",
+    "cost": "float64",
+    "optimum": "float64",
+    "tolerance": "float64",
+    "gap": "float64",
+    "t_final": "float64",
+    "iterations": "Int64",
+    "total_nodes": "Int64",
+    "build_time_s": "float64",
+    "solve_time_s": "float64",
+    "verify_time_s": "float64",
+    "call_time_s": "float64",
+    "cpu_time_s": "float64",
+    "solver_messages": "string",
+    "hopstudy": "string",
+    "casadi": "string",
 }
 
 
@@ -91,9 +109,20 @@ class SuiteCase:
         return f"{self.problem}/{self.method}/{self.mesh}/g{self.guess}"
 
     def key(self, version: str) -> str:
-        ident = json.dumps({"p": self.problem, "m": self.method, "o": self.options, "g": self.guess,
-                            "s": self.seed, "a": self.amplitude, "gap": self.solved_gap, "v": version},
-                           sort_keys=True, default=str)
+        ident = json.dumps(
+            {
+                "p": self.problem,
+                "m": self.method,
+                "o": self.options,
+                "g": self.guess,
+                "s": self.seed,
+                "a": self.amplitude,
+                "gap": self.solved_gap,
+                "v": version,
+            },
+            sort_keys=True,
+            default=str,
+        )
         return hashlib.sha256(ident.encode()).hexdigest()[:24]
 
 
@@ -121,9 +150,13 @@ class SuiteStudy:
         names = self.quick.get("problems", self.problems) if quick else self.problems
         guesses = self.quick.get("guesses", 1) if quick else self.guesses
         chosen = self.quick.get("methods", list(self.methods)) if quick else list(self.methods)
-        return [SuiteCase(self.name, p, m, mesh, opts, g, self.seed, self.amplitude, self.solved_gap)
-                for p in names for m in chosen for mesh, opts in self.methods[m].items()
-                for g in range(guesses if mesh in self.perturbed_meshes else 1)]
+        return [
+            SuiteCase(self.name, p, m, mesh, opts, g, self.seed, self.amplitude, self.solved_gap)
+            for p in names
+            for m in chosen
+            for mesh, opts in self.methods[m].items()
+            for g in range(guesses if mesh in self.perturbed_meshes else 1)
+        ]
 
 
 def _path(name_or_path) -> Path:
@@ -221,11 +254,22 @@ def load_suite(name_or_path) -> SuiteStudy:
             if not isinstance(opts, dict) or bad:
                 raise _err(path, f"methods.{m}.{mesh}", f"options among {sorted(valid)}", bad)
         methods[m] = {mesh: dict(meshes[mesh]) for mesh in MESHES if mesh in meshes}
-    return SuiteStudy(name=st["name"], title=st.get("title", ""), path=path, case_timeout_s=float(timeout),
-                      report=st.get("report", "suite"), problems=tuple(names), methods=methods,
-                      guesses=ints["guesses"], seed=ints["seed"], amplitude=floats["amplitude"],
-                      solved_gap=floats["solved_gap"], quick=dict(quick), text=text,
-                      perturbed_meshes=tuple(perturbed))
+    return SuiteStudy(
+        name=st["name"],
+        title=st.get("title", ""),
+        path=path,
+        case_timeout_s=float(timeout),
+        report=st.get("report", "suite"),
+        problems=tuple(names),
+        methods=methods,
+        guesses=ints["guesses"],
+        seed=ints["seed"],
+        amplitude=floats["amplitude"],
+        solved_gap=floats["solved_gap"],
+        quick=dict(quick),
+        text=text,
+        perturbed_meshes=tuple(perturbed),
+    )
 
 
 # ------------------------------------------------------------------ one case, in a worker
@@ -260,12 +304,20 @@ def _row_head(case: SuiteCase, p) -> dict:
     from .records import versions
 
     v = versions()
-    return {"case": case.case_id, "problem": case.problem, "features": ",".join(p.features) if p else "",
-            "method": case.method, "mesh": case.mesh, "guess": case.guess,
-            "options": json.dumps(case.options, sort_keys=True),
-            "optimum": p.optimum if p and p.optimum is not None else math.nan,
-            "tolerance": p.tolerance if p else math.nan, "hopstudy": v["hopstudy"], "casadi": v["casadi"],
-            "traj_sha256": None}
+    return {
+        "case": case.case_id,
+        "problem": case.problem,
+        "features": ",".join(p.features) if p else "",
+        "method": case.method,
+        "mesh": case.mesh,
+        "guess": case.guess,
+        "options": json.dumps(case.options, sort_keys=True),
+        "optimum": p.optimum if p and p.optimum is not None else math.nan,
+        "tolerance": p.tolerance if p else math.nan,
+        "hopstudy": v["hopstudy"],
+        "casadi": v["casadi"],
+        "traj_sha256": None,
+    }
 
 
 def outcome(success: bool, verified: bool, gap: float, threshold: float) -> str:
@@ -295,26 +347,63 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
             sol = solve(p.ocp, method=case.method, guess=guess, **case.options)
         call, cpu = time.perf_counter() - t0, time.process_time() - c0
     except CaseTimeout as exc:
-        return {**_row_head(case, p), "outcome": "timeout", "reason": str(exc), "success": False,
-                "verified": False, "status": "timeout", "cost": math.nan}
+        return {
+            **_row_head(case, p),
+            "outcome": "timeout",
+            "reason": str(exc),
+            "success": False,
+            "verified": False,
+            "status": "timeout",
+            "cost": math.nan,
+        }
     except ValueError as exc:  # the method's own refusal, before any work
-        return {**_row_head(case, p), "outcome": "not expressible", "reason": str(exc).splitlines()[0],
-                "success": False, "verified": False, "status": "not expressible", "cost": math.nan}
+        return {
+            **_row_head(case, p),
+            "outcome": "not expressible",
+            "reason": str(exc).splitlines()[0],
+            "success": False,
+            "verified": False,
+            "status": "not expressible",
+            "cost": math.nan,
+        }
     except Exception as exc:  # noqa: BLE001  (a bug, recorded as one, not hidden)
-        return {**_row_head(case, p), "outcome": "error", "reason": f"{type(exc).__name__}: {exc}",
-                "success": False, "verified": False, "status": "error", "cost": math.nan}
+        return {
+            **_row_head(case, p),
+            "outcome": "error",
+            "reason": f"{type(exc).__name__}: {exc}",
+            "success": False,
+            "verified": False,
+            "status": "error",
+            "cost": math.nan,
+        }
     if cpu >= timeout_s:
         # The alarm fired inside compiled code, which turned it into a solver failure
         # (IPOPT's NonIpopt_Exception_Thrown): still a timeout.
-        return {**_row_head(case, p), "outcome": "timeout", "reason": f"timed out after {timeout_s:g} s "
-                f"(case_timeout_s; solver status {sol.status})", "success": False, "verified": False,
-                "status": "timeout", "cost": math.nan, "call_time_s": call, "cpu_time_s": cpu}
+        return {
+            **_row_head(case, p),
+            "outcome": "timeout",
+            "reason": f"timed out after {timeout_s:g} s (case_timeout_s; solver status {sol.status})",
+            "success": False,
+            "verified": False,
+            "status": "timeout",
+            "cost": math.nan,
+            "call_time_s": call,
+            "cpu_time_s": cpu,
+        }
     try:
         return _solved_row(case, p, sol, call, cpu)
     except Exception as exc:  # noqa: BLE001  (a bug in reading the solution: one row, not the whole run)
-        return {**_row_head(case, p), "outcome": "error", "reason": f"{type(exc).__name__}: {exc}",
-                "success": bool(sol.success), "verified": False, "status": "error", "cost": math.nan,
-                "call_time_s": call, "cpu_time_s": cpu}
+        return {
+            **_row_head(case, p),
+            "outcome": "error",
+            "reason": f"{type(exc).__name__}: {exc}",
+            "success": bool(sol.success),
+            "verified": False,
+            "status": "error",
+            "cost": math.nan,
+            "call_time_s": call,
+            "cpu_time_s": cpu,
+        }
 
 
 def _solved_row(case: SuiteCase, p, sol, call: float, cpu: float) -> dict:
@@ -335,11 +424,24 @@ def _solved_row(case: SuiteCase, p, sol, call: float, cpu: float) -> dict:
         reason = f"gap {gap:.1e} > {threshold:.0e}"
     if history and s.get("mesh_status") and out != "solved":
         reason += f"; mesh: {s['mesh_status']}"
-    return {**_row_head(case, p), "outcome": out, "reason": reason, "success": bool(sol.success),
-            "verified": bool(sol.verified), "status": str(sol.status), "cost": float(sol.cost), "gap": gap,
-            "t_final": float(sol.t_final), "iterations": s.get("iterations"), "total_nodes": int(nodes),
-            "build_time_s": s.get("build_time_s"), "solve_time_s": s.get("solve_time_s"),
-            "verify_time_s": s.get("verify_time_s"), "call_time_s": call, "cpu_time_s": cpu}
+    return {
+        **_row_head(case, p),
+        "outcome": out,
+        "reason": reason,
+        "success": bool(sol.success),
+        "verified": bool(sol.verified),
+        "status": str(sol.status),
+        "cost": float(sol.cost),
+        "gap": gap,
+        "t_final": float(sol.t_final),
+        "iterations": s.get("iterations"),
+        "total_nodes": int(nodes),
+        "build_time_s": s.get("build_time_s"),
+        "solve_time_s": s.get("solve_time_s"),
+        "verify_time_s": s.get("verify_time_s"),
+        "call_time_s": call,
+        "cpu_time_s": cpu,
+    }
 
 
 def _worker_init() -> None:
@@ -396,8 +498,15 @@ def typed_table(rows) -> pd.DataFrame:
     return df[list(COLUMNS)].sort_values(["problem", "method", "mesh", "guess"], kind="stable").reset_index(drop=True)
 
 
-def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, quick: bool = False,
-              force: bool = False, quiet: bool = False) -> SuiteResult:
+def run_suite(
+    name_or_path="suite",
+    *,
+    store=None,
+    workers: int | None = None,
+    quick: bool = False,
+    force: bool = False,
+    quiet: bool = False,
+) -> SuiteResult:
     """Run a suite study's missing cases and return every case's row.
 
     Parameters
@@ -438,8 +547,7 @@ def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, q
     if order:
         ctx = mp.get_context("spawn")  # as studies.runner: no OpenMP threads inherited
         with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
-            futures = [pool.submit(_run_chain, cs, study.case_timeout_s, root, study.name, version)
-                       for cs in order]
+            futures = [pool.submit(_run_chain, cs, study.case_timeout_s, root, study.name, version) for cs in order]
             for f in as_completed(futures):
                 done += f.result()
                 if not quiet:
@@ -451,5 +559,4 @@ def run_suite(name_or_path="suite", *, store=None, workers: int | None = None, q
             print(f"suite {study.name}: solver messages: {line}", flush=True)
     table = typed_table([r for r in rows if r is not None])
     st.write_study_file(study.text)
-    return SuiteResult(study, table, st, ran=len(todo), skipped=len(cases) - len(todo),
-                       wall_s=time.perf_counter() - t0)
+    return SuiteResult(study, table, st, ran=len(todo), skipped=len(cases) - len(todo), wall_s=time.perf_counter() - t0)

@@ -50,9 +50,17 @@ import methods
 from methods import OCP, DirectMethod, solve
 from methods.base import AUTO_MX_SOLVES
 from problems.classic import (
-    DIRECT_FAMILIES, PSEUDOSPECTRAL, double_integrator, lq_scalar, mayer_discrete_cost, mayer_problem,
-    min_time_double_integrator, multiple_shooting_double_integrator_cost, smooth_free_time,
-    trapezoid_double_integrator_control, trapezoid_double_integrator_cost,
+    DIRECT_FAMILIES,
+    PSEUDOSPECTRAL,
+    double_integrator,
+    lq_scalar,
+    mayer_discrete_cost,
+    mayer_problem,
+    min_time_double_integrator,
+    multiple_shooting_double_integrator_cost,
+    smooth_free_time,
+    trapezoid_double_integrator_control,
+    trapezoid_double_integrator_cost,
 )
 
 ALL = methods.available_methods()
@@ -76,14 +84,16 @@ class Case:
 DI_CASES = {
     **{m: Case({"nodes": 10}, 12.0, 1e-8) for m in PSEUDOSPECTRAL},
     "hermite-simpson": Case({"nodes": 5}, 12.0, 1e-8),
-    "trapezoid": Case({"nodes": 20}, trapezoid_double_integrator_cost(20), 1e-8,
-                      verify={"verify_tol": 1e-2, "deviation_tol": 1e-2}),
+    "trapezoid": Case(
+        {"nodes": 20}, trapezoid_double_integrator_cost(20), 1e-8, verify={"verify_tol": 1e-2, "deviation_tol": 1e-2}
+    ),
     "multiple-shooting": Case({"nodes": 4, "substeps": 4}, multiple_shooting_double_integrator_cost(4), 1e-8),
     "indirect": Case({}, 12.0, 1e-6),
     # python-control's collocation is the trapezoid too, so its optimum is the same J_N;
     # SLSQP with finite-difference gradients converges more loosely (measured 4e-9).
-    "python-control": Case({"nodes": 20}, trapezoid_double_integrator_cost(20), 1e-6,
-                           verify={"verify_tol": 1e-2, "deviation_tol": 1e-2}),
+    "python-control": Case(
+        {"nodes": 20}, trapezoid_double_integrator_cost(20), 1e-6, verify={"verify_tol": 1e-2, "deviation_tol": 1e-2}
+    ),
 }
 
 #: Methods that discretise with another's scheme (the same NLP, another solver).
@@ -120,8 +130,10 @@ def test_discrete_closed_forms_used_below():
     # both discrete optima approach J* = 12 at second order.
     for N in (2, 3, 5, 10, 20, 40):
         assert trapezoid_double_integrator_cost(N) == pytest.approx(12 * N**3 / (N**3 - 4 * N + 3), rel=1e-12)
-    for costs in ([trapezoid_double_integrator_cost(N) for N in (20, 40, 80)],
-                  [multiple_shooting_double_integrator_cost(N) for N in (20, 40, 80)]):
+    for costs in (
+        [trapezoid_double_integrator_cost(N) for N in (20, 40, 80)],
+        [multiple_shooting_double_integrator_cost(N) for N in (20, 40, 80)],
+    ):
         e = np.array(costs) - 12.0
         assert np.all(e > 0)
         np.testing.assert_allclose(-np.log(e[1:] / e[:-1]) / np.log(2), 2.0, atol=0.05)
@@ -161,8 +173,12 @@ def test_double_integrator_control(di_solution):
     if SAME_SCHEME.get(method, method) == "trapezoid":
         # The trapezoidal NLP's own optimal control (numpy KKT solve, problems.py).
         # SLSQP (python-control) stops earlier along the flat directions of J in u.
-        np.testing.assert_allclose(sol.u[:, 0], trapezoid_double_integrator_control(case.options["nodes"]),
-                                   rtol=0, atol=1e-6 if method == "trapezoid" else 1e-3)
+        np.testing.assert_allclose(
+            sol.u[:, 0],
+            trapezoid_double_integrator_control(case.options["nodes"]),
+            rtol=0,
+            atol=1e-6 if method == "trapezoid" else 1e-3,
+        )
     elif method == "multiple-shooting":
         # From the closed form (problems.py): u_k = N^2/(N^2 - 1) u*(t_k + h/2).
         N = case.options["nodes"]
@@ -171,14 +187,12 @@ def test_double_integrator_control(di_solution):
     else:
         # Exact methods: u* = 6 - 12 t everywhere on the interpolant.
         t = np.linspace(0.0, 1.0, 101)
-        np.testing.assert_allclose(sol.control_at(t), known.u(t), rtol=0,
-                                   atol=1e-6 if method in DI_CASES else 1e-3)
+        np.testing.assert_allclose(sol.control_at(t), known.u(t), rtol=0, atol=1e-6 if method in DI_CASES else 1e-3)
 
 
 @pytest.mark.parametrize("method", [m for m in ("lgl", "lgr", "hermite-simpson") if m in ALL])
 @settings(max_examples=12, deadline=None)
-@given(T=st.floats(0.2, 5.0), x0=st.floats(-2, 2), x1=st.floats(-2, 2),
-       v0=st.floats(-2, 2), v1=st.floats(-2, 2))
+@given(T=st.floats(0.2, 5.0), x0=st.floats(-2, 2), x1=st.floats(-2, 2), v0=st.floats(-2, 2), v1=st.floats(-2, 2))
 def test_double_integrator_general_boundary_values(method, T, x0, x1, v0, v1):
     # min int_0^T u^2 with x'' = u between any (x0, v0) and (x1, v1): u* is linear.
     # Split u = (v1 - v0)/T + w with int w = 0: the constant part changes the velocity
@@ -217,8 +231,9 @@ def test_lq_cost_and_costate_match_riccati(lq, method):
     np.testing.assert_allclose(sol.u, known.u(sol.t), rtol=0, atol=1e-7)
 
 
-@pytest.mark.parametrize("method", [m for m in ALL if methods.get_method(m).has_costate
-                                    and "segments" in methods.get_method(m).options])
+@pytest.mark.parametrize(
+    "method", [m for m in ALL if methods.get_method(m).has_costate and "segments" in methods.get_method(m).options]
+)
 def test_lq_costate_with_segments(lq, method):
     # The costate map holds segment by segment, joins included (measured with 3 x 6
     # nodes: lgl 1.8e-6, lgr 1.2e-7, lg 7e-10; LGL's segment ends are its weak points).
@@ -234,8 +249,15 @@ def test_free_initial_state(method):
     # x' = u, J = int_0^1 (x^2 + u^2), x(1) = 1 fixed, x(0) free: smooth_problem in
     # reversed time (s = 1 - t), so x* = cosh(t)/cosh(1), J* = tanh(1), and the free
     # start gives lam(0) = 0 (transversality).
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: x[0] ** 2 + u[0] ** 2,
-              t_final=1.0, x_initial=[None], x_final=[1.0])
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: x[0] ** 2 + u[0] ** 2,
+        t_final=1.0,
+        x_initial=[None],
+        x_final=[1.0],
+    )
     options = {"nodes": 10} if method in PSEUDOSPECTRAL else {"nodes": 20} if method in DIRECT_FAMILIES else {}
     try:
         sol = solve(ocp, method=method, **options)
@@ -424,9 +446,16 @@ def test_warm_start_from_a_solution(method):
 def parametric_double_integrator():
     """Double integrator with a cost weight ``c``: J* = 12 c d^2 / T^3 (time and
     distance scaling of the T = 1, d = 1 optimum). Fresh callables, so a fresh NLP."""
-    return OCP(n_x=2, n_u=1, dynamics=lambda t, x, u, p: ca.vertcat(x[1], u[0]),
-               running_cost=lambda t, x, u, p: p["c"] * u[0] ** 2, t_final=1.0,
-               x_initial=[0.0, 0.0], x_final=[1.0, 0.0], parameters={"c": 1.0})
+    return OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u, p: ca.vertcat(x[1], u[0]),
+        running_cost=lambda t, x, u, p: p["c"] * u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+        parameters={"c": 1.0},
+    )
 
 
 def discrete_di_cost(method, options):
@@ -452,12 +481,15 @@ def test_build_once_then_reuse_for_new_numbers(method):
     assert first.stats.get("graph") == ("mx" if direct else None)
     # Every discretisation here scales exactly like the continuous problem: time by T
     # (J ~ 1/T^3), distance by d (J ~ d^2), and linearly with the weight c.
-    for k, (changes, factor) in enumerate([
-        (dict(t_final=2.0), 1 / 8),
-        (dict(parameters={"c": 3.0}), 3.0),
-        (dict(x_final=[2.0, 0.0]), 4.0),
-        (dict(t_final=0.5, parameters={"c": 0.5}), 0.5 * 8),
-    ], start=1):
+    for k, (changes, factor) in enumerate(
+        [
+            (dict(t_final=2.0), 1 / 8),
+            (dict(parameters={"c": 3.0}), 3.0),
+            (dict(x_final=[2.0, 0.0]), 4.0),
+            (dict(t_final=0.5, parameters={"c": 0.5}), 0.5 * 8),
+        ],
+        start=1,
+    ):
         sol = solve(ocp.replace(**changes), method=method, **options)
         promoted = direct and k == AUTO_MX_SOLVES
         assert (sol.stats["build_time_s"] > 0) == promoted, changes

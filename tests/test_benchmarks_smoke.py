@@ -25,8 +25,7 @@ PEERS_BUDGET_S, PAPER_BUDGET_S, SUITES_BUDGET_S = 150, 90, 180
 
 def _run(args, timeout):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 def _rows(path: Path) -> list[dict]:
@@ -63,17 +62,32 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
     packages = list(dict.fromkeys(t.split(":")[0] for t in peers.TOOLS))
     assert [r["package"] for r in acc if r["answer"] == "best verified"] == packages
     assert [r["answer"] for r in acc if r["package"] == "hopstudy"] == [
-        "best verified", "fastest verified within 1e-06", "fastest verified within 1e-08"]
+        "best verified",
+        "fastest verified within 1e-06",
+        "fastest verified within 1e-08",
+    ]
 
 
 def test_time_to_accuracy_on_synthetic_rows():
     peers = _bench_module("peers")
     row = lambda tool, err, call, solve, ok=True: {  # noqa: E731
-        "scenario": "s", "tool": tool, "cost_vs_reference": err, "call_s": call, "solve_s": solve, "verified": ok}
-    rows = [row("hopstudy:a", 1e-5, 0.01, 0.005), row("hopstudy:b", 5e-7, 0.30, 0.2),
-            row("hopstudy:c", 2e-7, 0.50, 0.3), row("hopstudy:d", 1e-9, 2.0, 1.0, ok=False),
-            row("hopstudy:e", 3e-9, 4.0, 3.0), row("rock:x", 1e-3, None, 0.05), row("rock:y", 1e-3, None, 0.04),
-            row("rock:z", 1e-9, None, 0.01, ok=False)]
+        "scenario": "s",
+        "tool": tool,
+        "cost_vs_reference": err,
+        "call_s": call,
+        "solve_s": solve,
+        "verified": ok,
+    }
+    rows = [
+        row("hopstudy:a", 1e-5, 0.01, 0.005),
+        row("hopstudy:b", 5e-7, 0.30, 0.2),
+        row("hopstudy:c", 2e-7, 0.50, 0.3),
+        row("hopstudy:d", 1e-9, 2.0, 1.0, ok=False),
+        row("hopstudy:e", 3e-9, 4.0, 3.0),
+        row("rock:x", 1e-3, None, 0.05),
+        row("rock:y", 1e-3, None, 0.04),
+        row("rock:z", 1e-9, None, 0.01, ok=False),
+    ]
     acc = {(r["package"], r["answer"]): r for r in peers.time_to_accuracy(rows, "s")}
     # The smallest error among verified answers, the faster of equals; hopstudy's time
     # is its whole verified call, a peer's its solve.
@@ -87,8 +101,20 @@ def test_time_to_accuracy_on_synthetic_rows():
 
 
 def _peer_rows(tmp_path, tools, *extra):
-    proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path),
-                 "--tools", ",".join(tools), *extra], PEERS_BUDGET_S)
+    proc = _run(
+        [
+            str(BENCH / "peers.py"),
+            "--quick",
+            "--timeout",
+            "60",
+            "--out",
+            str(tmp_path),
+            "--tools",
+            ",".join(tools),
+            *extra,
+        ],
+        PEERS_BUDGET_S,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return {r["tool"]: r for r in _rows(tmp_path / "peers.csv")}
 
@@ -131,8 +157,12 @@ def test_peer_env_is_rebuilt_when_broken_and_reused_when_valid(tmp_path, monkeyp
     (final / "half-made").touch()  # a build that died here, with no interpreter
     python = peer_envs.peer_python("yapss")
     assert python.parent.parent == final and not (final / "half-made").exists()
-    ran = subprocess.run([str(python), "-c", "import sys, numpy; print(sys.prefix, numpy.__version__)"],
-                         capture_output=True, text=True, check=True)
+    ran = subprocess.run(
+        [str(python), "-c", "import sys, numpy; print(sys.prefix, numpy.__version__)"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert ran.stdout.split() == [str(final), numpy.__version__]
     # Valid: reused as it is, and no temporary build folder is left beside it.
     (final / "kept").touch()
@@ -149,8 +179,10 @@ def _mpopt_python() -> list[str]:
     if python:
         return ["--python", python]
     if sys.version_info < (3, 12):
-        pytest.skip(f"MPOPT needs Python >= 3.12 (this is {sys.version.split()[0]}); "
-                    "set HOPSTUDY_MPOPT_PYTHON to an interpreter with mpopt")
+        pytest.skip(
+            f"MPOPT needs Python >= 3.12 (this is {sys.version.split()[0]}); "
+            "set HOPSTUDY_MPOPT_PYTHON to an interpreter with mpopt"
+        )
     pytest.importorskip("mpopt", reason="MPOPT is a peer: pip install '.[peers]'")
     return []
 
@@ -182,8 +214,14 @@ def test_benchmark_suites_quick_write_their_tables(tmp_path):
     # The pytest-benchmark suites in quick mode, each benchmark run once.
     env = {**os.environ, "HOPSTUDY_BENCH_OUT": str(tmp_path)}
     env.pop("HOPSTUDY_BENCH_FULL", None)
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--benchmark-disable",
-                           str(BENCH)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=SUITES_BUDGET_S)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--benchmark-disable", str(BENCH)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=SUITES_BUDGET_S,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:]
     methods_rows = _rows(tmp_path / "methods.csv")
     assert {r["method"] for r in methods_rows} >= {"lgl", "lgr", "trapezoid", "multiple-shooting"}
@@ -199,8 +237,10 @@ def test_benchmark_suites_quick_write_their_tables(tmp_path):
 
 
 def test_ipopt_floor_quick_writes_its_rows(tmp_path):
-    proc = _run([str(BENCH / "ipopt_floor.py"), "--quick", "--out", str(tmp_path),
-                 "--peers", str(tmp_path / "no-peers.csv")], PAPER_BUDGET_S)
+    proc = _run(
+        [str(BENCH / "ipopt_floor.py"), "--quick", "--out", str(tmp_path), "--peers", str(tmp_path / "no-peers.csv")],
+        PAPER_BUDGET_S,
+    )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     rows = {r["case"]: r for r in _rows(tmp_path / "ipopt_floor.csv")}
     assert set(rows) == {"trivial:2", "lgl"}

@@ -150,16 +150,19 @@ def test_the_pass_reaches_a_lower_optimum_that_an_independent_random_start_verif
     # The random start is drawn from the recorded seed: drawn again, it gives the recorded cost.
     assert kept["best_optimum_seed"] == a.seed and kept["best_optimum_starts"] == 1
     k = kept["start_labels"].index("seed-random")
-    again = solve(ocp, "lgl", guess=perturbed_guess(ocp, np.random.default_rng(kept["best_optimum_seed"])),
-                  **MESH, knots="fixed")
+    again = solve(
+        ocp, "lgl", guess=perturbed_guess(ocp, np.random.default_rng(kept["best_optimum_seed"])), **MESH, knots="fixed"
+    )
     assert again.cost == pytest.approx(kept["start_costs"][k], rel=1e-9)
 
 
 def test_best_optimum_starts_needs_the_pass_and_a_count(tmp_path):
     from studies.spec import load_study
 
-    for line, match in (("best_optimum_starts = 2", "best_optimum_starts"),
-                        ("best_optimum = true\nbest_optimum_starts = -1", "best_optimum_starts")):
+    for line, match in (
+        ("best_optimum_starts = 2", "best_optimum_starts"),
+        ("best_optimum = true\nbest_optimum_starts = -1", "best_optimum_starts"),
+    ):
         p = tmp_path / "s.toml"
         p.write_text(textwrap.dedent(AUDIT_POINT).replace('id = "a"', f'id = "a"\n{line}'))
         with pytest.raises(ValueError, match=match):

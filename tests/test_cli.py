@@ -25,13 +25,13 @@ def test_the_catalog_is_what_the_classes_say():
     assert catalog.load() == catalog.live(), "hopstudy/catalog.json is stale: run python -m hopstudy.catalog"
 
 
-@pytest.mark.parametrize("args", [["--help"], ["methods"], ["scenarios"], ["solve", "--help"],
-                                  ["run", "--help"]])
+@pytest.mark.parametrize("args", [["--help"], ["methods"], ["scenarios"], ["solve", "--help"], ["run", "--help"]])
 def test_quick_commands_import_no_heavy_module(args):
     # A fresh interpreter: this one has imported everything already.
-    code = ("import sys\nfrom hopstudy.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n    pass\n"
-            "print('IMPORTED', *sorted(m for m in sys.modules if m.split('.')[0] in %r), file=sys.stderr)"
-            % (args, HEAVY))
+    code = (
+        "import sys\nfrom hopstudy.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n    pass\n"
+        "print('IMPORTED', *sorted(m for m in sys.modules if m.split('.')[0] in %r), file=sys.stderr)" % (args, HEAVY)
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.stdout.strip(), proc.stderr
     assert proc.stderr.strip().splitlines()[-1] == "IMPORTED", proc.stderr
@@ -79,7 +79,7 @@ def test_methods_lists_every_option_of_every_method_once(listing):
         if header.startswith("Options of every method"):
             who = list(applies)
         elif header.startswith("Options of "):
-            who = header[len("Options of "):].rstrip(":").split(", ")
+            who = header[len("Options of ") :].rstrip(":").split(", ")
         else:
             who = [header.split(":", 1)[0]]
         for name in who:
@@ -114,8 +114,10 @@ def test_methods_text_is_plain_and_wrapped_at_word_boundaries(listing):
 
 
 def test_plain_text_removes_rest_markup():
-    assert catalog.plain_text("see :class:`methods.Solution` and ``nodes``\n   points [2].") == \
-        "see methods.Solution and nodes points."
+    assert (
+        catalog.plain_text("see :class:`methods.Solution` and ``nodes``\n   points [2].")
+        == "see methods.Solution and nodes points."
+    )
     assert catalog.plain_text(":func:`~a.b` of `x`") == "a.b of x"
 
 
@@ -142,7 +144,7 @@ def test_solve_infeasible_seed_says_so_with_the_bound_and_the_variant(capsys):
     # (studies.min_control_bound at its defaults, tests/test_feasibility.py).
     assert main(["solve", "seed"]) == 1
     out = capsys.readouterr().out
-    verdict = out[:out.index("solver output")]
+    verdict = out[: out.index("solver output")]
     assert "INFEASIBLE at u_max = 6 rad/s" in verdict
     assert _about(verdict) == pytest.approx(13.456, rel=0.01)
     assert "nearest feasible variant: seed-umax15" in verdict
@@ -244,13 +246,16 @@ def test_export_writes_the_study_table(tiny, fmt, tmp_path, capsys):
         assert list(back.dtypes) == list(table.dtypes)
 
 
-@pytest.mark.parametrize("out, args, says", [
-    ("t.xlsx", [], "suffix"),
-    ("t.csv", ["--format", "xlsx"], "unknown --format 'xlsx'"),
-    (".", ["--format", "csv"], "is a folder"),
-    ("missing/t.csv", [], "no folder"),
-    ("/proc/t.csv", [], "not writable"),
-])
+@pytest.mark.parametrize(
+    "out, args, says",
+    [
+        ("t.xlsx", [], "suffix"),
+        ("t.csv", ["--format", "xlsx"], "unknown --format 'xlsx'"),
+        (".", ["--format", "csv"], "is a folder"),
+        ("missing/t.csv", [], "no folder"),
+        ("/proc/t.csv", [], "not writable"),
+    ],
+)
 def test_export_refuses_a_bad_format_or_out_in_one_line(tiny, tmp_path, capsys, out, args, says, monkeypatch):
     study, store, _ = tiny
     monkeypatch.chdir(tmp_path)
@@ -279,8 +284,10 @@ methods = [{ method = "lgl", nodes = 10, verbose = true }, { method = "multiple-
 
 #: Text of raw solver output: IPOPT's banner and iterations, a CasADi Function's
 #: printout, SUNDIALS' messages.
-RAW = re.compile(r"This is Ipopt|iter\s+objective|EXIT:|IpoptInterface|CvodesInterface|Function\(|"
-                 r"CV_[A-Z_]+|NaN detected|\[CVODES")
+RAW = re.compile(
+    r"This is Ipopt|iter\s+objective|EXIT:|IpoptInterface|CvodesInterface|Function\(|"
+    r"CV_[A-Z_]+|NaN detected|\[CVODES"
+)
 
 
 def test_report_prints_no_solver_output_and_keeps_it_in_the_record(tmp_path, capfd):
@@ -311,8 +318,9 @@ def test_solver_messages_are_counted_by_kind():
     assert kinds["CVODES/IDAS: too much work (CV_TOO_MUCH_WORK)"] == 2
     assert kinds["CasADi: NaN detected"] == 2
     assert kinds["warning RuntimeWarning: overflow at #"] == 2
-    lines = summary_lines([{"solver_messages": '{"CasADi: NaN detected": 3}'},
-                           {"solver_messages": '{"CasADi: NaN detected": 1}'}, {}])
+    lines = summary_lines(
+        [{"solver_messages": '{"CasADi: NaN detected": 3}'}, {"solver_messages": '{"CasADi: NaN detected": 1}'}, {}]
+    )
     assert lines == ["CasADi: NaN detected: 4 times in 2 cases"]
     # The record's column is text, so a table with messages writes to Parquet (a list of
     # [kind, count] pairs mixes str and int, which pyarrow refuses).

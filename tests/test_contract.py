@@ -22,22 +22,47 @@ from methods import OCP, Solution, Verification, solve
 ALL = methods.available_methods()
 
 #: Small meshes: the contract does not depend on accuracy.
-OPTIONS = {"lgl": {"nodes": 8}, "lg": {"nodes": 8}, "lgr": {"nodes": 8}, "cgl": {"nodes": 8},
-           "trapezoid": {"nodes": 10}, "hermite-simpson": {"nodes": 6}, "multiple-shooting": {"nodes": 5},
-           "python-control": {"nodes": 10}}
+OPTIONS = {
+    "lgl": {"nodes": 8},
+    "lg": {"nodes": 8},
+    "lgr": {"nodes": 8},
+    "cgl": {"nodes": 8},
+    "trapezoid": {"nodes": 10},
+    "hermite-simpson": {"nodes": 6},
+    "multiple-shooting": {"nodes": 5},
+    "python-control": {"nodes": 10},
+}
 
 STATS_KEYS = {"solve_time_s", "build_time_s", "iterations", "n_variables", "n_constraints", "method", "options"}
-VERIFICATION_FIELDS = {"terminal_error", "boundary_error", "max_state_deviation", "cost_reintegrated",
-                       "cost_error", "invariant_drift", "path_violation", "state_bound_violation", "control_overshoot",
-                       "tol", "passed", "message"}
+VERIFICATION_FIELDS = {
+    "terminal_error",
+    "boundary_error",
+    "max_state_deviation",
+    "cost_reintegrated",
+    "cost_error",
+    "invariant_drift",
+    "path_violation",
+    "state_bound_violation",
+    "control_overshoot",
+    "tol",
+    "passed",
+    "message",
+}
 
 
 def oscillator():
     """``x1' = x2``, ``x2' = -x1 + u``, ``J = int_0^1 (x1^2 + x2^2 + u^2) dt``, ``x(0) = (1, 0)``,
     ``x(1)`` free: smooth, unconstrained, non-polynomial, so every method accepts it."""
-    return OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], -x[0] + u[0]),
-               running_cost=lambda t, x, u: x[0] ** 2 + x[1] ** 2 + u[0] ** 2,
-               t_final=1.0, x_initial=[1.0, 0.0], x_final=[None, None], name="oscillator")
+    return OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[1], -x[0] + u[0]),
+        running_cost=lambda t, x, u: x[0] ** 2 + x[1] ** 2 + u[0] ** 2,
+        t_final=1.0,
+        x_initial=[1.0, 0.0],
+        x_final=[None, None],
+        name="oscillator",
+    )
 
 
 @pytest.fixture(scope="module", params=ALL)

@@ -57,15 +57,27 @@ def cost_errors(problem, method, counts, **options):
     return np.array(errs)
 
 
-@pytest.mark.parametrize("method", [
-    "lgl", "lg", "lgr",
-    pytest.param("cgl", marks=pytest.mark.xfail(strict=True, reason=(
-        "CGL collocation with Clenshaw-Curtis weights converges only algebraically here: "
-        "its KKT conditions discretise the costate equation with the weighted adjoint "
-        "-(w_i/w_j) D_ij, which for Clenshaw-Curtis weights is not a consistent "
-        "differentiation matrix (summation by parts fails), so the control error "
-        "oscillates and decays like N^-2 (2.9e-4 at N=20, 6.5e-5 at N=40); see the report"))),
-])
+@pytest.mark.parametrize(
+    "method",
+    [
+        "lgl",
+        "lg",
+        "lgr",
+        pytest.param(
+            "cgl",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason=(
+                    "CGL collocation with Clenshaw-Curtis weights converges only algebraically here: "
+                    "its KKT conditions discretise the costate equation with the weighted adjoint "
+                    "-(w_i/w_j) D_ij, which for Clenshaw-Curtis weights is not a consistent "
+                    "differentiation matrix (summation by parts fails), so the control error "
+                    "oscillates and decays like N^-2 (2.9e-4 at N=20, 6.5e-5 at N=40); see the report"
+                ),
+            ),
+        ),
+    ],
+)
 def test_pseudospectral_error_falls_geometrically(smooth, method):
     counts = np.arange(3, 9)
     e = cost_errors(smooth, method, counts)

@@ -20,9 +20,15 @@ ALL = methods.available_methods()
 
 def di(**changes):
     """Keyword arguments of a valid double-integrator OCP, with ``changes`` applied."""
-    kw = dict(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
-              running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0,
-              x_initial=[0.0, 0.0], x_final=[1.0, 0.0])
+    kw = dict(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+    )
     kw.update(changes)
     return kw
 
@@ -30,37 +36,40 @@ def di(**changes):
 # -- OCP construction ------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("changes, field", [
-    (dict(x_initial=[0.0]), r"`x_initial` must have length 2, got 1"),
-    (dict(x_initial=[0.0, 0.0, 0.0]), r"`x_initial` must have length 2, got 3"),
-    (dict(x_initial=0.0), r"`x_initial` must be a sequence"),
-    (dict(x_final=[float("nan"), 0.0]), r"`x_final\[0\]` must be finite"),
-    (dict(x_final=[1.0, float("inf")]), r"`x_final\[1\]` must be finite"),
-    (dict(x_initial=[0.0, "a"]), r"`x_initial\[1\]` must be a number"),
-    (dict(t_final=0.0), r"`t_final` must be a positive"),
-    (dict(t_final=-1.0), r"`t_final` must be a positive"),
-    (dict(t_final=float("nan")), r"`t_final` must be a positive"),
-    (dict(t_final=None), r"`t_final_bounds` is required"),
-    (dict(t_final=None, t_final_bounds=(2.0, 1.0)), r"`t_final_bounds`: lower bound 2.0 > upper bound 1.0"),
-    (dict(t_final=None, t_final_bounds=(0.0, 1.0)), r"`t_final_bounds\[0\]` must be a positive"),
-    (dict(t_final=None, t_final_bounds=(1.0, 2.0), t_final_guess=3.0), r"`t_final_guess`"),
-    (dict(u_bounds=([1.0], [-1.0])), r"`u_bounds`: lower bound 1.0 > upper bound -1.0 at index 0"),
-    (dict(u_bounds=([-1.0, 0.0], [1.0, 1.0])), r"`u_bounds\[0\]` must have length 1"),
-    (dict(u_bounds=[-1.0]), r"`u_bounds` must be a pair"),
-    (dict(x_bounds=([0.0, 0.0], [0.5, 1.0])), r"`x_final\[0\]` = 1.0 lies outside `x_bounds`"),
-    (dict(dynamics="not a function"), r"`dynamics` must be callable"),
-    (dict(dynamics=None), r"`dynamics` must be callable"),
-    (dict(running_cost=3.0), r"`running_cost` must be callable"),
-    (dict(terminal_cost="tf"), r"`terminal_cost` must be callable"),
-    (dict(path_constraints=1), r"`path_constraints` must be callable"),
-    (dict(running_cost=None), r"`running_cost` and `terminal_cost` are both None"),
-    (dict(n_x=0), r"`n_x` must be an integer >= 1"),
-    (dict(n_u=-1), r"`n_u` must be an integer >= 0"),
-    (dict(n_x=2.0), r"`n_x` must be an integer"),
-    (dict(state_names=["a"]), r"`state_names` must have length 2"),
-    (dict(parameters={"c": float("nan")}), r"`parameters\['c'\]` must be finite"),
-    (dict(invariants={"h": 1.0}), r"`invariants\['h'\]` must be callable"),
-])
+@pytest.mark.parametrize(
+    "changes, field",
+    [
+        (dict(x_initial=[0.0]), r"`x_initial` must have length 2, got 1"),
+        (dict(x_initial=[0.0, 0.0, 0.0]), r"`x_initial` must have length 2, got 3"),
+        (dict(x_initial=0.0), r"`x_initial` must be a sequence"),
+        (dict(x_final=[float("nan"), 0.0]), r"`x_final\[0\]` must be finite"),
+        (dict(x_final=[1.0, float("inf")]), r"`x_final\[1\]` must be finite"),
+        (dict(x_initial=[0.0, "a"]), r"`x_initial\[1\]` must be a number"),
+        (dict(t_final=0.0), r"`t_final` must be a positive"),
+        (dict(t_final=-1.0), r"`t_final` must be a positive"),
+        (dict(t_final=float("nan")), r"`t_final` must be a positive"),
+        (dict(t_final=None), r"`t_final_bounds` is required"),
+        (dict(t_final=None, t_final_bounds=(2.0, 1.0)), r"`t_final_bounds`: lower bound 2.0 > upper bound 1.0"),
+        (dict(t_final=None, t_final_bounds=(0.0, 1.0)), r"`t_final_bounds\[0\]` must be a positive"),
+        (dict(t_final=None, t_final_bounds=(1.0, 2.0), t_final_guess=3.0), r"`t_final_guess`"),
+        (dict(u_bounds=([1.0], [-1.0])), r"`u_bounds`: lower bound 1.0 > upper bound -1.0 at index 0"),
+        (dict(u_bounds=([-1.0, 0.0], [1.0, 1.0])), r"`u_bounds\[0\]` must have length 1"),
+        (dict(u_bounds=[-1.0]), r"`u_bounds` must be a pair"),
+        (dict(x_bounds=([0.0, 0.0], [0.5, 1.0])), r"`x_final\[0\]` = 1.0 lies outside `x_bounds`"),
+        (dict(dynamics="not a function"), r"`dynamics` must be callable"),
+        (dict(dynamics=None), r"`dynamics` must be callable"),
+        (dict(running_cost=3.0), r"`running_cost` must be callable"),
+        (dict(terminal_cost="tf"), r"`terminal_cost` must be callable"),
+        (dict(path_constraints=1), r"`path_constraints` must be callable"),
+        (dict(running_cost=None), r"`running_cost` and `terminal_cost` are both None"),
+        (dict(n_x=0), r"`n_x` must be an integer >= 1"),
+        (dict(n_u=-1), r"`n_u` must be an integer >= 0"),
+        (dict(n_x=2.0), r"`n_x` must be an integer"),
+        (dict(state_names=["a"]), r"`state_names` must have length 2"),
+        (dict(parameters={"c": float("nan")}), r"`parameters\['c'\]` must be finite"),
+        (dict(invariants={"h": 1.0}), r"`invariants\['h'\]` must be callable"),
+    ],
+)
 def test_ocp_validation_names_the_field(changes, field):
     with pytest.raises(ValueError, match=field):
         OCP(**di(**changes))
@@ -73,8 +82,13 @@ def test_replace_unknown_field_is_named():
 
 
 def test_replace_unknown_parameter_is_named():
-    ocp = OCP(**di(dynamics=lambda t, x, u, p: ca.vertcat(x[1], u[0]),
-                   running_cost=lambda t, x, u, p: p["c"] * u[0] ** 2, parameters={"c": 1.0}))
+    ocp = OCP(
+        **di(
+            dynamics=lambda t, x, u, p: ca.vertcat(x[1], u[0]),
+            running_cost=lambda t, x, u, p: p["c"] * u[0] ** 2,
+            parameters={"c": 1.0},
+        )
+    )
     with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['d'\]; this OCP has \['c'\]"):
         ocp.replace(parameters={"d": 2.0})
 
@@ -111,9 +125,10 @@ def test_unknown_option_lists_the_valid_ones(method):
 
 
 @pytest.mark.parametrize("method", ALL)
-@pytest.mark.parametrize("option, value", [("tol", 0.0), ("tol", 2.0), ("max_iter", 0),
-                                           ("verify_tol", -1e-6), ("deviation_tol", 0.0),
-                                           ("verify", "yes")])
+@pytest.mark.parametrize(
+    "option, value",
+    [("tol", 0.0), ("tol", 2.0), ("max_iter", 0), ("verify_tol", -1e-6), ("deviation_tol", 0.0), ("verify", "yes")],
+)
 def test_common_option_values_are_checked(method, option, value):
     assert option in methods.get_method(method).options, f"{method!r} lacks the common option `{option}`"
     ocp, _ = double_integrator()
@@ -181,16 +196,19 @@ def test_running_cost_that_is_not_scalar_is_named():
 # -- guesses -------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("guess, message", [
-    (42, r"`guess` must be a Solution, a pair of callables"),
-    ("lgl", r"`guess` must be a Solution, a pair of callables"),
-    ((lambda t: t,), r"`guess` must be a Solution, a pair of callables"),
-    ({"x": None, "v": None}, r"`guess` has unknown key\(s\) \['v'\]"),
-    ((1.0, None), r"`guess` x must be callable"),
-    ((None, "u"), r"`guess` u must be callable"),
-    ((lambda t: [0.0, 0.0, 0.0], None), r"`guess` x\(t\) must return 2 values per time"),
-    ((None, lambda t: [0.0, 0.0]), r"`guess` u\(t\) must return 1 values per time"),
-])
+@pytest.mark.parametrize(
+    "guess, message",
+    [
+        (42, r"`guess` must be a Solution, a pair of callables"),
+        ("lgl", r"`guess` must be a Solution, a pair of callables"),
+        ((lambda t: t,), r"`guess` must be a Solution, a pair of callables"),
+        ({"x": None, "v": None}, r"`guess` has unknown key\(s\) \['v'\]"),
+        ((1.0, None), r"`guess` x must be callable"),
+        ((None, "u"), r"`guess` u must be callable"),
+        ((lambda t: [0.0, 0.0, 0.0], None), r"`guess` x\(t\) must return 2 values per time"),
+        ((None, lambda t: [0.0, 0.0]), r"`guess` u\(t\) must return 1 values per time"),
+    ],
+)
 def test_malformed_guess_is_named(guess, message):
     ocp, _ = double_integrator()
     with pytest.raises(ValueError, match=message):
@@ -215,9 +233,13 @@ def test_infeasible_problem_returns_a_failed_status(method):
     sol = solve(infeasible_problem(), method=method, nodes=8, max_iter=200)
     assert sol.success is False
     assert sol.status != "Solve_Succeeded"
-    assert sol.status in {"Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded",
-                          "Restoration_Failed", "Search_Direction_Becomes_Too_Small",
-                          "Error_In_Step_Computation"}
+    assert sol.status in {
+        "Infeasible_Problem_Detected",
+        "Maximum_Iterations_Exceeded",
+        "Restoration_Failed",
+        "Search_Direction_Becomes_Too_Small",
+        "Error_In_Step_Computation",
+    }
     assert sol.verified is False
     # The result is still a full Solution that reports how far off it is.
     assert sol.x.shape[1] == 1 and sol.verification is not None
@@ -228,8 +250,7 @@ def test_iteration_limit_returns_the_ipopt_status():
     ocp, _ = double_integrator()
     # A nonlinear problem that needs several iterations, cut at one.
     ocp = ocp.replace(u_bounds=([-7.0], [7.0]))
-    sol = solve(ocp.replace(t_final=1.0), method="lgl", nodes=8, max_iter=1,
-                guess=(None, lambda t: 7.0 + 0 * t))
+    sol = solve(ocp.replace(t_final=1.0), method="lgl", nodes=8, max_iter=1, guess=(None, lambda t: 7.0 + 0 * t))
     assert sol.success is False
     assert sol.status == "Maximum_Iterations_Exceeded"
     assert sol.stats["iterations"] == 1

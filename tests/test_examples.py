@@ -17,15 +17,22 @@ EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.py") if not p.name.star
 
 def _run(script: Path, out: Path) -> str:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
-    proc = subprocess.run([sys.executable, str(script), str(out)], cwd=out, env=env, capture_output=True,
-                          text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(script), str(out)], cwd=out, env=env, capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     return proc.stdout
 
 
 def test_every_example_is_tested():
-    assert {p.stem for p in EXAMPLES} == {"custom_ocp", "sweep_study", "read_results", "plot_solution", "multiphase",
-                                          "first_hour"}
+    assert {p.stem for p in EXAMPLES} == {
+        "custom_ocp",
+        "sweep_study",
+        "read_results",
+        "plot_solution",
+        "multiphase",
+        "first_hour",
+    }
 
 
 def test_custom_ocp_finds_the_known_optimum(tmp_path):
@@ -33,7 +40,7 @@ def test_custom_ocp_finds_the_known_optimum(tmp_path):
     gaps = [float(g) for g in re.findall(r"J - J\* = (\S+),", text)]
     assert len(gaps) == 2
     assert abs(gaps[0]) < 1e-8  # lgl: exact for this polynomial optimum
-    assert 0 < gaps[1] < 0.1    # trapezoid: above J*, by O(h^2)
+    assert 0 < gaps[1] < 0.1  # trapezoid: above J*, by O(h^2)
 
 
 def test_multiphase_finds_the_bang_bang_switch(tmp_path):

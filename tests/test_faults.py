@@ -53,15 +53,18 @@ def study_file(d: Path, name="tiny", timeout=120, repeats=2, text=None) -> Path:
 
 
 def cli(*args, timeout=240, prefix=(), **kw):
-    return subprocess.run([*prefix, *CLI, *map(str, args)], env=ENV, capture_output=True, text=True,
-                          timeout=timeout, **kw)
+    return subprocess.run(
+        [*prefix, *CLI, *map(str, args)], env=ENV, capture_output=True, text=True, timeout=timeout, **kw
+    )
 
 
 def cli_many(*commands, timeout=240):
     """Run independent CLI commands at once (bad inputs: most of their time is the
     start-up); their CompletedProcess, in order."""
-    procs = [subprocess.Popen([*CLI, *map(str, c)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True) for c in commands]
+    procs = [
+        subprocess.Popen([*CLI, *map(str, c)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for c in commands
+    ]
     out = []
     for proc in procs:
         stdout, stderr = proc.communicate(timeout=timeout)
@@ -70,8 +73,14 @@ def cli_many(*commands, timeout=240):
 
 
 def start(*args):
-    return subprocess.Popen([*CLI, *map(str, args)], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    return subprocess.Popen(
+        [*CLI, *map(str, args)],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def records(store: Path, name="tiny") -> dict:
@@ -166,8 +175,13 @@ def test_corrupt_and_empty_records_are_moved_aside_and_recomputed(tmp_path, refe
     p, store = study_file(tmp_path), tmp_path / "store"
     shutil.copytree(reference.store, store)
     cases = sorted((store / "tiny" / "cases").glob("*.json"))
-    bad = {cases[0]: b"{}", cases[1]: b"[]", cases[2]: b"null", cases[3]: cases[3].read_bytes()[:40],
-           cases[4]: b"\xff\xfe garbage"}
+    bad = {
+        cases[0]: b"{}",
+        cases[1]: b"[]",
+        cases[2]: b"null",
+        cases[3]: cases[3].read_bytes()[:40],
+        cases[4]: b"\xff\xfe garbage",
+    }
     for f, data in bad.items():
         f.write_bytes(data)
     wrong_key = json.loads(cases[5].read_text())
@@ -189,8 +203,9 @@ def test_corrupt_and_empty_records_are_moved_aside_and_recomputed(tmp_path, refe
 
 def test_store_files_respect_the_umask_and_temporaries_of_live_writers_stay(tmp_path):
     st = Store(tmp_path, "s")
-    st.write_case("k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0},
-                  {"t": np.arange(3.0)})
+    st.write_case(
+        "k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0}, {"t": np.arange(3.0)}
+    )
     umask = os.umask(0)
     os.umask(umask)
     for f in (st.cases_dir / f"{'k' * 20}.json", st.traj_dir / f"{'k' * 20}.npz"):
@@ -199,8 +214,9 @@ def test_store_files_respect_the_umask_and_temporaries_of_live_writers_stay(tmp_
 
     live = _temp_name(st.cases_dir / "a.json")
     live.write_text("being written")
-    dead_pid = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
-                              text=True).stdout.strip()
+    dead_pid = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
     dead = Path(str(live).replace(f".{os.getpid()}.", f".{dead_pid}."))
     dead.write_text("left by a killed run")
     assert st.clean_temporaries() == 1
@@ -310,8 +326,14 @@ def test_lock_files_are_removed_by_their_holder_and_those_of_dead_holders_cleane
     c.release("k")
     assert not lock.exists()
     dead = a.locks_dir / "dead.lock"  # a process killed while it held a lock leaves the file
-    subprocess.run([sys.executable, "-c", f"import fcntl, os; fd = os.open({str(dead)!r}, os.O_RDWR | os.O_CREAT);"
-                    " fcntl.flock(fd, fcntl.LOCK_EX); os.kill(os.getpid(), 9)"])
+    subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            f"import fcntl, os; fd = os.open({str(dead)!r}, os.O_RDWR | os.O_CREAT);"
+            " fcntl.flock(fd, fcntl.LOCK_EX); os.kill(os.getpid(), 9)",
+        ]
+    )
     assert dead.exists()
     a.claim("live")
     assert a.clean_stale_locks() == 1
@@ -327,9 +349,24 @@ def dask_scheduler(tmp_path_factory):
     """One real scheduler for the module's Dask tests (each test starts its own workers)."""
     pytest.importorskip("distributed")
     sched_file = tmp_path_factory.mktemp("dask") / "scheduler.json"
-    proc = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                             "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
-                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(sched_file),
+        ],
+        env=ENV,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline, address = time.time() + 60, None
     while address is None and time.time() < deadline:
         # The scheduler creates the file before it writes it: wait until it parses.
@@ -351,9 +388,22 @@ def dask_cluster(dask_scheduler):
     procs = []
 
     def add_worker(nanny=False):
-        w = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", dask_scheduler, "--nthreads",
-                              "1", *([] if nanny else ["--no-nanny"]), "--no-dashboard"], env=ENV,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        w = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_worker",
+                dask_scheduler,
+                "--nthreads",
+                "1",
+                *([] if nanny else ["--no-nanny"]),
+                "--no-dashboard",
+            ],
+            env=ENV,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         procs.append(w)
         return w
 
@@ -370,8 +420,10 @@ def test_dask_streams_cases_so_a_killed_cli_keeps_them(tmp_path, reference, dask
     # One chain (a warm-started sweep) on one worker: before streaming, nothing came
     # back until the whole chain ended. (A sweep's cases are final after its backward
     # pass, so they may all arrive before the kill; none may be lost.)
-    p = study_file(tmp_path, text=STUDY.format(name="tiny", timeout=120, repeats=2)
-                   .replace("continuation = false", "continuation = true"))
+    p = study_file(
+        tmp_path,
+        text=STUDY.format(name="tiny", timeout=120, repeats=2).replace("continuation = false", "continuation = true"),
+    )
     store = tmp_path / "store"
     proc = start("run", p, "--store", store, "--scheduler", address, "--quiet", "--cluster-timeout", "60")
     wait_for_records(store, 2, proc)
@@ -412,8 +464,9 @@ def test_dask_cluster_that_loses_every_worker_is_a_clear_error(tmp_path, dask_cl
 
 
 def test_unreachable_scheduler_is_one_line(tmp_path):
-    line = one_line_error(cli("run", study_file(tmp_path), "--scheduler", "tcp://127.0.0.1:9",
-                              "--cluster-timeout", "2", "--quiet"))
+    line = one_line_error(
+        cli("run", study_file(tmp_path), "--scheduler", "tcp://127.0.0.1:9", "--cluster-timeout", "2", "--quiet")
+    )
     assert "cannot reach the Dask scheduler" in line
 
 
@@ -445,10 +498,14 @@ def test_repeats_is_in_the_key_and_failed_cases_are_retried(tmp_path):
 
 def test_ipopt_table_in_a_study_file_and_an_unknown_ipopt_option_is_refused(tmp_path):
     p, store = study_file(tmp_path), tmp_path / "store"
-    bad = study_file(tmp_path, name="bad", text=STUDY.format(name="bad", timeout=60, repeats=1).replace(
-        "print_level = 0", "no_such_ipopt_option = 1"))
-    ok, res = cli_many(*[("run", f, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02")
-                         for f in (p, bad)])
+    bad = study_file(
+        tmp_path,
+        name="bad",
+        text=STUDY.format(name="bad", timeout=60, repeats=1).replace("print_level = 0", "no_such_ipopt_option = 1"),
+    )
+    ok, res = cli_many(
+        *[("run", f, "--store", store, "--workers", "1", "--quiet", "--only", "p0/*/P0=0.02") for f in (p, bad)]
+    )
     assert ok.returncode == 0, ok.stderr
     assert [s for _, _, s in records(store).values()] == ["Solve_Succeeded"]
     # An option IPOPT does not have is refused before any work (methods.ipopt_options),
@@ -506,8 +563,9 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
 
     study = load_study(study_file(tmp_path, timeout=0.5))
     case = study.cases[0]
-    stuck = subprocess.Popen([sys.executable, "-c", "import signal, time; signal.signal(signal.SIGALRM, "
-                              "signal.SIG_IGN); time.sleep(600)"])
+    stuck = subprocess.Popen(
+        [sys.executable, "-c", "import signal, time; signal.signal(signal.SIGALRM, signal.SIG_IGN); time.sleep(600)"]
+    )
 
     class Progress:
         def update(self, case_id, outcome):
@@ -515,8 +573,9 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
 
     st, done, progress = Store(tmp_path / "store", study.name), set(), Progress()
     running = {case.chain: (case.case_id, stuck.pid, time.monotonic() - 10.0)}
-    _stop_overdue(running, done, {case.case_id: case}, 3.0, st.write_case, study.case_timeout_s,
-                  versions()["hopstudy"], progress)
+    _stop_overdue(
+        running, done, {case.case_id: case}, 3.0, st.write_case, study.case_timeout_s, versions()["hopstudy"], progress
+    )
     assert stuck.wait(timeout=10) == -signal.SIGKILL
     row = st.load(case.key(versions()["hopstudy"]))
     assert row["status"] == "timeout" and not row["verified"] and done == {case.case_id}
@@ -538,15 +597,25 @@ def test_a_study_name_that_would_leave_its_folder_is_refused(tmp_path):
 
 
 def test_size_limits_are_checked_before_any_work(tmp_path):
-    huge = study_file(tmp_path, name="huge", text=STUDY.format(name="huge", timeout=60, repeats=1).replace(
-        "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "{ start = 0, stop = 1, num = 10000000 }"))
+    huge = study_file(
+        tmp_path,
+        name="huge",
+        text=STUDY.format(name="huge", timeout=60, repeats=1).replace(
+            "[0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035]", "{ start = 0, stop = 1, num = 10000000 }"
+        ),
+    )
     p = study_file(tmp_path)
-    sweep, cases, zero, cluster, mesh = map(one_line_error, cli_many(
-        ("run", huge, "--store", tmp_path / "store"),
-        ("run", p, "--store", tmp_path / "store", "--max-cases", "4"),
-        ("run", p, "--max-cases", "0"),
-        ("run", p, "--cluster-timeout", "-1"),
-        ("solve", "seed-umax15", "--nodes", "100000"), timeout=60))
+    sweep, cases, zero, cluster, mesh = map(
+        one_line_error,
+        cli_many(
+            ("run", huge, "--store", tmp_path / "store"),
+            ("run", p, "--store", tmp_path / "store", "--max-cases", "4"),
+            ("run", p, "--max-cases", "0"),
+            ("run", p, "--cluster-timeout", "-1"),
+            ("solve", "seed-umax15", "--nodes", "100000"),
+            timeout=60,
+        ),
+    )
     assert "num" in sweep and "--max-cases" in sweep
     assert "8 cases" in cases and "--max-cases" in cases
     assert "`max_cases`" in zero and "`cluster_timeout_s`" in cluster
@@ -560,12 +629,16 @@ def test_bad_files_and_folders_are_one_line_errors(tmp_path):
     a_file.write_text("")
     latin1 = tmp_path / "latin1.toml"
     latin1.write_bytes(b"[study]\nname = 'caf\xe9'\n")
-    store, out, plot, nan, utf8 = map(one_line_error, cli_many(
-        ("run", p, "--store", a_file, "--quiet"),
-        ("report", p, "--out", a_file, "--store", tmp_path / "s"),
-        ("solve", "seed-umax15", "--nodes", "12", "--plot", tmp_path / "no" / "x.png"),
-        ("solve", "seed-umax15", "--set", "params.lS1=1e308"),
-        ("run", latin1)))
+    store, out, plot, nan, utf8 = map(
+        one_line_error,
+        cli_many(
+            ("run", p, "--store", a_file, "--quiet"),
+            ("report", p, "--out", a_file, "--store", tmp_path / "s"),
+            ("solve", "seed-umax15", "--nodes", "12", "--plot", tmp_path / "no" / "x.png"),
+            ("solve", "seed-umax15", "--set", "params.lS1=1e308"),
+            ("run", latin1),
+        ),
+    )
     assert "is a file" in store and "is a file" in out
     assert "no folder" in plot  # refused before the solve, so no result is lost
     assert "dynamics are not finite" in nan  # was "SVD did not converge", a traceback
@@ -630,8 +703,9 @@ def test_read_only_store(tmp_path, reference):
 def test_a_killed_report_build_leaves_no_stage_folder(tmp_path):
     from reports.build import _HOST, _clean_stale_stages
 
-    dead_pid = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
-                              text=True).stdout.strip()
+    dead_pid = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    ).stdout.strip()
     stale = tmp_path / f".mixed-stage-{_HOST}-{dead_pid}-abc123"
     live = tmp_path / f".mixed-stage-{_HOST}-{os.getpid()}-def456"
     for d in (stale, live):

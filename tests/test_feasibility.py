@@ -21,7 +21,12 @@ from hopmodel import dynamics, flight_ocp, paper_scenario
 from methods import OCP, solve
 from studies import feasibility
 from studies.feasibility import (
-    control_bound, flight_time_window, min_control_bound, min_max_control_ocp, solve_min_max, time_window,
+    control_bound,
+    flight_time_window,
+    min_control_bound,
+    min_max_control_ocp,
+    solve_min_max,
+    time_window,
 )
 
 SEED = paper_scenario("seed")
@@ -41,8 +46,17 @@ def _energy(t, x, u):
 
 
 def _double_integrator(T=1.0, d=1.0, u_max=math.inf):
-    return OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=T,
-               x_initial=[0.0, 0.0], x_final=[d, 0.0], u_bounds=([-u_max], [u_max]), name="di")
+    return OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_energy,
+        t_final=T,
+        x_initial=[0.0, 0.0],
+        x_final=[d, 0.0],
+        u_bounds=([-u_max], [u_max]),
+        name="di",
+    )
 
 
 def test_min_max_ocp_structure():
@@ -82,8 +96,15 @@ def test_min_max_formulations_agree_on_double_integrator():
 
 def test_min_max_unreachable_target_is_infeasible_not_an_error():
     # x' = 1 reaches 1 at t = 1, never 2, whatever the control.
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: 1 + 0 * u[0], running_cost=_energy, t_final=1.0,
-              x_initial=[0.0], x_final=[2.0])
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: 1 + 0 * u[0],
+        running_cost=_energy,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[2.0],
+    )
     r = control_bound(ocp, "lgl", nodes=5, segments=2)
     assert r.success is False and r.u_max is None
     assert r.status and r.status != "Solve_Succeeded"
@@ -106,8 +127,17 @@ def test_time_window_minimum_time_is_exact_where_the_switch_falls_between_breaks
     # T_min = sqrt(4.5) - 0.5 = 1.62132 s. The switch (at 0.346 T) falls between the
     # 16 segments' breaks, so LGL's minimum time does not verify; the exact solve (LGR,
     # free knots) places it.
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=1.0,
-              x_initial=[0.0, 0.5], x_final=[1.0, 0.0], u_bounds=([-1.0], [1.0]), name="di-moving")
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_energy,
+        t_final=1.0,
+        x_initial=[0.0, 0.5],
+        x_final=[1.0, 0.0],
+        u_bounds=([-1.0], [1.0]),
+        name="di-moving",
+    )
     T_star, t1 = math.sqrt(4.5) - 0.5, (math.sqrt(4.5) - 1.0) / 2.0
     w = time_window(ocp, "lgl", T_cap=10.0)
     m = w.statuses["min"]
@@ -361,48 +391,54 @@ def no_solve(monkeypatch):
     monkeypatch.setattr(methods, "solve", boom)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"scenario": "seed"}, "`scenario` must be a hopmodel.Scenario"),
-    ({"nodes": 1}, "`nodes` must be an integer >= 2"),
-    ({"nodes": 2.5}, "`nodes` must be an integer >= 2"),
-    ({"nodes": True}, "`nodes` must be an integer >= 2"),
-    ({"margin": 0.0}, "`margin` must be a number in \\(0, 0.5\\)"),
-    ({"margin": 0.5}, "`margin`"),
-    ({"margin": float("nan")}, "`margin`"),
-    ({"method": "nope"}, "unknown method 'nope'"),
-    ({"method": "indirect"}, "direct method"),
-    ({"bogus": 1}, "unknown option"),
-    ({"tol": -1.0}, "option `tol`"),
-    ({"formulation": "box"}, "`formulation`"),
-    ({"guess": None}, "`guess`"),
-    ({"global_search": "yes"}, "`global_search`"),
-    ({"multistart": 0.5}, "`multistart`"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"scenario": "seed"}, "`scenario` must be a hopmodel.Scenario"),
+        ({"nodes": 1}, "`nodes` must be an integer >= 2"),
+        ({"nodes": 2.5}, "`nodes` must be an integer >= 2"),
+        ({"nodes": True}, "`nodes` must be an integer >= 2"),
+        ({"margin": 0.0}, "`margin` must be a number in \\(0, 0.5\\)"),
+        ({"margin": 0.5}, "`margin`"),
+        ({"margin": float("nan")}, "`margin`"),
+        ({"method": "nope"}, "unknown method 'nope'"),
+        ({"method": "indirect"}, "direct method"),
+        ({"bogus": 1}, "unknown option"),
+        ({"tol": -1.0}, "option `tol`"),
+        ({"formulation": "box"}, "`formulation`"),
+        ({"guess": None}, "`guess`"),
+        ({"global_search": "yes"}, "`global_search`"),
+        ({"multistart": 0.5}, "`multistart`"),
+    ],
+)
 def test_min_control_bound_validation(no_solve, kwargs, match):
     kwargs = {"scenario": SEED, **kwargs}
     with pytest.raises(ValueError, match=match):
         min_control_bound(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"scenario": 3}, "`scenario` must be a hopmodel.Scenario"),
-    ({"scenario": SEED.replace(toe_clearance=True)}, "toe_clearance"),
-    ({"nodes": 0}, "`nodes`"),
-    ({"T_cap": 0.0}, "`T_cap` must be a positive finite number"),
-    ({"T_cap": -1.0}, "`T_cap`"),
-    ({"T_cap": float("inf")}, "`T_cap`"),
-    ({"T_cap": float("nan")}, "`T_cap`"),
-    ({"T_lo": 0.0}, "`T_lo`"),
-    ({"T_lo": 20.0}, "`T_lo` must be < `T_cap`"),
-    ({"method": "nope"}, "unknown method"),
-    ({"segments": 0}, "option `segments`"),
-    ({"global_search": -1}, "`global_search`"),
-    ({"global_search": 1.5}, "`global_search`"),
-    ({"multistart": -1}, "`multistart`"),
-    ({"seed": True}, "`seed`"),
-    ({"exact_method": "indirect"}, "`exact_method` must be a direct method with an adaptive mesh"),
-    ({"exact_method": "nope"}, "unknown method"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"scenario": 3}, "`scenario` must be a hopmodel.Scenario"),
+        ({"scenario": SEED.replace(toe_clearance=True)}, "toe_clearance"),
+        ({"nodes": 0}, "`nodes`"),
+        ({"T_cap": 0.0}, "`T_cap` must be a positive finite number"),
+        ({"T_cap": -1.0}, "`T_cap`"),
+        ({"T_cap": float("inf")}, "`T_cap`"),
+        ({"T_cap": float("nan")}, "`T_cap`"),
+        ({"T_lo": 0.0}, "`T_lo`"),
+        ({"T_lo": 20.0}, "`T_lo` must be < `T_cap`"),
+        ({"method": "nope"}, "unknown method"),
+        ({"segments": 0}, "option `segments`"),
+        ({"global_search": -1}, "`global_search`"),
+        ({"global_search": 1.5}, "`global_search`"),
+        ({"multistart": -1}, "`multistart`"),
+        ({"seed": True}, "`seed`"),
+        ({"exact_method": "indirect"}, "`exact_method` must be a direct method with an adaptive mesh"),
+        ({"exact_method": "nope"}, "unknown method"),
+    ],
+)
 def test_flight_time_window_validation(no_solve, kwargs, match):
     kwargs = {"scenario": SEED, **kwargs}
     with pytest.raises(ValueError, match=match):
@@ -413,7 +449,8 @@ def test_generic_validation(no_solve):
     with pytest.raises(ValueError, match="`ocp` must be a methods.OCP"):
         control_bound("di")
     with pytest.raises(ValueError, match="no controls"):
-        min_max_control_ocp(OCP(n_x=1, n_u=0, dynamics=lambda t, x, u: -x[0],
-                                terminal_cost=lambda tf, xf: xf[0], x_initial=[1.0]))
+        min_max_control_ocp(
+            OCP(n_x=1, n_u=0, dynamics=lambda t, x, u: -x[0], terminal_cost=lambda tf, xf: xf[0], x_initial=[1.0])
+        )
     with pytest.raises(ValueError, match="`sense`"):
         feasibility.time_extremal_ocp(_double_integrator(), "longest", (0.1, 1.0))

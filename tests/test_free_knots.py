@@ -36,8 +36,15 @@ def test_a_free_knot_finds_the_switch_by_hand(method):
     """``knots="free"``: a break misplaced at 0.4 of the horizon moves to the switch (half
     of it), and the two arcs are exact, so t_f = 2 to the solver's precision; the same
     fixed break is 2e-3 off or worse."""
-    sol = solve(min_time(), method=method, nodes=8, segments=[0.0, 0.4, 1.0], knots="free",
-                control_bounds_between=True, tol=1e-10)
+    sol = solve(
+        min_time(),
+        method=method,
+        nodes=8,
+        segments=[0.0, 0.4, 1.0],
+        knots="free",
+        control_bounds_between=True,
+        tol=1e-10,
+    )
     assert sol.verified, sol.verification.message
     assert abs(sol.t_final - 2.0) < 1e-8
     assert sol.extras["knots"] == pytest.approx([0.5], abs=1e-8)
@@ -171,8 +178,9 @@ def test_the_loop_stops_before_a_mesh_over_its_node_limit():
     assert free.stats["mesh_outcome"] == "converged" and abs(free.t_final - 2.0) < 1e-8
     grown = free.stats["mesh_history"][-1]["total_nodes"]
     assert grown > 10
-    capped = solve(min_time(), method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free",
-                   mesh_max_total_nodes=grown - 1)
+    capped = solve(
+        min_time(), method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-9, knots="free", mesh_max_total_nodes=grown - 1
+    )
     assert capped.stats["mesh_outcome"] == "node-limit", capped.stats["mesh_status"]
     assert all(step["total_nodes"] <= grown - 1 for step in capped.stats["mesh_history"])
     assert f"mesh_max_total_nodes {grown - 1}" in capped.stats["mesh_status"]

@@ -19,8 +19,11 @@ def umax15():
     # nodes and misses xT with the clipped control (tests/test_trust.py), so adaptive.
     sc = paper_scenario("seed").replace(u_max=15)
     ocp = flight_ocp(sc)
-    return (sc, solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive"),
-            solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-9))
+    return (
+        sc,
+        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive"),
+        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-9),
+    )
 
 
 def test_seed_umax15_solves_and_verifies(umax15):
@@ -53,8 +56,7 @@ def test_seed_is_a_failed_result_not_an_exception():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "hopstudy", *args], capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-m", "hopstudy", *args], capture_output=True, text=True, timeout=300)
 
 
 def test_cli_seed_exits_1_and_says_why():
@@ -77,20 +79,23 @@ def test_cli_verified_solve_json_and_plot(tmp_path):
     assert rec["verification"]["terminal_error"] < 1e-6
 
 
-@pytest.mark.parametrize("args, field", [
-    (["--set", "bogus=1"], "bogus"),
-    (["--set", "u_max=0"], "`u_max`"),
-    (["--set", "u_max=-3"], "`u_max`"),
-    (["--set", "T=-1"], "`T`"),
-    (["--set", "P0=nan"], "`P0`"),
-    (["--set", "x0_deg=1,2"], "`x0_deg`"),
-    (["--set", "params.m9=1"], "params.m9"),
-    (["--set", "u_max"], "KEY=VALUE"),
-    (["--method", "nope"], "nope"),
-    (["--option", "bogus=1"], "bogus"),
-    (["--nodes", "1"], "`nodes`"),
-    (["--segments", "0"], "`segments`"),
-])
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        (["--set", "bogus=1"], "bogus"),
+        (["--set", "u_max=0"], "`u_max`"),
+        (["--set", "u_max=-3"], "`u_max`"),
+        (["--set", "T=-1"], "`T`"),
+        (["--set", "P0=nan"], "`P0`"),
+        (["--set", "x0_deg=1,2"], "`x0_deg`"),
+        (["--set", "params.m9=1"], "params.m9"),
+        (["--set", "u_max"], "KEY=VALUE"),
+        (["--method", "nope"], "nope"),
+        (["--option", "bogus=1"], "bogus"),
+        (["--nodes", "1"], "`nodes`"),
+        (["--segments", "0"], "`segments`"),
+    ],
+)
 def test_cli_bad_input_exits_2_naming_the_field(args, field, capsys):
     assert main(["solve", "seed", *args]) == 2
     err = capsys.readouterr().err

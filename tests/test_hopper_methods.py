@@ -13,8 +13,12 @@ from methods import available_methods, solve
 # indirect solution are lgl 2e-5, lg 3e-6, lgr 8e-6, cgl 4e-5, hermite-simpson 1e-6,
 # trapezoid 2e-4, multiple-shooting 4e-4.
 FINEST = {
-    "lgl": {"nodes": 40}, "lg": {"nodes": 40}, "lgr": {"nodes": 40}, "cgl": {"nodes": 40},
-    "hermite-simpson": {"nodes": 40}, "trapezoid": {"nodes": 80},
+    "lgl": {"nodes": 40},
+    "lg": {"nodes": 40},
+    "lgr": {"nodes": 40},
+    "cgl": {"nodes": 40},
+    "hermite-simpson": {"nodes": 40},
+    "trapezoid": {"nodes": 80},
     "multiple-shooting": {"nodes": 80, "symbolic": "mx"},
 }
 DIRECT = [m for m in available_methods() if m not in ("indirect", "python-control")]

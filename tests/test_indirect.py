@@ -15,16 +15,25 @@ import pytest
 
 from methods import OCP, get_method, solve
 from problems.classic import (
-    double_integrator, lq_scalar, smooth_free_time, trapezoid_double_integrator_control,
+    double_integrator,
+    lq_scalar,
+    smooth_free_time,
+    trapezoid_double_integrator_control,
     trapezoid_double_integrator_cost,
 )
 
 
 def _di(**changes):
     """``x'' = u``, rest at 0 to rest at 1 in 1 s, ``J = int u^2``."""
-    fields = dict(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
-                  running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0,
-                  x_initial=[0.0, 0.0], x_final=[1.0, 0.0])
+    fields = dict(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+    )
     return OCP(**{**fields, **changes})
 
 
@@ -107,8 +116,9 @@ def test_free_final_time_double_integrator():
 def test_free_final_time_with_bounds_agrees_with_lgr():
     # No closed form; LGR with 8 segments of 20 nodes has an error ~1e-7 here (kinks at
     # the switches); measured |J_indirect - J_lgr| = 7.5e-8, |tf difference| = 8e-6.
-    ocp = _di(t_final=None, t_final_bounds=(0.5, 10.0), running_cost=lambda t, x, u: 1 + u[0] ** 2,
-              u_bounds=([-0.8], [0.8]))
+    ocp = _di(
+        t_final=None, t_final_bounds=(0.5, 10.0), running_cost=lambda t, x, u: 1 + u[0] ** 2, u_bounds=([-0.8], [0.8])
+    )
     sol = solve(ocp, method="indirect")
     ref = solve(ocp, method="lgr", nodes=20, segments=8)
     assert sol.success and sol.verified, sol.status
@@ -142,8 +152,16 @@ def test_non_convergence_returns_the_bvp_iterate_not_the_warm_start():
 
 def test_infeasible_bounds_are_a_status():
     # |u| <= 1 cannot move x' = u from 0 to 5 in 1 s.
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-              t_final=1.0, x_initial=[0.0], x_final=[5.0], u_bounds=([-1.0], [1.0]))
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[5.0],
+        u_bounds=([-1.0], [1.0]),
+    )
     sol = solve(ocp, method="indirect")
     assert sol.success is False and sol.verified is False
 
@@ -151,25 +169,35 @@ def test_infeasible_bounds_are_a_status():
 # -- what the indirect method refuses, before any work ----------------------------------
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"running_cost": lambda t, x, u: ca.fabs(u[0])}, r"`running_cost` uses non-smooth operations \['fabs'\]"),
-    ({"running_cost": lambda t, x, u: ca.fmax(u[0], 0) ** 2}, r"non-smooth or unsupported cost"),
-    ({"running_cost": lambda t, x, u: u[0] ** 4}, r"`running_cost` must be quadratic in the controls"),
-    ({"running_cost": lambda t, x, u: -u[0] ** 2}, r"`running_cost` is not strictly convex"),
-    ({"running_cost": None, "terminal_cost": lambda tf, xf: xf[0]}, r"`running_cost` is not strictly convex"),
-    ({"dynamics": lambda t, x, u: ca.vertcat(x[1], ca.sin(u[0]))}, r"`dynamics` must be affine in the controls"),
-    ({"path_constraints": lambda t, x, u: 2 - x[1]}, r"`path_constraints` are not supported"),
-    ({"x_bounds": ([-10, -2], [10, 2])}, r"`x_bounds`"),
-])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"running_cost": lambda t, x, u: ca.fabs(u[0])}, r"`running_cost` uses non-smooth operations \['fabs'\]"),
+        ({"running_cost": lambda t, x, u: ca.fmax(u[0], 0) ** 2}, r"non-smooth or unsupported cost"),
+        ({"running_cost": lambda t, x, u: u[0] ** 4}, r"`running_cost` must be quadratic in the controls"),
+        ({"running_cost": lambda t, x, u: -(u[0] ** 2)}, r"`running_cost` is not strictly convex"),
+        ({"running_cost": None, "terminal_cost": lambda tf, xf: xf[0]}, r"`running_cost` is not strictly convex"),
+        ({"dynamics": lambda t, x, u: ca.vertcat(x[1], ca.sin(u[0]))}, r"`dynamics` must be affine in the controls"),
+        ({"path_constraints": lambda t, x, u: 2 - x[1]}, r"`path_constraints` are not supported"),
+        ({"x_bounds": ([-10, -2], [10, 2])}, r"`x_bounds`"),
+    ],
+)
 def test_unsupported_problems_raise(changes, match):
     with pytest.raises(ValueError, match=match):
         solve(_di(**changes), method="indirect")
 
 
 def test_coupled_controls_with_bounds_raise():
-    ocp = OCP(n_x=2, n_u=2, dynamics=lambda t, x, u: ca.vertcat(u[0], u[1]),
-              running_cost=lambda t, x, u: u[0] ** 2 + u[0] * u[1] + u[1] ** 2, t_final=1.0,
-              x_initial=[0, 0], x_final=[1, 1], u_bounds=([-1, -1], [1, 1]))
+    ocp = OCP(
+        n_x=2,
+        n_u=2,
+        dynamics=lambda t, x, u: ca.vertcat(u[0], u[1]),
+        running_cost=lambda t, x, u: u[0] ** 2 + u[0] * u[1] + u[1] ** 2,
+        t_final=1.0,
+        x_initial=[0, 0],
+        x_final=[1, 1],
+        u_bounds=([-1, -1], [1, 1]),
+    )
     with pytest.raises(ValueError, match=r"`u_bounds` need a running cost whose Hessian d2H/du2 is diagonal"):
         solve(ocp, method="indirect")
     # Unbounded, the coupled quadratic is fine: u = (1, 1), J = 3.
@@ -178,22 +206,31 @@ def test_coupled_controls_with_bounds_raise():
 
 
 def test_no_controls_raise():
-    ocp = OCP(n_x=1, n_u=0, dynamics=lambda t, x, u: -x[0], running_cost=lambda t, x, u: x[0] ** 2,
-              t_final=1.0, x_initial=[1.0])
+    ocp = OCP(
+        n_x=1,
+        n_u=0,
+        dynamics=lambda t, x, u: -x[0],
+        running_cost=lambda t, x, u: x[0] ** 2,
+        t_final=1.0,
+        x_initial=[1.0],
+    )
     with pytest.raises(ValueError, match=r"`n_u` = 0"):
         solve(ocp, method="indirect")
 
 
-@pytest.mark.parametrize("options, match", [
-    ({"warm_start": "cgl"}, r"option `warm_start`: method 'cgl' yields no costate"),
-    ({"warm_start": "indirect"}, r"option `warm_start` must name a direct method"),
-    ({"warm_start": "nope"}, r"option `warm_start`: unknown method 'nope'"),
-    ({"warm_start_options": {"bogus": 3}}, r"option `warm_start_options`: unknown option\(s\) \['bogus'\]"),
-    ({"max_iter": 0}, r"option `max_iter`"),
-    ({"nodes": 1}, r"option `nodes`"),
-    ({"tol": 0.0}, r"option `tol`"),
-    ({"max_nodes": 2}, r"option `max_nodes`"),
-])
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"warm_start": "cgl"}, r"option `warm_start`: method 'cgl' yields no costate"),
+        ({"warm_start": "indirect"}, r"option `warm_start` must name a direct method"),
+        ({"warm_start": "nope"}, r"option `warm_start`: unknown method 'nope'"),
+        ({"warm_start_options": {"bogus": 3}}, r"option `warm_start_options`: unknown option\(s\) \['bogus'\]"),
+        ({"max_iter": 0}, r"option `max_iter`"),
+        ({"nodes": 1}, r"option `nodes`"),
+        ({"tol": 0.0}, r"option `tol`"),
+        ({"max_nodes": 2}, r"option `max_nodes`"),
+    ],
+)
 def test_invalid_options_raise(options, match):
     ocp, _ = double_integrator()
     with pytest.raises(ValueError, match=match):
@@ -235,12 +272,15 @@ def test_python_control_respects_bounds():
     assert sol.u[0, 0] == pytest.approx(5.0, abs=1e-6)
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"t_final": None, "t_final_bounds": (0.5, 2.0)}, r"`t_final` = None \(free final time\) cannot be expressed"),
-    ({"x_initial": [0.0, None]}, r"`x_initial` entries \[1\] are free"),
-    ({"running_cost": lambda t, x, u: t * u[0] ** 2}, r"`running_cost` depends on t"),
-    ({"path_constraints": lambda t, x, u: 2 - t - x[1]}, r"`path_constraints` depend on t"),
-])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"t_final": None, "t_final_bounds": (0.5, 2.0)}, r"`t_final` = None \(free final time\) cannot be expressed"),
+        ({"x_initial": [0.0, None]}, r"`x_initial` entries \[1\] are free"),
+        ({"running_cost": lambda t, x, u: t * u[0] ** 2}, r"`running_cost` depends on t"),
+        ({"path_constraints": lambda t, x, u: 2 - t - x[1]}, r"`path_constraints` depend on t"),
+    ],
+)
 def test_python_control_says_what_it_cannot_express(changes, match):
     with pytest.raises(ValueError, match=match):
         solve(_di(**changes), method="python-control")

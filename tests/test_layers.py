@@ -61,8 +61,12 @@ def test_importing_methods_stays_light():
     import sys
 
     heavy = ("pandas", "matplotlib", "jinja2", "weasyprint")
-    code = ("import sys; from methods import solve; "
-            f"print(' '.join(m for m in {heavy!r} if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=Path(__file__).resolve().parents[1])
+    code = f"import sys; from methods import solve; print(' '.join(m for m in {heavy!r} if m in sys.modules))"
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=Path(__file__).resolve().parents[1],
+    )
     assert out.stdout.strip() == ""

@@ -13,19 +13,31 @@ from scipy.integrate import solve_ivp
 
 import hopmodel
 from hopmodel import (
-    Delta, HopperParams, Scenario, angular_momentum, com, dynamics, flight_ocp, link_angles,
-    paper_scenario, paper_scenarios, positions, toe, toe_height, toe_height_from_states,
-    toe_rel_com, vy0, yG0,
+    Delta,
+    HopperParams,
+    Scenario,
+    angular_momentum,
+    com,
+    dynamics,
+    flight_ocp,
+    link_angles,
+    paper_scenario,
+    paper_scenarios,
+    positions,
+    toe,
+    toe_height,
+    toe_height_from_states,
+    toe_rel_com,
+    vy0,
+    yG0,
 )
 
 P = HopperParams()
 
 # model.md, "Test vectors": x (deg), D1, D2, D3, G (m), F - G (m).
 VECTORS = [
-    ([-5, -25, -18], (0.06939919, -0.02814108, -0.00832734),
-     (0.09357071, -0.01403637), (-0.47500467, -0.18201396)),
-    ([-5, -125, -35], (0.05133480, -0.01872974, -0.00593305),
-     (0.11179721, -0.01857666), (0.17590034, -0.28012552)),
+    ([-5, -25, -18], (0.06939919, -0.02814108, -0.00832734), (0.09357071, -0.01403637), (-0.47500467, -0.18201396)),
+    ([-5, -125, -35], (0.05133480, -0.01872974, -0.00593305), (0.11179721, -0.01857666), (0.17590034, -0.28012552)),
 ]
 
 
@@ -91,8 +103,9 @@ def test_numeric_and_symbolic_calls_agree():
     for fn in (com, toe, toe_rel_com):
         expr = fn(xs, P)
         assert isinstance(expr, ca.SX)
-        np.testing.assert_allclose(np.array(ca.Function("f", [xs], [expr])(x_num)).ravel(), fn(x_num, P),
-                                   rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(
+            np.array(ca.Function("f", [xs], [expr])(x_num)).ravel(), fn(x_num, P), rtol=1e-14, atol=1e-15
+        )
     D_sym = ca.Function("D", [xs], list(Delta(xs, P)))(x_num)
     np.testing.assert_allclose([float(d) for d in D_sym], Delta(x_num, P), rtol=1e-14)
     xm = ca.MX.sym("x", 3)
@@ -165,8 +178,15 @@ def test_flight_dynamics_conserve_finite_difference_momentum(seed, P0):
         return np.sum(amp * np.sin(freq * t + phase), axis=1)
 
     x0 = np.radians([-5.0, -25.0, -18.0]) + rng.uniform(-0.3, 0.3, 3)
-    sol = solve_ivp(lambda t, x: dynamics(x, u(t), P0, P), (0.0, 0.5), x0, method="DOP853",
-                    rtol=1e-10, atol=1e-10, dense_output=True)
+    sol = solve_ivp(
+        lambda t, x: dynamics(x, u(t), P0, P),
+        (0.0, 0.5),
+        x0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-10,
+        dense_output=True,
+    )
     assert sol.success
     t = np.linspace(0.05, 0.45, 17)
     # A central difference errs by (h^2/6) times third time derivatives of the link
@@ -195,22 +215,25 @@ def test_paper_scenarios():
     np.testing.assert_allclose(seed.x0, np.array([-5.0, -25.0, -18.0]) * math.pi / 180)
 
 
-@pytest.mark.parametrize("changes, match", [
-    ({"u_max": 0.0}, r"`u_max` must be > 0"),
-    ({"u_max": -6.0}, r"`u_max` must be > 0"),
-    ({"u_max": float("nan")}, r"`u_max` must be > 0"),
-    ({"P0": float("nan")}, r"`P0` must be finite"),
-    ({"T": 0.0}, r"`T` must be > 0"),
-    ({"T": -0.5}, r"`T` must be > 0"),
-    ({"vx0": float("inf")}, r"`vx0` must be finite"),
-    ({"x0_deg": (1.0, 2.0)}, r"`x0_deg` must be 3 angles"),
-    ({"xT_deg": (1.0, float("nan"), 2.0)}, r"`xT_deg\[1\]` must be finite"),
-    ({"P0": "0.02"}, r"`P0` must be a real number"),
-    ({"T_bounds": (1.0, 0.5)}, r"`T_bounds` must satisfy"),
-    ({"params": {"m1": 1.0}}, r"`params` must be a HopperParams"),
-    ({"T": None, "toe_clearance": True}, r"`toe_clearance` needs a fixed flight time"),
-    ({"u_mx": 6.0}, r"unknown Scenario field\(s\) \['u_mx'\]; valid fields: .*'u_max'"),
-])
+@pytest.mark.parametrize(
+    "changes, match",
+    [
+        ({"u_max": 0.0}, r"`u_max` must be > 0"),
+        ({"u_max": -6.0}, r"`u_max` must be > 0"),
+        ({"u_max": float("nan")}, r"`u_max` must be > 0"),
+        ({"P0": float("nan")}, r"`P0` must be finite"),
+        ({"T": 0.0}, r"`T` must be > 0"),
+        ({"T": -0.5}, r"`T` must be > 0"),
+        ({"vx0": float("inf")}, r"`vx0` must be finite"),
+        ({"x0_deg": (1.0, 2.0)}, r"`x0_deg` must be 3 angles"),
+        ({"xT_deg": (1.0, float("nan"), 2.0)}, r"`xT_deg\[1\]` must be finite"),
+        ({"P0": "0.02"}, r"`P0` must be a real number"),
+        ({"T_bounds": (1.0, 0.5)}, r"`T_bounds` must satisfy"),
+        ({"params": {"m1": 1.0}}, r"`params` must be a HopperParams"),
+        ({"T": None, "toe_clearance": True}, r"`toe_clearance` needs a fixed flight time"),
+        ({"u_mx": 6.0}, r"unknown Scenario field\(s\) \['u_mx'\]; valid fields: .*'u_max'"),
+    ],
+)
 def test_scenario_validation(changes, match):
     with pytest.raises(ValueError, match=match):
         paper_scenario("seed").replace(**changes)
@@ -235,9 +258,11 @@ def test_scenario_coercion_hash_and_roundtrip():
 
 def _path(sc, T):
     """Some state path from x0 (t = 0) to xT (t = T), not a solution of anything."""
+
     def x(t):
         s = np.asarray(t, dtype=float)[..., None] / T
         return sc.x0 + (sc.xT - sc.x0) * s**2 + 0.4 * np.sin(np.pi * s) * np.array([1.0, -1.0, 0.5])
+
     return x
 
 
@@ -251,8 +276,7 @@ def test_vy0_puts_toe_on_ground_at_take_off_and_landing(T):
     np.testing.assert_allclose(toe_height_from_states(free, t, x(t), T=T), [0.0, 0.0], atol=1e-14)
     assert yG0(sc) == pytest.approx(-toe_rel_com(sc.x0, sc.params)[1])
     # The centre of mass rises and falls: vy0 - g T / 2 is only the posture change.
-    assert vy0(sc) - sc.params.g * T / 2 == pytest.approx(
-        (toe_rel_com(sc.x0)[1] - toe_rel_com(sc.xT)[1]) / T)
+    assert vy0(sc) - sc.params.g * T / 2 == pytest.approx((toe_rel_com(sc.x0)[1] - toe_rel_com(sc.xT)[1]) / T)
 
 
 def test_toe_height_from_a_solution_like_object():
@@ -334,6 +358,16 @@ def test_toe_clearance_constraint_is_the_toe_height(name):
 
 
 def test_public_names():
-    for name in ("HopperParams", "Scenario", "flight_ocp", "paper_scenario", "positions", "com", "toe",
-                 "Delta", "angular_momentum", "toe_height"):
+    for name in (
+        "HopperParams",
+        "Scenario",
+        "flight_ocp",
+        "paper_scenario",
+        "positions",
+        "com",
+        "toe",
+        "Delta",
+        "angular_momentum",
+        "toe_height",
+    ):
         assert name in hopmodel.__all__ and hasattr(hopmodel, name)

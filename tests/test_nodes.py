@@ -87,9 +87,7 @@ def collocation_matrix(family, N):
 
 def top_degree_coefficients(N):
     """Legendre coefficients in [-1, 1] with c_N = 1, so the degree is N."""
-    return st.lists(
-        st.floats(-1, 1), min_size=N, max_size=N
-    ).map(lambda c: np.array(c + [1.0]))
+    return st.lists(st.floats(-1, 1), min_size=N, max_size=N).map(lambda c: np.array(c + [1.0]))
 
 
 def random_polynomials(N, count=50, seed=0):
@@ -125,9 +123,7 @@ def test_lgl_closed_forms():
     tau, w = lgl(5)
     s21 = math.sqrt(21) / 7
     np.testing.assert_allclose(tau, [-1, -s21, 0, s21, 1], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(
-        w, [1 / 10, 49 / 90, 32 / 45, 49 / 90, 1 / 10], rtol=1e-15
-    )
+    np.testing.assert_allclose(w, [1 / 10, 49 / 90, 32 / 45, 49 / 90, 1 / 10], rtol=1e-15)
     assert tau[2] == 0.0
 
     tau, w = lgl(2)
@@ -155,12 +151,8 @@ def test_lgr_closed_forms():
     # Three-point Radau rule (Abramowitz & Stegun 25.4.31).
     tau, w = lgr(3)
     s6 = math.sqrt(6)
-    np.testing.assert_allclose(
-        tau, [-1, (1 - s6) / 5, (1 + s6) / 5], rtol=0, atol=1e-15
-    )
-    np.testing.assert_allclose(
-        w, [2 / 9, (16 + s6) / 18, (16 - s6) / 18], rtol=1e-14
-    )
+    np.testing.assert_allclose(tau, [-1, (1 - s6) / 5, (1 + s6) / 5], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(w, [2 / 9, (16 + s6) / 18, (16 - s6) / 18], rtol=1e-14)
 
 
 def test_cgl_closed_forms():
@@ -177,9 +169,7 @@ def test_cgl_closed_forms():
     for N in DEGREES:
         tau, _ = cgl(N + 1)
         k = np.arange(N + 1)
-        np.testing.assert_allclose(
-            tau, -np.cos(np.pi * k / N), rtol=0, atol=2 * EPS
-        )
+        np.testing.assert_allclose(tau, -np.cos(np.pi * k / N), rtol=0, atol=2 * EPS)
 
 
 @pytest.mark.parametrize("N", DEGREES)
@@ -269,9 +259,7 @@ RULES = {"lgl": lgl, "lg": lg, "lgr": lgr, "cgl": cgl}
 
 
 def exact_degree(family, n):
-    return {"lgl": 2 * n - 3, "lg": 2 * n - 1, "lgr": 2 * n - 2, "cgl": n - 1}[
-        family
-    ]
+    return {"lgl": 2 * n - 3, "lg": 2 * n - 1, "lgr": 2 * n - 2, "cgl": n - 1}[family]
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -334,17 +322,15 @@ def test_quadrature_integrates_monomials(family, N):
 
 
 @given(
-    st.lists(
-        st.floats(-3, 3), min_size=1, max_size=8, unique=True
-    ).filter(lambda p: len(p) < 2 or np.diff(np.sort(p)).min() > 1e-3)
+    st.lists(st.floats(-3, 3), min_size=1, max_size=8, unique=True).filter(
+        lambda p: len(p) < 2 or np.diff(np.sort(p)).min() > 1e-3
+    )
 )
 @FAST
 def test_barycentric_weights_follow_the_product_definition(points):
     tau = np.array(points)
     v = barycentric_weights(tau)
-    raw = np.array(
-        [1 / np.prod(tau[j] - np.delete(tau, j)) for j in range(tau.size)]
-    )
+    raw = np.array([1 / np.prod(tau[j] - np.delete(tau, j)) for j in range(tau.size)])
     assert np.abs(v).max() == 1.0
     np.testing.assert_allclose(v, raw / np.abs(raw).max(), rtol=1e-12)
 
@@ -363,14 +349,10 @@ def test_barycentric_weights_closed_forms(n):
     # Math. Comp. 83, 2014).
     tau, w = lgl(n)
     expected = sign * np.sqrt(w)
-    np.testing.assert_allclose(
-        barycentric_weights(tau), expected / np.abs(expected).max(), atol=1e-12
-    )
+    np.testing.assert_allclose(barycentric_weights(tau), expected / np.abs(expected).max(), atol=1e-12)
     tau, w = lg(n)
     expected = sign * np.sqrt((1 - tau**2) * w)
-    np.testing.assert_allclose(
-        barycentric_weights(tau), expected / np.abs(expected).max(), atol=1e-12
-    )
+    np.testing.assert_allclose(barycentric_weights(tau), expected / np.abs(expected).max(), atol=1e-12)
 
 
 @pytest.mark.parametrize("scale", [1e3, 1e-3])
@@ -423,9 +405,7 @@ def test_cgl_matrix_matches_trefethen_cheb(N):
     D = differentiation_matrix(tau)
     # Reversing the points reverses rows and columns; the corner that was
     # +(2N^2 + 1)/6 at x = +1 is now the last one.
-    np.testing.assert_allclose(
-        D, cheb[::-1, ::-1], rtol=0, atol=d_tol(N) * (2 * N**2 + 1) / 6
-    )
+    np.testing.assert_allclose(D, cheb[::-1, ::-1], rtol=0, atol=d_tol(N) * (2 * N**2 + 1) / 6)
     assert D[0, 0] == pytest.approx(-(2 * N**2 + 1) / 6, rel=1e-13)
     assert D[N, N] == pytest.approx((2 * N**2 + 1) / 6, rel=1e-13)
 
@@ -434,9 +414,7 @@ def test_cgl_matrix_matches_trefethen_cheb(N):
 @pytest.mark.parametrize("N", DEGREES)
 def test_collocation_matrix_shapes(family, N):
     support, at, D = collocation_matrix(family, N)
-    assert D.shape == (at.size, support.size) == (
-        (N + 1, N + 1) if family in ("lgl", "cgl") else (N, N + 1)
-    )
+    assert D.shape == (at.size, support.size) == ((N + 1, N + 1) if family in ("lgl", "cgl") else (N, N + 1))
     np.testing.assert_allclose(D.sum(axis=1), 0, atol=d_tol(N) * N**2)
 
 
@@ -465,16 +443,12 @@ def test_collocation_matrix_differentiates_each_legendre_polynomial(N):
     for k in range(N + 1):
         c = np.eye(k + 1)[k]
         exact = legendre.legval(tau, legendre.legder(c))
-        assert np.abs(D @ legendre_P(k, tau) - exact).max() <= d_tol(N) * max(
-            1, k * (k + 1) / 2
-        )
+        assert np.abs(D @ legendre_P(k, tau) - exact).max() <= d_tol(N) * max(1, k * (k + 1) / 2)
 
 
 def test_default_at_is_the_support():
     tau, _ = lgr(7)
-    np.testing.assert_array_equal(
-        differentiation_matrix(tau), differentiation_matrix(tau, at=tau)
-    )
+    np.testing.assert_array_equal(differentiation_matrix(tau), differentiation_matrix(tau, at=tau))
 
 
 @given(st.sampled_from(DEGREES), points_in_interval, st.data())
@@ -497,10 +471,7 @@ def test_matrix_just_off_a_support_point_stays_accurate(offset):
     tau, _ = lgl(N + 1)
     at = tau[:-1] + offset
     c = np.linspace(-1, 1, N + 1)
-    error = np.abs(
-        differentiation_matrix(tau, at) @ legendre.legval(tau, c)
-        - legendre.legval(at, legendre.legder(c))
-    )
+    error = np.abs(differentiation_matrix(tau, at) @ legendre.legval(tau, c) - legendre.legval(at, legendre.legder(c)))
     assert error.max() <= d_tol(N) * N * (N + 1) / 2
 
 
@@ -511,9 +482,7 @@ def test_points_within_underflow_distance_of_a_support_point():
     at = np.array([5e-324, -5e-324, 1e-300])
     f = tau**3 - tau
     np.testing.assert_allclose(interpolation_matrix(tau, at) @ f, 0, atol=1e-15)
-    np.testing.assert_allclose(
-        differentiation_matrix(tau, at) @ f, -1, rtol=0, atol=1e-13
-    )
+    np.testing.assert_allclose(differentiation_matrix(tau, at) @ f, -1, rtol=0, atol=1e-13)
 
 
 def test_matrix_with_mixed_rows_matches_the_separate_rows():
@@ -560,8 +529,10 @@ def test_interpolation_reproduces_degree_N_polynomials(case, at, data):
     L = interpolation_matrix(support, at)
     # |c_k| <= 1 and |P_k| <= 1 bound the values by N + 1.
     np.testing.assert_allclose(
-        L @ legendre.legval(support, c), legendre.legval(at, c),
-        rtol=0, atol=100 * EPS * (N + 1),
+        L @ legendre.legval(support, c),
+        legendre.legval(at, c),
+        rtol=0,
+        atol=100 * EPS * (N + 1),
     )
 
 

@@ -19,8 +19,15 @@ from methods.outcome import IPOPT_OUTCOMES, outcome_of
 from studies.records import outcome
 from studies.screen import SCREENED_STATUS
 
-DI = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]), running_cost=lambda t, x, u: u[0] ** 2,
-         t_final=1.0, x_initial=[0.0, 0.0], x_final=[1.0, 0.0])
+DI = OCP(
+    n_x=2,
+    n_u=1,
+    dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+    running_cost=lambda t, x, u: u[0] ** 2,
+    t_final=1.0,
+    x_initial=[0.0, 0.0],
+    x_final=[1.0, 0.0],
+)
 
 
 def test_a_converged_solve_is_converged():
@@ -46,17 +53,33 @@ def test_solve_bvp_out_of_mesh_nodes_is_an_iteration_limit():
     # y'' = -exp(y) on [0, 1], y = 0 at both ends (the Bratu problem), with room for
     # no more nodes than it starts from at a tolerance it cannot reach there.
     x = np.linspace(0.0, 1.0, 5)
-    res = solve_bvp(lambda x, y: np.vstack([y[1], -np.exp(y[0])]), lambda a, b: np.array([a[0], b[0]]),
-                    x, np.zeros((2, x.size)), tol=1e-12, max_nodes=6)
+    res = solve_bvp(
+        lambda x, y: np.vstack([y[1], -np.exp(y[0])]),
+        lambda a, b: np.array([a[0], b[0]]),
+        x,
+        np.zeros((2, x.size)),
+        tol=1e-12,
+        max_nodes=6,
+    )
     assert res.status == 1
     assert outcome_of(res.message, res.success) is Outcome.ITERATION_LIMIT
-    done = solve_bvp(lambda x, y: np.vstack([y[1], -np.exp(y[0])]), lambda a, b: np.array([a[0], b[0]]),
-                     x, np.zeros((2, x.size)))
+    done = solve_bvp(
+        lambda x, y: np.vstack([y[1], -np.exp(y[0])]), lambda a, b: np.array([a[0], b[0]]), x, np.zeros((2, x.size))
+    )
     assert done.status == 0 and outcome_of(done.message, done.success) is Outcome.CONVERGED
 
 
-@pytest.mark.parametrize("status", ["Restoration_Failed", "Error_In_Step_Computation", "Invalid_Number_Detected",
-                                    "Diverging_Iterates", "not solved", ""])
+@pytest.mark.parametrize(
+    "status",
+    [
+        "Restoration_Failed",
+        "Error_In_Step_Computation",
+        "Invalid_Number_Detected",
+        "Diverging_Iterates",
+        "not solved",
+        "",
+    ],
+)
 def test_every_other_status_is_a_failure(status):
     assert outcome_of(status) is Outcome.FAILED
     assert outcome_of(status, success=False) is Outcome.FAILED
@@ -66,7 +89,6 @@ def test_the_mapping_reads_the_solver_text_only():
     # hopstudy's own additions after ";" do not change what the solver said; a converged
     # message that hopstudy then rejects (success False) is no convergence.
     assert outcome_of("Infeasible_Problem_Detected; t_final outside its bounds") is Outcome.INFEASIBLE
-    assert outcome_of("The algorithm converged to the desired accuracy.; t_final lies outside", False) \
-        is Outcome.FAILED
+    assert outcome_of("The algorithm converged to the desired accuracy.; t_final lies outside", False) is Outcome.FAILED
     assert set(IPOPT_OUTCOMES.values()) == set(Outcome) - {Outcome.FAILED}
     assert outcome({"status": SCREENED_STATUS, "verified": False}) == "infeasible"

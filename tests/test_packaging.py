@@ -28,8 +28,7 @@ def wheel(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("wheel")
     # Built from a copy of the tracked files: a stale build/ in the checkout would
     # otherwise supply what the configuration forgets.
-    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
-                             check=True).stdout.split()
+    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
     src = tmp_path / "src"
     for f in tracked:
         (src / f).parent.mkdir(parents=True, exist_ok=True)
@@ -37,10 +36,15 @@ def wheel(tmp_path_factory):
     git = ["git", "-c", "user.name=test", "-c", "user.email=test@example.org", "-c", "commit.gpgsign=false"]
     for args in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", "the built sources"]):
         subprocess.run(git + args, cwd=src, check=True, capture_output=True)
-    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True, text=True,
-                          check=True).stdout.strip()
-    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
-                          capture_output=True, text=True, timeout=600)
+    head = subprocess.run(
+        ["git", "rev-parse", "HEAD"], cwd=src, capture_output=True, text=True, check=True
+    ).stdout.strip()
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     (path,) = tmp_path.glob("hopstudy-*.whl")
     return path, tracked, head
@@ -63,11 +67,24 @@ def test_an_install_knows_the_commit_it_was_built_from(wheel, tmp_path):
     assert f"COMMIT = {head!r}" in zipfile.ZipFile(path).read("methods/_commit.py").decode()
     # Installed away from any checkout, the reproducibility record still names it.
     target = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(path)],
-                   check=True, capture_output=True, timeout=600)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target), str(path)],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
     env = {**os.environ, "PYTHONPATH": str(target)}
-    out = subprocess.run([sys.executable, "-c", "import methods, methods.provenance as p; "
-                          "print(methods.__file__); print(p.source_commit())"],
-                         cwd=tmp_path, env=env, capture_output=True, text=True, check=True,
-                         timeout=120).stdout.split("\n")
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import methods, methods.provenance as p; print(methods.__file__); print(p.source_commit())",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    ).stdout.split("\n")
     assert out[0].startswith(str(target)) and out[1] == head

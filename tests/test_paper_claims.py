@@ -16,8 +16,11 @@ from reports.paper.readings import Reading, full_readings, readings
 from studies.records import Tables
 
 SEED = hopmodel.paper_scenario("seed")
-DECLARED = {"p0-as-printed": {"P0_sign": -1.0, "stand_in": {}}, "absolute-angles": {"angles": "absolute"},
-            "unbounded": {"u_max": float("inf")}}
+DECLARED = {
+    "p0-as-printed": {"P0_sign": -1.0, "stand_in": {}},
+    "absolute-angles": {"angles": "absolute"},
+    "unbounded": {"u_max": float("inf")},
+}
 MODEL = Reading(frozenset())
 PRINTED = Reading(frozenset({"p0"}), P0_sign=-1.0)
 ABSOLUTE = Reading(frozenset({"angles"}), absolute=True)
@@ -32,17 +35,31 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
         cases = []
         for r in rs:
             sc = SEED.replace(**{k: r[k] for k in ("T", "P0", "u_max", "vx0") if k in r})
-            row = {"group": gid, "kind": "solve", "T": sc.T, "P0": sc.P0, "u_max": sc.u_max, "status": "ok",
-                   "success": r.get("verified", True), **r}
+            row = {
+                "group": gid,
+                "kind": "solve",
+                "T": sc.T,
+                "P0": sc.P0,
+                "u_max": sc.u_max,
+                "status": "ok",
+                "success": r.get("verified", True),
+                **r,
+            }
             rows.append(row)
             cases.append(types.SimpleNamespace(case_id=r["case"], scenario=sc.as_dict()))
         gobjs.append(types.SimpleNamespace(id=gid, cases=cases))
     trajs = trajs or {}
     study = types.SimpleNamespace(groups=gobjs, readings=readings_ or {}, name="synthetic")
     tables = Tables(rows)  # rows as the store holds them, read as studies.StudyResult reads them
-    result = types.SimpleNamespace(table=tables.table, solves=tables.solves, bounds=tables.bounds,
-                                   windows=tables.windows, robustness=tables.robustness, study=study,
-                                   arrays=lambda cid: trajs[cid] if cid in trajs else None)
+    result = types.SimpleNamespace(
+        table=tables.table,
+        solves=tables.solves,
+        bounds=tables.bounds,
+        windows=tables.windows,
+        robustness=tables.robustness,
+        study=study,
+        arrays=lambda cid: trajs[cid] if cid in trajs else None,
+    )
     return _Study(result)
 
 
@@ -55,8 +72,16 @@ def _verdict(judge, st, rd=MODEL):
 
 def test_reading_keys_are_the_documented_combinations():
     keys = [r.key for r in full_readings(DECLARED)]
-    assert keys == ["model", "p0-as-printed", "absolute-angles", "unbounded", "p0-as-printed+absolute-angles",
-                    "p0-as-printed+unbounded", "absolute-angles+unbounded", "p0-as-printed+absolute-angles+unbounded"]
+    assert keys == [
+        "model",
+        "p0-as-printed",
+        "absolute-angles",
+        "unbounded",
+        "p0-as-printed+absolute-angles",
+        "p0-as-printed+unbounded",
+        "absolute-angles+unbounded",
+        "p0-as-printed+absolute-angles+unbounded",
+    ]
     # A claim is judged under the readings of what affects it only.
     assert [r.key for r in readings(DECLARED, ("bound",))] == ["model", "unbounded"]
     assert [r.key for r in readings({}, ("p0", "bound"))] == ["model"]
@@ -67,9 +92,22 @@ def test_reading_keys_are_the_documented_combinations():
 
 def _fig5(P0s, Tmax, capped=None):
     capped = capped or [False] * len(P0s)
-    return {"fig5": [{"case": f"w{i}", "kind": "flight_time_window", "P0": p, "verified": True, "feasible": True,
-                      "T_min": 0.3, "T_max": t, "T_max_capped": c, "window_T_cap": 10.0}
-                     for i, (p, t, c) in enumerate(zip(P0s, Tmax, capped))]}
+    return {
+        "fig5": [
+            {
+                "case": f"w{i}",
+                "kind": "flight_time_window",
+                "P0": p,
+                "verified": True,
+                "feasible": True,
+                "T_min": 0.3,
+                "T_max": t,
+                "T_max_capped": c,
+                "window_T_cap": 10.0,
+            }
+            for i, (p, t, c) in enumerate(zip(P0s, Tmax, capped))
+        ]
+    }
 
 
 def test_fig5_falls():
@@ -87,7 +125,6 @@ def test_fig5_exponential():
     assert _verdict(C._judge_fig5_exp, _study(_fig5(p, [1.0, 2.0, 3.0, 4.0, 5.0]))) == C.NOT_REPRODUCED
     capped = _study(_fig5(p, [10.0, 10.0, 4.0, 3.0, 2.0], [True, True, False, False, False]))
     assert _verdict(C._judge_fig5_exp, capped) == C.NOT_COMPARABLE
-
 
 
 def test_fig5_claims_judge_only_usable_points():
@@ -114,12 +151,15 @@ def test_fig5_claims_judge_only_usable_points():
     value, verdict, _ = C._judge_fig5_exp(mixed, MODEL)
     assert verdict == C.NOT_COMPARABLE and "nan" not in value.lower() and "on the 5 uncapped points" in value
 
+
 # --------------------------------------------------------------------------- Fig. 6 (claims 10, 11)
 
 
 def _fig6(P0s, J, T=0.5, u_max=float("inf")):
-    return [{"case": f"f6-{T}-{u_max}-{i}", "P0": p, "T": T, "u_max": u_max, "verified": True, "cost": j}
-            for i, (p, j) in enumerate(zip(P0s, J))]
+    return [
+        {"case": f"f6-{T}-{u_max}-{i}", "P0": p, "T": T, "u_max": u_max, "verified": True, "cost": j}
+        for i, (p, j) in enumerate(zip(P0s, J))
+    ]
 
 
 def test_fig6_line_and_minimum_under_both_signs():
@@ -149,8 +189,18 @@ def test_fig6_scoped_to_the_series_where_it_holds():
 
 def _fig7(Ts, J, u_max, verified=None):
     verified = verified or [True] * len(Ts)
-    return [{"case": f"f7-{u_max}-{t}", "P0": 0.0, "T": t, "u_max": u_max, "verified": v, "cost": j,
-             "status": "ok" if v else "Infeasible_Problem_Detected"} for t, j, v in zip(Ts, J, verified)]
+    return [
+        {
+            "case": f"f7-{u_max}-{t}",
+            "P0": 0.0,
+            "T": t,
+            "u_max": u_max,
+            "verified": v,
+            "cost": j,
+            "status": "ok" if v else "Infeasible_Problem_Detected",
+        }
+        for t, j, v in zip(Ts, J, verified)
+    ]
 
 
 def test_fig7_falls_sharply():
@@ -158,8 +208,9 @@ def test_fig7_falls_sharply():
     assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 120 / T, float("inf"))}), UNBOUNDED) == C.REPRODUCED
     assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 10 * T, float("inf"))}), UNBOUNDED) == C.NOT_REPRODUCED
     # Falling, but evenly: not sharply below 0.5 s.
-    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 100 - 10 * T, float("inf"))}),
-                    UNBOUNDED) == C.NOT_REPRODUCED
+    assert (
+        _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 100 - 10 * T, float("inf"))}), UNBOUNDED) == C.NOT_REPRODUCED
+    )
     # Only long flights verify at the bound: reproduced, scoped to them.
     st = _study({"fig7": _fig7(T, 120 / T, 6.0, [False, False, False, True, True])})
     value, verdict, scope = C._judge_fig7(st, MODEL)
@@ -182,8 +233,15 @@ def _toe_traj(h):
 
 
 def test_toe_strike():
-    row = {"case": "f8", "T": 0.1, "P0": 0.0, "u_max": float("inf"), "verified": True, "toe_clearance": False,
-           "toe_min_m": -0.001}
+    row = {
+        "case": "f8",
+        "T": 0.1,
+        "P0": 0.0,
+        "u_max": float("inf"),
+        "verified": True,
+        "toe_clearance": False,
+        "toe_min_m": -0.001,
+    }
     t = np.linspace(0.0, 0.1, 201)
     dips = _study({"fig8": [row]}, {"f8": _toe_traj(-0.01 * np.sin(np.pi * t / 0.02) * (t < 0.02) + 5 * t * (0.1 - t))})
     assert _verdict(C._strike, dips, UNBOUNDED) == C.REPRODUCED
@@ -242,14 +300,24 @@ def _variant_traj(th12, th23, th1=None, u=None):
     n = len(th12)
     th1 = np.full(n, np.radians(-5.0)) if th1 is None else th1
     x = np.column_stack([th1, th12, th23])
-    return {"t_dense": np.linspace(0.0, 0.5, n), "x_dense": x, "t": np.linspace(0.0, 0.5, 5),
-            "u": np.zeros((5, 2)) if u is None else u}
+    return {
+        "t_dense": np.linspace(0.0, 0.5, n),
+        "x_dense": x,
+        "t": np.linspace(0.0, 0.5, 5),
+        "u": np.zeros((5, 2)) if u is None else u,
+    }
 
 
 def _variants(traj, u_max=15.0):
-    return _study({"seed": [{"case": "s", "verified": False}],
-                   "variants": [{"case": "v", "u_max": u_max, "verified": True, "method": "lgl",
-                                 "options": '{"nodes": 5}', "cost": 1.0}]}, {"v": traj})
+    return _study(
+        {
+            "seed": [{"case": "s", "verified": False}],
+            "variants": [
+                {"case": "v", "u_max": u_max, "verified": True, "method": "lgl", "options": '{"nodes": 5}', "cost": 1.0}
+            ],
+        },
+        {"v": traj},
+    )
 
 
 def test_turning_points():
@@ -301,30 +369,41 @@ def test_seed_claim():
 def test_branch_changes_counted_where_known():
     from reports.paper.data import _branch_text
 
-    rows = pd.DataFrame({"branch_changed": pd.array([True, False, None, True], dtype="boolean"),
-                         "distinct_optima": pd.array([2, 1, None, 3], dtype="Int64")})
+    rows = pd.DataFrame(
+        {
+            "branch_changed": pd.array([True, False, None, True], dtype="boolean"),
+            "distinct_optima": pd.array([2, 1, None, 3], dtype="Int64"),
+        }
+    )
     # A point without the flag was not solved (screened or failed): counted so, never "unknown";
     # more than one optimum is said only where a point has it.
-    assert _branch_text(rows, "Figure 6") == ("Figure 6: 2 of 3 solved points changed branch (1 not solved); 2 "
-                                              "points with more than one verified optimum (up to 3).")
+    assert _branch_text(rows, "Figure 6") == (
+        "Figure 6: 2 of 3 solved points changed branch (1 not solved); 2 "
+        "points with more than one verified optimum (up to 3)."
+    )
     one = rows.assign(distinct_optima=pd.array([1, 1, None, 1], dtype="Int64"))
     assert "optim" not in _branch_text(one, "Figure 6")
     # Rows with no branch at all (a window's, a bound's): nothing to say.
     assert _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7") == ""
     # The best-optimum pass's seeds, counted per kind (a point may be lowered by two).
-    seeded = rows.assign(seed_checked=pd.array([True] * 4, dtype="boolean"),
-                         seed_improvements=[["seed-left", "seed-scaled"], [], ["seed-left"], []])
+    seeded = rows.assign(
+        seed_checked=pd.array([True] * 4, dtype="boolean"),
+        seed_improvements=[["seed-left", "seed-scaled"], [], ["seed-left"], []],
+    )
     assert _branch_text(seeded, "Figure 6").endswith(
         "2 of 4 points were lowered (2 by the left neighbour's optimum, 0 by the right neighbour's optimum, "
-        "1 by the time-scaled partner's optimum; a point can be lowered by more than one).")
+        "1 by the time-scaled partner's optimum; a point can be lowered by more than one)."
+    )
 
 
 def test_no_claim_text_prints_nan():
     # Missing T_max values and a fig6 series with an unverified point: every claim's text
     # says what is missing instead of formatting a NaN.
     nan = float("nan")
-    groups = {**_fig5([0.0, 0.005, 0.01, 0.02], [nan, 4.0, nan, 2.0]),
-              "fig6": _fig6([0.0, 0.01, 0.02], [100.0, nan, 140.0])}
+    groups = {
+        **_fig5([0.0, 0.005, 0.01, 0.02], [nan, 4.0, nan, 2.0]),
+        "fig6": _fig6([0.0, 0.01, 0.02], [100.0, nan, 140.0]),
+    }
     groups["fig6"][1]["verified"] = False
     rows = C.evaluate(_study(groups))
     for r in rows:

@@ -24,8 +24,9 @@ def _energy(t, x, u):
 
 
 def _split(at=0.4, horizon=1.0):
-    return MultiPhaseOCP([_double_integrator(t_final=at, x_initial=[0, 0]),
-                          _double_integrator(t_final=horizon - at, x_final=[1, 0])])
+    return MultiPhaseOCP(
+        [_double_integrator(t_final=at, x_initial=[0, 0]), _double_integrator(t_final=horizon - at, x_final=[1, 0])]
+    )
 
 
 @pytest.mark.parametrize("method", ["lgl", "lgr", "hermite-simpson"])
@@ -36,8 +37,7 @@ def test_a_split_at_a_fixed_time_is_the_one_phase_optimum(method):
     together are the same problem. The optimal state is cubic and the control
     linear, so LGL and LGR on 6 points and Hermite-Simpson (exact for cubic states
     and linear controls) reproduce J* to rounding, split or not."""
-    one = solve(_double_integrator(t_final=1.0, x_initial=[0, 0], x_final=[1, 0]), method=method, nodes=6,
-                tol=1e-12)
+    one = solve(_double_integrator(t_final=1.0, x_initial=[0, 0], x_final=[1, 0]), method=method, nodes=6, tol=1e-12)
     two = solve(_split(), method=method, nodes=6, tol=1e-12)
     assert isinstance(two, MultiPhaseSolution) and two.verified, two.verification.message
     assert abs(one.cost - 12) < 1e-10 and abs(two.cost - 12) < 1e-10
@@ -59,12 +59,20 @@ def test_trapezoid_split_on_the_same_grid_with_a_continuous_control_is_the_same_
     control at t = 0.4, so the default link (the state continuous) is a relaxation of
     the one-phase NLP, at most as costly; with the control linked as well (a link
     that uses the controls) the two NLPs are the same and so are their optima."""
-    one = solve(_double_integrator(t_final=1.0, x_initial=[0, 0], x_final=[1, 0]), method="trapezoid",
-                nodes=10, tol=1e-12, verify=False)
+    one = solve(
+        _double_integrator(t_final=1.0, x_initial=[0, 0], x_final=[1, 0]),
+        method="trapezoid",
+        nodes=10,
+        tol=1e-12,
+        verify=False,
+    )
     grid = {"phase_options": [{"nodes": 4}, {"nodes": 6}], "tol": 1e-12, "verify": False}
     relaxed = solve(_split(), method="trapezoid", **grid)
-    same = solve(MultiPhaseOCP(_split().phases, links=[(0, lambda end, start, p: ca.vertcat(
-        start.x - end.x, start.u - end.u))]), method="trapezoid", **grid)
+    same = solve(
+        MultiPhaseOCP(_split().phases, links=[(0, lambda end, start, p: ca.vertcat(start.x - end.x, start.u - end.u))]),
+        method="trapezoid",
+        **grid,
+    )
     assert one.cost > 12 and abs(same.cost - one.cost) < 1e-10
     assert 12 < relaxed.cost < one.cost - 1e-3
 
@@ -72,10 +80,22 @@ def test_trapezoid_split_on_the_same_grid_with_a_continuous_control_is_the_same_
 def _jump_problem():
     """Phase 1 on [0, 1]: x' = u; phase 2 on [1, 2]: x' = t u (absolute time); the
     state jumps by +1 at t = 1; min integral u^2 over both, x(0) = 0, x(2) = 3."""
-    first = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-                t_final=1.0, x_initial=[0.0])
-    second = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: t * u[0], running_cost=lambda t, x, u: u[0] ** 2,
-                 t_final=1.0, x_final=[3.0])
+    first = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+    )
+    second = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: t * u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_final=[3.0],
+    )
     return MultiPhaseOCP([first, second], links=[(0, lambda end, start, p: start.x - end.x - 1.0)])
 
 
@@ -103,15 +123,34 @@ def test_two_phases_with_different_dynamics_and_a_jump(method):
 def _bang_bang(**second):
     """Minimum time x'' = u, |u| <= 1, rest at 0 to rest at 1, as two phases of free
     duration: u = +1 on the first, u = -1 on the second."""
-    accelerate = OCP(n_x=2, n_u=1, dynamics=_di, running_cost=lambda t, x, u: 0, t_final=None,
-                     t_final_bounds=(0.1, 3.0), x_initial=[0, 0], u_bounds=([1.0], [1.0]))
-    brake = OCP(n_x=2, n_u=1, dynamics=_di, terminal_cost=lambda tf, xf: tf, t_final=None,
-                t_final_bounds=(0.1, 3.0), x_final=[1, 0], u_bounds=([-1.0], [-1.0]), **second)
+    accelerate = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di,
+        running_cost=lambda t, x, u: 0,
+        t_final=None,
+        t_final_bounds=(0.1, 3.0),
+        x_initial=[0, 0],
+        u_bounds=([1.0], [1.0]),
+    )
+    brake = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di,
+        terminal_cost=lambda tf, xf: tf,
+        t_final=None,
+        t_final_bounds=(0.1, 3.0),
+        x_final=[1, 0],
+        u_bounds=([-1.0], [-1.0]),
+        **second,
+    )
     return MultiPhaseOCP([accelerate, brake])
 
 
-@pytest.mark.parametrize("method,options", [("lg", {"nodes": 5}), ("lgr", {"nodes": 5}),
-                                            ("hermite-simpson", {"nodes": 4}), ("trapezoid", {"nodes": 4})])
+@pytest.mark.parametrize(
+    "method,options",
+    [("lg", {"nodes": 5}), ("lgr", {"nodes": 5}), ("hermite-simpson", {"nodes": 4}), ("trapezoid", {"nodes": 4})],
+)
 def test_minimum_time_as_phases_of_free_duration(method, options):
     """Accelerating at u = 1 for T1 then braking at u = -1 for T2: rest at the end needs
     T1 = T2, and the distance T1^2 = 1, so t_f = 2 with the switch at 1 (the known
@@ -130,8 +169,9 @@ def test_an_adaptive_mesh_refines_every_phase():
     its error estimate is within mesh_tol, and the result verifies, closer to J*
     than the starting meshes."""
     coarse = solve(_jump_problem(), method="trapezoid", nodes=4)
-    sol = solve(_jump_problem(), method="trapezoid", nodes=4, mesh="adaptive", mesh_tol=1e-6, tol=1e-12,
-                max_mesh_iterations=6)
+    sol = solve(
+        _jump_problem(), method="trapezoid", nodes=4, mesh="adaptive", mesh_tol=1e-6, tol=1e-12, max_mesh_iterations=6
+    )
     assert sol.verified and sol.stats["mesh_converged"], sol.stats["mesh_status"]
     assert len(sol.stats["mesh_history"]) > 1
     first, second = sol.stats["mesh"]
@@ -147,12 +187,21 @@ def test_a_link_can_use_the_controls():
     2 on [1, 2] (x' = u, x(2) = 5) then needs u = 1 throughout, which satisfies the
     second condition: J* = 4 + 1 = 5. A link that missed the control would leave
     x(1+) = 2, u = 3 and J = 13."""
-    first = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-                t_final=1.0, x_initial=[0.0], u_bounds=([2.0], [2.0]))
-    second = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-                 t_final=1.0, x_final=[5.0])
-    mp = MultiPhaseOCP([first, second],
-                       links=[(0, lambda end, start, p: ca.vertcat(start.x - end.x - end.u, start.u - end.u / 2))])
+    first = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        u_bounds=([2.0], [2.0]),
+    )
+    second = OCP(
+        n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0, x_final=[5.0]
+    )
+    mp = MultiPhaseOCP(
+        [first, second], links=[(0, lambda end, start, p: ca.vertcat(start.x - end.x - end.u, start.u - end.u / 2))]
+    )
     for method in ("lgl", "lg", "trapezoid", "multiple-shooting"):
         sol = solve(mp, method=method, nodes=5, tol=1e-12)
         assert sol.verified, (method, sol.verification.message)
@@ -165,9 +214,13 @@ def test_shared_parameters_reach_every_phase_and_re_solve_without_a_rebuild():
     state as for a = 1, so J* = 12 / a^2: 12, then 3 for a = 2 with the NLP reused."""
     dyn = lambda t, x, u, p: ca.vertcat(x[1], p["a"] * u[0])  # noqa: E731
     cost = lambda t, x, u, p: u[0] ** 2  # noqa: E731
-    mp = MultiPhaseOCP([OCP(n_x=2, n_u=1, dynamics=dyn, running_cost=cost, t_final=0.4, x_initial=[0, 0]),
-                        OCP(n_x=2, n_u=1, dynamics=dyn, running_cost=cost, t_final=0.6, x_final=[1, 0])],
-                       parameters={"a": 1.0})
+    mp = MultiPhaseOCP(
+        [
+            OCP(n_x=2, n_u=1, dynamics=dyn, running_cost=cost, t_final=0.4, x_initial=[0, 0]),
+            OCP(n_x=2, n_u=1, dynamics=dyn, running_cost=cost, t_final=0.6, x_final=[1, 0]),
+        ],
+        parameters={"a": 1.0},
+    )
     first = solve(mp, method="lgl", nodes=6, tol=1e-12)
     second = solve(mp.replace(parameters={"a": 2.0}), method="lgl", nodes=6, tol=1e-12)
     assert first.verified and second.verified
@@ -232,8 +285,19 @@ def test_bad_input_is_a_value_error_naming_the_field():
     with pytest.raises(ValueError, match=r"`parameters\['a'\]` must be finite"):
         MultiPhaseOCP([p, q], parameters={"a": float("nan")})
     with pytest.raises(ValueError, match=r"`phases\[0\].parameters`"):
-        MultiPhaseOCP([OCP(n_x=2, n_u=1, dynamics=lambda t, x, u, par: ca.vertcat(x[1], u[0]),
-                           running_cost=lambda t, x, u, par: 0, parameters={"b": 1.0}), q], parameters={"a": 1.0})
+        MultiPhaseOCP(
+            [
+                OCP(
+                    n_x=2,
+                    n_u=1,
+                    dynamics=lambda t, x, u, par: ca.vertcat(x[1], u[0]),
+                    running_cost=lambda t, x, u, par: 0,
+                    parameters={"b": 1.0},
+                ),
+                q,
+            ],
+            parameters={"a": 1.0},
+        )
     with pytest.raises(ValueError, match="`name` must be a string"):
         MultiPhaseOCP([p, q], name=3)
     mp = MultiPhaseOCP([p, q])

@@ -26,8 +26,13 @@ import problems
 from methods import OCP, MultiPhaseOCP, solve
 from problems.suite import brachistochrone_time, moon_lander_switch, unstable_gramian_cost
 
-CLOSED_FORM = [n for n in problems.available() if isinstance(problems.get(n).ocp, OCP)
-               and problems.get(n).known is not None and problems.get(n).known.u is not None]
+CLOSED_FORM = [
+    n
+    for n in problems.available()
+    if isinstance(problems.get(n).ocp, OCP)
+    and problems.get(n).known is not None
+    and problems.get(n).known.u is not None
+]
 
 
 def test_the_registry_has_at_least_twelve_problems_each_valid():
@@ -39,8 +44,18 @@ def test_the_registry_has_at_least_twelve_problems_each_valid():
         assert p.name == name and p.reference and p.tolerance > 0
         assert p.optimum is not None, name
         covered.update(p.features)
-    for tag in ("lq", "smooth", "bang-bang", "state-constraint", "singular-arc", "free-final-time",
-                "nonlinear", "unstable", "hopper", "multi-phase"):
+    for tag in (
+        "lq",
+        "smooth",
+        "bang-bang",
+        "state-constraint",
+        "singular-arc",
+        "free-final-time",
+        "nonlinear",
+        "unstable",
+        "hopper",
+        "multi-phase",
+    ):
         assert tag in covered, tag
 
 
@@ -70,7 +85,8 @@ def test_a_user_problem_loads_from_module_function(tmp_path, monkeypatch):
         "    ocp, known = double_integrator(2.0)\n"
         "    return problems.Problem('di-T2', ocp, known.cost, 'J* = 12/T^3', 1e-12, ('lq',))\n"
         "def wrong():\n"
-        "    return 3\n")
+        "    return 3\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     p = problems.get("my_suite_problem:make")
     assert p.name == "di-T2" and p.optimum == pytest.approx(1.5, rel=1e-15)
@@ -182,12 +198,14 @@ def test_the_two_phase_optimum_is_the_one_phase_bang_bang():
         lo, hi = (float(np.asarray(v)[0]) for v in ph.u_bounds)
         assert lo <= u <= hi and ph.t_final_bounds[0] <= b - a <= ph.t_final_bounds[1]
         fns, par = ph.functions(), ph.parameter_vector
-        x = solve_ivp(lambda t, y: np.asarray(fns.f(t, y, [u], par)).ravel(), (a, b), x,
-                      method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
+        x = solve_ivp(
+            lambda t, y: np.asarray(fns.f(t, y, [u], par)).ravel(), (a, b), x, method="DOP853", rtol=1e-12, atol=1e-13
+        ).y[:, -1]
     np.testing.assert_allclose(x, p.ocp.phases[-1].x_final, atol=1e-10)
     brake = p.ocp.phases[-1]
     assert float(brake.functions().M(p.switches["t_final"], x, brake.parameter_vector)) == pytest.approx(
-        p.optimum, abs=1e-12)
+        p.optimum, abs=1e-12
+    )
     # A direct method places the phase boundary at the switch itself, verified: trapezoid
     # integrates the quadratic arcs exactly. IPOPT relaxes bounds by 1e-8 relative
     # (bound_relax_factor), so |u| = 1 + 1e-8 and t_f = 2 / sqrt(1 + 1e-8) = 2 - 1e-8.
@@ -206,9 +224,18 @@ def test_the_two_phase_optimum_is_the_one_phase_bang_bang():
 #: Problems an adaptive lgr mesh solves to a verified answer, with the gap to J* it reached
 #: (measured on the loaded 2-core machine, 2026-12-18; bounds about 4x that, and never
 #: below 1e-9): a verified answer within this of J* confirms J* from the other side.
-ADAPTIVE_GAP = {"double-integrator": 1e-9, "lq-scalar": 1e-9, "smooth": 1e-9, "smooth-free-time": 1e-9,
-                "bounded-double-integrator": 2e-8, "min-time-asymmetric": 2e-6, "mayer": 1e-6,
-                "bryson-denham": 1e-5, "singular-tracking": 1e-6, "unstable": 1e-9}
+ADAPTIVE_GAP = {
+    "double-integrator": 1e-9,
+    "lq-scalar": 1e-9,
+    "smooth": 1e-9,
+    "smooth-free-time": 1e-9,
+    "bounded-double-integrator": 2e-8,
+    "min-time-asymmetric": 2e-6,
+    "mayer": 1e-6,
+    "bryson-denham": 1e-5,
+    "singular-tracking": 1e-6,
+    "unstable": 1e-9,
+}
 
 
 @pytest.mark.parametrize("name", sorted(ADAPTIVE_GAP))

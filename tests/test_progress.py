@@ -40,9 +40,11 @@ methods = [{ method = "lgl", nodes = 12 }]
 """
 
 #: ``[NAME] DONE/TOTAL cases, N errors[, counts], ETA ...|done in ...[ (group G done)]``
-LINE = re.compile(r"^\[(?P<name>[\w-]+)\] (?P<done>\d+)/(?P<total>\d+) cases, (?P<errors>\d+) errors?"
-                  r"(?P<counts>(, \d+ [a-z ]+?)*), (ETA \S+( so far)?|ETA unknown, \S+ so far|done in \S+)"
-                  r"( \(group (?P<group>\S+) done\))?$")
+LINE = re.compile(
+    r"^\[(?P<name>[\w-]+)\] (?P<done>\d+)/(?P<total>\d+) cases, (?P<errors>\d+) errors?"
+    r"(?P<counts>(, \d+ [a-z ]+?)*), (ETA \S+( so far)?|ETA unknown, \S+ so far|done in \S+)"
+    r"( \(group (?P<group>\S+) done\))?$"
+)
 
 
 def _study(tmp_path, name="tiny"):
@@ -53,9 +55,14 @@ def _study(tmp_path, name="tiny"):
 
 def test_a_piped_run_prints_progress_lines(tmp_path):
     p = _study(tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "hopstudy", "run", str(p), "--workers", "1",
-                           "--store", str(tmp_path / "store")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                          text=True, env={**os.environ, "PYTHONPATH": os.getcwd()}, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hopstudy", "run", str(p), "--workers", "1", "--store", str(tmp_path / "store")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.getcwd()},
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = [m for m in map(LINE.match, proc.stderr.splitlines()) if m]
     assert lines, proc.stderr
@@ -139,14 +146,21 @@ def test_a_terminal_with_zero_columns_still_gets_a_bar():
     import struct
     import termios
 
-    code = ("from studies.progress import Progress\n"
-            "p = Progress('pty', 3)\n"
-            "for k in range(3): p.update(f'c{k}', 'infeasible' if k else 'verified')\n"
-            "p.close()\n")
+    code = (
+        "from studies.progress import Progress\n"
+        "p = Progress('pty', 3)\n"
+        "for k in range(3): p.update(f'c{k}', 'infeasible' if k else 'verified')\n"
+        "p.close()\n"
+    )
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 0, 0, 0, 0))  # 0 rows, 0 columns
-    proc = subprocess.Popen([sys.executable, "-c", code], stdin=slave, stdout=slave, stderr=slave,
-                            env={**os.environ, "PYTHONPATH": os.getcwd()})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdin=slave,
+        stdout=slave,
+        stderr=slave,
+        env={**os.environ, "PYTHONPATH": os.getcwd()},
+    )
     os.close(slave)
     out = b""
     while True:

@@ -52,10 +52,10 @@ def test_unverified_and_reference_are_never_recommended():
 
 def test_time_includes_verification_and_ties_go_to_accuracy_then_label():
     rows = _rows(
-        ("b-solver-fast", 1e-7, True, 0.01, 0.10, False, np.nan, np.nan),   # 0.11 s in all
+        ("b-solver-fast", 1e-7, True, 0.01, 0.10, False, np.nan, np.nan),  # 0.11 s in all
         ("c-tie-less-accurate", 5e-7, True, 0.05, 0.01, False, np.nan, np.nan),  # 0.06 s
         ("z-tie-more-accurate", 2e-7, True, 0.05, 0.01, False, np.nan, np.nan),  # 0.06 s
-        ("a-tie-same", 2e-7, True, 0.05, 0.01, False, np.nan, np.nan),           # 0.06 s
+        ("a-tie-same", 2e-7, True, 0.05, 0.01, False, np.nan, np.nan),  # 0.06 s
     )
     assert call_time(rows).round(9).tolist() == [0.11, 0.06, 0.06, 0.06]
     assert _pick(recommend(rows, (1e-6,))[0]) == "a-tie-same"
@@ -88,8 +88,15 @@ def test_start_rates_count_the_perturbed_starts_only():
 
 
 def test_cases_frame_has_the_schema_columns_and_dtypes():
-    df = pd.DataFrame({"method": ["lgl", "trapezoid"], "nodes": [10.0, np.nan], "verified": [True, None],
-                       "cost": ["132.5", None], "status": ["Solve_Succeeded\nmore", np.nan]})
+    df = pd.DataFrame(
+        {
+            "method": ["lgl", "trapezoid"],
+            "nodes": [10.0, np.nan],
+            "verified": [True, None],
+            "cost": ["132.5", None],
+            "status": ["Solve_Succeeded\nmore", np.nan],
+        }
+    )
     out = cases_frame(df, METHODS_CASES)
     assert list(out.columns) == list(METHODS_CASES)
     assert len(out) == 2
@@ -118,14 +125,24 @@ def test_timing_section_warns_on_steal_and_few_repeats(tmp_path):
     from reports import engineering
     from reports.comparison_data import _Scenario
 
-    rows = pd.DataFrame({
-        "method": ["lgl", "lgr"], "kind": ["lgl", "lgr"], "label": ["lgl p", "lgr h4"], "mesh": ["fixed", "fixed"],
-        "nodes": [40.0, 10.0], "segments": [1.0, 4.0], "total_nodes": [40.0, 40.0],
-        "build_time_s": [0.2, 0.3], "t_med": [0.05, 0.04], "repeats": [5, 3],
-        "cpu_steal": [engineering.STEAL_WARN / 2, 2 * engineering.STEAL_WARN]})
+    rows = pd.DataFrame(
+        {
+            "method": ["lgl", "lgr"],
+            "kind": ["lgl", "lgr"],
+            "label": ["lgl p", "lgr h4"],
+            "mesh": ["fixed", "fixed"],
+            "nodes": [40.0, 10.0],
+            "segments": [1.0, 4.0],
+            "total_nodes": [40.0, 40.0],
+            "build_time_s": [0.2, 0.3],
+            "t_med": [0.05, 0.04],
+            "repeats": [5, 3],
+            "cpu_steal": [engineering.STEAL_WARN / 2, 2 * engineering.STEAL_WARN],
+        }
+    )
     sc = _Scenario("T=0.5 s", "s", rows, None, "none")
     sec = engineering.timing_section([sc], {"lgl": "C0", "lgr": "C1"}, {"lgl": "o", "lgr": "s"}, tmp_path)
-    steal, = [w for w in sec.warnings if "CPU steal above" in w]
+    (steal,) = [w for w in sec.warnings if "CPU steal above" in w]
     assert "lgr h4 at 10 nodes x 4 segments (10.0 %)" in steal and "lgl p" not in steal
     assert any("fewer than 5 repeats" in w for w in sec.warnings)
     # Build longer than the solve in both cases; the figure is drawn.

@@ -57,7 +57,11 @@ def test_table_is_one_row_a_case_with_the_documented_dtypes(result):
     assert _dtypes(t, COMMON) == dict(COMMON)  # every common column, with its documented dtype
     # Method options as typed columns: the value the case gives, <NA> where it gives none.
     assert _dtypes(t, ["nodes", "segments", "mesh", "mesh_tol"]) == {
-        "nodes": "Int64", "segments": "Int64", "mesh": "str", "mesh_tol": "float64"}
+        "nodes": "Int64",
+        "segments": "Int64",
+        "mesh": "str",
+        "mesh_tol": "float64",
+    }
     by = t.set_index("case")
     assert by.loc["g/trapezoid[nodes=20][segments=2]", "segments"] == 2
     assert by["segments"].isna().sum() == 2
@@ -82,7 +86,7 @@ def test_table_is_one_row_a_case_with_the_documented_dtypes(result):
 def test_views_hold_each_kind_with_its_own_columns(result):
     t, solves = result.table, result.solves
     assert list(solves["case"]) == list(t["case"])  # every case of this study is a solve
-    assert list(solves.columns[:len(t.columns)]) == list(t.columns)
+    assert list(solves.columns[: len(t.columns)]) == list(t.columns)
     assert _dtypes(solves, SOLVE) == dict(SOLVE)
     assert str(solves["iterations"].dtype) == "Int64" and solves["iterations"].notna().all()
     assert str(solves["branch_changed"].dtype) == "boolean"
@@ -99,26 +103,65 @@ def test_stored_parquet_files_keep_the_dtypes(result):
     table = pd.read_parquet(path / "table.parquet")
     solves = pd.read_parquet(path / "solves.parquet")
     assert _dtypes(table, ["nodes", "verified", "x0_th1_deg", "outcome"]) == {
-        "nodes": "Int64", "verified": "boolean", "x0_th1_deg": "float64", "outcome": "str"}
+        "nodes": "Int64",
+        "verified": "boolean",
+        "x0_th1_deg": "float64",
+        "outcome": "str",
+    }
     assert str(solves["iterations"].dtype) == "Int64" and len(solves) == 3
     assert (path / "bounds.parquet").is_file() and (path / "windows.parquet").is_file()
 
 
 def _stored(kind, case, **fields):
     """A row as the store holds it (the encodings of studies.records)."""
-    return {"case": case, "group": case.split("/")[0], "kind": kind, "method": "lgl", "key": case,
-            "options": json.dumps({"nodes": 10}), "x0_deg": "-5,-25,-18", "xT_deg": "-5,-125,-35",
-            "T_bounds": "0.01,10", "T": 0.5, "P0": 0.02, "u_max": 6.0, "status": "Solve_Succeeded",
-            "success": True, "verified": True, "cost": 1.0, **fields}
+    return {
+        "case": case,
+        "group": case.split("/")[0],
+        "kind": kind,
+        "method": "lgl",
+        "key": case,
+        "options": json.dumps({"nodes": 10}),
+        "x0_deg": "-5,-25,-18",
+        "xT_deg": "-5,-125,-35",
+        "T_bounds": "0.01,10",
+        "T": 0.5,
+        "P0": 0.02,
+        "u_max": 6.0,
+        "status": "Solve_Succeeded",
+        "success": True,
+        "verified": True,
+        "cost": 1.0,
+        **fields,
+    }
 
 
 def test_views_split_stored_rows_by_kind_and_fill_missing_fields():
-    rows = [_stored("solve", "s/a", iterations=12, branch_changed=False),
-            _stored("min_control_bound", "b/a", u_max_min=13.46, bound_bracketed=True, iterations=30),
-            _stored("flight_time_window", "w/a", T_min=0.88, T_max=10.0, T_max_capped=True, feasible=True,
-                    cost=float("nan"), window_T_cap=10.0, min_iterations=200),
-            _stored("flight_time_window", "w/b", success=False, verified=False, status=records.NO_FLIGHT_TIME,
-                    T_min=None, T_max=None, T_max_capped=False, feasible=False)]
+    rows = [
+        _stored("solve", "s/a", iterations=12, branch_changed=False),
+        _stored("min_control_bound", "b/a", u_max_min=13.46, bound_bracketed=True, iterations=30),
+        _stored(
+            "flight_time_window",
+            "w/a",
+            T_min=0.88,
+            T_max=10.0,
+            T_max_capped=True,
+            feasible=True,
+            cost=float("nan"),
+            window_T_cap=10.0,
+            min_iterations=200,
+        ),
+        _stored(
+            "flight_time_window",
+            "w/b",
+            success=False,
+            verified=False,
+            status=records.NO_FLIGHT_TIME,
+            T_min=None,
+            T_max=None,
+            T_max_capped=False,
+            feasible=False,
+        ),
+    ]
     t = Tables(rows)
     assert list(t.table["case"]) == ["s/a", "b/a", "w/a", "w/b"]
     assert list(t.solves["case"]) == ["s/a"] and list(t.bounds["case"]) == ["b/a"]
@@ -133,8 +176,10 @@ def test_views_split_stored_rows_by_kind_and_fill_missing_fields():
 
 
 def test_list_options_stay_in_the_json_and_declared_floats_stay_floats():
-    rows = [_stored("solve", "s/a", options=json.dumps({"nodes": [4, 6], "segments": [0.0, 0.4, 1.0]})),
-            _stored("solve", "s/b", options=json.dumps({"nodes": 8, "verify_tol": 1}))]
+    rows = [
+        _stored("solve", "s/a", options=json.dumps({"nodes": [4, 6], "segments": [0.0, 0.4, 1.0]})),
+        _stored("solve", "s/b", options=json.dumps({"nodes": 8, "verify_tol": 1})),
+    ]
     t = Tables(rows).table
     assert str(t["nodes"].dtype) == "Int64" and t["nodes"].isna().tolist() == [True, False]
     assert json.loads(t["options"].iloc[0])["nodes"] == [4, 6]
@@ -142,15 +187,18 @@ def test_list_options_stay_in_the_json_and_declared_floats_stay_floats():
     assert str(t["verify_tol"].dtype) == "float64"  # a tolerance, though written as 1
 
 
-@pytest.mark.parametrize("status, verified, expected", [
-    ("Solve_Succeeded", True, "verified"),
-    ("Infeasible_Problem_Detected", False, "infeasible"),
-    (records.NO_FLIGHT_TIME, False, "infeasible"),
-    ("Solve_Succeeded", False, "not verified"),
-    ("Maximum_Iterations_Exceeded", False, "not verified"),
-    ("timeout", False, "timeout"),
-    ("Maximum_WallTime_Exceeded", False, "timeout"),
-    ("error", False, "error"),
-])
+@pytest.mark.parametrize(
+    "status, verified, expected",
+    [
+        ("Solve_Succeeded", True, "verified"),
+        ("Infeasible_Problem_Detected", False, "infeasible"),
+        (records.NO_FLIGHT_TIME, False, "infeasible"),
+        ("Solve_Succeeded", False, "not verified"),
+        ("Maximum_Iterations_Exceeded", False, "not verified"),
+        ("timeout", False, "timeout"),
+        ("Maximum_WallTime_Exceeded", False, "timeout"),
+        ("error", False, "error"),
+    ],
+)
 def test_outcomes_count_verdicts_apart_from_errors(status, verified, expected):
     assert records.outcome({"status": status, "verified": verified}) == expected

@@ -81,8 +81,7 @@ def runner_kwargs(runner, request):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("runner", ["1", "2", "dask"])
-def test_a_sweep_extended_by_one_value_resumes_from_its_stored_neighbour(tmp_path, warm_reference, runner,
-                                                                         request):
+def test_a_sweep_extended_by_one_value_resumes_from_its_stored_neighbour(tmp_path, warm_reference, runner, request):
     ref, _ = warm_reference
     kw = runner_kwargs(runner, request)
     run(sweep_file(tmp_path, ALL[:2]), quiet=True, store=tmp_path / "store", **kw)
@@ -122,8 +121,7 @@ def test_retry_failed_on_a_reversed_sweep(tmp_path, warm_reference):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("damage", ["record", "trajectory"])
-def test_a_damaged_record_mid_chain_is_recomputed_from_its_stored_neighbour(tmp_path, warm_reference, damage,
-                                                                          capfd):
+def test_a_damaged_record_mid_chain_is_recomputed_from_its_stored_neighbour(tmp_path, warm_reference, damage, capfd):
     ref, ref_store = warm_reference
     store = tmp_path / "store"
     shutil.copytree(ref_store, store)
@@ -182,8 +180,11 @@ def test_an_altered_record_is_moved_aside_and_recomputed(tmp_path, warm_referenc
 
 def test_a_record_whose_verified_was_set_is_not_counted(tmp_path):
     st = Store(tmp_path, "s", report=lambda msg: None)
-    st.write_case("k" * 20, {"case": "c", "status": "Infeasible_Problem_Detected", "verified": False,
-                             "success": False, "cost": 3.0}, None)
+    st.write_case(
+        "k" * 20,
+        {"case": "c", "status": "Infeasible_Problem_Detected", "verified": False, "success": False, "cost": 3.0},
+        None,
+    )
     assert st.load("k" * 20)["verified"] is False
     path = st.cases_dir / f"{'k' * 20}.json"
     path.write_text(path.read_text().replace('"verified": false', '"verified": true'))
@@ -197,8 +198,15 @@ def test_an_infinite_bound_on_the_wrong_side_is_refused_by_ocp_naming_the_field(
     from methods import OCP
 
     inf = float("inf")
-    common = dict(n_x=1, n_u=1, dynamics=lambda t, x, u: u, running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0,
-                  x_initial=[0.0], x_final=[1.0])
+    common = dict(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u,
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[1.0],
+    )
     for field, bounds in (("u_bounds", ([inf], [inf])), ("u_bounds", ([-inf], [-inf])), ("x_bounds", ([inf], [inf]))):
         with pytest.raises(ValueError, match=f"`{field}`.*index 0"):
             OCP(**common, **{field: bounds})
@@ -214,13 +222,16 @@ def test_the_shipped_ipopt_table_is_ipopts_own_option_list():
     assert live["mu_strategy"] == {"type": "string", "values": ["monotone", "adaptive"]}
 
 
-@pytest.mark.parametrize("ipopt, message", [
-    ({"max_iter": "x"}, "`max_iter` is an integer option"),
-    ({"tol": "small"}, "`tol`.*number"),
-    ({"print_level": True}, "`print_level`.*integer"),
-    ({"mu_strategy": "fast"}, "`mu_strategy` must be one of"),
-    ({"max_itr": 5}, "'max_itr' is not an IPOPT option.*'max_iter'"),
-])
+@pytest.mark.parametrize(
+    "ipopt, message",
+    [
+        ({"max_iter": "x"}, "`max_iter` is an integer option"),
+        ({"tol": "small"}, "`tol`.*number"),
+        ({"print_level": True}, "`print_level`.*integer"),
+        ({"mu_strategy": "fast"}, "`mu_strategy` must be one of"),
+        ({"max_itr": 5}, "'max_itr' is not an IPOPT option.*'max_iter'"),
+    ],
+)
 def test_ipopt_options_are_checked_against_ipopts_list_with_their_name(tmp_path, ipopt, message):
     import hopmodel
     import methods
@@ -231,8 +242,11 @@ def test_ipopt_options_are_checked_against_ipopts_list_with_their_name(tmp_path,
         with pytest.raises(ValueError, match=message):
             methods.solve(ocp, method=m, ipopt=ipopt)
     value = json.dumps(next(iter(ipopt.values())))  # TOML spells these values as JSON does
-    text = SWEEP.format(values="0.04").replace("ipopt = {{ print_level = 0 }}", "").replace(
-        "ipopt = { print_level = 0 }", f"ipopt = {{ {next(iter(ipopt))} = {value} }}")
+    text = (
+        SWEEP.format(values="0.04")
+        .replace("ipopt = {{ print_level = 0 }}", "")
+        .replace("ipopt = { print_level = 0 }", f"ipopt = {{ {next(iter(ipopt))} = {value} }}")
+    )
     p = tmp_path / "bad.toml"
     p.write_text(textwrap.dedent(text))
     with pytest.raises(StudyFileError, match=message) as err:
@@ -241,12 +255,15 @@ def test_ipopt_options_are_checked_against_ipopts_list_with_their_name(tmp_path,
     methods.get_method("lgl")(ipopt={"print_level": 0, "sb": "yes", "tol": 1, "linear_solver": "ma27"})  # valid
 
 
-@pytest.mark.parametrize("edit, field", [
-    (("case_timeout_s = 120", "case_timeout_s = 1e20"), "study.case_timeout_s"),
-    (("case_timeout_s = 120", "case_timeout_s = 0"), "study.case_timeout_s"),
-    (('name = "warm"', 'name = "' + "n" * 250 + '"'), "study.name"),
-    (('id = "p0"', 'id = "' + "g" * 250 + '"'), "group[0].id"),
-])
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (("case_timeout_s = 120", "case_timeout_s = 1e20"), "study.case_timeout_s"),
+        (("case_timeout_s = 120", "case_timeout_s = 0"), "study.case_timeout_s"),
+        (('name = "warm"', 'name = "' + "n" * 250 + '"'), "study.name"),
+        (('id = "p0"', 'id = "' + "g" * 250 + '"'), "group[0].id"),
+    ],
+)
 def test_study_values_that_would_fail_later_are_refused_naming_the_field(tmp_path, edit, field):
     from studies import StudyFileError, load_study
 
@@ -272,9 +289,9 @@ def test_a_million_nodes_is_refused_at_once_by_solve_for_every_method_with_the_e
     ocp = hopmodel.flight_ocp(hopmodel.paper_scenario("seed-umax15"))
     for m in methods.available_methods():  # a ValueError before any work, not numpy's MemoryError
         with pytest.raises(ValueError, match=r"`nodes` = 1000000.*unknowns.*GiB"):
-            methods.solve(ocp, method=m, nodes=10 ** 6)
-    n, need = methods.size.estimate(methods.get_method("lgl")(nodes=10 ** 6), 3, 2)
-    assert n == 5 * 10 ** 6 and need == methods.size.PSEUDOSPECTRAL_BYTES_PER_NODE2 * 1e12
+            methods.solve(ocp, method=m, nodes=10**6)
+    n, need = methods.size.estimate(methods.get_method("lgl")(nodes=10**6), 3, 2)
+    assert n == 5 * 10**6 and need == methods.size.PSEUDOSPECTRAL_BYTES_PER_NODE2 * 1e12
 
 
 def test_the_command_line_refuses_a_million_nodes_in_one_line():
@@ -293,8 +310,14 @@ def as_user(uid: int, gid: int) -> list | None:
     to write only where the files' modes let it; None when not root or no setpriv."""
     if os.geteuid() != 0 or shutil.which("setpriv") is None:
         return None
-    return ["setpriv", f"--reuid={uid}", f"--regid={gid}", "--clear-groups", "--inh-caps=+dac_read_search",
-            "--ambient-caps=+dac_read_search"]
+    return [
+        "setpriv",
+        f"--reuid={uid}",
+        f"--regid={gid}",
+        "--clear-groups",
+        "--inh-caps=+dac_read_search",
+        "--ambient-caps=+dac_read_search",
+    ]
 
 
 USER_RUN = """
@@ -321,24 +344,48 @@ def test_a_setgid_store_is_shared_by_two_users_with_umask_022(tmp_path):
         os.chown(shared, 0, 1500)
         shared.chmod(0o2775)  # the group's folder: setgid, group-writable
         # User A writes a case, then dies holding the lock of another.
-        a = subprocess.run([*as_user(1001, 1500), sys.executable, "-c", USER_RUN + textwrap.dedent("""
+        a = subprocess.run(
+            [
+                *as_user(1001, 1500),
+                sys.executable,
+                "-c",
+                USER_RUN
+                + textwrap.dedent("""
             st.write_case("a" * 20, row, {"t": np.arange(3.0)})
             st.claim("b" * 20)
             os.kill(os.getpid(), 9)
-        """), shared], env=ENV, capture_output=True, text=True)
+        """),
+                shared,
+            ],
+            env=ENV,
+            capture_output=True,
+            text=True,
+        )
         assert a.returncode == -9, a.stderr
         lock = shared / "s" / "locks" / f"{'b' * 20}.lock"
         for p in (lock, shared / "s" / "cases" / f"{'a' * 20}.json", shared / "s" / "locks"):
             assert p.stat().st_uid == 1001 and p.stat().st_gid == 1500
             assert p.stat().st_mode & 0o060 == 0o060, (p, oct(p.stat().st_mode))  # despite umask 022
         # User B reads A's case, clears A's stale lock, computes that case and redoes A's.
-        b = subprocess.run([*as_user(1002, 1500), sys.executable, "-c", USER_RUN + textwrap.dedent("""
+        b = subprocess.run(
+            [
+                *as_user(1002, 1500),
+                sys.executable,
+                "-c",
+                USER_RUN
+                + textwrap.dedent("""
             assert st.load("a" * 20)["cost"] == 1.0
             assert st.clean_stale_locks() == 1
             st.write_case("b" * 20, row, {"t": np.arange(3.0)})
             st.write_case("a" * 20, {**row, "cost": 2.0}, None)
             assert st.load("a" * 20)["cost"] == 2.0 and st.load("b" * 20) is not None
-        """), shared], env=ENV, capture_output=True, text=True)
+        """),
+                shared,
+            ],
+            env=ENV,
+            capture_output=True,
+            text=True,
+        )
         assert b.returncode == 0, b.stderr
         assert not lock.exists()
     finally:
@@ -416,14 +463,24 @@ def test_jit_files_of_a_killed_compiled_case_are_removed_by_the_next_process():
     import methods
     from tests.test_faults import ENV
 
-    killed = subprocess.run([sys.executable, "-c", textwrap.dedent("""
+    killed = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            textwrap.dedent("""
         import os, sys
         import methods
         from problems.classic import double_integrator
         methods.solve(double_integrator()[0], method="trapezoid", nodes=10, compile=True)
         print(methods.jit.directory(), flush=True)
         os.kill(os.getpid(), 9)  # the compiled functions are alive: CasADi never frees their files
-    """)], env=ENV, capture_output=True, text=True, timeout=300)
+    """),
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert killed.returncode == -9, killed.stderr
     folder = Path(killed.stdout.strip())
     assert folder.name.startswith(methods.jit.PREFIX) and any(folder.iterdir())  # what it left
@@ -444,8 +501,9 @@ def test_a_full_disk_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatc
 
     monkeypatch.setattr(store_mod.os, "fsync", full)
     with pytest.raises(OSError) as err:
-        st.write_case("k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0},
-                      {"t": [0.0, 1.0]})
+        st.write_case(
+            "k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0}, {"t": [0.0, 1.0]}
+        )
     line = _one_line(err.value)
     assert err.value.errno == errno.ENOSPC and str(st.traj_dir / f"{'k' * 20}.npz") in line
     assert "No space left on device" in line
@@ -478,8 +536,10 @@ def test_a_script_without_a_main_guard_is_told_so_in_a_few_lines(tmp_path):
     from tests.test_faults import ENV
 
     script = tmp_path / "unguarded.py"
-    script.write_text(f"import studies\nstudies.run({str(sweep_file(tmp_path, (0.04,)))!r}, workers=1, quiet=True, "
-                      f"store={str(tmp_path / 'store')!r})\n")
+    script.write_text(
+        f"import studies\nstudies.run({str(sweep_file(tmp_path, (0.04,)))!r}, workers=1, quiet=True, "
+        f"store={str(tmp_path / 'store')!r})\n"
+    )
     res = subprocess.run([sys.executable, str(script)], env=ENV, capture_output=True, text=True, timeout=300)
     assert res.returncode != 0
     assert 'if __name__ == "__main__":' in res.stderr and str(script) in res.stderr

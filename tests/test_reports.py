@@ -209,8 +209,10 @@ def test_paper_claims_json_schema(paper):
 
 
 def _cells(table: str) -> list[list[str]]:
-    return [[html.unescape(re.sub("<.*?>", "", c)).strip() for c in re.findall(r"<td[^>]*>(.*?)</td>", tr, re.S)]
-            for tr in re.findall(r"<tr[^>]*>(.*?)</tr>", table, re.S)[1:]]
+    return [
+        [html.unescape(re.sub("<.*?>", "", c)).strip() for c in re.findall(r"<td[^>]*>(.*?)</td>", tr, re.S)]
+        for tr in re.findall(r"<tr[^>]*>(.*?)</tr>", table, re.S)[1:]
+    ]
 
 
 def test_paper_claims_matrix_evidence_csv_and_json_agree(paper):
@@ -235,20 +237,27 @@ def test_paper_claims_matrix_evidence_csv_and_json_agree(paper):
         block = re.search(rf'<details[^>]*id="claim-{cid}".*?</details>', page, re.S).group(0)
         assert html.unescape(block).count(mine[0]["rule"]) == 1
         ev = _cells(re.search(r"<table.*?</table>", block, re.S).group(0))
-        assert [(c[0], c[1], c[2]) for c in ev] == \
-            [(r["reading"], r["verdict"] + (f" {r['scope']}" if r["scope"] else ""), r["value"]) for r in mine]
+        assert [(c[0], c[1], c[2]) for c in ev] == [
+            (r["reading"], r["verdict"] + (f" {r['scope']}" if r["scope"] else ""), r["value"]) for r in mine
+        ]
     with open(Path(paper["html"]).parent / "tinypaper_claims.csv", newline="") as fh:
         from_csv = list(csv.DictReader(fh))
-    assert [(int(r["id"]), r["reading"], r["verdict"], r["value"]) for r in from_csv] == \
-        [(r["id"], r["reading"], r["verdict"], r["value"]) for r in rows]
+    assert [(int(r["id"]), r["reading"], r["verdict"], r["value"]) for r in from_csv] == [
+        (r["id"], r["reading"], r["verdict"], r["value"]) for r in rows
+    ]
 
 
 def test_method_comparison_report(comparison):
     page, text, refs = _check_document(comparison)
     for method in ("lgl", "trapezoid"):
         assert method in text
-    for title in ("Recommendation", "Timing: build, repeats and the machine", "The reference's accuracy",
-                  "Robustness to the initial guess", "Trajectories and costates against the reference"):
+    for title in (
+        "Recommendation",
+        "Timing: build, repeats and the machine",
+        "The reference's accuracy",
+        "Robustness to the initial guess",
+        "Trajectories and costates against the reference",
+    ):
         assert title in refs.h2
     # One timed repeat a case: the timing section says so in its warning box.
     assert re.search(r'<p class="warning">[^<]*fewer than 5 repeats', page)
@@ -355,8 +364,9 @@ def test_cli_report_bad_study_exits_2(tmp_path, capsys):
     from hopstudy.cli import main
 
     p = tmp_path / "bad.toml"
-    p.write_text("[study]\nname='x'\nreport='poster'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\n"
-                 "methods=[{method='lgl'}]\n")
+    p.write_text(
+        "[study]\nname='x'\nreport='poster'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
+    )
     assert main(["report", str(p), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     assert "study.report" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
@@ -373,9 +383,13 @@ def test_the_quick_look_runs_cold_and_prints_no_warning(tmp_path):
     import sys
 
     out, store = tmp_path / "report", tmp_path / "store"
-    proc = subprocess.run([sys.executable, "-m", "hopstudy", "report", "paper", "--quick", "--out", str(out),
-                           "--store", str(store)], capture_output=True, text=True, timeout=900,
-                          env={**os.environ, "PYTHONPATH": os.getcwd()})
+    proc = subprocess.run(
+        [sys.executable, "-m", "hopstudy", "report", "paper", "--quick", "--out", str(out), "--store", str(store)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env={**os.environ, "PYTHONPATH": os.getcwd()},
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     said = proc.stdout + proc.stderr
     assert "Warning" not in said and "Ipopt" not in said, said[-2000:]

@@ -31,8 +31,20 @@ controllers = [{{ controller = "open-loop", steps = 200 }},
                {{ controller = "tvlqr", Q = 1.0, R = 1.0, Qf = 1e3, steps = 200 }}]
 """
 
-COLUMNS = ["controller", "sample", "P0_sample", "m1", "I3", "x0_th12_deg", "landing_th1_deg", "landing_th23_deg",
-           "cost", "peak_u_ratio", "toe_min_m", "toe_strike"]
+COLUMNS = [
+    "controller",
+    "sample",
+    "P0_sample",
+    "m1",
+    "I3",
+    "x0_th12_deg",
+    "landing_th1_deg",
+    "landing_th23_deg",
+    "cost",
+    "peak_u_ratio",
+    "toe_min_m",
+    "toe_strike",
+]
 
 
 def write(tmp_path, blocks, name="study.toml"):
@@ -80,19 +92,23 @@ def test_blocks_and_pool_draw_the_same_samples(serial, tmp_path):
 
 def test_dask_rows_equal_serial(serial, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         res = run(write(tmp_path, 2), scheduler=cluster.scheduler_address, quiet=True)
     pd.testing.assert_frame_equal(_rows(serial), _rows(res))
 
 
-@pytest.mark.parametrize("change, message", [
-    (("samples = 6", "samples = 0"), r"`group\[mc\]\.samples`: expected an integer >= 1"),
-    (("P0_rel = 0.05", "P0_rel = -0.05"), r"`group\[mc\]\.errors\.P0_rel`"),
-    (("P0_rel = 0.05", "P0_err = 0.05"), r"`group\[mc\]\.errors\.P0_err`"),
-    (('controller = "open-loop"', 'controller = "mpc"'), r"`group\[mc\]\.controllers\[0\]\.controller`"),
-    (("Q = 1.0, ", ""), r"`group\[mc\]\.controllers\[1\]\.Q`"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (("samples = 6", "samples = 0"), r"`group\[mc\]\.samples`: expected an integer >= 1"),
+        (("P0_rel = 0.05", "P0_rel = -0.05"), r"`group\[mc\]\.errors\.P0_rel`"),
+        (("P0_rel = 0.05", "P0_err = 0.05"), r"`group\[mc\]\.errors\.P0_err`"),
+        (('controller = "open-loop"', 'controller = "mpc"'), r"`group\[mc\]\.controllers\[0\]\.controller`"),
+        (("Q = 1.0, ", ""), r"`group\[mc\]\.controllers\[1\]\.Q`"),
+    ],
+)
 def test_bad_settings_name_the_key(tmp_path, change, message):
     p = tmp_path / "bad.toml"
     p.write_text(STUDY.format(blocks=1).replace(*change))

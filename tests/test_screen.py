@@ -79,16 +79,25 @@ def _energy(t, x, u):
 @pytest.mark.parametrize("u_max, verdict", [(3.0, "infeasible"), (4.1, "solve"), (6.0, "solve")])
 def test_bound_of_the_double_integrator(u_max, verdict):
     # x'' = u from rest to rest over 1 in 1 s: the smallest bound is 4 (bang-bang at +-4).
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=1.0,
-              x_initial=[0.0, 0.0], x_final=[1.0, 0.0], u_bounds=([-u_max], [u_max]))
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_energy,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[1.0, 0.0],
+        u_bounds=([-u_max], [u_max]),
+    )
     r = BoundScreen("lgl").check(ocp, {"nodes": 10, "segments": 4, "mesh": "adaptive"})
     assert r["screen_verdict"] == verdict
     assert r["screen_bound"] == pytest.approx(4.0, rel=2e-2)
 
 
 def test_not_applicable_without_a_finite_bound():
-    ocp = OCP(n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=1.0,
-              x_initial=[0.0, 0.0], x_final=[1.0, 0.0])
+    ocp = OCP(
+        n_x=2, n_u=1, dynamics=_di_dynamics, running_cost=_energy, t_final=1.0, x_initial=[0.0, 0.0], x_final=[1.0, 0.0]
+    )
     r = BoundScreen("lgl").check(ocp, {"nodes": 10})
     assert r["screen_verdict"] == "not applicable" and math.isnan(r["screen_bound"])
 
@@ -101,15 +110,20 @@ def test_screen_runs_on_the_energy_solves_first_mesh():
     assert "control_bounds_between" not in screen_options({"nodes": 40})
 
 
-@pytest.mark.parametrize("extra, kind, match", [
-    ('screen = "bound"', "solve", r"group\[g\]\.screen.*min_control_bound"),
-    ('screen = true', "solve", r"group\[g\]\.screen"),
-    ('screen = "min_control_bound"', "min_control_bound", r"group\[g\]\.screen"),
-])
+@pytest.mark.parametrize(
+    "extra, kind, match",
+    [
+        ('screen = "bound"', "solve", r"group\[g\]\.screen.*min_control_bound"),
+        ("screen = true", "solve", r"group\[g\]\.screen"),
+        ('screen = "min_control_bound"', "min_control_bound", r"group\[g\]\.screen"),
+    ],
+)
 def test_screen_key_is_validated(tmp_path, extra, kind, match):
     p = tmp_path / "bad.toml"
-    p.write_text(f"[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='{kind}'\nscenario='s'\n{extra}\n"
-                 "methods=[{method='lgl'}]\n")
+    p.write_text(
+        f"[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='{kind}'\nscenario='s'\n{extra}\n"
+        "methods=[{method='lgl'}]\n"
+    )
     with pytest.raises(StudyFileError, match=match):
         load_study(p)
 

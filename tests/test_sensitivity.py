@@ -28,13 +28,29 @@ def _lq(k=K, c=C, t_final=T):
     With v = k u the problem is the double integrator of cost (c / k^2) v^2, whose
     optimum is 12 / t_final^3: J* = 12 c / (k^2 t_final^3).
     """
-    return OCP(n_x=2, n_u=1, dynamics=_dyn, running_cost=_cost, t_final=t_final,
-               x_initial=[0, 0], x_final=[1, 0], parameters={"k": k, "c": c})
+    return OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_dyn,
+        running_cost=_cost,
+        t_final=t_final,
+        x_initial=[0, 0],
+        x_final=[1, 0],
+        parameters={"k": k, "c": c},
+    )
 
 
 ANALYTIC = {"k": -24 * C / (K**3 * T**3), "c": 12 / (K**2 * T**3), "t_final": -36 * C / (K**2 * T**4)}
-OPTIONS = {"lgl": {"nodes": 12}, "lg": {"nodes": 12}, "lgr": {"nodes": 12}, "cgl": {"nodes": 12},
-           "trapezoid": {"nodes": 30}, "hermite-simpson": {"nodes": 20}, "multiple-shooting": {}, "indirect": {}}
+OPTIONS = {
+    "lgl": {"nodes": 12},
+    "lg": {"nodes": 12},
+    "lgr": {"nodes": 12},
+    "cgl": {"nodes": 12},
+    "trapezoid": {"nodes": 30},
+    "hermite-simpson": {"nodes": 20},
+    "multiple-shooting": {},
+    "indirect": {},
+}
 #: The methods whose discrete optimum is the continuous one on this problem (cubic states,
 #: linear control), so their sensitivities are the closed form's.
 EXACT = ("lgl", "lg", "lgr", "cgl", "hermite-simpson", "indirect")
@@ -98,8 +114,16 @@ def test_names_select_and_are_checked():
     assert list(sensitivity(sol, names=["c"])) == ["c"]
     with pytest.raises(ValueError, match="`names`: unknown name 'P0'"):
         sensitivity(sol, names=["P0"])
-    free = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u, running_cost=lambda t, x, u: 1 + u[0] ** 2,
-               t_final=None, t_final_bounds=(0.1, 5), x_initial=[0], x_final=[1])
+    free = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u,
+        running_cost=lambda t, x, u: 1 + u[0] ** 2,
+        t_final=None,
+        t_final_bounds=(0.1, 5),
+        x_initial=[0],
+        x_final=[1],
+    )
     with pytest.raises(ValueError, match="free final time"):
         sensitivity(solve(free, "lgl", nodes=8), names=["t_final"])
 

@@ -51,10 +51,34 @@ def test_serial_run_table_and_trajectories(serial):
     t = serial.solves  # the solve cases with their solutions' figures
     assert len(t) == 6 and t["case"].is_unique
     assert serial.ran == 6 and serial.skipped == 0
-    for col in ("study", "case", "method", "options", "P0", "T", "u_max", "success", "status", "verified",
-                "cost", "terminal_error", "max_state_deviation", "cost_error", "drift_angular_momentum",
-                "t_final", "solve_time_s", "build_time_s", "iterations", "n_variables", "n_constraints",
-                "hopstudy", "casadi", "numpy", "scipy", "python"):
+    for col in (
+        "study",
+        "case",
+        "method",
+        "options",
+        "P0",
+        "T",
+        "u_max",
+        "success",
+        "status",
+        "verified",
+        "cost",
+        "terminal_error",
+        "max_state_deviation",
+        "cost_error",
+        "drift_angular_momentum",
+        "t_final",
+        "solve_time_s",
+        "build_time_s",
+        "iterations",
+        "n_variables",
+        "n_constraints",
+        "hopstudy",
+        "casadi",
+        "numpy",
+        "scipy",
+        "python",
+    ):
         assert col in t.columns, col
     # Every case of this sweep is feasible at u_max = 15 and solved to the same
     # optimum by both methods; the saturated controls have kinks, so at 16 nodes
@@ -114,15 +138,17 @@ def test_process_pool_equals_serial(serial, tmp_path):
 
 def test_dask_local_cluster_equals_serial(serial, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
-        res = run(write(tmp_path, SMALL.format(continuation="true")), scheduler=cluster.scheduler_address,
-                  quiet=True)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        res = run(write(tmp_path, SMALL.format(continuation="true")), scheduler=cluster.scheduler_address, quiet=True)
     _same(serial.solves, res.solves)
 
 
 def test_infeasible_seed_is_a_result_not_an_error(tmp_path):
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "seed"
         [scenarios.seed]
@@ -131,7 +157,8 @@ def test_infeasible_seed_is_a_result_not_an_error(tmp_path):
         id = "seed"
         scenario = "seed"
         methods = [{ method = "lgl", nodes = 20 }]
-    """)
+    """,
+    )
     res = run(p, workers=1, quiet=True)
     row = res.table.iloc[0]
     assert not row["success"] and not row["verified"]
@@ -141,7 +168,9 @@ def test_infeasible_seed_is_a_result_not_an_error(tmp_path):
 
 def test_a_failing_case_does_not_stop_the_study(tmp_path):
     # max_iter = 1 cannot converge: that case fails, its neighbour still solves.
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "mixed"
         [scenarios.s15]
@@ -152,7 +181,8 @@ def test_a_failing_case_does_not_stop_the_study(tmp_path):
         sweep = { max_iter = [1, 500] }
         methods = [{ method = "lgl", nodes = 16 }]
         continuation = false
-    """)
+    """,
+    )
     res = run(p, workers=1, quiet=True)
     t = res.table.set_index("case")
     assert t.loc["g/lgl[nodes=16]/max_iter=1", "status"] == "Maximum_Iterations_Exceeded"
@@ -187,46 +217,86 @@ BAD = [
     ("[study]\nname = 'x'\n[bogus]\n", "bogus"),
     ("[study]\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n", "study.name"),
     ("[study]\nname='x'\nfoo=1\n[scenarios.s]\n", "study.foo"),
-    ("[study]\nname='x'\n[scenarios.s]\nbase='nope'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
-     "scenarios.s.base"),
-    ("[study]\nname='x'\n[scenarios.s]\nu_max='fast'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
-     "scenarios.s.u_max"),
-    ("[study]\nname='x'\n[scenarios.s]\nu_max=-1.0\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
-     "u_max"),
+    (
+        "[study]\nname='x'\n[scenarios.s]\nbase='nope'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+        "scenarios.s.base",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\nu_max='fast'\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+        "scenarios.s.u_max",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\nu_max=-1.0\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n",
+        "u_max",
+    ),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='nope'}]\n", "nope"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', nodes='many'}]\n",
-     "nodes"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', bogus=1}]\n",
-     "bogus"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={P0=[]}\n",
-     "empty grid"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
-     "sweep={P0={start=0, stop=1, num=0}}\n", "num"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={zz=[1]}\n",
-     "sweep.zz"),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', nodes='many'}]\n",
+        "nodes",
+    ),
+    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl', bogus=1}]\n", "bogus"),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={P0=[]}\n",
+        "empty grid",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
+        "sweep={P0={start=0, stop=1, num=0}}\n",
+        "num",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nsweep={zz=[1]}\n",
+        "sweep.zz",
+    ),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='t'\nmethods=[{method='lgl'}]\n", "scenario"),
     ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[]\n", "methods"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nwhat=1\n",
-     "group\\[0\\].what"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nkind='fly'\nmethods=[{method='lgl'}]\n",
-     "kind"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nT_cap=3.0\nmethods=[{method='lgl'}]\n",
-     "T_cap"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmultistart=-1\nmethods=[{method='lgl'}]\n",
-     "multistart"),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\nwhat=1\n",
+        "group\\[0\\].what",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nkind='fly'\nmethods=[{method='lgl'}]\n",
+        "kind",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nT_cap=3.0\nmethods=[{method='lgl'}]\n",
+        "T_cap",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmultistart=-1\nmethods=[{method='lgl'}]\n",
+        "multistart",
+    ),
     ("[study\nname='x'\n", "not valid TOML"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nglobal_search=true\n"
-     "methods=[{method='lgl'}]\n", "global_search"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
-     "global_search=-2\nmethods=[{method='lgl'}]\n", "global_search"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='min_control_bound'\nscenario='s'\n"
-     "global_search='all'\nmethods=[{method='lgl'}]\n", "global_search"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
-     "exact_method='indirect'\nmethods=[{method='lgl'}]\n", "g\\].exact_method"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
-     "exact_method=3\nmethods=[{method='lgl'}]\n", "exact_method"),
-    ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nexact_method='lgr'\n"
-     "methods=[{method='lgl'}]\n", "exact_method"),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nglobal_search=true\n"
+        "methods=[{method='lgl'}]\n",
+        "global_search",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+        "global_search=-2\nmethods=[{method='lgl'}]\n",
+        "global_search",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='min_control_bound'\nscenario='s'\n"
+        "global_search='all'\nmethods=[{method='lgl'}]\n",
+        "global_search",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+        "exact_method='indirect'\nmethods=[{method='lgl'}]\n",
+        "g\\].exact_method",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+        "exact_method=3\nmethods=[{method='lgl'}]\n",
+        "exact_method",
+    ),
+    (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nexact_method='lgr'\n"
+        "methods=[{method='lgl'}]\n",
+        "exact_method",
+    ),
 ]
 
 
@@ -235,8 +305,10 @@ def test_a_window_group_names_its_exact_method_in_the_case_key(tmp_path):
     with the exact solve is not reused for one without it."""
     from studies import load_study
 
-    text = ("[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
-            "methods=[{method='lgl'}]\n")
+    text = (
+        "[study]\nname='x'\n[scenarios.s]\n[[group]]\nid='g'\nkind='flight_time_window'\nscenario='s'\n"
+        "methods=[{method='lgl'}]\n"
+    )
     default = load_study(write(tmp_path, text)).cases[0]
     none = load_study(write(tmp_path, text.replace("methods=", "exact_method=false\nmethods="))).cases[0]
     assert default.kind_args["exact_method"] == "lgr" and none.kind_args["exact_method"] is None
@@ -267,8 +339,9 @@ def test_missing_study_and_bad_arguments(tmp_path):
 def test_builtin_studies_load_and_cover_the_paper():
     paper = load_study("paper")
     groups = {g.id: g for g in paper.groups}
-    assert {"seed", "seed-bound", "seed-window", "variants", "variants-T1", "fig5", "fig6", "fig7",
-            "fig8"} <= set(groups)
+    assert {"seed", "seed-bound", "seed-window", "variants", "variants-T1", "fig5", "fig6", "fig7", "fig8"} <= set(
+        groups
+    )
     assert len(groups["fig5"].cases) >= 31
     p0 = sorted({c.scenario["P0"] for c in groups["fig6"].cases})
     # Both signs of P0 alike, so that either reading of Eq. (4)'s sign has the paper's P0 >= 0.
@@ -287,31 +360,41 @@ def test_builtin_studies_load_and_cover_the_paper():
     # The mesh axis: every pseudospectral method on one polynomial, 2, 4 and 8 equal
     # segments and its adaptive mesh; the local schemes uniform and adaptive.
     for m in ("lgl", "lg", "lgr", "cgl"):
-        meshes = {(c.options.get("segments", 1), c.options.get("mesh", "fixed")) for c in methods.cases
-                  if c.method == m}
-        assert {(1, "fixed"), (2, "fixed"), (4, "fixed"), (8, "fixed")} <= meshes and \
-            any(kind == "adaptive" for _, kind in meshes), m
+        meshes = {
+            (c.options.get("segments", 1), c.options.get("mesh", "fixed")) for c in methods.cases if c.method == m
+        }
+        assert {(1, "fixed"), (2, "fixed"), (4, "fixed"), (8, "fixed")} <= meshes and any(
+            kind == "adaptive" for _, kind in meshes
+        ), m
     for m in ("trapezoid", "hermite-simpson"):
         assert {c.options.get("mesh", "fixed") for c in methods.cases if c.method == m} == {"fixed", "adaptive"}
-    assert {c.options.get("integrator", "rk4") for c in methods.cases if c.method == "multiple-shooting"} \
-        == {"rk4", "cvodes"}
+    assert {c.options.get("integrator", "rk4") for c in methods.cases if c.method == "multiple-shooting"} == {
+        "rk4",
+        "cvodes",
+    }
     # Timed cases repeat at least 5 times; every method is also run from perturbed starts.
     assert all(c.repeats >= 5 for c in methods.cases if c.multistart == 0)
     assert {c.method for c in methods.cases if c.multistart > 0} == {c.method for c in methods.cases}
 
 
-@pytest.mark.parametrize("readings, key", [
-    ('[readings.sideways]\nangles = "absolute"', "readings.sideways"),
-    ('[readings.absolute-angles]\nangles = "relative"', "readings.absolute-angles.angles"),
-    ('[readings.unbounded]\nu_max = -1.0', "readings.unbounded.u_max"),
-    ('[readings.p0-as-printed]\nP0_sign = 2.0', "readings.p0-as-printed.P0_sign"),
-    ('[readings.p0-as-printed]\nstand_in = { g = "nowhere" }', "readings.p0-as-printed.stand_in.g"),
-    ('[readings.p0-as-printed]\nsign = -1.0', "readings.p0-as-printed.sign"),
-])
+@pytest.mark.parametrize(
+    "readings, key",
+    [
+        ('[readings.sideways]\nangles = "absolute"', "readings.sideways"),
+        ('[readings.absolute-angles]\nangles = "relative"', "readings.absolute-angles.angles"),
+        ("[readings.unbounded]\nu_max = -1.0", "readings.unbounded.u_max"),
+        ("[readings.p0-as-printed]\nP0_sign = 2.0", "readings.p0-as-printed.P0_sign"),
+        ('[readings.p0-as-printed]\nstand_in = { g = "nowhere" }', "readings.p0-as-printed.stand_in.g"),
+        ("[readings.p0-as-printed]\nsign = -1.0", "readings.p0-as-printed.sign"),
+    ],
+)
 def test_bad_readings_are_rejected_naming_the_key(tmp_path, readings, key):
     p = tmp_path / "r.toml"
-    p.write_text("[study]\nname='r'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
-                 + readings + "\n")
+    p.write_text(
+        "[study]\nname='r'\n[scenarios.s]\n[[group]]\nid='g'\nscenario='s'\nmethods=[{method='lgl'}]\n"
+        + readings
+        + "\n"
+    )
     with pytest.raises(ValueError, match=re.escape(f"`{key}`")):
         load_study(p)
 
@@ -325,7 +408,9 @@ def test_cli_run_reports_bad_study_with_exit_2(tmp_path, capsys):
 
 
 def test_the_same_problem_in_two_groups_is_solved_once(tmp_path):
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "dup"
         [scenarios.s15]
@@ -339,7 +424,8 @@ def test_the_same_problem_in_two_groups_is_solved_once(tmp_path):
         scenario = "s15"
         sweep = { u_max = [15.0] }
         methods = [{ method = "lgl", nodes = 16 }]
-    """)
+    """,
+    )
     res = run(p, workers=1, quiet=True)
     assert res.ran == 1
     assert list(res.table["case"]) == ["a/lgl[nodes=16]", "b/lgl[nodes=16]/u_max=15"]
@@ -353,7 +439,9 @@ def test_backward_pass_keeps_the_lower_optimum_the_forward_pass_missed(tmp_path)
     # reaches J = 29.3 at P0 = 0.02; P0 = 0.04 lands on another branch (J = 66.2), and
     # continuing back from it finds J = 10.47 at P0 = 0.02, verified. P0 = 0.06 does not
     # verify, so P0 = 0.04 is not re-solved from it.
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "branches"
         [scenarios.seed]
@@ -364,7 +452,8 @@ def test_backward_pass_keeps_the_lower_optimum_the_forward_pass_missed(tmp_path)
         set = { u_max = inf, T = 1.5 }
         sweep = { P0 = [0.0, 0.02, 0.04, 0.06] }
         methods = [{ method = "lgl", nodes = 20, segments = 2 }]
-    """)
+    """,
+    )
     t = run(p, workers=1, quiet=True).solves.set_index("P0")
     row = t.loc[0.02]
     assert row["verified"] and row["branch_changed"] and row["kept_start"] == "backward"
@@ -377,7 +466,9 @@ def test_backward_pass_keeps_the_lower_optimum_the_forward_pass_missed(tmp_path)
 
 
 def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "ms"
         [scenarios.s15]
@@ -387,7 +478,8 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
         scenario = "s15"
         methods = [{ method = "lgl", nodes = 10, segments = 4, mesh = "adaptive", mesh_tol = 1e-7 }]
         multistart = 2
-    """)
+    """,
+    )
     first = run(p, workers=1, quiet=True).solves.iloc[0]
     again = run(p, workers=1, quiet=True, force=True).solves.iloc[0]
     costs = list(first["start_costs"])
@@ -401,7 +493,9 @@ def test_multistart_is_seeded_and_keeps_the_best_verified(tmp_path):
 
 
 def test_a_case_past_its_time_limit_is_recorded_as_failed(tmp_path):
-    p = write(tmp_path, """
+    p = write(
+        tmp_path,
+        """
         [study]
         name = "slow"
         case_timeout_s = 0.02
@@ -411,7 +505,8 @@ def test_a_case_past_its_time_limit_is_recorded_as_failed(tmp_path):
         id = "g"
         scenario = "s15"
         methods = [{ method = "lgl", nodes = 30 }]
-    """)
+    """,
+    )
     row = run(p, workers=1, quiet=True).table.iloc[0]
     assert not row["verified"]
     # Whichever limit fires first: IPOPT's max_wall_time or the case's own alarm.

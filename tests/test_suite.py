@@ -40,8 +40,12 @@ def test_a_bad_suite_file_is_refused_naming_the_key(tmp_path):
     with pytest.raises(StudyFileError, match="methods.lgr.coarse"):
         load_suite(_write(tmp_path, _MINIMAL.format(problems='"smooth"', options="wobble = 1")))
     with pytest.raises(StudyFileError, match="suite.quick.problems"):
-        load_suite(_write(tmp_path, _MINIMAL.format(problems='"smooth"', options="nodes = 10")
-                          + '[suite.quick]\nproblems = ["unstable"]\n'))
+        load_suite(
+            _write(
+                tmp_path,
+                _MINIMAL.format(problems='"smooth"', options="nodes = 10") + '[suite.quick]\nproblems = ["unstable"]\n',
+            )
+        )
 
 
 def test_the_shipped_suite_covers_every_problem_and_method():
@@ -58,7 +62,8 @@ def test_a_user_problem_runs_from_module_function(tmp_path, monkeypatch):
     (tmp_path / "user_problem_mod.py").write_text(
         "import problems\nfrom problems.classic import double_integrator\n"
         "def make():\n    ocp, k = double_integrator(2.0)\n"
-        "    return problems.Problem('di-T2', ocp, k.cost, 'J* = 12/T^3', 1e-12, ('lq',))\n")
+        "    return problems.Problem('di-T2', ocp, k.cost, 'J* = 12/T^3', 1e-12, ('lq',))\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     study = _write(tmp_path, _MINIMAL.format(problems='"user_problem_mod:make"', options="nodes = 10"))
     res = run_suite(study, store=tmp_path / "store", workers=1, quiet=True)
@@ -72,10 +77,15 @@ def test_the_performance_profile_follows_its_definition():
 
     # Two problems, two solvers: A solves p1 in 1 s and p2 in 4 s, B solves p1 in 2 s and
     # fails p2. Ratios: p1 (1, 2), p2 (1, inf); rho_A = 1 at tau = 1; rho_B = 0 until 2, then 1/2.
-    rows = [("p1", "a", 1.0, "solved"), ("p2", "a", 4.0, "solved"), ("p1", "b", 2.0, "solved"),
-            ("p2", "b", 0.5, "failed")]
-    t = pd.DataFrame([{"problem": p, "method": m, "mesh": "fine", "guess": 0, "call_time_s": c, "outcome": o}
-                      for p, m, c, o in rows])
+    rows = [
+        ("p1", "a", 1.0, "solved"),
+        ("p2", "a", 4.0, "solved"),
+        ("p1", "b", 2.0, "solved"),
+        ("p2", "b", 0.5, "failed"),
+    ]
+    t = pd.DataFrame(
+        [{"problem": p, "method": m, "mesh": "fine", "guess": 0, "call_time_s": c, "outcome": o} for p, m, c, o in rows]
+    )
     R = performance_ratios(t)
     assert R.loc["p1", "a fine"] == 1.0 and R.loc["p1", "b fine"] == 2.0 and math.isinf(R.loc["p2", "b fine"])
     assert list(profile(R["a fine"], [1.0], 2)) == [1.0]
@@ -89,14 +99,23 @@ def test_a_recommendation_says_what_mesh_each_method_needs():
     # on the adaptive one (50): it needs 50, on p2. b solves nothing up to 100 nodes; c
     # cannot express the problems; d solves p1 (30 nodes) and not p2; e expresses only p1 and
     # solves it (40 nodes).
-    rows = [("p1", "a", "coarse", 20, "solved"), ("p1", "a", "fine", 80, "solved"),
-            ("p2", "a", "coarse", 20, "not verified"), ("p2", "a", "adaptive", 50, "solved"),
-            ("p1", "b", "fine", 100, "not verified"), ("p2", "b", "fine", 100, "failed"),
-            ("p1", "c", "fine", None, "not expressible"), ("p2", "c", "fine", None, "not expressible"),
-            ("p1", "d", "fine", 30, "solved"), ("p2", "d", "fine", 30, "verified, not optimal"),
-            ("p1", "e", "fine", 40, "solved"), ("p2", "e", "fine", None, "not expressible")]
-    own = pd.DataFrame([{"problem": p, "method": m, "mesh": k, "guess": 0, "total_nodes": n, "outcome": o}
-                        for p, m, k, n, o in rows]).astype({"total_nodes": "Int64"})
+    rows = [
+        ("p1", "a", "coarse", 20, "solved"),
+        ("p1", "a", "fine", 80, "solved"),
+        ("p2", "a", "coarse", 20, "not verified"),
+        ("p2", "a", "adaptive", 50, "solved"),
+        ("p1", "b", "fine", 100, "not verified"),
+        ("p2", "b", "fine", 100, "failed"),
+        ("p1", "c", "fine", None, "not expressible"),
+        ("p2", "c", "fine", None, "not expressible"),
+        ("p1", "d", "fine", 30, "solved"),
+        ("p2", "d", "fine", 30, "verified, not optimal"),
+        ("p1", "e", "fine", 40, "solved"),
+        ("p2", "e", "fine", None, "not expressible"),
+    ]
+    own = pd.DataFrame(
+        [{"problem": p, "method": m, "mesh": k, "guess": 0, "total_nodes": n, "outcome": o} for p, m, k, n, o in rows]
+    ).astype({"total_nodes": "Int64"})
     text = _needs(own, ["p1", "p2"], 1e-6)
     assert "for 1e-06" in text
     assert "a needs 50 total nodes (adaptive, on p2);" in text
@@ -123,8 +142,12 @@ def test_the_quick_suite_runs_and_its_report_renders(tmp_path, capfd):
     # The methods' own refusals, as rows.
     refused = t[t["outcome"] == "not expressible"]
     pairs = set(zip(refused["problem"], refused["method"]))
-    assert {("smooth-free-time", "python-control"), ("bryson-denham", "indirect"),
-            ("min-time-two-phase", "indirect"), ("min-time-two-phase", "python-control")} <= pairs
+    assert {
+        ("smooth-free-time", "python-control"),
+        ("bryson-denham", "indirect"),
+        ("min-time-two-phase", "indirect"),
+        ("min-time-two-phase", "python-control"),
+    } <= pairs
     assert refused[refused["problem"] == "min-time-two-phase"]["reason"].str.contains("multi-phase").all()
     assert refused["reason"].str.len().gt(0).all()
     # Solved means verified and within 1e-6 of the known optimum.

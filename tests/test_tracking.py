@@ -18,9 +18,15 @@ A, B, QW, RW, QF, T, X0 = -0.5, 2.0, 3.0, 0.5, 4.0, 2.0, 1.0
 
 def _scalar(x0=X0):
     """x' = a x + b u, J = qf x(T)^2 + integral q x^2 + r u^2 dt, x(T) free."""
-    return OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: A * x[0] + B * u[0],
-               running_cost=lambda t, x, u: QW * x[0] ** 2 + RW * u[0] ** 2,
-               terminal_cost=lambda tf, xf: QF * xf[0] ** 2, t_final=T, x_initial=[x0])
+    return OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: A * x[0] + B * u[0],
+        running_cost=lambda t, x, u: QW * x[0] ** 2 + RW * u[0] ** 2,
+        terminal_cost=lambda tf, xf: QF * xf[0] ** 2,
+        t_final=T,
+        x_initial=[x0],
+    )
 
 
 def riccati_closed_form(t):
@@ -80,8 +86,14 @@ def test_default_final_weight_is_the_infinite_horizon_cost(plan):
 
 
 def test_unstabilisable_final_pair_falls_back_to_identity():
-    ocp = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[0], u[0]),
-              running_cost=lambda t, x, u: u[0] ** 2 + x[1] ** 2, t_final=1.0, x_initial=[1, 0])
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[0], u[0]),
+        running_cost=lambda t, x, u: u[0] ** 2 + x[1] ** 2,
+        t_final=1.0,
+        x_initial=[1, 0],
+    )
     sol = solve(ocp, "lgl", nodes=10)
     tr = tvlqr(sol, ocp, Q=1.0, R=1.0)
     assert tr.qf_source == "identity" and np.allclose(tr.Qf, 1e4 * np.eye(2))

@@ -41,13 +41,32 @@ def test_a_polynomial_that_overshoots_its_bound_is_not_verified(name):
 def test_reintegration_applies_the_clipped_control():
     # A hand-made solution of x' = u, |u| <= 1: its control interpolant says 2, its
     # states follow u = 1. Only the clipped control reproduces them.
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-              t_final=1.0, x_initial=[0.0], x_final=[1.0], u_bounds=([-1.0], [1.0]))
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[1.0],
+        u_bounds=([-1.0], [1.0]),
+    )
     t = np.linspace(0.0, 1.0, 11)
-    sol = Solution(success=True, status="by hand", cost=1.0, t=t, x=t[:, None], u=np.ones((11, 1)), t_final=1.0,
-                   costate=None, stats={}, method="by hand", ocp=ocp,
-                   state_interpolant=lambda tq: np.asarray(tq, dtype=float).reshape(-1, 1),
-                   control_interpolant=lambda tq: np.full((np.size(tq), 1), 2.0))
+    sol = Solution(
+        success=True,
+        status="by hand",
+        cost=1.0,
+        t=t,
+        x=t[:, None],
+        u=np.ones((11, 1)),
+        t_final=1.0,
+        costate=None,
+        stats={},
+        method="by hand",
+        ocp=ocp,
+        state_interpolant=lambda tq: np.asarray(tq, dtype=float).reshape(-1, 1),
+        control_interpolant=lambda tq: np.full((np.size(tq), 1), 2.0),
+    )
     v = verify(sol)
     assert v.passed, v.message
     assert v.terminal_error < 1e-9 and v.cost_error < 1e-9  # J = int 1^2 dt = 1, not 4
@@ -79,8 +98,7 @@ def test_a_state_bound_is_judged_between_nodes(as_path):
 def test_adaptive_mesh_reaches_the_indirect_optimum(name, method, indirect_costs):
     ref = indirect_costs[name]
     assert ref.verified
-    sol = solve(flight_ocp(paper_scenario(name)), method=method, nodes=10, segments=4, mesh="adaptive",
-                mesh_tol=1e-8)
+    sol = solve(flight_ocp(paper_scenario(name)), method=method, nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-8)
     assert sol.verified, sol.verification.message
     assert abs(sol.cost - ref.cost) / ref.cost < 1e-8
     st = sol.stats
@@ -157,8 +175,9 @@ def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification
     assert "tightened to 1e-03" in sol.stats["mesh_status"]
     assert sol.verified and abs(sol.cost - known.cost) / known.cost < 1e-6
     # Without verification the loop stops at the first mesh that meets mesh_tol.
-    unchecked = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3,
-                      verify=False)
+    unchecked = solve(
+        ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3, verify=False
+    )
     assert len(unchecked.stats["mesh_history"]) == 1 and unchecked.verification is None
 
 
@@ -176,8 +195,7 @@ def test_adaptive_mesh_starts_from_a_neighbours_mesh():
     history = nxt.stats["mesh_history"]
     assert history[0]["mesh"] == first.stats["mesh"] and len(history) == 1
     assert nxt.verified and abs(nxt.cost - known2.cost) / known2.cost < 1e-7
-    fresh = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first,
-                  mesh_from_guess=False)
+    fresh = solve(ocp2, method="lgr", nodes=10, mesh="adaptive", mesh_tol=1e-8, guess=first, mesh_from_guess=False)
     assert fresh.stats["mesh_history"][0]["mesh"] == {"breaks": [0.0, 1.0], "nodes": [10]}
     assert fresh.verified and abs(fresh.cost - known2.cost) / known2.cost < 1e-7
 
@@ -201,15 +219,18 @@ def test_non_uniform_mesh_by_hand():
     np.testing.assert_allclose(sol.control_at(np.linspace(0, 1, 7)), known.u(np.linspace(0, 1, 7)), atol=1e-8)
 
 
-@pytest.mark.parametrize("options, field", [
-    ({"segments": [0.0, 0.5]}, "segments"),        # does not end at 1
-    ({"segments": [0.0, 0.6, 0.4, 1.0]}, "segments"),
-    ({"nodes": [4, 4], "segments": 3}, "nodes"),
-    ({"nodes": [4, 1]}, "nodes"),
-    ({"mesh": "sometimes"}, "mesh"),
-    ({"mesh_tol": 0.0}, "mesh_tol"),
-    ({"max_mesh_iterations": -1}, "max_mesh_iterations"),
-])
+@pytest.mark.parametrize(
+    "options, field",
+    [
+        ({"segments": [0.0, 0.5]}, "segments"),  # does not end at 1
+        ({"segments": [0.0, 0.6, 0.4, 1.0]}, "segments"),
+        ({"nodes": [4, 4], "segments": 3}, "nodes"),
+        ({"nodes": [4, 1]}, "nodes"),
+        ({"mesh": "sometimes"}, "mesh"),
+        ({"mesh_tol": 0.0}, "mesh_tol"),
+        ({"max_mesh_iterations": -1}, "max_mesh_iterations"),
+    ],
+)
 def test_bad_mesh_options_name_the_option(options, field):
     ocp, _ = double_integrator()
     with pytest.raises(ValueError, match=field):
@@ -218,8 +239,15 @@ def test_bad_mesh_options_name_the_option(options, field):
 
 def test_structural_zero_in_the_dynamics_is_not_shifted():
     # x1' = x2, x2' = u, x3' = 0 (a structural zero): re-integration must keep x3.
-    ocp = OCP(n_x=3, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0], ca.SX(1, 1)),
-              running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0, x_initial=[0, 0, 2.0], x_final=[1, 0, None])
+    ocp = OCP(
+        n_x=3,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[1], u[0], ca.SX(1, 1)),
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0, 0, 2.0],
+        x_final=[1, 0, None],
+    )
     sol = solve(ocp, method="lgr", nodes=8)
     assert sol.verified, sol.verification.message
     assert sol.x[-1, 2] == pytest.approx(2.0)

@@ -22,10 +22,20 @@ from methods.solution_file import PiecewiseChebyshev
 from studies import run
 
 U_MAX, V_MAX = 10.0, 1.6
-OCP_DI = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
-             running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0, x_initial=[0.0, 0.0], x_final=[1.0, 0.0],
-             u_bounds=([-U_MAX], [U_MAX]), x_bounds=([-np.inf, -np.inf], [np.inf, V_MAX]),
-             state_names=["position", "velocity"], control_names=["force"], name="double integrator")
+OCP_DI = OCP(
+    n_x=2,
+    n_u=1,
+    dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+    running_cost=lambda t, x, u: u[0] ** 2,
+    t_final=1.0,
+    x_initial=[0.0, 0.0],
+    x_final=[1.0, 0.0],
+    u_bounds=([-U_MAX], [U_MAX]),
+    x_bounds=([-np.inf, -np.inf], [np.inf, V_MAX]),
+    state_names=["position", "velocity"],
+    control_names=["force"],
+    name="double integrator",
+)
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +57,7 @@ def test_the_fixtures_find_the_known_optimum(lgl, trapezoid):
 
 # -- plot -------------------------------------------------------------------------
 
+
 def _legend_labels(ax):
     return [t.get_text() for t in ax.get_legend().get_texts()]
 
@@ -66,8 +77,10 @@ def test_plot_names_every_curve_draws_the_bounds_and_the_interpolants(lgl):
     assert _dashed_levels(ax_x) == [V_MAX]
     assert _dashed_levels(ax_u) == [-U_MAX, U_MAX]
     # Each named curve is the solution's own interpolant, and its markers its nodes.
-    for ax, fn, names, nodes in ((ax_x, lgl.state_at, lgl.state_names, lgl.x),
-                                 (ax_u, lgl.control_at, lgl.control_names, lgl.u)):
+    for ax, fn, names, nodes in (
+        (ax_x, lgl.state_at, lgl.state_names, lgl.x),
+        (ax_u, lgl.control_at, lgl.control_names, lgl.u),
+    ):
         lines = {ln.get_label(): ln for ln in ax.get_lines()}
         for i, name in enumerate(names):
             t = lines[name].get_xdata()
@@ -99,6 +112,7 @@ def test_plot_draws_on_given_axes(lgl):
 
 
 # -- to_dataframe, repr ------------------------------------------------------------
+
 
 def test_dataframe_at_the_nodes_is_the_solution(lgl):
     df = lgl.to_dataframe()
@@ -142,9 +156,16 @@ def test_repr_of_a_failure_carries_the_status():
 
 # -- save and load -----------------------------------------------------------------
 
-@pytest.mark.parametrize("method, options", [("lgl", {"nodes": 12}), ("trapezoid", {"nodes": 20}),
-                                             ("multiple-shooting", {"nodes": 10}),
-                                             ("lgr", {"nodes": 6, "segments": 3})])
+
+@pytest.mark.parametrize(
+    "method, options",
+    [
+        ("lgl", {"nodes": 12}),
+        ("trapezoid", {"nodes": 20}),
+        ("multiple-shooting", {"nodes": 10}),
+        ("lgr", {"nodes": 6, "segments": 3}),
+    ],
+)
 def test_save_and_load_round_trip(tmp_path, method, options):
     sol = solve(OCP_DI, method=method, **options)
     back = Solution.load(sol.save(tmp_path / "sol.npz"))
@@ -177,7 +198,7 @@ def test_resampling_is_exact_for_polynomials_and_keeps_jumps():
     # there is the right side's, as a piecewise control's would be.
     def fn(t):
         t = np.asarray(t, dtype=float)
-        return np.where(t < 0.5, 1 + t - 4 * t ** 3, -2.0)[:, None]
+        return np.where(t < 0.5, 1 + t - 4 * t**3, -2.0)[:, None]
 
     knots = np.linspace(0.0, 1.0, 9)
     fit, error = PiecewiseChebyshev.fit(fn, np.array([0.0, 0.5, 1.0]), knots, 1)

@@ -20,9 +20,16 @@ def _clipped_double_integrator(u_max=4.0):
     control is clipped on ``[0, t1]`` and ``[1 - t1, 1]``, ``t1 = (6 - u_max) / 12``.
 
     Returns the OCP and ``(x(t), J)`` in closed form for the clipped control."""
-    ocp = OCP(n_x=2, n_u=1, dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
-              running_cost=lambda t, x, u: u[0] ** 2, t_final=1.0, x_initial=[0.0, 0.0],
-              x_final=[None, None], u_bounds=([-u_max], [u_max]))
+    ocp = OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=lambda t, x, u: ca.vertcat(x[1], u[0]),
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0, 0.0],
+        x_final=[None, None],
+        u_bounds=([-u_max], [u_max]),
+    )
     t1 = (6.0 - u_max) / 12.0
     P = np.polynomial.Polynomial
     free = P([6.0, -12.0])
@@ -34,23 +41,35 @@ def _clipped_double_integrator(u_max=4.0):
         out = np.empty((tq.size, 2))
         x1 = x2 = 0.0
         for a, b, u in arcs:
-            v = u.integ(lbnd=a)           # x2 - x2(a)
-            q = v.integ(lbnd=a)           # x1 - x1(a) - x2(a) (t - a)
+            v = u.integ(lbnd=a)  # x2 - x2(a)
+            q = v.integ(lbnd=a)  # x1 - x1(a) - x2(a) (t - a)
             sel = (tq >= a) & (tq <= b)
             out[sel, 1] = x2 + v(tq[sel])
             out[sel, 0] = x1 + x2 * (tq[sel] - a) + q(tq[sel])
             x1, x2 = x1 + x2 * (b - a) + q(b), x2 + v(b)
         return out
 
-    J = sum(float((u ** 2).integ(lbnd=a)(b)) for a, b, u in arcs)
+    J = sum(float((u**2).integ(lbnd=a)(b)) for a, b, u in arcs)
     return ocp, state, J, free
 
 
 def _hand_made(ocp, state, J, control, t):
-    return Solution(success=True, status="by hand", cost=J, t=t, x=state(t), u=control(t)[:, None], t_final=1.0,
-                    costate=None, stats={}, method="by hand", ocp=ocp, state_interpolant=state,
-                    control_interpolant=lambda tq: np.asarray(control(np.atleast_1d(tq)), float).reshape(-1, 1),
-                    breakpoints=np.array([0.0, 1.0]))
+    return Solution(
+        success=True,
+        status="by hand",
+        cost=J,
+        t=t,
+        x=state(t),
+        u=control(t)[:, None],
+        t_final=1.0,
+        costate=None,
+        stats={},
+        method="by hand",
+        ocp=ocp,
+        state_interpolant=state,
+        control_interpolant=lambda tq: np.asarray(control(np.atleast_1d(tq)), float).reshape(-1, 1),
+        breakpoints=np.array([0.0, 1.0]),
+    )
 
 
 @pytest.mark.parametrize("integrator", ["cvodes", "scipy"])
@@ -69,14 +88,31 @@ def test_clipped_control_against_the_closed_form(integrator):
 def test_a_control_that_is_not_a_polynomial_goes_to_scipy():
     # sin on one piece with two nodes: no line reproduces it, so CVODES is not fed an
     # approximation of it; scipy integrates that piece. x' = u, J = int u^2.
-    ocp = OCP(n_x=1, n_u=1, dynamics=lambda t, x, u: u[0], running_cost=lambda t, x, u: u[0] ** 2,
-              t_final=1.0, x_initial=[0.0], x_final=[None])
+    ocp = OCP(
+        n_x=1,
+        n_u=1,
+        dynamics=lambda t, x, u: u[0],
+        running_cost=lambda t, x, u: u[0] ** 2,
+        t_final=1.0,
+        x_initial=[0.0],
+        x_final=[None],
+    )
     t = np.array([0.0, 1.0])
-    sol = Solution(success=True, status="by hand", cost=0.5 - np.sin(2.0) / 4, t=t,
-                   x=(1 - np.cos(t))[:, None], u=np.sin(t)[:, None], t_final=1.0, costate=None, stats={},
-                   method="by hand", ocp=ocp,
-                   state_interpolant=lambda tq: (1 - np.cos(np.atleast_1d(tq)))[:, None],
-                   control_interpolant=lambda tq: np.sin(np.atleast_1d(tq))[:, None])
+    sol = Solution(
+        success=True,
+        status="by hand",
+        cost=0.5 - np.sin(2.0) / 4,
+        t=t,
+        x=(1 - np.cos(t))[:, None],
+        u=np.sin(t)[:, None],
+        t_final=1.0,
+        costate=None,
+        stats={},
+        method="by hand",
+        ocp=ocp,
+        state_interpolant=lambda tq: (1 - np.cos(np.atleast_1d(tq)))[:, None],
+        control_interpolant=lambda tq: np.sin(np.atleast_1d(tq))[:, None],
+    )
     v = verify(sol)
     assert v.reintegration == "scipy"
     assert v.passed and v.terminal_error < AGREE and v.cost_error < AGREE
@@ -97,8 +133,7 @@ def test_integrators_agree_on_the_hopper_where_no_bound_is_reached():
     for name in ("terminal_error", "boundary_error", "max_state_deviation"):
         assert getattr(fast, name) == pytest.approx(getattr(ref, name), abs=AGREE), name
     assert fast.cost_reintegrated == pytest.approx(ref.cost_reintegrated, rel=AGREE)  # J = 35
-    assert fast.invariant_drift["angular_momentum"] == pytest.approx(ref.invariant_drift["angular_momentum"],
-                                                                     abs=AGREE)
+    assert fast.invariant_drift["angular_momentum"] == pytest.approx(ref.invariant_drift["angular_momentum"], abs=AGREE)
     assert fast.passed == ref.passed
 
 

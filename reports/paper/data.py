@@ -236,11 +236,16 @@ def _bound_summary(st: _Study, rd=None) -> dict | None:
         return None
     ok = rows[flag(rows["verified"]) & rows["u_max_min"].notna()]
     s = ok["u_max_min"].astype(float) if not ok.empty else pd.Series(dtype=float)
-    return {"rows": rows, "n": len(ok), "n_rows": len(rows),
-            "min": s.min() if len(s) else math.nan, "max": s.max() if len(s) else math.nan,
-            "spread_rel": (s.max() - s.min()) / s.min() if len(s) else math.nan,
-            "bracketed": int(flag(ok["bound_bracketed"]).sum()),
-            "methods": sorted(set(ok["method"])) if len(ok) else []}
+    return {
+        "rows": rows,
+        "n": len(ok),
+        "n_rows": len(rows),
+        "min": s.min() if len(s) else math.nan,
+        "max": s.max() if len(s) else math.nan,
+        "spread_rel": (s.max() - s.min()) / s.min() if len(s) else math.nan,
+        "bracketed": int(flag(ok["bound_bracketed"]).sum()),
+        "methods": sorted(set(ok["method"])) if len(ok) else [],
+    }
 
 
 def _window_summary(rows: pd.DataFrame) -> dict | None:
@@ -252,12 +257,18 @@ def _window_summary(rows: pd.DataFrame) -> dict | None:
     tmax = ok["T_max"].dropna()
     capped = flag(ok["T_max_capped"])
     cap = ok["window_T_cap"].max() if len(ok) else math.nan
-    return {"rows": rows, "n": len(ok), "n_rows": len(rows),
-            "T_min_lo": tmin.min() if len(tmin) else math.nan, "T_min_hi": tmin.max() if len(tmin) else math.nan,
-            "T_min_spread_rel": (tmin.max() - tmin.min()) / tmin.min() if len(tmin) else math.nan,
-            "all_capped": bool(len(ok)) and bool(capped.all()), "cap": cap,
-            "T_max_lo": tmax.min() if len(tmax) else math.nan,
-            "methods": sorted(set(ok["method"])) if len(ok) else []}
+    return {
+        "rows": rows,
+        "n": len(ok),
+        "n_rows": len(rows),
+        "T_min_lo": tmin.min() if len(tmin) else math.nan,
+        "T_min_hi": tmin.max() if len(tmin) else math.nan,
+        "T_min_spread_rel": (tmin.max() - tmin.min()) / tmin.min() if len(tmin) else math.nan,
+        "all_capped": bool(len(ok)) and bool(capped.all()),
+        "cap": cap,
+        "T_max_lo": tmax.min() if len(tmax) else math.nan,
+        "methods": sorted(set(ok["method"])) if len(ok) else [],
+    }
 
 
 def _window_text(w: dict) -> str:
@@ -266,8 +277,10 @@ def _window_text(w: dict) -> str:
     if w["n"] == 0:
         return f"no feasible flight time found at {u}"
     tmax = f"≥ {_g(w['cap'])} s (cap)" if w["all_capped"] else f"{_g(w['T_max_lo'])} s"
-    return (f"window at {u}: T from {_g(w['T_min_lo'])} s (spread {_g(100 * w['T_min_spread_rel'], 2)} % "
-            f"over {w['n']} rows) to {tmax}")
+    return (
+        f"window at {u}: T from {_g(w['T_min_lo'])} s (spread {_g(100 * w['T_min_spread_rel'], 2)} % "
+        f"over {w['n']} rows) to {tmax}"
+    )
 
 
 def _variant(st: _Study, gid: str, rd=None):
@@ -346,8 +359,10 @@ def _winding(st: _Study) -> str:
             if traj is not None and "max_x_dense" in traj:
                 turns = float(np.ptp(np.asarray(traj["max_x_dense"])[:, 1]) / (2 * np.pi))
                 if turns >= 1:
-                    return (f"; the seed's longest verified flight (T = {float(traj['max_t_dense'][-1]):g} s) "
-                            f"turns the hip {turns:.1f} times")
+                    return (
+                        f"; the seed's longest verified flight (T = {float(traj['max_t_dense'][-1]):g} s) "
+                        f"turns the hip {turns:.1f} times"
+                    )
     return ""
 
 
@@ -389,13 +404,16 @@ def _seed_infeasibility(st: _Study, rd=None) -> list[str]:
     if bound is not None and bound["n"]:
         u, T = _num(bound["rows"]["u_max"].iloc[0]), _num(bound["rows"]["T"].iloc[0])
         if bound["min"] > u:
-            evidence.append(f"the smallest common bound on the joint rates that reaches xT in {T:g} s is "
-                            f"{_g(bound['min'], 5)} rad/s, above the stated {u:g} rad/s")
+            evidence.append(
+                f"the smallest common bound on the joint rates that reaches xT in {T:g} s is "
+                f"{_g(bound['min'], 5)} rad/s, above the stated {u:g} rad/s"
+            )
     if window is not None and window["n"]:
         u, T = _num(window["rows"]["u_max"].iloc[0]), _num(window["rows"]["T"].iloc[0])
         if window["T_min_lo"] > T:
-            evidence.append(f"at {u:g} rad/s the shortest feasible flight is {_g(window['T_min_lo'])} s, longer "
-                            f"than {T:g} s")
+            evidence.append(
+                f"at {u:g} rad/s the shortest feasible flight is {_g(window['T_min_lo'])} s, longer than {T:g} s"
+            )
     return evidence
 
 
@@ -458,8 +476,12 @@ def _branch_text(rows: pd.DataFrame, figure: str) -> str:
 
 
 #: The best-optimum pass's seeds (studies.bestopt.SEED_LABELS) as the report names them.
-SEED_NAMES = {"seed-random": "a seeded random start", "seed-left": "the left neighbour's optimum",
-              "seed-right": "the right neighbour's optimum", "seed-scaled": "the time-scaled partner's optimum"}
+SEED_NAMES = {
+    "seed-random": "a seeded random start",
+    "seed-left": "the left neighbour's optimum",
+    "seed-right": "the right neighbour's optimum",
+    "seed-scaled": "the time-scaled partner's optimum",
+}
 
 
 def _seeding_text(rows: pd.DataFrame) -> str:
@@ -475,10 +497,12 @@ def _seeding_text(rows: pd.DataFrame) -> str:
     # Random starts are named only where the pass drew some.
     parts = ", ".join(f"{counts[k]} by {name}" for k, name in SEED_NAMES.items() if k != "seed-random" or drawn > 0)
     randoms = f" from {int(drawn)} seeded random starts a problem of the time scaling, then" if drawn > 0 else ""
-    return (f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded "
-            f"rates, from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of "
-            f"{int(flag(rows['seed_checked']).sum())} "
-            f"points were lowered ({parts}; a point can be lowered by more than one).")
+    return (
+        f" After the sweep every point was re-solved{randoms} from its neighbours' optima and, with unbounded "
+        f"rates, from its time-scaled partner's (J(T, P0) = J(1, T P0) / T): {n} of "
+        f"{int(flag(rows['seed_checked']).sum())} "
+        f"points were lowered ({parts}; a point can be lowered by more than one)."
+    )
 
 
 #: The file ``benchmarks/paper_audit.py`` writes into the study's store folder.
@@ -498,12 +522,18 @@ def audit_summary(result) -> dict:
         return {"independent audit": "not run (benchmarks/paper_audit.py writes it into the store)"}
     try:
         a = json.loads(f.read_text())
-        head = (f"{a['audited']} of {a['verified_points']} verified points of {', '.join(a['groups'])} re-solved with "
-                f"{a['method']} from {a['random_starts']} random starts, the neighbours' and the scaled partners' "
-                f"optima (hopstudy {a['hopstudy']}): {a['with_lower_optimum']} with a verified optimum lower by more "
-                f"than {a['rel']:g} (relative)")
-        lower = "; ".join(f"{p['case']}: {p['stored']:.6g} in the study, {p['audit']:.6g} ({p['start']})"
-                          for p in a["lower"]) or "none"
+        head = (
+            f"{a['audited']} of {a['verified_points']} verified points of {', '.join(a['groups'])} re-solved with "
+            f"{a['method']} from {a['random_starts']} random starts, the neighbours' and the scaled partners' "
+            f"optima (hopstudy {a['hopstudy']}): {a['with_lower_optimum']} with a verified optimum lower by more "
+            f"than {a['rel']:g} (relative)"
+        )
+        lower = (
+            "; ".join(
+                f"{p['case']}: {p['stored']:.6g} in the study, {p['audit']:.6g} ({p['start']})" for p in a["lower"]
+            )
+            or "none"
+        )
     except (ValueError, KeyError, TypeError) as exc:
         return {"independent audit": f"unreadable {f.name}: {type(exc).__name__}: {exc}"}
     return {"independent audit": head, "audit: points with a lower optimum": lower}

@@ -59,7 +59,7 @@ class Reading:
 
     @property
     def key(self) -> str:
-        """"model", or the non-model ways' names joined by "+" in :data:`CONVENTIONS` order."""
+        """ "model", or the non-model ways' names joined by "+" in :data:`CONVENTIONS` order."""
         names = [CONVENTIONS[c] for c in CONVENTIONS if c in self.ways]
         return "+".join(names) or "model"
 

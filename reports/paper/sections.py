@@ -16,9 +16,25 @@ from studies.records import flag, is_true
 from ..cases import PAPER_CASES, write_cases
 from ..document import Section, table_html
 from .data import (
-    REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED, _Study, _num, _mesh, _g, _seven, _min_by,
-    _switches_text, _state,
-    _row_class, _cap_text, _missing, _bound_summary, _window_summary, _window_text, _seed_infeasibility,
+    REPRODUCED,
+    NOT_REPRODUCED,
+    NOT_COMPARABLE,
+    NOT_EVALUATED,
+    _Study,
+    _num,
+    _mesh,
+    _g,
+    _seven,
+    _min_by,
+    _switches_text,
+    _state,
+    _row_class,
+    _cap_text,
+    _missing,
+    _bound_summary,
+    _window_summary,
+    _window_text,
+    _seed_infeasibility,
 )
 from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
 from .claims import CLAIMS, evaluate, summary, _seed_words
@@ -33,69 +49,112 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
     else:
         n_ok = int(flag(seed["verified"]).sum())
         sec.paragraphs.append(
-            f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} "
-            "verified.")
-        df = pd.DataFrame({
-            "case": seed["case"], "method": seed["method"], "mesh": [_mesh(r) for _, r in seed.iterrows()],
-            "solver status": seed["status"], "state": [_state(r) for _, r in seed.iterrows()],
-            "terminal error (rad)": seed["terminal_error"],
-            "J (rad^2/s), verified only": [_num(r["cost"]) if is_true(r["verified"]) else math.nan
-                                           for _, r in seed.iterrows()]})
-        sec.tables.append(table_html(df, caption="The seed solved as stated", table_id="tab-seed",
-                                     row_classes=[_row_class(r) for _, r in seed.iterrows()]))
+            f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} verified."
+        )
+        df = pd.DataFrame(
+            {
+                "case": seed["case"],
+                "method": seed["method"],
+                "mesh": [_mesh(r) for _, r in seed.iterrows()],
+                "solver status": seed["status"],
+                "state": [_state(r) for _, r in seed.iterrows()],
+                "terminal error (rad)": seed["terminal_error"],
+                "J (rad^2/s), verified only": [
+                    _num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in seed.iterrows()
+                ],
+            }
+        )
+        sec.tables.append(
+            table_html(
+                df,
+                caption="The seed solved as stated",
+                table_id="tab-seed",
+                row_classes=[_row_class(r) for _, r in seed.iterrows()],
+            )
+        )
     if bound is None:
         sec.paragraphs.append(_missing("seed-bound", "minimum control bound"))
     else:
         rows = bound["rows"]
-        df = pd.DataFrame({
-            "case": rows["case"], "method": rows["method"],
-            "mesh": [_mesh(r, "bound_") for _, r in rows.iterrows()],
-            "minimum bound s* (rad/s)": rows["u_max_min"],
-            "state": [_state(r) for _, r in rows.iterrows()],
-            "bracketed": ["yes" if b else "no" for b in flag(rows["bound_bracketed"])],
-            "at s*(1+margin)": [_state({"verified": r.get("bound_above_verified"), "kind": "solve",
-                                        "success": r.get("bound_above_success"),
-                                        "status": r.get("bound_above_status")}) for _, r in rows.iterrows()],
-            "at s*(1-margin)": rows["bound_below_status"],
-            "margin": rows["bound_margin"]})
-        sec.tables.append(table_html(df, caption="Minimum common bound on both joint rates at T = "
-                                     f"{_num(rows['T'].iloc[0]):g} s",
-                                     table_id="tab-seed-bound",
-                                     row_classes=[_row_class(r) for _, r in rows.iterrows()]))
+        df = pd.DataFrame(
+            {
+                "case": rows["case"],
+                "method": rows["method"],
+                "mesh": [_mesh(r, "bound_") for _, r in rows.iterrows()],
+                "minimum bound s* (rad/s)": rows["u_max_min"],
+                "state": [_state(r) for _, r in rows.iterrows()],
+                "bracketed": ["yes" if b else "no" for b in flag(rows["bound_bracketed"])],
+                "at s*(1+margin)": [
+                    _state(
+                        {
+                            "verified": r.get("bound_above_verified"),
+                            "kind": "solve",
+                            "success": r.get("bound_above_success"),
+                            "status": r.get("bound_above_status"),
+                        }
+                    )
+                    for _, r in rows.iterrows()
+                ],
+                "at s*(1-margin)": rows["bound_below_status"],
+                "margin": rows["bound_margin"],
+            }
+        )
+        sec.tables.append(
+            table_html(
+                df,
+                caption=f"Minimum common bound on both joint rates at T = {_num(rows['T'].iloc[0]):g} s",
+                table_id="tab-seed-bound",
+                row_classes=[_row_class(r) for _, r in rows.iterrows()],
+            )
+        )
         if bound["n"]:
             sec.paragraphs.append(
                 f"Minimum control bound: s* = {_g(bound['min'], 6)} to {_g(bound['max'], 6)} rad/s over "
                 f"{bound['n']} confirming rows ({', '.join(bound['methods'])}); spread (max - min) / min = "
                 f"{_g(100 * bound['spread_rel'], 2)} %. Bracketed (feasible at s*(1 + margin), infeasible at "
                 f"s*(1 - margin)) on {bound['bracketed']} of {bound['n']}. IPOPT's infeasibility below s* is "
-                f"local evidence, not a proof; the agreement of methods and meshes is the evidence.")
+                f"local evidence, not a proof; the agreement of methods and meshes is the evidence."
+            )
         else:
             sec.paragraphs.append("No minimum-bound row verified, so no bound is quoted.")
     if window is None:
         sec.paragraphs.append(_missing("seed-window", "flight-time window"))
     else:
         rows = window["rows"]
-        df = pd.DataFrame({
-            "case": rows["case"], "method": rows["method"],
-            "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
-            "T_min (s)": [_seven(v) for v in rows["T_min"]],
-            "T_min by": _min_by(rows),
-            "switches (s)": [_switches_text(v) for v in rows.get("window_min_switch_times",
-                                                                 pd.Series("", index=rows.index))],
-            "T_max": [_cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap"))
-                      for _, r in rows.iterrows()],
-            "state": [_state(r) for _, r in rows.iterrows()],
-            "min-time solve": rows["window_min_status"],
-            "max-time solve": rows["window_max_status"],
-            "solve at the cap": rows["window_cap_status"]})
-        sec.tables.append(table_html(df, caption="Feasible flight-time window at the seed's u_max (T_min by "
-                                     "\"min. time\": a verified minimum-time flight, its switches listed; by "
-                                     "\"energy\": a verified energy-optimal flight just above an unverified "
-                                     "minimum time)",
-                                     table_id="tab-seed-window",
-                                     row_classes=[_row_class(r) for _, r in rows.iterrows()]))
-        sec.paragraphs.append(f"Flight-time window: {_window_text(window)}. A capped T_max means the longest "
-                              f"flight reached the search cap; it is at least that long.")
+        df = pd.DataFrame(
+            {
+                "case": rows["case"],
+                "method": rows["method"],
+                "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
+                "T_min (s)": [_seven(v) for v in rows["T_min"]],
+                "T_min by": _min_by(rows),
+                "switches (s)": [
+                    _switches_text(v) for v in rows.get("window_min_switch_times", pd.Series("", index=rows.index))
+                ],
+                "T_max": [
+                    _cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
+                ],
+                "state": [_state(r) for _, r in rows.iterrows()],
+                "min-time solve": rows["window_min_status"],
+                "max-time solve": rows["window_max_status"],
+                "solve at the cap": rows["window_cap_status"],
+            }
+        )
+        sec.tables.append(
+            table_html(
+                df,
+                caption="Feasible flight-time window at the seed's u_max (T_min by "
+                '"min. time": a verified minimum-time flight, its switches listed; by '
+                '"energy": a verified energy-optimal flight just above an unverified '
+                "minimum time)",
+                table_id="tab-seed-window",
+                row_classes=[_row_class(r) for _, r in rows.iterrows()],
+            )
+        )
+        sec.paragraphs.append(
+            f"Flight-time window: {_window_text(window)}. A capped T_max means the longest "
+            f"flight reached the search cap; it is at least that long."
+        )
     sec.paragraphs.append(_seed_verdict_text(st, seed))
     for r in claim_rows:
         if r["id"] == 1 and r["reading"] != "model":
@@ -109,8 +168,11 @@ def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
         return "At least one method verified a solution of the seed as stated."
     evidence = _seed_infeasibility(st)
     if evidence:
-        return ("Under the stated model the paper's seed is infeasible: no method verifies it, "
-                + "; ".join(evidence) + ". The nearest feasible variants follow.")
+        return (
+            "Under the stated model the paper's seed is infeasible: no method verifies it, "
+            + "; ".join(evidence)
+            + ". The nearest feasible variants follow."
+        )
     return "No method verified the seed; this study holds no bound or window evidence that it is infeasible."
 
 
@@ -127,26 +189,44 @@ def _variants_table(st: _Study, sec: Section) -> None:
                 continue
             marks = v if isinstance(v, (list, tuple)) else [None] * len(c)
             starts.append(_start_costs(c, marks))
-        frames.append(pd.DataFrame({
-            "variant": name, "case": rows["case"], "method": rows["method"],
-            "mesh": [_mesh(r) for _, r in rows.iterrows()], "T (s)": rows["T"].map(_num),
-            "u_max (rad/s)": rows["u_max"].map(_num), "state": [_state(r) for _, r in rows.iterrows()],
-            "J (rad^2/s)": [_num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in rows.iterrows()],
-            "distinct verified optima": rows["distinct_optima"],
-            "costs per start": starts}))
+        frames.append(
+            pd.DataFrame(
+                {
+                    "variant": name,
+                    "case": rows["case"],
+                    "method": rows["method"],
+                    "mesh": [_mesh(r) for _, r in rows.iterrows()],
+                    "T (s)": rows["T"].map(_num),
+                    "u_max (rad/s)": rows["u_max"].map(_num),
+                    "state": [_state(r) for _, r in rows.iterrows()],
+                    "J (rad^2/s)": [
+                        _num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in rows.iterrows()
+                    ],
+                    "distinct verified optima": rows["distinct_optima"],
+                    "costs per start": starts,
+                }
+            )
+        )
         classes += [_row_class(r) for _, r in rows.iterrows()]
     if not frames:
         return
     table = pd.concat(frames, ignore_index=True)
-    sec.tables.append(table_html(table, table_id="tab-variants", row_classes=classes,
-                                 caption="Nearest feasible variants: " + ", ".join(table["variant"].unique())))
+    sec.tables.append(
+        table_html(
+            table,
+            table_id="tab-variants",
+            row_classes=classes,
+            caption="Nearest feasible variants: " + ", ".join(table["variant"].unique()),
+        )
+    )
     if (table["costs per start"] != "–").any():
         sec.paragraphs.append(
             "Multistart: each variant row also solved from perturbed starts; the best verified solution is kept and "
             "the number of distinct verified optima (costs equal within 1e-5, relative) is counted. Final costs of "
             "the starts are listed, equal ones once with their count (x4: four starts; where the store records it, "
             "each marked verified (v) or not); a start ending at a higher cost that is not counted among the optima "
-            "did not verify.")
+            "did not verify."
+        )
 
 
 def _start_costs(costs, marks) -> str:
@@ -161,34 +241,64 @@ def _start_costs(costs, marks) -> str:
 
 def _errata_section(st: _Study, rows: list[dict]) -> Section:
     sec = Section("errata", "Errata")
-    sec.paragraphs.append("The paper's misprints (docs/model.md), and what the code does instead. The printed sign "
-                          "of Eq. (4) is also read as printed: the claims' 'p0-as-printed' reading.")
+    sec.paragraphs.append(
+        "The paper's misprints (docs/model.md), and what the code does instead. The printed sign "
+        "of Eq. (4) is also read as printed: the claims' 'p0-as-printed' reading."
+    )
     misprints = [
-        ("Eq. (4): drift of the body angle", "d th1/dt = (-P0 - D2 u1 - D3 u2) / D1",
-         "d th1/dt = (+P0 - D2 u1 - D3 u2) / D1, which is what Eq. (3) with mu = P0 gives (hopmodel.dynamics)."),
-        ("Eq. (15): LGL differentiation matrix", "misprinted corner entries D00, DNN",
-         "D00 = -N(N+1)/4 and DNN = +N(N+1)/4 (methods.nodes, tested against the closed forms)."),
-        ("Eq. (13), (21): basis functions and the sum", "basis formula misprinted; the state sum runs i = 0..3",
-         "Lagrange basis on the N+1 LGL nodes, summed over i = 0..N."),
+        (
+            "Eq. (4): drift of the body angle",
+            "d th1/dt = (-P0 - D2 u1 - D3 u2) / D1",
+            "d th1/dt = (+P0 - D2 u1 - D3 u2) / D1, which is what Eq. (3) with mu = P0 gives (hopmodel.dynamics).",
+        ),
+        (
+            "Eq. (15): LGL differentiation matrix",
+            "misprinted corner entries D00, DNN",
+            "D00 = -N(N+1)/4 and DNN = +N(N+1)/4 (methods.nodes, tested against the closed forms).",
+        ),
+        (
+            "Eq. (13), (21): basis functions and the sum",
+            "basis formula misprinted; the state sum runs i = 0..3",
+            "Lagrange basis on the N+1 LGL nodes, summed over i = 0..N.",
+        ),
         ("Eq. (23): the NLP's controls", "counts three controls", "two controls, u1 = d th12/dt and u2 = d th23/dt."),
-        ("Table 1 against the text", "l_S1 = l_1 = 0.11 m, so a_1 = 1, while the text says 0 < a_i < 1",
-         "Table 1 is used as printed: the body's centroid lies 0.11 m from the hip, a_1 = 1."),
-        ("Abstract and conclusion: the method's name", "'Gaussian pseudospectral'",
-         "Section 3 describes the Legendre-Gauss-Lobatto (LGL) pseudospectral method; the code names it lgl and "
-         "also has the Gauss (lg) and Radau (lgr) variants."),
+        (
+            "Table 1 against the text",
+            "l_S1 = l_1 = 0.11 m, so a_1 = 1, while the text says 0 < a_i < 1",
+            "Table 1 is used as printed: the body's centroid lies 0.11 m from the hip, a_1 = 1.",
+        ),
+        (
+            "Abstract and conclusion: the method's name",
+            "'Gaussian pseudospectral'",
+            "Section 3 describes the Legendre-Gauss-Lobatto (LGL) pseudospectral method; the code names it lgl and "
+            "also has the Gauss (lg) and Radau (lgr) variants.",
+        ),
     ]
-    sec.tables.append(table_html(pd.DataFrame(misprints, columns=["where", "the paper", "the code"]),
-                                 caption="Misprints in the paper", table_id="tab-errata"))
+    sec.tables.append(
+        table_html(
+            pd.DataFrame(misprints, columns=["where", "the paper", "the code"]),
+            caption="Misprints in the paper",
+            table_id="tab-errata",
+        )
+    )
     against, depends = _findings(rows)
     if not against:
         against = [("–", "none", "no claim is not reproduced under every reading that affects it")]
-    sec.tables.append(table_html(pd.DataFrame(against, columns=["claim", "finding of this study", "evidence"]),
-                                 caption="Findings that contradict the paper (under every reading)",
-                                 table_id="tab-findings"))
+    sec.tables.append(
+        table_html(
+            pd.DataFrame(against, columns=["claim", "finding of this study", "evidence"]),
+            caption="Findings that contradict the paper (under every reading)",
+            table_id="tab-findings",
+        )
+    )
     if depends:
-        sec.tables.append(table_html(
-            pd.DataFrame(depends, columns=["claim", "the paper says", "not reproduced under", "elsewhere"]),
-            caption="Findings that depend on the reading", table_id="tab-findings-reading"))
+        sec.tables.append(
+            table_html(
+                pd.DataFrame(depends, columns=["claim", "the paper says", "not reproduced under", "elsewhere"]),
+                caption="Findings that depend on the reading",
+                table_id="tab-findings-reading",
+            )
+        )
     return sec
 
 
@@ -207,12 +317,23 @@ def _findings(rows: list[dict]) -> tuple[list, list]:
         if not bad:
             continue
         if len(bad) == len(judged):
-            against.append((cid, f"Not reproduced: {rs[0]['claim']}",
-                            "under " + ", ".join(r["reading"] for r in bad) + ": " + bad[0]["value"]))
+            against.append(
+                (
+                    cid,
+                    f"Not reproduced: {rs[0]['claim']}",
+                    "under " + ", ".join(r["reading"] for r in bad) + ": " + bad[0]["value"],
+                )
+            )
         else:
             others = [r for r in rs if r["verdict"] != NOT_REPRODUCED]
-            depends.append((cid, rs[0]["claim"], ", ".join(r["reading"] for r in bad),
-                            "; ".join(f"{r['reading']}: {_verdict_text(r)}" for r in others)))
+            depends.append(
+                (
+                    cid,
+                    rs[0]["claim"],
+                    ", ".join(r["reading"] for r in bad),
+                    "; ".join(f"{r['reading']}: {_verdict_text(r)}" for r in others),
+                )
+            )
     return against, depends
 
 
@@ -252,8 +373,9 @@ def _matrix_html(st: _Study, rows: list[dict], targets: dict) -> str:
     full = full_readings(st.readings)
     by = {(r["id"], r["reading"]): r for r in rows}
     kinds = {"fig": "figure", "tab": "table"}
-    head = "".join(f'<th class="mark" title="{html.escape(rd.key)}">{html.escape(_reading_label(rd.key))}</th>'
-                   for rd in full)
+    head = "".join(
+        f'<th class="mark" title="{html.escape(rd.key)}">{html.escape(_reading_label(rd.key))}</th>' for rd in full
+    )
     body = []
     for c in CLAIMS:
         first = by[(c.id, "model")]
@@ -264,11 +386,15 @@ def _matrix_html(st: _Study, rows: list[dict], targets: dict) -> str:
             cells.append(f'<td class="mark {_verdict_class(r["verdict"])}" title="{tip}">{_mark(r)}</td>')
         t = targets[c.id]
         where = f"{kinds[t[:3]]} {t[4:]}" if t[3:4] == "-" and t[:3] in kinds else f"section {t}"
-        body.append(f'<tr><td><a href="#claim-{c.id}">{c.id}</a></td><td>{html.escape(first["claim"])}</td>'
-                    f'{"".join(cells)}<td><a href="#{html.escape(t)}">{html.escape(where)}</a></td></tr>')
-    return (f'<table class="data matrix" id="tab-claims"><caption>Claims and their verdict under each reading '
-            f'(rules and evidence: appendix)</caption><thead><tr><th>#</th><th>claim of the paper</th>{head}'
-            f'<th>shown in</th></tr></thead><tbody>{"".join(body)}</tbody></table>')
+        body.append(
+            f'<tr><td><a href="#claim-{c.id}">{c.id}</a></td><td>{html.escape(first["claim"])}</td>'
+            f'{"".join(cells)}<td><a href="#{html.escape(t)}">{html.escape(where)}</a></td></tr>'
+        )
+    return (
+        f'<table class="data matrix" id="tab-claims"><caption>Claims and their verdict under each reading '
+        f"(rules and evidence: appendix)</caption><thead><tr><th>#</th><th>claim of the paper</th>{head}"
+        f"<th>shown in</th></tr></thead><tbody>{''.join(body)}</tbody></table>"
+    )
 
 
 def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
@@ -279,23 +405,36 @@ def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
     summ = summary(st, rows)
     model = next((s for s in summ if s["reading"] == "model"), None)
     if model is not None:
-        counts = ", ".join(f"{model[v]} {v}" for v in (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED)
-                           if model[v])
-        sec.paragraphs.append(f"{n} checkable claims of the paper's Sections 4 and 5. Under the model as stated "
-                              f"(docs/model.md): {counts}.")
+        counts = ", ".join(
+            f"{model[v]} {v}" for v in (REPRODUCED, NOT_REPRODUCED, NOT_COMPARABLE, NOT_EVALUATED) if model[v]
+        )
+        sec.paragraphs.append(
+            f"{n} checkable claims of the paper's Sections 4 and 5. Under the model as stated "
+            f"(docs/model.md): {counts}."
+        )
     best = max(summ, key=lambda s: s[REPRODUCED]) if summ else None
     if best is not None and len(summ) > 1:
         ties = [s["reading"] for s in summ if s[REPRODUCED] == best[REPRODUCED]]
-        sec.paragraphs.append("The reading of the paper's open conventions that reproduces most: "
-                              + " and ".join(ties) + f" ({best[REPRODUCED]} of {n}).")
-    sec.tables.append(table_html(pd.DataFrame(summ).rename(columns={"reading": "reading (every convention fixed)"}),
-                                 caption="Verdicts per reading", table_id="tab-readings"))
+        sec.paragraphs.append(
+            "The reading of the paper's open conventions that reproduces most: "
+            + " and ".join(ties)
+            + f" ({best[REPRODUCED]} of {n})."
+        )
+    sec.tables.append(
+        table_html(
+            pd.DataFrame(summ).rename(columns={"reading": "reading (every convention fixed)"}),
+            caption="Verdicts per reading",
+            table_id="tab-readings",
+        )
+    )
     letters = "; ".join(f"{letter} = {way}" for way, letter in _WAY_LETTERS.items() if way in st.readings)
     sec.paragraphs.append(
         f"Marks: {MARKS[REPRODUCED]} reproduced, ({MARKS[REPRODUCED]}) reproduced on part of the domain (the scope "
         f"is in the appendix), {MARKS[NOT_REPRODUCED]} not reproduced, {MARKS[NOT_COMPARABLE]} not comparable, "
-        f"{MARKS[NOT_EVALUATED]} not evaluated. Columns: the readings" + (f" ({letters}; '+' joins them)" if letters
-                                                                          else "") + ".")
+        f"{MARKS[NOT_EVALUATED]} not evaluated. Columns: the readings"
+        + (f" ({letters}; '+' joins them)" if letters else "")
+        + "."
+    )
     sec.tables.append(_matrix_html(st, rows, targets))
     return sec
 
@@ -315,27 +454,40 @@ def _evidence_section(st: _Study, rows: list[dict]) -> Section:
         "(independently re-integrated, within tolerance) count as solved. 'Not evaluated' means the study holds no "
         f"group (or no verified case) to check the claim under that reading. The same rows are in {name}_claims.json "
         f"and {name}_claims.csv beside this report, and every case of the study, with its key fields, in "
-        f"{name}_cases.csv.")
+        f"{name}_cases.csv."
+    )
     for cid in dict.fromkeys(r["id"] for r in rows):
         rs = [r for r in rows if r["id"] == cid]
-        df = pd.DataFrame({"reading": [r["reading"] for r in rs], "verdict": [_verdict_text(r) for r in rs],
-                           "reproduced value": [r["value"] for r in rs]})
-        classes = ["" if r["verdict"] == REPRODUCED else ("failed" if r["verdict"] == NOT_REPRODUCED else "warn")
-                   for r in rs]
+        df = pd.DataFrame(
+            {
+                "reading": [r["reading"] for r in rs],
+                "verdict": [_verdict_text(r) for r in rs],
+                "reproduced value": [r["value"] for r in rs],
+            }
+        )
+        classes = [
+            "" if r["verdict"] == REPRODUCED else ("failed" if r["verdict"] == NOT_REPRODUCED else "warn") for r in rs
+        ]
         marks = " ".join(f"{_reading_label(r['reading'])} {_mark(r)}" for r in rs)
         sec.tables.append(
             f'<details class="claim" id="claim-{cid}" open><summary><b>{cid}.</b> {html.escape(rs[0]["claim"])} '
             f'<span class="marks">{html.escape(marks)}</span></summary>'
             f'<p class="rule"><b>Rule:</b> {html.escape(rs[0]["rule"])}</p>'
             + table_html(df, table_id=f"tab-evidence-{cid}", classes="data evidence", row_classes=classes)
-            + "</details>")
+            + "</details>"
+        )
     return sec
 
 
 #: The paper study's groups each section draws.
-_SECTION_GROUPS = {"feasibility": ("seed", "seed-bound", "seed-window", "seed-p0", "seed-bound-p0"),
-                   "figures-2-4": ("variants", "variants-T1", "variants-p0"), "figure-5": ("fig5",),
-                   "figure-6": ("fig6",), "figure-7": ("fig7",), "figures-8-9": ("fig8",)}
+_SECTION_GROUPS = {
+    "feasibility": ("seed", "seed-bound", "seed-window", "seed-p0", "seed-bound-p0"),
+    "figures-2-4": ("variants", "variants-T1", "variants-p0"),
+    "figure-5": ("fig5",),
+    "figure-6": ("fig6",),
+    "figure-7": ("fig7",),
+    "figures-8-9": ("fig8",),
+}
 
 
 def _subset_warnings(result, body: list[Section]) -> list[str]:
@@ -354,9 +506,11 @@ def _subset_warnings(result, body: list[Section]) -> list[str]:
         if groups:
             counts = ", ".join(f"{g} {int(mine.get(g, 0))} of {int(full_n[g])}" for g in groups)
             sec.warnings.append(f"A subset of the paper study: cases per group {counts}.")
-    return [f"A subset: this report is built from the study {result.study.name!r} ({len(result.study.cases)} "
-            f"cases), not from the paper study ({len(full.cases)} cases). Its figures show fewer points and its "
-            "verdicts hold on these points only; `hopstudy report paper` builds the full reproduction."]
+    return [
+        f"A subset: this report is built from the study {result.study.name!r} ({len(result.study.cases)} "
+        f"cases), not from the paper study ({len(full.cases)} cases). Its figures show fewer points and its "
+        "verdicts hold on these points only; `hopstudy report paper` builds the full reproduction."
+    ]
 
 
 def sections(result, figdir: Path) -> list[Section]:
@@ -400,11 +554,20 @@ def sections(result, figdir: Path) -> list[Section]:
     # One row a case, in the table's order, with each kind's own columns from its view.
     every_kind = pd.concat([result.solves, result.bounds, result.windows], ignore_index=True)
     order = {c: i for i, c in enumerate(result.table["case"])}
-    write_cases(every_kind.sort_values("case", key=lambda c: c.map(order)), PAPER_CASES,
-                figdir.parent / f"{result.study.name}_cases.csv")
-    body = [_feasibility_section(st, rows), _posture_section(st, figdir), _fig5_section(st, figdir),
-            _fig6_section(st, figdir), _fig7_section(st, figdir), _fig8_section(st, figdir),
-            _errata_section(st, rows)]
+    write_cases(
+        every_kind.sort_values("case", key=lambda c: c.map(order)),
+        PAPER_CASES,
+        figdir.parent / f"{result.study.name}_cases.csv",
+    )
+    body = [
+        _feasibility_section(st, rows),
+        _posture_section(st, figdir),
+        _fig5_section(st, figdir),
+        _fig6_section(st, figdir),
+        _fig7_section(st, figdir),
+        _fig8_section(st, figdir),
+        _errata_section(st, rows),
+    ]
     anchors = {s.id for s in body} | {f.id for s in body for f in s.figures}
     anchors |= {m for s in body for t in s.tables for m in re.findall(r'<table[^>]* id="([^"]+)"', t)}
     first = _claims_section(st, rows, anchors)
