@@ -35,7 +35,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, SCENARIOS, CpuSteal, problem, straight_line_guess, write_tables  # noqa: E402
 
-#: (label, method, options): the meshes of about 40 nodes the README's tables use.
+#: (label, method, options): the meshes of about 40 nodes the tables of docs/performance.md use.
 CASES = (
     ("lgl 2 x 20", "lgl", {"nodes": 20, "segments": 2}),
     ("lgr 4 x 10", "lgr", {"nodes": 10, "segments": 4}),

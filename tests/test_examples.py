@@ -44,7 +44,7 @@ def test_custom_ocp_finds_the_known_optimum(tmp_path):
 
 
 def test_multiphase_finds_the_bang_bang_switch(tmp_path):
-    """Minimum time 0 -> 1 at rest with |u| <= 1 (the README's phases example): the
+    """Minimum time 0 -> 1 at rest with |u| <= 1 (the example of docs/phases.md): the
     known optimum t_f = 2 with the switch at 1, by both methods, verified."""
     text = _run(ROOT / "examples" / "multiphase.py", tmp_path)
     found = re.findall(r"t_f = (\S+) s .*switch at (\S+) s, verified (\w+)", text)
