@@ -43,7 +43,7 @@ and about 40 intervals (``--intervals``):
 ==============================  ==========================================================
 
 Every answer becomes a ``methods.Solution`` (the tool's nodes, its control as the
-tool represents it) and goes through ``methods.solution.verify``, so a fast but wrong
+tool represents it) and goes through ``methods.verification.verify``, so a fast but wrong
 answer shows as ``verified = no`` with the reason. Controls between nodes: rockit's
 are piecewise constant; for every pseudospectral tool (hopstudy's, YAPSS, MPOPT,
 pycollo, dymos) the control on a segment is the Lagrange polynomial through that
@@ -854,7 +854,7 @@ def run_mpopt(kind, sc, ocp, intervals, repeats):
 
 def run_tool(tool, sc_name, intervals, repeats):
     """One tool on one scenario: a row (never raises)."""
-    from methods.solution import verify
+    from methods.verification import verify
 
     row = {"scenario": sc_name, "tool": tool, "intervals": intervals}
     package, _, kind = tool.partition(":")
@@ -1226,7 +1226,7 @@ def main(argv=None) -> int:
         "verification of the answer (CVODES); call_s: hopstudy's whole solve() call with its verification "
         "(median of the same repeats), for a peer its solve_s.",
         "ratio: solve_s / solve_s of hopstudy's fastest verified method on the same scenario.",
-        "verified: hopstudy's verification (methods.solution.verify: re-integration of the tool's own "
+        "verified: hopstudy's verification (methods.verification.verify: re-integration of the tool's own "
         "control by CVODES at 1e-10; terminal, boundary and cost error <= 1e-6, state deviation <= 1e-4).",
         f"cost_vs_reference: |cost - J_ref| / J_ref, J_ref from hopstudy's `{REFERENCE_METHOD}` method "
         "(exact multi-arc boundary-value problem) on the same scenario.",

@@ -14,7 +14,7 @@ build time, IPOPT iterations, ``solve_time_s`` (the solver call), ``solver_time_
 functions), ``ipopt_internal_s`` (the rest: IPOPT itself, mostly the linear solves),
 ``overhead_s`` (the wall time of a re-solve outside IPOPT: guess, bounds, unpacking)
 and its share of IPOPT's time, cost and verified (the last re-solve, verified by
-``methods.solution.verify`` outside the timed part).
+``methods.verification.verify`` outside the timed part).
 
 ``indirect`` runs at its default (a 40-node ``lgr`` warm start) and
 ``python-control`` at 20 time intervals only (SLSQP with finite differences: seconds
@@ -57,7 +57,7 @@ NOTES = [
     "CasADi's t_wall_total of the nlpsol call and of its t_wall_nlp_* (the NLP's functions).",
     "ipopt_internal_s = solver_s - function_s (IPOPT itself: linear solves, line search); overhead_s: median "
     "of (wall - solver) per re-solve, the time outside IPOPT (guess, bounds, unpacking); overhead_share = "
-    "overhead_s / solver_s (issue 6's target: <= 0.30). verified: methods.solution.verify of the last re-solve.",
+    "overhead_s / solver_s (issue 6's target: <= 0.30). verified: methods.verification.verify of the last re-solve.",
     "Command: HOPSTUDY_BENCH_FULL=1 pytest benchmarks/test_bench_methods.py",
 ]
 #: Methods with their own fixed setting (not the node grid) and fewer rounds.
@@ -88,7 +88,7 @@ def pytest_generate_tests(metafunc):
 
 def test_resolve(benchmark, bench_tables, bench_full, scenario, method, nodes):
     from methods import DirectMethod, clear_build_cache, get_method
-    from methods.solution import verify
+    from methods.verification import verify
 
     sc, ocp = problem(scenario)
     guess = straight_line_guess(sc)

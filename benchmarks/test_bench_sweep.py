@@ -124,7 +124,7 @@ def pytest_generate_tests(metafunc):
 def _sweep(setting: str, arm: str, P0s) -> dict:
     from hopmodel import flight_ocp, paper_scenario
     from methods import clear_build_cache, solve
-    from methods.solution import verify
+    from methods.verification import verify
     from studies.screen import BoundScreen
 
     _, method, options, screen_name = _fig6()

@@ -7,7 +7,7 @@ Usage::
 For each case (a method and mesh on a paper scenario, tolerance 1e-10, the
 benchmarks' straight-line guess) the NLP is built and solved once, then timed:
 ``ipopt_s`` (IPOPT's own clock, ``solver_time_s``, median of the re-solves),
-``verify_cvodes_s`` and ``verify_scipy_s`` (``methods.solution.verify`` with
+``verify_cvodes_s`` and ``verify_scipy_s`` (``methods.verification.verify`` with
 ``integrator="cvodes"`` and ``"scipy"``, median of ``--repeats`` calls after one
 untimed call, so CVODES's one-time compile per structure is excluded and shown as
 ``cvodes_compile_s``), their ratios to ``ipopt_s``; the same in CPU time of this
@@ -73,7 +73,8 @@ def _median(fn, repeats, clock=time.perf_counter):
 
 def measure(sc_name, label, method, options, repeats) -> dict:
     from methods import get_method
-    from methods.solution import clear_integrator_cache, verify
+    from methods.reintegrate import clear_integrator_cache
+    from methods.verification import verify
 
     sc, ocp = problem(sc_name)
     guess = straight_line_guess(sc)

@@ -25,7 +25,8 @@ from .pseudospectral import CGL, LG, LGL, LGR
 from .sensitivity import sensitivity
 from .tracking import Tracker, tvlqr
 from .shooting import MultipleShooting
-from .solution import Solution, Verification, verify
+from .solution import Solution
+from .verification import Verification, verify
 
 __all__ = [
     "OCP",

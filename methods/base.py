@@ -29,7 +29,9 @@ from .cache import LRUCache
 from .mesh import REFINE_MARGIN, Mesh, count_or_list
 from .refinement import HRule, MeshOutcome, PhRule, refine_adaptively
 from .ocp import OCP
-from .solution import INTEGRATORS, Solution, verify
+from .reintegrate import INTEGRATORS
+from .solution import Solution
+from .verification import verify
 
 __all__ = ["Option", "Method", "DirectMethod", "NLPBuilder", "Guess"]
 

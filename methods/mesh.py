@@ -48,7 +48,7 @@ import numbers
 
 import numpy as np
 
-from .solution import ReintegrationError, reintegrate
+from .reintegrate import ReintegrationError, reintegrate
 
 __all__ = ["Mesh", "segment_errors", "switch_times", "switch_residual", "place_switches", "refine"]
 

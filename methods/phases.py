@@ -37,7 +37,8 @@ from .base import AUTO_MX_SOLVES, DirectMethod, Guess, NLPBuilder, _Built, _solv
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .pseudospectral import Pseudospectral
-from .solution import Solution, Verification, verify
+from .solution import Solution
+from .verification import Verification, verify
 from .solution_file import ProblemInfo
 
 __all__ = ["MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "solve_phases"]

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .base import DirectMethod, Option
-from .solution import REINTEGRATION_TOL
+from .reintegrate import REINTEGRATION_TOL
 
 __all__ = ["MultipleShooting"]
 

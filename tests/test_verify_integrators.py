@@ -5,7 +5,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import methods.solution as msol
+import methods.reintegrate as mreint
+import methods.verification as mverify
 from hopmodel import flight_ocp, paper_scenario
 from methods import OCP, Solution, solve, verify
 
@@ -146,11 +147,11 @@ def test_integrators_agree_on_the_saturated_hopper():
     # agreement asked here is a tenth of verify_tol.
     sol = _solved("seed-umax15", nodes=20, segments=2)
     assert sol.success
-    grid = msol._comparison_grid
+    grid = mverify._comparison_grid
     pieces = [(a, b, grid(a, b, sol.t, 40)) for a, b in zip(sol.breakpoints[:-1], sol.breakpoints[1:])]
     z0 = np.concatenate([sol.x[0], [0.0]])
-    _, z_fast, used_fast = msol.reintegrate(sol, z0, pieces, "cvodes")
-    _, z_ref, used_ref = msol.reintegrate(sol, z0, pieces, "scipy", tol=1e-12)
+    _, z_fast, used_fast = mreint.reintegrate(sol, z0, pieces, "cvodes")
+    _, z_ref, used_ref = mreint.reintegrate(sol, z0, pieces, "scipy", tol=1e-12)
     assert used_fast == {"cvodes"} and used_ref == {"scipy"}
     for zf, zr in zip(z_fast, z_ref):
         np.testing.assert_allclose(zf[:, :3], zr[:, :3], rtol=0, atol=0.1 * 1e-6)
@@ -163,12 +164,12 @@ def test_compiled_integrators_are_reused_across_solves_of_one_structure():
     sc = paper_scenario("seed-T1")
     ocp = flight_ocp(sc)
     solve(ocp, method="lgl", nodes=10, segments=2)
-    built = len(msol._INTEGRATOR_CACHE)
+    built = len(mreint._INTEGRATOR_CACHE)
     # Other numbers (bounds, parameters), the same structure: nothing is compiled again.
     other = ocp.replace(u_bounds=([-7.0, -7.0], [7.0, 7.0]))
     sol = solve(other, method="lgl", nodes=10, segments=2)
     assert sol.verification.reintegration == "cvodes"
-    assert len(msol._INTEGRATOR_CACHE) == built
+    assert len(mreint._INTEGRATOR_CACHE) == built
 
 
 def test_bad_integrator_names_the_option():
