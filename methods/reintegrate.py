@@ -8,7 +8,6 @@ structure (:func:`clear_integrator_cache`), and so are the mapped functions that
 
 from __future__ import annotations
 
-import collections
 import functools
 from typing import TYPE_CHECKING
 
@@ -16,6 +15,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .cache import LRUCache
 from .ocp import NumericFunction
 
 if TYPE_CHECKING:
@@ -227,8 +227,7 @@ def _chebyshev_inverse(d: int) -> np.ndarray:
 
 #: Compiled re-integrators by (OCP structure, degree and normalised output grid,
 #: tolerance, with cost, pieces a call), least recently used first out.
-_INTEGRATOR_CACHE: "collections.OrderedDict[tuple, tuple]" = collections.OrderedDict()
-_INTEGRATOR_CACHE_SIZE = 256
+_INTEGRATOR_CACHE = LRUCache(256)
 
 
 def clear_integrator_cache() -> None:
@@ -243,7 +242,6 @@ def _cvodes(ocp, piece_key: tuple, tol: float, with_cost: bool, count: int) -> c
     key = (ocp.structure_key, piece_key, tol, with_cost, count)
     hit = _INTEGRATOR_CACHE.get(key)
     if hit is not None:
-        _INTEGRATOR_CACHE.move_to_end(key)
         return hit[1]
     degree, tau_out = piece_key
     if count > 1:
@@ -289,24 +287,19 @@ def _cvodes(ocp, piece_key: tuple, tol: float, with_cost: bool, count: int) -> c
         )
         z0, pp = ca.MX.sym("z0", z.shape[0]), ca.MX.sym("par", par.shape[0])
         F = ca.Function("piece", [z0, pp], [intg(x0=z0, p=pp)["xf"]])
-    _INTEGRATOR_CACHE[key] = (ocp.functions(), F)  # keeps the OCP, so the ids in the key, alive
-    if len(_INTEGRATOR_CACHE) > _INTEGRATOR_CACHE_SIZE:
-        _INTEGRATOR_CACHE.popitem(last=False)
+    _INTEGRATOR_CACHE.put(key, (ocp.functions(), F))  # keeps the OCP, so the ids in the key, alive
     return F
 
 
 #: ``fn.map(n)`` by ``(id(fn), n)`` (building a map costs more than evaluating it);
 #: the value keeps ``fn`` alive, so its id is not reused.
-_MAP_CACHE: "collections.OrderedDict[tuple, tuple]" = collections.OrderedDict()
+_MAP_CACHE = LRUCache(256)
 
 
 def _mapped(fn: ca.Function, n: int) -> ca.Function:
     key = (id(fn), n)
     hit = _MAP_CACHE.get(key)
     if hit is None:
-        hit = _MAP_CACHE[key] = (fn, fn.map(n))
-        if len(_MAP_CACHE) > _INTEGRATOR_CACHE_SIZE:
-            _MAP_CACHE.popitem(last=False)
-    else:
-        _MAP_CACHE.move_to_end(key)
+        hit = (fn, fn.map(n))
+        _MAP_CACHE.put(key, hit)
     return hit[1]

@@ -45,3 +45,13 @@ def test_the_three_caches_are_lru_caches():
     from methods.ocp import _FUNCTION_CACHE
 
     assert all(isinstance(c, LRUCache) for c in (DirectMethod._cache, Indirect._cache, _FUNCTION_CACHE))
+
+
+def test_the_reintegrators_caches_are_lru_caches_of_256():
+    import methods.reintegrate as mreint
+
+    caches = (mreint._INTEGRATOR_CACHE, mreint._MAP_CACHE)
+    assert all(isinstance(c, LRUCache) and c.size == 256 for c in caches)
+    mreint._INTEGRATOR_CACHE.put(("a key",), (None, None))
+    mreint.clear_integrator_cache()
+    assert len(mreint._INTEGRATOR_CACHE) == 0
