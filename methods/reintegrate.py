@@ -9,10 +9,11 @@ structure (:func:`clear_integrator_cache`), and so are the mapped functions that
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from .cache import LRUCache
@@ -43,8 +44,13 @@ class ReintegrationError(RuntimeError):
 
 
 def reintegrate(
-    sol: Solution, z0, pieces, integrator: str = "cvodes", tol: float = REINTEGRATION_TOL, with_cost: bool = True
-):
+    sol: Solution,
+    z0: ArrayLike,
+    pieces: Sequence[tuple[float, float, ArrayLike]],
+    integrator: str = "cvodes",
+    tol: float = REINTEGRATION_TOL,
+    with_cost: bool = True,
+) -> tuple[list[np.ndarray], list[np.ndarray], set[str]]:
     """Integrate ``sol``'s dynamics with its applied control over consecutive pieces.
 
     Parameters

@@ -7,14 +7,20 @@ import html
 import math
 import os
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import solution_file
 from .outcome import Outcome, outcome_of
 from .solution_file import ProblemInfo
 from .verification import Verification
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["Solution"]
 
@@ -124,7 +130,7 @@ class Solution:
         """``success`` and the verification passed."""
         return bool(self.success and self.verification is not None and self.verification.passed)
 
-    def state_at(self, t):
+    def state_at(self, t: ArrayLike) -> np.ndarray:
         """The method's own state interpolant.
 
         Parameters
@@ -138,7 +144,7 @@ class Solution:
         """
         return _evaluate(self.state_interpolant, t, self.t_final, self.t_initial)
 
-    def control_at(self, t):
+    def control_at(self, t: ArrayLike) -> np.ndarray:
         """The method's own control interpolant (shapes as :meth:`state_at`)."""
         return _evaluate(self.control_interpolant, t, self.t_final, self.t_initial)
 
@@ -231,7 +237,7 @@ class Solution:
         )
         return f"<table><caption>Solution</caption>{body}</table>"
 
-    def to_dataframe(self, dense=False):
+    def to_dataframe(self, dense: bool | int = False) -> pd.DataFrame:
         """The trajectory as a table: ``t`` (s), then one column per state, control and
         costate (``lambda_<state name>``), named as in the OCP.
 
@@ -287,11 +293,11 @@ class Solution:
             raise ValueError(f"column names clash: {clash}; give the OCP distinct `state_names` and `control_names`")
         return pd.DataFrame(columns)
 
-    def to_pandas(self, dense=False):
+    def to_pandas(self, dense: bool | int = False) -> pd.DataFrame:
         """:meth:`to_dataframe`, under the name python-control's results use."""
         return self.to_dataframe(dense)
 
-    def plot(self, ax=None, which=PLOT_KINDS):
+    def plot(self, ax: Axes | Sequence[Axes] | None = None, which: str | Sequence[str] = PLOT_KINDS) -> Figure:
         """Plot the trajectory against t (s) and return the matplotlib Figure.
 
         One row of axes per kind in ``which`` (``"x"``, ``"u"``, ``"costate"``):
@@ -316,7 +322,7 @@ class Solution:
         return solution_file.write(self)
 
     @classmethod
-    def from_arrays(cls, arrays) -> "Solution":
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> "Solution":
         """The Solution of :meth:`as_arrays`'s arrays (a dict or an open npz file).
 
         Its ``ocp`` is None (``problem`` keeps the names and bounds); its
@@ -334,7 +340,7 @@ class Solution:
         v = fields.pop("verification")
         return cls(**fields, verification=None if v is None else Verification(**v))
 
-    def save(self, path) -> Path:
+    def save(self, path: str | os.PathLike) -> Path:
         """Write the solution to one ``.npz`` file (no pickled objects): see
         :meth:`as_arrays` for what it holds and :meth:`load` for reading it back.
 
@@ -365,7 +371,7 @@ class Solution:
         return path
 
     @classmethod
-    def load(cls, path) -> "Solution":
+    def load(cls, path: str | os.PathLike) -> "Solution":
         """Read a solution written by :meth:`save`.
 
         Its ``cost``, ``status``, ``stats``, ``verification``, nodes, costate and
