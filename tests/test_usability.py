@@ -154,6 +154,11 @@ def test_repr_of_a_failure_carries_the_status():
     assert "success=False" in repr(sol) and "status=" in repr(sol) and len(repr(sol)) < 300
 
 
+def test_repr_names_the_success_field_by_its_name(lgl):
+    # The field is `success`, so the repr prints `success=`, not another word for it.
+    assert f"success={lgl.success}" in repr(lgl) and "converged=" not in repr(lgl)
+
+
 # -- save and load -----------------------------------------------------------------
 
 
