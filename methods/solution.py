@@ -219,7 +219,7 @@ class Solution:
         rows = [
             ("method", self.method),
             ("status", self.status),
-            ("converged", self.success),
+            ("success", self.success),
             ("verified", self.verified),
             ("cost J", f"{self.cost:.10g}"),
             ("t_final", f"{self.t_final:.6g} s"),

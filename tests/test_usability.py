@@ -157,6 +157,7 @@ def test_repr_of_a_failure_carries_the_status():
 def test_repr_names_the_success_field_by_its_name(lgl):
     # The field is `success`, so the repr prints `success=`, not another word for it.
     assert f"success={lgl.success}" in repr(lgl) and "converged=" not in repr(lgl)
+    assert ">success<" in lgl._repr_html_() and ">converged<" not in lgl._repr_html_()
 
 
 # -- save and load -----------------------------------------------------------------
