@@ -291,7 +291,7 @@ def peer_solution(ocp, name, t, x, u, cost, success, status, state_fn, control_f
 
 def run_hopstudy(method, sc, ocp, intervals, repeats):
     from methods import clear_build_cache, get_method
-    from methods.base import AUTO_MX_SOLVES
+    from methods.direct import AUTO_MX_SOLVES
 
     guess = straight_line_guess(sc)
     method, _, k = method.partition("/")

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 __version__ = "0.5.0"
 
-from .base import DirectMethod, Method, Option
+from .base import Method
+from .direct import DirectMethod
+from .options import Option
 from .collocation import HermiteSimpson, Trapezoid
 from .indirect import Indirect
 from .ocp import OCP

@@ -21,7 +21,9 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PPoly
 
-from .base import DirectMethod, NLPBuilder, mesh_options
+from .direct import DirectMethod
+from .nlp import NLPBuilder
+from .options import mesh_options
 
 __all__ = ["Trapezoid", "HermiteSimpson"]
 
@@ -63,7 +65,7 @@ class Trapezoid(_LocalCollocation):
     nodes : int or list of int
         Mesh intervals ``N`` (default 40, at least 1), or intervals per segment; the
         NLP has ``N + 1`` points.
-    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.base.mesh_options`
+    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.options.mesh_options`
 
     Plus the common options (``tol``, ``max_iter``, ``verify_tol``, ``verify``,
     ``verbose``, ``ipopt``).
@@ -131,7 +133,7 @@ class HermiteSimpson(_LocalCollocation):
         Mesh intervals ``N`` (default 40, at least 1), or intervals per segment;
         states and controls are variables at the ``N + 1`` grid points and the ``N``
         midpoints.
-    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.base.mesh_options`
+    segments, mesh, mesh_tol, max_mesh_iterations : see :func:`methods.options.mesh_options`
 
     Plus the common options (``tol``, ``max_iter``, ``verify_tol``, ``verify``,
     ``verbose``, ``ipopt``).

@@ -33,7 +33,9 @@ import numpy as np
 from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
-from .base import COMMON_OPTIONS, Guess, Method, Option
+from .base import Method
+from .guess import Guess
+from .options import COMMON_OPTIONS, Option
 from .cache import LRUCache
 from .ocp import OCP
 from .solution import Solution

@@ -5,7 +5,7 @@ A :class:`Mesh` splits the normalised horizon ``[0, 1]`` into segments at
 pseudospectral family, equal intervals for trapezoid and Hermite-Simpson.
 
 :func:`refine` is the refinement step behind ``mesh="adaptive"`` (driven by
-:meth:`methods.base.DirectMethod.solve`):
+:meth:`methods.direct.DirectMethod.solve`):
 
 1. **Error estimate** (:func:`segment_errors`). Each segment is re-integrated from
    the solution's state at its first point with the applied control (the control

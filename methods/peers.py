@@ -22,7 +22,9 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
-from .base import COMMON_OPTIONS, Guess, Method, Option
+from .base import Method
+from .guess import Guess
+from .options import COMMON_OPTIONS, Option
 from .ocp import OCP, NumericFunction
 from .solution import Solution
 

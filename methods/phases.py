@@ -5,7 +5,7 @@ or free within ``t_final_bounds``). The phases follow one another: phase ``i``
 starts when phase ``i - 1`` ends, and its dynamics, costs and path constraints see
 absolute time. Links tie the end of one phase to the start of the next (by
 default, the state is continuous). Each phase is transcribed by the method on its
-own mesh into an :class:`~methods.base.NLPBuilder` whose start time ``t0`` is the
+own mesh into an :class:`~methods.nlp.NLPBuilder` whose start time ``t0`` is the
 sum of the earlier durations; the builders' variables, constraints and objectives
 are concatenated into one NLP, with the links as extra constraints on the phase
 endpoints. As for one phase, the NLP is built once per structure and re-solved
@@ -33,7 +33,9 @@ import casadi as ca
 import numpy as np
 
 from . import nodes as nodes_mod
-from .base import AUTO_MX_SOLVES, DirectMethod, Guess, NLPBuilder, _Built, _solver_times
+from .direct import AUTO_MX_SOLVES, DirectMethod, _solver_times
+from .guess import Guess
+from .nlp import NLPBuilder, _Built
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
 from .pseudospectral import Pseudospectral

@@ -35,7 +35,9 @@ import casadi as ca
 import numpy as np
 
 from . import nodes as nodes_mod
-from .base import DirectMethod, NLPBuilder, Option, mesh_options
+from .direct import DirectMethod
+from .nlp import NLPBuilder
+from .options import Option, mesh_options
 from .mesh import Mesh
 
 __all__ = ["Scheme", "Pseudospectral", "LGL", "LG", "LGR", "CGL", "PiecewisePolynomial"]

@@ -11,7 +11,7 @@ constraint ``p == P`` of the NLP, and ``lam_p`` is that constraint's multiplier,
 so the stationarity in ``p`` reads ``dF/dp + lam_g^T dG/dp + lam_p = 0`` (checked
 on ``min x^2 + p x, x >= p``: ``J* = 2 p^2``, ``lam_p = -4`` at ``p = 1``). Every
 direct method here passes the OCP's parameters and a fixed final time as the NLP's
-parameters (:class:`methods.base.NLPBuilder`), and its solutions keep ``lam_p`` in
+parameters (:class:`methods.nlp.NLPBuilder`), and its solutions keep ``lam_p`` in
 ``extras["nlp_point"]``.
 
 For the indirect method (``H = L + lam^T f``, ``lam = dJ*/dx``) the same derivatives

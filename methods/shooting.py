@@ -16,7 +16,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .base import DirectMethod, Option
+from .direct import DirectMethod
+from .options import Option
 from .solution import REINTEGRATION_TOL
 
 __all__ = ["MultipleShooting"]

@@ -56,7 +56,7 @@ import numpy as np
 import methods
 from hopmodel import Scenario, flight_ocp
 from methods import OCP, Solution
-from methods.base import rescale_time
+from methods.guess import rescale_time
 from methods.refinement import switch_times_of
 
 from .starts import perturbed_guess
@@ -413,7 +413,7 @@ def solve_time_extremal(
 
     ``start`` (a solution of the same dynamics, any horizon) is the initial guess, its
     time axis stretched onto its own final time clipped into the bounds; default: the
-    straight lines of :class:`methods.base.Guess` with the final time at ``ocp``'s own
+    straight lines of :class:`methods.guess.Guess` with the final time at ``ocp``'s own
     (fixed) final time if it lies in the bounds, else their midpoint.
     """
     lo, hi = t_final_bounds

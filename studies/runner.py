@@ -306,7 +306,7 @@ def _as_guess(prev, ocp):
     if isinstance(prev, StoredStart):
         prev = prev.guess()
     if isinstance(prev, dict):  # from stored dense samples
-        from methods.base import rescale_time
+        from methods.guess import rescale_time
 
         T_new = ocp.t_final if ocp.t_final is not None else prev["T"]
         return {

@@ -80,7 +80,7 @@ def screen_options(options: dict) -> dict:
     and the control is bounded between nodes where the energy solve's first mesh bounds
     it; verification is off (the evidence is the converged bound, module Notes).
     """
-    from methods.base import MESH_STEERING
+    from methods.options import MESH_STEERING
 
     opts = {k: v for k, v in options.items() if k not in MESH_STEERING}
     if options.get("mesh") == "adaptive" and options.get("control_bounds_between") is None:

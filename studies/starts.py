@@ -41,7 +41,7 @@ def perturbed_guess(ocp, rng: np.random.Generator, t_final: float | None = None,
         ``u_bounds``: a guess whose controls contradict its states costs IPOPT many
         short steps.
     """
-    from methods.base import Guess
+    from methods.guess import Guess
 
     tf = t_final if t_final is not None else ocp.t_final
     if tf is None:

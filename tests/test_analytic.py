@@ -48,7 +48,7 @@ from hypothesis import strategies as st
 
 import methods
 from methods import OCP, DirectMethod, solve
-from methods.base import AUTO_MX_SOLVES
+from methods.direct import AUTO_MX_SOLVES
 from problems.classic import (
     DIRECT_FAMILIES,
     PSEUDOSPECTRAL,

@@ -264,7 +264,7 @@ def test_capabilities_are_declared_and_agree_with_the_options(method):
 def test_a_guess_from_another_horizon_is_stretched_onto_this_one():
     # rescale_time is the one time map of every warm start (Guess.from_user, the
     # feasibility analyses, a resumed study chain): the same fraction of each horizon.
-    from methods.base import Guess, rescale_time
+    from methods.guess import Guess, rescale_time
 
     ocp = oscillator()
     sol = solve(ocp, method="lgl", nodes=8, verify=False)  # on [0, 1] s

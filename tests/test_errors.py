@@ -277,8 +277,8 @@ def test_infeasible_problem_in_other_methods_is_not_an_exception(method):
 
 
 def test_compile_without_the_c_compiler_is_refused_before_any_solve(monkeypatch):
-    import methods.base
+    import methods.direct
 
-    monkeypatch.setattr(methods.base, "JIT_COMPILER", "no-such-c-compiler")
+    monkeypatch.setattr(methods.direct, "JIT_COMPILER", "no-such-c-compiler")
     with pytest.raises(ValueError, match=r"option `compile` needs the C compiler 'no-such-c-compiler'"):
         solve(OCP(**di()), method="lgl", compile=True)

@@ -14,7 +14,7 @@ import pytest
 
 import hopmodel
 import methods
-from methods.base import NLPBuilder
+from methods.nlp import NLPBuilder
 
 
 @pytest.mark.parametrize("symbolic", ["sx", "mx"])
