@@ -90,11 +90,9 @@ class DirectMethod(Method):
             "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
             "(see benchmarks/README.md), so it pays only for thousands of re-solves",
         ),
-        "symbolic": Option(
+        "symbolic": Option.choice(
+            SYMBOLIC,
             "auto",
-            str,
-            lambda v: v in SYMBOLIC,
-            'one of "auto", "mx", "sx"',
             'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
             'sweeps that re-solve it), "mx" (SX model functions mapped in an MX graph: '
             '5-10x faster to build, 1.1-1.5x slower to solve) or "auto" (MX for a '

@@ -36,6 +36,14 @@ class Option:
         What ``check`` demands, for the error message ("an integer >= 2").
     doc : str
         One line for ``--help`` and the docs.
+
+    The constructors :meth:`choice`, :meth:`integer` and :meth:`number` build the check
+    and its requirement from the allowed values, so a declaration is one line:
+
+    >>> Option.integer(3000, "iteration limit", min=1).validate("max_iter", 0)
+    Traceback (most recent call last):
+        ...
+    ValueError: option `max_iter` must be an integer >= 1, got 0
     """
 
     default: Any
@@ -44,7 +52,38 @@ class Option:
     requirement: str = ""
     doc: str = ""
 
-    def validate(self, name: str, value):
+    @classmethod
+    def choice(cls, values: tuple[str, ...], default: str, doc: str) -> Option:
+        """A string option whose value is one of ``values`` (named in the error message)."""
+        return cls(default, str, lambda v: v in values, "one of " + ", ".join(f'"{v}"' for v in values), doc)
+
+    @classmethod
+    def integer(cls, default: int, doc: str, *, min: int) -> Option:
+        """An integer option of at least ``min``."""
+        return cls(default, int, lambda v: v >= min, f"an integer >= {min}", doc)
+
+    @classmethod
+    def number(cls, default: float, doc: str, *, min: float, max: float | None = None, open: bool = False) -> Option:
+        """A number option (ints are accepted) of at least ``min`` and, if given, at most ``max``.
+
+        ``open=True`` excludes the ends: strictly greater than ``min`` (and less than
+        ``max``). The error message says "a number in (0, 1)", "a positive number" (open
+        from 0), "a number > 1", "a number >= 0" or "a number in [0, 1]".
+        """
+        if max is not None:
+            requirement = f"a number in ({min}, {max})" if open else f"a number in [{min}, {max}]"
+        elif open:
+            requirement = "a positive number" if min == 0 else f"a number > {min}"
+        else:
+            requirement = f"a number >= {min}"
+
+        def check(v: float) -> bool:
+            above = v > min if open else v >= min
+            return above and (max is None or (v < max if open else v <= max))
+
+        return cls(default, float, check, requirement, doc)
+
+    def validate(self, name: str, value: Any) -> Any:
         kinds = self.kind if isinstance(self.kind, tuple) else (self.kind,)
         if float in kinds and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
             value = float(value)
@@ -60,30 +99,24 @@ class Option:
 
 
 COMMON_OPTIONS = {
-    "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "solver tolerance (IPOPT `tol`)"),
-    "max_iter": Option(3000, int, lambda v: v >= 1, "an integer >= 1", "iteration limit"),
-    "verify_tol": Option(
+    "tol": Option.number(1e-8, "solver tolerance (IPOPT `tol`)", min=0, max=1, open=True),
+    "max_iter": Option.integer(3000, "iteration limit", min=1),
+    "verify_tol": Option.number(
         1e-6,
-        float,
-        lambda v: v > 0,
-        "a positive number",
         "verification tolerance: terminal and boundary error (state units), "
         "relative cost error, invariant drift, path violation",
+        min=0,
+        open=True,
     ),
-    "deviation_tol": Option(
+    "deviation_tol": Option.number(
         1e-4,
-        float,
-        lambda v: v > 0,
-        "a positive number",
         "verification tolerance of the largest state deviation between nodes (state units)",
+        min=0,
+        open=True,
     ),
     "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
-    "verify_integrator": Option(
-        "cvodes",
-        str,
-        lambda v: v in INTEGRATORS,
-        'one of "cvodes", "scipy"',
-        "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853",
+    "verify_integrator": Option.choice(
+        INTEGRATORS, "cvodes", "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853"
     ),
     "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
 }
@@ -110,40 +143,22 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
             "an integer >= 1 or a list of breakpoints in [0, 1]",
             "equal mesh segments, or their breakpoints as fractions of the final time",
         ),
-        "mesh": Option(
+        "mesh": Option.choice(
+            MESH_MODES,
             "auto",
-            str,
-            lambda v: v in MESH_MODES,
-            'one of "auto", "fixed", "adaptive"',
             '"adaptive": refine the mesh from the one above until every segment\'s '
             "relative error estimate is below mesh_tol, with a free knot at every switch; "
             '"fixed": solve exactly that mesh; "auto" (the default, for solve() and the '
             'command line alike): "adaptive" from the default mesh when neither `nodes` nor '
             '`segments` is given, so a bounded problem verifies, else "fixed"',
         ),
-        "mesh_tol": Option(
-            1e-7,
-            float,
-            lambda v: 0 < v < 1,
-            "a number in (0, 1)",
-            "adaptive mesh: target of each segment's relative state error estimate",
+        "mesh_tol": Option.number(
+            1e-7, "adaptive mesh: target of each segment's relative state error estimate", min=0, max=1, open=True
         ),
-        "max_mesh_iterations": Option(
-            10, int, lambda v: v >= 0, "an integer >= 0", "adaptive mesh: refinements after the first solve, at most"
-        ),
-        "mesh_min_nodes": Option(
-            6,
-            int,
-            lambda v: v >= min_nodes,
-            f"an integer >= {min_nodes}",
-            "adaptive mesh: nodes of a segment made by splitting",
-        ),
-        "mesh_max_nodes": Option(
-            20,
-            int,
-            lambda v: v >= min_nodes,
-            f"an integer >= {min_nodes}",
-            "adaptive mesh (pseudospectral): the highest degree before a segment splits",
+        "max_mesh_iterations": Option.integer(10, "adaptive mesh: refinements after the first solve, at most", min=0),
+        "mesh_min_nodes": Option.integer(6, "adaptive mesh: nodes of a segment made by splitting", min=min_nodes),
+        "mesh_max_nodes": Option.integer(
+            20, "adaptive mesh (pseudospectral): the highest degree before a segment splits", min=min_nodes
         ),
         "mesh_max_total_nodes": Option(
             None,

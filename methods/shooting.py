@@ -87,13 +87,9 @@ class MultipleShooting(DirectMethod):
     order = 2  # a piecewise-constant control
     options = {
         **DirectMethod.options,
-        "nodes": Option(40, int, lambda v: v >= 1, "an integer >= 1", "shooting intervals N"),
-        "integrator": Option(
-            "rk4", str, lambda v: v in _INTEGRATORS, 'one of "rk4", "cvodes"', "integrator of one shooting interval"
-        ),
-        "substeps": Option(
-            4, int, lambda v: v >= 1, "an integer >= 1", "RK4 steps per shooting interval (ignored by cvodes)"
-        ),
+        "nodes": Option.integer(40, "shooting intervals N", min=1),
+        "integrator": Option.choice(_INTEGRATORS, "rk4", "integrator of one shooting interval"),
+        "substeps": Option.integer(4, "RK4 steps per shooting interval (ignored by cvodes)", min=1),
     }
 
     def _interval(self, fns, n_x, n_u, n_p) -> ca.Function:
