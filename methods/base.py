@@ -10,7 +10,8 @@ method file holds only its transcription. Direct methods share the machinery of
 from __future__ import annotations
 
 import time
-from typing import ClassVar
+import warnings
+from typing import Any, ClassVar
 
 from . import size
 from .guess import Guess
@@ -19,6 +20,25 @@ from .options import COMMON_OPTIONS
 from .solution import Solution, verify
 
 __all__ = ["Method"]
+
+
+class _Renamed:
+    """The old name of a class attribute: read on the class or an instance, it warns
+    FutureWarning and gives the new one's value (a property would not work on the class)."""
+
+    def __init__(self, new: str) -> None:
+        self.new = new
+
+    def __set_name__(self, owner: type, old: str) -> None:
+        self.old = old
+
+    def __get__(self, obj: object, owner: type) -> Any:
+        warnings.warn(
+            f"Method.{self.old} is renamed Method.{self.new}; read {owner.__name__}.{self.new}",
+            FutureWarning,
+            stacklevel=2,
+        )
+        return getattr(owner, self.new)
 
 
 class Method:
@@ -44,7 +64,9 @@ class Method:
     #: indirect method (optimality conditions to solve_bvp's tolerance), 4 the
     #: pseudospectral methods (spectral for smooth solutions), 3 fourth-order local
     #: schemes, 2 second-order ones, 0 (the default) unknown.
-    order: ClassVar[int] = 0
+    rank: ClassVar[int] = 0
+    #: The old name of :attr:`rank`; reading it warns FutureWarning.
+    order = _Renamed("rank")
     #: Whether :attr:`Solution.costate` is an estimate (else it is None).
     has_costate: ClassVar[bool] = False
     #: Whether the method sizes its own mesh (as ``solve_bvp`` does), so the size of a
@@ -53,6 +75,16 @@ class Method:
     #: Whether the method offers ``mesh="adaptive"`` (the options of
     #: :func:`mesh_options`; tests/test_contract.py checks the two agree).
     adaptive_mesh: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # A subclass that still declares ``order = N`` is ranked N (unless it declares
+        # ``rank`` too), and reading its ``order`` warns as on any other method.
+        old = vars(cls).get("order")
+        if old is not None and not isinstance(old, _Renamed):
+            if "rank" not in vars(cls):
+                cls.rank = old
+            del cls.order
 
     def __init__(self, **options):
         unknown = sorted(set(options) - set(self.options))

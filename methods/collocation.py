@@ -96,7 +96,7 @@ class Trapezoid(_LocalCollocation):
     """
 
     name = "trapezoid"
-    order = 2
+    rank = 2
     mesh_order = 2
 
     def _transcribe(self, b):
@@ -166,7 +166,7 @@ class HermiteSimpson(_LocalCollocation):
     """
 
     name = "hermite-simpson"
-    order = 3
+    rank = 3
     mesh_order = 3
 
     def _transcribe(self, b):

@@ -81,7 +81,7 @@ class PythonControl(Method):
     """
 
     name = "python-control"
-    order = 2  # trapezoidal
+    rank = 2  # trapezoidal
     options = {
         **COMMON_OPTIONS,
         "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "SLSQP's ftol"),

@@ -217,7 +217,7 @@ class Pseudospectral(DirectMethod):
     #: ``lambda_i = -nu_i / w_i`` maps defect multipliers to the costate (derivation in
     #: :meth:`_costate`); schemes without a published mapping set this False.
     has_costate = True
-    order = 4
+    rank = 4
     adaptive_mesh = True
     ipopt_defaults = {"mumps_scaling": 0}
     mesh_order = None  # the ph rule of methods.mesh.refine

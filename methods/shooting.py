@@ -84,7 +84,7 @@ class MultipleShooting(DirectMethod):
     """
 
     name = "multiple-shooting"
-    order = 2  # a piecewise-constant control
+    rank = 2  # a piecewise-constant control
     options = {
         **DirectMethod.options,
         "nodes": Option.integer(40, "shooting intervals N", min=1),

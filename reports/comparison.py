@@ -21,7 +21,7 @@ The accuracy of a case is its relative cost error against the scenario's referen
 
 scaled as the verification's own cost error (:class:`methods.Verification`). The
 reference is the verified indirect (PMP) solution where there is one, else the
-verified solution of the highest-order method at the most nodes (``Method.order``).
+verified solution of the highest-ranked method at the most nodes (``Method.rank``).
 A scenario without any verified case falls back to its finest converged case and
 says so, so that a small study still shows how its methods compare.
 """

@@ -81,10 +81,10 @@ def _option_default(method: str, name: str):
 
 
 def _order(method: str) -> int:
-    """``Method.order``, the reference preference when no verified indirect solution
+    """``Method.rank``, the reference preference when no verified indirect solution
     exists; an unknown method ranks lowest."""
     cls = _method_class(method)
-    return 0 if cls is None else cls.order
+    return 0 if cls is None else cls.rank
 
 
 def _own_mesh(method: str) -> bool:

@@ -251,14 +251,37 @@ def test_initial_costate_is_the_cost_sensitivity(solved):
 
 @pytest.mark.parametrize("method", ALL)
 def test_capabilities_are_declared_and_agree_with_the_options(method):
-    # A registered method is ranked by what it declares: an order of 0 would put it
+    # A registered method is ranked by what it declares: a rank of 0 would put it
     # below every known method when the comparison report picks a reference.
     cls = methods.get_method(method)
-    assert isinstance(cls.order, int) and cls.order >= 1, f"{method} declares no convergence `order`"
+    assert isinstance(cls.rank, int) and cls.rank >= 1, f"{method} declares no convergence `rank`"
     assert isinstance(cls.has_costate, bool) and isinstance(cls.own_mesh, bool)
     assert cls.adaptive_mesh == ("mesh" in cls.options), "`adaptive_mesh` disagrees with the `mesh` option"
     # A method sizing its own mesh has no adaptive-mesh option to steer.
     assert not (cls.own_mesh and cls.adaptive_mesh)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_the_old_name_order_warns_and_reads_rank(method):
+    # Method.order was renamed Method.rank (issue 24): the old name still reads the
+    # rank, on the class and on an instance, with a FutureWarning.
+    cls = methods.get_method(method)
+    with pytest.warns(FutureWarning, match=r"Method\.order is renamed Method\.rank"):
+        assert cls.order == cls.rank
+    with pytest.warns(FutureWarning, match=r"Method\.order is renamed Method\.rank"):
+        assert cls().order == cls.rank
+
+
+def test_a_subclass_declaring_the_old_name_order_is_ranked_by_it():
+    class Old(methods.Method):
+        name = "old"
+        order = 3
+
+    assert Old.rank == 3
+    with pytest.warns(FutureWarning, match=r"Method\.order is renamed Method\.rank"):
+        assert Old.order == 3
+    with pytest.warns(FutureWarning, match=r"Method\.order is renamed Method\.rank"):
+        assert Old().order == 3
 
 
 def test_a_guess_from_another_horizon_is_stretched_onto_this_one():
