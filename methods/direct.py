@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import shutil
 import time
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -160,7 +160,7 @@ class DirectMethod(Method):
             "record_time": True,
         }
 
-    def __init__(self, **options):
+    def __init__(self, **options: Any) -> None:
         super().__init__(**options)
         if self.opts.get("mesh") == "auto":
             # One spelling per mode, so equal meshes share one built NLP.

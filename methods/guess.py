@@ -41,7 +41,7 @@ class Guess:
     solution: Solution | None = None
 
     @classmethod
-    def from_user(cls, ocp: OCP, guess) -> "Guess":
+    def from_user(cls, ocp: OCP, guess: Guess | Solution | tuple | list | dict | None) -> Guess:
         """Accept a Solution, ``(x_fn, u_fn)``, ``{"x":, "u":, "t_final":}`` or None."""
         t_final = ocp.t_final if ocp.t_final is not None else ocp.t_final_guess
         line_x, zero_u = cls.straight_line(ocp, t_final)
@@ -83,7 +83,7 @@ class Guess:
         )
 
     @staticmethod
-    def straight_line(ocp: OCP, t_final: float):
+    def straight_line(ocp: OCP, t_final: float) -> tuple[Callable, Callable]:
         """States on the straight line between the boundary values; controls that
         best reproduce its slope.
 

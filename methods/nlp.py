@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .guess import Guess
 from .ocp import OCP
@@ -50,7 +52,7 @@ class NLPBuilder:
     ``tf`` is its duration. Transcriptions write their times as :meth:`times`.
     """
 
-    def __init__(self, ocp: OCP, sym=ca.MX, t0=None):
+    def __init__(self, ocp: OCP, sym: type[ca.MX] | type[ca.SX] = ca.MX, t0: ca.MX | ca.SX | None = None) -> None:
         self.ocp = ocp
         self.t0 = t0
         self.fns = ocp.functions()
@@ -72,8 +74,18 @@ class NLPBuilder:
             self.tf = self._tf_param
 
     def variable(
-        self, name, rows, cols, kind, s=None, initial=False, final=False, guess=0.0, lb=-math.inf, ub=math.inf
-    ):
+        self,
+        name: str,
+        rows: int,
+        cols: int,
+        kind: str,
+        s: ArrayLike | None = None,
+        initial: bool = False,
+        final: bool = False,
+        guess: ArrayLike | Callable[[Guess], ArrayLike] = 0.0,
+        lb: float = -math.inf,
+        ub: float = math.inf,
+    ) -> ca.MX | ca.SX:
         """Declare a block of decision variables and return its symbol (rows x cols).
 
         ``kind="x"`` rows are states at normalised times ``s`` (bounds from
@@ -99,14 +111,21 @@ class NLPBuilder:
         self._n_w += rows * cols
         return sym
 
-    def pin(self, sym, rows, column: int, side: int):
+    def pin(self, sym: ca.MX | ca.SX, rows: Iterable[int], column: int, side: int) -> None:
         """Fix the state or control ``column`` of the ``"x"`` or ``"u"`` block ``sym`` to
         its upper (``side`` +1) or lower (-1) bound at ``rows``; the bound's value is read
         at solve time."""
         block = next(b for b in self.blocks if b.sym is sym)
         block.pins.append((list(rows), int(column), int(side)))
 
-    def constrain(self, expr, lb=0.0, ub=0.0, name="g", linear=None):
+    def constrain(
+        self,
+        expr: ca.MX | ca.SX | ca.DM | ArrayLike,
+        lb: ArrayLike = 0.0,
+        ub: ArrayLike = 0.0,
+        name: str = "g",
+        linear: ca.MX | ca.SX | None = None,
+    ) -> None:
         """Add ``lb <= linear + expr <= ub`` (any shape; bounds broadcast).
 
         ``linear``, if given, must be linear in the decision variables, without
@@ -129,21 +148,21 @@ class NLPBuilder:
         )
         self.g_names.append((name, start, start + n))
 
-    def times(self, s):
+    def times(self, s: ArrayLike | ca.DM | ca.MX | ca.SX) -> ca.MX | ca.SX:
         """Absolute times (s) of the normalised times ``s`` in [0, 1]: ``t0 + tf s``."""
         return self.tf * s if self.t0 is None else self.t0 + self.tf * s
 
-    def add_cost(self, expr):
+    def add_cost(self, expr: ca.MX | ca.SX) -> None:
         self.objective = self.objective + expr
 
-    def mayer(self, xf):
+    def mayer(self, xf: ca.MX | ca.SX) -> None:
         """Add the terminal cost at the final state ``xf`` and the absolute final time."""
         t_end = self.tf if self.t0 is None else self.t0 + self.tf
         self.add_cost(self.fns.M(t_end, xf, self.pvec))
 
     # -- after transcription -----------------------------------------------------
 
-    def nlp(self):
+    def nlp(self) -> dict:
         w = ca.vertcat(*[ca.vec(b.sym) for b in self.blocks])
         params = ca.vertcat(self.pvec, self._tf_param if self._tf_param is not None else self.sym(0, 1))
         g = ca.vertcat(*self.g) + ca.vertcat(*self.g_linear) if self.g else self.sym(0, 1)
@@ -187,11 +206,11 @@ class NLPBuilder:
         )
         return {"grad_f": grad_f, "jac_g": jac, "hess_lag": hess_lag}
 
-    def constraint_rows(self, name):
+    def constraint_rows(self, name: str) -> list[tuple[int, int]]:
         """Index ranges of the constraints added under ``name`` (for multipliers)."""
         return [(a, b) for n, a, b in self.g_names if n == name]
 
-    def numeric(self, ocp: OCP, guess: Guess):
+    def numeric(self, ocp: OCP, guess: Guess) -> dict:
         """Bounds, guess and parameter vector for one solve of ``ocp``."""
         tf_g = guess.t_final
         lbw, ubw, w0 = [], [], []
@@ -232,7 +251,7 @@ class NLPBuilder:
         ubg = np.concatenate([b[1] for b in self.g_bounds]) if self.g_bounds else np.zeros(0)
         return dict(lbx=np.concatenate(lbw), ubx=np.concatenate(ubw), x0=np.concatenate(w0), p=p, lbg=lbg, ubg=ubg)
 
-    def value(self, sym_or_name, w):
+    def value(self, sym_or_name: str | ca.MX | ca.SX, w: ArrayLike) -> np.ndarray:
         """Numeric value of a declared block (by name or symbol) from the vector ``w``."""
         for b in self.blocks:
             if b.name == sym_or_name or b.sym is sym_or_name:
