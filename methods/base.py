@@ -45,7 +45,7 @@ class Method:
     """Base class of all methods.
 
     Subclasses set ``name`` (the registry key), extend ``options`` (a dict of
-    :class:`Option`) and implement ``_solve(ocp, guess) -> Solution`` (without
+    :class:`~methods.options.Option`) and implement ``_solve(ocp, guess) -> Solution`` (without
     verification; :meth:`solve` adds it and the timing).
 
     Parameters
@@ -73,7 +73,7 @@ class Method:
     #: solution's mesh is a result, not the ``nodes`` option.
     own_mesh: ClassVar[bool] = False
     #: Whether the method offers ``mesh="adaptive"`` (the options of
-    #: :func:`mesh_options`; tests/test_contract.py checks the two agree).
+    #: :func:`~methods.options.mesh_options`; tests/test_contract.py checks the two agree).
     adaptive_mesh: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:

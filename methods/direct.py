@@ -273,7 +273,7 @@ class DirectMethod(Method):
 
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's
-        gradient, Jacobian and Hessian (:meth:`NLPBuilder.derivatives`). Sources and
+        gradient, Jacobian and Hessian (:meth:`~methods.nlp.NLPBuilder.derivatives`). Sources and
         libraries get unique names in this process's JIT folder (:mod:`methods.jit`,
         removed once the process is dead), and CasADi removes them when their functions
         are freed. (Given to ``nlpsol`` itself, the JIT leaves a source file of the
