@@ -22,7 +22,9 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
-from .base import COMMON_OPTIONS, Guess, Method, Option
+from .base import Method
+from .guess import Guess
+from .options import COMMON_OPTIONS, Option
 from .ocp import OCP, NumericFunction
 from .solution import Solution
 
@@ -79,7 +81,7 @@ class PythonControl(Method):
     """
 
     name = "python-control"
-    order = 2  # trapezoidal
+    rank = 2  # trapezoidal
     options = {
         **COMMON_OPTIONS,
         "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "SLSQP's ftol"),
