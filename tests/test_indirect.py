@@ -1,6 +1,6 @@
 """The indirect method (Pontryagin + solve_bvp) and the python-control peer.
 
-Convention throughout (methods/indirect.py): ``H = L + lam^T f``, ``lam' = -dH/dx``,
+Convention throughout (methods/indirect/): ``H = L + lam^T f``, ``lam' = -dH/dx``,
 ``u* = argmin_u H``. The expected values are derived by hand in the docstrings or in
 ``problems/classic.py``; tolerances state what was measured.
 """
