@@ -19,7 +19,7 @@ from .collocation import HermiteSimpson, Trapezoid
 from .indirect import Indirect
 from .ocp import OCP
 from .outcome import Outcome
-from .peers import PythonControl
+from .python_control import PythonControl
 from .phases import Endpoint, MultiPhaseOCP, MultiPhaseSolution, solve_phases
 from .pseudospectral import CGL, LG, LGL, LGR
 from .sensitivity import sensitivity

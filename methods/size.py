@@ -57,7 +57,7 @@ def estimate(method, n_x: int, n_u: int) -> tuple[int, float]:
     """``(variables, bytes)``: the unknowns of ``method``'s problem for ``n_x`` states
     and ``n_u`` controls, and its estimated peak memory (bytes)."""
     from .indirect import Indirect
-    from .peers import PythonControl
+    from .python_control import PythonControl
     from .pseudospectral import Pseudospectral
 
     points = _points(method)

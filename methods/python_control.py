@@ -1,4 +1,4 @@
-"""Other libraries' optimal-control solvers behind the same interface, for comparison.
+"""python-control's optimal-control solver behind the same interface, a peer to compare with.
 
 :class:`PythonControl` wraps ``control.optimal.solve_ocp`` (python-control) with its
 trapezoidal collocation, so benchmarks compare our transcriptions with a widely
