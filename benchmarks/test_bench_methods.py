@@ -63,6 +63,8 @@ NOTES = [
 #: Methods with their own fixed setting (not the node grid) and fewer rounds.
 OWN_SETTING = {"indirect": {"nodes": 40}, "python-control": {"nodes": 20}}
 SLOW_ROUNDS = 3
+#: The option the ``nodes`` of a case sets where it is not ``nodes``: the indirect method's warm start's.
+NODES_OPTION = {"indirect": "warm_start_nodes"}
 
 
 def _cases(full: bool):
@@ -94,7 +96,7 @@ def test_resolve(benchmark, bench_tables, bench_full, scenario, method, nodes):
     guess = straight_line_guess(sc)
     cls = get_method(method)
     direct = issubclass(cls, DirectMethod)
-    m = cls(nodes=nodes, verify=False)
+    m = cls(**{NODES_OPTION.get(method, "nodes"): nodes}, verify=False)
     clear_build_cache()  # an NLP built by an earlier test (indirect's lgr warm start, say) is not reused
     build = None
     if direct:

@@ -626,7 +626,7 @@ def methods_text(methods: dict, width: int = 88) -> list[str]:
     for row in common:
         out += option(row)
     for who, group in sorted(groups.items(), key=lambda g: -len(g[0])):
-        out += ["", f"Options of {', '.join(who)}:"]
+        out += [""] + textwrap.wrap(f"Options of {', '.join(who)}:", width, subsequent_indent="  ")
         for row in group:
             out += option(row)
     for n in names:

@@ -50,7 +50,15 @@ def _points(method) -> list[int]:
     mesh = getattr(method, "mesh", None)
     if mesh is not None:
         return [int(n) for n in mesh.nodes]
-    return [int(method.opts["nodes"])]
+    return [int(method.opts[_nodes_option(method)])]
+
+
+def _nodes_option(method) -> str:
+    """The option that sizes the method's mesh: ``nodes``; the indirect method's
+    ``warm_start_nodes`` (solve_bvp refines its own mesh from the warm start's)."""
+    from .indirect import Indirect
+
+    return "warm_start_nodes" if isinstance(method, Indirect) else "nodes"
 
 
 def estimate(method, n_x: int, n_u: int) -> tuple[int, float]:
@@ -78,16 +86,17 @@ def check(method, n_x: int, n_u: int) -> None:
     and the estimate."""
     n, need = estimate(method, n_x, n_u)
     limit = LIMITS["max_memory_bytes"] or physical_memory_bytes()
-    nodes = method.opts.get("nodes")
+    name = _nodes_option(method)
+    nodes = method.opts.get(name)
     if n > LIMITS["max_variables"]:
         raise ValueError(
-            f"option `nodes` = {nodes}: method {method.name!r} would have {n:,} unknowns, more "
+            f"option `{name}` = {nodes}: method {method.name!r} would have {n:,} unknowns, more "
             f"than {LIMITS['max_variables']:,} (methods.size.LIMITS['max_variables']); about "
             f"{need / 2**30:.3g} GiB. Use fewer nodes, or raise the limit"
         )
     if need > limit:
         raise ValueError(
-            f"option `nodes` = {nodes}: method {method.name!r} would need about "
+            f"option `{name}` = {nodes}: method {method.name!r} would need about "
             f"{need / 2**30:.3g} GiB, more than {limit / 2**30:.3g} GiB "
             f"(methods.size.LIMITS['max_memory_bytes'], default this machine's RAM); "
             f"use more `segments` of fewer nodes, or raise the limit"

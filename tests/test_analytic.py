@@ -220,7 +220,7 @@ def lq():
 @pytest.mark.parametrize("method", [m for m in ALL if methods.get_method(m).has_costate])
 def test_lq_cost_and_costate_match_riccati(lq, method):
     ocp, known = lq
-    # A method sizing its own mesh gets its defaults (its `nodes` only sizes a warm start).
+    # A method sizing its own mesh gets its defaults (it has no `nodes`: `warm_start_nodes` sizes its warm start).
     sol = solve(ocp, method=method, **({} if methods.get_method(method).own_mesh else {"nodes": 10}))
     assert sol.success and sol.verified, sol.summary()
     assert sol.cost == pytest.approx(known.cost, abs=1e-9)

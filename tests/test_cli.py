@@ -94,7 +94,7 @@ def test_methods_lists_every_option_of_every_method_once(listing):
         expected = {k: (repr(o.default), catalog.plain_text(o.doc)) for k, o in cls.options.items()}
         assert seen == expected, name
     # The options every method shares are printed once, in the first block.
-    assert "max_iter" in sections[0][1] and listing.count("  max_iter (default") == 1
+    assert "verify_tol" in sections[0][1] and listing.count("  verify_tol (default") == 1
 
 
 def test_methods_text_is_plain_and_wrapped_at_word_boundaries(listing):

@@ -130,6 +130,8 @@ def test_unknown_option_lists_the_valid_ones(method):
     [("tol", 0.0), ("tol", 2.0), ("max_iter", 0), ("verify_tol", -1e-6), ("deviation_tol", 0.0), ("verify", "yes")],
 )
 def test_common_option_values_are_checked(method, option, value):
+    if method == "indirect" and option == "max_iter":
+        option = "warm_start_max_iter"  # solve_bvp has no iteration limit; the warm start's is renamed
     assert option in methods.get_method(method).options, f"{method!r} lacks the common option `{option}`"
     ocp, _ = double_integrator()
     with pytest.raises(ValueError, match=rf"option `{option}` must be"):
@@ -264,7 +266,11 @@ def test_infeasible_problem_in_other_methods_is_not_an_exception(method):
     # An iteration limit and a small mesh keep a solver that wanders short (SLSQP with
     # finite differences: 48 s at the defaults).
     declared = methods.get_method(method).options
-    limit = {k: v for k, v in (("max_iter", 10), ("nodes", 4)) if k in declared}
+    limit = {
+        k: v
+        for k, v in (("max_iter", 10), ("nodes", 4), ("warm_start_max_iter", 10), ("warm_start_nodes", 4))
+        if k in declared
+    }
     try:
         sol = solve(infeasible_problem(), method=method, **limit)
     except ValueError as exc:

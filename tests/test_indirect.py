@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from methods import OCP, get_method, solve
+from methods import OCP, clear_build_cache, get_method, solve
 from problems.classic import (
     double_integrator,
     lq_scalar,
@@ -225,8 +225,8 @@ def test_no_controls_raise():
         ({"warm_start": "indirect"}, r"option `warm_start` must name a direct method"),
         ({"warm_start": "nope"}, r"option `warm_start`: unknown method 'nope'"),
         ({"warm_start_options": {"bogus": 3}}, r"option `warm_start_options`: unknown option\(s\) \['bogus'\]"),
-        ({"max_iter": 0}, r"option `max_iter`"),
-        ({"nodes": 1}, r"option `nodes`"),
+        ({"warm_start_max_iter": 0}, r"option `warm_start_max_iter`"),
+        ({"warm_start_nodes": 1}, r"option `warm_start_nodes`"),
         ({"tol": 0.0}, r"option `tol`"),
         ({"max_nodes": 2}, r"option `max_nodes`"),
     ],
@@ -241,6 +241,35 @@ def test_a_warm_start_without_costate_raises():
     # Refused when the method is made, before any solve: trapezoid declares has_costate False.
     with pytest.raises(ValueError, match=r"option `warm_start`: method 'trapezoid' yields no costate"):
         get_method("indirect")(warm_start="trapezoid", warm_start_options={"nodes": 10})
+
+
+# -- the warm start's options, renamed ------------------------------------------------------
+
+RENAMED = [("nodes", "warm_start_nodes", 6), ("max_iter", "warm_start_max_iter", 50)]
+
+
+@pytest.mark.parametrize("old, new, value", RENAMED)
+def test_a_former_option_name_warns_and_solves_as_its_new_name(old, new, value):
+    # `nodes` and `max_iter` set the warm start's; they still work, mapped before any solve.
+    ocp, _ = double_integrator()
+    clear_build_cache()  # both solves build the warm start's NLP afresh, so they are the same solve
+    with pytest.warns(FutureWarning, match=rf"option `{old}` of method 'indirect' is renamed `{new}`"):
+        before = solve(ocp, method="indirect", **{old: value})
+    clear_build_cache()
+    after = solve(ocp, method="indirect", **{new: value})
+    assert before.stats["options"] == after.stats["options"] and after.stats["options"][new] == value
+    assert old not in after.stats["options"]
+    assert before.extras["warm_start"]["cost"] == after.extras["warm_start"]["cost"]
+    assert before.success and before.cost == after.cost
+    np.testing.assert_array_equal(before.x, after.x)
+    np.testing.assert_array_equal(before.costate, after.costate)
+
+
+@pytest.mark.parametrize("old, new, value", RENAMED)
+def test_a_former_option_name_with_its_new_name_is_an_error(old, new, value):
+    ocp, _ = double_integrator()
+    with pytest.raises(ValueError, match=rf"options `{old}` and `{new}` are both given"):
+        solve(ocp, method="indirect", **{old: value, new: value})
 
 
 # -- python-control ---------------------------------------------------------------------------

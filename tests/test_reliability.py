@@ -288,8 +288,9 @@ def test_a_million_nodes_is_refused_at_once_by_solve_for_every_method_with_the_e
 
     ocp = hopmodel.flight_ocp(hopmodel.paper_scenario("seed-umax15"))
     for m in methods.available_methods():  # a ValueError before any work, not numpy's MemoryError
-        with pytest.raises(ValueError, match=r"`nodes` = 1000000.*unknowns.*GiB"):
-            methods.solve(ocp, method=m, nodes=10**6)
+        option = "warm_start_nodes" if m == "indirect" else "nodes"
+        with pytest.raises(ValueError, match=rf"`{option}` = 1000000.*unknowns.*GiB"):
+            methods.solve(ocp, method=m, **{option: 10**6})
     n, need = methods.size.estimate(methods.get_method("lgl")(nodes=10**6), 3, 2)
     assert n == 5 * 10**6 and need == methods.size.PSEUDOSPECTRAL_BYTES_PER_NODE2 * 1e12
 

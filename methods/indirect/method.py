@@ -8,8 +8,10 @@ law first and, for bounded controls, then exactly on the arc structure that reve
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from typing import ClassVar
+import warnings
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -42,17 +44,22 @@ class Indirect(Method):
     warm_start : str
         Registered direct method whose states and costate estimate start the BVP
         (default ``"lgr"``); it must yield a costate.
-    nodes : int
+    warm_start_nodes : int
         ``nodes`` of the warm-start solve (default 40); solve_bvp refines its own
         mesh from there.
-    max_iter : int
-        Iteration limit of the warm-start solve (default 3000): solve_bvp has no
-        iteration limit of its own, only ``max_nodes``.
+    warm_start_max_iter : int
+        ``max_iter``, the iteration limit of the warm-start solve (default 3000):
+        solve_bvp has no iteration limit of its own, only ``max_nodes``.
     warm_start_options : dict
         Further options of the warm-start method (default none; they override
-        ``nodes`` and ``max_iter``). ``verify`` defaults to False there.
+        ``warm_start_nodes`` and ``warm_start_max_iter``). ``verify`` defaults to
+        False there.
     verify_tol, verify, verbose
         As for every method.
+
+    The former names of ``warm_start_nodes`` and ``warm_start_max_iter``, ``nodes``
+    and ``max_iter``, still work with a ``FutureWarning`` (:attr:`renamed_options`);
+    giving a former name together with its new one is a ``ValueError``.
 
     Supported problems
     ------------------
@@ -130,13 +137,17 @@ class Indirect(Method):
     has_costate = True
     own_mesh = True
     options = {
-        **COMMON_OPTIONS,
-        "nodes": Option(
+        # No `max_iter`: solve_bvp has no iteration limit, the warm start's is `warm_start_max_iter`.
+        **{key: spec for key, spec in COMMON_OPTIONS.items() if key != "max_iter"},
+        "warm_start_nodes": Option(
             40,
             int,
             lambda v: v >= 2,
             "an integer >= 2",
             "nodes of the warm-start direct solve (solve_bvp refines its own mesh)",
+        ),
+        "warm_start_max_iter": dataclasses.replace(
+            COMMON_OPTIONS["max_iter"], doc="iteration limit of the warm-start direct solve (solve_bvp has none)"
         ),
         "tol": Option(
             1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "solve_bvp's tol (relative collocation residual)"
@@ -148,10 +159,29 @@ class Indirect(Method):
         "warm_start_options": Option({}, dict, None, "a dict of options", "further options of the warm-start method"),
     }
 
+    #: Former option names -> their names now (issue 24): the old ones set the warm
+    #: start's ``nodes`` and ``max_iter`` but read as if they were the BVP's.
+    renamed_options: ClassVar[dict[str, str]] = {"nodes": "warm_start_nodes", "max_iter": "warm_start_max_iter"}
+
     # Derived BVP functions by OCP structure, shared across instances.
     _cache: ClassVar[LRUCache] = LRUCache(32)
 
-    def __init__(self, **options):
+    def __init__(self, **options: Any) -> None:
+        # A former name is mapped to its new one (with a FutureWarning) before any check or solve.
+        for old, new in self.renamed_options.items():
+            if old in options:
+                if new in options:
+                    raise ValueError(
+                        f"options `{old}` and `{new}` are both given: `{old}` is the former name of `{new}`, "
+                        f"give `{new}` only"
+                    )
+                warnings.warn(
+                    f"option `{old}` of method 'indirect' is renamed `{new}` (the warm start's `{old}`); "
+                    f"`{old}` will be removed",
+                    FutureWarning,
+                    stacklevel=2,
+                )
+                options[new] = options.pop(old)
         super().__init__(**options)
         from .. import get_method  # lazily: methods/__init__ imports this module
 
@@ -168,8 +198,8 @@ class Indirect(Method):
             self._warm = cls(
                 **{
                     "verify": False,
-                    "nodes": self.opts["nodes"],
-                    "max_iter": self.opts["max_iter"],
+                    "nodes": self.opts["warm_start_nodes"],
+                    "max_iter": self.opts["warm_start_max_iter"],
                     **self.opts["warm_start_options"],
                 }
             )
