@@ -12,8 +12,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_bvp
-from scipy.optimize import brentq
+from scipy.optimize import OptimizeResult, brentq
 
 from ..ocp import OCP
 from .pmp import _BVPFunctions
@@ -78,7 +79,7 @@ class _Problem:
         self.m0 = np.array([v is not None for v in ocp.x_initial], dtype=float)
         self.mf = np.array([v is not None for v in ocp.x_final], dtype=float)
 
-    def times(self, q) -> np.ndarray:
+    def times(self, q: ArrayLike) -> np.ndarray:
         """``tau_0 = 0, tau_1, ..., tau_K = t_f``."""
         K = self.arcs.K
         tf = float(q[-1]) if self.free_tf else self.ocp.t_final
@@ -94,7 +95,7 @@ class _Problem:
 
     # CasADi evaluates a function column by column when given (rows, m) inputs,
     # which is exactly solve_bvp's vectorised layout.
-    def fun(self, s, Y, q=()):
+    def fun(self, s: np.ndarray, Y: np.ndarray, q: ArrayLike = ()) -> np.ndarray:
         tau, N = self.times(q), self.N
         out = np.empty_like(Y)
         for k in range(self.arcs.K):
@@ -103,7 +104,7 @@ class _Problem:
             ).full()
         return out
 
-    def fun_jac(self, s, Y, q=()):
+    def fun_jac(self, s: np.ndarray, Y: np.ndarray, q: ArrayLike = ()) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         tau, N, M = self.times(q), self.N, s.size
         K = self.arcs.K
         dfdy = np.zeros((N * K, N * K, M))
@@ -120,7 +121,7 @@ class _Problem:
                     dfdq[rows, iq] += J
         return (dfdy, dfdq) if self.n_q else dfdy
 
-    def bc(self, Ya, Yb, q=()):
+    def bc(self, Ya: np.ndarray, Yb: np.ndarray, q: ArrayLike = ()) -> np.ndarray:
         tau, n, N, K = self.times(q), self.n, self.N, self.arcs.K
         r = [self.m0 * (Ya[:n] - self.x0) + (1 - self.m0) * Ya[n:N]]  # x_i(0) = x0_i, or lam_i(0) = 0
         r += [Ya[k * N : (k + 1) * N] - Yb[(k - 1) * N : k * N] for k in range(1, K)]  # continuity
@@ -132,7 +133,7 @@ class _Problem:
             r.append(self.bf.hamilton(yK, tau[-1], self.pvec, *self.arcs.law(K - 1)).full().ravel())
         return np.concatenate(r)
 
-    def bc_jac(self, Ya, Yb, q=()):
+    def bc_jac(self, Ya: np.ndarray, Yb: np.ndarray, q: ArrayLike = ()) -> tuple[np.ndarray, ...]:
         tau, n, N, K = self.times(q), self.n, self.N, self.arcs.K
         R = N * K + self.n_q
         dA, dB, dQ = np.zeros((R, N * K)), np.zeros((R, N * K)), np.zeros((R, self.n_q))
@@ -160,7 +161,9 @@ class _Problem:
             dQ[row, iK] = Jt[0, 0]
         return (dA, dB, dQ) if self.n_q else (dA, dB)
 
-    def solve(self, s0, Y0, q0, tol, max_nodes, verbose):
+    def solve(
+        self, s0: np.ndarray, Y0: np.ndarray, q0: ArrayLike, tol: float, max_nodes: int, verbose: bool
+    ) -> OptimizeResult:
         if self.n_q:
             args = dict(fun=self.fun, bc=self.bc, fun_jac=self.fun_jac, bc_jac=self.bc_jac, p=q0)
         else:  # solve_bvp calls fun(x, y) without the parameter argument when p is None
@@ -189,14 +192,14 @@ class _Trajectory:
         sigma = (t - self.tau[k]) / (self.tau[k + 1] - self.tau[k])
         return t, k, sigma
 
-    def y(self, t):
+    def y(self, t: ArrayLike) -> np.ndarray:
         """``[x; lam]`` at times ``t``, shape (2 n_x, len(t))."""
         t, k, sigma = self._locate(t)
         N = self.prob.N
         Y = self.res.sol(sigma).reshape(self.prob.arcs.K, N, t.size)
         return Y[k, :, np.arange(t.size)].T
 
-    def u(self, t):
+    def u(self, t: ArrayLike) -> np.ndarray:
         """Controls at times ``t``, shape (len(t), n_u)."""
         t, k, sigma = self._locate(t)
         out = np.empty((t.size, self.prob.ocp.n_u))
@@ -218,7 +221,7 @@ class _Trajectory:
             )
         return out
 
-    def nodes(self):
+    def nodes(self) -> tuple[np.ndarray, np.ndarray]:
         """Mesh nodes in s over all arcs (each join once) and ``y`` there."""
         N, K, s = self.prob.N, self.prob.arcs.K, self.res.x
         ts, ys = [], []
@@ -228,7 +231,7 @@ class _Trajectory:
             ys.append(self.res.y[k * N : (k + 1) * N, keep])
         return np.concatenate(ts), np.hstack(ys)
 
-    def cost(self):
+    def cost(self) -> float:
         """``sum over arcs of the Gauss-Legendre integral of L`` plus ``M(t_f, x(t_f))``."""
         prob, N = self.prob, self.prob.N
         gx, gw = np.polynomial.legendre.leggauss(_COST_GAUSS_POINTS)
