@@ -127,11 +127,11 @@ def _solve_command(args) -> int:
             scen["params"] = sc.params.replace(**phys)
         sc = sc.replace(**scen)
         options = {k: parse_option_value(v) for k, v in _pairs(args.option, "--option").items()}
-        if args.nodes is not None:
-            options["nodes"] = args.nodes
+        method_cls = get_method(args.method)
+        if args.nodes is not None:  # the indirect method's nodes are its warm start's
+            options[method_cls.renamed_options.get("nodes", "nodes")] = args.nodes
         if args.segments is not None:
             options["segments"] = args.segments
-        method_cls = get_method(args.method)
         if "mesh" in method_cls.options:
             # The method's own default ("auto"), as in methods.solve.
             if args.mesh is not None:
@@ -626,7 +626,7 @@ def methods_text(methods: dict, width: int = 88) -> list[str]:
     for row in common:
         out += option(row)
     for who, group in sorted(groups.items(), key=lambda g: -len(g[0])):
-        out += ["", f"Options of {', '.join(who)}:"]
+        out += [""] + textwrap.wrap(f"Options of {', '.join(who)}:", width, subsequent_indent="  ")
         for row in group:
             out += option(row)
     for n in names:

@@ -58,6 +58,8 @@ class Method:
 
     name: ClassVar[str] = ""
     options: ClassVar[dict] = COMMON_OPTIONS
+    #: Former option names -> their names now; an old name still works, with a FutureWarning.
+    renamed_options: ClassVar[dict[str, str]] = {}
 
     # Capabilities, read by the reports, the command line and the tests, so a newly
     # registered method is ranked, documented and tested by what it declares here.
