@@ -82,9 +82,10 @@ class Method:
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         # A subclass that still declares ``order = N`` is ranked N (unless it declares
-        # ``rank`` too), and reading its ``order`` warns as on any other method.
+        # ``rank`` too), with a FutureWarning, and reading its ``order`` warns as on any other method.
         old = vars(cls).get("order")
         if old is not None and not isinstance(old, _Renamed):
+            warnings.warn(f"{cls.__name__} declares `order`, renamed `rank`", FutureWarning, stacklevel=2)
             if "rank" not in vars(cls):
                 cls.rank = old
             del cls.order

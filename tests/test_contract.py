@@ -273,9 +273,11 @@ def test_the_old_name_order_warns_and_reads_rank(method):
 
 
 def test_a_subclass_declaring_the_old_name_order_is_ranked_by_it():
-    class Old(methods.Method):
-        name = "old"
-        order = 3
+    with pytest.warns(FutureWarning, match=r"Old declares `order`, renamed `rank`"):
+
+        class Old(methods.Method):
+            name = "old"
+            order = 3
 
     assert Old.rank == 3
     with pytest.warns(FutureWarning, match=r"Method\.order is renamed Method\.rank"):
