@@ -1,0 +1,369 @@
+"""The search for the shortest and the longest final time at which an OCP is feasible.
+
+:func:`time_window` solves the time-extremal problems (:func:`.transforms.time_extremal_ocp`)
+from several start times, then the exact minimum time on an adaptive mesh, and
+confirms unverified extremes by energy-optimal solves; :class:`FlightTimeWindow` is its
+result.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+import methods
+from methods import OCP
+from methods.refinement import switch_times_of
+
+from ..starts import perturbed_guess
+from .search import (
+    _best,
+    _check,
+    _energy_options,
+    _flat,
+    _multistart_count,
+    _positive_finite,
+    _resolve_options,
+    _search_count,
+    _seed,
+)
+from .transforms import solve_time_extremal, time_extremal_ocp
+
+__all__ = [
+    "FlightTimeWindow",
+    "time_window",
+    "DEFAULT_T_LO",
+    "GLOBAL_TIME_STARTS",
+    "CONFIRM_MARGINS",
+    "start_times",
+    "EXACT_METHOD",
+    "EXACT_OPTIONS",
+    "exact_options",
+]
+
+#: Lower bound of a free flight time in s (see :func:`flight_time_window`).
+DEFAULT_T_LO = 1e-3
+#: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
+GLOBAL_TIME_STARTS = 2
+#: Relative steps above a converged, unverified minimum time at which an energy-optimal
+#: solve is tried as the proof of a feasible flight time (first verified one kept).
+CONFIRM_MARGINS = (1e-3, 1e-2)
+#: The method of the exact minimum-time solve (:func:`time_window`): LGR on an adaptive
+#: mesh with free knots at the switches. Measured on fig5 (2026-12-24): it verifies at
+#: every P0 from 0.02 to 0.15 (14 of 14), 0.3-5 s a solve, where LGL's minimum time on
+#: the fixed 16 x 10 mesh verifies at 3 of them (its switches fall between nodes) and
+#: LGL's own adaptive minimum time did not verify at P0 = 0.04 in 270 s (issue 21).
+EXACT_METHOD = "lgr"
+#: Options of the exact solve: its mesh, and caps on its work, after which the energy
+#: confirmation stands in as before. Where it verifies on fig5, each NLP took at most
+#: 101 IPOPT iterations and each mesh at most 22 segments; where it does not (P0 = -0.01
+#: to 0.01: flights of 1.1-2.8 s whose ankle rate stays off its bound for long stretches,
+#: possibly a singular arc, with 12 to 146 switches estimated),
+#: the meshes grew to 3,600 nodes and one window took 229 s without the caps.
+EXACT_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 10, "max_iter": 150, "mesh_max_total_nodes": 400}
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FlightTimeWindow:
+    """The shortest and longest feasible flight times at a scenario's control bound.
+
+    Attributes
+    ----------
+    T_min : float or None
+        Shortest flight time in s: the verified minimum-time solution's final time;
+        None when none verified.
+    T_max : float or None
+        Longest flight time in s found, at most ``T_cap``; None when none verified.
+    T_max_capped : bool
+        The longest feasible flight time reached ``T_cap``: "at least ``T_cap``".
+    feasible : bool
+        Some flight time is feasible (``T_min`` or ``T_max`` is not None).
+    solutions : dict
+        ``"min"``, ``"max"``: the :class:`methods.Solution` behind ``T_min`` and ``T_max``
+        (for a capped ``T_max``, the energy-optimal solution at ``T = T_cap`` when the
+        maximum-time solution itself did not verify, see :func:`flight_time_window`);
+        ``"max_time"``: the maximum-time solution itself.
+    statuses : dict
+        ``"min"``, ``"max"`` (and ``"cap"`` when the cap check ran): ``success``,
+        ``verified``, ``status``, ``message``, ``t_final`` of the solve behind each
+        figure, and ``attempts`` (starts tried); ``"min"`` also ``source``:
+        ``"minimum time"`` (the minimum-time solution verified), ``"energy"`` (the
+        shortest converged minimum-time solution did not verify, an energy-optimal
+        solve at ``T_min`` just above it did; ``candidate_t_final`` is its time) or
+        ``"none"``; ``exact``: how the exact minimum-time solve ended (``"ok"`` when it
+        verified, else its verification message or solver status; absent when it did
+        not run), and ``switch_times``: the switches of a minimum-time ``T_min``, s
+        (text, comma-separated).
+    u_max : float
+        The control bound, rad/s.
+    T_cap, T_lo : float
+        The bounds of the free flight time, s.
+    method : str
+    options : dict
+    time_s : float
+        Wall time of the whole analysis, s.
+    searches : dict
+        ``"min"``, ``"max"``: one dict a solve of the search, in order: ``start`` (its
+        label: the start flight time, a perturbed start, or the energy-optimal proof)
+        and ``success``, ``verified``, ``status``, ``message``, ``cost``, ``t_final``.
+    """
+
+    T_min: float | None
+    T_max: float | None
+    T_max_capped: bool
+    feasible: bool
+    solutions: dict
+    statuses: dict
+    u_max: float
+    T_cap: float
+    T_lo: float
+    method: str
+    options: dict
+    time_s: float
+    searches: dict = dataclasses.field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        """One row of a results table: floats, None, bools and strings only."""
+        d = {
+            "T_min": self.T_min,
+            "T_max": self.T_max,
+            "T_max_capped": self.T_max_capped,
+            "feasible": self.feasible,
+            "u_max": self.u_max,
+            "T_cap": self.T_cap,
+            "T_lo": self.T_lo,
+            "method": self.method,
+            "nodes": self.options.get("nodes"),
+            "segments": self.options.get("segments"),
+            "time_s": self.time_s,
+        }
+        for k, rec in self.statuses.items():
+            d.update(_flat(k, rec))
+        return d
+
+
+def start_times(T_lo: float, T_cap: float, n: int) -> list[float]:
+    """The ``n`` start flight times of the global search, s: spaced geometrically
+    from ``max(T_lo, T_cap / 10)`` to ``T_cap`` (``n = 1``: the lower end only)."""
+    lo = max(T_lo, T_cap / 10.0)
+    if n <= 0:
+        return []
+    if n == 1:
+        return [lo]
+    return [float(v) for v in np.geomspace(lo, T_cap, n)]
+
+
+def exact_options(exact_method: str | None, opts: dict) -> dict | None:
+    """The options of the exact minimum-time solve: :data:`EXACT_OPTIONS` and the
+    analysis's own tolerances (``tol``, ``verify_tol``, ``ipopt``); None for none."""
+    if exact_method is None:
+        return None
+    cls = methods.get_method(exact_method)  # ValueError listing the methods for an unknown name
+    if not issubclass(cls, methods.DirectMethod) or "mesh" not in cls.options:
+        raise ValueError(f"`exact_method` must be a direct method with an adaptive mesh, got {cls.name!r}")
+    return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt") if k in opts}}
+
+
+def _record(label, sol) -> dict:
+    """One start's outcome, for ``FlightTimeWindow.searches``."""
+    return {"start": label, **_check(sol)}
+
+
+def _better(a: float, b: float | None, rel: float = 1e-6) -> bool:
+    """``a`` is smaller than ``b`` by more than ``rel`` (relative); any number beats None."""
+    return b is None or a < b - rel * abs(b)
+
+
+def time_window(
+    ocp: OCP,
+    method: str = "lgl",
+    nodes: int | None = None,
+    T_cap: float = 10.0,
+    T_lo: float = DEFAULT_T_LO,
+    global_search: bool | int = True,
+    multistart: int = 0,
+    seed: int = 0,
+    exact_method: str | None = EXACT_METHOD,
+    **options,
+) -> FlightTimeWindow:
+    """The shortest and longest final time for which ``ocp``'s constraints are feasible.
+
+    The generic analysis behind :func:`flight_time_window` (which documents the
+    parameters and the search); ``ocp`` is any :class:`methods.OCP` with a running cost.
+
+    Raises
+    ------
+    ValueError
+        Before any solve: ``ocp`` not an OCP, ``nodes`` not an integer >= 2, ``T_cap``
+        or ``T_lo`` not positive and finite, ``T_lo >= T_cap``, ``global_search``,
+        ``multistart`` or ``seed`` not as documented, an unknown method or option, an
+        ``exact_method`` that is not a direct method with an adaptive mesh.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(ocp, OCP):
+        raise ValueError(f"`ocp` must be a methods.OCP, got {type(ocp).__name__}")
+    T_cap = _positive_finite("T_cap", T_cap)
+    T_lo = _positive_finite("T_lo", T_lo)
+    if not T_lo < T_cap:
+        raise ValueError(f"`T_lo` must be < `T_cap`, got T_lo={T_lo}, T_cap={T_cap}")
+    n_spread, n_random = _search_count(global_search, GLOBAL_TIME_STARTS), _multistart_count(multistart)
+    rng = np.random.default_rng(_seed(seed))
+    name, opts = _resolve_options(method, nodes, options)
+    exact_opts = exact_options(exact_method, opts)
+    bounds = (T_lo, T_cap)
+    searches: dict[str, list] = {"min": [], "max": []}
+
+    # Minimum time. The local search: from ocp's own final time, and once more from
+    # the middle of the bounds if that does not verify (a local solver's
+    # "infeasible" depends on its start). The global search: from every start time
+    # of the spread and every perturbed start, keeping the shortest verified one.
+    own = [ocp.t_final] if ocp.t_final is not None and T_lo <= ocp.t_final <= T_cap else []
+    spread = start_times(T_lo, T_cap, n_spread) if n_spread else [0.5 * (T_lo + T_cap)]
+    spread = [T for T in spread if not any(math.isclose(T, o, rel_tol=1e-9) for o in own)]
+    mins = []
+    for T0 in own + spread:
+        sol = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
+        mins.append(sol)
+        searches["min"].append(_record(f"T={T0:.6g}", sol))
+        if not n_spread and sol.verified:
+            break
+    for k in range(n_random):
+        T0 = (spread + own)[k % len(spread + own)]
+        guess = perturbed_guess(ocp.replace(t_final=T0), rng)
+        prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=T0)
+        sol = methods.solve(prob, method=name, guess=guess, **opts)
+        mins.append(sol)
+        searches["min"].append(_record(f"random-{k + 1} T={T0:.6g}", sol))
+    sol_min = _best(mins, key=lambda s: s.t_final)
+    T_min = float(sol_min.t_final) if sol_min is not None else None
+    statuses = {
+        "min": {
+            **_check(sol_min if sol_min is not None else mins[0]),
+            "attempts": len(mins),
+            "source": "minimum time" if sol_min is not None else "none",
+        }
+    }
+    # The exact minimum time: from the shortest converged flight, a minimum-time solve
+    # whose mesh puts a free knot at each switch, so the NLP places the junctions and
+    # the verified final time is the minimum to the mesh tolerance, not a margin above
+    # an unverified one. Kept unless a verified flight of the search is shorter.
+    shortest = min((s for s in mins if s.success), key=lambda s: s.t_final, default=None)
+    if exact_opts is not None and shortest is not None:
+        prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=float(shortest.t_final))
+        ex = methods.solve(prob, method=exact_method, guess=shortest, **exact_opts)
+        searches["min"].append(_record(f"{exact_method} adaptive from T={shortest.t_final:.6g}", ex))
+        statuses["min"]["exact"] = _check(ex)["message"] if ex.success else f"not converged: {ex.status}"
+        if ex.verified and (T_min is None or ex.t_final <= T_min * (1 + 1e-9)):
+            sol_min, T_min = ex, float(ex.t_final)
+            statuses["min"].update(_check(ex), source="minimum time", attempts=len(mins) + 1)
+    if sol_min is not None and sol_min.ocp is not None and sol_min.ocp.running_cost is None:
+        statuses["min"]["switch_times"] = ", ".join(f"{v:.9g}" for v in switch_times_of(sol_min))
+    # A converged but unverified minimum-time solution shorter than every verified one
+    # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
+    # above its time proves that flight time feasible.
+    conv = [s for s in mins if s.success and not s.verified]
+    if conv:
+        cand = min(conv, key=lambda s: s.t_final)
+        if _better(cand.t_final, T_min):
+            for m in CONFIRM_MARGINS:
+                T = min(cand.t_final * (1 + m), T_cap)
+                if not _better(T, T_min):
+                    break
+                e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
+                searches["min"].append(_record(f"energy at T={T:.6g}", e))
+                if e.verified:
+                    sol_min, T_min = e, float(T)
+                    statuses["min"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
+                    break
+
+    # Maximum time: from the shortest converged flight (verified or not), then, in the
+    # global search and when the minimum-time search converged at all, from the
+    # straight line at T_cap, unless the first start reached the cap already. (A
+    # converged flight at the cap is proved or disproved by the cap check below.)
+    first = min((s for s in mins if s.success), key=lambda s: s.t_final, default=None)
+    maxs = [solve_time_extremal(ocp, "max", bounds, name, start=first, **opts)]
+    searches["max"].append(_record("shortest flight", maxs[0]))
+    if n_spread and first is not None and not (maxs[0].success and maxs[0].t_final >= T_cap * (1 - 1e-6)):
+        maxs.append(solve_time_extremal(ocp.replace(t_final=T_cap), "max", bounds, name, **opts))
+        searches["max"].append(_record(f"T={T_cap:.6g}", maxs[-1]))
+    sol_max = _best(maxs, key=lambda s: -s.t_final)
+    T_max, capped = None, False
+    solutions = {"min": sol_min if sol_min is not None else mins[0]}
+    if sol_max is not None:
+        # IPOPT may end a variable up to its bound_relax_factor (1e-8) beyond a bound.
+        at_cap = sol_max.t_final >= T_cap * (1 - 1e-6)
+        T_max, capped = (T_cap, True) if at_cap else (float(sol_max.t_final), False)
+    statuses["max"] = {
+        **_check(sol_max if sol_max is not None else maxs[0]),
+        "attempts": len(maxs),
+        "source": "maximum time" if sol_max is not None else "none",
+    }
+    solutions["max"] = solutions["max_time"] = sol_max if sol_max is not None else maxs[0]
+    # As for the minimum: a converged, unverified maximum-time solution longer than every
+    # verified one (its bang-bang controls overshoot the bound between fixed nodes, so
+    # the re-integration misses the landing posture) is confirmed by a verified
+    # energy-optimal solve just below its time, a lower bound on the longest flight.
+    conv = [s for s in maxs if s.success and not s.verified and s.t_final < T_cap * (1 - 1e-6)]
+    cand = max(conv, key=lambda s: s.t_final, default=None)
+    tried = []
+    if cand is not None and (T_max is None or cand.t_final > T_max):
+        for m in CONFIRM_MARGINS:
+            T = cand.t_final * (1 - m)
+            if (T_max is not None and not T > T_max) or (T_min is not None and T < T_min):
+                break
+            e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
+            searches["max"].append(_record(f"energy at T={T:.6g}", e))
+            tried.append(f"the energy solve at T = {T:.6g} s: {_check(e)['message']}")
+            if e.verified:
+                T_max, capped, solutions["max"] = float(T), False, e
+                statuses["max"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
+                break
+    if statuses["max"]["source"] == "none" and cand is not None:
+        v = cand.verification
+        why = (
+            f"the maximum-time solve converged at T = {cand.t_final:.6g} s but does not verify ("
+            + (v.message if v is not None else "not verified")
+            + (
+                f"; its controls overshoot the bound by {v.control_overshoot:.3g} rad/s between nodes"
+                if v is not None and v.control_overshoot > 0
+                else ""
+            )
+            + ")"
+        )
+        statuses["max"]["reason"] = why + (
+            ("; " + "; ".join(tried)) if tried else "; no energy solve below it lies inside the window"
+        )
+    elif statuses["max"]["source"] == "none":
+        statuses["max"]["reason"] = "no maximum-time start converged: " + "; ".join(
+            f"{r['start']}: {r.get('status')}" for r in searches["max"]
+        )
+    # When the maximum time reaches the cap, T sits at its bound and the controls are
+    # not determined; an energy-optimal solve at the cap from that solution proves it.
+    conv = [s for s in maxs if s.success and not s.verified]
+    cand = max(conv, key=lambda s: s.t_final, default=None)
+    if cand is not None and not capped and cand.t_final >= T_cap * (1 - 1e-6):
+        cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=cand, **_energy_options(name, opts))
+        statuses["cap"] = {"T": T_cap, **_check(cap)}
+        searches["max"].append(_record(f"energy at T={T_cap:.6g}", cap))
+        if cap.verified:
+            T_max, capped = T_cap, True
+            solutions["max"] = cap
+    u_hi = ocp.u_bounds[1]
+    return FlightTimeWindow(
+        T_min=T_min,
+        T_max=T_max,
+        T_max_capped=capped,
+        feasible=T_min is not None or T_max is not None,
+        solutions=solutions,
+        statuses=statuses,
+        u_max=float(max(u_hi)) if u_hi else math.nan,
+        T_cap=T_cap,
+        T_lo=T_lo,
+        method=name,
+        options=opts,
+        time_s=time.perf_counter() - t_start,
+        searches=searches,
+    )
