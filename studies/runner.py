@@ -413,12 +413,12 @@ def _backward_solve(case: Case, sc, neighbour, runtime):
 def distinct_optima(costs, rel: float | None = None) -> int:
     """The number of different values among ``costs`` (equal within ``rel``, relative,
     with an absolute floor of ``rel`` below 1; default :data:`studies.feasibility.DISTINCT_REL`)."""
-    from .feasibility import DISTINCT_REL
+    from .optima import DISTINCT_REL, same_optimum
 
     rel = DISTINCT_REL if rel is None else rel
     optima: list[float] = []
     for c in sorted(costs):
-        if not any(abs(c - o) <= rel * max(1.0, abs(o)) for o in optima):
+        if not any(same_optimum(c, o, rel) for o in optima):
             optima.append(c)
     return len(optima)
 

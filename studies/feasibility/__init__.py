@@ -18,7 +18,8 @@ with closed-form answers (``tests/test_feasibility.py``) before the hopper.
 Its modules, bottom to top: :mod:`.transforms` (the generic transformations of an OCP
 and their solves), :mod:`.search` (what the searches share: options, checks, records),
 :mod:`.bound` and :mod:`.window` (the two searches on any OCP), :mod:`.hopper` (the two
-analyses of a :class:`hopmodel.Scenario`).
+analyses of a :class:`hopmodel.Scenario`); whether two optima are the same is
+:func:`studies.optima.same_optimum`.
 
 Notes
 -----
@@ -48,9 +49,10 @@ search. It is a search, not a proof of global optimality.
 
 from __future__ import annotations
 
+from ..optima import DISTINCT_REL
 from .bound import DEFAULT_MARGIN, GLOBAL_BOUND_STARTS, MAX_DESCENTS, MinControlBound, control_bound
 from .hopper import flight_time_window, min_control_bound
-from .search import DISTINCT_REL, OTHER_DEFAULTS, SEGMENTED_DEFAULTS
+from .search import OTHER_DEFAULTS, SEGMENTED_DEFAULTS
 from .transforms import FORMULATIONS, min_max_control_ocp, solve_min_max, solve_time_extremal, time_extremal_ocp
 from .window import (
     CONFIRM_MARGINS,

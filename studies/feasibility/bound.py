@@ -17,9 +17,9 @@ import numpy as np
 import methods
 from methods import OCP, Solution
 
+from ..optima import same_optimum
 from ..starts import perturbed_guess
 from .search import (
-    DISTINCT_REL,
     _best,
     _check,
     _energy_options,
@@ -188,7 +188,7 @@ def control_bound(
     seen, candidates, searches = [], [], []
     for k, start in enumerate(starts):
         label = "energy optimum" if k == 0 else f"random-{k}"
-        if k and (not start.success or any(abs(start.cost - c) <= DISTINCT_REL * max(1.0, abs(c)) for c in seen)):
+        if k and (not start.success or any(same_optimum(start.cost, c) for c in seen)):
             searches.append(
                 {
                     "start": label,

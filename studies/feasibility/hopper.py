@@ -88,8 +88,8 @@ def min_control_bound(
     posture, with the angular-momentum invariant checked as for ``flight_ocp``. It
     starts from the energy-optimal solution without control bounds (``s`` at its
     largest ``|u_i|``) and, in the global search, from every distinct energy optimum
-    the perturbed starts reach (an energy optimum within :data:`DISTINCT_REL` of an
-    earlier one is skipped); the lowest verified bound is kept. Measured on the seed:
+    the perturbed starts reach (an energy optimum within :data:`studies.optima.DISTINCT_REL`
+    of an earlier one is skipped); the lowest verified bound is kept. Measured on the seed:
     the perturbed starts reach 17.40 rad/s or do not converge, so the bound stays
     13.456 rad/s. Its optimal controls are bang-bang on the seed (both joints
     saturated, with switches); ``s*`` is what is reported. The evidence then solves

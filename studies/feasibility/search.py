@@ -14,15 +14,12 @@ import numbers
 import methods
 from methods import Solution
 
-__all__ = ["SEGMENTED_DEFAULTS", "OTHER_DEFAULTS", "DISTINCT_REL"]
+__all__ = ["SEGMENTED_DEFAULTS", "OTHER_DEFAULTS"]
 
 #: Discretisation defaults for methods with a ``segments`` option (:mod:`studies.feasibility` Notes).
 SEGMENTED_DEFAULTS = {"nodes": 10, "segments": 16}
 #: Discretisation defaults for the other methods.
 OTHER_DEFAULTS = {"nodes": 40}
-#: Two optima are the same when their costs agree to this (relative; with an absolute
-#: floor of the same size below a cost of 1).
-DISTINCT_REL = 1e-5
 
 
 def _resolve_options(method, nodes, options: dict) -> tuple[str, dict]:
