@@ -106,7 +106,7 @@ class MinControlBound:
         above, below = self.evidence.get("above"), self.evidence.get("below")
         return bool(above and below and above["verified"] and not below["success"])
 
-    def control_at(self, t):
+    def control_at(self, t: float | np.ndarray) -> np.ndarray:
         """The min-max control ``u(t)`` in rad/s (``s v(t)`` for ``"scaled"``)."""
         if self.solution is None:
             raise ValueError("no solution: the min-max solve failed")
@@ -151,7 +151,7 @@ def control_bound(
     global_search: bool | int = True,
     multistart: int = 0,
     seed: int = 0,
-    **options,
+    **options: Any,
 ) -> MinControlBound:
     """The smallest common bound ``|u_i| <= s`` for which ``ocp``'s constraints are feasible.
 

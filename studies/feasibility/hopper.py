@@ -7,6 +7,7 @@ energy-optimal flight (:func:`hopmodel.flight_ocp`) and hand it to the generic
 
 from __future__ import annotations
 
+from typing import Any
 
 from hopmodel import Scenario, flight_ocp
 
@@ -31,7 +32,7 @@ def min_control_bound(
     global_search: bool | int = True,
     multistart: int = 0,
     seed: int = 0,
-    **options,
+    **options: Any,
 ) -> MinControlBound:
     """The smallest ``u_max`` for which the scenario's fixed-time flight is feasible.
 
@@ -124,7 +125,7 @@ def flight_time_window(
     multistart: int = 0,
     seed: int = 0,
     exact_method: str | None = EXACT_METHOD,
-    **options,
+    **options: Any,
 ) -> FlightTimeWindow:
     """The shortest and the longest feasible flight time at the scenario's ``u_max``.
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -204,7 +205,7 @@ def time_extremal_ocp(ocp: OCP, sense: str, t_final_bounds: tuple, t_final_guess
 
 
 def solve_min_max(
-    ocp: OCP, method: str = "lgl", formulation: str = "scaled", start: Solution | None = None, **options
+    ocp: OCP, method: str = "lgl", formulation: str = "scaled", start: Solution | None = None, **options: Any
 ) -> Solution:
     """Solve :func:`min_max_control_ocp` of ``ocp``.
 
@@ -266,7 +267,7 @@ def _stretch(guess: dict, t_from: float) -> dict:
 
 
 def solve_time_extremal(
-    ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl", start: Solution | None = None, **options
+    ocp: OCP, sense: str, t_final_bounds: tuple, method: str = "lgl", start: Solution | None = None, **options: Any
 ) -> Solution:
     """Solve :func:`time_extremal_ocp` of ``ocp`` (``sense`` ``"min"`` or ``"max"``).
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -187,7 +188,7 @@ def time_window(
     multistart: int = 0,
     seed: int = 0,
     exact_method: str | None = EXACT_METHOD,
-    **options,
+    **options: Any,
 ) -> FlightTimeWindow:
     """The shortest and longest final time for which ``ocp``'s constraints are feasible.
 
