@@ -32,9 +32,9 @@ from typing import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from . import nodes as nodes_mod
 from .direct import AUTO_MX_SOLVES, DirectMethod, _solver_times
 from .guess import Guess
+from .interpolation import interpolation_matrix
 from .nlp import NLPBuilder, _Built
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
 from .ocp import OCP
@@ -360,7 +360,7 @@ class _Composite(NLPBuilder):
 def _at(segment, tau: float) -> ca.DM:
     """The row that evaluates a segment's control polynomial (through its collocation
     points) at ``tau`` in [-1, 1]."""
-    return ca.DM(nodes_mod.interpolation_matrix(segment["pts"][segment["colloc"]], np.array([tau])))
+    return ca.DM(interpolation_matrix(segment["pts"][segment["colloc"]], np.array([tau])))
 
 
 def _endpoints(method: DirectMethod, b: NLPBuilder, layout) -> tuple[Endpoint, Endpoint]:

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import nodes as nodes_mod
 from .direct import DirectMethod
+from .interpolation import barycentric_weights, differentiation_matrix, interpolation_matrix
 from .nlp import NLPBuilder
 from .options import Option, mesh_options
 from .mesh import Mesh
@@ -84,7 +85,7 @@ class Scheme:
         pts = np.concatenate([[-1.0] if self.prepend_start else [], tau, [1.0] if self.append_end else []])
         colloc = np.arange(n) + (1 if self.prepend_start else 0)
         poly = np.arange(len(pts) - 1) if self.end_by_quadrature else np.arange(len(pts))
-        D = nodes_mod.differentiation_matrix(pts[poly], at=pts[colloc])
+        D = differentiation_matrix(pts[poly], at=pts[colloc])
         return {"pts": pts, "colloc": colloc, "poly": poly, "w": w, "D": D}
 
 
@@ -128,7 +129,7 @@ class PiecewisePolynomial:
         self._t = t0 + fractions * self.t_final
         self._scale = 2.0 / np.diff(self._t)
         self._tau = [np.asarray(tk, dtype=float) for tk in tau]
-        self._v = [nodes_mod.barycentric_weights(tk) for tk in self._tau]
+        self._v = [barycentric_weights(tk) for tk in self._tau]
         self._y = [np.asarray(vk, dtype=float) for vk in values]
 
     def _where(self, t):
@@ -356,7 +357,7 @@ class Pseudospectral(DirectMethod):
                     "u",
                     s=breaks[k] + (check + 1) / 2 * (breaks[k + 1] - breaks[k]),
                 )
-                b.constrain(-V, linear=ca.DM(nodes_mod.interpolation_matrix(pts_u, check)) @ Uk, name="control_between")
+                b.constrain(-V, linear=ca.DM(interpolation_matrix(pts_u, check)) @ Uk, name="control_between")
         b.add_cost(cost)
         b.mayer(X[-1, :].T)
         return {"segs": segs}

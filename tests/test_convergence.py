@@ -150,12 +150,12 @@ def test_weighted_adjoint_consistency_explains_cgl(family, consistent):
     # consistent derivative exactly when the quadrature integrates the products
     # p q' of the interpolants (summation by parts): true for LGL (degree 2n - 3),
     # false for Clenshaw-Curtis (degree n - 1). Checked on exp(tau).
-    from methods import nodes
+    from methods import interpolation, nodes
 
     errs = []
     for n in (8, 16, 32):
         tau, w = getattr(nodes, family)(n)
-        D = nodes.differentiation_matrix(tau)
+        D = interpolation.differentiation_matrix(tau)
         A = -(D * w[:, None]).T / w[:, None]
         errs.append(np.max(np.abs((A @ np.exp(tau) - np.exp(tau))[1:-1])))
     if consistent:

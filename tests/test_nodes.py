@@ -1,4 +1,4 @@
-"""Tests of methods.nodes against closed forms and exactness properties.
+"""Tests of methods.nodes and methods.interpolation against closed forms and exactness properties.
 
 Nothing here is a snapshot of the module's own output: nodes and weights are
 checked against closed forms for small n, against an independent library
@@ -26,15 +26,8 @@ from hypothesis import strategies as st
 from numpy.polynomial import legendre
 from scipy.special import roots_jacobi
 
-from methods.nodes import (
-    barycentric_weights,
-    cgl,
-    differentiation_matrix,
-    interpolation_matrix,
-    lg,
-    lgl,
-    lgr,
-)
+from methods.interpolation import barycentric_weights, differentiation_matrix, interpolation_matrix
+from methods.nodes import cgl, lg, lgl, lgr
 
 EPS = np.finfo(float).eps
 DEGREES = [5, 10, 40]  # N, the polynomial degree carried by the support
