@@ -36,12 +36,13 @@ from .direct import AUTO_MX_SOLVES, DirectMethod, _solver_times
 from .guess import Guess
 from .interpolation import interpolation_matrix
 from .nlp import NLPBuilder, _Built
-from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual, switch_times
+from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual
 from .ocp import OCP
 from .pseudospectral import Pseudospectral
 from .solution import Solution
 from .verification import Verification, verify
 from .solution_file import ProblemInfo
+from .switches import switch_times
 
 __all__ = ["MultiPhaseOCP", "MultiPhaseSolution", "Endpoint", "solve_phases"]
 

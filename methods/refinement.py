@@ -24,22 +24,15 @@ import dataclasses
 import enum
 import math
 import time
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from .mesh import (
-    ACTIVE_TOL,
-    REFINE_MARGIN,
-    Mesh,
-    place_switches,
-    refine,
-    saturated_arcs,
-    segment_errors,
-    state_arcs,
-    switch_residual,
-    switch_times,
-)
+from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual
+from .switches import constraint_switches, saturated_arcs, state_arcs, switch_times
+
+if TYPE_CHECKING:
+    from .solution import Solution
 
 __all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively", "switch_times_of"]
 
@@ -162,7 +155,7 @@ class Estimate:
         The solve read.
     arcs : tuple
         The saturated control and state arcs it shows on ``solved``
-        (:func:`methods.mesh.saturated_arcs`, :func:`methods.mesh.state_arcs`).
+        (:func:`methods.switches.saturated_arcs`, :func:`methods.switches.state_arcs`).
     """
 
     solved: Mesh
@@ -177,7 +170,7 @@ class Estimate:
         return float(np.max(self.errors))
 
 
-def solved_mesh(mesh: Mesh, sol) -> Mesh:
+def solved_mesh(mesh: Mesh, sol: Solution) -> Mesh:
     """``mesh`` with its free knots moved to where the solve put them (brackets kept)."""
     if not mesh.free:
         return mesh
@@ -195,44 +188,6 @@ def solved_mesh(mesh: Mesh, sol) -> Mesh:
         for j, k in enumerate(mesh.knots)
     )
     return Mesh(tuple(breaks), mesh.nodes, knots, mesh.bound_arcs, mesh.state_arcs)
-
-
-def constraint_switches(sol) -> list[float]:
-    """Times (s) where a state bound or a path constraint becomes active or inactive:
-    between neighbouring nodes where a run of two or more active nodes (within
-    :data:`ACTIVE_TOL`) begins or ends."""
-    ocp = sol.ocp
-    t = np.asarray(sol.t, dtype=float)
-    t, idx = np.unique(t, return_index=True)
-    signals = []
-    x = np.asarray(sol.x, dtype=float)[idx]
-    for i, (lo, hi) in enumerate(zip(*ocp.x_bounds)):
-        if np.isfinite(lo) or np.isfinite(hi):
-            signals.append((x[:, i], lo, hi))
-    if ocp.functions().n_g:
-        fns, p = ocp.functions(), ocp.parameter_vector
-        u = np.asarray(sol.u, dtype=float)[idx]
-        g = np.asarray(fns.g.map(t.size)(t, x.T, u.T, np.repeat(p[:, None], t.size, axis=1)))
-        signals += [(g[i], 0.0, math.inf) for i in range(g.shape[0])]
-    out = []
-    for v, lo, hi in signals:
-        on = np.zeros(t.size, dtype=bool)
-        if np.isfinite(hi):
-            on |= v >= hi - ACTIVE_TOL * max(1.0, abs(hi))
-        if np.isfinite(lo):
-            on |= v <= lo + ACTIVE_TOL * max(1.0, abs(lo))
-        # An arc is two or more active nodes in a row; a lone active node is a touch,
-        # and a run that reaches an end of the horizon is its boundary condition (the
-        # moon lander lands on h >= 0), with no junction inside.
-        run = on & (np.concatenate([on[1:], [False]]) | np.concatenate([[False], on[:-1]]))
-        starts = [j + 1 for j in np.flatnonzero(~run[:-1] & run[1:])]
-        ends = [j for j in np.flatnonzero(run[:-1] & ~run[1:])]
-        for a in starts:
-            b = next((e for e in ends if e >= a), None)
-            if b is None:
-                continue  # the run reaches the final time
-            out += [float(0.5 * (t[a - 1] + t[a])), float(0.5 * (t[b] + t[b + 1]))]
-    return sorted(out)
 
 
 class PhRule:
@@ -258,7 +213,7 @@ class PhRule:
         self.integrator, self.own_costate, self.free_knots = integrator, own_costate, free_knots
         self._unserved = 0  # free-knot solves in a row that left a switch unserved
 
-    def estimate(self, sol, mesh: Mesh) -> Estimate:
+    def estimate(self, sol: Solution, mesh: Mesh) -> Estimate:
         solved = solved_mesh(mesh, sol)
         errors = segment_errors(sol, solved, self.integrator)
         switches = sorted(switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
@@ -412,8 +367,8 @@ def refine_adaptively(
     verify: Callable | None,
     rule: PhRule,
     mesh: Mesh,
-    guess,
-    make_guess,
+    guess: object,
+    make_guess: Callable,
     *,
     tol: float,
     max_iterations: int,
@@ -507,10 +462,10 @@ def refine_adaptively(
     return sol, outcome, status, [s.as_dict() for s in history], final
 
 
-def switch_times_of(sol) -> list[float]:
+def switch_times_of(sol: Solution) -> list[float]:
     """The control switches of a solution on an adaptive mesh, s: where the NLP put a
     free knot for a switch, the knot (the junction it located); else the switch as the
-    last solve shows it (:func:`methods.mesh.switch_times`); [] without a mesh history
+    last solve shows it (:func:`methods.switches.switch_times`); [] without a mesh history
     (``stats["mesh_history"]`` and ``stats["mesh"]`` of :func:`refine_adaptively`'s caller)."""
     history = sol.stats.get("mesh_history") or []
     if not history:
