@@ -22,7 +22,8 @@ from .indirect import Indirect
 from .ocp import OCP
 from .outcome import Outcome
 from .python_control import PythonControl
-from .phases import Endpoint, MultiPhaseOCP, MultiPhaseSolution, solve_phases
+from .phase_solve import solve_phases
+from .phases import Endpoint, MultiPhaseOCP, MultiPhaseSolution
 from .pseudospectral import CGL, LG, LGL, LGR
 from .sensitivity import sensitivity
 from .tracking import Tracker, tvlqr
