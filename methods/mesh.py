@@ -10,7 +10,7 @@ pseudospectral family, equal intervals for trapezoid and Hermite-Simpson.
 1. **Error estimate** (:func:`segment_errors`). Each segment is re-integrated from
    the solution's state at its first point with the applied control (the control
    interpolant clipped to its bounds) by verification's re-integrator
-   (:func:`methods.solution.reintegrate`: CVODES, or scipy's DOP853), and compared
+   (:func:`methods.reintegrate.reintegrate`: CVODES, or scipy's DOP853), and compared
    with the solution's state interpolant on a dense grid:
    ``e_k = max |x_reint - x| / (1 + max |x|)`` over the segment's points and states.
    This is the estimate of Patterson, Hager & Rao [1] with the integration done by
@@ -236,7 +236,7 @@ def segment_errors(sol: Solution, mesh: Mesh, integrator: str = "cvodes") -> np.
         Solved on ``mesh``.
     mesh : Mesh
     integrator : {"cvodes", "scipy"}
-        The re-integrator (:func:`methods.solution.reintegrate`).
+        The re-integrator (:func:`methods.reintegrate.reintegrate`).
 
     Returns
     -------

@@ -247,7 +247,7 @@ def _solve_once(mp: MultiPhaseOCP, methods, guesses, prior=None) -> MultiPhaseSo
 
 
 def _verify(sol: MultiPhaseSolution, methods, mp: MultiPhaseOCP) -> Verification:
-    """Verify every phase (:func:`methods.solution.verify` on its own horizon) and
+    """Verify every phase (:func:`methods.verification.verify` on its own horizon) and
     every link; combine them into ``sol.verification``."""
     t_start = time.perf_counter()
     checks = []
