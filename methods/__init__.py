@@ -103,7 +103,7 @@ def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
     ocp : OCP or MultiPhaseOCP
         The problem. A :class:`MultiPhaseOCP` is solved as one NLP by a direct
         method, each phase on its own mesh, and returns a
-        :class:`MultiPhaseSolution` (see :func:`methods.phases.solve_phases`, which
+        :class:`MultiPhaseSolution` (see :func:`methods.phase_solve.solve_phases`, which
         also takes ``phase_options``, one dict of options per phase).
     method : str or Method subclass
         Registry name (see :func:`available_methods`), default ``"lgl"``.

@@ -109,7 +109,7 @@ class DirectMethod(Method):
     solve_time_options = Method.solve_time_options | {"dual_warm_start"} | MESH_STEERING
 
     #: Whether the method's costate estimate converges, so adaptive meshes locate
-    #: switches from it (else from :func:`methods.mesh.adjoint_costate`).
+    #: switches from it (else from :func:`methods.switches.adjoint_costate`).
     smooth_costate: ClassVar[bool] = False
     #: The smallest ``nodes`` of a segment (methods with a mesh).
     min_nodes: ClassVar[int] = 1
