@@ -72,30 +72,24 @@ class DirectMethod(Method):
             "a dict of IPOPT options",
             "extra IPOPT options, passed through",
         ),
-        "dual_warm_start": Option(
+        "dual_warm_start": Option.flag(
             True,
-            bool,
-            None,
-            "True or False",
             "when the guess is a converged solution of the same NLP (a sweep's "
             "neighbour), start IPOPT from its multipliers too",
         ),
-        "compile": Option(
+        "compile": Option.flag(
             False,
-            bool,
-            None,
-            "True or False",
             "generate C code for the NLP's gradient, Jacobian and Hessian and compile it "
-            "with the system C compiler (CasADi's JIT, gcc -O1): on the hopper at 40 nodes "
-            "they run 2.3-3.7x and re-solves 1.1-1.35x faster, but compiling takes 20-35 s "
-            "(see benchmarks/README.md), so it pays only for thousands of re-solves",
+            "with the system C compiler (CasADi's JIT, gcc -O1): faster re-solves after a "
+            "build of many seconds, so only for very long sweeps of one structure "
+            "(docs/performance.md has the figures)",
         ),
         "symbolic": Option.choice(
             SYMBOLIC,
             "auto",
             'NLP graph: "sx" (one expanded SX graph: cheapest to evaluate, so best for '
             'sweeps that re-solve it), "mx" (SX model functions mapped in an MX graph: '
-            '5-10x faster to build, 1.1-1.5x slower to solve) or "auto" (MX for a '
+            'faster to build, slower to solve) or "auto" (MX for a '
             "structure's first two solves, SX from its third: an adaptive mesh's one-off "
             "refinements build fast, the NLP a sweep solves again and again runs fast; "
             "SX at once with compile)",
@@ -298,8 +292,8 @@ class DirectMethod(Method):
         With ``symbolic="auto"`` the first build is an MX graph; once that has been
         solved :data:`AUTO_MX_SOLVES` times, the structure is rebuilt as SX, which
         replaces it: most NLPs of an adaptive mesh are solved once, and a sweep's NLP
-        is solved many times (measured on the hopper: 5-10x faster to build as MX,
-        1.1-1.5x slower to solve).
+        is solved many times (MX builds faster and solves slower; docs/performance.md
+        has the figures).
         """
         key = self._key(ocp)
         graph = self.opts["symbolic"]

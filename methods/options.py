@@ -58,6 +58,11 @@ class Option:
         return cls(default, str, lambda v: v in values, "one of " + ", ".join(f'"{v}"' for v in values), doc)
 
     @classmethod
+    def flag(cls, default: bool, doc: str) -> Option:
+        """A boolean option: True or False."""
+        return cls(default, bool, None, "True or False", doc)
+
+    @classmethod
     def integer(cls, default: int, doc: str, *, min: int) -> Option:
         """An integer option of at least ``min``."""
         return cls(default, int, lambda v: v >= min, f"an integer >= {min}", doc)
@@ -114,11 +119,11 @@ COMMON_OPTIONS = {
         min=0,
         open=True,
     ),
-    "verify": Option(True, bool, None, "True or False", "re-integrate and check the solution"),
+    "verify": Option.flag(True, "re-integrate and check the solution"),
     "verify_integrator": Option.choice(
         INTEGRATORS, "cvodes", "verification's re-integrator: CasADi's CVODES (compiled) or scipy's DOP853"
     ),
-    "verbose": Option(False, bool, None, "True or False", "print the solver's iterations"),
+    "verbose": Option.flag(False, "print the solver's iterations"),
 }
 
 
@@ -168,14 +173,10 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
             "adaptive mesh: the loop stops (outcome node-limit) rather than solve a "
             "mesh with more nodes in all; None (the default): no limit",
         ),
-        "mesh_from_guess": Option(
+        "mesh_from_guess": Option.flag(
             True,
-            bool,
-            None,
-            "True or False",
             "adaptive mesh: when the guess is a converged adaptive solution of the same method "
-            "(a sweep's "
-            "neighbour), the first refinement is the guess's final mesh",
+            "(a sweep's neighbour), the first refinement is the guess's final mesh",
         ),
     }
 

@@ -84,8 +84,8 @@ class PythonControl(Method):
     rank = 2  # trapezoidal
     options = {
         **COMMON_OPTIONS,
-        "tol": Option(1e-8, float, lambda v: 0 < v < 1, "a number in (0, 1)", "SLSQP's ftol"),
-        "nodes": Option(40, int, lambda v: v >= 1, "an integer >= 1", "collocation intervals"),
+        "tol": Option.number(1e-8, "SLSQP's ftol", min=0, max=1, open=True),
+        "nodes": Option.integer(40, "collocation intervals", min=1),
     }
 
     @staticmethod
