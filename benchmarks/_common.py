@@ -1,8 +1,9 @@
 """What the benchmark scripts and suites share: the machine, tables, the problems.
 
-Imported by ``benchmarks/*.py`` run as scripts (``python benchmarks/peers.py``) and
-by the pytest-benchmark suites; it puts the repository root on ``sys.path`` so the
-benchmarks also run from a checkout that is not installed.
+Imported by ``benchmarks/*.py`` run as scripts (``python benchmarks/mesh.py``), by the
+package ``benchmarks.peers`` (``python -m benchmarks.peers``) and by the pytest-benchmark
+suites; it puts the repository root on ``sys.path`` so the benchmarks also run from a
+checkout that is not installed.
 """
 
 from __future__ import annotations

@@ -43,12 +43,13 @@ def _bench_module(name: str):
 
 
 def test_peers_quick_writes_one_row_per_tool(tmp_path):
-    peers = _bench_module("peers")
-    proc = _run([str(BENCH / "peers.py"), "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
+    from benchmarks.peers.settings import TOOLS
+
+    proc = _run(["-m", "benchmarks.peers", "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (tmp_path / "peers.md").is_file()
     rows = _rows(tmp_path / "peers.csv")
-    assert [r["tool"] for r in rows] == list(peers.TOOLS)
+    assert [r["tool"] for r in rows] == list(TOOLS)
     assert {r["scenario"] for r in rows} == {"seed-umax15"}
     # hopstudy itself always runs; its rows carry a verdict of the verification.
     ours = [r for r in rows if r["tool"].startswith("hopstudy:")]
@@ -59,7 +60,7 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
     assert not far, far
     # The time-to-accuracy table: a best answer per package, hopstudy's two targets.
     acc = _rows(tmp_path / "peers_accuracy.csv")
-    packages = list(dict.fromkeys(t.split(":")[0] for t in peers.TOOLS))
+    packages = list(dict.fromkeys(t.split(":")[0] for t in TOOLS))
     assert [r["package"] for r in acc if r["answer"] == "best verified"] == packages
     assert [r["answer"] for r in acc if r["package"] == "hopstudy"] == [
         "best verified",
@@ -69,7 +70,8 @@ def test_peers_quick_writes_one_row_per_tool(tmp_path):
 
 
 def test_time_to_accuracy_on_synthetic_rows():
-    peers = _bench_module("peers")
+    from benchmarks.peers.summary import _accuracy_target_line, time_to_accuracy
+
     row = lambda tool, err, call, solve, ok=True: {  # noqa: E731
         "scenario": "s",
         "tool": tool,
@@ -88,7 +90,7 @@ def test_time_to_accuracy_on_synthetic_rows():
         row("rock:y", 1e-3, None, 0.04),
         row("rock:z", 1e-9, None, 0.01, ok=False),
     ]
-    acc = {(r["package"], r["answer"]): r for r in peers.time_to_accuracy(rows, "s")}
+    acc = {(r["package"], r["answer"]): r for r in time_to_accuracy(rows, "s")}
     # The smallest error among verified answers, the faster of equals; hopstudy's time
     # is its whole verified call, a peer's its solve.
     assert acc["hopstudy", "best verified"]["tool"] == "hopstudy:e"
@@ -96,14 +98,15 @@ def test_time_to_accuracy_on_synthetic_rows():
     assert acc["hopstudy", "fastest verified within 1e-06"]["tool"] == "hopstudy:b"
     assert acc["hopstudy", "fastest verified within 1e-08"]["tool"] == "hopstudy:e"
     assert acc["rock", "best verified"]["tool"] == "rock:y" and acc["rock", "best verified"]["time_s"] == 0.04
-    line = peers._accuracy_target_line(list(acc.values()), "s")
+    line = _accuracy_target_line(list(acc.values()), "s")
     assert "hopstudy:b" in line and "rock:y" in line and "ratio 7.50" in line
 
 
 def _peer_rows(tmp_path, tools, *extra):
     proc = _run(
         [
-            str(BENCH / "peers.py"),
+            "-m",
+            "benchmarks.peers",
             "--quick",
             "--timeout",
             "60",
@@ -121,12 +124,13 @@ def _peer_rows(tmp_path, tools, *extra):
 
 def _yapss_python() -> list[str]:
     """``--yapss-python PATH`` for the YAPSS peer: none when this interpreter has
-    yapss, else its side environment (``benchmarks/peer_envs.py``, made once; CI has
+    yapss, else its side environment (``benchmarks.peers.envs``, made once; CI has
     no yapss, whose CasADi pin would move the whole suite's). Skips only when that
     env cannot be made for lack of a network."""
     if importlib.util.find_spec("yapss"):
         return []
-    peer_envs = _bench_module("peer_envs")
+    from benchmarks.peers import envs as peer_envs
+
     try:
         return ["--yapss-python", str(peer_envs.peer_python("yapss"))]
     except peer_envs.NoNetwork as exc:
@@ -148,7 +152,8 @@ def test_peer_env_is_rebuilt_when_broken_and_reused_when_valid(tmp_path, monkeyp
     # (pip installs nothing, needs no network): the machinery, not YAPSS's wheels.
     import numpy
 
-    peer_envs = _bench_module("peer_envs")
+    from benchmarks.peers import envs as peer_envs
+
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setitem(peer_envs.REQUIREMENTS, "yapss", (f"numpy=={numpy.__version__}",))
     final = peer_envs.env_dir("yapss")

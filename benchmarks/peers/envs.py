@@ -2,15 +2,15 @@
 
 Usage::
 
-    python benchmarks/peer_envs.py yapss     # prints the interpreter, making its env once
-    python benchmarks/peers.py --yapss-python "$(python benchmarks/peer_envs.py yapss)"
+    python -m benchmarks.peers.envs yapss     # prints the interpreter, making its env once
+    python -m benchmarks.peers --yapss-python "$(python -m benchmarks.peers.envs yapss)"
 
 YAPSS 0.2.3 pins ``casadi <= 3.7.2``; installed beside hopstudy it would move every
 tool, hopstudy included, to that CasADi. Its environment is a virtualenv over this
 interpreter's site-packages (``--system-site-packages``: numpy and scipy come from
 there; if this interpreter is itself a venv, from its base, or pip installs them)
 with its own ``yapss==0.2.3`` and ``casadi==3.7.2``, which shadow the system's CasADi
-inside it only. ``benchmarks/peers.py`` runs ``_yapss_peer.py`` in it and
+inside it only. ``python -m benchmarks.peers`` runs :mod:`.yapss_script` in it and
 verifies the answer in hopstudy's interpreter.
 
 The environment is made once, at ``~/.cache/hopstudy/peer-envs/yapss-0.2.3-py3.11``
@@ -162,7 +162,7 @@ def peer_python(package: str) -> Path:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.peers.envs", description=__doc__.split("\n\n")[0])
     ap.add_argument("package", choices=sorted(REQUIREMENTS))
     args = ap.parse_args(argv)
     try:

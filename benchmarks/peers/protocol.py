@@ -1,10 +1,11 @@
-"""What ``benchmarks/peers.py`` and a peer script in another interpreter share.
+"""What ``benchmarks.peers`` and a peer script in another interpreter share.
 
 A peer that cannot live in hopstudy's interpreter (MPOPT needs Python >= 3.12, YAPSS
-pins ``casadi <= 3.7.2``) runs as ``_<package>_peer.py`` in its own: it reads one
-problem as JSON on stdin and writes its raw answer as JSON on stdout, and peers.py
-verifies that answer in hopstudy's interpreter. This module needs only CasADi (for
-:func:`tape`) and the standard library, so a peer's interpreter can import it.
+pins ``casadi <= 3.7.2``) runs as ``<package>_script.py`` in its own: it reads one
+problem as JSON on stdin and writes its raw answer as JSON on stdout, and the peers
+run verifies that answer in hopstudy's interpreter. This module needs only CasADi (for
+:func:`tape` and :func:`hopper_rhs`) and the standard library, so a peer's interpreter
+can import it.
 
 The dynamics cross as a *tape*: the instructions of a CasADi SX function with the
 operations named, replayed in the peer's own algebra (sympy for pycollo, YAPSS's
@@ -56,6 +57,15 @@ def tape(fn) -> dict:
             ]
         )
     return {"nnz_out": [fn.nnz_out(i) for i in range(fn.n_out())], "ops": ops}
+
+
+def hopper_rhs(ocp):
+    """``F(x, u) -> dx/dt`` (rad/s): the flight dynamics as a CasADi SX function of
+    the states and controls alone, the form every peer takes them in."""
+    import casadi as ca
+
+    xs, us = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
+    return ca.Function("F", [xs, us], [ocp.functions().f(0, xs, us, ocp.parameter_vector)])
 
 
 def replay(tp: dict, inputs, ops: dict, constant=float) -> list[list]:

@@ -1,12 +1,13 @@
 """YAPSS on the hopper, self-contained: numpy, CasADi and yapss only, no hopstudy.
 
-YAPSS 0.2.3 pins ``casadi <= 3.7.2`` and hopstudy runs on CasADi 3.8, so
-``benchmarks/peers.py`` may run this file in a side environment (``--yapss-python
-PATH``, made by ``benchmarks/peer_envs.py``): it reads one problem as JSON on stdin
-and writes the raw answer as JSON on stdout (``_peer_protocol``). hopstudy's
-verification of that answer happens in peers.py, in hopstudy's own interpreter.
+YAPSS 0.2.3 pins ``casadi <= 3.7.2`` and hopstudy runs on CasADi 3.8, so the peers
+run may run this module in a side environment (``--yapss-python PATH``, made by
+:mod:`.envs`) as ``python -m benchmarks.peers.yapss_script`` with the repository root
+on ``PYTHONPATH``: it reads one problem as JSON on stdin and writes the raw answer as
+JSON on stdout (:mod:`.protocol`). hopstudy's verification of that answer happens in
+hopstudy's own interpreter.
 
-The problem carries the dynamics as a tape (``_peer_protocol.tape``) of ``F(x, u) ->
+The problem carries the dynamics as a tape (:func:`.protocol.tape`) of ``F(x, u) ->
 dx/dt`` (rad/s), replayed on YAPSS's traced symbols; the boundary postures ``x0``,
 ``xT`` (rad), ``T`` (s), ``u_max`` (rad/s), ``scheme`` ("LGR", "LGL", "LG"),
 ``segments`` (equal in length), ``points`` (collocation points per segment), ``tol``
@@ -25,7 +26,7 @@ from __future__ import annotations
 import sys
 import time
 
-from _peer_protocol import ARITHMETIC, replay, serve
+from .protocol import ARITHMETIC, replay, serve
 
 
 def solve(pr: dict) -> dict:

@@ -1,10 +1,10 @@
 """MPOPT on the hopper, self-contained: numpy, CasADi and mpopt only, no hopstudy.
 
-MPOPT 1.0.2 needs Python >= 3.12, so ``benchmarks/peers.py`` may run this file with
-another interpreter (``--python PATH``): it reads one problem as JSON on stdin and
-writes the raw answer (nodes, cost, timings) as JSON on stdout (``_peer_protocol``).
-hopstudy's verification of that answer happens in peers.py, in hopstudy's own
-interpreter.
+MPOPT 1.0.2 needs Python >= 3.12, so the peers run may run this module with another
+interpreter (``--python PATH``) as ``python -m benchmarks.peers.mpopt_script`` with the
+repository root on ``PYTHONPATH``: it reads one problem as JSON on stdin and writes the
+raw answer (nodes, cost, timings) as JSON on stdout (:mod:`.protocol`). hopstudy's
+verification of that answer happens in hopstudy's own interpreter.
 
 The problem carries the dynamics as a serialized CasADi function ``F(x, u) -> dx/dt``
 (rad/s), the boundary postures ``x0``, ``xT`` (rad), ``T`` (s), ``u_max`` (rad/s),
@@ -23,7 +23,7 @@ from __future__ import annotations
 import sys
 import time
 
-from _peer_protocol import serve
+from .protocol import serve
 
 
 def solve(pr: dict) -> dict:
