@@ -10,7 +10,8 @@ class PiecewiseLagrange:
     segment's nodes (how pseudospectral tools such as pycollo and dymos represent
     states and controls). ``segments`` is a list of ``(t_nodes, values)``; ``ends``
     the segments' right ends in s (default: each one's last node; a Radau or Gauss
-    control has no node at its segment's end)."""
+    control has no node at its segment's end). scipy has no piecewise class for it:
+    a ``BarycentricInterpolator`` per segment, each time sent to its segment."""
 
     def __init__(self, segments, ends=None):
         from scipy.interpolate import BarycentricInterpolator
@@ -27,41 +28,46 @@ class PiecewiseLagrange:
         return out
 
 
-class PiecewiseConstant:
-    """``u(t) = u_k`` on ``[t_k, t_{k+1})`` (rockit's controls)."""
+def piecewise_constant(grid, values):
+    """``u(t) = u_k`` on ``[t_k, t_{k+1})`` (rockit's controls), ``values`` one row per
+    grid point; before the grid the first row, from its end on the last: scipy's
+    ``interp1d(kind="previous")``."""
+    from scipy.interpolate import interp1d
 
-    def __init__(self, grid, values):
-        self.grid, self.values = np.asarray(grid, dtype=float), np.asarray(values, dtype=float)
+    values = np.asarray(values, dtype=float)
+    return interp1d(
+        np.asarray(grid, dtype=float),
+        values,
+        kind="previous",
+        axis=0,
+        bounds_error=False,
+        fill_value=(values[0], values[-1]),
+        assume_sorted=True,
+    )
 
-    def __call__(self, t):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        k = np.clip(np.searchsorted(self.grid, t, side="right") - 1, 0, self.values.shape[0] - 1)
-        return self.values[k]
 
-
-class HermiteState:
+def hermite_state(ocp, grid, x, u_const):
     """Cubic Hermite state between grid points with slopes ``f(x, u)`` from each
     interval's own (constant) control: for tools whose states are only known on the
     grid (rockit). Only ``max_state_deviation`` depends on it, not the terminal
-    error or the cost."""
+    error or the cost.
 
-    def __init__(self, ocp, grid, x, u_const):
-        fns, p = ocp.functions(), ocp.parameter_vector
-        self.t, self.x = np.asarray(grid, dtype=float), np.asarray(x, dtype=float)
-        n = self.t.size - 1
-        f = fns.f.map(n)
-        uk = np.asarray(u_const[:n], dtype=float).T
-        P = np.repeat(p[:, None], n, axis=1)
-        self.f0 = np.asarray(f(self.t[:-1][None, :], self.x[:-1].T, uk, P)).T
-        self.f1 = np.asarray(f(self.t[1:][None, :], self.x[1:].T, uk, P)).T
+    A ``scipy.interpolate.BPoly``: on interval k the cubic's Bernstein coefficients are
+    ``x_k``, ``x_k + h f0_k / 3``, ``x_{k+1} - h f1_k / 3`` and ``x_{k+1}``, with ``f0_k``
+    and ``f1_k`` the slopes at its two ends. Not ``CubicHermiteSpline``, which takes one
+    slope per grid point: here the intervals either side of a point have their own."""
+    from scipy.interpolate import BPoly
 
-    def __call__(self, t):
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
-        h = (self.t[k + 1] - self.t[k])[:, None]
-        s = (t - self.t[k])[:, None] / h
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        return h00 * self.x[k] + h10 * h * self.f0[k] + h01 * self.x[k + 1] + h11 * h * self.f1[k]
+    fns, p = ocp.functions(), ocp.parameter_vector
+    t, x = np.asarray(grid, dtype=float), np.asarray(x, dtype=float)
+    n = t.size - 1
+    f = fns.f.map(n)
+    uk = np.asarray(u_const[:n], dtype=float).T
+    P = np.repeat(p[:, None], n, axis=1)
+    f0 = np.asarray(f(t[:-1][None, :], x[:-1].T, uk, P)).T
+    f1 = np.asarray(f(t[1:][None, :], x[1:].T, uk, P)).T
+    h = np.diff(t)[:, None]
+    return BPoly(np.stack([x[:-1], x[:-1] + h * f0 / 3, x[1:] - h * f1 / 3, x[1:]]), t)
 
 
 def _segments_from(t, x, u, ends=None):

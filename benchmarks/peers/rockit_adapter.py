@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from .._common import median_spread
-from .interpolants import HermiteState, PiecewiseConstant, PiecewiseLagrange, peer_solution
+from .interpolants import PiecewiseLagrange, hermite_state, peer_solution, piecewise_constant
 from .settings import TOL
 
 
@@ -72,7 +72,7 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
             ]
         )
     else:
-        state = HermiteState(ocp, tg, xs, us)
+        state = hermite_state(ocp, tg, xs, us)
     ps = peer_solution(
         ocp,
         f"rockit:{kind}",
@@ -83,7 +83,7 @@ def run_rockit(kind, sc, ocp, intervals, repeats):
         st.get("success", False),
         st.get("return_status", ""),
         state,
-        PiecewiseConstant(tg, us),
+        piecewise_constant(tg, us),
         tg,
     )
     note = (
