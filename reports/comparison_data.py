@@ -1,12 +1,17 @@
-"""The method comparison's data: the solve cases of a study with the derived columns
-its report reads, grouped by scenario, each case's error against the scenario's
-reference (:mod:`reports.comparison` explains the reference and the error)."""
+"""The method comparison's data: the solve cases of a study, grouped by scenario, with their errors.
+
+Each case carries the derived columns the report reads and its error against the
+scenario's reference (:mod:`reports.comparison` explains the reference and the error);
+the helpers here read a case's method, mesh, name and trajectory for every section of
+the comparison.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -15,11 +20,31 @@ from studies.records import SCENARIO, STATE_NAMES, flag, parse_options
 
 from .recommend import rates
 
+if TYPE_CHECKING:  # a type only
+    from studies import StudyResult
+
+__all__ = [
+    "ScenarioCases",
+    "scenarios_of",
+    "finite",
+    "column",
+    "option_default",
+    "own_mesh",
+    "is_pseudospectral",
+    "sorted_rows",
+    "finest_row",
+    "has_costate",
+    "dense_samples",
+    "case_name",
+    "point_label",
+    "why_not_verified",
+]
+
 _UNITS = {"T": "s", "P0": "kg m^2/s", "u_max": "rad/s", "vx0": "m/s", "T_bounds_lo": "s", "T_bounds_hi": "s"}
 
 
 @dataclasses.dataclass
-class _Scenario:
+class ScenarioCases:
     """The cases of one scenario with their errors against its reference.
 
     Attributes
@@ -54,11 +79,12 @@ class _Scenario:
 # ---------------------------------------------------------------- data
 
 
-def _finite(v) -> bool:
+def finite(v: object) -> bool:
+    """A real number (not a bool) that is finite; False for None, NaN, NA and text."""
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _column(df: pd.DataFrame, name: str, default=np.nan) -> pd.Series:
+def column(df: pd.DataFrame, name: str, default: object = np.nan) -> pd.Series:
     """``df[name]``, or ``default`` on every row where the study never wrote it."""
     return df[name] if name in df else pd.Series(default, index=df.index)
 
@@ -73,7 +99,7 @@ def _method_class(method: str):
         return None
 
 
-def _option_default(method: str, name: str):
+def option_default(method: str, name: str) -> object:
     """A method's default for an option it declares, else None (also for unknown methods)."""
     cls = _method_class(method)
     spec = None if cls is None else cls.options.get(name)
@@ -87,7 +113,7 @@ def _order(method: str) -> int:
     return 0 if cls is None else cls.order
 
 
-def _own_mesh(method: str) -> bool:
+def own_mesh(method: str) -> bool:
     """``Method.own_mesh``: its node count is the final mesh's size, not an option."""
     cls = _method_class(method)
     return cls is not None and cls.own_mesh
@@ -114,15 +140,15 @@ def _prepare(result) -> pd.DataFrame:
     df["traj"] = [_trajectory(result, c) for c in df["case"]]
     nodes, segments = [], []
     for (_, r), traj in zip(df.iterrows(), df["traj"]):
-        if _own_mesh(r["method"]):
+        if own_mesh(r["method"]):
             nodes.append(len(traj["t"]) if traj is not None and "t" in traj else np.nan)
         else:
             n = r.get("nodes")
-            n = n if _finite(n) else _option_default(r["method"], "nodes")
-            nodes.append(float(n) if _finite(n) else np.nan)
+            n = n if finite(n) else option_default(r["method"], "nodes")
+            nodes.append(float(n) if finite(n) else np.nan)
         s = r.get("segments")
-        s = s if _finite(s) else _option_default(r["method"], "segments")
-        segments.append(float(s) if _finite(s) else np.nan)
+        s = s if finite(s) else option_default(r["method"], "segments")
+        segments.append(float(s) if finite(s) else np.nan)
     df["nodes"], df["segments"] = nodes, segments
     _mesh_axis(df, [parse_options(o) for o in df["options"]])
     df["success"] = flag(df["success"])
@@ -133,7 +159,8 @@ def _prepare(result) -> pd.DataFrame:
     return df
 
 
-def _is_pseudospectral(method: str) -> bool:
+def is_pseudospectral(method: str) -> bool:
+    """Whether a stored method name is a registered pseudospectral method (False for an unknown one)."""
     from methods import get_method
     from methods.pseudospectral import Pseudospectral
 
@@ -150,26 +177,26 @@ def _mesh_axis(df: pd.DataFrame, opts: list[dict]) -> None:
     cvodes``); an adaptive case's ``nodes`` and ``segments`` become its final mesh's."""
     mesh, integrator, labels = [], [], []
     total = []
-    final_nodes = pd.to_numeric(_column(df, "mesh_total_nodes"), errors="coerce")
-    final_segments = pd.to_numeric(_column(df, "mesh_segments"), errors="coerce")
+    final_nodes = pd.to_numeric(column(df, "mesh_total_nodes"), errors="coerce")
+    final_segments = pd.to_numeric(column(df, "mesh_segments"), errors="coerce")
     for i, ((idx, r), o) in enumerate(zip(df.iterrows(), opts)):
         m = str(o.get("mesh") or "fixed")
-        integ = o.get("integrator", _option_default(r["method"], "integrator"))
+        integ = o.get("integrator", option_default(r["method"], "integrator"))
         integ = str(integ) if integ else ""
         n, k = r["nodes"], r["segments"]
-        if m == "adaptive" and _finite(final_nodes.iloc[i]):
+        if m == "adaptive" and finite(final_nodes.iloc[i]):
             n = float(final_nodes.iloc[i])
-            k = float(final_segments.iloc[i]) if _finite(final_segments.iloc[i]) else np.nan
+            k = float(final_segments.iloc[i]) if finite(final_segments.iloc[i]) else np.nan
             df.at[idx, "nodes"], df.at[idx, "segments"] = n, k
             total.append(n)
         else:
-            total.append(n * (k if _finite(k) else 1.0) if _finite(n) else np.nan)
+            total.append(n * (k if finite(k) else 1.0) if finite(n) else np.nan)
         label = str(r["method"])
         if m == "adaptive":
             label += " adaptive"
-        elif _is_pseudospectral(label):
-            label += f" h{int(k)}" if _finite(k) and k > 1 else " p"
-        elif _finite(k) and k > 1:
+        elif is_pseudospectral(label):
+            label += f" h{int(k)}" if finite(k) and k > 1 else " p"
+        elif finite(k) and k > 1:
             label += f" h{int(k)}"
         if integ:
             label += f" {integ}"
@@ -179,7 +206,7 @@ def _mesh_axis(df: pd.DataFrame, opts: list[dict]) -> None:
     df["mesh"], df["integrator"], df["label"], df["total_nodes"] = mesh, integrator, labels, total
     # What the figures tell apart by colour and marker: the method, and its integrator.
     df["kind"] = [f"{m} {i}" if i else str(m) for m, i in zip(df["method"], integrator)]
-    df["multistart"] = pd.to_numeric(_column(df, "multistart", 0), errors="coerce").fillna(0).astype(int)
+    df["multistart"] = pd.to_numeric(column(df, "multistart", 0), errors="coerce").fillna(0).astype(int)
 
 
 def _scenario_columns(df: pd.DataFrame) -> list[str]:
@@ -188,12 +215,12 @@ def _scenario_columns(df: pd.DataFrame) -> list[str]:
 
 
 def _number(v) -> str:
-    return "free" if not _finite(v) else f"{float(v):g}"
+    return "free" if not finite(v) else f"{float(v):g}"
 
 
 def _scenario_label(first: pd.Series, varying: list[str]) -> str:
     parts = [
-        "T free" if not _finite(first.get("T")) else f"T={_number(first.get('T'))} s",
+        "T free" if not finite(first.get("T")) else f"T={_number(first.get('T'))} s",
         f"P0={_number(first.get('P0'))} kg m^2/s",
         f"u_max={_number(first.get('u_max'))} rad/s",
     ]
@@ -206,12 +233,14 @@ def _scenario_label(first: pd.Series, varying: list[str]) -> str:
             parts.append(f"{p}_deg=" + ",".join(f"{first[f'{p}_{s}_deg']:g}" for s in STATE_NAMES) + " deg")
         elif not posture and c not in ("T", "P0", "u_max"):
             unit = _UNITS.get(c)
-            value = f"{first[c]:g}" if _finite(first[c]) else first[c]
+            value = f"{first[c]:g}" if finite(first[c]) else first[c]
             parts.append(f"{c}={value}" + (f" {unit}" if unit else ""))
     return ", ".join(parts)
 
 
-def _scenarios(result) -> list[_Scenario]:
+def scenarios_of(result: StudyResult) -> list[ScenarioCases]:
+    """The study's solve cases by scenario (in the study's order), each with its reference and
+    errors and its robustness cases; empty when the study has no solve case."""
     df = _prepare(result)
     if df.empty:
         return []
@@ -234,18 +263,18 @@ def _scenarios(result) -> list[_Scenario]:
             slug = f"{slug}-{len(out) + 1}"
         slugs.add(slug)
         robust = rows["multistart"] > 0
-        sc = _with_errors(_scenario_label(first, varying), slug, _sorted_rows(rows[~robust]))
-        out.append(_with_robustness(sc, _sorted_rows(rows[robust])))
+        sc = _with_errors(_scenario_label(first, varying), slug, sorted_rows(rows[~robust]))
+        out.append(_with_robustness(sc, sorted_rows(rows[robust])))
     return out
 
 
 def _config(r: pd.Series) -> str:
     """A case's configuration: its label and mesh size (the robustness cases' key)."""
-    size = "" if r["mesh"] == "adaptive" or _own_mesh(r["method"]) or not _finite(r["nodes"]) else f" {int(r['nodes'])}"
-    return f"{r['label']}{size}" + (f"x{int(r['segments'])}" if size and _finite(r["segments"]) else "")
+    size = "" if r["mesh"] == "adaptive" or own_mesh(r["method"]) or not finite(r["nodes"]) else f" {int(r['nodes'])}"
+    return f"{r['label']}{size}" + (f"x{int(r['segments'])}" if size and finite(r["segments"]) else "")
 
 
-def _with_robustness(sc: _Scenario, robust: pd.DataFrame) -> _Scenario:
+def _with_robustness(sc: ScenarioCases, robust: pd.DataFrame) -> ScenarioCases:
     """``sc`` with its robustness cases, their errors and start shares, and the shares
     copied onto the timed cases of the same configuration."""
     robust = robust.copy()
@@ -271,13 +300,14 @@ def _with_robustness(sc: _Scenario, robust: pd.DataFrame) -> _Scenario:
     return dataclasses.replace(sc, rows=rows, robust=robust)
 
 
-def _sorted_rows(rows: pd.DataFrame) -> pd.DataFrame:
+def sorted_rows(rows: pd.DataFrame) -> pd.DataFrame:
+    """Cases by method, the highest order first (ties: the study's order), then by nodes."""
     first_seen = {m: i for i, m in enumerate(dict.fromkeys(rows["method"]))}
     rank = rows["method"].map(lambda m: (-_order(m), first_seen[m]))
     return rows.assign(_rank=rank).sort_values(["_rank", "nodes"], kind="stable").drop(columns="_rank")
 
 
-def _finest(rows: pd.DataFrame) -> pd.Series | None:
+def finest_row(rows: pd.DataFrame) -> pd.Series | None:
     """The row of the highest-order method at the most nodes (ties: the smallest
     re-integration cost error, the most self-consistent solution)."""
     if rows.empty:
@@ -296,9 +326,9 @@ def _choose_reference(rows: pd.DataFrame) -> tuple[pd.Series | None, str]:
     verified = rows[rows["verified"] & ~rows["failed"]]
     indirect = verified[verified["method"] == "indirect"]
     if not indirect.empty:
-        ref = _finest(indirect)
+        ref = finest_row(indirect)
         return ref, f"the verified indirect (PMP) solution, J = {ref['cost']:.9g} rad^2/s"
-    ref = _finest(verified)
+    ref = finest_row(verified)
     if ref is not None:
         why = (
             "no verified indirect solution on this scenario"
@@ -306,26 +336,27 @@ def _choose_reference(rows: pd.DataFrame) -> tuple[pd.Series | None, str]:
             else "no indirect case in this study"
         )
         return ref, (
-            f"{_case_name(ref)} (verified; {why}: the verified solution of the highest-order method "
+            f"{case_name(ref)} (verified; {why}: the verified solution of the highest-order method "
             f"at the most nodes), J = {ref['cost']:.9g} rad^2/s"
         )
-    ref = _finest(rows[~rows["failed"]])
+    ref = finest_row(rows[~rows["failed"]])
     if ref is not None:
         return ref, (
-            f"{_case_name(ref)}, NOT verified (no case of this scenario verified: a provisional "
+            f"{case_name(ref)}, NOT verified (no case of this scenario verified: a provisional "
             f"reference, the finest converged solution), J = {ref['cost']:.9g} rad^2/s"
         )
     return None, "none (no case of this scenario converged, so no cost errors)"
 
 
-def _has_costate(traj) -> bool:
+def has_costate(traj: dict | None) -> bool:
+    """Whether a case's stored arrays hold a costate estimate."""
     return traj is not None and "costate" in traj
 
 
 def _costate_error(traj, ref_traj) -> float:
     """Largest ``|lam(t_k) - lam_ref(t_k)|`` over the case's nodes, the reference's
     costate interpolated linearly per component; NaN where either has no costate."""
-    if not (_has_costate(traj) and _has_costate(ref_traj)):
+    if not (has_costate(traj) and has_costate(ref_traj)):
         return np.nan
     lam, t = np.asarray(traj["costate"], dtype=float), np.asarray(traj["t"], dtype=float)
     lam_ref, t_ref = np.asarray(ref_traj["costate"], dtype=float), np.asarray(ref_traj["t"], dtype=float)
@@ -335,12 +366,19 @@ def _costate_error(traj, ref_traj) -> float:
     return float(np.max(np.abs(lam - interp)))
 
 
-def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> _Scenario:
+def dense_samples(traj: dict | None, key: str) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A case's dense sample of ``key`` (``x``, ``u``) and its times, (None, None) where it has none."""
+    if traj is None or f"{key}_dense" not in traj or "t_dense" not in traj:
+        return None, None
+    return np.asarray(traj["t_dense"], dtype=float), np.asarray(traj[f"{key}_dense"], dtype=float)
+
+
+def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> ScenarioCases:
     ref, text = _choose_reference(rows)
     rows = rows.copy()
     if ref is None:
         rows["err"], rows["is_reference"], rows["costate_err"] = np.nan, False, np.nan
-        return _Scenario(label, slug, rows, None, text)
+        return ScenarioCases(label, slug, rows, None, text)
     J_ref = float(ref["cost"])
     rows["err"] = np.where(rows["failed"], np.nan, np.abs(rows["cost"] - J_ref) / max(1.0, abs(J_ref)))
     # Cases that are the reference's own stored problem (shared by several groups) are the reference too.
@@ -349,21 +387,30 @@ def _with_errors(label: str, slug: str, rows: pd.DataFrame) -> _Scenario:
     rows["costate_err"] = [
         np.nan if is_ref else _costate_error(tr, ref["traj"]) for tr, is_ref in zip(rows["traj"], rows["is_reference"])
     ]
-    return _Scenario(label, slug, rows, ref, text)
+    return ScenarioCases(label, slug, rows, ref, text)
 
 
-def _case_name(r: pd.Series) -> str:
+def case_name(r: pd.Series) -> str:
+    """A case as the text names it: its method and mesh label, and its mesh size where it has one."""
     label = str(r.get("label", r["method"]))
-    if _own_mesh(r["method"]) or not _finite(r["nodes"]):
+    if own_mesh(r["method"]) or not finite(r["nodes"]):
         return label
     if r.get("mesh") == "adaptive":
-        seg = f" in {int(r['segments'])} segments" if _finite(r["segments"]) else ""
+        seg = f" in {int(r['segments'])} segments" if finite(r["segments"]) else ""
         return f"{label} (final mesh {int(r['nodes'])} nodes{seg})"
-    seg = f" x {int(r['segments'])} segments" if _finite(r["segments"]) and r["segments"] > 1 else ""
+    seg = f" x {int(r['segments'])} segments" if finite(r["segments"]) and r["segments"] > 1 else ""
     return f"{label} at {int(r['nodes'])} nodes{seg}"
 
 
-def _why_not_verified(r: pd.Series) -> str:
+def point_label(r: pd.Series) -> str:
+    """A case's label beside its point in a figure: its method and mesh, and its node count where it sets one."""
+    label = str(r.get("label", r["method"]))
+    if own_mesh(r["method"]) or r.get("mesh") == "adaptive" or not finite(r["nodes"]):
+        return label
+    return f"{label} {int(r['nodes'])}"
+
+
+def why_not_verified(r: pd.Series) -> str:
     """The solver status for a case that did not converge, else what the check found."""
     error = str(r.get("error") or "").strip()
     if r["failed"]:

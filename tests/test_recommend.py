@@ -123,7 +123,7 @@ def test_steal_fraction_from_proc_stat(tmp_path):
 
 def test_timing_section_warns_on_steal_and_few_repeats(tmp_path):
     from reports import engineering
-    from reports.comparison_data import _Scenario
+    from reports.comparison_data import ScenarioCases
 
     rows = pd.DataFrame(
         {
@@ -140,7 +140,7 @@ def test_timing_section_warns_on_steal_and_few_repeats(tmp_path):
             "cpu_steal": [engineering.STEAL_WARN / 2, 2 * engineering.STEAL_WARN],
         }
     )
-    sc = _Scenario("T=0.5 s", "s", rows, None, "none")
+    sc = ScenarioCases("T=0.5 s", "s", rows, None, "none")
     sec = engineering.timing_section([sc], {"lgl": "C0", "lgr": "C1"}, {"lgl": "o", "lgr": "s"}, tmp_path)
     (steal,) = [w for w in sec.warnings if "CPU steal above" in w]
     assert "lgr h4 at 10 nodes x 4 segments (10.0 %)" in steal and "lgl p" not in steal
