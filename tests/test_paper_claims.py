@@ -11,8 +11,9 @@ import pytest
 
 import hopmodel
 from reports.paper import claims as C
-from reports.paper.data import _Study, _turns
+from reports.paper.data import turning_points
 from reports.paper.readings import Reading, full_readings, readings
+from reports.paper.study import Study
 from studies.records import Tables
 
 SEED = hopmodel.paper_scenario("seed")
@@ -60,7 +61,7 @@ def _study(groups: dict, trajs: dict | None = None, readings_=None):
         study=study,
         arrays=lambda cid: trajs[cid] if cid in trajs else None,
     )
-    return _Study(result)
+    return Study(result)
 
 
 def _verdict(judge, st, rd=MODEL):
@@ -322,10 +323,10 @@ def _variants(traj, u_max=15.0):
 
 def test_turning_points():
     s = np.sin(np.linspace(0.0, np.pi, 101)) * 50
-    assert [k for _, k in _turns(s)] == ["max"]
-    assert [k for _, k in _turns(-s)] == ["min"]
-    assert _turns(np.linspace(0, 10, 50)) == []
-    assert [k for _, k in _turns(np.sin(np.linspace(0, 3 * np.pi, 301)) * 50)] == ["max", "min", "max"]
+    assert [k for _, k in turning_points(s)] == ["max"]
+    assert [k for _, k in turning_points(-s)] == ["min"]
+    assert turning_points(np.linspace(0, 10, 50)) == []
+    assert [k for _, k in turning_points(np.sin(np.linspace(0, 3 * np.pi, 301)) * 50)] == ["max", "min", "max"]
 
 
 def test_rise_fall_and_ranges_under_both_angle_readings():
@@ -367,7 +368,7 @@ def test_seed_claim():
 
 
 def test_branch_changes_counted_where_known():
-    from reports.paper.data import _branch_text
+    from reports.paper.text import branch_text
 
     rows = pd.DataFrame(
         {
@@ -377,20 +378,20 @@ def test_branch_changes_counted_where_known():
     )
     # A point without the flag was not solved (screened or failed): counted so, never "unknown";
     # more than one optimum is said only where a point has it.
-    assert _branch_text(rows, "Figure 6") == (
+    assert branch_text(rows, "Figure 6") == (
         "Figure 6: 2 of 3 solved points changed branch (1 not solved); 2 "
         "points with more than one verified optimum (up to 3)."
     )
     one = rows.assign(distinct_optima=pd.array([1, 1, None, 1], dtype="Int64"))
-    assert "optim" not in _branch_text(one, "Figure 6")
+    assert "optim" not in branch_text(one, "Figure 6")
     # Rows with no branch at all (a window's, a bound's): nothing to say.
-    assert _branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7") == ""
+    assert branch_text(pd.DataFrame({"cost": [1.0]}), "Figure 7") == ""
     # The best-optimum pass's seeds, counted per kind (a point may be lowered by two).
     seeded = rows.assign(
         seed_checked=pd.array([True] * 4, dtype="boolean"),
         seed_improvements=[["seed-left", "seed-scaled"], [], ["seed-left"], []],
     )
-    assert _branch_text(seeded, "Figure 6").endswith(
+    assert branch_text(seeded, "Figure 6").endswith(
         "2 of 4 points were lowered (2 by the left neighbour's optimum, 0 by the right neighbour's optimum, "
         "1 by the time-scaled partner's optimum; a point can be lowered by more than one)."
     )

@@ -15,13 +15,15 @@ Every claim is judged under each reading of the paper's open conventions that af
 it (:mod:`.readings`: the sign of P0, the angles of Fig. 3, the control bound of the
 figures), as the study declares them in ``[readings.NAME]``.
 
-Layout: :mod:`.data` reads the rows and holds the shared analyses, :mod:`.readings`
-the readings, :mod:`.claims` the claims and their rules, :mod:`.figures` draws Figures
-2-9 with their tables, and :mod:`.sections` writes the text sections (claims table,
-feasibility, errata and findings), the claims files, and assembles the report.
+Layout: :mod:`.study` reads the rows and trajectories, :mod:`.text` writes values and
+states, :mod:`.data` holds the shared analyses, :mod:`.audit` the independent audit's
+rows, :mod:`.readings` the readings, :mod:`.claims` the claims and their rules,
+:mod:`.figures` draws Figures 2-9 with their tables, and :mod:`.sections` writes the
+text sections (claims table, feasibility, errata and findings), the claims files, and
+assembles the report.
 """
 
-from .data import audit_summary as reproducibility
+from .audit import audit_summary as reproducibility
 from .sections import sections
 
 __all__ = ["sections", "reproducibility"]

@@ -20,50 +20,43 @@ import hopmodel
 from studies.records import flag, is_true
 
 from .data import (
-    REPRODUCED,
-    NOT_REPRODUCED,
+    ANGLE_NAMES,
+    BODY_TOL_DEG,
+    LINEAR_R2,
     NOT_COMPARABLE,
     NOT_EVALUATED,
+    NOT_REPRODUCED,
     PAPER_ANKLE_DEG,
     PAPER_BODY_DEG,
-    BODY_TOL_DEG,
-    WIDTH_TOL,
-    SATURATION_TOL,
+    REPRODUCED,
     SATURATION_NODES,
-    STRIKE_WINDOW_S,
-    STRIKE_DEPTH_M,
-    LINEAR_R2,
+    SATURATION_TOL,
     SHARP_RATIO,
-    T_SPLIT_S,
     SHORTEST_PAPER_T_S,
-    P0_ZERO,
-    _Study,
-    _num,
-    _g,
-    _umax_text,
-    _state,
-    _cap_text,
-    _runs,
-    _fit_line,
-    _bound_summary,
-    _window_summary,
-    _window_text,
-    _variant,
-    _saturation,
-    _winding,
-    _straight_path_balance,
-    _series,
-    _seed_infeasibility,
-    _p0_window,
-    _fig5_points,
-    _rows,
-    _angles_deg,
-    _ranges,
-    _turns,
-    ANGLE_NAMES,
+    STRIKE_DEPTH_M,
+    STRIKE_WINDOW_S,
+    T_SPLIT_S,
     TURN_TOL_DEG,
+    WIDTH_TOL,
+    angle_ranges,
+    angles_deg,
+    bound_summary,
+    fig5_points,
+    finest_variant,
+    fit_line,
+    p0_window,
+    saturated_nodes,
+    seed_infeasibility,
+    series_by,
+    straight_path_balance,
+    turning_points,
+    window_summary,
+    window_text,
+    winding_text,
 )
 from .readings import Reading, readings, full_readings, project
+from .study import P0_ZERO, Study, group_rows, num
+from .text import cap_text, runs_text, seed_words, sig_digits, state_text, umax_text
 
 __all__ = ["CLAIMS", "evaluate", "summary", "VERDICTS"]
 
@@ -100,17 +93,6 @@ class Claim:
 
 
 # --------------------------------------------------------------------------- shared pieces
-
-
-def _deg(x) -> str:
-    return "[" + ", ".join(f"{v:g}" for v in np.round(np.degrees(x), 6)) + "]"
-
-
-def _seed_words(sc: hopmodel.Scenario) -> str:
-    return (
-        f"x0 = {_deg(sc.x0)} deg, xT = {_deg(sc.xT)} deg, T = {sc.T:g} s, P0 = {sc.P0:g} kg m^2/s, "
-        f"u_max = {_umax_text(sc.u_max)}"
-    )
 
 
 def _aggregate(items, where: str = "on") -> tuple[str, str, str]:
@@ -154,7 +136,7 @@ def _scope_runs(x, ok, unit: str = "s", name: str = "T") -> tuple[str, str]:
     return REPRODUCED, "for " + " and ".join(parts)
 
 
-def _stated_bound(st: _Study, rd: Reading) -> float:
+def _stated_bound(st: Study, rd: Reading) -> float:
     return rd.bound(st.stated().u_max)
 
 
@@ -168,39 +150,41 @@ def _same(a, b) -> bool:
 # --------------------------------------------------------------------------- 1: the seed
 
 
-def _judge_seed(st: _Study, rd: Reading):
-    seed, bound = _rows(st, "seed", rd), _bound_summary(st, rd)
-    window = _window_summary(_rows(st, "seed-window", rd))
+def _judge_seed(st: Study, rd: Reading):
+    seed, bound = group_rows(st, "seed", rd), bound_summary(st, rd)
+    window = window_summary(group_rows(st, "seed-window", rd))
     stated = st.stated()
     parts = [
-        f"{r['case']}: {_state(r)}"
-        + (f" (terminal error {_g(r.get('terminal_error'), 3)} rad)" if _state(r) != "verified" else "")
+        f"{r['case']}: {state_text(r)}"
+        + (f" (terminal error {sig_digits(r.get('terminal_error'), 3)} rad)" if state_text(r) != "verified" else "")
         for _, r in seed.iterrows()
     ]
     if bound is not None and bound["n"]:
         span = (
-            f"{_g(bound['min'], 5)} rad/s" if bound["n"] == 1 else f"{_g(bound['min'], 5)}-{_g(bound['max'], 5)} rad/s"
+            f"{sig_digits(bound['min'], 5)} rad/s"
+            if bound["n"] == 1
+            else f"{sig_digits(bound['min'], 5)}-{sig_digits(bound['max'], 5)} rad/s"
         )
         parts.append(
-            f"minimum bound {span} ({bound['n']} methods/meshes, spread {_g(100 * bound['spread_rel'], 2)} %, "
+            f"minimum bound {span} ({bound['n']} methods/meshes, spread {sig_digits(100 * bound['spread_rel'], 2)} %, "
             f"bracketed {bound['bracketed']}/{bound['n']})"
         )
-    if window is not None and len(_rows(st, "seed-window", rd)):
-        parts.append(_window_text(window))
-    f5 = _fig5_points(st, rd)
+    if window is not None and len(group_rows(st, "seed-window", rd)):
+        parts.append(window_text(window))
+    f5 = fig5_points(st, rd)
     at = f5[(f5["_P0"] - stated.P0).abs() <= P0_ZERO] if f5 is not None else None
     fig5_empty = at is not None and len(at) and not at["_ok"].iloc[0]
-    if window is None or not len(_rows(st, "seed-window", rd)):
+    if window is None or not len(group_rows(st, "seed-window", rd)):
         if at is not None and len(at):
             parts.append(
-                f"Fig. 5 window at the paper's P0 = {stated.P0:g} (model P0 = {_num(at['P0'].iloc[0]):g}): "
-                + ("none feasible" if fig5_empty else f"T from {_g(at['T_min'].iloc[0])} s")
+                f"Fig. 5 window at the paper's P0 = {stated.P0:g} (model P0 = {num(at['P0'].iloc[0]):g}): "
+                + ("none feasible" if fig5_empty else f"T from {sig_digits(at['T_min'].iloc[0])} s")
             )
     if rd.P0_sign != 1.0 and len(seed):
-        parts.insert(0, f"solved at the model's P0 = {_num(seed['P0'].iloc[0]):g}")
+        parts.insert(0, f"solved at the model's P0 = {num(seed['P0'].iloc[0]):g}")
     if not seed.empty and flag(seed["verified"]).any():
         verdict = REPRODUCED
-    elif seed.empty and not _seed_infeasibility(st, rd) and not fig5_empty:
+    elif seed.empty and not seed_infeasibility(st, rd) and not fig5_empty:
         verdict = NOT_EVALUATED
     else:
         verdict = NOT_REPRODUCED
@@ -210,11 +194,11 @@ def _judge_seed(st: _Study, rd: Reading):
 # --------------------------------------------------------------------------- 2-6: Figs. 2-4 on the variants
 
 
-def _over_variants(st: _Study, rd: Reading, test) -> tuple[str, str, str]:
+def _over_variants(st: Study, rd: Reading, test) -> tuple[str, str, str]:
     """Apply ``test(name, traj, sc) -> (ok or None, text)`` to each verified variant."""
     items = []
     for gid in st.variant_groups(rd):
-        ch = _variant(st, gid, rd)
+        ch = finest_variant(st, gid, rd)
         name = st.variant_name(gid)
         if ch is None:
             items.append((name, None, f"{name}: no verified row"))
@@ -230,7 +214,7 @@ def _judge_saturation(st, rd):
     def test(name, traj, sc):
         if not math.isfinite(sc.u_max):
             return None, "unbounded"
-        sat = _saturation(traj, sc.u_max)
+        sat = saturated_nodes(traj, sc.u_max)
         return (
             max(sat) >= SATURATION_NODES,
             f"hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])} nodes at {sc.u_max:g} rad/s",
@@ -245,7 +229,7 @@ def _width_text(r) -> str:
 
 def _judge_largest(st, rd):
     def test(name, traj, sc):
-        r = _ranges(traj, rd.absolute)
+        r = angle_ranges(traj, rd.absolute)
         w = [v[2] for v in r.values()]
         return w[2] > max(w[:2]), "widths " + _width_text(r)
 
@@ -256,7 +240,7 @@ def _judge_width(st, rd):
     width = PAPER_ANKLE_DEG[1] - PAPER_ANKLE_DEG[0]
 
     def test(name, traj, sc):
-        n, (lo, hi, w) = list(_ranges(traj, rd.absolute).items())[2]
+        n, (lo, hi, w) = list(angle_ranges(traj, rd.absolute).items())[2]
         return abs(w - width) <= WIDTH_TOL * width, f"{n} {lo:.1f} to {hi:.1f} deg (width {w:.1f})"
 
     return _over_variants(st, rd, test)
@@ -264,9 +248,9 @@ def _judge_width(st, rd):
 
 def _judge_rise_fall(st, rd):
     def test(name, traj, sc):
-        y = _angles_deg(traj, rd.absolute)[:, 2]
+        y = angles_deg(traj, rd.absolute)[:, 2]
         t = np.asarray(traj["t_dense"])
-        turns = _turns(y)
+        turns = turning_points(y)
         label = ANGLE_NAMES[rd.absolute][2]
         if not turns:
             return False, f"{label} monotone from {y[0]:.1f} to {y[-1]:.1f} deg"
@@ -281,7 +265,7 @@ def _judge_rise_fall(st, rd):
 
 def _judge_body(st, rd):
     def test(name, traj, sc):
-        lo, hi, w = _ranges(traj)["body th1"]
+        lo, hi, w = angle_ranges(traj)["body th1"]
         ok = abs(lo - PAPER_BODY_DEG[0]) <= BODY_TOL_DEG and abs(hi - PAPER_BODY_DEG[1]) <= BODY_TOL_DEG
         return ok, f"body {lo:.1f} to {hi:.1f} deg (width {w:.1f})"
 
@@ -294,11 +278,11 @@ def _judge_body(st, rd):
 def _fig5_usable(st, rd):
     """The fig5 rows at the paper's P0 >= 0 with a feasible, verified window, split by what
     their T_max is: (rows, feasible, capped, uncapped with a finite T_max, missing T_max)."""
-    rows = _fig5_points(st, rd)
+    rows = fig5_points(st, rd)
     if rows is None:
         return None
     ok = rows[rows["_ok"] & (rows["_P0"] >= -P0_ZERO)]
-    finite = ok["T_max"].map(lambda v: math.isfinite(_num(v)))
+    finite = ok["T_max"].map(lambda v: math.isfinite(num(v)))
     return rows, ok, ok[ok["_capped"]], ok[~ok["_capped"] & finite], ok[~ok["_capped"] & ~finite]
 
 
@@ -319,19 +303,19 @@ def _judge_fig5_falls(st, rd):
     empty = rows[~rows["_ok"] & (rows["_P0"] >= -P0_ZERO)]["_P0"]
     desc = []
     if len(capped):
-        desc.append(f"T_max ≥ {cap:g} s (cap) for P0 = {_runs(rows['_P0'], capped['_P0'])}")
+        desc.append(f"T_max ≥ {cap:g} s (cap) for P0 = {runs_text(rows['_P0'], capped['_P0'])}")
     if len(unc):
         desc.append(
-            f"uncapped T_max from {_g(unc['T_max'].iloc[0])} s at P0 = {unc['_P0'].iloc[0]:g} to "
-            f"{_g(unc['T_max'].iloc[-1])} s at P0 = {unc['_P0'].iloc[-1]:g}"
+            f"uncapped T_max from {sig_digits(unc['T_max'].iloc[0])} s at P0 = {unc['_P0'].iloc[0]:g} to "
+            f"{sig_digits(unc['T_max'].iloc[-1])} s at P0 = {unc['_P0'].iloc[-1]:g}"
         )
     if len(missing):
-        desc.append(f"no verified T_max at P0 = {_runs(rows['_P0'], missing['_P0'])}")
+        desc.append(f"no verified T_max at P0 = {runs_text(rows['_P0'], missing['_P0'])}")
     if len(empty):
-        desc.append(f"no feasible flight at P0 = {_runs(rows['_P0'], empty)}")
+        desc.append(f"no feasible flight at P0 = {runs_text(rows['_P0'], empty)}")
     value = (
         "; ".join(desc)
-        + f" (the paper's P0 ≥ 0, u_max = {_umax_text(rows['u_max'].iloc[0])}); "
+        + f" (the paper's P0 ≥ 0, u_max = {umax_text(rows['u_max'].iloc[0])}); "
         + _usable_text(ok, capped, unc, missing)
     )
     # A capped T_max is only a lower bound (claim 8's rule): it is no value to compare,
@@ -361,23 +345,23 @@ def _judge_fig5_exp(st, rd):
     low_unc = unc[unc["_P0"] <= 0.01 + P0_ZERO]
     info = ""
     if len(unc) >= 3:
-        b, _, r2fit = _fit_line(unc["_P0"], np.log(unc["T_max"].astype(float)))
+        b, _, r2fit = fit_line(unc["_P0"], np.log(unc["T_max"].astype(float)))
         info = (
             f"; for reference, on the {len(unc)} uncapped points an exponential T_max ~ exp({b:.3g} P0) fits "
             f"with R² = {r2fit:.3f}"
         )
     if low["_capped"].any():
         return (
-            f"T_max ≥ {cap:g} s (cap) at P0 = {_runs(rows['_P0'], low[low['_capped']]['_P0'])}: the longest "
+            f"T_max ≥ {cap:g} s (cap) at P0 = {runs_text(rows['_P0'], low[low['_capped']]['_P0'])}: the longest "
             "flight is not bounded below the cap, so there is no curve to fit (the model has no joint limits); "
             + _usable_text(ok, capped, unc, missing)
-            + _winding(st)
+            + winding_text(st)
             + info,
             NOT_COMPARABLE,
             "",
         )
     if len(low_unc) >= 3:
-        b, _, r2fit = _fit_line(low_unc["_P0"], np.log(low_unc["T_max"].astype(float)))
+        b, _, r2fit = fit_line(low_unc["_P0"], np.log(low_unc["T_max"].astype(float)))
         return (
             f"log-linear fit on {len(low_unc)} points: slope {b:.3g} per kg m^2/s, R² = {r2fit:.3f}",
             REPRODUCED if (r2fit >= 0.9 and b < 0) else NOT_REPRODUCED,
@@ -395,10 +379,10 @@ def _judge_fig5_exp(st, rd):
 # --------------------------------------------------------------------------- 9, 12: flight time at P0 = 0
 
 
-def _fig7_series(st: _Study, u: float):
+def _fig7_series(st: Study, u: float):
     """The fig7 series at bound ``u`` (rad/s), or None."""
-    for vals, g in _series(st.group("fig7"), "T", ["u_max"]):
-        if _same(_num(vals[0]), u):
+    for vals, g in series_by(st.group("fig7"), "T", ["u_max"]):
+        if _same(num(vals[0]), u):
             return g
     return None
 
@@ -406,7 +390,7 @@ def _fig7_series(st: _Study, u: float):
 def _judge_arbitrary(st, rd):
     u = _stated_bound(st, rd)
     g = _fig7_series(st, u)
-    w = _p0_window(st)
+    w = p0_window(st)
     items = []
     if g is not None:
         v = g[g["_state"] == "verified"]
@@ -414,25 +398,25 @@ def _judge_arbitrary(st, rd):
             (
                 "fig7",
                 len(v) == len(g),
-                f"fig7 at u_max = {_umax_text(u)}: {len(v)} of {len(g)} flight times "
+                f"fig7 at u_max = {umax_text(u)}: {len(v)} of {len(g)} flight times "
                 "verified" + (f" (T from {v['_x'].min():g} to {v['_x'].max():g} s)" if len(v) else ""),
             )
         )
-    if w is not None and _same(_num(w["u_max"]), u):
+    if w is not None and _same(num(w["u_max"]), u):
         if is_true(w.get("feasible")):
             shortest = g["_x"].min() if g is not None else SHORTEST_PAPER_T_S
             items.append(
                 (
                     "window",
-                    _num(w["T_min"]) <= shortest + 1e-12 and is_true(w.get("T_max_capped")),
-                    f"window at P0 = 0: {_g(w['T_min'])} s to "
-                    + _cap_text(w.get("T_max"), w.get("T_max_capped"), w.get("window_T_cap")),
+                    num(w["T_min"]) <= shortest + 1e-12 and is_true(w.get("T_max_capped")),
+                    f"window at P0 = 0: {sig_digits(w['T_min'])} s to "
+                    + cap_text(w.get("T_max"), w.get("T_max_capped"), w.get("window_T_cap")),
                 )
             )
         else:
-            items.append(("window", False, f"no feasible flight time at P0 = 0, u_max = {_umax_text(u)}"))
+            items.append(("window", False, f"no feasible flight time at P0 = 0, u_max = {umax_text(u)}"))
     if not items:
-        return f"no fig7 series or window at u_max = {_umax_text(u)}", NOT_EVALUATED, ""
+        return f"no fig7 series or window at u_max = {umax_text(u)}", NOT_EVALUATED, ""
     value = "; ".join(t for _, _, t in items)
     return value, REPRODUCED if all(ok for _, ok, _ in items) else NOT_REPRODUCED, ""
 
@@ -441,16 +425,16 @@ def _judge_fig7(st, rd):
     u = _stated_bound(st, rd)
     g = _fig7_series(st, u)
     if g is None:
-        return f"no fig7 series at u_max = {_umax_text(u)}", NOT_EVALUATED, ""
+        return f"no fig7 series at u_max = {umax_text(u)}", NOT_EVALUATED, ""
     v = g[g["_state"] == "verified"]
     if len(v) < 2:
-        return f"u_max = {_umax_text(u)}: {len(v)} verified point(s)", NOT_EVALUATED, ""
+        return f"u_max = {umax_text(u)}: {len(v)} verified point(s)", NOT_EVALUATED, ""
     T, J = v["_x"].to_numpy(), v["cost"].astype(float).to_numpy()
     falling = bool(np.all(np.diff(J) <= 1e-9 * J[:-1]))
     slopes_ok, slopes = _slope_signs(v["dJ_dT"], -1, "dJ/dT")
     mono = falling and slopes_ok  # the sweep and the optima's own derivatives agree
     p = (
-        f"u_max = {_umax_text(u)}: {len(v)} of {len(g)} verified, J {J[0]:.4g} at {T[0]:g} s to {J[-1]:.4g} "
+        f"u_max = {umax_text(u)}: {len(v)} of {len(g)} verified, J {J[0]:.4g} at {T[0]:g} s to {J[-1]:.4g} "
         f"rad^2/s at {T[-1]:g} s, " + ("monotone" if falling else "not monotone") + slopes
     )
     if math.isinf(u):
@@ -487,12 +471,12 @@ def _slope_signs(derivatives, sign: int, name: str) -> tuple[bool, str]:
 # --------------------------------------------------------------------------- 10-11: Fig. 6
 
 
-def _fig6_reading(st: _Study, rd: Reading):
+def _fig6_reading(st: Study, rd: Reading):
     """The fig6 series at the reading's bound, with ``_x`` the paper's P0: [(T, frame)]."""
     u = _stated_bound(st, rd)
     out = []
-    for vals, g in _series(st.group("fig6"), "P0", ["T", "u_max"]):
-        if _same(_num(vals[1]), u):
+    for vals, g in series_by(st.group("fig6"), "P0", ["T", "u_max"]):
+        if _same(num(vals[1]), u):
             g = g.copy()
             g["_x"] = g["_x"].map(lambda p: 0.0 if abs(p) < P0_ZERO else rd.paper_P0(p))
             out.append((vals[0], g.sort_values("_x")))
@@ -502,7 +486,7 @@ def _fig6_reading(st: _Study, rd: Reading):
 def _judge_fig6_line(st, rd):
     series = _fig6_reading(st, rd)
     if not series:
-        return f"no fig6 series at u_max = {_umax_text(_stated_bound(st, rd))}", NOT_EVALUATED, ""
+        return f"no fig6 series at u_max = {umax_text(_stated_bound(st, rd))}", NOT_EVALUATED, ""
     items = []
     for T, g in series:
         v = g[g["_state"] == "verified"]
@@ -511,7 +495,7 @@ def _judge_fig6_line(st, rd):
         if len(pos) < 3:
             items.append((label, None, f"{label}: {len(pos)} verified point(s) at P0 ≥ 0, too few"))
             continue
-        b, _, r2fit = _fit_line(pos["_x"], pos["cost"].astype(float))
+        b, _, r2fit = fit_line(pos["_x"], pos["cost"].astype(float))
         mono = bool(np.all(np.diff(pos["cost"].astype(float)) >= 0))
         low = pos.loc[pos["cost"].astype(float).idxmin(), "_x"]
         slopes_ok, slopes = _slope_signs(pos["dJ_dP0"].map(rd.paper_P0), +1, "dJ/dP0")
@@ -531,7 +515,7 @@ def _judge_fig6_line(st, rd):
 def _judge_fig6_zero(st, rd):
     series = _fig6_reading(st, rd)
     if not series:
-        return f"no fig6 series at u_max = {_umax_text(_stated_bound(st, rd))}", NOT_EVALUATED, ""
+        return f"no fig6 series at u_max = {umax_text(_stated_bound(st, rd))}", NOT_EVALUATED, ""
     items = []
     for T, g in series:
         v = g[(g["_state"] == "verified") & (g["_x"] >= -P0_ZERO)]
@@ -551,12 +535,12 @@ def _judge_fig6_zero(st, rd):
             (
                 label,
                 abs(best["_x"]) <= P0_ZERO,
-                f"{label}: min J = {_num(best['cost']):.4g} rad^2/s at P0 = {best['_x']:g} "
+                f"{label}: min J = {num(best['cost']):.4g} rad^2/s at P0 = {best['_x']:g} "
                 f"(P0 T = {best['_x'] * T:.3g} kg m^2)",
             )
         )
     value, verdict, scope = _aggregate(items)
-    react, p0t = _straight_path_balance(st.stated())
+    react, p0t = straight_path_balance(st.stated())
     value += (
         f"; the straight joint path turns the body by {react:.1f} deg at P0 = 0, a model drift "
         f"P0 T = {p0t:.3g} kg m^2 cancels it (closed form from D(x))"
@@ -567,48 +551,48 @@ def _judge_fig6_zero(st, rd):
 # --------------------------------------------------------------------------- 13-15: Figs. 8-9, ballistics
 
 
-def _short_case(st: _Study, u: float):
+def _short_case(st: Study, u: float):
     """The T = 0.1 s, P0 = 0 case without clearance at bound ``u``: from fig8, else fig7."""
     for gid in ("fig8", "fig7"):
         rows = st.group(gid)
         if rows.empty:
             continue
         hit = rows[
-            np.isclose(rows["T"].map(_num), SHORTEST_PAPER_T_S)
+            np.isclose(rows["T"].map(num), SHORTEST_PAPER_T_S)
             & ~flag(rows["toe_clearance"])
-            & rows["u_max"].map(lambda x: _same(_num(x), u))
-            & (rows["P0"].map(_num).abs() <= P0_ZERO)
+            & rows["u_max"].map(lambda x: _same(num(x), u))
+            & (rows["P0"].map(num).abs() <= P0_ZERO)
         ]
         if len(hit):
             return hit.iloc[0]
     return None
 
 
-def _strike(st: _Study, rd: Reading):
+def _strike(st: Study, rd: Reading):
     """(value, verdict, scope) of the toe strike at T = 0.1 s under reading ``rd``."""
     u = _stated_bound(st, rd)
     r = _short_case(st, u)
     if r is None:
-        return f"no T = {SHORTEST_PAPER_T_S:g} s case at P0 = 0, u_max = {_umax_text(u)}", NOT_EVALUATED, ""
-    state = _state(r)
+        return f"no T = {SHORTEST_PAPER_T_S:g} s case at P0 = 0, u_max = {umax_text(u)}", NOT_EVALUATED, ""
+    state = state_text(r)
     if state != "verified":
         if "infeasible" in state.lower():
-            w = _p0_window(st)
+            w = p0_window(st)
             extra = (
-                f"; the window at P0 = 0 starts at {_g(w['T_min'])} s"
-                if w is not None and _same(_num(w["u_max"]), u) and is_true(w.get("feasible"))
+                f"; the window at P0 = 0 starts at {sig_digits(w['T_min'])} s"
+                if w is not None and _same(num(w["u_max"]), u) and is_true(w.get("feasible"))
                 else ""
             )
-            return f"{r['case']}: {state}: no such flight at u_max = {_umax_text(u)}{extra}", NOT_REPRODUCED, ""
+            return f"{r['case']}: {state}: no such flight at u_max = {umax_text(u)}{extra}", NOT_REPRODUCED, ""
         return f"{r['case']}: {state}, so not counted", NOT_EVALUATED, ""
     traj = st.trajectory(r["case"])
     t, h = np.asarray(traj["t_dense"]), np.asarray(traj["toe_dense"])
     inner = (t > 0) & (t <= STRIKE_WINDOW_S)
     below = np.nonzero((h < -STRIKE_DEPTH_M) & (t > 0) & (t < t[-1]))[0]
     value = (
-        f"u_max = {_umax_text(u)}: min toe height over (0, {STRIKE_WINDOW_S:g}] s = {1000 * h[inner].min():.2f} "
+        f"u_max = {umax_text(u)}: min toe height over (0, {STRIKE_WINDOW_S:g}] s = {1000 * h[inner].min():.2f} "
         f"mm, h({STRIKE_WINDOW_S:g} s) = {1000 * np.interp(STRIKE_WINDOW_S, t, h):.1f} mm; lowest inside the "
-        f"whole flight {1000 * _num(r.get('toe_min_m')):.2f} mm"
+        f"whole flight {1000 * num(r.get('toe_min_m')):.2f} mm"
     )
     if len(below):
         value += f"; first below ground at t = {t[below[0]]:.4f} s"
@@ -616,9 +600,9 @@ def _strike(st: _Study, rd: Reading):
     return value, REPRODUCED if strikes else NOT_REPRODUCED, ""
 
 
-def _ballistic_grid(st: _Study):
+def _ballistic_grid(st: Study):
     """The dense T grid (s) over the studied flight times (fig8, else fig7), or None."""
-    Ts = [_num(t) for gid in ("fig8", "fig7") for t in st.group(gid).get("T", [])]
+    Ts = [num(t) for gid in ("fig8", "fig7") for t in st.group(gid).get("T", [])]
     Ts = [t for t in Ts if math.isfinite(t)]
     if len(Ts) < 2:
         return None
@@ -686,7 +670,7 @@ _VAR = ()
 CLAIMS = (
     Claim(
         1,
-        lambda st: f"The seed ({_seed_words(st.stated())}) reaches the goal within T (Sec. 4, Figs. 2-4).",
+        lambda st: f"The seed ({seed_words(st.stated())}) reaches the goal within T (Sec. 4, Figs. 2-4).",
         lambda st: (
             "reproduced if a method's solution of the seed verifies (independent re-integration); not "
             "reproduced if none does, or if no flight of its T exists (the minimum control bound and the "
@@ -895,7 +879,7 @@ CLAIMS = (
 )
 
 
-def evaluate(st: _Study) -> list[dict]:
+def evaluate(st: Study) -> list[dict]:
     """Every claim under every reading of the conventions that affect it.
 
     Returns
@@ -926,7 +910,7 @@ def evaluate(st: _Study) -> list[dict]:
     return out
 
 
-def summary(st: _Study, rows: list[dict]) -> list[dict]:
+def summary(st: Study, rows: list[dict]) -> list[dict]:
     """Per full reading (every declared convention fixed): the count of each verdict over
     the claims, each claim judged under that reading's projection on what affects it."""
     by = {(r["id"], r["reading"]): r for r in rows}

@@ -17,31 +17,30 @@ from .original import paper_box
 from ..figures import STYLE, from_cache, joint_angle_axes, joint_rate_axes, posture_animation, stick_figure_axes
 from .data import (
     PAPER_BODY_DEG,
+    SHORTEST_PAPER_T_S,
     STRIKE_WINDOW_S,
     T_SPLIT_S,
-    SHORTEST_PAPER_T_S,
-    P0_ZERO,
-    _Study,
-    _branch_text,
-    _num,
-    _p0,
-    _g,
-    _seven,
-    _min_by,
-    _switches_text,
-    _umax_text,
-    _state,
-    _row_class,
-    _cap_text,
-    _missing,
-    _fit_line,
-    _variant,
-    _ranges,
-    _saturation,
-    _series,
-    _fig6_series,
-    _p0_window,
-    _fig8_rows,
+    angle_ranges,
+    fig6_series,
+    fig8_rows,
+    finest_variant,
+    fit_line,
+    p0_window,
+    saturated_nodes,
+    series_by,
+)
+from .study import P0_ZERO, Study, num, p0_value
+from .text import (
+    branch_text,
+    cap_text,
+    min_by,
+    missing_text,
+    row_class,
+    seven_digits,
+    sig_digits,
+    state_text,
+    switches_text,
+    umax_text,
 )
 
 # pyplot after ..figures, which selects the file-only backend first.
@@ -76,18 +75,18 @@ def _save(fig, path: Path, legend=None, bottom: float = 0.0) -> Path:
     return path
 
 
-def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section) -> None:
-    chosen = _variant(st, gid)
+def _variant_figure(st: Study, gid: str, name: str, figdir: Path, sec: Section) -> None:
+    chosen = finest_variant(st, gid)
     rows = st.group(gid)
     if rows.empty:
-        sec.paragraphs.append(_missing(gid, f"the variant {name}"))
+        sec.paragraphs.append(missing_text(gid, f"the variant {name}"))
         return
     if chosen is None:
         sec.paragraphs.append(f"{name}: no row of group {gid} verified, so no trajectory is drawn as if solved.")
         return
     row, traj, sc = chosen
     T = float(traj["t_dense"][-1])
-    r, ra = _ranges(traj), _ranges(traj, absolute=True)
+    r, ra = angle_ranges(traj), angle_ranges(traj, absolute=True)
     with plt.rc_context(STYLE):
         fig = plt.figure(figsize=(11, 4.6))
         gs = fig.add_gridspec(2, 2, width_ratios=[1.0, 1.25])
@@ -106,8 +105,8 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
         stick_figure_axes(ax_s, sc, traj["t_dense"], traj["x_dense"], T)
         ax_s.set_title("posture over the flight (Fig. 2 analogue)")
         fig.suptitle(
-            f"{name} ({row['case']}): T = {T:g} s, P0 = {_p0(row['P0']):g} kg m$^2$/s, "
-            f"u_max = {_umax_text(sc.u_max)}, J = {_num(row['cost']):.5g} rad$^2$/s, verified"
+            f"{name} ({row['case']}): T = {T:g} s, P0 = {p0_value(row['P0']):g} kg m$^2$/s, "
+            f"u_max = {umax_text(sc.u_max)}, J = {num(row['cost']):.5g} rad$^2$/s, verified"
         )
         path = _save(fig, figdir / f"fig-{name}.png")
     sec.figures.append(
@@ -115,30 +114,30 @@ def _variant_figure(st: _Study, gid: str, name: str, figdir: Path, sec: Section)
             path,
             f"{name}: joint angles (deg; docs/model.md's convention), joint rates with the "
             "bounds "
-            f"+-{_umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
+            f"+-{umax_text(sc.u_max)} (dashed), and postures every T/8 with the ballistic "
             f"centre-of-mass path, the toe path and the ground; from the stored {row['case']} "
             "solution (dots: nodes). Shaded: the paper's body range.",
             f"fig-{name}",
             original="" if sec.figures else paper_box("2-4"),
         )
     )
-    sat = _saturation(traj, sc.u_max) if math.isfinite(sc.u_max) else [0, 0]
+    sat = saturated_nodes(traj, sc.u_max) if math.isfinite(sc.u_max) else [0, 0]
 
     def ranges(rr):
         return ", ".join(f"{n} {v[0]:.1f} to {v[1]:.1f} deg (width {v[2]:.1f})" for n, v in rr.items())
 
     sec.paragraphs.append(
-        f"{name}, from {row['case']} ({len(traj['t'])} nodes, J = {_num(row['cost']):.6g} rad^2/s): {ranges(r)}; "
+        f"{name}, from {row['case']} ({len(traj['t'])} nodes, J = {num(row['cost']):.6g} rad^2/s): {ranges(r)}; "
         f"in absolute link angles {ranges({k: v for k, v in ra.items() if 'th1' not in k})}. Nodes at the bound: "
         f"hip {sat[0]}, ankle {sat[1]} of {len(traj['t'])}. Lowest toe height inside the flight "
-        f"{1000 * _num(row.get('toe_min_m')):.2f} mm."
+        f"{1000 * num(row.get('toe_min_m')):.2f} mm."
     )
     gif = figdir / f"{name}.gif"
     posture_animation(sc, traj["t_dense"], traj["x_dense"], T, gif, frames=40, title=name)
     sec.links.append((f"Animation of the posture over the flight: {name} (GIF)", f"{figdir.name}/{gif.name}"))
 
 
-def _posture_section(st: _Study, figdir: Path) -> Section:
+def _posture_section(st: Study, figdir: Path) -> Section:
     sec = Section("figures-2-4", "Figures 2-4: posture, joint angles and controls of the nearest feasible variants")
     gids = st.variant_groups()
     sec.paragraphs.append(
@@ -155,21 +154,21 @@ def _posture_section(st: _Study, figdir: Path) -> Section:
     return sec
 
 
-def _fig5_section(st: _Study, figdir: Path) -> Section:
+def _fig5_section(st: Study, figdir: Path) -> Section:
     sec = Section("figure-5", "Figure 5: feasible flight-time window against P0")
     rows = st.group("fig5")
     if rows.empty:
-        sec.paragraphs.append(_missing("fig5", "flight-time window against P0"))
+        sec.paragraphs.append(missing_text("fig5", "flight-time window against P0"))
         return sec
     rows = rows.copy()
-    rows["_P0"] = rows["P0"].map(_p0)
+    rows["_P0"] = rows["P0"].map(p0_value)
     # A case that raised has no window columns at all.
     rows = rows.sort_values("_P0")
     ok = flag(rows["feasible"]) & flag(rows["verified"])
     capped = flag(rows["T_max_capped"])
     cap = rows["window_T_cap"].max()
     cap = 10.0 if math.isnan(cap) else cap
-    u = _num(rows["u_max"].iloc[0])
+    u = num(rows["u_max"].iloc[0])
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(8, 4.2))
         f = rows[ok]
@@ -223,14 +222,14 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         _plain_log(ax.yaxis)
         ax.set_xlabel("P0 (kg m$^2$/s)")
         ax.set_ylabel("flight time T (s)")
-        ax.set_title(f"Feasible flight times at u_max = {_umax_text(u)} (Fig. 5 analogue)")
+        ax.set_title(f"Feasible flight times at u_max = {umax_text(u)} (Fig. 5 analogue)")
         ax.legend(loc="upper right")
         path = _save(fig, figdir / "fig-5-window.png")
     sec.figures.append(
         Figure(
             path,
             "Shortest and longest feasible flight time against the take-off angular momentum "
-            f"P0 at u_max = {_umax_text(u)} (log time axis). Triangles with arrows: the "
+            f"P0 at u_max = {umax_text(u)} (log time axis). Triangles with arrows: the "
             f"longest flight reached the {cap:g} s search cap (at least that long). Red x on "
             "the axis: no feasible flight time found (infeasible).",
             "fig-5-window",
@@ -239,15 +238,15 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
     )
     # Three blocks side by side: a P0 a line, read down each block (the solver statuses
     # of each case are in NAME_cases.csv).
-    by = _min_by(rows)
+    by = min_by(rows)
     exact = ok & (by == "min. time")
     df = pd.DataFrame(
         {
             "P0 (kg m^2/s)": rows["_P0"],
-            "T_min (s)": [_seven(v) if o else "–" for v, o in zip(rows["T_min"], ok)],
+            "T_min (s)": [seven_digits(v) if o else "–" for v, o in zip(rows["T_min"], ok)],
             "by": by.where(ok, ""),
             "T_max": [
-                _cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
+                cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
             ],
             "window": ["feasible" if o else _window_state(r) for o, (_, r) in zip(ok, rows.iterrows())],
         }
@@ -272,8 +271,8 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
                 pd.DataFrame(
                     {
                         "P0 (kg m^2/s)": sw["_P0"],
-                        "T_min (s)": [_seven(v) for v in sw["T_min"]],
-                        "switches (s)": [_switches_text(v) for v in sw["window_min_switch_times"]],
+                        "T_min (s)": [seven_digits(v) for v in sw["T_min"]],
+                        "switches (s)": [switches_text(v) for v in sw["window_min_switch_times"]],
                     }
                 ),
                 caption="The control switches of each verified minimum-time flight (where the NLP put the free knots)",
@@ -287,7 +286,7 @@ def _fig5_section(st: _Study, figdir: Path) -> Section:
         "joints (whole turns of the hip) whose geometric phase cancels the body's drift P0/D1; where that works "
         "the longest flight is unbounded and only the cap is reported."
     )
-    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 5")] if t]
+    sec.paragraphs += [t for t in [branch_text(rows, "Figure 5")] if t]
     return sec
 
 
@@ -306,7 +305,7 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
         for _, r in rest.iterrows():
             # The first clause says why (the rest repeats it for the other checks).
             reason = str(r.get("window_min_exact") or "the exact solve did not run").split(";")[0]
-            why.setdefault(reason, []).append(_g(r["_P0"]))
+            why.setdefault(reason, []).append(sig_digits(r["_P0"]))
         text += (
             " At the others the exact solve did not verify, and T_min is the verified energy-optimal flight "
             "just above the shortest unverified minimum time (an upper bound): "
@@ -319,14 +318,14 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
 def _window_state(r) -> str:
     """A window case that is not feasible: "empty" when the search found no feasible
     flight time, else its state (a timeout, an error)."""
-    state = _state(r)
+    state = state_text(r)
     return "empty" if state == NO_FLIGHT_TIME else state
 
 
 def _series_style(u_max) -> dict:
     """Bounded series as large squares drawn first, unbounded as small circles on top, so
     coinciding points (an inactive bound) stay visible."""
-    if math.isfinite(_num(u_max)):
+    if math.isfinite(num(u_max)):
         return {"colour": "tab:blue", "marker": "s", "ms": 6.5, "z": 2, "lane": 0.03}
     return {"colour": "tab:orange", "marker": "o", "ms": 3.5, "z": 3, "lane": 0.08}
 
@@ -403,10 +402,10 @@ def _cost_axes(ax, series, u_maxes):
 def _cost_legend(u_maxes, extra=()) -> list:
     """Legend handles: a line per series, and what the marker fills mean."""
     handles = []
-    for u in sorted(set(u_maxes), key=_num):
+    for u in sorted(set(u_maxes), key=num):
         s = _series_style(u)
         handles.append(
-            Line2D([], [], color=s["colour"], marker=s["marker"], ms=s["ms"], label=f"u_max = {_umax_text(u)}")
+            Line2D([], [], color=s["colour"], marker=s["marker"], ms=s["ms"], label=f"u_max = {umax_text(u)}")
         )
     handles += [
         Line2D([], [], ls="", marker="o", color="k", ms=5, label="filled: verified"),
@@ -418,14 +417,14 @@ def _cost_legend(u_maxes, extra=()) -> list:
     return handles
 
 
-def _fig6_section(st: _Study, figdir: Path) -> Section:
+def _fig6_section(st: Study, figdir: Path) -> Section:
     sec = Section("figure-6", "Figure 6: performance index J against P0")
-    series = _fig6_series(st)
+    series = fig6_series(st)
     if not series:
-        sec.paragraphs.append(_missing("fig6", "J against P0"))
+        sec.paragraphs.append(missing_text("fig6", "J against P0"))
         return sec
     Ts = sorted({vals[0] for vals, _ in series})
-    p0 = st.group("fig6")["P0"].map(_p0)
+    p0 = st.group("fig6")["P0"].map(p0_value)
     sec.paragraphs.append(
         f"P0 swept from {p0.min():g} to {p0.max():g} kg m^2/s ({p0.nunique()} values) at T = "
         + ", ".join(f"{T:g}" for T in Ts)
@@ -457,26 +456,26 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
     for vals, g in series:
         v = g[g["_state"] == "verified"]
         pos = v[v["_x"] >= -P0_ZERO]
-        fit = _fit_line(pos["_x"], pos["cost"].astype(float)) if len(pos) >= 3 else (math.nan,) * 3
+        fit = fit_line(pos["_x"], pos["cost"].astype(float)) if len(pos) >= 3 else (math.nan,) * 3
         best = v.loc[v["cost"].astype(float).idxmin()] if len(v) else None
         table.append(
             {
                 "T (s)": vals[0],
-                "u_max": _umax_text(vals[1]),
+                "u_max": umax_text(vals[1]),
                 "cases": len(g),
                 "verified": len(v),
                 "converged, not verified": int(g["_state"].str.startswith("converged").sum()),
                 "infeasible / failed": int(len(g) - len(v) - g["_state"].str.startswith("converged").sum()),
                 "of which screened by s*": int((g["_state"] == SCREENED_STATUS).sum()),
-                "min verified J (rad^2/s)": _num(best["cost"]) if best is not None else math.nan,
+                "min verified J (rad^2/s)": num(best["cost"]) if best is not None else math.nan,
                 "at P0 (kg m^2/s)": best["_x"] if best is not None else math.nan,
                 "line slope on P0 ≥ 0 (rad^2 s^-1 per kg m^2/s)": fit[0],
                 "R² of the line": fit[2],
                 # The optimum's own derivatives (methods.sensitivity), beside the sweep's line.
                 "dJ/dP0 on P0 ≥ 0, least": pos["dJ_dP0"].astype(float).min() if len(pos) else math.nan,
                 "dJ/dP0 on P0 ≥ 0, greatest": pos["dJ_dP0"].astype(float).max() if len(pos) else math.nan,
-                "dJ/dP0 at min J": _num(best["dJ_dP0"]) if best is not None else math.nan,
-                "dJ/dT at min J (rad^2/s^2)": _num(best["dJ_dT"]) if best is not None else math.nan,
+                "dJ/dP0 at min J": num(best["dJ_dP0"]) if best is not None else math.nan,
+                "dJ/dT at min J (rad^2/s^2)": num(best["dJ_dT"]) if best is not None else math.nan,
             }
         )
     # One column a series, one row a quantity: a few series of many quantities.
@@ -488,23 +487,23 @@ def _fig6_section(st: _Study, figdir: Path) -> Section:
         "Only verified points count. The series are swept by continuation (each case started from its solved "
         "neighbour) without multistart, so a jump between neighbouring points can be a switch between local optima."
     )
-    sec.paragraphs += [t for t in [_branch_text(st.group("fig6"), "Figure 6")] if t]
+    sec.paragraphs += [t for t in [branch_text(st.group("fig6"), "Figure 6")] if t]
     return sec
 
 
-def _fig7_section(st: _Study, figdir: Path) -> Section:
+def _fig7_section(st: Study, figdir: Path) -> Section:
     sec = Section("figure-7", "Figure 7: performance index J against the flight time at P0 = 0")
     rows = st.group("fig7")
     if rows.empty:
-        sec.paragraphs.append(_missing("fig7", "J against T at P0 = 0"))
+        sec.paragraphs.append(missing_text("fig7", "J against T at P0 = 0"))
         return sec
-    series = _series(rows, "T", ["u_max"])
-    w = _p0_window(st)
+    series = series_by(rows, "T", ["u_max"])
+    w = p0_window(st)
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(9, 5.0))
         _cost_axes(ax, series, [v[0] for v, _ in series])
         extra = [Line2D([], [], color="0.6", ls=":", lw=0.8, label=f"T = {T_SPLIT_S:g} s")]
-        unb = [g for v, g in series if math.isinf(_num(v[0]))]
+        unb = [g for v, g in series if math.isinf(num(v[0]))]
         if unb:
             v = unb[0][unb[0]["_state"] == "verified"]
             if len(v):
@@ -513,12 +512,12 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
                 extra += ax.plot(
                     tt, c / tt, "--", color="0.3", lw=0.8, zorder=1, label=f"J = {c:.4g} rad$^2$ / T (time scaling)"
                 )
-        if w is not None and not math.isnan(_num(w.get("T_min"))):
+        if w is not None and not math.isnan(num(w.get("T_min"))):
             ax.axvline(float(w["T_min"]), color="tab:blue", ls="--", lw=0.8)
             ax.text(
                 float(w["T_min"]),
                 0.97,
-                f" shortest feasible T at\n u_max = {_umax_text(w['u_max'])}: {_num(w['T_min']):.3g} s (Fig. 5)",
+                f" shortest feasible T at\n u_max = {umax_text(w['u_max'])}: {num(w['T_min']):.3g} s (Fig. 5)",
                 va="top",
                 fontsize=7,
                 color="tab:blue",
@@ -544,19 +543,19 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
     # One row a flight time, one column a bound: half the rows of one a case.
     cells: dict[float, dict] = {}
     for _, r in rows.iterrows():
-        cells.setdefault(_num(r["T"]), {})[f"u_max = {_umax_text(r['u_max'])}"] = (
-            f"{_num(r['cost']):.6g}" + _slopes(r) if is_true(r["verified"]) else _state(r)
+        cells.setdefault(num(r["T"]), {})[f"u_max = {umax_text(r['u_max'])}"] = (
+            f"{num(r['cost']):.6g}" + _slopes(r) if is_true(r["verified"]) else state_text(r)
         )
     df = pd.DataFrame([{"T (s)": T, **cells[T]} for T in sorted(cells)])
     all_verified = {
-        T: all(_state(r) == "verified" for _, r in rows[rows["T"].map(_num) == T].iterrows()) for T in cells
+        T: all(state_text(r) == "verified" for _, r in rows[rows["T"].map(num) == T].iterrows()) for T in cells
     }
     for vals, g in series:
         v = g[g["_state"] == "verified"]
-        text = f"u_max = {_umax_text(vals[0])}: {len(v)} of {len(g)} flight times verified"
+        text = f"u_max = {umax_text(vals[0])}: {len(v)} of {len(g)} flight times verified"
         if len(v):
             text += f", from T = {v['_x'].min():g} s"
-            if math.isinf(_num(vals[0])):
+            if math.isinf(num(vals[0])):
                 jt = v["cost"].astype(float) * v["_x"]
                 text += (
                     f"; J T = {jt.median():.5g} rad^2 on all of them "
@@ -564,9 +563,9 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
                     ": with no bound and no drift, the optimal joint path is the same for every T and only its "
                     "timing changes"
                 )
-        if w is not None and math.isfinite(_num(vals[0])) and not math.isnan(_num(w.get("T_min"))):
+        if w is not None and math.isfinite(num(vals[0])) and not math.isnan(num(w.get("T_min"))):
             text += (
-                f"; the window of Fig. 5 at P0 = 0 starts at {_g(w['T_min'])} s, so shorter flights are "
+                f"; the window of Fig. 5 at P0 = 0 starts at {sig_digits(w['T_min'])} s, so shorter flights are "
                 "infeasible at this bound"
             )
         sec.paragraphs.append(text + ".")
@@ -579,25 +578,25 @@ def _fig7_section(st: _Study, figdir: Path) -> Section:
             fold=2,
         )
     )
-    sec.paragraphs += [t for t in [_branch_text(rows, "Figure 7")] if t]
+    sec.paragraphs += [t for t in [branch_text(rows, "Figure 7")] if t]
     return sec
 
 
 def _slopes(r) -> str:
     """The kept optimum's sensitivities (``dJ_dT``, ``dJ_dP0``) after its cost, where known."""
     parts = [
-        f"{label} {_num(r.get(col)):.4g}"
+        f"{label} {num(r.get(col)):.4g}"
         for label, col in (("dJ/dT", "dJ_dT"), ("dJ/dP0", "dJ_dP0"))
-        if col in r and math.isfinite(_num(r.get(col)))
+        if col in r and math.isfinite(num(r.get(col)))
     ]
     return f" ({', '.join(parts)})" if parts else ""
 
 
-def _fig8_section(st: _Study, figdir: Path) -> Section:
+def _fig8_section(st: Study, figdir: Path) -> Section:
     sec = Section("figures-8-9", "Figures 8-9: toe height for several flight times, and the posture at T = 0.1 s")
-    rows = _fig8_rows(st)
+    rows = fig8_rows(st)
     if rows.empty:
-        sec.paragraphs.append(_missing("fig8", "toe height against time"))
+        sec.paragraphs.append(missing_text("fig8", "toe height against time"))
         return sec
     Ts = sorted(rows["_T"].unique())
     colours = dict(zip(Ts, plt.cm.plasma(np.linspace(0.0, 0.85, len(Ts)))))
@@ -639,7 +638,7 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
     for _, r in rows.iterrows():
         b = base.get(r["_T"])
         extra = (
-            _num(r["cost"]) - _num(b["cost"])
+            num(r["cost"]) - num(b["cost"])
             if r["_clear"] and b is not None and is_true(r["verified"]) and is_true(b["verified"])
             else math.nan
         )
@@ -647,15 +646,15 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
             {
                 "T (s)": r["_T"],
                 "toe clearance": "yes" if r["_clear"] else "no",
-                "state": _state(r),
-                "J (rad^2/s), verified only": _num(r["cost"]) if is_true(r["verified"]) else math.nan,
-                "lowest toe height (mm)": 1000 * _num(r.get("toe_min_m")),
-                "penetration depth (mm)": 1000 * _num(r.get("penetration_depth_m")),
-                "penetration duration (s)": _num(r.get("penetration_duration_s")),
+                "state": state_text(r),
+                "J (rad^2/s), verified only": num(r["cost"]) if is_true(r["verified"]) else math.nan,
+                "lowest toe height (mm)": 1000 * num(r.get("toe_min_m")),
+                "penetration depth (mm)": 1000 * num(r.get("penetration_depth_m")),
+                "penetration duration (s)": num(r.get("penetration_duration_s")),
                 "extra J of the clearance (rad^2/s)": extra,
             }
         )
-        classes.append(_row_class(r))
+        classes.append(row_class(r))
     extras = [e for e in (t["extra J of the clearance (rad^2/s)"] for t in table) if not math.isnan(e)]
     lows = rows[flag(rows["verified"]) & ~rows["_clear"]]
     if len(lows):
@@ -681,22 +680,22 @@ def _fig8_section(st: _Study, figdir: Path) -> Section:
         )
     )
     _fig9(st, rows, figdir, sec)
-    sec.paragraphs += [t for t in [_branch_text(rows, "Figures 8-9")] if t]
+    sec.paragraphs += [t for t in [branch_text(rows, "Figures 8-9")] if t]
     return sec
 
 
-def _early_max(st: _Study, r, t_end: float) -> float:
+def _early_max(st: Study, r, t_end: float) -> float:
     """Highest toe point (m) before ``t_end`` of a case that has a curve, else 0."""
-    traj = st.trajectory(r["case"]) if _state(r) in ("verified", "converged, NOT verified") else None
+    traj = st.trajectory(r["case"]) if state_text(r) in ("verified", "converged, NOT verified") else None
     if traj is None:
         return 0.0
     t = np.asarray(traj["t_dense"])
     return float(np.max(np.asarray(traj["toe_dense"])[t <= t_end]))
 
 
-def _toe_curve(ax, st: _Study, r, colour, scale: float) -> None:
+def _toe_curve(ax, st: Study, r, colour, scale: float) -> None:
     """One case's toe height (``scale``: m to the axis unit); a failed case only in the legend."""
-    state = _state(r)
+    state = state_text(r)
     traj = st.trajectory(r["case"]) if state in ("verified", "converged, NOT verified") else None
     if traj is None:
         ax.plot([], [], "x", color=colour, label=f"T = {r['_T']:g} s: {state} (no curve)")
@@ -712,9 +711,9 @@ def _toe_curve(ax, st: _Study, r, colour, scale: float) -> None:
     )
 
 
-def _fig9(st: _Study, rows: pd.DataFrame, figdir: Path, sec: Section) -> None:
+def _fig9(st: Study, rows: pd.DataFrame, figdir: Path, sec: Section) -> None:
     short = rows[np.isclose(rows["_T"], SHORTEST_PAPER_T_S)]
-    drawn = [(r, st.trajectory(r["case"])) for _, r in short.iterrows() if _state(r) == "verified"]
+    drawn = [(r, st.trajectory(r["case"])) for _, r in short.iterrows() if state_text(r) == "verified"]
     drawn = [(r, t) for r, t in drawn if t is not None]
     if not drawn:
         sec.paragraphs.append(f"No verified T = {SHORTEST_PAPER_T_S:g} s case in group fig8, so Fig. 9 is not redrawn.")
@@ -725,8 +724,7 @@ def _fig9(st: _Study, rows: pd.DataFrame, figdir: Path, sec: Section) -> None:
             sc = st.scenario(r["case"])
             stick_figure_axes(ax, sc, traj["t_dense"], traj["x_dense"], float(traj["t_dense"][-1]))
             ax.set_title(
-                ("with" if r["_clear"] else "without") + f" toe clearance: J = {_num(r['cost']):.5g} "
-                "rad$^2$/s, verified"
+                ("with" if r["_clear"] else "without") + f" toe clearance: J = {num(r['cost']):.5g} rad$^2$/s, verified"
             )
         fig.suptitle(f"Posture over the flight at T = {SHORTEST_PAPER_T_S:g} s, P0 = 0 (Fig. 9 analogue)")
         path = _save(fig, figdir / "fig-9-posture.png")

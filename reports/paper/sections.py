@@ -16,51 +16,53 @@ from studies.records import flag, is_true
 from ..cases import PAPER_CASES, write_cases
 from ..document import Section, table_html
 from .data import (
-    REPRODUCED,
-    NOT_REPRODUCED,
     NOT_COMPARABLE,
     NOT_EVALUATED,
-    _Study,
-    _num,
-    _mesh,
-    _g,
-    _seven,
-    _min_by,
-    _switches_text,
-    _state,
-    _row_class,
-    _cap_text,
-    _missing,
-    _bound_summary,
-    _window_summary,
-    _window_text,
-    _seed_infeasibility,
+    NOT_REPRODUCED,
+    REPRODUCED,
+    bound_summary,
+    seed_infeasibility,
+    window_summary,
+    window_text,
 )
 from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
-from .claims import CLAIMS, evaluate, summary, _seed_words
+from .claims import CLAIMS, evaluate, summary
 from .readings import full_readings, project
+from .study import Study, num
+from .text import (
+    cap_text,
+    mesh_text,
+    min_by,
+    missing_text,
+    row_class,
+    seed_words,
+    seven_digits,
+    sig_digits,
+    state_text,
+    switches_text,
+)
 
 
-def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
+def _feasibility_section(st: Study, claim_rows: list[dict]) -> Section:
     sec = Section("feasibility", "Feasibility of the seed")
-    seed, bound, window = st.group("seed"), _bound_summary(st), _window_summary(st.group("seed-window"))
+    seed, bound, window = st.group("seed"), bound_summary(st), window_summary(st.group("seed-window"))
     if seed.empty:
-        sec.paragraphs.append(_missing("seed", "the seed solved as stated"))
+        sec.paragraphs.append(missing_text("seed", "the seed solved as stated"))
     else:
         n_ok = int(flag(seed["verified"]).sum())
         sec.paragraphs.append(
-            f"The seed as stated ({_seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} verified."
+            f"The seed as stated ({seed_words(st.stated())}) was solved by {len(seed)} method(s); {n_ok} verified."
         )
         df = pd.DataFrame(
             {
                 "case": seed["case"],
                 "method": seed["method"],
-                "mesh": [_mesh(r) for _, r in seed.iterrows()],
+                "mesh": [mesh_text(r) for _, r in seed.iterrows()],
                 "solver status": seed["status"],
-                "state": [_state(r) for _, r in seed.iterrows()],
+                "state": [state_text(r) for _, r in seed.iterrows()],
                 "terminal error (rad)": seed["terminal_error"],
                 "J (rad^2/s), verified only": [
-                    _num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in seed.iterrows()
+                    num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in seed.iterrows()
                 ],
             }
         )
@@ -69,23 +71,23 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
                 df,
                 caption="The seed solved as stated",
                 table_id="tab-seed",
-                row_classes=[_row_class(r) for _, r in seed.iterrows()],
+                row_classes=[row_class(r) for _, r in seed.iterrows()],
             )
         )
     if bound is None:
-        sec.paragraphs.append(_missing("seed-bound", "minimum control bound"))
+        sec.paragraphs.append(missing_text("seed-bound", "minimum control bound"))
     else:
         rows = bound["rows"]
         df = pd.DataFrame(
             {
                 "case": rows["case"],
                 "method": rows["method"],
-                "mesh": [_mesh(r, "bound_") for _, r in rows.iterrows()],
+                "mesh": [mesh_text(r, "bound_") for _, r in rows.iterrows()],
                 "minimum bound s* (rad/s)": rows["u_max_min"],
-                "state": [_state(r) for _, r in rows.iterrows()],
+                "state": [state_text(r) for _, r in rows.iterrows()],
                 "bracketed": ["yes" if b else "no" for b in flag(rows["bound_bracketed"])],
                 "at s*(1+margin)": [
-                    _state(
+                    state_text(
                         {
                             "verified": r.get("bound_above_verified"),
                             "kind": "solve",
@@ -102,39 +104,39 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
         sec.tables.append(
             table_html(
                 df,
-                caption=f"Minimum common bound on both joint rates at T = {_num(rows['T'].iloc[0]):g} s",
+                caption=f"Minimum common bound on both joint rates at T = {num(rows['T'].iloc[0]):g} s",
                 table_id="tab-seed-bound",
-                row_classes=[_row_class(r) for _, r in rows.iterrows()],
+                row_classes=[row_class(r) for _, r in rows.iterrows()],
             )
         )
         if bound["n"]:
             sec.paragraphs.append(
-                f"Minimum control bound: s* = {_g(bound['min'], 6)} to {_g(bound['max'], 6)} rad/s over "
-                f"{bound['n']} confirming rows ({', '.join(bound['methods'])}); spread (max - min) / min = "
-                f"{_g(100 * bound['spread_rel'], 2)} %. Bracketed (feasible at s*(1 + margin), infeasible at "
+                f"Minimum control bound: s* = {sig_digits(bound['min'], 6)} to {sig_digits(bound['max'], 6)} "
+                f"rad/s over {bound['n']} confirming rows ({', '.join(bound['methods'])}); spread (max - min) / min = "
+                f"{sig_digits(100 * bound['spread_rel'], 2)} %. Bracketed (feasible at s*(1 + margin), infeasible at "
                 f"s*(1 - margin)) on {bound['bracketed']} of {bound['n']}. IPOPT's infeasibility below s* is "
                 f"local evidence, not a proof; the agreement of methods and meshes is the evidence."
             )
         else:
             sec.paragraphs.append("No minimum-bound row verified, so no bound is quoted.")
     if window is None:
-        sec.paragraphs.append(_missing("seed-window", "flight-time window"))
+        sec.paragraphs.append(missing_text("seed-window", "flight-time window"))
     else:
         rows = window["rows"]
         df = pd.DataFrame(
             {
                 "case": rows["case"],
                 "method": rows["method"],
-                "mesh": [_mesh(r, "window_") for _, r in rows.iterrows()],
-                "T_min (s)": [_seven(v) for v in rows["T_min"]],
-                "T_min by": _min_by(rows),
+                "mesh": [mesh_text(r, "window_") for _, r in rows.iterrows()],
+                "T_min (s)": [seven_digits(v) for v in rows["T_min"]],
+                "T_min by": min_by(rows),
                 "switches (s)": [
-                    _switches_text(v) for v in rows.get("window_min_switch_times", pd.Series("", index=rows.index))
+                    switches_text(v) for v in rows.get("window_min_switch_times", pd.Series("", index=rows.index))
                 ],
                 "T_max": [
-                    _cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
+                    cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
                 ],
-                "state": [_state(r) for _, r in rows.iterrows()],
+                "state": [state_text(r) for _, r in rows.iterrows()],
                 "min-time solve": rows["window_min_status"],
                 "max-time solve": rows["window_max_status"],
                 "solve at the cap": rows["window_cap_status"],
@@ -148,11 +150,11 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
                 '"energy": a verified energy-optimal flight just above an unverified '
                 "minimum time)",
                 table_id="tab-seed-window",
-                row_classes=[_row_class(r) for _, r in rows.iterrows()],
+                row_classes=[row_class(r) for _, r in rows.iterrows()],
             )
         )
         sec.paragraphs.append(
-            f"Flight-time window: {_window_text(window)}. A capped T_max means the longest "
+            f"Flight-time window: {window_text(window)}. A capped T_max means the longest "
             f"flight reached the search cap; it is at least that long."
         )
     sec.paragraphs.append(_seed_verdict_text(st, seed))
@@ -163,10 +165,10 @@ def _feasibility_section(st: _Study, claim_rows: list[dict]) -> Section:
     return sec
 
 
-def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
+def _seed_verdict_text(st: Study, seed: pd.DataFrame) -> str:
     if not seed.empty and flag(seed["verified"]).any():
         return "At least one method verified a solution of the seed as stated."
-    evidence = _seed_infeasibility(st)
+    evidence = seed_infeasibility(st)
     if evidence:
         return (
             "Under the stated model the paper's seed is infeasible: no method verifies it, "
@@ -176,7 +178,7 @@ def _seed_verdict_text(st: _Study, seed: pd.DataFrame) -> str:
     return "No method verified the seed; this study holds no bound or window evidence that it is infeasible."
 
 
-def _variants_table(st: _Study, sec: Section) -> None:
+def _variants_table(st: Study, sec: Section) -> None:
     frames, classes = [], []
     for gid in st.variant_groups():
         rows, name = st.group(gid), st.variant_name(gid)
@@ -195,19 +197,17 @@ def _variants_table(st: _Study, sec: Section) -> None:
                     "variant": name,
                     "case": rows["case"],
                     "method": rows["method"],
-                    "mesh": [_mesh(r) for _, r in rows.iterrows()],
-                    "T (s)": rows["T"].map(_num),
-                    "u_max (rad/s)": rows["u_max"].map(_num),
-                    "state": [_state(r) for _, r in rows.iterrows()],
-                    "J (rad^2/s)": [
-                        _num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in rows.iterrows()
-                    ],
+                    "mesh": [mesh_text(r) for _, r in rows.iterrows()],
+                    "T (s)": rows["T"].map(num),
+                    "u_max (rad/s)": rows["u_max"].map(num),
+                    "state": [state_text(r) for _, r in rows.iterrows()],
+                    "J (rad^2/s)": [num(r["cost"]) if is_true(r["verified"]) else math.nan for _, r in rows.iterrows()],
                     "distinct verified optima": rows["distinct_optima"],
                     "costs per start": starts,
                 }
             )
         )
-        classes += [_row_class(r) for _, r in rows.iterrows()]
+        classes += [row_class(r) for _, r in rows.iterrows()]
     if not frames:
         return
     table = pd.concat(frames, ignore_index=True)
@@ -234,12 +234,12 @@ def _start_costs(costs, marks) -> str:
     "132.48 (v) x4, 203.724 (not verified)"."""
     counts: dict[str, int] = {}
     for c, m in zip(costs, marks):
-        text = _g(c, 6) + ("" if m is None else (" (v)" if m else " (not verified)"))
+        text = sig_digits(c, 6) + ("" if m is None else (" (v)" if m else " (not verified)"))
         counts[text] = counts.get(text, 0) + 1
     return ", ".join(t + (f" x{n}" if n > 1 else "") for t, n in counts.items())
 
 
-def _errata_section(st: _Study, rows: list[dict]) -> Section:
+def _errata_section(st: Study, rows: list[dict]) -> Section:
     sec = Section("errata", "Errata")
     sec.paragraphs.append(
         "The paper's misprints (docs/model.md), and what the code does instead. The printed sign "
@@ -367,7 +367,7 @@ def _verdict_class(verdict: str) -> str:
     return "v-" + verdict.replace(" ", "-")
 
 
-def _matrix_html(st: _Study, rows: list[dict], targets: dict) -> str:
+def _matrix_html(st: Study, rows: list[dict], targets: dict) -> str:
     """The claims matrix: one row a claim, one column a full reading, the verdict's mark
     in each cell (the claim judged under the reading's projection on what affects it)."""
     full = full_readings(st.readings)
@@ -397,7 +397,7 @@ def _matrix_html(st: _Study, rows: list[dict], targets: dict) -> str:
     )
 
 
-def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
+def _claims_section(st: Study, rows: list[dict], anchors: set[str]) -> Section:
     """The first section: the verdicts per reading, and the claims matrix."""
     targets = {r["id"]: next((x for x in r["anchors"] if x in anchors), r["section"]) for r in rows}
     n = len({r["id"] for r in rows})
@@ -439,7 +439,7 @@ def _claims_section(st: _Study, rows: list[dict], anchors: set[str]) -> Section:
     return sec
 
 
-def _evidence_section(st: _Study, rows: list[dict]) -> Section:
+def _evidence_section(st: Study, rows: list[dict]) -> Section:
     """The appendix: each claim once with its rule, then its verdict and reproduced value
     under each reading that affects it (a collapsible block in the HTML)."""
     name = st.result.study.name
@@ -548,7 +548,7 @@ def sections(result, figdir: Path) -> list[Section]:
     """
     figdir = Path(figdir)
     figdir.mkdir(parents=True, exist_ok=True)
-    st = _Study(result)
+    st = Study(result)
     rows = evaluate(st)
     _claims_files(rows, figdir.parent, result.study.name)
     # One row a case, in the table's order, with each kind's own columns from its view.
