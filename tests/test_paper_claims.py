@@ -11,7 +11,9 @@ import pytest
 
 import hopmodel
 from reports.paper import claims as C
+from reports.paper import claims_cost, claims_flight, claims_seed, claims_window
 from reports.paper.data import turning_points
+from reports.paper.judging import scope_runs
 from reports.paper.readings import Reading, full_readings, readings
 from reports.paper.study import Study
 from studies.records import Tables
@@ -114,18 +116,20 @@ def _fig5(P0s, Tmax, capped=None):
 def test_fig5_falls():
     p = [-0.02, -0.01, 0.0, 0.01, 0.02]
     falling = _study(_fig5(p, [9.0, 7.0, 5.0, 3.0, 1.0]))
-    assert _verdict(C._judge_fig5_falls, falling) == C.REPRODUCED
+    assert _verdict(claims_window._judge_fig5_falls, falling) == C.REPRODUCED
     # The same rows read with the printed sign: the paper's P0 >= 0 is the rising side.
-    assert _verdict(C._judge_fig5_falls, falling, PRINTED) == C.NOT_REPRODUCED
-    assert _verdict(C._judge_fig5_falls, _study({"seed": [{"case": "s"}]})) == C.NOT_EVALUATED
+    assert _verdict(claims_window._judge_fig5_falls, falling, PRINTED) == C.NOT_REPRODUCED
+    assert _verdict(claims_window._judge_fig5_falls, _study({"seed": [{"case": "s"}]})) == C.NOT_EVALUATED
 
 
 def test_fig5_exponential():
     p = [0.0, 0.0025, 0.005, 0.0075, 0.01]
-    assert _verdict(C._judge_fig5_exp, _study(_fig5(p, list(5 * np.exp(-60 * np.array(p)))))) == C.REPRODUCED
-    assert _verdict(C._judge_fig5_exp, _study(_fig5(p, [1.0, 2.0, 3.0, 4.0, 5.0]))) == C.NOT_REPRODUCED
+    assert (
+        _verdict(claims_window._judge_fig5_exp, _study(_fig5(p, list(5 * np.exp(-60 * np.array(p)))))) == C.REPRODUCED
+    )
+    assert _verdict(claims_window._judge_fig5_exp, _study(_fig5(p, [1.0, 2.0, 3.0, 4.0, 5.0]))) == C.NOT_REPRODUCED
     capped = _study(_fig5(p, [10.0, 10.0, 4.0, 3.0, 2.0], [True, True, False, False, False]))
-    assert _verdict(C._judge_fig5_exp, capped) == C.NOT_COMPARABLE
+    assert _verdict(claims_window._judge_fig5_exp, capped) == C.NOT_COMPARABLE
 
 
 def test_fig5_claims_judge_only_usable_points():
@@ -133,23 +137,23 @@ def test_fig5_claims_judge_only_usable_points():
     p = [0.0, 0.01, 0.02, 0.03, 0.04]
     # Missing T_max values are not a rise: judged on the two usable points, scoped to them.
     holes = _study(_fig5(p, [5.0, nan, 3.0, nan, nan]))
-    value, verdict, scope = C._judge_fig5_falls(holes, MODEL)
+    value, verdict, scope = claims_window._judge_fig5_falls(holes, MODEL)
     assert verdict == C.REPRODUCED and "2 usable point(s) of 5" in value and "3 without" in value and scope
     # Only missing values: nothing to judge (claim 7), and no fit text with NaN (claim 8).
     gone = _study(_fig5(p, [5.0] + [nan] * 4))
-    assert _verdict(C._judge_fig5_falls, gone) == C.NOT_EVALUATED
-    value, verdict, _ = C._judge_fig5_exp(gone, MODEL)
+    assert _verdict(claims_window._judge_fig5_falls, gone) == C.NOT_EVALUATED
+    value, verdict, _ = claims_window._judge_fig5_exp(gone, MODEL)
     assert verdict == C.NOT_EVALUATED and "nan" not in value.lower()
     # Only capped values (claim 8's rule): a lower bound is no value to compare.
     caps = _study(_fig5(p[:2], [10.0, 10.0], [True, True]))
-    value, verdict, _ = C._judge_fig5_falls(caps, MODEL)
+    value, verdict, _ = claims_window._judge_fig5_falls(caps, MODEL)
     assert verdict == C.NOT_COMPARABLE and "0 usable point(s) of 2" in value
     # A capped value after a shorter uncapped one is a rise all the same.
     rise = _study(_fig5(p[:3], [3.0, 2.0, 10.0], [False, False, True]))
-    assert _verdict(C._judge_fig5_falls, rise) == C.NOT_REPRODUCED
+    assert _verdict(claims_window._judge_fig5_falls, rise) == C.NOT_REPRODUCED
     # Claim 8's reference fit skips the missing values (no "exp(nan P0)").
     mixed = _study(_fig5(p + [0.05, 0.06], [10.0, 4.0, nan, 3.0, 2.5, 2.0, 1.5], [True] + [False] * 6))
-    value, verdict, _ = C._judge_fig5_exp(mixed, MODEL)
+    value, verdict, _ = claims_window._judge_fig5_exp(mixed, MODEL)
     assert verdict == C.NOT_COMPARABLE and "nan" not in value.lower() and "on the 5 uncapped points" in value
 
 
@@ -166,22 +170,22 @@ def _fig6(P0s, J, T=0.5, u_max=float("inf")):
 def test_fig6_line_and_minimum_under_both_signs():
     p = np.linspace(-0.04, 0.04, 9)
     v_shape = _study({"fig6": _fig6(p, 100 + 1000 * np.abs(p))})
-    for judge in (C._judge_fig6_line, C._judge_fig6_zero):
+    for judge in (claims_cost._judge_fig6_line, claims_cost._judge_fig6_zero):
         assert _verdict(judge, v_shape, UNBOUNDED) == C.REPRODUCED
     # Rising to one side only: reproduced with the model's sign, not with the printed one.
     rising = _study({"fig6": _fig6(p, 100 + 1000 * p)})
-    assert _verdict(C._judge_fig6_line, rising, UNBOUNDED) == C.REPRODUCED
+    assert _verdict(claims_cost._judge_fig6_line, rising, UNBOUNDED) == C.REPRODUCED
     both = Reading(frozenset({"p0", "bound"}), P0_sign=-1.0, u_max=float("inf"))
-    assert _verdict(C._judge_fig6_line, rising, both) == C.NOT_REPRODUCED
-    assert _verdict(C._judge_fig6_zero, rising, both) == C.NOT_REPRODUCED
+    assert _verdict(claims_cost._judge_fig6_line, rising, both) == C.NOT_REPRODUCED
+    assert _verdict(claims_cost._judge_fig6_zero, rising, both) == C.NOT_REPRODUCED
     # The model reading reads the bounded series, which this study does not have.
-    assert _verdict(C._judge_fig6_line, rising, MODEL) == C.NOT_EVALUATED
+    assert _verdict(claims_cost._judge_fig6_line, rising, MODEL) == C.NOT_EVALUATED
 
 
 def test_fig6_scoped_to_the_series_where_it_holds():
     p = np.linspace(0.0, 0.04, 5)
     st = _study({"fig6": _fig6(p, 100 + 1000 * p, T=0.5) + _fig6(p, 100 - 1000 * p, T=1.0)})
-    value, verdict, scope = C._judge_fig6_line(st, UNBOUNDED)
+    value, verdict, scope = claims_cost._judge_fig6_line(st, UNBOUNDED)
     assert verdict == C.REPRODUCED and scope == "on T = 0.5 s; not on T = 1 s"
 
 
@@ -206,23 +210,29 @@ def _fig7(Ts, J, u_max, verified=None):
 
 def test_fig7_falls_sharply():
     T = np.array([0.1, 0.2, 0.5, 1.0, 2.0])
-    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 120 / T, float("inf"))}), UNBOUNDED) == C.REPRODUCED
-    assert _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 10 * T, float("inf"))}), UNBOUNDED) == C.NOT_REPRODUCED
+    assert (
+        _verdict(claims_cost._judge_fig7, _study({"fig7": _fig7(T, 120 / T, float("inf"))}), UNBOUNDED) == C.REPRODUCED
+    )
+    assert (
+        _verdict(claims_cost._judge_fig7, _study({"fig7": _fig7(T, 10 * T, float("inf"))}), UNBOUNDED)
+        == C.NOT_REPRODUCED
+    )
     # Falling, but evenly: not sharply below 0.5 s.
     assert (
-        _verdict(C._judge_fig7, _study({"fig7": _fig7(T, 100 - 10 * T, float("inf"))}), UNBOUNDED) == C.NOT_REPRODUCED
+        _verdict(claims_cost._judge_fig7, _study({"fig7": _fig7(T, 100 - 10 * T, float("inf"))}), UNBOUNDED)
+        == C.NOT_REPRODUCED
     )
     # Only long flights verify at the bound: reproduced, scoped to them.
     st = _study({"fig7": _fig7(T, 120 / T, 6.0, [False, False, False, True, True])})
-    value, verdict, scope = C._judge_fig7(st, MODEL)
+    value, verdict, scope = claims_cost._judge_fig7(st, MODEL)
     assert verdict == C.REPRODUCED and scope.startswith("for T >= 1 s")
 
 
 def test_arbitrary_flight_time():
     T = [0.1, 0.5, 2.0]
     st = _study({"fig7": _fig7(T, [1, 1, 1], float("inf")) + _fig7(T, [1, 1, 1], 6.0, [False, True, True])})
-    assert _verdict(C._judge_arbitrary, st, UNBOUNDED) == C.REPRODUCED
-    assert _verdict(C._judge_arbitrary, st, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(claims_cost._judge_arbitrary, st, UNBOUNDED) == C.REPRODUCED
+    assert _verdict(claims_cost._judge_arbitrary, st, MODEL) == C.NOT_REPRODUCED
 
 
 # --------------------------------------------------------------------------- Figs. 8-9, ballistics (13-15)
@@ -245,40 +255,40 @@ def test_toe_strike():
     }
     t = np.linspace(0.0, 0.1, 201)
     dips = _study({"fig8": [row]}, {"f8": _toe_traj(-0.01 * np.sin(np.pi * t / 0.02) * (t < 0.02) + 5 * t * (0.1 - t))})
-    assert _verdict(C._strike, dips, UNBOUNDED) == C.REPRODUCED
+    assert _verdict(claims_flight._strike, dips, UNBOUNDED) == C.REPRODUCED
     clear = _study({"fig8": [row]}, {"f8": _toe_traj(5 * t * (0.1 - t))})
-    assert _verdict(C._strike, clear, UNBOUNDED) == C.NOT_REPRODUCED
+    assert _verdict(claims_flight._strike, clear, UNBOUNDED) == C.NOT_REPRODUCED
     infeasible = _study({"fig7": _fig7([0.1], [1.0], 6.0, [False])})
-    assert _verdict(C._strike, infeasible, MODEL) == C.NOT_REPRODUCED
-    assert _verdict(C._strike, infeasible, UNBOUNDED) == C.NOT_EVALUATED
+    assert _verdict(claims_flight._strike, infeasible, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(claims_flight._strike, infeasible, UNBOUNDED) == C.NOT_EVALUATED
 
 
 def test_vy0_scoped_at_its_minimum():
     """vy0 = lift / T + g T / 2 falls, then rises: reproduced for T >= sqrt(2 lift / g) only."""
     st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.1, 0.2, 1.0)]})
-    value, verdict, scope = C._judge_vy0(st, MODEL)
-    lift = C._lift(SEED)
+    value, verdict, scope = claims_flight._judge_vy0(st, MODEL)
+    lift = claims_flight._lift(SEED)
     T_star = np.sqrt(2 * lift / SEED.params.g)
     assert verdict == C.REPRODUCED and scope.startswith("for T >= ")
     assert float(scope.split(">= ")[1].split()[0]) == pytest.approx(T_star, abs=2e-3)
     # Above the minimum only: reproduced without a scope.
     st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.2, 1.0)]})
-    assert C._judge_vy0(st, MODEL)[1:] == (C.REPRODUCED, "")
+    assert claims_flight._judge_vy0(st, MODEL)[1:] == (C.REPRODUCED, "")
     st = _study({"fig8": [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.05, 0.12)]})
-    assert C._judge_vy0(st, MODEL)[1] == C.NOT_REPRODUCED
+    assert claims_flight._judge_vy0(st, MODEL)[1] == C.NOT_REPRODUCED
 
 
 def test_height_and_distance():
     fig8 = [{"case": f"f8-{T}", "T": T, "P0": 0.0, "verified": True} for T in (0.1, 1.0)]
-    assert C._judge_height(_study({"seed": [{"case": "s"}], "fig8": fig8}), MODEL)[1:] == (C.REPRODUCED, "")
+    assert claims_flight._judge_height(_study({"seed": [{"case": "s"}], "fig8": fig8}), MODEL)[1:] == (C.REPRODUCED, "")
     # Flying backwards, the horizontal distance shrinks as the flight lengthens.
     backwards = _study({"seed": [{"case": "s", "vx0": -1.0}], "fig8": fig8})
-    assert C._judge_height(backwards, MODEL)[1] == C.NOT_REPRODUCED
+    assert claims_flight._judge_height(backwards, MODEL)[1] == C.NOT_REPRODUCED
 
 
 def test_ballistics_match_the_model():
     T = np.array([0.1, 0.5, 2.0])
-    vy, rise, dist = C._ballistics(SEED, T)
+    vy, rise, dist = claims_flight._ballistics(SEED, T)
     assert vy == pytest.approx([hopmodel.vy0(SEED, t) for t in T], rel=1e-12)
     for t, r, d in zip(T, rise, dist):
         G = hopmodel.com_trajectory(SEED, np.linspace(0.0, t, 20001), t)
@@ -288,10 +298,10 @@ def test_ballistics_match_the_model():
 
 def test_scope_runs():
     x = np.arange(6.0)
-    assert C._scope_runs(x, [True] * 5) == (C.REPRODUCED, "")
-    assert C._scope_runs(x, [False] * 5) == (C.NOT_REPRODUCED, "")
-    assert C._scope_runs(x, [False, False, True, True, True]) == (C.REPRODUCED, "for T >= 2 s")
-    assert C._scope_runs(x, [True, True, False, False, False]) == (C.REPRODUCED, "for T <= 2 s")
+    assert scope_runs(x, [True] * 5) == (C.REPRODUCED, "")
+    assert scope_runs(x, [False] * 5) == (C.NOT_REPRODUCED, "")
+    assert scope_runs(x, [False, False, True, True, True]) == (C.REPRODUCED, "for T >= 2 s")
+    assert scope_runs(x, [True, True, False, False, False]) == (C.REPRODUCED, "for T <= 2 s")
 
 
 # --------------------------------------------------------------------------- Figs. 2-4 on the variants (2-6)
@@ -334,14 +344,14 @@ def test_rise_fall_and_ranges_under_both_angle_readings():
     # th23 falls to a minimum; with th12 constant, th3 = th1 - th12 - th23 then rises to a maximum.
     traj = _variant_traj(np.full(101, np.radians(-25.0)), np.radians(-18.0 - 150.0 * s))
     st = _variants(traj)
-    assert _verdict(C._judge_rise_fall, st, MODEL) == C.NOT_REPRODUCED
-    assert _verdict(C._judge_rise_fall, st, ABSOLUTE) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_rise_fall, st, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_rise_fall, st, ABSOLUTE) == C.REPRODUCED
     # Ankle 150 deg wide, hip 0, body 0: the largest range, and within 10 % of 157 deg.
-    assert _verdict(C._judge_largest, st, MODEL) == C.REPRODUCED
-    assert _verdict(C._judge_width, st, MODEL) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_largest, st, MODEL) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_width, st, MODEL) == C.REPRODUCED
     wide_hip = _variants(_variant_traj(np.radians(-25.0 - 200.0 * s), np.radians(-18.0 - 30.0 * s)))
-    assert _verdict(C._judge_largest, wide_hip, MODEL) == C.NOT_REPRODUCED
-    assert _verdict(C._judge_width, wide_hip, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_largest, wide_hip, MODEL) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_width, wide_hip, MODEL) == C.NOT_REPRODUCED
 
 
 def test_body_range_and_saturation():
@@ -349,22 +359,22 @@ def test_body_range_and_saturation():
     body = np.radians(5.0 - 21.0 * s)  # from 5 down to -16 deg
     at_bound = np.array([[15.0, 0.0], [15.0, 1.0], [3.0, 2.0], [0.0, 0.0], [1.0, 0.0]])
     st = _variants(_variant_traj(np.zeros(101), np.zeros(101), th1=body, u=at_bound))
-    assert _verdict(C._judge_body, st) == C.REPRODUCED
-    assert _verdict(C._judge_saturation, st) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_body, st) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_saturation, st) == C.REPRODUCED
     st = _variants(_variant_traj(np.zeros(101), np.zeros(101), th1=body / 3, u=at_bound / 2))
-    assert _verdict(C._judge_body, st) == C.NOT_REPRODUCED
-    assert _verdict(C._judge_saturation, st) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_body, st) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_saturation, st) == C.NOT_REPRODUCED
 
 
 # --------------------------------------------------------------------------- the seed (1)
 
 
 def test_seed_claim():
-    assert _verdict(C._judge_seed, _study({"seed": [{"case": "s", "verified": True}]})) == C.REPRODUCED
+    assert _verdict(claims_seed._judge_seed, _study({"seed": [{"case": "s", "verified": True}]})) == C.REPRODUCED
     infeasible = {"seed": [{"case": "s", "verified": False, "status": "Infeasible_Problem_Detected"}]}
-    assert _verdict(C._judge_seed, _study(infeasible)) == C.NOT_REPRODUCED
+    assert _verdict(claims_seed._judge_seed, _study(infeasible)) == C.NOT_REPRODUCED
     # Under the printed sign the model-P0 seed is not the paper's seed, and no stand-in solves it.
-    assert _verdict(C._judge_seed, _study(infeasible), PRINTED) == C.NOT_EVALUATED
+    assert _verdict(claims_seed._judge_seed, _study(infeasible), PRINTED) == C.NOT_EVALUATED
 
 
 def test_branch_changes_counted_where_known():
