@@ -18,7 +18,9 @@ figures), as the study declares them in ``[readings.NAME]``.
 Layout: :mod:`.study` reads the rows and trajectories, :mod:`.text` writes values and
 states, :mod:`.data` holds the shared analyses, :mod:`.audit` the independent audit's
 rows, :mod:`.readings` the readings, :mod:`.claims` the claims and their rules,
-:mod:`.figures` draws Figures 2-9 with their tables, and :mod:`.sections` writes the
+:mod:`.plotting` writes a figure, one module per figure family draws it with its tables
+(:mod:`.figures_posture` Figs. 2-4, :mod:`.figures_window` Fig. 5, :mod:`.figures_cost`
+Figs. 6-7, :mod:`.figures_toe` Figs. 8-9), and :mod:`.sections` writes the
 text sections (claims table, feasibility, errata and findings), the claims files, and
 assembles the report.
 """

@@ -25,7 +25,10 @@ from .data import (
     window_summary,
     window_text,
 )
-from .figures import _posture_section, _fig5_section, _fig6_section, _fig7_section, _fig8_section
+from .figures_cost import fig6_section, fig7_section
+from .figures_posture import posture_section
+from .figures_toe import fig8_section
+from .figures_window import fig5_section
 from .claims import CLAIMS, evaluate, summary
 from .readings import full_readings, project
 from .study import Study, num
@@ -561,11 +564,11 @@ def sections(result, figdir: Path) -> list[Section]:
     )
     body = [
         _feasibility_section(st, rows),
-        _posture_section(st, figdir),
-        _fig5_section(st, figdir),
-        _fig6_section(st, figdir),
-        _fig7_section(st, figdir),
-        _fig8_section(st, figdir),
+        posture_section(st, figdir),
+        fig5_section(st, figdir),
+        fig6_section(st, figdir),
+        fig7_section(st, figdir),
+        fig8_section(st, figdir),
         _errata_section(st, rows),
     ]
     anchors = {s.id for s in body} | {f.id for s in body for f in s.figures}
