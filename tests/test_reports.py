@@ -216,7 +216,7 @@ def _cells(table: str) -> list[list[str]]:
 
 
 def test_paper_claims_matrix_evidence_csv_and_json_agree(paper):
-    from reports.paper.sections import MARKS
+    from reports.paper.verdicts import MARKS
 
     rows = _claims_json(paper)
     page = Path(paper["html"]).read_text()
