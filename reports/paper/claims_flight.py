@@ -57,7 +57,7 @@ def _strike(st: Study, rd: Reading):
         return f"no T = {SHORTEST_PAPER_T_S:g} s case at P0 = 0, u_max = {umax_text(u)}", NOT_EVALUATED, ""
     state = state_text(r)
     if state != "verified":
-        if "infeasible" in state.lower():
+        if r["outcome"] == "infeasible":
             w = p0_window(st)
             extra = (
                 f"; the window at P0 = 0 starts at {sig_digits(w['T_min'])} s"

@@ -17,7 +17,7 @@ import hopmodel
 from studies.records import flag, is_true
 
 from .readings import Reading
-from .study import Study, group_rows, num, p0_value
+from .study import Study, converged_unverified, group_rows, num, p0_value
 from .text import sig_digits, state_text, umax_text
 
 __all__ = [
@@ -226,7 +226,8 @@ def straight_path_balance(sc: hopmodel.Scenario) -> tuple[float, float]:
 
 
 def series_by(rows: pd.DataFrame, key: str, by: list[str]) -> list[tuple[tuple, pd.DataFrame]]:
-    """Rows split by ``by`` values, each sorted along ``key``, with the states."""
+    """Rows split by ``by`` values, each sorted along ``key``, with the states: ``_state`` the
+    text (:func:`.text.state_text`), ``_converged`` whether it converged without verifying."""
     out = []
     if rows.empty:
         return out
@@ -235,6 +236,7 @@ def series_by(rows: pd.DataFrame, key: str, by: list[str]) -> list[tuple[tuple, 
         g["_x"] = g[key].map(p0_value if key == "P0" else num)
         g = g.sort_values("_x")
         g["_state"] = [state_text(r) for _, r in g.iterrows()]
+        g["_converged"] = [converged_unverified(r) for _, r in g.iterrows()]
         out.append((vals if isinstance(vals, tuple) else (vals,), g))
     return out
 

@@ -41,9 +41,9 @@ def _cost_axes(ax, series, u_maxes):
     for (_, g), u in zip(series, u_maxes):
         s = _series_style(u)
         v = g[g["_state"] == "verified"]
-        c = g[g["_state"].str.startswith("converged")]
+        c = g[g["_converged"]]
         screened = g[g["_state"] == SCREENED_STATUS]
-        f = g[(g["_state"] != "verified") & ~g["_state"].str.startswith("converged") & (g["_state"] != SCREENED_STATUS)]
+        f = g[(g["_state"] != "verified") & ~g["_converged"] & (g["_state"] != SCREENED_STATUS)]
         if len(screened):
             ax.plot(
                 screened["_x"],
@@ -169,8 +169,8 @@ def fig6_section(st: Study, figdir: Path) -> Section:
                 "u_max": umax_text(vals[1]),
                 "cases": len(g),
                 "verified": len(v),
-                "converged, not verified": int(g["_state"].str.startswith("converged").sum()),
-                "infeasible / failed": int(len(g) - len(v) - g["_state"].str.startswith("converged").sum()),
+                "converged, not verified": int(g["_converged"].sum()),
+                "infeasible / failed": int(len(g) - len(v) - g["_converged"].sum()),
                 "of which screened by s*": int((g["_state"] == SCREENED_STATUS).sum()),
                 "min verified J (rad^2/s)": num(best["cost"]) if best is not None else math.nan,
                 "at P0 (kg m^2/s)": best["_x"] if best is not None else math.nan,

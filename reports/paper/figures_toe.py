@@ -15,7 +15,7 @@ from ..figures import STYLE, stick_figure_axes
 from .data import SHORTEST_PAPER_T_S, STRIKE_WINDOW_S, fig8_rows
 from .original import paper_box
 from .plotting import save_figure
-from .study import Study, num
+from .study import Study, converged_unverified, num
 from .text import branch_text, missing_text, row_class, state_text
 
 # pyplot after ..figures, which selects the file-only backend first.
@@ -119,7 +119,7 @@ def fig8_section(st: Study, figdir: Path) -> Section:
 
 def _early_max(st: Study, r, t_end: float) -> float:
     """Highest toe point (m) before ``t_end`` of a case that has a curve, else 0."""
-    traj = st.trajectory(r["case"]) if state_text(r) in ("verified", "converged, NOT verified") else None
+    traj = st.trajectory(r["case"]) if is_true(r["verified"]) or converged_unverified(r) else None
     if traj is None:
         return 0.0
     t = np.asarray(traj["t_dense"])
@@ -129,7 +129,7 @@ def _early_max(st: Study, r, t_end: float) -> float:
 def _toe_curve(ax, st: Study, r, colour, scale: float) -> None:
     """One case's toe height (``scale``: m to the axis unit); a failed case only in the legend."""
     state = state_text(r)
-    traj = st.trajectory(r["case"]) if state in ("verified", "converged, NOT verified") else None
+    traj = st.trajectory(r["case"]) if is_true(r["verified"]) or converged_unverified(r) else None
     if traj is None:
         ax.plot([], [], "x", color=colour, label=f"T = {r['_T']:g} s: {state} (no curve)")
         return

@@ -13,14 +13,14 @@ from typing import TYPE_CHECKING
 import pandas as pd
 
 import hopmodel
-from studies.records import VIEWS
+from studies.records import VIEWS, is_true
 
 from .readings import Reading
 
 if TYPE_CHECKING:  # a type only
     from studies import StudyResult
 
-__all__ = ["Study", "num", "p0_value", "group_rows", "P0_ZERO", "VARIANT_GROUPS"]
+__all__ = ["Study", "num", "p0_value", "group_rows", "converged_unverified", "P0_ZERO", "VARIANT_GROUPS"]
 
 #: A sweep's P0 = 0 arrives as a rounding residue of linspace (1e-17).
 P0_ZERO = 1e-9
@@ -124,3 +124,9 @@ def p0_value(v: object) -> float:
 def group_rows(st: Study, gid: str, rd: Reading | None = None) -> pd.DataFrame:
     """A group's rows, under reading ``rd`` when given (:meth:`Study.reading_group`)."""
     return st.group(gid) if rd is None else st.reading_group(gid, rd)
+
+
+def converged_unverified(row: pd.Series | dict) -> bool:
+    """Whether a case is a solve that converged but did not verify: its record's outcome
+    (:data:`studies.records.OUTCOMES`) is ``not verified`` and the solver reported success."""
+    return row.get("outcome") == "not verified" and row.get("kind") == "solve" and is_true(row.get("success"))

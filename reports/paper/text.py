@@ -14,7 +14,7 @@ import pandas as pd
 import hopmodel
 from studies.records import flag, is_true
 
-from .study import num
+from .study import converged_unverified, num
 
 __all__ = [
     "sig_digits",
@@ -93,7 +93,7 @@ def state_text(row: pd.Series | dict) -> str:
 
 def row_class(row: pd.Series | dict) -> str:
     """A table row's class from the case's state: none when verified, ``warn`` when converged only, else ``failed``."""
-    return "" if state_text(row) == "verified" else ("warn" if state_text(row).startswith("converged") else "failed")
+    return "" if state_text(row) == "verified" else ("warn" if converged_unverified(row) else "failed")
 
 
 def cap_text(T_max: object, capped: object, cap: object) -> str:
