@@ -1,6 +1,9 @@
-"""The paper report's claims: each checkable claim of Sections 4 and 5, its rule, and, under
-every reading of the conventions that affect it (:mod:`.readings`), the value the study
-reproduces and the verdict.
+"""The paper report's claims in order, each judged under every reading of the conventions that affect it.
+
+Each checkable claim of Sections 4 and 5 has its rule and, under every reading of the
+conventions that affect it (:mod:`.readings`), the value the study reproduces and the
+verdict; the claims' words, rules and judges are in their groups' modules
+(:mod:`.claims_seed`, :mod:`.claims_window`, :mod:`.claims_cost`, :mod:`.claims_flight`).
 
 One rule per claim, applied the same way under every reading: a reading only changes what
 the rule reads (the paper's P0, the angle curves, the bound of the figures, the stand-in
