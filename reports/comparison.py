@@ -49,7 +49,7 @@ from .recommend import call_time
 if TYPE_CHECKING:  # a type only
     from studies import StudyResult
 
-__all__ = ["sections", "ACCURACY_TARGETS"]
+__all__ = ["sections"]
 
 
 def sections(result: StudyResult, figdir: Path) -> list[Section]:
