@@ -77,7 +77,7 @@ def switches_text(v: object) -> str:
 
 
 def umax_text(u: object) -> str:
-    """A control bound as text: ``15 rad/s``, or ``unbounded``."""
+    """A control bound (rad/s) as text, ``unbounded`` for none."""
     u = num(u)
     return "unbounded" if math.isinf(u) else f"{u:g} rad/s"
 
@@ -97,7 +97,7 @@ def row_class(row: pd.Series | dict) -> str:
 
 
 def cap_text(T_max: object, capped: object, cap: object) -> str:
-    """A window's longest flight: ``≥ 10 s (cap)`` where the search reached its cap, else ``T_max s`` or ``none``."""
+    """A window's longest flight: at least the cap where the search reached it, else T_max, or ``none``."""
     if is_true(capped):
         return f"≥ {sig_digits(cap if not math.isnan(num(cap)) else T_max)} s (cap)"
     return f"{sig_digits(T_max)} s" if not math.isnan(num(T_max)) else "none"
