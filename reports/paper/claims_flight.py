@@ -33,7 +33,7 @@ BALLISTIC_POINTS = 4000
 
 
 def _short_case(st: Study, u: float):
-    """The T = 0.1 s, P0 = 0 case without clearance at bound ``u``: from fig8, else fig7."""
+    """The ``SHORTEST_PAPER_T_S``, P0 = 0 case without clearance at bound ``u``: from fig8, else fig7."""
     for gid in ("fig8", "fig7"):
         rows = st.group(gid)
         if rows.empty:
@@ -50,7 +50,7 @@ def _short_case(st: Study, u: float):
 
 
 def _strike(st: Study, rd: Reading):
-    """(value, verdict, scope) of the toe strike at T = 0.1 s under reading ``rd``."""
+    """(value, verdict, scope) of the toe strike at ``SHORTEST_PAPER_T_S`` under reading ``rd``."""
     u = stated_bound(st, rd)
     r = _short_case(st, u)
     if r is None:

@@ -26,8 +26,9 @@ __all__ = ["fig8_section"]
 
 def fig8_section(st: Study, figdir: Path) -> Section:
     """Figures 8 and 9 redrawn (toe heights, the shortest flight's postures) into ``figdir``, with the table."""
-    sec = Section("figures-8-9", "Figures 8-9: toe height for several flight times, and the posture at T = 0.1 s")
     rows = fig8_rows(st)
+    shortest = f", and the posture at T = {min(rows['_T']):g} s" if not rows.empty else ""
+    sec = Section("figures-8-9", "Figures 8-9: toe height for several flight times" + shortest)
     if rows.empty:
         sec.paragraphs.append(missing_text("fig8", "toe height against time"))
         return sec
@@ -46,8 +47,8 @@ def fig8_section(st: Study, figdir: Path) -> Section:
         axes[2].set_xlim(0, 1.5 * STRIKE_WINDOW_S)
         top = max([_early_max(st, r, 1.5 * STRIKE_WINDOW_S) for _, r in rows[~rows["_clear"]].iterrows()] + [1e-3])
         axes[2].set_ylim(-0.1 * 1000 * top, 1.05 * 1000 * top)
-        axes[2].axvspan(0, STRIKE_WINDOW_S, color="tab:red", alpha=0.06, label="first 0.02 s")
-        axes[2].set_title("first 0.03 s, without the constraint")
+        axes[2].axvspan(0, STRIKE_WINDOW_S, color="tab:red", alpha=0.06, label=f"first {STRIKE_WINDOW_S:g} s")
+        axes[2].set_title(f"first {1.5 * STRIKE_WINDOW_S:g} s, without the constraint")
         axes[2].set_xlabel("t (s)")
         axes[2].set_ylabel("toe height h (mm)")
         for ax in axes:
@@ -60,7 +61,7 @@ def fig8_section(st: Study, figdir: Path) -> Section:
         Figure(
             path,
             "Toe height above the ground against time for each flight time, without and with "
-            "the constraint h(t) ≥ 0, and the first 0.03 s enlarged. Dashed: converged but "
+            f"the constraint h(t) ≥ 0, and the first {1.5 * STRIKE_WINDOW_S:g} s enlarged. Dashed: converged but "
             "not verified; cases that failed have no curve and are named in the legend.",
             "fig-8-toe",
             original=paper_box("8-9"),

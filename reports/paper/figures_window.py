@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from studies.feasibility import DEFAULT_T_CAP
 from studies.records import NO_FLIGHT_TIME, flag
 
 from ..document import Figure, Section, table_html
@@ -48,7 +49,7 @@ def fig5_section(st: Study, figdir: Path) -> Section:
     ok = flag(rows["feasible"]) & flag(rows["verified"])
     capped = flag(rows["T_max_capped"])
     cap = rows["window_T_cap"].max()
-    cap = 10.0 if math.isnan(cap) else cap
+    cap = DEFAULT_T_CAP if math.isnan(cap) else cap
     u = num(rows["u_max"].iloc[0])
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(8, 4.2))

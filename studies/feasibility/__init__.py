@@ -56,6 +56,7 @@ from .search import OTHER_DEFAULTS, SEGMENTED_DEFAULTS
 from .transforms import FORMULATIONS, min_max_control_ocp, solve_min_max, solve_time_extremal, time_extremal_ocp
 from .window import (
     CONFIRM_MARGINS,
+    DEFAULT_T_CAP,
     DEFAULT_T_LO,
     EXACT_METHOD,
     EXACT_OPTIONS,
@@ -81,6 +82,7 @@ __all__ = [
     "SEGMENTED_DEFAULTS",
     "OTHER_DEFAULTS",
     "DEFAULT_MARGIN",
+    "DEFAULT_T_CAP",
     "DEFAULT_T_LO",
     "GLOBAL_TIME_STARTS",
     "GLOBAL_BOUND_STARTS",

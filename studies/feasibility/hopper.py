@@ -13,7 +13,7 @@ from hopmodel import Scenario, flight_ocp
 
 from .bound import DEFAULT_MARGIN, MinControlBound, control_bound
 from .search import _positive_finite
-from .window import DEFAULT_T_LO, EXACT_METHOD, FlightTimeWindow, time_window
+from .window import DEFAULT_T_CAP, DEFAULT_T_LO, EXACT_METHOD, FlightTimeWindow, time_window
 
 __all__ = ["min_control_bound", "flight_time_window"]
 
@@ -119,7 +119,7 @@ def flight_time_window(
     scenario: Scenario,
     method: str = "lgl",
     nodes: int | None = None,
-    T_cap: float = 10.0,
+    T_cap: float = DEFAULT_T_CAP,
     T_lo: float = DEFAULT_T_LO,
     global_search: bool | int = True,
     multistart: int = 0,

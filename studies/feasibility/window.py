@@ -37,6 +37,7 @@ __all__ = [
     "FlightTimeWindow",
     "time_window",
     "DEFAULT_T_LO",
+    "DEFAULT_T_CAP",
     "GLOBAL_TIME_STARTS",
     "CONFIRM_MARGINS",
     "start_times",
@@ -47,6 +48,8 @@ __all__ = [
 
 #: Lower bound of a free flight time in s (see :func:`flight_time_window`).
 DEFAULT_T_LO = 1e-3
+#: Longest flight time a window searches, s, unless a study or call sets ``T_cap``.
+DEFAULT_T_CAP = 10.0
 #: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
 GLOBAL_TIME_STARTS = 2
 #: Relative steps above a converged, unverified minimum time at which an energy-optimal
@@ -182,7 +185,7 @@ def time_window(
     ocp: OCP,
     method: str = "lgl",
     nodes: int | None = None,
-    T_cap: float = 10.0,
+    T_cap: float = DEFAULT_T_CAP,
     T_lo: float = DEFAULT_T_LO,
     global_search: bool | int = True,
     multistart: int = 0,
