@@ -103,7 +103,7 @@ def audit(
         IPOPT's wall-time limit of each solve, s.
     """
     from studies.bestopt import _sources
-    from studies.runner import versions
+    from studies.records import versions
     from studies.spec import load_study
     from studies.store import Store
 

@@ -6,7 +6,8 @@
 """
 
 from .feasibility import flight_time_window, min_control_bound
-from .runner import StudyResult, run
+from .result import StudyResult
+from .runner import run
 from .spec import Study, StudyFileError, load_study
 from .store import Store
 

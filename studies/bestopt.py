@@ -153,7 +153,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         ``rounds``, and per label of :data:`SEED_LABELS` the number of cases it lowered at
         least once (``improved_<label>``).
     """
-    from .runner import BRANCH_REL, distinct_optima
+    from .case import BRANCH_REL, distinct_optima
 
     by_id = {c.case_id: c for c in cases}
     rows = {cid: store.load(c.key(version)) for cid, c in by_id.items()}
@@ -276,7 +276,8 @@ def _attempt(case, timeout_s: float, make_guess) -> dict:
     import hopmodel
     from methods import get_method
 
-    from .runner import _runtime_options, _toe_metrics, _trajectory
+    from .arrays import _trajectory
+    from .case import _runtime_options, _toe_metrics
 
     sc = hopmodel.Scenario.from_dict(case.scenario)
     ocp = hopmodel.flight_ocp(sc, name=case.group)

@@ -336,7 +336,7 @@ def run_case(case: SuiteCase, timeout_s: float) -> dict:
     problem the method cannot express: those are outcomes)."""
     from methods import solve
 
-    from .runner import CaseTimeout, _time_limit
+    from .case import CaseTimeout, _time_limit
 
     p = None
     try:

@@ -10,7 +10,7 @@ import pytest
 from hopmodel import flight_ocp, paper_scenario
 from methods import solve
 from studies import bestopt, run
-from studies.runner import BRANCH_REL
+from studies.case import BRANCH_REL
 
 UNBOUNDED = paper_scenario("seed").replace(u_max=math.inf)
 MESH = dict(nodes=10, segments=4, mesh="adaptive")
@@ -112,7 +112,9 @@ AUDIT_SEED, AUDIT_DRAW = 1564404124, 6
 
 
 def test_the_pass_reaches_a_lower_optimum_that_an_independent_random_start_verifies(tmp_path):
-    from studies.runner import _trajectory, run_case, versions
+    from studies.arrays import _trajectory
+    from studies.case import run_case
+    from studies.records import versions
     from studies.spec import load_study
     from studies.starts import perturbed_guess
     from studies.store import Store

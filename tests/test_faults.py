@@ -559,7 +559,8 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
     # the worker (here a process stuck in a C call that ignores signals' Python
     # handlers) is killed, and the case is recorded as timed out.
     from studies import load_study
-    from studies.runner import _stop_overdue, versions
+    from studies.pool import _stop_overdue
+    from studies.records import versions
 
     study = load_study(study_file(tmp_path, timeout=0.5))
     case = study.cases[0]

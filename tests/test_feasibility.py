@@ -340,7 +340,7 @@ def test_window_longest_flight_confirmed_below_an_unverified_maximum():
     sol = w.solutions["max"]
     assert sol.verified and sol.t_final == pytest.approx(w.T_max, rel=1e-12)
     from studies.records import window_fields
-    from studies.runner import distinct_optima
+    from studies.case import distinct_optima
 
     row = window_fields(w, distinct_optima)  # a time-extremal objective is no energy
     assert math.isnan(row["min_cost"]) and row["max_cost"] == pytest.approx(sol.cost)

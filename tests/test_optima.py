@@ -2,7 +2,7 @@
 sweeps' count of distinct optima and the control-bound search alike."""
 
 from studies.optima import DISTINCT_REL, same_optimum
-from studies.runner import distinct_optima
+from studies.case import distinct_optima
 
 
 def test_same_optimum_is_relative_above_1_and_absolute_below():

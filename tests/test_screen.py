@@ -17,7 +17,7 @@ import pytest
 
 from methods import OCP
 from studies import StudyFileError, load_study
-from studies.runner import run_chain
+from studies.chain import run_chain
 from studies.screen import SCREEN_MARGIN, SCREENED_STATUS, BoundScreen, screen_options
 
 GRID = """
