@@ -43,7 +43,7 @@ def _time_limit(seconds: float, cpu: bool = False):
     """Raise CaseTimeout after ``seconds`` of wall time, or of this process's CPU time
     with ``cpu`` (``ITIMER_PROF``: on a shared machine a wall limit fails cases for the
     load others put on it), where signals work (a main thread, as in a chain's process);
-    the hard limit of :func:`_run_pool` stops what this cannot."""
+    the hard limit of :func:`studies.pool._run_pool` stops what this cannot."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return

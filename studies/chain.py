@@ -72,7 +72,7 @@ def run_chain(
     chain of ``solve`` cases a backward pass then re-solves each case, right to left,
     from its right neighbour's kept solution when that one verified (an infeasible
     stretch costs no second verdict), and keeps per case the best verified of its
-    starts (:func:`_kept`). A case is written when it is final: at once for the
+    starts (:func:`studies.case._kept`). A case is written when it is final: at once for the
     analyses, in the backward pass for a sweep.
 
     With a store, each case is computed under its lock: a case another run is

@@ -24,7 +24,7 @@ class _WorkerState:
     it starts or writes a case (:meth:`exit_if_orphaned`), since the watchdog waits up
     to 0.2 s and cannot run while a solver holds the interpreter (measured: a worker
     wrote 3 more cases of a small sweep after its CLI was killed). (The hard time limit
-    is the parent's: see :func:`_run_pool`.)
+    is the parent's: see :func:`studies.pool._run_pool`.)
     """
 
     def __init__(self):
@@ -73,7 +73,7 @@ def _main_file() -> str:
 
 def _refuse_in_a_starting_worker() -> None:
     """End a worker process whose start (spawn re-imports the main script) calls
-    :func:`run`: without the script's ``__main__`` guard every worker would start a
+    :func:`studies.run`: without the script's ``__main__`` guard every worker would start a
     pool of its own. One line, and :data:`UNGUARDED_EXIT`."""
     import multiprocessing as mp
 
