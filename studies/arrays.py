@@ -9,8 +9,12 @@ can start from a stored neighbour's arrays (:class:`StoredStart`).
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from methods import Solution
 
 __all__ = ["StoredStart", "DENSE_POINTS", "SOLUTION_PREFIX"]
 
@@ -48,7 +52,7 @@ class StoredStart:
             return cls({k: traj[k] for k in ("t_dense", "x_dense", "u_dense")})
         return None
 
-    def guess(self):
+    def guess(self) -> Solution | dict:
         """A :class:`methods.Solution` (ocp None) or, from dense samples, a dict
         ``{"x": x(t), "u": u(t), "T": horizon}`` for :func:`_as_guess`."""
         if "t_dense" not in self.arrays:

@@ -17,15 +17,21 @@ import statistics
 import threading
 import time
 import traceback
+from typing import TYPE_CHECKING, Iterable, Literal
 
 import numpy as np
 
 from . import records
-from .arrays import DENSE_POINTS, _as_guess, _solution_arrays, _toe, _trajectory
+from .arrays import DENSE_POINTS, StoredStart, _as_guess, _solution_arrays, _toe, _trajectory
 from .capture import captured
 from .machine import cpu_times, steal_fraction
 from .spec import Case
 from .starts import perturbed_guess
+
+if TYPE_CHECKING:
+    from methods import Solution
+
+    from .screen import BoundScreen
 
 __all__ = ["run_case", "distinct_optima", "CaseTimeout", "FORWARD", "BACKWARD", "BRANCH_REL"]
 
@@ -137,7 +143,7 @@ def _backward_solve(case: Case, sc, neighbour, runtime):
     return get_method(case.method)(**runtime).solve(ocp, guess=_as_guess(neighbour, ocp))
 
 
-def distinct_optima(costs, rel: float | None = None) -> int:
+def distinct_optima(costs: Iterable[float], rel: float | None = None) -> int:
     """The number of different values among ``costs`` (equal within ``rel``, relative,
     with an absolute floor of ``rel`` below 1; default :data:`studies.feasibility.DISTINCT_REL`)."""
     from .optima import DISTINCT_REL, same_optimum
@@ -246,7 +252,13 @@ def _screened_case(case: Case, sc, prev, runtime, screen):
     return {**result, **verdict}, traj, sol, starts
 
 
-def run_case(case: Case, prev=None, timeout_s: float = 600.0, earlier=None, screen=None):
+def run_case(
+    case: Case,
+    prev: Solution | StoredStart | dict | None = None,
+    timeout_s: float = 600.0,
+    earlier: tuple[dict, list] | None = None,
+    screen: BoundScreen | Literal[False] | None = None,
+) -> tuple[dict, dict | None, Solution | None, list]:
     """Solve one case; never raises for a failure of the case itself.
 
     Parameters

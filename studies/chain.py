@@ -16,12 +16,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable
 
 from . import records
 from .arrays import StoredStart
 from .case import run_case
+from .spec import Case
 from .store import Store
 from .worker import _WORKER
+
+if TYPE_CHECKING:
+    from multiprocessing.queues import Queue
 
 __all__ = ["run_chain", "Reuse", "STORED"]
 
@@ -55,16 +61,16 @@ class Reuse:
 
 
 def run_chain(
-    cases,
-    store_root,
-    study_name,
-    version,
-    timeout_s,
-    start_guess=None,
-    events=None,
+    cases: list[Case],
+    store_root: str | Path | None,
+    study_name: str,
+    version: str,
+    timeout_s: float,
+    start_guess: StoredStart | None = None,
+    events: Queue | None = None,
     reuse: Reuse | None = None,
-    sink=None,
-):
+    sink: Callable[[str, dict, dict | None], None] | None = None,
+) -> list[tuple[str, dict, dict | None]]:
     """Run one chain: continuation from both ends, each case written once final.
 
     A forward pass solves the cases in order, each from the last verified solution

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
@@ -10,6 +11,9 @@ from . import records
 from .arrays import SOLUTION_PREFIX
 from .spec import Study
 from .store import Store
+
+if TYPE_CHECKING:
+    from methods import Solution
 
 __all__ = ["StudyResult"]
 
@@ -111,7 +115,7 @@ class StudyResult:
         )
         return self.arrays(case_id)
 
-    def solution(self, case_id: str, which: str | None = None):
+    def solution(self, case_id: str, which: str | None = None) -> Solution:
         """The stored Solution of a case (:meth:`methods.Solution.from_arrays`: no
         ``ocp``, interpolants resampled), the one its row describes.
 

@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
+from typing import Iterable
 
 from . import records
 from .arrays import StoredStart
@@ -44,11 +45,11 @@ def _default_store(study: Study, given) -> Path:
 
 
 def run(
-    name_or_path,
+    name_or_path: str | Path,
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-    store=None,
+    store: str | Path | None = None,
     force: bool = False,
     only: str | None = None,
     quiet: bool = False,
@@ -210,7 +211,7 @@ def run(
     return StudyResult(study, tables, st, keys, ran=n_todo - taken, skipped=n_skipped + taken)
 
 
-def records_digest(rows) -> str:
+def records_digest(rows: Iterable[dict]) -> str:
     """SHA-256 of the records the derived tables are built from: each row's case id and
     content digest (``record_sha256``), in order."""
     ids = [[r["case"], r.get("record_sha256"), r.get("group")] for r in rows]
