@@ -1,7 +1,7 @@
 """The best verified optimum of a sweep: each case re-seeded from its neighbours and its
 scaled partners, after its chains ran.
 
-A chain's continuation (:func:`studies.runner.run_chain`) follows one branch of local
+A chain's continuation (:func:`studies.chain.run_chain`) follows one branch of local
 optima; where another branch is lower, a case's left or right neighbour or a case of
 another series can hold it. With unbounded joint rates and no toe clearance the time
 scaling ``J(T, P0) = J(1, T P0) / T`` (``docs/symmetries.md``) makes two cases of a
@@ -13,7 +13,7 @@ optimum, scaled, is a start for the other (``x(t) = x'(t T'/T)``, ``u = u' T'/T`
 case of a ``best_optimum`` group from each verified source (``seed-left``,
 ``seed-right``: the chain's neighbours; ``seed-scaled``: a partner), keeps a start
 that verifies lower than the stored optimum by more than
-:data:`studies.runner.BRANCH_REL`, and repeats until a round improves nothing (a new
+:func:`studies.optima.lower_optimum`, and repeats until a round improves nothing (a new
 optimum is a new source for its own neighbours). Each stored record gains the starts
 it was given (``start_labels`` ...), ``seed_improvements`` (the labels that lowered it,
 in order), ``seed_checked`` and, on a case that drew random starts,
@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from . import records
+from .optima import lower_optimum
 
 __all__ = ["improve", "scaling_class", "scaled_guess", "random_hosts", "SEED_LABELS", "MAX_ROUNDS"]
 
@@ -153,7 +154,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
         ``rounds``, and per label of :data:`SEED_LABELS` the number of cases it lowered at
         least once (``improved_<label>``).
     """
-    from .case import BRANCH_REL, distinct_optima
+    from .case import distinct_optima
 
     by_id = {c.case_id: c for c in cases}
     rows = {cid: store.load(c.key(version)) for cid, c in by_id.items()}
@@ -174,7 +175,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
             "start_verified": [*(row.get("start_verified") or []), attempt["verified"]],
             "start_success": [*(row.get("start_success") or []), attempt["success"]],
         }
-        better = attempt["verified"] and (not row.get("verified") or attempt["cost"] < row["cost"] * (1 - BRANCH_REL))
+        better = attempt["verified"] and (not row.get("verified") or lower_optimum(attempt["cost"], row["cost"]))
         if better:
             keep = {k: row[k] for k in ("start_labels", "start_costs", "start_verified", "start_success")}
             row = {
@@ -242,7 +243,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
                 if row.get("verified") and label == "seed-scaled":
                     # A partner that is not lower once scaled cannot lower this one.
                     T, Ts = float(case.scenario["T"]), float(src.scenario["T"])
-                    if not srow["cost"] * Ts / T < row["cost"] * (1 - BRANCH_REL):
+                    if not lower_optimum(srow["cost"] * Ts / T, row["cost"]):
                         continue
                 traj = store.trajectory(src.key(version))
                 if traj is None or "t_dense" not in traj:

@@ -26,6 +26,7 @@ from .arrays import DENSE_POINTS, StoredStart, _as_guess, _solution_arrays, _toe
 from .capture import captured
 from .machine import cpu_times, steal_fraction
 from .spec import Case
+from .optima import lower_optimum
 from .starts import perturbed_guess
 
 if TYPE_CHECKING:
@@ -33,7 +34,7 @@ if TYPE_CHECKING:
 
     from .screen import BoundScreen
 
-__all__ = ["run_case", "distinct_optima", "CaseTimeout", "FORWARD", "BACKWARD", "BRANCH_REL"]
+__all__ = ["run_case", "distinct_optima", "CaseTimeout", "FORWARD", "BACKWARD"]
 
 
 class CaseTimeout(BaseException):
@@ -99,10 +100,6 @@ def _toe_metrics(sc, sol) -> dict:
 #: re-solve from the right neighbour, and the seeded perturbed starts.
 FORWARD, BACKWARD = "forward", "backward"
 
-#: The kept optimum changed branch when its cost is below the forward one's by more
-#: than this (relative).
-BRANCH_REL = 1e-6
-
 
 def _solve_case(case: Case, sc, prev, runtime):
     """The forward solve of a case (timed ``repeats`` times) and its perturbed starts.
@@ -145,7 +142,7 @@ def _backward_solve(case: Case, sc, neighbour, runtime):
 
 def distinct_optima(costs: Iterable[float], rel: float | None = None) -> int:
     """The number of different values among ``costs`` (equal within ``rel``, relative,
-    with an absolute floor of ``rel`` below 1; default :data:`studies.feasibility.DISTINCT_REL`)."""
+    with an absolute floor of ``rel`` below 1; default :data:`studies.optima.DISTINCT_REL`)."""
     from .optima import DISTINCT_REL, same_optimum
 
     rel = DISTINCT_REL if rel is None else rel
@@ -162,9 +159,9 @@ def _kept(case: Case, sc, starts, extra):
     good = [(label, s) for label, s in starts if s is not None and s.verified]
     label, sol = min(good, key=lambda ls: ls[1].cost) if good else starts[0]
     fwd = starts[0][1]
-    # The forward solution stays unless another start is lower by more than BRANCH_REL:
-    # a tie is the same optimum, and its neighbours continue from the forward one.
-    if fwd.verified and not sol.cost < fwd.cost - BRANCH_REL * abs(fwd.cost):
+    # The forward solution stays unless another start is lower (studies.optima): a tie is
+    # the same optimum, and its neighbours continue from the forward one.
+    if fwd.verified and not lower_optimum(sol.cost, fwd.cost):
         label, sol = starts[0]
     changed = bool(label != FORWARD and fwd.verified)
     row = {

@@ -30,7 +30,7 @@ from infeasible cases (``s* = 8.49`` and ``8.76`` next to them are infeasible), 
 screen does not decide a case next to a verified one: the case after a verified one
 is not screened (:meth:`BoundScreen.record`), and the runner's backward pass solves a
 screened case whose right neighbour verified from that neighbour
-(:func:`studies.runner.run_chain`). The screen decides the inside of infeasible
+(:func:`studies.chain.run_chain`). The screen decides the inside of infeasible
 stretches only; on the fig6 grid its verdicts are then the energy solves' on all 82
 cases at ``u_max = 6`` (benchmarks/README.md).
 

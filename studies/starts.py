@@ -1,7 +1,7 @@
 """Perturbed initial guesses for the searches that look for a better local optimum.
 
 A local solver started from the straight line finds one local optimum; the sweeps
-(:mod:`studies.runner`) and the feasibility analyses (:mod:`studies.feasibility`)
+(:mod:`studies.case`) and the feasibility analyses (:mod:`studies.feasibility`)
 also start it from perturbed guesses, drawn from a seeded generator so that a run is
 reproducible. One generator serves both.
 """

@@ -545,7 +545,7 @@ def run_suite(
     n_workers = max(1, min(workers or os.cpu_count() or 1, len(order) or 1))
     done = 0
     if order:
-        ctx = mp.get_context("spawn")  # as studies.runner: no OpenMP threads inherited
+        ctx = mp.get_context("spawn")  # as studies.pool: no OpenMP threads inherited
         with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
             futures = [pool.submit(_run_chain, cs, study.case_timeout_s, root, study.name, version) for cs in order]
             for f in as_completed(futures):

@@ -10,7 +10,7 @@ import pytest
 from hopmodel import flight_ocp, paper_scenario
 from methods import solve
 from studies import bestopt, run
-from studies.case import BRANCH_REL
+from studies.optima import LOWER_REL
 
 UNBOUNDED = paper_scenario("seed").replace(u_max=math.inf)
 MESH = dict(nodes=10, segments=4, mesh="adaptive")
@@ -69,10 +69,10 @@ def test_partners_agree_and_the_lowest_start_is_kept(scaled_run):
     t = scaled_run.solves.set_index("case")
     assert t["verified"].all() and t["seed_checked"].all()
     J = {(r.T, round(r.P0, 6)): r.cost for r in t.itertuples()}
-    # J(0.5, 2q) = 2 J(1, q), to the pass's tie (BRANCH_REL): two starts may end on adaptive
+    # J(0.5, 2q) = 2 J(1, q), to the pass's tie (LOWER_REL): two starts may end on adaptive
     # meshes refined differently, whose discrete optima differ by ~1e-8 (measured 2e-8).
     for q in (-0.02, 0.0):
-        assert J[(0.5, round(2 * q, 6))] == pytest.approx(2 * J[(1.0, q)], rel=BRANCH_REL)
+        assert J[(0.5, round(2 * q, 6))] == pytest.approx(2 * J[(1.0, q)], rel=LOWER_REL)
     for r in t.itertuples():
         kept_lowest = min(c for c, v in zip(r.start_costs, r.start_verified) if v)
         assert r.cost <= kept_lowest * (1 + 1e-6)
@@ -210,6 +210,6 @@ def test_random_starts_on_two_processes_draw_and_keep_what_one_process_does(tmp_
         np.testing.assert_allclose(two["start_costs"], one["start_costs"], rtol=1e-9)
         assert two["verified"] and one["verified"]
         assert two["cost"] == pytest.approx(one["cost"], rel=1e-9)
-        # A start replaces the optimum only when lower by more than BRANCH_REL.
+        # A start replaces the optimum only when lower by more than LOWER_REL.
         verified = [c for c, v in zip(one["start_costs"], one["start_verified"]) if v]
-        assert one["cost"] <= min(verified) * (1 + BRANCH_REL)
+        assert one["cost"] <= min(verified) * (1 + LOWER_REL)

@@ -19,6 +19,7 @@ import methods
 from methods import OCP
 from methods.refinement import switch_times_of
 
+from ..optima import lower_optimum
 from ..starts import perturbed_guess
 from .search import (
     _best,
@@ -176,9 +177,9 @@ def _record(label, sol) -> dict:
     return {"start": label, **_check(sol)}
 
 
-def _better(a: float, b: float | None, rel: float = 1e-6) -> bool:
-    """``a`` is smaller than ``b`` by more than ``rel`` (relative); any number beats None."""
-    return b is None or a < b - rel * abs(b)
+def _better(a: float, b: float | None) -> bool:
+    """``a`` is a shorter flight than ``b`` (:func:`studies.optima.lower_optimum`); any number beats None."""
+    return b is None or lower_optimum(a, b)
 
 
 def time_window(
