@@ -1,6 +1,7 @@
-"""A least-recently-used cache: the one behind built NLPs, traced OCP functions, derived
-BVPs, compiled re-integrators and mapped functions, which sweeps reuse a handful at a
-time while a long session may create many."""
+"""A least-recently-used cache, the one class behind every cache of built objects.
+
+Built NLPs, traced OCP functions, derived BVPs, compiled re-integrators and mapped
+functions: sweeps reuse a handful at a time while a long session may create many."""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""Reports: the paper reproduction and the method comparison, as HTML and PDF, rendered
-from a study's results (``hopstudy.build`` runs the study first).
+"""Reports: a study's results rendered as HTML and PDF.
+
+The paper reproduction, the method comparison, the suite and the robustness report
+(``hopstudy.build`` runs the study first).
 
 >>> from studies import run
 >>> from reports import render

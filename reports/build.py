@@ -1,5 +1,6 @@
-"""Rendering a report from a study's results (running the study is the layer above's job:
-``hopstudy.build``)."""
+"""Rendering a report from a study's results.
+
+Running the study is the layer above's job (``hopstudy.build``)."""
 
 from __future__ import annotations
 

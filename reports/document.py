@@ -1,5 +1,6 @@
-"""The report document: sections rendered by one Jinja2 template into HTML, and the
-same HTML into PDF by WeasyPrint, so the two always agree."""
+"""The report document: sections into HTML by one Jinja2 template, and that HTML into PDF.
+
+WeasyPrint lays out the same HTML, so the two always agree."""
 
 from __future__ import annotations
 

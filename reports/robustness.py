@@ -1,6 +1,7 @@
-"""The robustness report: the flight plan flown under errors, open loop and tracked by
-TVLQR, and the optimum's own slope dJ/dP0 (``report = "robustness"``; the study
-``studies/robustness.toml``). Every number comes from the stored rows."""
+"""The robustness report: the flight plan flown under errors, open loop and tracked.
+
+Tracked by TVLQR, with the optimum's own slope dJ/dP0 (``report = "robustness"``; the
+study ``studies/robustness.toml``). Every number comes from the stored rows."""
 
 from __future__ import annotations
 

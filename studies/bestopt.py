@@ -1,5 +1,6 @@
-"""The best verified optimum of a sweep: each case re-seeded from its neighbours and its
-scaled partners, after its chains ran.
+"""The best verified optimum of a sweep, after its chains ran.
+
+Each case is re-seeded from its neighbours and its scaled partners.
 
 A chain's continuation (:func:`studies.chain.run_chain`) follows one branch of local
 optima; where another branch is lower, a case's left or right neighbour or a case of
