@@ -14,6 +14,8 @@ from __future__ import annotations
 
 __version__ = "0.5.0"
 
+from typing import TYPE_CHECKING
+
 from .base import Method
 from .direct import DirectMethod
 from .options import Option
@@ -30,6 +32,12 @@ from .tracking import Tracker, tvlqr
 from .shooting import MultipleShooting
 from .solution import Solution
 from .verification import Verification, verify
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
+    from .guess import Guess
 
 __all__ = [
     "OCP",
@@ -80,7 +88,7 @@ def available_methods() -> list[str]:
     return sorted(METHODS)
 
 
-def get_method(method) -> type[Method]:
+def get_method(method: str | type[Method]) -> type[Method]:
     """The Method class for a registry name (or a Method subclass, returned as is).
 
     Raises
@@ -95,7 +103,12 @@ def get_method(method) -> type[Method]:
     raise ValueError(f"unknown method {method!r}; available methods: {available_methods()}")
 
 
-def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
+def solve(
+    ocp: OCP | MultiPhaseOCP,
+    method: str | type[Method] = "lgl",
+    guess: Guess | Solution | Sequence | dict | None = None,
+    **options: Any,
+) -> Solution:
     """Solve an optimal control problem with a registered method.
 
     Parameters
@@ -107,8 +120,9 @@ def solve(ocp: OCP, method="lgl", guess=None, **options) -> Solution:
         also takes ``phase_options``, one dict of options per phase).
     method : str or Method subclass
         Registry name (see :func:`available_methods`), default ``"lgl"``.
-    guess : Solution, (x(t), u(t)) callables, dict or None
-        Initial guess (default: straight lines, controls at zero).
+    guess : Guess, Solution, (x(t), u(t)) callables, dict, sequence or None
+        Initial guess (default: straight lines, controls at zero); for a
+        MultiPhaseOCP a MultiPhaseSolution or one guess per phase.
     **options
         The method's options, e.g. ``nodes``, ``segments``, ``tol``, ``max_iter``.
 

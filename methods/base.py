@@ -110,13 +110,13 @@ class Method:
         """The options a built NLP depends on, as a hashable key."""
         return tuple(sorted((k, repr(v)) for k, v in self.opts.items() if k not in self.solve_time_options))
 
-    def solve(self, ocp: OCP, guess=None) -> Solution:
+    def solve(self, ocp: OCP, guess: Guess | Solution | tuple | list | dict | None = None) -> Solution:
         """Solve ``ocp`` and verify the result independently.
 
         Parameters
         ----------
         ocp : OCP
-        guess : Solution, tuple of callables ``(x(t), u(t))``, dict, or None
+        guess : Guess, Solution, tuple of callables ``(x(t), u(t))``, dict, or None
             Initial guess; see :class:`Guess`. Default: straight lines between the
             boundary values for the states, controls that best fit their slope
             (:meth:`Guess.straight_line`).

@@ -8,12 +8,15 @@ one horizon onto another.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from .ocp import OCP
 from .solution import Solution
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Guess"]
 
@@ -105,11 +108,11 @@ class Guess:
         slope = (x1 - x0) / t_final
         fns, p = ocp.functions(), ocp.parameter_vector
 
-        def x(t):
+        def x(t: ArrayLike) -> np.ndarray:
             s = np.atleast_1d(np.asarray(t, dtype=float))[:, None] / t_final
             return np.clip(x0 + s * (x1 - x0), xlo, xhi)
 
-        def u(t):
+        def u(t: ArrayLike) -> np.ndarray:
             ts = np.atleast_1d(np.asarray(t, dtype=float))
             out = np.tile(u0, (ts.size, 1))
             if not ocp.n_u:
@@ -139,7 +142,7 @@ def rescale_time(fn: Callable, t_from: float, t_to: float) -> Callable:
 def _vectorised(fn, n, label):
     """Wrap a user's ``fn(t)`` (scalar or vectorised) to return ``(len(t), n)``."""
 
-    def wrapped(t):
+    def wrapped(t: ArrayLike) -> np.ndarray:
         ts = np.atleast_1d(np.asarray(t, dtype=float))
         try:
             out = np.asarray(fn(ts), dtype=float)
