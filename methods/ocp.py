@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
 from .cache import LRUCache
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from numpy.typing import ArrayLike
 
 __all__ = ["OCP", "OCPFunctions", "NumericFunction"]
 
@@ -249,7 +254,7 @@ class OCP:
 
     # -- values that may change between solves without rebuilding -------------------
 
-    def replace(self, **changes) -> "OCP":
+    def replace(self, **changes: Any) -> OCP:
         """Return a validated copy with some fields changed.
 
         Changing only numbers (boundary values, bounds, times, parameter values)
@@ -309,19 +314,39 @@ class OCP:
     def _args(self, p):
         return (p,) if self.parameters else ()
 
-    def f(self, t, x, u, p=None):
+    def f(
+        self,
+        t: ca.SX | ca.MX | ArrayLike,
+        x: ca.SX | ca.MX | ArrayLike,
+        u: ca.SX | ca.MX | ArrayLike,
+        p: Mapping[str, Any] | None = None,
+    ) -> ca.SX | ca.MX | ArrayLike:
         """``dynamics`` called with or without the parameter dict, as declared."""
         return self.dynamics(t, x, u, *self._args(p))
 
-    def L(self, t, x, u, p=None):
+    def L(
+        self,
+        t: ca.SX | ca.MX | ArrayLike,
+        x: ca.SX | ca.MX | ArrayLike,
+        u: ca.SX | ca.MX | ArrayLike,
+        p: Mapping[str, Any] | None = None,
+    ) -> ca.SX | ca.MX | ArrayLike:
         """The running cost (0 when absent)."""
         return 0 if self.running_cost is None else self.running_cost(t, x, u, *self._args(p))
 
-    def M(self, tf, xf, p=None):
+    def M(
+        self, tf: ca.SX | ca.MX | ArrayLike, xf: ca.SX | ca.MX | ArrayLike, p: Mapping[str, Any] | None = None
+    ) -> ca.SX | ca.MX | ArrayLike:
         """The terminal cost (0 when absent)."""
         return 0 if self.terminal_cost is None else self.terminal_cost(tf, xf, *self._args(p))
 
-    def g(self, t, x, u, p=None):
+    def g(
+        self,
+        t: ca.SX | ca.MX | ArrayLike,
+        x: ca.SX | ca.MX | ArrayLike,
+        u: ca.SX | ca.MX | ArrayLike,
+        p: Mapping[str, Any] | None = None,
+    ) -> ca.SX | ca.MX | ArrayLike:
         """Path constraints as a column vector (empty when absent)."""
         if self.path_constraints is None:
             return ca.SX(0, 1)
