@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -31,6 +32,13 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
 from .ocp import NumericFunction
+
+if TYPE_CHECKING:
+    import control
+    from numpy.typing import ArrayLike
+
+    from .ocp import OCP
+    from .solution import Solution
 
 __all__ = ["tvlqr", "Tracker", "TrackingResult", "QF_IDENTITY_SCALE", "ROLLOUT_STEPS"]
 
@@ -103,7 +111,7 @@ class TrackingResult:
     terminal_error: np.ndarray
 
     @property
-    def response(self):
+    def response(self) -> control.TimeResponseData:
         """The run as python-control's ``TimeResponseData`` (outputs are the states)."""
         import control
 
@@ -126,24 +134,24 @@ class Tracker:
         self._reference = reference
         self._R_inv = np.linalg.inv(R)
 
-    def x_ref(self, t) -> np.ndarray:
+    def x_ref(self, t: ArrayLike) -> np.ndarray:
         """The plan's states at times ``t`` (s), shape (len(t), n_x)."""
         return np.asarray(self.solution.state_at(np.atleast_1d(np.asarray(t, dtype=float))), dtype=float)
 
-    def u_ref(self, t) -> np.ndarray:
+    def u_ref(self, t: ArrayLike) -> np.ndarray:
         """The plan's controls at times ``t`` (s), shape (len(t), n_u)."""
         return np.asarray(self.solution.control_at(np.atleast_1d(np.asarray(t, dtype=float))), dtype=float)
 
-    def P(self, t) -> np.ndarray:
+    def P(self, t: float) -> np.ndarray:
         """The Riccati solution at a time ``t`` (s), shape (n_x, n_x)."""
         n = self.ocp.n_x
         return self.riccati.sol(float(t)).reshape(n, n)
 
-    def K(self, t) -> np.ndarray:
+    def K(self, t: float) -> np.ndarray:
         """The gain ``R^-1 B(t)^T P(t)`` at a time ``t`` (s), shape (n_u, n_x)."""
         return self.gains(np.array([float(t)]))[0]
 
-    def gains(self, t) -> np.ndarray:
+    def gains(self, t: ArrayLike) -> np.ndarray:
         """:meth:`K` at an array of times (s), shape (len(t), n_u, n_x)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         n = self.ocp.n_x
@@ -175,7 +183,7 @@ class Tracker:
         steps: int = ROLLOUT_STEPS,
         feedback: bool = True,
         clip: bool = True,
-        u_bounds=None,
+        u_bounds: tuple[ArrayLike, ArrayLike] | None = None,
         samples: int = 1,
     ) -> ca.Function:
         """A compiled run of the plan under other dynamics, mapped over ``samples``.
@@ -254,7 +262,12 @@ class Tracker:
         return one if samples == 1 else one.map(samples)
 
     def simulate(
-        self, ocp=None, x0=None, clip: bool = True, steps: int = ROLLOUT_STEPS, feedback: bool = True
+        self,
+        ocp: OCP | None = None,
+        x0: ArrayLike | None = None,
+        clip: bool = True,
+        steps: int = ROLLOUT_STEPS,
+        feedback: bool = True,
     ) -> TrackingResult:
         """Run the plan with this feedback on ``ocp`` (default the plan's own).
 
@@ -327,14 +340,14 @@ class _Reference:
             ca.Function("AB_flat", [t, x, u, p], [ca.vertcat(ca.vec(ca.jacobian(f, x)), ca.vec(ca.jacobian(f, u)))])
         )
 
-    def at(self, t: float):
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``(A, B)`` at one time (s), by one buffered call (the Riccati sweep's inner loop)."""
         xu = self.spline(t)
         flat = self._one(t, xu[: self.n_x], xu[self.n_x :], self._p)
         n_x = self.n_x
         return flat[: n_x * n_x].reshape(n_x, n_x, order="F"), flat[n_x * n_x :].reshape(n_x, self.n_u, order="F")
 
-    def AB(self, t: np.ndarray):
+    def AB(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``A``, ``B`` at an array of times: shapes (len(t), n_x, n_x), (len(t), n_x, n_u)."""
         xu = self.spline(t)
         A, B = self._jac.map(t.size)(t, xu[:, : self.n_x].T, xu[:, self.n_x :].T, self._p)
@@ -345,7 +358,9 @@ class _Reference:
         return A, B
 
 
-def tvlqr(sol, ocp=None, Q=1.0, R=1.0, Qf=None) -> Tracker:
+def tvlqr(
+    sol: Solution, ocp: OCP | None = None, Q: ArrayLike = 1.0, R: ArrayLike = 1.0, Qf: ArrayLike | None = None
+) -> Tracker:
     """A time-varying LQR tracker of a solution.
 
     Parameters
