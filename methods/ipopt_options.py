@@ -20,6 +20,10 @@ import subprocess
 import sys
 from numbers import Integral, Real
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
 
 __all__ = ["TABLE_FILE", "table", "documented", "check"]
 
@@ -80,7 +84,7 @@ def _kind_ok(kind: str, value) -> bool:
     return isinstance(value, str)
 
 
-def check(ipopt) -> bool:
+def check(ipopt: Mapping[str, object] | None) -> bool:
     """True for a valid ``ipopt`` table (or None); else a ValueError naming the option.
 
     Each name must be one of IPOPT's options, each value of the option's type (an

@@ -7,9 +7,16 @@ shows a returned Figure) and on a machine with no display.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from .solution import Solution
 
 __all__ = ["KINDS", "plot_solution"]
 
@@ -19,7 +26,12 @@ KINDS = {"x": "states", "u": "controls", "costate": "costates"}
 DENSE_POINTS = 401
 
 
-def plot_solution(sol, ax=None, which=("x", "u", "costate"), explicit: bool = True) -> Figure:
+def plot_solution(
+    sol: Solution,
+    ax: Axes | Sequence[Axes] | None = None,
+    which: str | Sequence[str] = ("x", "u", "costate"),
+    explicit: bool = True,
+) -> Figure:
     """Plot a solution against t (s): one row of axes per kind in ``which``.
 
     A state or control whose unit (``OCP.state_units``, ``control_units``) is rad or

@@ -27,10 +27,17 @@ the finite-difference tests in tests/test_sensitivity.py decide it for this one.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from .ocp import OCP
+    from .solution import Solution
 
 __all__ = ["sensitivity", "T_FINAL"]
 
@@ -41,7 +48,7 @@ T_FINAL = "t_final"
 _GAUSS_POINTS = 6
 
 
-def sensitivity(sol, ocp=None, names=None) -> dict:
+def sensitivity(sol: Solution, ocp: OCP | None = None, names: Sequence[str] | None = None) -> dict[str, float]:
     """Derivatives of the optimal cost with respect to the problem's parameters.
 
     Parameters

@@ -9,6 +9,10 @@ with its estimate; :data:`LIMITS` holds the limits, which a user who means it ra
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .base import Method
 
 __all__ = [
     "LIMITS",
@@ -61,7 +65,7 @@ def _nodes_option(method) -> str:
     return "warm_start_nodes" if isinstance(method, Indirect) else "nodes"
 
 
-def estimate(method, n_x: int, n_u: int) -> tuple[int, float]:
+def estimate(method: Method, n_x: int, n_u: int) -> tuple[int, float]:
     """``(variables, bytes)``: the unknowns of ``method``'s problem for ``n_x`` states
     and ``n_u`` controls, and its estimated peak memory (bytes)."""
     from .indirect import Indirect
@@ -81,7 +85,7 @@ def estimate(method, n_x: int, n_u: int) -> tuple[int, float]:
     return n, LOCAL_BYTES_PER_VARIABLE * n
 
 
-def check(method, n_x: int, n_u: int) -> None:
+def check(method: Method, n_x: int, n_u: int) -> None:
     """Raise ValueError when the problem exceeds :data:`LIMITS`, naming ``nodes``
     and the estimate."""
     n, need = estimate(method, n_x, n_u)
