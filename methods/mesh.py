@@ -49,6 +49,8 @@ import numpy as np
 from .reintegrate import ReintegrationError, reintegrate
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from .solution import Solution
 
 __all__ = ["Mesh", "segment_errors", "switch_residual", "place_switches", "refine"]
@@ -219,7 +221,7 @@ def count_or_list(minimum: int) -> Callable[[object], bool]:
     """An Option check: an integer >= ``minimum``, or a non-empty list of numbers
     (checked in full by :meth:`Mesh.from_options`)."""
 
-    def check(v):
+    def check(v: Any) -> bool:
         if isinstance(v, (list, tuple)):
             return len(v) > 0 and all(isinstance(e, numbers.Real) and not isinstance(e, bool) for e in v)
         return v >= minimum

@@ -11,6 +11,7 @@ References
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -19,6 +20,9 @@ from scipy.integrate import solve_ivp
 from .direct import DirectMethod
 from .options import Option
 from .reintegrate import REINTEGRATION_TOL
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["MultipleShooting"]
 
@@ -159,12 +163,12 @@ class MultipleShooting(DirectMethod):
             # node t_k in interval k exactly, so the nodes are reproduced.
             return np.clip(np.searchsorted(t, tq, side="right") - 1, 0, last)
 
-        def control(tq):
+        def control(tq: ArrayLike) -> np.ndarray:
             return U[interval_of(np.asarray(tq, dtype=float), N - 1)]
 
         f = b.fns.f
 
-        def state(tq):
+        def state(tq: ArrayLike) -> np.ndarray:
             tq = np.atleast_1d(np.asarray(tq, dtype=float))
             out = np.empty((tq.size, X.shape[1]))
             k = interval_of(tq, N)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import time
 import warnings
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from ..ocp import OCP
 from ..solution import Solution
 from .bvp import _SATURATED_STAGE_TOL, _Arcs, _arc_structure, _modes, _Problem, _structure_violation, _Trajectory
 from .pmp import _BVPFunctions, _derive
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Indirect"]
 
@@ -338,7 +341,7 @@ class Indirect(Method):
         t, Y = traj.nodes()
         n = ocp.n_x
 
-        def state_interpolant(tq):
+        def state_interpolant(tq: ArrayLike) -> np.ndarray:
             return traj.y(tq)[:n].T
 
         prob = traj.prob
