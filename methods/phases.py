@@ -30,6 +30,7 @@ import numpy as np
 
 from .ocp import OCP
 from .solution import Solution
+from .verification import Verification
 
 __all__ = ["MultiPhaseOCP", "MultiPhaseSolution", "Endpoint"]
 
@@ -283,11 +284,50 @@ class MultiPhaseSolution(Solution):
     -----
     ``state_at`` and ``control_at`` take absolute times over ``[0, t_final]``; a
     boundary time belongs to the later phase (to the last at ``t_final``).
+
+    :meth:`save` writes every phase and the fields above to one npz file;
+    :meth:`Solution.load <methods.solution.Solution.load>` (or :meth:`load`) reads it
+    back as a MultiPhaseSolution with ``ocp`` None, each phase as loading that phase's
+    own file would give it, and ``state_at``/``control_at`` the loaded phases' (the
+    same convention at a boundary).
     """
 
     phases: list = dataclasses.field(default_factory=list)
     phase_times: np.ndarray = None
     link_errors: list = dataclasses.field(default_factory=list)
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> "MultiPhaseSolution":
+        """The MultiPhaseSolution of :meth:`as_arrays`'s arrays (format:
+        :mod:`methods.solution_file`).
+
+        Raises
+        ------
+        ValueError
+            Arrays that are not a saved MultiPhaseSolution (a one-phase Solution's are
+            read by :meth:`Solution.from_arrays <methods.solution.Solution.from_arrays>`),
+            or of a newer format version.
+        """
+        sol = Solution.from_arrays(arrays)
+        if not isinstance(sol, MultiPhaseSolution):
+            raise ValueError("a saved Solution of one phase, not a MultiPhaseSolution: read it with Solution.load")
+        return sol
+
+    @classmethod
+    def _of_fields(cls, fields: dict) -> "MultiPhaseSolution":
+        """The solution of :func:`methods.solution_file.read`'s fields of a multi-phase
+        file: each phase a loaded Solution, the whole's interpolants theirs."""
+        from .phase_nlp import _Across  # the solve's: a boundary time goes to the later phase
+
+        fields = dict(fields)
+        phases = [Solution._of_fields(f) for f in fields.pop("phases")]
+        v = fields.pop("verification")
+        times = fields["phase_times"]
+        fields.update(
+            state_interpolant=_Across(phases, times, "state_at"),
+            control_interpolant=_Across(phases, times, "control_at"),
+        )
+        return cls(**fields, phases=phases, verification=None if v is None else Verification(**v))
 
     def __repr__(self) -> str:
         return (

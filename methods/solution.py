@@ -331,12 +331,25 @@ class Solution:
         ``meta["fit_error"]`` (relative to max(1, |value|); 1e-16 to 1e-13 for the
         methods' interpolants).
 
+        The arrays of a :class:`~methods.phases.MultiPhaseSolution` give one
+        (:meth:`MultiPhaseSolution.from_arrays <methods.phases.MultiPhaseSolution.from_arrays>`).
+
         Raises
         ------
         ValueError
             Arrays that are not a saved Solution, or of a newer format version.
         """
         fields = solution_file.read(arrays)
+        if "phases" in fields:
+            from .phases import MultiPhaseSolution
+
+            return MultiPhaseSolution._of_fields(fields)
+        return cls._of_fields(fields)
+
+    @classmethod
+    def _of_fields(cls, fields: dict) -> "Solution":
+        """The Solution of :func:`methods.solution_file.read`'s fields of one solution."""
+        fields = dict(fields)
         v = fields.pop("verification")
         return cls(**fields, verification=None if v is None else Verification(**v))
 
@@ -377,7 +390,8 @@ class Solution:
         Its ``cost``, ``status``, ``stats``, ``verification``, nodes, costate and
         extras equal the saved solution's, and so do ``state_at`` and
         ``control_at`` to rounding (:meth:`from_arrays`). ``ocp`` is None, so it
-        cannot be verified again, but it serves as a guess, a table or a plot.
+        cannot be verified again, but it serves as a guess, a table or a plot. A
+        saved :class:`~methods.phases.MultiPhaseSolution` loads as one.
 
         Raises
         ------

@@ -25,6 +25,15 @@ Members: ``meta`` (the JSON text, a 0-d string array), ``t``, ``x``, ``u``, ``co
 and ``breakpoints`` (when the solution has them), ``knots``, and per interpolant
 (``state_``, ``control_``) ``edges``, ``sizes``, ``values`` and ``knot_values``
 (:class:`PiecewiseChebyshev`).
+
+A :class:`~methods.phases.MultiPhaseSolution` is one file too (format version 2): each
+phase's members as above under ``phase<i>_`` (what saving that phase alone writes), and
+the whole's ``meta`` (with ``phases``: ``count``, ``phase_times``, ``link_errors``),
+``t``, ``x``, ``u``, ``costate`` and ``breakpoints``; its interpolants are not resampled
+again but read back as the loaded phases' (a boundary time belongs to the later phase,
+as in the solve's). A phase of a multi-phase solution keeps its start ``t_initial`` in
+``meta`` (version 2 as well). A file that needs neither is written as version 1, as
+before version 2 existed.
 """
 
 from __future__ import annotations
@@ -35,10 +44,26 @@ import math
 
 import numpy as np
 
-__all__ = ["FORMAT", "PiecewiseChebyshev", "ProblemInfo", "write", "read", "encode", "decode", "json_default"]
+__all__ = [
+    "FORMAT",
+    "PHASE_PREFIX",
+    "PiecewiseChebyshev",
+    "ProblemInfo",
+    "write",
+    "read",
+    "encode",
+    "decode",
+    "json_default",
+]
 
-#: Name and version of the format, stored in every file.
-FORMAT = {"format": "hopstudy-solution", "format_version": 1}
+#: Name and newest version of the format, stored in every file. Version 2 added
+#: multi-phase solutions and a phase's ``t_initial``; a file that has neither is
+#: written as version 1 (:data:`PLAIN_VERSION`), which older hopstudy reads too.
+FORMAT = {"format": "hopstudy-solution", "format_version": 2}
+#: The version of a file of one solution starting at t = 0.
+PLAIN_VERSION = 1
+#: The members of phase ``i`` of a multi-phase file start with ``PHASE_PREFIX.format(i)``.
+PHASE_PREFIX = "phase{}_"
 #: Points per piece tried, in order, when resampling an interpolant.
 DEGREES = (4, 8, 16, 32, 64, 128)
 #: A fit is accepted when it reproduces the interpolant within this, relative to
@@ -247,29 +272,25 @@ def _fit_pieces(fn, edges: np.ndarray, n: int):
 
 
 def write(sol) -> dict:
-    """The arrays of :meth:`Solution.as_arrays <methods.solution.Solution.as_arrays>`."""
-    knots = np.unique(np.concatenate([sol.t, [0.0, sol.t_final]]))
+    """The arrays of :meth:`Solution.as_arrays <methods.solution.Solution.as_arrays>`
+    (of a :class:`~methods.phases.MultiPhaseSolution` too: one with ``phase_times``)."""
+    if getattr(sol, "phase_times", None) is not None:
+        return _write_phases(sol)
+    t0 = float(sol.t_initial)
+    knots = np.unique(np.concatenate([sol.t, [t0, sol.t_final]]))
     edges = np.unique(
-        np.concatenate([[0.0, sol.t_final], [] if sol.breakpoints is None else np.asarray(sol.breakpoints)])
+        np.concatenate([[t0, sol.t_final], [] if sol.breakpoints is None else np.asarray(sol.breakpoints)])
     )
-    edges = edges[(edges >= 0.0) & (edges <= sol.t_final)]
+    edges = edges[(edges >= t0) & (edges <= sol.t_final)]
     state, state_error = PiecewiseChebyshev.fit(sol.state_at, edges, knots, sol.x.shape[1])
     control, control_error = PiecewiseChebyshev.fit(sol.control_at, edges, knots, sol.u.shape[1])
-    dropped = [k for k, v in sol.extras.items() if k == "nlp_point" or not _plain(v)]
-    meta = {
-        **FORMAT,
-        "success": sol.success,
-        "status": sol.status,
-        "cost": sol.cost,
-        "t_final": sol.t_final,
-        "method": sol.method,
-        "stats": sol.stats,
-        "verification": None if sol.verification is None else dataclasses.asdict(sol.verification),
-        "problem": dataclasses.asdict(sol.problem),
-        "fit_error": {"state": state_error, "control": control_error},
-        "extras": {k: v for k, v in sol.extras.items() if k not in dropped},
-        "extras_not_saved": dropped,
-    }
+    meta = _meta(
+        sol,
+        FORMAT["format_version"] if t0 != 0.0 else PLAIN_VERSION,
+        fit_error={"state": state_error, "control": control_error},
+    )
+    if t0 != 0.0:
+        meta["t_initial"] = t0
     arrays = {
         "meta": np.array(json.dumps(encode(meta))),
         "t": sol.t,
@@ -279,15 +300,64 @@ def write(sol) -> dict:
         **state.arrays("state_"),
         **control.arrays("control_"),
     }
+    return {**arrays, **_optional(sol)}
+
+
+def _write_phases(sol) -> dict:
+    """A multi-phase solution's arrays: every phase's own (:func:`write`) under
+    :data:`PHASE_PREFIX`, and the whole's meta and nodes."""
+    arrays, fit_error = {}, {"state": 0.0, "control": 0.0}
+    for i, ph in enumerate(sol.phases):
+        one = write(ph)
+        arrays.update({PHASE_PREFIX.format(i) + k: v for k, v in one.items()})
+        for k, e in json.loads(str(one["meta"][()]))["fit_error"].items():
+            fit_error[k] = max(fit_error[k], e)
+    meta = _meta(sol, FORMAT["format_version"], fit_error=fit_error)
+    meta["phases"] = {
+        "count": len(sol.phases),
+        "phase_times": [float(v) for v in sol.phase_times],
+        "link_errors": [float(e) for e in sol.link_errors],
+    }
+    whole = {"meta": np.array(json.dumps(encode(meta))), "t": sol.t, "x": sol.x, "u": sol.u}
+    return {**arrays, **whole, **_optional(sol)}
+
+
+def _meta(sol, version: int, **more) -> dict:
+    """The JSON fields every solution file has (``more`` before the extras, where a
+    file of one solution has always kept its ``fit_error``)."""
+    dropped = [k for k, v in sol.extras.items() if k == "nlp_point" or not _plain(v)]
+    return {
+        **FORMAT,
+        "format_version": version,
+        "success": sol.success,
+        "status": sol.status,
+        "cost": sol.cost,
+        "t_final": sol.t_final,
+        "method": sol.method,
+        "stats": sol.stats,
+        "verification": None if sol.verification is None else dataclasses.asdict(sol.verification),
+        "problem": dataclasses.asdict(sol.problem),
+        **more,
+        "extras": {k: v for k, v in sol.extras.items() if k not in dropped},
+        "extras_not_saved": dropped,
+    }
+
+
+def _optional(sol) -> dict:
+    out = {}
     if sol.costate is not None:
-        arrays["costate"] = sol.costate
+        out["costate"] = sol.costate
     if sol.breakpoints is not None:
-        arrays["breakpoints"] = np.asarray(sol.breakpoints, dtype=float)
-    return arrays
+        out["breakpoints"] = np.asarray(sol.breakpoints, dtype=float)
+    return out
 
 
 def read(arrays) -> dict:
     """The Solution's fields from :func:`write`'s arrays (``verification`` as a dict).
+
+    Of a multi-phase file, also ``phases`` (each phase's fields, read as a file of
+    its own), ``phase_times`` and ``link_errors``; its ``state_interpolant`` and
+    ``control_interpolant`` are None (the phases' make them).
 
     Raises
     ------
@@ -304,8 +374,7 @@ def read(arrays) -> dict:
             f"a Solution saved in format version {meta['format_version']}, newer than this "
             f"hopstudy's {FORMAT['format_version']}: upgrade hopstudy to read it"
         )
-    knots = arrays["knots"]
-    return dict(
+    fields = dict(
         success=meta["success"],
         status=meta["status"],
         cost=meta["cost"],
@@ -317,13 +386,28 @@ def read(arrays) -> dict:
         stats=meta["stats"],
         method=meta["method"],
         ocp=None,
-        state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
-        control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
+        state_interpolant=None,
+        control_interpolant=None,
         breakpoints=np.asarray(arrays["breakpoints"]) if "breakpoints" in arrays else None,
         verification=meta["verification"],
         extras=meta["extras"],
         problem=ProblemInfo.from_dict(meta["problem"]),
+        t_initial=float(meta.get("t_initial", 0.0)),
     )
+    if "phases" in meta:
+        prefixes = [PHASE_PREFIX.format(i) for i in range(meta["phases"]["count"])]
+        fields.update(
+            phases=[read({k[len(p) :]: v for k, v in arrays.items() if k.startswith(p)}) for p in prefixes],
+            phase_times=np.asarray(meta["phases"]["phase_times"], dtype=float),
+            link_errors=list(meta["phases"]["link_errors"]),
+        )
+    else:
+        knots = arrays["knots"]
+        fields.update(
+            state_interpolant=PiecewiseChebyshev.from_arrays(arrays, "state_", knots),
+            control_interpolant=PiecewiseChebyshev.from_arrays(arrays, "control_", knots),
+        )
+    return fields
 
 
 def _plain(value) -> bool:
