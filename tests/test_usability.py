@@ -8,6 +8,7 @@ J* = 12. Its velocity bound (1.6, above the optimum's peak 1.5) and control boun
 
 from __future__ import annotations
 
+import json
 import textwrap
 
 import casadi as ca
@@ -17,9 +18,10 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from methods import OCP, Solution, solve, verify
+from methods import OCP, MultiPhaseSolution, Solution, solve, verify
 from methods.solution_file import PiecewiseChebyshev
 from studies import run
+from tests.test_phases import _bang_bang, _jump_problem
 
 U_MAX, V_MAX = 10.0, 1.6
 OCP_DI = OCP(
@@ -234,6 +236,78 @@ def test_save_and_load_bad_paths(tmp_path, lgl):
     np.savez(tmp_path / "other.npz", a=np.arange(3))
     with pytest.raises(ValueError, match="no `meta` member"):
         Solution.load(tmp_path / "other.npz")
+
+
+def _version(path) -> int:
+    with np.load(path, allow_pickle=False) as z:
+        return json.loads(str(z["meta"][()]))["format_version"]
+
+
+@pytest.mark.parametrize(
+    "problem, method, options",
+    [
+        (_jump_problem, "lgl", {"nodes": 8}),  # the state jumps by +1 at t = 1
+        (_jump_problem, "hermite-simpson", {"nodes": 6}),
+        (_bang_bang, "lgr", {"nodes": 5}),  # free durations: t_f = 2, the switch at 1
+    ],
+)
+def test_a_multi_phase_solution_saves_and_loads_as_one(tmp_path, problem, method, options):
+    """Issue 21: one file holds every phase and the whole's fields; loading it gives a
+    MultiPhaseSolution whose phases are what each phase's own file gives, whose
+    state_at/control_at are theirs (a boundary time the later phase's, so a jump
+    survives), and which serves as a guess for the same problem."""
+    mp = problem()
+    sol = solve(mp, method=method, tol=1e-12, **options)
+    assert sol.verified, sol.verification.message
+    path = sol.save(tmp_path / "phases.npz")
+    back = Solution.load(path)
+    assert isinstance(back, MultiPhaseSolution) and back.ocp is None and len(back.phases) == mp.n_phases
+    for field in ("success", "status", "cost", "t_final", "method", "stats", "verification", "verified", "outcome"):
+        assert getattr(back, field) == getattr(sol, field), field
+    assert back.link_errors == sol.link_errors and np.array_equal(back.phase_times, sol.phase_times)
+    for field in ("t", "x", "u", "costate", "breakpoints"):
+        a, b = getattr(sol, field), getattr(back, field)
+        assert (a is None and b is None) or np.array_equal(a, b), field
+    assert MultiPhaseSolution.load(path).cost == sol.cost
+    # Each phase is what loading that phase's own file gives, in absolute time.
+    for i, (ph, got) in enumerate(zip(sol.phases, back.phases)):
+        alone = Solution.load(ph.save(tmp_path / f"phase{i}.npz"))
+        assert type(got) is Solution and got.ocp is None
+        for field in ("cost", "t_initial", "t_final", "status", "stats", "verification", "problem"):
+            assert getattr(got, field) == getattr(alone, field) == getattr(ph, field), (i, field)
+        assert got.extras.keys() == alone.extras.keys() == ph.extras.keys() - {"nlp_point"}
+        for field in ("t", "x", "u", "costate", "breakpoints"):
+            a, b = getattr(got, field), getattr(alone, field)
+            assert (a is None and b is None) or np.array_equal(a, b), (i, field)
+        tt = np.linspace(ph.t_initial, ph.t_final, 101)
+        assert np.array_equal(got.state_at(tt), alone.state_at(tt))
+        assert np.array_equal(got.control_at(tt), alone.control_at(tt))
+        # Exactly the phase's own values at its nodes and breakpoints.
+        own = [ph.t, [ph.t_initial, ph.t_final], [] if ph.breakpoints is None else ph.breakpoints]
+        knots = np.unique(np.concatenate(own))
+        assert np.array_equal(got.state_at(knots), ph.state_at(knots))
+        assert np.array_equal(got.control_at(knots), ph.control_at(knots))
+    # The whole on a dense grid with the boundaries, and just before each boundary.
+    tb = sol.phase_times[1:-1]
+    t = np.unique(np.concatenate([np.linspace(0.0, sol.t_final, 2001), sol.phase_times, np.nextafter(tb, 0.0)]))
+    for name in ("state_at", "control_at"):
+        a, b = getattr(back, name)(t), getattr(sol, name)(t)
+        assert np.all(np.abs(a - b) <= 1e-12 * np.maximum(1.0, np.abs(b))), name
+    for i, ti in enumerate(tb):  # a boundary time is the later phase's, as in the solve's
+        jump = sol.phases[i + 1].x[0] - sol.phases[i].x[-1]
+        assert np.array_equal(back.state_at(ti), back.phases[i + 1].state_at(ti))
+        np.testing.assert_allclose(back.state_at(ti) - back.state_at(np.nextafter(ti, 0.0)), jump, atol=1e-12)
+    if problem is _jump_problem:
+        np.testing.assert_allclose(back.state_at([np.nextafter(1.0, 0.0), 1.0])[:, 0], [0.6, 1.6], atol=1e-9)
+    # Versioned: the multi-phase file and a later phase's file are version 2; a plain
+    # solution's stays version 1, and MultiPhaseSolution.load refuses it.
+    assert _version(path) == _version(tmp_path / "phase1.npz") == 2 and _version(tmp_path / "phase0.npz") == 1
+    with pytest.raises(ValueError, match="one phase, not a MultiPhaseSolution"):
+        MultiPhaseSolution.load(tmp_path / "phase0.npz")
+    # A guess for the same problem (each phase's trajectory), which gives the same optimum.
+    again = solve(mp, method=method, tol=1e-12, guess=back, **options)
+    assert again.verified and again.cost == pytest.approx(sol.cost, rel=1e-10, abs=1e-12)
+    np.testing.assert_allclose(again.phase_times, sol.phase_times, atol=1e-9)
 
 
 # -- a study's solutions -----------------------------------------------------------
