@@ -41,8 +41,15 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from .ocp import OCP
+    from .solution import Solution
 
 __all__ = [
     "FORMAT",
@@ -101,7 +108,7 @@ class ProblemInfo:
     control_units: tuple | None = None
 
     @classmethod
-    def of(cls, ocp) -> "ProblemInfo":
+    def of(cls, ocp: OCP) -> ProblemInfo:
         return cls(
             name=ocp.name,
             state_names=tuple(ocp.state_names),
@@ -188,11 +195,13 @@ class PiecewiseChebyshev:
         }
 
     @classmethod
-    def from_arrays(cls, z, prefix: str, knots) -> "PiecewiseChebyshev":
+    def from_arrays(cls, z: Mapping[str, np.ndarray], prefix: str, knots: ArrayLike) -> PiecewiseChebyshev:
         return cls(z[f"{prefix}edges"], z[f"{prefix}sizes"], z[f"{prefix}values"], knots, z[f"{prefix}knot_values"])
 
     @classmethod
-    def fit(cls, fn, edges, knots, n: int) -> tuple["PiecewiseChebyshev", float]:
+    def fit(
+        cls, fn: Callable[[np.ndarray], np.ndarray], edges: ArrayLike, knots: ArrayLike, n: int
+    ) -> tuple[PiecewiseChebyshev, float]:
         """Resample ``fn`` (``t -> (len(t), n)``) on the pieces between ``edges``.
 
         Returns the fit and the largest error reached at the check points, relative
@@ -271,7 +280,7 @@ def _fit_pieces(fn, edges: np.ndarray, n: int):
     return fitted, [(f[0], f[1]) for f in fitted if f[3] > FIT_TOL]
 
 
-def write(sol) -> dict:
+def write(sol: Solution) -> dict:
     """The arrays of :meth:`Solution.as_arrays <methods.solution.Solution.as_arrays>`
     (of a :class:`~methods.phases.MultiPhaseSolution` too: one with ``phase_times``)."""
     if getattr(sol, "phase_times", None) is not None:
@@ -352,7 +361,7 @@ def _optional(sol) -> dict:
     return out
 
 
-def read(arrays) -> dict:
+def read(arrays: Mapping[str, np.ndarray]) -> dict:
     """The Solution's fields from :func:`write`'s arrays (``verification`` as a dict).
 
     Of a multi-phase file, also ``phases`` (each phase's fields, read as a file of
@@ -422,7 +431,7 @@ def _plain(value) -> bool:
 # -- plain data <-> JSON ------------------------------------------------------------
 
 
-def json_default(o):
+def json_default(o: Any) -> Any:
     """The ``default`` of :func:`json.dumps` for records (the study store's, the CLI's
     ``--json``): numpy scalars as Python numbers and booleans (``np.bool_(True)`` is
     ``true``, not ``"True"``), arrays as lists, anything else as its ``str``. Untagged,
@@ -434,7 +443,7 @@ def json_default(o):
     return str(o)
 
 
-def encode(value):
+def encode(value: Any) -> Any:
     """``value`` as JSON-ready data: arrays and tuples tagged, numpy scalars as Python
     numbers. Raises TypeError for anything else (a callable, a dict with non-str keys)."""
     if isinstance(value, (bool, str)) or value is None:
@@ -458,7 +467,7 @@ def encode(value):
     raise TypeError(f"a {type(value).__name__} is not saved")
 
 
-def decode(value):
+def decode(value: Any) -> Any:
     """The inverse of :func:`encode`."""
     if isinstance(value, list):
         return [decode(v) for v in value]

@@ -23,14 +23,6 @@ PACKAGE = ROOT / "methods"
 #: only shrinks.
 PENDING = {
     ("phase_nlp.py", "_Across.point"),
-    ("solution_file.py", "ProblemInfo.of"),
-    ("solution_file.py", "PiecewiseChebyshev.from_arrays"),
-    ("solution_file.py", "PiecewiseChebyshev.fit"),
-    ("solution_file.py", "write"),
-    ("solution_file.py", "read"),
-    ("solution_file.py", "json_default"),
-    ("solution_file.py", "encode"),
-    ("solution_file.py", "decode"),
 }
 
 
