@@ -103,7 +103,7 @@ def audit(
         IPOPT's wall-time limit of each solve, s.
     """
     from studies.bestopt import _sources
-    from studies.records import versions
+    from studies.record_fields import versions
     from studies.spec import load_study
     from studies.store import Store
 

@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from studies.records import SCENARIO, STATE_NAMES, flag, parse_options
+from studies.records import SCENARIO, STATE_NAMES, flag
+from studies.tables import parse_options
 
 from .recommend import rates
 

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from studies.records import parse_options
+from studies.tables import parse_options
 
 from . import comparison_data as data
 from .cases import METHODS_CASES, write_cases

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from . import records
+from . import record_fields
 from .optima import lower_optimum
 
 __all__ = ["improve", "scaling_class", "scaled_guess", "random_hosts", "SEED_LABELS", "MAX_ROUNDS"]
@@ -293,7 +293,7 @@ def _attempt(case, timeout_s: float, make_guess) -> dict:
         "success": bool(sol is not None and sol.success),
     }
     if out["verified"]:
-        out["fields"] = {**records.solution_fields(sol), **_toe_metrics(sc, sol)}
+        out["fields"] = {**record_fields.solution_fields(sol), **_toe_metrics(sc, sol)}
         out["trajectory"] = _trajectory(sc, sol)
     return out
 

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Iterable, Literal
 
 import numpy as np
 
-from . import records
+from . import record_fields
 from .arrays import DENSE_POINTS, StoredStart, _as_guess, _solution_arrays, _toe, _trajectory
 from .capture import captured
 from .machine import cpu_times, steal_fraction
@@ -165,7 +165,7 @@ def _kept(case: Case, sc, starts, extra):
         label, sol = starts[0]
     changed = bool(label != FORWARD and fwd.verified)
     row = {
-        **records.solution_fields(sol),
+        **record_fields.solution_fields(sol),
         **extra,
         "start_labels": [lb for lb, _ in starts],
         "start_costs": [float(s.cost) if s is not None else math.nan for _, s in starts],
@@ -175,7 +175,7 @@ def _kept(case: Case, sc, starts, extra):
         "kept_start": label,
         "branch_changed": changed,
         **_toe_metrics(sc, sol),
-        **records.sensitivity_fields(sol),
+        **record_fields.sensitivity_fields(sol),
     }
     return row, _trajectory(sc, sol), sol
 
@@ -186,7 +186,7 @@ def _bound_case(case: Case, sc, runtime):
     res = min_control_bound(
         sc, method=case.method, **runtime, **case.kind_args, multistart=case.multistart, seed=case.seed
     )
-    row = records.bound_fields(res, distinct_optima)
+    row = record_fields.bound_fields(res, distinct_optima)
     if res.solution is None:
         return row, None
     # The min-max problem carries the bound s as a fourth state; store the hopper's own.
@@ -212,7 +212,7 @@ def _window_case(case: Case, sc, runtime):
     res = flight_time_window(
         sc, method=case.method, **runtime, **case.kind_args, multistart=case.multistart, seed=case.seed
     )
-    row = records.window_fields(res, distinct_optima)
+    row = record_fields.window_fields(res, distinct_optima)
     traj = {}
     for which in ("min", "max"):
         sol = (res.solutions or {}).get(which)
@@ -291,7 +291,7 @@ def run_case(
     warnings go into the row (``solver_output``, ``solver_messages``), not to the screen
     (:mod:`studies.capture`).
     """
-    row = records.head(case, timeout_s)
+    row = record_fields.head(case, timeout_s)
     with captured() as output:  # the solvers' own printing goes into the record
         row, traj, sol, starts = _run_case(case, row, prev, timeout_s, earlier, screen)
     row["solver_output"], row["solver_messages"] = output.text, output.messages

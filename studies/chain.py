@@ -19,7 +19,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-from . import records
+from . import record_fields, records
 from .arrays import StoredStart
 from .case import run_case
 from .spec import Case
@@ -108,7 +108,7 @@ def run_chain(
             return None
         key = case.key(version)
         store.claim(key)  # waits while another run computes the case
-        stored = store.load(key, records.identity(case))
+        stored = store.load(key, record_fields.identity(case))
         if not reuse.keeps(stored):
             return None
         store.release(key)
@@ -128,7 +128,7 @@ def run_chain(
         if store is not None:
             store.claim(key)  # held since the case started, unless it was a stored one
             # (else a run that ignored the lock wrote it)
-            if not reuse.keeps(store.load(key, records.identity(case))):
+            if not reuse.keeps(store.load(key, record_fields.identity(case))):
                 store.write_case(key, row, traj)
             store.release(key)  # the record is final: its lock file goes
         elif sink is not None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 
-from . import records
+from . import record_fields, records
 from .pool import _run_pool
 
 __all__ = ["ClusterError", "DASK_CONNECT_TIMEOUT_S"]
@@ -108,7 +108,7 @@ def _run_dask(jobs, scheduler, st, study, version, progress, reuse, timeout_s=30
                                 [
                                     (
                                         key,
-                                        records.failed(
+                                        record_fields.failed(
                                             c,
                                             key,
                                             study.case_timeout_s,

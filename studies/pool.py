@@ -13,7 +13,7 @@ import os
 import signal
 import time
 
-from . import records
+from . import record_fields
 from .arrays import StoredStart
 from .chain import STORED, run_chain
 from .store import Store
@@ -34,7 +34,7 @@ HARD_LIMIT_GRACE_S = 2.0
 def _stored_start(st: Store, chain: list, version: str):
     """A warm start from the last verified stored case of ``chain`` (or None)."""
     for c in reversed(chain):
-        row = st.load(c.key(version), records.identity(c))
+        row = st.load(c.key(version), record_fields.identity(c))
         if row is not None and row["verified"]:
             found = StoredStart.of(st.trajectory(c.key(version)))
             if found is not None:
@@ -172,7 +172,7 @@ def _run_pool(jobs, workers, name, version, timeout_s, progress, reuse, st=None,
                     c = left.pop(0)
                     record(
                         c.key(version),
-                        records.failed(
+                        record_fields.failed(
                             c,
                             c.key(version),
                             timeout_s,
@@ -201,7 +201,7 @@ def _stop_overdue(running, done, by_id, hard_limit, record, timeout_s, version, 
             os.kill(pid, signal.SIGKILL)
         c = by_id[case_id]
         key = c.key(version)
-        row = records.failed(
+        row = record_fields.failed(
             c,
             key,
             timeout_s,

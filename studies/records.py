@@ -1,9 +1,12 @@
-"""The case record: what a study stores for each case, and the tidy tables read back from it.
+"""The case record's schema: the fields a study stores for each case, the typed columns
+they are read into, and what became of a case.
 
 This module is the one owner of the record's schema. The runner builds every stored row
-with the writers here (:func:`head`, :func:`solution_fields`, :func:`search_fields`,
-:func:`bound_fields`, :func:`window_fields`, :func:`failed`); the reports and
-:class:`studies.StudyResult` read rows only through :class:`Tables`.
+with the writers of :mod:`studies.record_fields` (:func:`~studies.record_fields.head`,
+:func:`~studies.record_fields.solution_fields`, :func:`~studies.record_fields.search_fields`,
+:func:`~studies.record_fields.bound_fields`, :func:`~studies.record_fields.window_fields`,
+:func:`~studies.record_fields.failed`); the reports and :class:`studies.StudyResult` read
+rows only through :class:`studies.tables.Tables`.
 
 A stored row (``cases/KEY.json``) is one flat JSON object. Its encodings:
 
@@ -24,12 +27,8 @@ so a reader never needs a default for a column a study happened not to produce.
 
 from __future__ import annotations
 
-import json
 import math
-import platform
-from numbers import Integral, Real
 
-import numpy as np
 import pandas as pd
 
 from methods.outcome import Outcome, outcome_of
@@ -37,7 +36,6 @@ from methods.outcome import Outcome, outcome_of
 from .screen import SCREENED_STATUS
 
 __all__ = [
-    "Tables",
     "COMMON",
     "SCENARIO",
     "STATE_NAMES",
@@ -50,16 +48,8 @@ __all__ = [
     "NO_FLIGHT_TIME",
     "outcome",
     "flag",
-    "versions",
-    "head",
-    "identity",
-    "failed",
-    "solution_fields",
-    "search_fields",
-    "bound_fields",
-    "window_fields",
-    "sensitivity_fields",
 ]
+
 
 FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 
@@ -79,10 +69,10 @@ OUTCOMES = ("verified", "infeasible", "not verified", "timeout", "error")
 
 # ------------------------------------------------------------------------- the schema
 
-#: Columns of every case, in :attr:`Tables.table` and at the head of every view. Beside
+#: Columns of every case, in :attr:`studies.tables.Tables.table` and at the head of every view. Beside
 #: these: ``param_NAME`` (float64, the model parameters), ``sweep_NAME`` (the case's
 #: sweep values, dtype from the values) and one column per method option the study's
-#: cases set (:meth:`Tables.table`).
+#: cases set (:attr:`studies.tables.Tables.table`).
 #: The scenario's columns (with ``param_NAME``, :class:`hopmodel.Scenario`): the flight time
 #: ``T`` (s, NaN when free) and its bounds ``T_bounds_lo``, ``T_bounds_hi`` (s), ``P0``
 #: (kg m^2/s), ``u_max`` (rad/s), ``vx0`` (m/s), ``toe_clearance``, and the postures
@@ -157,7 +147,7 @@ SOLUTION = {
     "mesh_total_nodes": INT,
     "mesh_segments": INT,
 }
-#: The per-start record of a search (:func:`search_fields`): labels, values (costs, or
+#: The per-start record of a search (:func:`studies.record_fields.search_fields`): labels, values (costs, or
 #: final times in s for a window) and verdicts, one list entry a start.
 _SEARCH = {"start_labels": LIST, "start_verified": LIST, "distinct_optima": INT}
 
@@ -304,188 +294,6 @@ ROBUST = {
 KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window": WINDOW, "robustness": ROBUST}
 VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows", "robustness": "robustness"}
 
-#: Families of columns with a name per member: prefix -> dtype.
-_FAMILIES = {"param_": FLOAT, "drift_": FLOAT, "min_drift_": FLOAT, "max_drift_": FLOAT}
-
-#: Encoded fields of the stored row, decoded into the common columns above.
-_ENCODED = ("x0_deg", "xT_deg", "T_bounds")
-
-
-# ------------------------------------------------------------------------- writing
-
-
-def versions() -> dict:
-    """Software versions recorded with every row."""
-    import casadi
-    import scipy
-
-    import methods
-
-    return {
-        "hopstudy": methods.__version__,
-        "casadi": casadi.__version__,
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "python": platform.python_version(),
-    }
-
-
-def head(case, timeout_s: float) -> dict:
-    """The fields of a case's row known before it runs: identity, method options (JSON
-    text), scenario (postures and ``T_bounds`` as text, ``param_*``), sweep values,
-    versions and the time limit."""
-    return {
-        "study": case.study,
-        "group": case.group,
-        "case": case.case_id,
-        "kind": case.kind,
-        "method": case.method,
-        "options": json.dumps(case.options, sort_keys=True, default=str),
-        **_scenario_fields(case.scenario),
-        **{f"sweep_{k}": v for k, v in case.sweep.items()},
-        **versions(),
-        "error": "",
-        "case_timeout_s": float(timeout_s),
-    }
-
-
-def identity(case) -> dict:
-    """The fields of a case's row that say which problem it is (its kind, method,
-    options and scenario, as :func:`head` writes them): what a stored record must
-    match to be taken for this case (:meth:`studies.store.Store.load`)."""
-    return {
-        "kind": case.kind,
-        "method": case.method,
-        "options": json.dumps(case.options, sort_keys=True, default=str),
-        **_scenario_fields(case.scenario),
-    }
-
-
-def _scenario_fields(d: dict) -> dict:
-    out = {}
-    for k, v in d.items():
-        if k == "params":
-            out.update({f"param_{pk}": pv for pk, pv in v.items()})
-        elif isinstance(v, (list, tuple)):
-            out[k] = ",".join(f"{x:g}" for x in v)
-        else:
-            out[k] = v
-    return out
-
-
-def failed(case, key: str, timeout_s: float, status: str, error: str, **extra) -> dict:
-    """The row of a case that ended without a result (``status`` ``"error"`` or ``"timeout"``)."""
-    return {
-        **head(case, timeout_s),
-        "key": key,
-        "success": False,
-        "verified": False,
-        "status": status,
-        "cost": math.nan,
-        "error": error,
-        **extra,
-    }
-
-
-def solution_fields(sol, prefix: str = "") -> dict:
-    """A :class:`methods.Solution`'s fields (:data:`SOLUTION`, with ``success``,
-    ``status``, ``verified`` and ``cost``), each name prefixed with ``prefix``."""
-    v, s = sol.verification, sol.stats
-    d = {
-        "success": bool(sol.success),
-        "status": sol.status,
-        "verified": bool(sol.verified),
-        "cost": float(sol.cost),
-        "t_final": float(sol.t_final),
-        "solve_time_s": s.get("solve_time_s"),
-        "build_time_s": s.get("build_time_s"),
-        "verify_time_s": s.get("verify_time_s"),
-        "solver_time_s": s.get("solver_time_s"),
-        "iterations": s.get("iterations"),
-        "n_variables": s.get("n_variables"),
-        "n_constraints": s.get("n_constraints"),
-    }
-    if v is not None:
-        d.update({k: v2 for k, v2 in v.as_dict().items() if k not in ("tol", "deviation_tol", "passed")})
-        d["verification_message"] = d.pop("message")
-    history = s.get("mesh_history")
-    if history:  # an adaptive mesh: where it ended and why
-        d.update(
-            mesh_status=s.get("mesh_status"),
-            mesh_iterations=len(history),
-            mesh_max_error=history[-1]["max_error"],
-            mesh_total_nodes=history[-1]["total_nodes"],
-            mesh_segments=history[-1]["segments"],
-        )
-    return {prefix + k: val for k, val in d.items()}
-
-
-def sensitivity_fields(sol) -> dict:
-    """``dJ_dP0`` and ``dJ_dT`` of a solve's kept solution (:data:`SOLVE`): the partial
-    derivatives of its optimum (:func:`methods.sensitivity`); NaN where the solution carries
-    no multipliers or costate, or the final time is free."""
-    from methods.sensitivity import T_FINAL, sensitivity
-
-    try:
-        d = sensitivity(sol)
-    except ValueError:  # a method without multipliers (python-control): no sensitivities
-        d = {}
-    return {"dJ_dP0": d.get("P0", math.nan), "dJ_dT": d.get(T_FINAL, math.nan)}
-
-
-def search_fields(searches, value: str, distinct) -> dict:
-    """Per start of an analysis's search: its label, its ``value`` (``"cost"``: the bound
-    in rad/s, or ``"t_final"``: the flight time in s; NaN for a skipped start) and
-    whether it verified; and ``distinct(values)``, the number of distinct verified values."""
-    vals = [r.get(value) if r.get(value) is not None else math.nan for r in searches]
-    ok = [bool(r.get("verified")) for r in searches]
-    return {
-        "start_labels": [r["start"] for r in searches],
-        "start_costs" if value == "cost" else "start_t_finals": vals,
-        "start_verified": ok,
-        "distinct_optima": distinct([v for v, g in zip(vals, ok) if g]),
-    }
-
-
-def bound_fields(res, distinct) -> dict:
-    """The row of a ``min_control_bound`` case (:data:`BOUND`) from its
-    :class:`studies.feasibility.MinControlBound`."""
-    d = res.as_dict()
-    # The scenario's own u_max is a column already; the analysis's result is the bound.
-    row = {"u_max_min": d.pop("u_max"), **{f"bound_{k}": v for k, v in d.items() if k != "method"}}
-    if res.solution is not None:
-        row.update(solution_fields(res.solution))
-    row.update(
-        success=bool(res.success),
-        verified=bool(res.success),
-        status=res.status,
-        **search_fields(res.searches, "cost", distinct),
-    )
-    return row
-
-
-def window_fields(res, distinct) -> dict:
-    """The row of a ``flight_time_window`` case (:data:`WINDOW`) from its
-    :class:`studies.feasibility.FlightTimeWindow`."""
-    d = res.as_dict()
-    row = {k: d.pop(k) for k in ("T_min", "T_max", "T_max_capped", "feasible")}
-    row.update({f"window_{k}": v for k, v in d.items() if k not in ("method", "u_max")})
-    for which in ("min", "max"):
-        sol = (res.solutions or {}).get(which)
-        if sol is not None:
-            row.update(solution_fields(sol, prefix=f"{which}_"))
-            if sol.ocp is not None and sol.ocp.running_cost is None:
-                # A minimum- or maximum-time solve: its objective is the flight time (+-T,
-                # in t_final), not an energy; the cost columns hold energies (rad^2/s) only.
-                row.update({f"{which}_{k}": math.nan for k in ("cost", "cost_reintegrated", "cost_error")})
-                if row.get(f"window_{which}_source") != "energy":
-                    row[f"window_{which}_cost"] = math.nan
-        row.update({f"{which}_{k}": v for k, v in search_fields(res.searches[which], "t_final", distinct).items()})
-    row.update(
-        success=bool(res.feasible), verified=bool(res.feasible), status="feasible" if res.feasible else NO_FLIGHT_TIME
-    )
-    return row
-
 
 def outcome(row) -> str:
     """What became of a case (one of :data:`OUTCOMES`): ``verified``; ``infeasible``
@@ -505,9 +313,6 @@ def outcome(row) -> str:
     return "not verified"
 
 
-# ------------------------------------------------------------------------- reading
-
-
 def is_missing(v) -> bool:
     """None, NaN or pandas' NA."""
     return v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
@@ -521,180 +326,3 @@ def is_true(v) -> bool:
 def flag(column: pd.Series) -> pd.Series:
     """A ``boolean`` column as plain bools, missing as False (a mask to index with)."""
     return column.fillna(False).astype(bool)
-
-
-def _infer(values) -> str:
-    """The dtype of a column outside the schema, from its values."""
-    present = [v for v in values if not is_missing(v)]
-    if present and all(isinstance(v, (bool, np.bool_)) for v in present):
-        return BOOL
-    if present and all(isinstance(v, (Integral, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in present):
-        return INT
-    if all(isinstance(v, (Real, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in present):
-        return FLOAT
-    if all(isinstance(v, str) for v in present):
-        return TEXT
-    return LIST
-
-
-def _column(values, dtype: str, index) -> pd.Series:
-    values = list(values)
-    if dtype == FLOAT:
-        return pd.Series([math.nan if is_missing(v) else _float(v) for v in values], index=index, dtype=FLOAT)
-    if dtype == INT:
-        return pd.Series(
-            pd.array([None if is_missing(v) or not _integral(v) else int(v) for v in values], dtype=INT), index=index
-        )
-    if dtype == BOOL:
-        return pd.Series(pd.array([None if is_missing(v) else bool(v) for v in values], dtype=BOOL), index=index)
-    if dtype == TEXT:
-        return pd.Series([None if is_missing(v) else str(v) for v in values], index=index, dtype=TEXT)
-    return pd.Series([None if is_missing(v) else v for v in values], index=index, dtype=LIST)
-
-
-def _float(v) -> float:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _integral(v) -> bool:
-    return isinstance(v, (Integral, np.integer)) or (isinstance(v, (float, np.floating)) and float(v).is_integer())
-
-
-def _split(text, n: int) -> list[float]:
-    """``"a,b,c"`` (or a list) as ``n`` floats; NaN for a missing or malformed value."""
-    if isinstance(text, str):
-        parts = text.split(",")
-    elif isinstance(text, (list, tuple)):
-        parts = list(text)
-    else:
-        parts = []
-    out = [_float(p) for p in parts]
-    return out if len(out) == n else [math.nan] * n
-
-
-def _decoded(row: dict) -> dict:
-    """The stored row with its encoded fields as the common columns (:data:`COMMON`) and its outcome."""
-    d = {**row, "outcome": outcome(row)}
-    for p in ("x0", "xT"):
-        d.update(zip((f"{p}_{s}_deg" for s in STATE_NAMES), _split(row.get(f"{p}_deg"), 3)))
-    d["T_bounds_lo"], d["T_bounds_hi"] = _split(row.get("T_bounds"), 2)
-    return d
-
-
-def parse_options(text) -> dict:
-    try:
-        value = json.loads(text) if isinstance(text, str) else {}
-    except ValueError:
-        return {}
-    return value if isinstance(value, dict) else {}
-
-
-def _option_dtype(name: str, methods_used, values) -> str:
-    """An option column's dtype: from its values, a float where a method declares a float
-    (``mesh_tol = 1`` in a study file is still a tolerance)."""
-    dtype = _infer(values)
-    if dtype == INT:
-        import methods
-
-        for m in methods_used:
-            try:
-                spec = methods.get_method(m).options.get(name)
-            except ValueError:  # an unknown method: its values decide
-                continue
-            if spec is None:
-                continue
-            kinds = spec.kind if isinstance(spec.kind, tuple) else (spec.kind,)
-            if float in kinds and int not in kinds:
-                return FLOAT
-    return dtype
-
-
-def _scalar(v) -> bool:
-    return isinstance(v, (str, bool, Integral, Real))
-
-
-class Tables:
-    """The tidy tables of a list of stored rows (one a case, in study order).
-
-    Parameters
-    ----------
-    rows : list of dict
-        Stored rows (:mod:`studies.store`), as the runner wrote them.
-
-    Attributes
-    ----------
-    table : pandas.DataFrame
-        One row a case, the columns every case has: :data:`COMMON`, ``param_*``,
-        ``sweep_*``, and a typed column for each method option some case sets (``nodes``
-        ``Int64``, ``segments`` ``Int64``, ``mesh`` ``str``, ``mesh_tol`` ``float64``, ...:
-        the value the case gives, ``<NA>`` where it gives none, so the method's default,
-        or gives a list; ``options`` keeps the exact JSON).
-    solves, bounds, windows, robustness : pandas.DataFrame
-        The cases of each kind: the columns of :attr:`table` followed by the kind's own
-        (:data:`SOLVE`, :data:`BOUND`, :data:`WINDOW`, :data:`ROBUST`).
-    """
-
-    def __init__(self, rows):
-        self.rows = [dict(r) for r in rows]
-        self.table = self._common()
-        self.solves = self.view("solve")
-        self.bounds = self.view("min_control_bound")
-        self.windows = self.view("flight_time_window")
-        self.robustness = self.view("robustness")
-
-    def _common(self) -> pd.DataFrame:
-        rows = self.rows
-        index = pd.RangeIndex(len(rows))
-        decoded = [_decoded(r) for r in rows]
-        cols = {name: _column([d.get(name) for d in decoded], dtype, index) for name, dtype in COMMON.items()}
-        for name in self._names(lambda n: n.startswith(("param_", "sweep_"))):
-            values = [r.get(name) for r in rows]
-            cols[name] = _column(values, FLOAT if name.startswith("param_") else _infer(values), index)
-        options = self._option_columns(index)
-        cols.update(options)
-        # The typed options beside their JSON, the parameters and sweep values after the scenario.
-        order = list(COMMON)
-        at = order.index("options") + 1
-        order[at:at] = list(options)
-        at = order.index("T_bounds_hi") + 1
-        order[at:at] = [n for n in cols if n.startswith(("param_", "sweep_"))]
-        return pd.DataFrame({name: cols[name] for name in order}, index=index)
-
-    def _names(self, keep) -> list[str]:
-        """The row fields that pass ``keep``, in order of first appearance."""
-        return [n for n in dict.fromkeys(k for r in self.rows for k in r) if keep(n)]
-
-    def _option_columns(self, index) -> dict:
-        opts = [parse_options(r.get("options")) for r in self.rows]
-        names = [n for n in dict.fromkeys(k for o in opts for k, v in o.items() if _scalar(v)) if n not in COMMON]
-        used = list(dict.fromkeys(str(r.get("method")) for r in self.rows))
-        out = {}
-        for name in names:
-            values = [o.get(name) if _scalar(o.get(name)) else None for o in opts]
-            out[name] = _column(values, _option_dtype(name, used, values), index)
-        return out
-
-    def view(self, kind: str) -> pd.DataFrame:
-        """The cases of ``kind``: :attr:`table`'s columns, then the kind's own (its
-        schema's, then any others its rows carry, dtype from their values)."""
-        if kind not in KIND_COLUMNS:
-            raise ValueError(f"`kind` must be one of {sorted(KIND_COLUMNS)}, got {kind!r}")
-        schema = KIND_COLUMNS[kind]
-        mine = [i for i, r in enumerate(self.rows) if r.get("kind", "solve") == kind]
-        common = self.table.iloc[mine].reset_index(drop=True)
-        rows = [self.rows[i] for i in mine]
-        index = common.index
-        own = {name: _column([r.get(name) for r in rows], dtype, index) for name, dtype in schema.items()}
-        taken = set(common.columns) | set(schema) | set(_ENCODED) | {"traj_sha256", "record_sha256"}
-        for name in dict.fromkeys(k for r in rows for k in r):
-            if name not in taken and not name.startswith(("param_", "sweep_")):
-                values = [r.get(name) for r in rows]
-                own[name] = _column(values, self._family(name) or _infer(values), index)
-        return pd.concat([common, pd.DataFrame(own, index=index)], axis=1)
-
-    @staticmethod
-    def _family(name: str) -> str | None:
-        return next((t for p, t in _FAMILIES.items() if name.startswith(p)), None)

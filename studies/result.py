@@ -11,6 +11,7 @@ from . import records
 from .arrays import SOLUTION_PREFIX
 from .spec import Study
 from .store import Store
+from .tables import Tables
 
 if TYPE_CHECKING:
     from methods import Solution
@@ -25,7 +26,7 @@ class StudyResult:
     Attributes
     ----------
     study : Study
-    tables : studies.records.Tables
+    tables : studies.tables.Tables
         The tidy tables of this run's selection, from the store: :attr:`table`,
         :attr:`solves`, :attr:`bounds` and :attr:`windows` are its frames.
     store : Store
@@ -37,7 +38,7 @@ class StudyResult:
     """
 
     study: Study
-    tables: records.Tables
+    tables: Tables
     store: Store
     keys: dict
     ran: int

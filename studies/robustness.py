@@ -203,7 +203,7 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
     from methods import tvlqr
     from methods.tracking import ROLLOUT_STEPS
 
-    from . import records
+    from . import record_fields
 
     args = case.kind_args
     t0 = time.perf_counter()
@@ -213,7 +213,7 @@ def run_block(case, sc, runtime) -> tuple[dict, dict | None]:
     plan_time = time.perf_counter() - t0
     rows = _block_rows(args["samples"], args["blocks"], args["block"])
     row = {
-        **records.solution_fields(plan),
+        **record_fields.solution_fields(plan),
         "samples": len(rows),
         "sample_start": rows.start,
         "block": args["block"],

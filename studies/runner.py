@@ -20,17 +20,18 @@ import os
 from pathlib import Path
 from typing import Iterable
 
-from . import records
+from . import record_fields, records
 from .arrays import StoredStart
 from .capture import summary_lines
 from .chain import Reuse
 from .dask_backend import _run_dask
 from .pool import _run_pool
 from .progress import CASE_SECONDS, LOGGER as progress_logger, Progress
-from .records import versions
+from .record_fields import versions
 from .result import StudyResult
 from .spec import Case, Study, load_study
 from .store import Store
+from .tables import Tables
 from .worker import _refuse_in_a_starting_worker
 
 __all__ = ["run", "records_digest"]
@@ -128,8 +129,8 @@ def run(
     st.check(write=False)
     keys = {c.case_id: c.key(version) for c in cases}
     reuse = Reuse(study.case_timeout_s, force=force, retry_failed=retry_failed)
-    # Each record is checked against the case it is loaded for (records.identity).
-    done = {keys[c.case_id] for c in cases if reuse.keeps(st.load(keys[c.case_id], records.identity(c)))}
+    # Each record is checked against the case it is loaded for (record_fields.identity).
+    done = {keys[c.case_id] for c in cases if reuse.keeps(st.load(keys[c.case_id], record_fields.identity(c)))}
     chains: dict[str, list[Case]] = {}
     for c in cases:
         chains.setdefault(c.chain, []).append(c)
@@ -147,7 +148,7 @@ def run(
         before = [c for c in chain if c.position < todo[0].position and keys[c.case_id] in done]
         start = None
         for c in reversed(before):
-            r = st.row(keys[c.case_id], records.identity(c))
+            r = st.row(keys[c.case_id], record_fields.identity(c))
             traj = st.trajectory(keys[c.case_id])
             if r.get("verified") and StoredStart.of(traj) is not None:
                 start = StoredStart.of(traj)
@@ -251,12 +252,12 @@ def _best_optimum_pass(study: Study, cases, st: Store, version: str, quiet: bool
     return ran
 
 
-def _tables(st: Store, cases, keys) -> records.Tables:
+def _tables(st: Store, cases, keys) -> Tables:
     """The tidy tables of ``cases`` (in study order) from the store; a stored problem
     shared by several cases appears under each case's own id, group and sweep values."""
     rows = []
     for c in cases:
-        row = st.load(keys[c.case_id], records.identity(c))
+        row = st.load(keys[c.case_id], record_fields.identity(c))
         if row is not None:
             rows.append({**row, "case": c.case_id, "group": c.group, **{f"sweep_{k}": v for k, v in c.sweep.items()}})
-    return records.Tables(rows)
+    return Tables(rows)

@@ -8,7 +8,7 @@ Layout of ``STORE/NAME/``::
     corrupt/          records that failed their checks, moved aside for inspection
     table.parquet     every case's common columns, rebuilt from cases/ after each run
     solves.parquet    the same for each kind's view (bounds.parquet, windows.parquet):
-                      :class:`studies.records.Tables`
+                      :class:`studies.tables.Tables`
     tables.json       the digest of the records the tables were built from and each
                       table file's SHA-256, written after them: a run rebuilds the tables
                       whenever either disagrees (:meth:`Store.tables_current`)
@@ -398,7 +398,7 @@ class Store:
         key : str
         expect : dict, optional
             Fields the record must have, with these values (the identity of the case
-            it is loaded for: :func:`studies.records.identity`).
+            it is loaded for: :func:`studies.record_fields.identity`).
 
         A record that fails is moved to ``corrupt/`` (after re-checking under the
         case's lock, so a record being written is not mistaken for a bad one) and

@@ -301,7 +301,7 @@ def _guess(p, case: SuiteCase):
 
 
 def _row_head(case: SuiteCase, p) -> dict:
-    from .records import versions
+    from .record_fields import versions
 
     v = versions()
     return {

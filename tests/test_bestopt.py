@@ -114,7 +114,7 @@ AUDIT_SEED, AUDIT_DRAW = 1564404124, 6
 def test_the_pass_reaches_a_lower_optimum_that_an_independent_random_start_verifies(tmp_path):
     from studies.arrays import _trajectory
     from studies.case import run_case
-    from studies.records import versions
+    from studies.record_fields import versions
     from studies.spec import load_study
     from studies.starts import perturbed_guess
     from studies.store import Store

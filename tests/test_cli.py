@@ -326,7 +326,7 @@ def test_solver_messages_are_counted_by_kind():
     # [kind, count] pairs mixes str and int, which pyarrow refuses).
     import io
 
-    from studies.records import Tables
+    from studies.tables import Tables
 
     row = {"case": "c", "kind": "solve", "solver_messages": '{"CasADi: NaN detected": 3}', "options": "{}"}
     Tables([row]).table.to_parquet(io.BytesIO())

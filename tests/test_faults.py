@@ -560,7 +560,7 @@ def test_the_hard_limit_kills_a_worker_that_never_returns_to_python(tmp_path):
     # handlers) is killed, and the case is recorded as timed out.
     from studies import load_study
     from studies.pool import _stop_overdue
-    from studies.records import versions
+    from studies.record_fields import versions
 
     study = load_study(study_file(tmp_path, timeout=0.5))
     case = study.cases[0]

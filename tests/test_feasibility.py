@@ -339,8 +339,8 @@ def test_window_longest_flight_confirmed_below_an_unverified_maximum():
     assert w.T_min < w.T_max < st["candidate_t_final"] <= w.T_max * (1 + 1.01e-3)
     sol = w.solutions["max"]
     assert sol.verified and sol.t_final == pytest.approx(w.T_max, rel=1e-12)
-    from studies.records import window_fields
     from studies.case import distinct_optima
+    from studies.record_fields import window_fields
 
     row = window_fields(w, distinct_optima)  # a time-extremal objective is no energy
     assert math.isnan(row["min_cost"]) and row["max_cost"] == pytest.approx(sol.cost)

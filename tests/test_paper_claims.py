@@ -16,7 +16,7 @@ from reports.paper.data import turning_points
 from reports.paper.judging import scope_runs
 from reports.paper.readings import Reading, full_readings, readings
 from reports.paper.study import Study
-from studies.records import Tables
+from studies.tables import Tables
 
 SEED = hopmodel.paper_scenario("seed")
 DECLARED = {

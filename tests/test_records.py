@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 from studies import records, run
-from studies.records import BOUND, COMMON, OUTCOMES, SOLVE, WINDOW, Tables
+from studies.records import BOUND, COMMON, OUTCOMES, SOLVE, WINDOW
+from studies.tables import Tables
 
 STUDY = """
 [study]
