@@ -8,8 +8,10 @@
 from .feasibility import flight_time_window, min_control_bound
 from .result import StudyResult
 from .runner import run
-from .spec import Study, StudyFileError, load_study
+from .spec import load_study
+from .spec_checks import StudyFileError
 from .store import Store
+from .study import Study
 
 __all__ = [
     "run",

@@ -128,7 +128,7 @@ def improve(cases, store, version: str, timeout_s: float, log=None, random_start
 
     Parameters
     ----------
-    cases : list of studies.spec.Case
+    cases : list of studies.study.Case
         All cases of the group (the stored ones take part; a missing one is skipped).
     store : studies.store.Store
     version : str

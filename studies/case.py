@@ -25,9 +25,9 @@ from . import record_fields
 from .arrays import DENSE_POINTS, StoredStart, _as_guess, _solution_arrays, _toe, _trajectory
 from .capture import captured
 from .machine import cpu_times, steal_fraction
-from .spec import Case
 from .optima import lower_optimum
 from .starts import perturbed_guess
+from .study import Case
 
 if TYPE_CHECKING:
     from methods import Solution

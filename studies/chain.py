@@ -22,8 +22,8 @@ from typing import TYPE_CHECKING, Callable
 from . import record_fields, records
 from .arrays import StoredStart
 from .case import run_case
-from .spec import Case
 from .store import Store
+from .study import Case
 from .worker import _WORKER
 
 if TYPE_CHECKING:

@@ -9,8 +9,8 @@ import pandas as pd
 
 from . import records
 from .arrays import SOLUTION_PREFIX
-from .spec import Study
 from .store import Store
+from .study import Study
 from .tables import Tables
 
 if TYPE_CHECKING:

@@ -68,7 +68,7 @@ _TVLQR_KEYS = {"controller", "Q", "R", "Qf", "steps"}
 
 
 def _fail(path, key, expected, got=None):
-    from .spec import _err
+    from .spec_checks import _err
 
     return _err(path, key, expected, got)
 

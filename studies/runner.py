@@ -29,8 +29,9 @@ from .pool import _run_pool
 from .progress import CASE_SECONDS, LOGGER as progress_logger, Progress
 from .record_fields import versions
 from .result import StudyResult
-from .spec import Case, Study, load_study
+from .spec import load_study
 from .store import Store
+from .study import Case, Study
 from .tables import Tables
 from .worker import _refuse_in_a_starting_worker
 
@@ -100,7 +101,7 @@ def run(
     Raises
     ------
     ValueError
-        A malformed study file (:class:`~studies.spec.StudyFileError`), a bad
+        A malformed study file (:class:`~studies.spec_checks.StudyFileError`), a bad
         argument, an ``only`` pattern matching no case, or a store that is a file
         or is not writable while cases are missing (:class:`~studies.store.StoreError`);
         nothing has run then.

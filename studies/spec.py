@@ -1,4 +1,4 @@
-"""Study files: the declarative format, its validation, and the expansion into cases.
+"""Reading and checking a study file: its declarative format (below) and :func:`load_study`.
 
 A study file is TOML. Everything is checked before any case runs; an error names
 the file, the key and what was expected (:class:`StudyFileError`, a ``ValueError``).
@@ -70,23 +70,20 @@ Format (every key, its unit and default)::
     [readings.unbounded]
     u_max = inf                 # rad/s: the bound the figures' flights are read with
 
-Cases are the product of the group's methods and its sweep grid.
+Cases are the product of the group's methods and its sweep grid (:mod:`studies.study`).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import itertools
-import json
 import math
 import re
 import tomllib
 from pathlib import Path
 
-import numpy as np
+from .spec_checks import StudyFileError, _err, _exact_method, _grid, _method_entry, _number, _scenario
+from .study import Group, Study, _expand
 
-__all__ = ["StudyFileError", "Study", "Group", "Case", "load_study", "builtin_study_path", "BUILTIN_STUDIES"]
+__all__ = ["load_study", "builtin_study_path", "BUILTIN_STUDIES"]
 
 KINDS = ("solve", "min_control_bound", "flight_time_window", "robustness")
 BUILTIN_STUDIES = ("paper", "methods", "robustness", "paper-quick")
@@ -132,244 +129,9 @@ _KIND_KEYS = {
 READINGS = {"p0-as-printed": {"P0_sign", "stand_in"}, "absolute-angles": {"angles"}, "unbounded": {"u_max"}}
 
 
-class StudyFileError(ValueError):
-    """A malformed study file; the message names the file, the key and what was expected."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Case:
-    """One solve (or analysis) of a study.
-
-    Attributes
-    ----------
-    study, group, kind : str
-    case_id : str
-        Readable and unique within the study: ``group/method[options]/sweep values``.
-    scenario : dict
-        The scenario as plain data (``Scenario.as_dict()``).
-    method : str
-    options : dict
-        Method options (JSON-serialisable).
-    kind_args : dict
-        The analysis's own arguments: ``T_cap`` or ``margin``, and ``global_search``; for a
-        ``solve`` case, ``screen`` when its group screens (:mod:`studies.screen`).
-    multistart, repeats : int
-    chain : str
-        Cases with the same chain are solved together by continuation, from both
-        ends (:func:`studies.runner.run_chain`); a chain of one is a cold solve. An
-        analysis case is always a chain of one.
-    position : int
-        Order within the chain.
-    sweep : dict
-        The sweep values of this case (field -> value).
-    best_optimum : bool
-        Whether the study re-seeds the case from its neighbours and scaled partners
-        after the chains (:mod:`studies.bestopt`); not part of the key, since the pass
-        rewrites the stored record it improves.
-    best_optimum_starts : int
-        Seeded random starts the pass adds to the case's problem (:func:`studies.bestopt.improve`);
-        not part of the key either.
-    """
-
-    study: str
-    group: str
-    kind: str
-    case_id: str
-    scenario: dict
-    method: str
-    options: dict
-    kind_args: dict
-    multistart: int
-    repeats: int
-    chain: str
-    position: int
-    sweep: dict
-    best_optimum: bool = False
-    best_optimum_starts: int = 0
-
-    @property
-    def seed(self) -> int:
-        """Seed of the case's perturbed starts, from its identity: a rerun draws the same."""
-        return int(self.key("")[:8], 16)
-
-    def key(self, version: str) -> str:
-        """Store key: a hash of what determines the result, and the package version."""
-        payload = json.dumps(
-            [
-                self.kind,
-                self.scenario,
-                self.method,
-                self.options,
-                self.kind_args,
-                self.multistart,
-                self.repeats,
-                version,
-            ],
-            sort_keys=True,
-            default=str,
-        )
-        return hashlib.sha256(payload.encode()).hexdigest()[:20]
-
-
-@dataclasses.dataclass(frozen=True)
-class Group:
-    id: str
-    kind: str
-    cases: tuple
-
-
-@dataclasses.dataclass(frozen=True)
-class Study:
-    """A validated study: its settings and its cases."""
-
-    name: str
-    title: str
-    path: Path
-    case_timeout_s: float
-    groups: tuple
-    text: str
-    report: str | None
-    readings: dict = dataclasses.field(default_factory=dict)
-
-    @property
-    def cases(self) -> list[Case]:
-        return [c for g in self.groups for c in g.cases]
-
-
 def builtin_study_path(name: str) -> Path:
     """Path of a study shipped with the package (``paper``, ``methods``, ``paper-quick``)."""
     return Path(__file__).with_name(f"{name}.toml")
-
-
-def _err(path, key, expected, got=None):
-    got_text = "" if got is None else f", got {got!r}"
-    return StudyFileError(f"{path}: `{key}`: expected {expected}{got_text}")
-
-
-def _number(path, key, v, *, positive=False, allow_inf=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise _err(path, key, "a number", v)
-    v = float(v)
-    if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise _err(path, key, "a finite number", v)
-    if positive and not v > 0:
-        raise _err(path, key, "a number > 0", v)
-    return v
-
-
-def _exact_method(path, key, v) -> str | None:
-    """A window's ``exact_method``: true (the default method), false (none) or a direct
-    method with an adaptive mesh."""
-    from .feasibility import EXACT_METHOD, exact_options
-
-    if v is True:
-        return EXACT_METHOD
-    if v is False:
-        return None
-    if not isinstance(v, str):
-        raise _err(path, key, "true, false or a method name", v)
-    try:
-        exact_options(v, {})
-    except ValueError as exc:
-        raise _err(path, key, f"a direct method with an adaptive mesh ({exc})", v) from None
-    return v
-
-
-def _scenario_value(path, key, field, v):
-    """Convert a TOML value for a Scenario field (``T = "free"`` means None)."""
-    if field == "T" and v == "free":
-        return None
-    if field in ("x0_deg", "xT_deg", "T_bounds"):
-        n = 2 if field == "T_bounds" else 3
-        if not isinstance(v, list) or len(v) != n:
-            raise _err(path, key, f"a list of {n} numbers", v)
-        return tuple(_number(path, f"{key}[{i}]", x) for i, x in enumerate(v))
-    if field == "toe_clearance":
-        if not isinstance(v, bool):
-            raise _err(path, key, "true or false", v)
-        return v
-    return _number(path, key, v, allow_inf=(field == "u_max"))
-
-
-def _scenario(path, key, table, base_scenario=None):
-    import hopmodel
-
-    if not isinstance(table, dict):
-        raise _err(path, key, "a table of Scenario fields", table)
-    if base_scenario is None:
-        base = table.get("base", "seed")
-        if base not in hopmodel.paper_scenarios():
-            raise _err(path, f"{key}.base", f"one of {hopmodel.paper_scenarios()}", base)
-        base_scenario = hopmodel.paper_scenario(base)
-    fields = [f for f in hopmodel.Scenario.fields()]
-    changes = {}
-    for k, v in table.items():
-        if k == "base" and key.startswith("scenarios."):
-            continue
-        if k == "params":
-            if not isinstance(v, dict):
-                raise _err(path, f"{key}.params", "a table of HopperParams fields", v)
-            bad = sorted(set(v) - set(hopmodel.HopperParams.fields()))
-            if bad:
-                raise _err(path, f"{key}.params.{bad[0]}", f"one of {list(hopmodel.HopperParams.fields())}")
-            try:
-                changes["params"] = base_scenario.params.replace(
-                    **{pk: _number(path, f"{key}.params.{pk}", pv) for pk, pv in v.items()}
-                )
-            except ValueError as exc:
-                if isinstance(exc, StudyFileError):
-                    raise
-                raise StudyFileError(f"{path}: `{key}.params`: {exc}") from None
-            continue
-        if k not in fields:
-            raise _err(path, f"{key}.{k}", f"a Scenario field {[f for f in fields]}")
-        changes[k] = _scenario_value(path, f"{key}.{k}", k, v)
-    try:
-        return base_scenario.replace(**changes)
-    except ValueError as exc:
-        raise StudyFileError(f"{path}: `{key}`: {exc}") from None
-
-
-def _grid(path, key, spec, max_cases):
-    if isinstance(spec, list):
-        if not spec:
-            raise _err(path, key, "a non-empty list of values (empty grid)")
-        return list(spec)
-    if isinstance(spec, dict):
-        bad = sorted(set(spec) - {"start", "stop", "num"})
-        if bad or set(spec) != {"start", "stop", "num"}:
-            raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
-        start = _number(path, f"{key}.start", spec["start"])
-        stop = _number(path, f"{key}.stop", spec["stop"])
-        num = spec["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise _err(path, f"{key}.num", "an integer >= 1 (empty grid otherwise)", num)
-        if num > max_cases:
-            raise _err(
-                path, f"{key}.num", f"at most {max_cases} points (the case limit; raise it with --max-cases)", num
-            )
-        return [float(v) for v in np.linspace(start, stop, num)]
-    raise _err(path, key, "a list of values or a table {start, stop, num}", spec)
-
-
-def _method_entry(path, key, entry, verify_tol):
-    from methods import get_method
-
-    if not isinstance(entry, dict) or "method" not in entry:
-        raise _err(path, key, 'a table with `method` and its options, e.g. { method = "lgl", nodes = 40 }', entry)
-    name = entry["method"]
-    try:
-        cls = get_method(name)
-    except ValueError as exc:
-        raise StudyFileError(f"{path}: `{key}.method`: {exc}") from None
-    options = {k: v for k, v in entry.items() if k != "method"}
-    if verify_tol is not None and "verify_tol" in cls.options:
-        options.setdefault("verify_tol", verify_tol)
-    try:
-        cls(**options)  # validates names and values
-    except ValueError as exc:
-        raise StudyFileError(f"{path}: `{key}`: {exc}") from None
-    return name, options
 
 
 def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: float | None = None) -> Study:
@@ -618,75 +380,3 @@ def _method_options(name):
     from methods import get_method
 
     return get_method(name).options
-
-
-def _fmt(v):
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, (list, tuple)):
-        return ",".join(_fmt(x) for x in v)
-    return str(v)
-
-
-def _expand(path, study, gid, kind, base, entries, grid, kind_args, flags, max_memory_bytes):
-    import hopmodel
-
-    from .limits import check_nlp_memory
-
-    keys = list(grid)
-    scen_keys = [k for k in keys if k in hopmodel.Scenario.fields()]
-    for mi, (method, options) in enumerate(entries):
-        label = method + "".join(f"[{k}={_fmt(v)}]" for k, v in options.items() if k != "verify_tol")
-        combos = list(itertools.product(*[grid[k] for k in keys])) or [()]
-        for pos, combo in enumerate(combos):
-            values = dict(zip(keys, combo))
-            try:
-                sc = base.replace(
-                    **{k: _scenario_value(path, f"group[{gid}].sweep.{k}", k, values[k]) for k in scen_keys}
-                )
-            except ValueError as exc:
-                if isinstance(exc, StudyFileError):
-                    raise
-                raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
-            opts = {**options, **{k: v for k, v in values.items() if k not in scen_keys}}
-            if any(k not in scen_keys for k in values):
-                from methods import get_method
-
-                try:
-                    get_method(method)(**opts)
-                except ValueError as exc:
-                    raise StudyFileError(f"{path}: `group[{gid}].sweep`: {exc}") from None
-            if pos == 0 or any(k not in scen_keys for k in values):
-                try:
-                    check_nlp_memory(method, opts, max_memory_bytes)
-                except ValueError as exc:
-                    raise StudyFileError(f"{path}: `group[{gid}].methods[{mi}]`: {exc}") from None
-            # Continuation runs along the first sweep key; the other keys start new chains.
-            # An analysis searches on its own (no warm start from a neighbour), so each of
-            # its cases is a chain of one and a sweep of analyses spreads over the pool.
-            rest = tuple(v for k, v in values.items() if keys and k != keys[0])
-            continued = flags["continuation"] and keys and kind == "solve"
-            chain = f"{gid}/{mi}/{rest}" if continued else f"{gid}/{mi}/{pos}"
-            sweep_label = "/".join(f"{k}={_fmt(v)}" for k, v in values.items())
-            # A robustness group's samples split into `blocks` cases of their own (chains of one).
-            blocks = range(kind_args["blocks"]) if kind == "robustness" else [None]
-            for b in blocks:
-                yield Case(
-                    study=study,
-                    group=gid,
-                    kind=kind,
-                    case_id=f"{gid}/{label}"
-                    + (f"/{sweep_label}" if sweep_label else "")
-                    + (f"/block={b}" if b is not None else ""),
-                    scenario=sc.as_dict(),
-                    method=method,
-                    options=opts,
-                    kind_args=dict(kind_args) if b is None else {**kind_args, "block": b},
-                    multistart=flags["multistart"],
-                    repeats=flags["repeats"],
-                    chain=chain if b is None else f"{chain}/{b}",
-                    position=pos,
-                    sweep=values,
-                    best_optimum=flags["best_optimum"],
-                    best_optimum_starts=flags["best_optimum_starts"],
-                )

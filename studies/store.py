@@ -192,7 +192,7 @@ def _default_report(message: str) -> None:
 
 
 class Store:
-    """Finished cases of one study, keyed by :meth:`studies.spec.Case.key`.
+    """Finished cases of one study, keyed by :meth:`studies.study.Case.key`.
 
     Parameters
     ----------

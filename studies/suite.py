@@ -48,7 +48,8 @@ import numpy as np
 import pandas as pd
 
 from .capture import captured, summary_lines
-from .spec import StudyFileError, builtin_study_path
+from .spec import builtin_study_path
+from .spec_checks import StudyFileError
 from .store import Store
 
 __all__ = ["SuiteStudy", "SuiteCase", "SuiteResult", "is_suite", "load_suite", "run_suite", "OUTCOMES", "COLUMNS"]

@@ -11,7 +11,8 @@ import pytest
 import hopmodel
 from studies import run
 from studies.robustness import draws, samples
-from studies.spec import StudyFileError, load_study
+from studies.spec import load_study
+from studies.spec_checks import StudyFileError
 
 STUDY = """
 [study]
