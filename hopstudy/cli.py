@@ -446,7 +446,8 @@ def _run_command(args) -> int:
     from studies import run
     from studies.progress import configure
     from studies.records import OUTCOMES
-    from studies.suite import is_suite, run_suite
+    from studies.suite import is_suite
+    from studies.suite_runner import run_suite
 
     configure()  # progress lines (off a terminal) and messages on stderr
     # A report name the reports lack is a malformed study file: refused before any case runs.

@@ -65,7 +65,8 @@ def build(
     """
     from reports import render
     from studies import run
-    from studies.suite import is_suite, run_suite
+    from studies.suite import is_suite
+    from studies.suite_runner import run_suite
 
     load_checked(name, max_cases=max_cases, max_memory_bytes=max_memory_bytes)
     if is_suite(name):

@@ -1,6 +1,6 @@
 """The suite report: every method on a suite of problems with known optima.
 
-Built from a suite study's rows (:func:`studies.suite.run_suite`), which it also writes
+Built from a suite study's rows (:func:`studies.suite_runner.run_suite`), which it also writes
 as ``NAME_cases.csv`` beside the report. Nothing here solves anything.
 
 Notes

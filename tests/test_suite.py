@@ -15,7 +15,8 @@ import pandas as pd
 import pytest
 
 from studies import StudyFileError
-from studies.suite import COLUMNS, OUTCOMES, load_suite, run_suite
+from studies.suite import load_suite
+from studies.suite_runner import COLUMNS, OUTCOMES, run_suite
 
 
 def _write(tmp_path, text, name="s.toml"):
