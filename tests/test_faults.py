@@ -210,7 +210,7 @@ def test_store_files_respect_the_umask_and_temporaries_of_live_writers_stay(tmp_
     os.umask(umask)
     for f in (st.cases_dir / f"{'k' * 20}.json", st.traj_dir / f"{'k' * 20}.npz"):
         assert f.stat().st_mode & 0o777 == 0o666 & ~umask
-    from studies.store import _temp_name
+    from studies.store_files import _temp_name
 
     live = _temp_name(st.cases_dir / "a.json")
     live.write_text("being written")

@@ -493,14 +493,14 @@ def test_a_full_disk_names_the_file_and_leaves_no_temporary(tmp_path, monkeypatc
     import errno
 
     from hopstudy.cli import _one_line
-    from studies import store as store_mod
+    from studies import store_files
 
     st = Store(tmp_path, "s")
 
     def full(fd):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(store_mod.os, "fsync", full)
+    monkeypatch.setattr(store_files.os, "fsync", full)  # _atomic_write's
     with pytest.raises(OSError) as err:
         st.write_case(
             "k" * 20, {"case": "c", "status": "x", "verified": False, "success": False, "cost": 1.0}, {"t": [0.0, 1.0]}
