@@ -56,7 +56,6 @@ PAPER_CASES = {
     "case": "str",
     "kind": "str",  # solve, min_control_bound or flight_time_window
     "method": "str",
-    "options": "str",  # the method options, JSON
     "T": "float",  # s (NaN: free)
     "P0": "float",  # kg m^2/s
     "u_max": "float",  # rad/s (inf: unbounded)

@@ -16,8 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from studies.records import SCENARIO, STATE_NAMES, flag
-from studies.tables import parse_options
+from studies.records import SCENARIO, STATE_NAMES, flag, is_missing
 
 from .recommend import rates
 
@@ -151,7 +150,8 @@ def _prepare(result) -> pd.DataFrame:
         s = s if finite(s) else option_default(r["method"], "segments")
         segments.append(float(s) if finite(s) else np.nan)
     df["nodes"], df["segments"] = nodes, segments
-    _mesh_axis(df, [parse_options(o) for o in df["options"]])
+    given = [k for k in ("mesh", "integrator") if k in df]  # the typed option columns some case sets
+    _mesh_axis(df, [{k: r[k] for k in given if not is_missing(r[k])} for _, r in df.iterrows()])
     df["success"] = flag(df["success"])
     df["verified"] = flag(df["verified"])
     df["failed"] = ~df["success"] | ~np.isfinite(df["cost"])

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from studies.tables import parse_options
+from studies.records import is_missing
 
 from . import comparison_data as data
 from .cases import METHODS_CASES, write_cases
@@ -232,8 +232,8 @@ def _max_difference(traj, ref_traj, key: str) -> float:
 
 
 def _stated_accuracy(ref: pd.Series) -> str:
-    opts = parse_options(ref.get("options"))
-    tol = opts.get("tol", data.option_default(ref["method"], "tol"))
+    tol = ref.get("tol")  # the typed option column: missing where the case gives none
+    tol = data.option_default(ref["method"], "tol") if is_missing(tol) else tol
     what = (
         (
             f"solve_bvp's tolerance {tol:g} on the boundary-value residual"

@@ -11,7 +11,9 @@ rows only through :class:`studies.tables.Tables`.
 A stored row (``cases/KEY.json``) is one flat JSON object. Its encodings:
 
 - ``options``: the method options as JSON text (sorted keys), exactly as the case gives
-  them (lists, ``ipopt`` tables and all);
+  them (lists, ``ipopt`` tables and all): part of the case's identity
+  (:func:`studies.record_fields.identity`), read into typed option columns, never a
+  column itself;
 - ``x0_deg``, ``xT_deg``: the postures as ``"th1,th12,th23"`` text, in degrees;
   ``T_bounds``: ``"lo,hi"`` text, in s; ``param_NAME``: the model parameters (SI);
 - lists (``start_labels`` and the like) as JSON arrays; a missing number as NaN or null.
@@ -98,7 +100,6 @@ COMMON = {
     "kind": TEXT,
     "method": TEXT,
     "key": TEXT,
-    "options": TEXT,
     **SCENARIO,
     "outcome": TEXT,
     "success": BOOL,

@@ -4,7 +4,6 @@ stored, and the typed table of their rows (:func:`run_suite`)."""
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import time
@@ -30,7 +29,6 @@ COLUMNS = {
     "method": "string",
     "mesh": "string",
     "guess": "int64",
-    "options": "string",
     "outcome": "string",
     "reason": "string",
     "success": "boolean",
@@ -92,7 +90,6 @@ def _row_head(case: SuiteCase, p) -> dict:
         "method": case.method,
         "mesh": case.mesh,
         "guess": case.guess,
-        "options": json.dumps(case.options, sort_keys=True),
         "optimum": p.optimum if p and p.optimum is not None else math.nan,
         "tolerance": p.tolerance if p else math.nan,
         "hopstudy": v["hopstudy"],

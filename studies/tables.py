@@ -17,8 +17,8 @@ __all__ = ["Tables"]
 #: Families of columns with a name per member: prefix -> dtype.
 _FAMILIES = {"param_": FLOAT, "drift_": FLOAT, "min_drift_": FLOAT, "max_drift_": FLOAT}
 
-#: Encoded fields of the stored row, decoded into the common columns above.
-_ENCODED = ("x0_deg", "xT_deg", "T_bounds")
+#: Encoded fields of the stored row, decoded into the common columns and the typed option columns.
+_ENCODED = ("options", "x0_deg", "xT_deg", "T_bounds")
 
 
 def _infer(values) -> str:
@@ -125,12 +125,15 @@ class Tables:
 
     Attributes
     ----------
+    rows : list of dict
+        The stored rows, as given.
     table : pandas.DataFrame
         One row a case, the columns every case has: :data:`~studies.records.COMMON`, ``param_*``,
         ``sweep_*``, and a typed column for each method option some case sets (``nodes``
         ``Int64``, ``segments`` ``Int64``, ``mesh`` ``str``, ``mesh_tol`` ``float64``, ...:
         the value the case gives, ``<NA>`` where it gives none, so the method's default,
-        or gives a list; ``options`` keeps the exact JSON).
+        or gives a list: the stored row's ``options``, in :attr:`rows`, keeps the exact value).
+        No column holds JSON text of options.
     solves, bounds, windows, robustness : pandas.DataFrame
         The cases of each kind: the columns of :attr:`table` followed by the kind's own
         (:data:`~studies.records.SOLVE`, :data:`~studies.records.BOUND`, :data:`~studies.records.WINDOW`,
@@ -155,9 +158,9 @@ class Tables:
             cols[name] = _column(values, FLOAT if name.startswith("param_") else _infer(values), index)
         options = self._option_columns(index)
         cols.update(options)
-        # The typed options beside their JSON, the parameters and sweep values after the scenario.
+        # The typed options after the identity, the parameters and sweep values after the scenario.
         order = list(COMMON)
-        at = order.index("options") + 1
+        at = order.index("key") + 1
         order[at:at] = list(options)
         at = order.index("T_bounds_hi") + 1
         order[at:at] = [n for n in cols if n.startswith(("param_", "sweep_"))]

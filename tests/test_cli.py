@@ -4,6 +4,7 @@ matplotlib; the ``methods`` listing is complete, plain text, and wrapped at word
 boundaries. ``solve`` says when a scenario is infeasible, with the bound it needs and the
 nearest feasible variant, and its JSON holds the trajectory."""
 
+import json
 import re
 import subprocess
 import sys
@@ -244,6 +245,30 @@ def test_export_writes_the_study_table(tiny, fmt, tmp_path, capsys):
     np.testing.assert_allclose(back["cost"].astype(float), table["cost"].astype(float), rtol=1e-12)
     if fmt == "parquet":  # a typed format keeps the dtypes
         assert list(back.dtypes) == list(table.dtypes)
+
+
+def _json_dict(text) -> bool:
+    try:
+        return isinstance(json.loads(text), dict)
+    except ValueError:
+        return False
+
+
+def test_the_exported_table_has_typed_option_columns_and_no_json_text(tiny, tmp_path):
+    """The table's record is its typed columns (issue 24): the method options are ``nodes``
+    and the like, no column of JSON text (the stored record keeps the options' JSON, the
+    case's identity)."""
+    import pandas as pd
+
+    study, store, table = tiny
+    out = tmp_path / "t.csv"
+    assert main(["export", str(study), "--out", str(out), "--store", str(store), "--quiet"]) == 0
+    back = pd.read_csv(out, dtype=str, keep_default_na=False)
+    assert "options" not in back and "options" not in table
+    assert list(back["nodes"]) == ["8", "10"] and str(table["nodes"].dtype) == "Int64"
+    json_text = {c for c in back.columns if any(_json_dict(v) for v in back[c])}
+    # solver_messages ({kind: count}, studies.capture) is the one JSON text column left.
+    assert json_text <= {"solver_messages"}, json_text
 
 
 @pytest.mark.parametrize(

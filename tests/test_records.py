@@ -67,7 +67,10 @@ def test_table_is_one_row_a_case_with_the_documented_dtypes(result):
     assert by.loc["g/trapezoid[nodes=20][segments=2]", "segments"] == 2
     assert by["segments"].isna().sum() == 2
     assert by.loc["g/lgl[nodes=12][mesh=fixed][mesh_tol=1e-06]", "mesh_tol"] == 1e-6
-    assert json.loads(by.loc["g/trapezoid[nodes=20][segments=2]", "options"]) == {"nodes": 20, "segments": 2}
+    # The options' JSON text is the stored record's (the case's identity), not a column.
+    assert "options" not in t
+    stored = {r["case"]: r for r in result.tables.rows}
+    assert json.loads(stored["g/trapezoid[nodes=20][segments=2]"]["options"]) == {"nodes": 20, "segments": 2}
     # The postures (deg) and flight-time bounds (s) as floats, one column a component.
     g = by.loc["g/trapezoid[nodes=20][segments=2]"]
     assert [g["x0_th1_deg"], g["x0_th12_deg"], g["x0_th23_deg"]] == [-4.0, -21.0, -16.0]
@@ -176,15 +179,16 @@ def test_views_split_stored_rows_by_kind_and_fill_missing_fields():
     assert list(t.table["outcome"]) == ["verified", "verified", "verified", "infeasible"]
 
 
-def test_list_options_stay_in_the_json_and_declared_floats_stay_floats():
+def test_list_options_stay_in_the_stored_row_and_declared_floats_stay_floats():
     rows = [
         _stored("solve", "s/a", options=json.dumps({"nodes": [4, 6], "segments": [0.0, 0.4, 1.0]})),
         _stored("solve", "s/b", options=json.dumps({"nodes": 8, "verify_tol": 1})),
     ]
-    t = Tables(rows).table
+    tables = Tables(rows)
+    t = tables.table
     assert str(t["nodes"].dtype) == "Int64" and t["nodes"].isna().tolist() == [True, False]
-    assert json.loads(t["options"].iloc[0])["nodes"] == [4, 6]
-    assert "segments" not in t  # no case gives a count: the breakpoints are in `options`
+    assert json.loads(tables.rows[0]["options"])["nodes"] == [4, 6] and "options" not in t
+    assert "segments" not in t  # no case gives a count: the breakpoints are in the stored `options`
     assert str(t["verify_tol"].dtype) == "float64"  # a tolerance, though written as 1
 
 

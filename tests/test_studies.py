@@ -55,7 +55,7 @@ def test_serial_run_table_and_trajectories(serial):
         "study",
         "case",
         "method",
-        "options",
+        "nodes",  # the method options, as typed columns
         "P0",
         "T",
         "u_max",
