@@ -33,7 +33,7 @@ import math
 
 import pandas as pd
 
-from methods.outcome import Outcome, outcome_of
+from methods.outcome import IPOPT_OUTCOMES, Outcome, outcome_of
 
 from .screen import SCREENED_STATUS
 
@@ -58,8 +58,9 @@ FLOAT, INT, BOOL, TEXT, LIST = "float64", "Int64", "boolean", "str", "object"
 #: The names of the hopper's state components (model.md), for the posture columns.
 STATE_NAMES = ("th1", "th12", "th23")
 
-#: Statuses that mean "ran out of time" (the case's own limit, or IPOPT's wall-time limit).
-TIMEOUT_STATUSES = ("timeout", "Maximum_WallTime_Exceeded")
+#: Statuses that mean "ran out of time": the case's own limit (``"timeout"``), or the
+#: solver's (:attr:`methods.Outcome.TIME_LIMIT`: IPOPT's wall- or CPU-time limit).
+TIMEOUT_STATUSES = ("timeout", *(s for s, o in IPOPT_OUTCOMES.items() if o is Outcome.TIME_LIMIT))
 
 #: Status of a flight-time window without any feasible flight time.
 NO_FLIGHT_TIME = "no feasible flight time"
@@ -301,13 +302,14 @@ def outcome(row) -> str:
     (the solver's verdict, :attr:`methods.Outcome.INFEASIBLE` of its status, a case the
     min-max screen decided, or a window without a feasible flight time); ``not verified``
     (another verdict: not converged, or converged but failing the verification);
-    ``timeout``; ``error`` (an exception, a dead worker: the code failed, not the problem)."""
+    ``timeout`` (the case's limit, or the solver's: :attr:`methods.Outcome.TIME_LIMIT`);
+    ``error`` (an exception, a dead worker: the code failed, not the problem)."""
     status = str(row.get("status") or "")
     if is_true(row.get("verified")):
         return "verified"
     if status == "error":
         return "error"
-    if status in TIMEOUT_STATUSES:
+    if status == "timeout" or outcome_of(status) is Outcome.TIME_LIMIT:
         return "timeout"
     if status in (NO_FLIGHT_TIME, SCREENED_STATUS) or outcome_of(status) is Outcome.INFEASIBLE:
         return "infeasible"

@@ -202,6 +202,7 @@ def test_list_options_stay_in_the_stored_row_and_declared_floats_stay_floats():
         ("Maximum_Iterations_Exceeded", False, "not verified"),
         ("timeout", False, "timeout"),
         ("Maximum_WallTime_Exceeded", False, "timeout"),
+        ("Maximum_CpuTime_Exceeded", False, "timeout"),  # the solver's limit, read as its Outcome
         ("error", False, "error"),
     ],
 )
