@@ -9,6 +9,8 @@ import platform
 
 import numpy as np
 
+from methods.solution_file import json_default
+
 from .records import NO_FLIGHT_TIME
 
 __all__ = [
@@ -50,7 +52,7 @@ def head(case, timeout_s: float) -> dict:
         "case": case.case_id,
         "kind": case.kind,
         "method": case.method,
-        "options": json.dumps(case.options, sort_keys=True, default=str),
+        "options": json.dumps(case.options, sort_keys=True, default=json_default),
         **_scenario_fields(case.scenario),
         **{f"sweep_{k}": v for k, v in case.sweep.items()},
         **versions(),
@@ -66,7 +68,7 @@ def identity(case) -> dict:
     return {
         "kind": case.kind,
         "method": case.method,
-        "options": json.dumps(case.options, sort_keys=True, default=str),
+        "options": json.dumps(case.options, sort_keys=True, default=json_default),
         **_scenario_fields(case.scenario),
     }
 

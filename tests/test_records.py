@@ -179,6 +179,20 @@ def test_views_split_stored_rows_by_kind_and_fill_missing_fields():
     assert list(t.table["outcome"]) == ["verified", "verified", "verified", "infeasible"]
 
 
+def test_a_record_writes_numpy_options_as_json_booleans_and_numbers(result):
+    """The stored options go through the one JSON default of records
+    (methods.solution_file.json_default): np.bool_ is true, not the text "True"."""
+    import dataclasses
+
+    import numpy as np
+
+    from studies.record_fields import head, identity
+
+    case = dataclasses.replace(result.study.cases[0], options={"flag": np.bool_(True), "n": np.int64(3)})
+    for row in (identity(case), head(case, 60.0)):
+        assert json.loads(row["options"]) == {"flag": True, "n": 3}
+
+
 def test_list_options_stay_in_the_stored_row_and_declared_floats_stay_floats():
     rows = [
         _stored("solve", "s/a", options=json.dumps({"nodes": [4, 6], "segments": [0.0, 0.4, 1.0]})),

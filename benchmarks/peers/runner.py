@@ -104,9 +104,11 @@ def run_tool(tool, sc_name, intervals, repeats):
 
 
 def _worker(tools, sc_name, intervals, repeats) -> int:
+    from methods.solution_file import json_default  # numpy flags as true/false, integers as integers
+
     for tool in tools:
         row = run_tool(tool, sc_name, intervals, repeats)
-        print("ROW " + json.dumps(row, default=float), flush=True)
+        print("ROW " + json.dumps(row, default=json_default), flush=True)
     return 0
 
 
