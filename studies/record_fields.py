@@ -6,12 +6,20 @@ from __future__ import annotations
 import json
 import math
 import platform
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from methods.solution_file import json_default
 
 from .records import NO_FLIGHT_TIME
+
+if TYPE_CHECKING:
+    from methods import Solution
+
+    from .feasibility import FlightTimeWindow, MinControlBound
+    from .study import Case
 
 __all__ = [
     "versions",
@@ -42,7 +50,7 @@ def versions() -> dict:
     }
 
 
-def head(case, timeout_s: float) -> dict:
+def head(case: Case, timeout_s: float) -> dict:
     """The fields of a case's row known before it runs: identity, method options (JSON
     text), scenario (postures and ``T_bounds`` as text, ``param_*``), sweep values,
     versions and the time limit."""
@@ -61,7 +69,7 @@ def head(case, timeout_s: float) -> dict:
     }
 
 
-def identity(case) -> dict:
+def identity(case: Case) -> dict:
     """The fields of a case's row that say which problem it is (its kind, method,
     options and scenario, as :func:`head` writes them): what a stored record must
     match to be taken for this case (:meth:`studies.store.Store.load`)."""
@@ -85,7 +93,7 @@ def _scenario_fields(d: dict) -> dict:
     return out
 
 
-def failed(case, key: str, timeout_s: float, status: str, error: str, **extra) -> dict:
+def failed(case: Case, key: str, timeout_s: float, status: str, error: str, **extra: object) -> dict:
     """The row of a case that ended without a result (``status`` ``"error"`` or ``"timeout"``)."""
     return {
         **head(case, timeout_s),
@@ -99,7 +107,7 @@ def failed(case, key: str, timeout_s: float, status: str, error: str, **extra) -
     }
 
 
-def solution_fields(sol, prefix: str = "") -> dict:
+def solution_fields(sol: Solution, prefix: str = "") -> dict:
     """A :class:`methods.Solution`'s fields (:data:`~studies.records.SOLUTION`, with ``success``,
     ``status``, ``verified`` and ``cost``), each name prefixed with ``prefix``."""
     v, s = sol.verification, sol.stats
@@ -132,7 +140,7 @@ def solution_fields(sol, prefix: str = "") -> dict:
     return {prefix + k: val for k, val in d.items()}
 
 
-def sensitivity_fields(sol) -> dict:
+def sensitivity_fields(sol: Solution) -> dict:
     """``dJ_dP0`` and ``dJ_dT`` of a solve's kept solution (:data:`~studies.records.SOLVE`): the partial
     derivatives of its optimum (:func:`methods.sensitivity`); NaN where the solution carries
     no multipliers or costate, or the final time is free."""
@@ -145,7 +153,7 @@ def sensitivity_fields(sol) -> dict:
     return {"dJ_dP0": d.get("P0", math.nan), "dJ_dT": d.get(T_FINAL, math.nan)}
 
 
-def search_fields(searches, value: str, distinct) -> dict:
+def search_fields(searches: list[dict], value: str, distinct: Callable[[list], int]) -> dict:
     """Per start of an analysis's search: its label, its ``value`` (``"cost"``: the bound
     in rad/s, or ``"t_final"``: the flight time in s; NaN for a skipped start) and
     whether it verified; and ``distinct(values)``, the number of distinct verified values."""
@@ -159,7 +167,7 @@ def search_fields(searches, value: str, distinct) -> dict:
     }
 
 
-def bound_fields(res, distinct) -> dict:
+def bound_fields(res: MinControlBound, distinct: Callable[[list], int]) -> dict:
     """The row of a ``min_control_bound`` case (:data:`~studies.records.BOUND`) from its
     :class:`studies.feasibility.MinControlBound`."""
     d = res.as_dict()
@@ -176,7 +184,7 @@ def bound_fields(res, distinct) -> dict:
     return row
 
 
-def window_fields(res, distinct) -> dict:
+def window_fields(res: FlightTimeWindow, distinct: Callable[[list], int]) -> dict:
     """The row of a ``flight_time_window`` case (:data:`~studies.records.WINDOW`) from its
     :class:`studies.feasibility.FlightTimeWindow`."""
     d = res.as_dict()

@@ -30,6 +30,7 @@ so a reader never needs a default for a column a study happened not to produce.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import pandas as pd
 
@@ -297,7 +298,7 @@ KIND_COLUMNS = {"solve": SOLVE, "min_control_bound": BOUND, "flight_time_window"
 VIEWS = {"solve": "solves", "min_control_bound": "bounds", "flight_time_window": "windows", "robustness": "robustness"}
 
 
-def outcome(row) -> str:
+def outcome(row: Mapping) -> str:
     """What became of a case (one of :data:`OUTCOMES`): ``verified``; ``infeasible``
     (the solver's verdict, :attr:`methods.Outcome.INFEASIBLE` of its status, a case the
     min-max screen decided, or a window without a feasible flight time); ``not verified``
@@ -316,12 +317,12 @@ def outcome(row) -> str:
     return "not verified"
 
 
-def is_missing(v) -> bool:
+def is_missing(v: object) -> bool:
     """None, NaN or pandas' NA."""
     return v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
 
 
-def is_true(v) -> bool:
+def is_true(v: object) -> bool:
     """A stored flag: a missing one (None, NaN, NA) is False; bool(nan) alone would be True."""
     return not is_missing(v) and bool(v)
 

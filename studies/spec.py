@@ -134,7 +134,7 @@ def builtin_study_path(name: str) -> Path:
     return Path(__file__).with_name(f"{name}.toml")
 
 
-def load_study(name_or_path, max_cases: int | None = None, max_memory_bytes: float | None = None) -> Study:
+def load_study(name_or_path: str | Path, max_cases: int | None = None, max_memory_bytes: float | None = None) -> Study:
     """Read and validate a study (a built-in name or a path to a TOML file).
 
     Parameters

@@ -54,6 +54,7 @@ import os
 import secrets
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -112,7 +113,7 @@ class Store:
         Receives one line for each record moved aside (default: printed to stderr).
     """
 
-    def __init__(self, root, study_name: str, report=None):
+    def __init__(self, root: str | Path, study_name: str, report: Callable[[str], None] | None = None) -> None:
         self.root = Path(root)
         self.path = self.root / study_name
         self.cases_dir = self.path / "cases"
@@ -215,7 +216,7 @@ class Store:
             os.close(fd)
 
     @contextlib.contextmanager
-    def lock(self, key: str):
+    def lock(self, key: str) -> Iterator[None]:
         """Hold the case's lock for the duration of the block (:meth:`claim`);
         released at its end unless it was held before it."""
         if key in self._held:
@@ -404,7 +405,7 @@ class Store:
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
             return False
 
-    def write_tables(self, frames: dict, records_sha256: str) -> None:
+    def write_tables(self, frames: dict[str, pd.DataFrame], records_sha256: str) -> None:
         """Write each frame as ``NAME.parquet``, then ``tables.json`` (their digests and
         ``records_sha256``), each atomically."""
         files = {}

@@ -130,7 +130,7 @@ def _path(name_or_path) -> Path:
     return p
 
 
-def is_suite(name_or_path) -> bool:
+def is_suite(name_or_path: str | Path) -> bool:
     """Whether a study name or file is a suite study (a TOML file with a ``[suite]`` table)."""
     p = _path(name_or_path)
     try:
@@ -143,7 +143,7 @@ def _err(path, key, expected, got=None):
     return StudyFileError(f"{path}: `{key}`: expected {expected}" + ("" if got is None else f", got {got!r}"))
 
 
-def load_suite(name_or_path) -> SuiteStudy:
+def load_suite(name_or_path: str | Path) -> SuiteStudy:
     """Read and validate a suite study file, every problem and method option checked
     before anything runs.
 

@@ -261,7 +261,7 @@ class SuiteResult:
     wall_s: float
 
 
-def typed_table(rows) -> pd.DataFrame:
+def typed_table(rows: list[dict]) -> pd.DataFrame:
     """Rows as a DataFrame with the columns and dtypes of :data:`COLUMNS`."""
     df = pd.DataFrame(rows)
     for col, dtype in COLUMNS.items():
@@ -277,9 +277,9 @@ def typed_table(rows) -> pd.DataFrame:
 
 
 def run_suite(
-    name_or_path="suite",
+    name_or_path: str | Path = "suite",
     *,
-    store=None,
+    store: str | Path | None = None,
     workers: int | None = None,
     quick: bool = False,
     force: bool = False,

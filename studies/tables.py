@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable, Mapping
 from numbers import Integral, Real
 
 import numpy as np
@@ -83,7 +84,7 @@ def _decoded(row: dict) -> dict:
     return d
 
 
-def parse_options(text) -> dict:
+def parse_options(text: object) -> dict:
     try:
         value = json.loads(text) if isinstance(text, str) else {}
     except ValueError:
@@ -140,7 +141,7 @@ class Tables:
         :data:`~studies.records.ROBUST`).
     """
 
-    def __init__(self, rows):
+    def __init__(self, rows: Iterable[Mapping]) -> None:
         self.rows = [dict(r) for r in rows]
         self.table = self._common()
         self.solves = self.view("solve")
