@@ -1,5 +1,6 @@
-"""Building a case's stored row: its identity and head, and the fields of its solution
-or analysis, in the schema of :mod:`studies.records`."""
+"""Building a case's stored row, in the schema of :mod:`studies.records`.
+
+Its identity and head, and the fields of its solution or analysis."""
 
 from __future__ import annotations
 

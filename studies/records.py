@@ -1,5 +1,7 @@
-"""The case record's schema: the fields a study stores for each case, the typed columns
-they are read into, and what became of a case.
+"""The case record's schema: its fields, their typed columns, and a case's outcome.
+
+The fields a study stores for each case, the typed columns they are read into, and what
+became of a case.
 
 This module is the one owner of the record's schema. The runner builds every stored row
 with the writers of :mod:`studies.record_fields` (:func:`~studies.record_fields.head`,

@@ -1,6 +1,7 @@
-"""Checking a study file's values one key at a time: :class:`StudyFileError`, and the checks
-of numbers, scenarios, sweep grids and method entries that raise it naming the file, the key
-and what was expected."""
+"""Checking a study file's values, one key at a time.
+
+:class:`StudyFileError`, and the checks of numbers, scenarios, sweep grids and method
+entries that raise it naming the file, the key and what was expected."""
 
 from __future__ import annotations
 

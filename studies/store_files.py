@@ -1,6 +1,7 @@
-"""Files a killed run leaves whole: atomic writes, temporaries named by their writer, lock
-descriptors, and the group permissions of a shared store (the guarantees :mod:`studies.store`
-lists)."""
+"""Files a killed run leaves whole, for the store.
+
+Atomic writes, temporaries named by their writer, lock descriptors, and the group
+permissions of a shared store (the guarantees :mod:`studies.store` lists)."""
 
 from __future__ import annotations
 

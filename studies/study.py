@@ -1,5 +1,7 @@
-"""A validated study and its cases: :class:`Study`, :class:`Group`, :class:`Case` (with its
-store key), and the expansion of a group's methods and sweep grid into cases."""
+"""A validated study and its cases, expanded from its groups.
+
+:class:`Study`, :class:`Group`, :class:`Case` (with its store key), and the expansion of a
+group's methods and sweep grid into cases."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
-"""Declaring a suite study: its file format (below), and :func:`load_suite`, which reads it
-into its cases.
+"""Declaring a suite study: its file format (below) and :func:`load_suite`.
+
+:func:`load_suite` reads a suite study file into its cases.
 
 The suite study: every benchmark problem (:mod:`problems`) with every method that can
 express it, on a coarse, a fine and an adaptive mesh, from several initial guesses.

@@ -1,5 +1,6 @@
-"""Running a suite study (:mod:`studies.suite`): each case solved in a worker process and
-stored, and the typed table of their rows (:func:`run_suite`)."""
+"""Running a suite study: each case solved in a worker and stored, and their typed table.
+
+The study is declared in :mod:`studies.suite`; :func:`run_suite` runs it."""
 
 from __future__ import annotations
 

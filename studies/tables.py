@@ -1,5 +1,7 @@
-"""The tidy tables of a study, read from its stored rows: one typed frame of the columns
-every case has and one view per kind (:class:`Tables`), in the schema of :mod:`studies.records`."""
+"""The tidy tables of a study, read from its stored rows.
+
+One typed frame of the columns every case has and one view per kind (:class:`Tables`), in
+the schema of :mod:`studies.records`."""
 
 from __future__ import annotations
 
