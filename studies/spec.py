@@ -266,7 +266,9 @@ def load_study(name_or_path: str | Path, max_cases: int | None = None, max_memor
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
         if kind == "flight_time_window":
-            kind_args["T_cap"] = _number(path, f"{gkey}.T_cap", g.get("T_cap", 10.0), positive=True)
+            from .feasibility import DEFAULT_T_CAP
+
+            kind_args["T_cap"] = _number(path, f"{gkey}.T_cap", g.get("T_cap", DEFAULT_T_CAP), positive=True)
             kind_args["exact_method"] = _exact_method(path, f"{gkey}.exact_method", g.get("exact_method", True))
         if kind == "min_control_bound":
             m = _number(path, f"{gkey}.margin", g.get("margin", 0.01), positive=True)

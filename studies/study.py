@@ -36,7 +36,7 @@ class Case:
     multistart, repeats : int
     chain : str
         Cases with the same chain are solved together by continuation, from both
-        ends (:func:`studies.runner.run_chain`); a chain of one is a cold solve. An
+        ends (:func:`studies.chain.run_chain`); a chain of one is a cold solve. An
         analysis case is always a chain of one.
     position : int
         Order within the chain.
