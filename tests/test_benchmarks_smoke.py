@@ -17,6 +17,9 @@ from pathlib import Path
 
 import pytest
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "benchmarks"
 #: Whole-script limits (s): together about a minute on the 2-core machine.

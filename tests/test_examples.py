@@ -11,6 +11,9 @@ from pathlib import Path
 
 import pytest
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.py") if not p.name.startswith("_"))
 

@@ -23,6 +23,9 @@ import pytest
 
 from studies.store import Store
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 CLI = [sys.executable, "-c", "import sys; from hopstudy.cli import main; sys.exit(main())"]

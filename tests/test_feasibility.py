@@ -29,6 +29,9 @@ from studies.feasibility import (
     time_window,
 )
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 SEED = paper_scenario("seed")
 BOUND_AGREEMENT = 1e-3  # relative, between methods and under refinement (measured <= 4.7e-4)
 WINDOW_AGREEMENT = 1e-3  # relative, T_min between methods (measured 1.8e-4)

@@ -101,6 +101,7 @@ def seed_umax15():
     return ocp, ref.cost
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["lg", "lgr"])
 def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax15):
     """Default options: a free knot at each of the six switches, the saturated arcs
@@ -113,6 +114,7 @@ def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax1
     assert len(sol.stats["mesh_history"][-1]["knots"]) == 6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["lgl", "cgl"])
 def test_hopper_free_knots_lobatto_schemes(method, seed_umax15):
     """LGL and CGL with free knots reach the same switches in 3 or 4 solves, verified,

@@ -7,6 +7,9 @@ import pytest
 from hopmodel import flight_ocp, paper_scenario
 from methods import available_methods, solve
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 # The finest setting each direct method gets here, chosen so that its discretisation
 # error on this problem (saturated controls: kinks, so algebraic convergence) is well
 # inside the 1e-3 agreement asked for: measured relative cost errors against the

@@ -18,6 +18,9 @@ from studies import StudyFileError
 from studies.suite import load_suite
 from studies.suite_runner import COLUMNS, OUTCOMES, run_suite
 
+#: Slow: solves, subprocesses or studies (CI runs them; `pytest -m "not slow"` skips them).
+pytestmark = pytest.mark.slow
+
 
 def _write(tmp_path, text, name="s.toml"):
     p = tmp_path / name
