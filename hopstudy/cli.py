@@ -174,48 +174,12 @@ def _solve_command(args) -> int:
         for line in diagnosis.lines() if diagnosis is not None else []:
             print(f"              {line}")
         print("solver output (its last iterate, NOT a solution: the cost below is no result)")
-    print(_summary(sol))
+    print(sol.summary())
     if args.plot:
         print(f"plot          {args.plot}")
     if sol.success and not sol.verified:
         print(f"result        converged but did NOT pass verification: {sol.verification.message}")
     return EXIT_OK if sol.verified else EXIT_FAILED
-
-
-def _summary(sol) -> str:
-    """The solution's lines, built from its fields as :meth:`methods.Solution.summary` lays
-    them out (method, status, cost, final time, the verification's figures, the timing),
-    the cost marked as the last iterate's when the solver did not converge."""
-    v, s = sol.verification, sol.stats
-    options = ", ".join(f"{k}={val}" for k, val in s.get("options", {}).items())
-    last_iterate = "" if sol.success else "  (last iterate, not a result)"
-    lines = [
-        f"method        {sol.method}  ({options})",
-        f"status        {sol.status}  (success={sol.success}, verified={sol.verified})",
-        f"cost J        {sol.cost:.10g}{last_iterate}",
-        f"t_final       {sol.t_final:.6g} s",
-    ]
-    if v is not None:
-        lines += [
-            f"verification  {v.message}",
-            f"  terminal error        {v.terminal_error:.3e}",
-            f"  boundary error        {v.boundary_error:.3e}",
-            f"  max state deviation   {v.max_state_deviation:.3e}",
-            f"  cost re-integrated    {v.cost_reintegrated:.10g}  (rel. error {v.cost_error:.3e})",
-        ]
-        lines += [f"  drift {k:<16s} {d:.3e}" for k, d in v.invariant_drift.items()]
-        if sol.problem.has_path_constraints:
-            lines.append(f"  path violation        {v.path_violation:.3e}")
-        lines += [
-            f"  state bound violation {v.state_bound_violation:.3e}",
-            f"  control overshoot     {v.control_overshoot:.3e}  (of control_at; the applied control is clipped)",
-        ]
-    lines.append(
-        f"time          build {s.get('build_time_s', 0):.3f} s, solve {s.get('solve_time_s', 0):.3f} s, "
-        f"verify {s.get('verify_time_s', 0):.3f} s, {s.get('iterations', '?')} iterations, "
-        f"{s.get('n_variables', '?')} variables, {s.get('n_constraints', '?')} constraints"
-    )
-    return "\n".join(lines)
 
 
 def _check_finite_dynamics(ocp) -> None:

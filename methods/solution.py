@@ -149,12 +149,16 @@ class Solution:
         return _evaluate(self.control_interpolant, t, self.t_final, self.t_initial)
 
     def summary(self) -> str:
-        """A few lines for a terminal: status, cost, verification, timing."""
+        """A few lines for a terminal: status, cost, verification, timing.
+
+        Where the solver did not converge, the cost is marked as its last iterate's: it is
+        no result."""
         v = self.verification
+        last_iterate = "" if self.success else "  (last iterate, not a result)"
         lines = [
             f"method        {self.method}  ({_options_text(self.stats.get('options', {}))})",
             f"status        {self.status}  (success={self.success}, verified={self.verified})",
-            f"cost J        {self.cost:.10g}",
+            f"cost J        {self.cost:.10g}{last_iterate}",
             f"t_final       {self.t_final:.6g} s",
         ]
         if v is not None:

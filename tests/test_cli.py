@@ -154,21 +154,18 @@ def test_solve_infeasible_seed_says_so_with_the_bound_and_the_variant(capsys):
     assert "not a result" in cost_line
 
 
-def test_solve_prints_the_solution_from_its_fields_as_its_summary_lays_them_out():
-    """The CLI builds its lines from the Solution's fields, not by editing summary()'s text:
-    they are summary()'s, the cost marked as the last iterate's when the solver did not converge."""
+def test_a_summary_marks_the_cost_of_a_solver_that_did_not_converge_as_no_result():
+    """summary() itself says the cost of a failed solve is the last iterate's (the CLI
+    prints summary() as it is, rather than editing its text)."""
     import problems
-    from hopstudy.cli import _summary
 
     ocp = problems.get("bryson-denham").ocp
     for options, converged in (({}, True), ({"max_iter": 2}, False)):
         sol = methods.solve(ocp, method="lgl", nodes=8, **options)
         assert sol.success is converged
-        ours, its = _summary(sol).splitlines(), sol.summary().splitlines()
-        marked = [i for i, line in enumerate(its) if line.startswith("cost J")]
-        assert len(ours) == len(its) and len(marked) == 1
-        for i, (a, b) in enumerate(zip(ours, its)):
-            assert a == (b + "  (last iterate, not a result)" if i in marked and not converged else b)
+        (cost_line,) = [line for line in sol.summary().splitlines() if line.startswith("cost J")]
+        assert cost_line.endswith("(last iterate, not a result)") is not converged
+        assert f"{sol.cost:.10g}" in cost_line
 
 
 def test_a_failure_that_is_not_the_bound_is_not_called_infeasible(capsys):
