@@ -324,7 +324,7 @@ def samples(result, group: str | None = None) -> pd.DataFrame:
         rob = rob[rob["group"] == group]
     frames = []
     for _, r in rob.iterrows():
-        traj = result.trajectory(r["case"])
+        traj = result.arrays(r["case"])
         if traj is None or "sample" not in traj:
             continue
         stored = result.store.row(result.keys[r["case"]])
