@@ -111,7 +111,8 @@ class MeshStep:
     knots : list of float
         Where the NLP put the free knots (fractions of t_f).
     switches : list of float
-        The switch times (s) the solve shows.
+        The switch times (s) the solve shows, from its start (a phase's, in a
+        multi-phase problem).
     verified : bool or None
         Set when the mesh met its tolerances and its solution was verified.
     verification : str or None
@@ -148,7 +149,7 @@ class Estimate:
     errors : ndarray
         Per segment, in the rule's measure.
     switches : list of float
-        Switch times, s.
+        Switch times, s from the solve's start (``sol.t_initial``: 0, or a phase's start).
     residual : float
         :attr:`MeshStep.switch_residual`.
     sol : Solution
@@ -216,11 +217,12 @@ class PhRule:
     def estimate(self, sol: Solution, mesh: Mesh) -> Estimate:
         solved = solved_mesh(mesh, sol)
         errors = segment_errors(sol, solved, self.integrator)
-        switches = sorted(switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
+        # From the solve's start: a phase of a multi-phase problem starts at t_initial.
+        t0 = sol.t_initial
+        switches = sorted(ts - t0 for ts in switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
         arcs = (saturated_arcs(sol, solved, self.own_costate), state_arcs(sol, solved)) if self.free_knots else ()
-        return Estimate(
-            solved, self._scale(errors, solved), switches, self._residual(solved, switches, sol.t_final), sol, arcs
-        )
+        residual = self._residual(solved, switches, sol.t_final - t0)
+        return Estimate(solved, self._scale(errors, solved), switches, residual, sol, arcs)
 
     def _scale(self, errors, mesh):
         return errors
@@ -290,8 +292,9 @@ class PhRule:
 
     def next_mesh(self, est: Estimate, tf: float, target: float, force: bool = False) -> Mesh:
         """The mesh of the next solve: the ph rule on the errors, then a free knot at
-        every switch (``force``: refine every segment, as if each estimate were ten
-        times the target, since what failed is not in the estimates)."""
+        every switch (``tf``: the solve's duration, ``t_final - t_initial``; ``force``:
+        refine every segment, as if each estimate were ten times the target, since what
+        failed is not in the estimates)."""
         mesh, errors = est.solved, np.asarray(est.errors, dtype=float)
         if force:
             errors = np.maximum(errors, 10 * target)

@@ -155,7 +155,7 @@ def state_arcs(sol: Solution, mesh: "Mesh") -> tuple:
     if not (np.any(np.isfinite(lo)) or np.any(np.isfinite(hi))):
         return ()
     t = np.asarray(sol.t, dtype=float)
-    s, x = t / sol.t_final, np.asarray(sol.x, dtype=float)
+    s, x = _fractions(sol, t), np.asarray(sol.x, dtype=float)
     out = []
     for a, b in zip(mesh.breaks[:-1], mesh.breaks[1:]):
         inside = (s >= a - 1e-12) & (s <= b + 1e-12)
@@ -190,7 +190,7 @@ def saturated_arcs(sol: Solution, mesh: "Mesh", own_costate: bool = False) -> tu
     t, signal, kinds = sig
     lo, hi = (np.asarray(b, dtype=float) for b in sol.ocp.u_bounds)
     u = np.clip(sol.control_at(t), lo, hi)
-    s = t / sol.t_final
+    s = _fractions(sol, t)
     out = []
     for a, b in zip(mesh.breaks[:-1], mesh.breaks[1:]):
         inside = (s > a + 0.1 * (b - a)) & (s < b - 0.1 * (b - a))
@@ -206,6 +206,13 @@ def saturated_arcs(sol: Solution, mesh: "Mesh", own_costate: bool = False) -> tu
             row.append(side)
         out.append(tuple(row))
     return tuple(out) if any(any(r) for r in out) else ()
+
+
+def _fractions(sol: Solution, t: np.ndarray) -> np.ndarray:
+    """Times ``t`` (s) as fractions of the solve's horizon ``[t_initial, t_final]`` (a
+    phase of a multi-phase problem starts at its ``t_initial``), as a mesh's breaks are."""
+    t0 = sol.t_initial
+    return (t - t0) / (sol.t_final - t0)
 
 
 def adjoint_costate(sol: Solution, t: np.ndarray) -> np.ndarray | None:
