@@ -3,13 +3,15 @@
 :func:`solve_phases` (which ``methods.solve`` calls for a
 :class:`~methods.phases.MultiPhaseOCP`) checks the method and the options of every
 phase, makes each phase's guess, and solves the one NLP of :mod:`methods.phase_nlp`
-once, or, with ``mesh="adaptive"``, refines the phases' meshes one by one
-(:func:`methods.mesh.refine`, :func:`methods.mesh.place_switches`) until every phase
-meets its tolerances and the solution verifies.
+once, or, with ``mesh="adaptive"``, refines each phase's mesh by its method's own
+refinement rule (:mod:`methods.refinement`: the ph rule with free knots, or the h
+rule), one joint NLP per pass, until every phase meets its tolerances and the
+solution verifies; the loop ends in a :class:`methods.refinement.MeshOutcome`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Sequence
@@ -18,12 +20,12 @@ import numpy as np
 
 from .direct import DirectMethod
 from .guess import Guess
-from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual
+from .mesh import REFINE_MARGIN, Mesh
 from .ocp import OCP
 from .phase_nlp import _solve_once, _verify
 from .phases import MultiPhaseOCP, MultiPhaseSolution
+from .refinement import MESSAGES, MeshOutcome, MeshStep
 from .solution import Solution
-from .switches import switch_times
 
 __all__ = ["solve_phases"]
 
@@ -118,45 +120,43 @@ def _stretched(ph: OCP, sol: Solution) -> Guess:
     )
 
 
-def _estimate(m: DirectMethod, mesh: Mesh, ph: Solution):
-    """A phase's segment errors (per unit of normalised time for a local scheme, as
-    for one phase), its switches (s from its start), their residual on ``mesh``, and
-    its duration (s)."""
-    errors = segment_errors(ph, mesh, m.opts["verify_integrator"])
-    if m.mesh_order is not None:
-        errors = errors / mesh.widths
-    duration = ph.t_final - ph.t_initial
-    switches = [ts - ph.t_initial for ts in switch_times(ph, own_costate=m.smooth_costate)]
-    return errors, switches, switch_residual(mesh, switches, duration), duration
-
-
-def _next_mesh(m: DirectMethod, mesh: Mesh, estimate, target: float, force: bool) -> Mesh:
-    """The refined mesh of one phase; ``force``: every segment refined as if its error
-    were ten times the target when the estimates alone change nothing."""
-    errors, switches, _, duration = estimate
-
-    def step(e):
-        return refine(
-            mesh, e, target, min_nodes=m.opts["mesh_min_nodes"], max_nodes=m.opts["mesh_max_nodes"], order=m.mesh_order
-        )
-
-    refined = step(errors)
-    if refined == mesh and force:
-        refined = step(np.maximum(errors, 10 * target))
-    return place_switches(refined, switches, duration, default_nodes=1 if m.mesh_order is not None else None)
-
-
 def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSolution:
-    """``mesh="adaptive"``: the rule of :meth:`DirectMethod._solve_adaptive`, phase by
-    phase. After each solve, every adaptive phase's segment errors and switches are
-    estimated on its own horizon; a phase within ``mesh_tol`` (and its breaks within
-    ``sqrt(10 mesh_tol)`` of its switches) keeps its mesh, the others are refined
-    (:func:`methods.mesh.refine`, :func:`methods.mesh.place_switches`), and all are
-    re-solved warm-started from the last solution, until every phase is within its
-    tolerances and the solution verifies (else the targets tighten tenfold), the
-    first phase's ``max_mesh_iterations`` are spent, or no mesh changes."""
+    """``mesh="adaptive"``: the loop of :func:`methods.refinement.refine_adaptively`,
+    with one rule per adaptive phase (its method's own, :meth:`DirectMethod._refinement_rule`,
+    as for a one-phase solve) and one joint NLP.
+
+    Each pass solves the one NLP of every phase's mesh; then each adaptive phase's
+    rule estimates its own phase solution on its own mesh (:meth:`PhRule.estimate`,
+    on the phase's horizon) and judges it against that phase's target (its
+    ``mesh_tol``). When every adaptive phase meets its target, the whole solution is
+    verified (every phase and every link, :func:`methods.phase_nlp._verify`); if it
+    fails, the phases that failed (all of them when only a link did) aim tenfold lower
+    and are refined as if every estimate were ten times the target. Otherwise each
+    phase that misses its target gets its rule's next mesh (``next_mesh``); a phase
+    that meets it keeps its mesh. The loop ends in a :class:`MeshOutcome`: converged
+    (verified), converged-unverified, nlp-failed, iteration-limit (the first phase's
+    ``max_mesh_iterations`` refinements), stalled (no phase's mesh changes) or
+    node-limit (a phase's next mesh has more nodes than its ``mesh_max_total_nodes``).
+
+    Sets in ``stats``: ``mesh`` (per phase, the final mesh as a dict, free knots where
+    the NLP put them and re-bracketed around there, as for one phase; None for a phase
+    without a mesh), ``mesh_outcome`` (the :class:`MeshOutcome` value),
+    ``mesh_status`` (its message from :data:`methods.refinement.MESSAGES`, formatted
+    from the worst phase and naming it, :func:`_status`), ``mesh_converged`` (the
+    outcome is converged), ``mesh_time_s``, and ``mesh_history``: one row per solve,
+    ``{"iteration", "success", "phases", "verified", "verification"}`` where
+    ``phases`` holds per phase the :meth:`MeshStep.as_dict` of that phase (None for a
+    phase on a fixed mesh): its mesh, its error estimates, switch residual, knots and
+    switches (s from the phase's start), the joint solve's IPOPT iterations, the
+    joint solve's time plus its own estimate's, and its own verification where every
+    phase met its target; ``verified`` and ``verification`` (the whole solution's,
+    links included) only where it was checked.
+    """
     o = methods[0].opts
     t_start = time.perf_counter()
+    n = len(methods)
+    adaptive = [i for i, m in enumerate(methods) if m.adaptive]
+    rules = [m._refinement_rule() if m.adaptive else None for m in methods]
     meshes = []
     for m in methods:
         mesh = getattr(m, "mesh", None)
@@ -164,72 +164,144 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
             grid = mesh.interval_grid()
             mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
         meshes.append(mesh)
-    targets = [m.opts["mesh_tol"] for m in methods]
-    history, totals, status = [], {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}, ""
-    for it in range(o["max_mesh_iterations"] + 1):
+    tols = [m.opts["mesh_tol"] for m in methods]
+    targets = list(tols)
+    max_iterations = o["max_mesh_iterations"]
+    history, totals = [], {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
+    why, next_nodes, worst, ests = "", None, adaptive[0], [None] * n
+    for it in range(max_iterations + 1):
+        t0 = time.perf_counter()
         fixed = [m._on_mesh(mesh) if m.adaptive else m for m, mesh in zip(methods, meshes)]
         sol = _solve_once(mp, fixed, guesses, prior)
         for k in totals:
             totals[k] += max(0, sol.stats.get(k) or 0)
-        row = {
-            "iteration": it,
-            "meshes": [None if mesh is None else mesh.as_dict() for mesh in meshes],
-            "success": sol.success,
-        }
+        solve_time = time.perf_counter() - t0
+        steps, ests = [None] * n, [None] * n
+        for i in adaptive:
+            t1 = time.perf_counter()
+            ph = sol.phases[i]
+            est = rules[i].estimate(ph, meshes[i]) if sol.success else None
+            ests[i] = est
+            steps[i] = MeshStep(
+                it,
+                meshes[i].as_dict(),
+                meshes[i].segments,
+                meshes[i].total_nodes,
+                est.worst if est else math.nan,
+                [float(e) for e in est.errors] if est else [],
+                bool(sol.success),
+                sol.stats.get("iterations"),
+                solve_time + time.perf_counter() - t1,
+                est.residual if est else None,
+                [float(v) for v in ph.extras.get("knots", [])],
+                est.switches if est else [],
+            )
+        row = {"iteration": it, "success": bool(sol.success), "phases": steps}
         history.append(row)
         if not sol.success:
-            status = f"stopped: the NLP failed on mesh iteration {it} ({sol.status})"
+            outcome = MeshOutcome.NLP_FAILED
             break
-        estimates = [_estimate(m, mesh, ph) if m.adaptive else None for m, mesh, ph in zip(methods, meshes, sol.phases)]
-        row.update(
-            max_errors=[None if e is None else float(np.max(e[0])) for e in estimates],
-            switch_residuals=[None if e is None else e[2] for e in estimates],
-        )
-        within = [
-            e is None or (float(np.max(e[0])) <= t and e[2] <= math.sqrt(10 * t)) for e, t in zip(estimates, targets)
-        ]
+        behind = [i for i in adaptive if not rules[i].converged(ests[i], targets[i])]
         failed = set()
-        if all(within):
+        if not behind:
             check = _verify(sol, methods, mp) if o["verify"] else None
-            row["verified"] = None if check is None else bool(check.passed)
-            if check is None or check.passed or it == o["max_mesh_iterations"]:
-                status = f"converged: every phase within its mesh_tol at iteration {it}" + (
-                    ""
-                    if check is None or check.passed
-                    else "; its solution failed verification, and max_mesh_iterations is spent"
-                )
+            if check is not None:
+                row.update(verified=bool(check.passed), verification=check.message)
+                for i in adaptive:
+                    steps[i].verified = bool(sol.phases[i].verification.passed)
+                    steps[i].verification = sol.phases[i].verification.message
+            if check is None or check.passed:
+                outcome, worst = MeshOutcome.CONVERGED, _worst(ests, targets, adaptive)
                 break
             # Within the estimates but not verified (they restart each segment from the
             # solution's state, so over many segments they can add up past verify_tol):
             # the phases that failed, or all when only a link did, aim tenfold lower.
-            failed = {i for i, ph in enumerate(sol.phases) if not ph.verification.passed} or set(range(len(meshes)))
+            failed = {i for i in adaptive if not sol.phases[i].verification.passed} or set(adaptive)
+            if it == max_iterations:
+                outcome, worst = MeshOutcome.UNVERIFIED_AT_LIMIT, _worst(ests, targets, sorted(failed))
+                break
             targets = [t / REFINE_MARGIN if i in failed else t for i, t in enumerate(targets)]
-        elif it == o["max_mesh_iterations"]:
-            status = (
-                f"not converged after {it} refinements (max_mesh_iterations): max error estimates "
-                f"{row['max_errors']}, switch residuals {row['switch_residuals']}"
-            )
+            why = f"the solution of iteration {it} failed verification"
+        elif it == max_iterations:
+            outcome, worst = MeshOutcome.ITERATION_LIMIT, _worst(ests, targets, behind)
             break
-        new = [
-            mesh if e is None else _next_mesh(m, mesh, e, t, force=i in failed)
-            for i, (m, mesh, e, t) in enumerate(zip(methods, meshes, estimates, targets))
-        ]
+        new = list(meshes)
+        for i in set(behind) | failed:
+            new[i] = rules[i].next_mesh(ests[i], _duration(sol.phases[i]), targets[i], force=i in failed)
         if new == meshes:
-            status = (
-                f"stalled at iteration {it}: the refinement returns the same meshes; max error estimates "
-                f"{row['max_errors']}"
-            )
+            outcome, worst = MeshOutcome.STALLED, _worst(ests, targets, behind or adaptive)
+            break
+        over = [
+            (new[i].total_nodes / limit, -i)
+            for i in adaptive
+            if (limit := methods[i].opts["mesh_max_total_nodes"]) is not None and new[i].total_nodes > limit
+        ]
+        if over:
+            worst = -max(over)[1]  # the farthest over its limit, the first on a tie
+            outcome, next_nodes = MeshOutcome.NODE_LIMIT, new[worst].total_nodes
             break
         meshes, prior = new, sol
         guesses = [_stretched(ph_ocp, ph) for ph_ocp, ph in zip(mp.phases, sol.phases)]
     if o["verify"] and sol.verification is None:
         _verify(sol, methods, mp)
+    final = [mesh if est is None else est.solved for mesh, est in zip(meshes, ests)]
+    # A sweep's next case would start from each free knot re-bracketed around where
+    # this solve put it, as for one phase.
+    handed = [None if f is None else f.with_free_knots(f.free) if f.free else f for f in final]
     sol.stats.update(totals)
     sol.stats.update(
-        mesh=[None if mesh is None else mesh.as_dict() for mesh in meshes],
-        mesh_history=history,
-        mesh_status=status,
-        mesh_converged=status.startswith("converged"),
+        mesh=[None if mesh is None else mesh.as_dict() for mesh in handed],
+        mesh_history=[
+            {**row, "phases": [None if s is None else s.as_dict() for s in row["phases"]]} for row in history
+        ],
+        mesh_status=_status(
+            outcome,
+            history[-1]["phases"][worst],
+            worst,
+            adaptive,
+            tol=tols[worst],
+            target=targets[worst],
+            why=why,
+            status=sol.status,
+            next_nodes=next_nodes,
+            node_limit=methods[worst].opts["mesh_max_total_nodes"],
+        ),
+        mesh_outcome=outcome.value,
+        mesh_converged=outcome is MeshOutcome.CONVERGED,
         mesh_time_s=time.perf_counter() - t_start,
     )
     return sol
+
+
+def _duration(ph: Solution) -> float:
+    return ph.t_final - ph.t_initial
+
+
+def _worst(ests, targets, phases) -> int:
+    """Of ``phases``, the one whose largest error estimate is highest against its target
+    (the first on a tie)."""
+
+    def ratio(i):
+        r = ests[i].worst / targets[i]
+        return math.inf if math.isnan(r) else r
+
+    return max(phases, key=lambda i: (ratio(i), -i))
+
+
+def _status(outcome, step, worst, adaptive, *, tol, target, why, status, next_nodes, node_limit) -> str:
+    """The outcome's message (:data:`methods.refinement.MESSAGES`) formatted from phase
+    ``worst``'s last :class:`MeshStep`, its ``mesh_tol`` and its target, and naming that
+    phase (the one over its node limit; else the one farthest from its target among
+    those that missed it, or failed verification, or all)."""
+    tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
+    message = MESSAGES[outcome].format(
+        **{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
+        mesh_tol=tol,
+        tightened=tightened,
+        status=status,
+        next_nodes=next_nodes,
+        node_limit=node_limit,
+    )
+    if outcome is MeshOutcome.NLP_FAILED:
+        return message  # one NLP for all phases
+    return f"{message}; phase {worst}, the worst of the adaptive phases {adaptive}"

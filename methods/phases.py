@@ -272,10 +272,14 @@ class MultiPhaseSolution(Solution):
         ``verify_tol``.
     stats : dict
         As for one phase (one build, one solve); ``verify_time_s`` covers every phase
-        and link. With ``mesh="adaptive"``: ``mesh`` (one mesh dict per phase),
-        ``mesh_history`` (one row per solve: ``iteration``, per phase ``meshes``,
-        ``max_errors`` and ``switch_residuals``, ``success``, and ``verified`` where
-        it was checked), ``mesh_status`` (text) and ``mesh_converged``.
+        and link. With ``mesh="adaptive"`` (each phase refined by its method's rule,
+        :func:`methods.phase_solve._solve_adaptive`): ``mesh`` (one mesh dict per
+        phase), ``mesh_history`` (one row per solve: ``iteration``, ``success``,
+        ``phases`` with one :class:`methods.refinement.MeshStep` dict per phase, None
+        for a fixed one, and ``verified`` and ``verification`` where the whole was
+        checked), ``mesh_outcome`` (a :class:`methods.refinement.MeshOutcome` value),
+        ``mesh_status`` (its message, naming the worst phase), ``mesh_converged`` and
+        ``mesh_time_s``.
     ocp : MultiPhaseOCP
         The problem; ``problem`` (names, bounds) is the first phase's.
 
