@@ -180,7 +180,7 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
         for i in adaptive:
             t1 = time.perf_counter()
             ph = sol.phases[i]
-            est = rules[i].estimate(ph, meshes[i]) if sol.success else None
+            est = rules[i].estimate(_for_estimate(mp, i, ph), meshes[i]) if sol.success else None
             ests[i] = est
             steps[i] = MeshStep(
                 it,
@@ -286,6 +286,22 @@ def _worst(ests, targets, phases) -> int:
         return math.inf if math.isnan(r) else r
 
     return max(phases, key=lambda i: (ratio(i), -i))
+
+
+def _for_estimate(mp: MultiPhaseOCP, i: int, ph: Solution) -> Solution:
+    """Phase ``i``'s solution as its rule's estimate reads it: its problem with the ends
+    that meet a link pinned to the solution's own states there. The estimate's
+    adjoint costate (:func:`methods.switches.adjoint_costate`, for the methods whose own
+    costate does not locate switches) would otherwise take a free linked end for a free
+    end of the problem and impose ``lambda = dM/dx`` there, where the link's multiplier
+    belongs; pinned, the stationarity of the Hamiltonian alone determines it."""
+    boundaries = {j for j, _ in mp.links}
+    ocp, changes = ph.ocp, {}
+    if i - 1 in boundaries and any(v is None for v in ocp.x_initial):
+        changes["x_initial"] = [float(a) if v is None else v for v, a in zip(ocp.x_initial, ph.x[0])]
+    if i in boundaries and any(v is None for v in ocp.x_final):
+        changes["x_final"] = [float(a) if v is None else v for v, a in zip(ocp.x_final, ph.x[-1])]
+    return dataclasses.replace(ph, ocp=ocp.replace(**changes)) if changes else ph
 
 
 def _status(outcome, step, worst, adaptive, *, tol, target, why, status, next_nodes, node_limit) -> str:
