@@ -1,4 +1,4 @@
-"""Multi-phase problems (methods.MultiPhaseOCP): each test has an optimum derived by hand."""
+"""Multi-phase problems (methods.MultiPhaseOCP): each test has an optimum derived by hand, here or in problems/."""
 
 from __future__ import annotations
 
@@ -6,7 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import problems
 from methods import OCP, MultiPhaseOCP, MultiPhaseSolution, solve
+from methods.refinement import MESSAGES, MeshOutcome
 
 DIRECT = ["lgl", "lg", "lgr", "cgl", "trapezoid", "hermite-simpson", "multiple-shooting"]
 
@@ -178,6 +180,135 @@ def test_an_adaptive_mesh_refines_every_phase():
     assert sum(first["nodes"]) == 4  # phase 1 is linear, which trapezoid integrates exactly
     assert sum(second["nodes"]) > 4 * 16  # phase 2 (x' = t u) is not
     assert abs(sol.cost - 1.2) < 1e-6 < abs(coarse.cost - 1.2)
+
+
+def _split_problem(name):
+    """The problem ``name`` of problems/ as two phases that meet at half its horizon,
+    the state continuous there: the same problem, so the same (known) optimum."""
+    p = problems.get(name)
+    ocp, n = p.ocp, p.ocp.n_x
+    at = ocp.t_final / 2
+    first = ocp.replace(t_final=at, x_final=[None] * n)
+    second = ocp.replace(t_final=ocp.t_final - at, x_initial=[None] * n)
+    return p, MultiPhaseOCP([first, second])
+
+
+def _bounded_switches():
+    """The bounded double integrator's switches, where u leaves +5 and reaches -5 (s)."""
+    p = problems.get("bounded-double-integrator")
+    return p.switches["leave_bound"], p.switches["reach_bound"]
+
+
+@pytest.mark.parametrize(
+    "name,method,options,within",
+    [
+        ("unstable", "lgr", {"nodes": 4}, 1e-8),
+        ("unstable", "hermite-simpson", {"nodes": 4}, 1e-8),
+        ("bounded-double-integrator", "lgr", {}, 1e-8),
+        # The h rule puts a grid point at each switch it estimates (from the adjoint
+        # costate); the estimates move by ~1e-3 of the phase from solve to solve, so the
+        # kink of u lies between grid points and the cost converges like that of one
+        # phase (8.7e-8 there at this mesh_tol; at mesh_tol 1e-8 neither reaches 1e-8
+        # in ten refinements).
+        ("bounded-double-integrator", "hermite-simpson", {}, 2e-7),
+    ],
+)
+def test_an_adaptive_split_converges_to_the_one_phase_optimum(name, method, options, within):
+    """A problem of problems/ split at half its horizon: each phase refined by its own
+    rule (lgr: the ph rule with free knots; Hermite-Simpson: the h rule) until every phase
+    meets mesh_tol and the whole verifies. unstable (x'' = 9 x + u, J* from the
+    reachability Gramian) needs refining from 4 nodes per phase; the bounded double
+    integrator (J* = 12.09005551) has a switch in each phase, the second's at t = 0.887,
+    0.387 after its phase's start."""
+    p, mp = _split_problem(name)
+    sol = solve(mp, method=method, mesh="adaptive", **options)
+    st = sol.stats
+    assert MeshOutcome(st["mesh_outcome"]) is MeshOutcome.CONVERGED and st["mesh_converged"], st["mesh_status"]
+    assert sol.verified, sol.verification.message
+    assert st["mesh_status"].startswith("converged: ") and "verified" in st["mesh_status"]
+    assert abs(sol.cost - p.optimum) < within
+    history = st["mesh_history"]
+    assert 1 < len(history) <= 11 and [row["iteration"] for row in history] == list(range(len(history)))
+    for row in history:
+        assert row["success"] and len(row["phases"]) == 2
+        for step in row["phases"]:
+            assert step["iteration"] == row["iteration"] and step["total_nodes"] == sum(step["mesh"]["nodes"])
+    last = history[-1]
+    assert last["verified"] and last["verification"] == "ok"
+    assert all(step["verified"] and step["max_error"] <= 1e-7 for step in last["phases"])
+    assert [m["nodes"] for m in st["mesh"]] == [step["mesh"]["nodes"] for step in last["phases"]]
+
+
+@pytest.mark.parametrize("method,options", [("lgr", {}), ("lgl", {"knots": "free"})])
+def test_a_free_knot_in_a_phase_finds_the_switch_of_its_saturated_arc(method, options):
+    """The bounded double integrator split at t = 1/2: u = 5 on [0, a], linear, -5 on
+    [1 - a, 1] (a = 0.1127), so each phase holds one switch. The rule puts a free knot
+    at each, holds the control on the saturated side (bound_arcs), and every arc is one
+    polynomial that the scheme integrates exactly: J* = 12.09005551 to the solver's
+    precision once the knots sit at the switches. lgr locates the switches with its own
+    costate; lgl with the adjoint costate, which, at a phase end that meets a link, must
+    not take the end for a free one (lambda = 0 there): so estimated, it finds no switch
+    and the loop ends in an NLP failure after 8 solves, 9.4e-7 above J*. The switches
+    are measured from each phase's start; the knots are fractions of its duration."""
+    p, mp = _split_problem("bounded-double-integrator")
+    a, b = _bounded_switches()
+    sol = solve(mp, method=method, mesh="adaptive", mesh_tol=1e-9, **options)
+    st = sol.stats
+    assert MeshOutcome(st["mesh_outcome"]) is MeshOutcome.CONVERGED and sol.verified, st["mesh_status"]
+    assert abs(sol.cost - p.optimum) < 1e-9
+    assert len(st["mesh_history"]) <= 3
+    first, second = st["mesh_history"][-1]["phases"]
+    assert first["switch_residual"] == 0.0 and second["switch_residual"] == 0.0
+    assert first["switches"] == pytest.approx([a], abs=1e-3)
+    assert second["switches"] == pytest.approx([b - 0.5], abs=1e-3)
+    assert first["knots"] == pytest.approx([a / 0.5], abs=1e-3)
+    assert second["knots"] == pytest.approx([(b - 0.5) / 0.5], abs=1e-3)
+    # The final meshes: one free knot each, its bracket around the switch, the control
+    # held at +5 before the first and at -5 after the second.
+    for mesh, s, side in ((st["mesh"][0], a / 0.5, [1]), (st["mesh"][1], (b - 0.5) / 0.5, [-1])):
+        ((lo, hi),) = [k for k in mesh["knots"] if k is not None]
+        assert lo < s < hi
+        assert side in mesh["bound_arcs"]
+
+
+def test_an_adaptive_mesh_holds_a_phase_saturated_throughout():
+    """min-time-two-phase (J* = t_f* = 2): u = 1 on the whole first phase and -1 on the
+    whole second, of free durations. Each phase's rule sees its control saturated on
+    every segment and holds it there (bound_arcs), and the NLP places the boundary at
+    the switch, t = 1."""
+    p = problems.get("min-time-two-phase")
+    sol = solve(p.ocp, method="lgr", mesh="adaptive", mesh_tol=1e-9)
+    st = sol.stats
+    assert MeshOutcome(st["mesh_outcome"]) is MeshOutcome.CONVERGED and sol.verified, st["mesh_status"]
+    assert abs(sol.cost - p.optimum) < 1e-9
+    np.testing.assert_allclose(sol.phase_times, [0.0, 1.0, 2.0], atol=1e-9)
+    assert all(row == [1] for row in st["mesh"][0]["bound_arcs"])
+    assert all(row == [-1] for row in st["mesh"][1]["bound_arcs"])
+
+
+def test_the_iteration_and_node_limits_end_an_adaptive_multi_phase_solve():
+    """unstable split at t = 1 with Hermite-Simpson from 4 intervals per phase needs 64
+    and more (test above): one refinement allowed ends at the iteration limit after two
+    solves; a limit of 40 nodes, on every phase or on the second only, ends before the
+    solve of 64. Each message is its outcome's, formatted from the phase it names."""
+    _, mp = _split_problem("unstable")
+    hs = {"method": "hermite-simpson", "nodes": 4, "mesh": "adaptive"}
+    once = solve(mp, max_mesh_iterations=1, **hs)
+    st = once.stats
+    assert MeshOutcome(st["mesh_outcome"]) is MeshOutcome.ITERATION_LIMIT and not st["mesh_converged"]
+    assert len(st["mesh_history"]) == 2
+    head = MESSAGES[MeshOutcome.ITERATION_LIMIT].split("{")[0]
+    assert st["mesh_status"].startswith(head + "1 refinements (max_mesh_iterations)"), st["mesh_status"]
+    assert "; phase 0, the worst of the adaptive phases [0, 1]" in st["mesh_status"]
+    for phase_options, phase in (([{}, {}], 0), ([{}, {"mesh_max_total_nodes": 40}], 1)):
+        options = {**hs, "mesh_max_total_nodes": 40} if phase == 0 else hs
+        capped = solve(mp, phase_options=phase_options, **options)
+        st = capped.stats
+        assert MeshOutcome(st["mesh_outcome"]) is MeshOutcome.NODE_LIMIT and not st["mesh_converged"]
+        assert all(step["total_nodes"] <= 40 for row in st["mesh_history"] for step in row["phases"])
+        assert "more than mesh_max_total_nodes 40" in st["mesh_status"], st["mesh_status"]
+        assert f"; phase {phase}, the worst" in st["mesh_status"]
+        assert capped.verification is not None  # the last solution is still checked
 
 
 def test_a_link_can_use_the_controls():
