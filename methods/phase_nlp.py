@@ -38,7 +38,7 @@ class _Across:
         self._fns = [getattr(ph, which) for ph in phases]
         self._inner = np.asarray(times[1:-1], dtype=float)
 
-    def point(self, t):
+    def point(self, t: float) -> np.ndarray:
         return self._fns[int(np.searchsorted(self._inner, t, side="right"))](float(t))
 
     def __call__(self, t):

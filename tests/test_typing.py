@@ -17,14 +17,6 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "methods"
 
-#: Public functions not typed yet, as ``(path under methods/, qualified name)``: the
-#: modules other branches of issue 24 edit at the same time. An entry that is typed
-#: now fails :func:`test_the_pending_list_holds_only_untyped_functions`, so the list
-#: only shrinks.
-PENDING = {
-    ("phase_nlp.py", "_Across.point"),
-}
-
 
 def _is_staticmethod(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
     return any(isinstance(d, ast.Name) and d.id == "staticmethod" for d in node.decorator_list)
@@ -106,14 +98,5 @@ def test_the_checker_finds_untyped_functions_and_methods(tmp_path):
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_public_signature_in_methods_is_annotated(path):
-    rel = path.relative_to(PACKAGE).as_posix()
-    found = {name: m for name, m in untyped_public_functions(path).items() if (rel, name) not in PENDING}
+    found = untyped_public_functions(path)
     assert not found, f"{path.relative_to(ROOT)}: public functions missing annotations: {found}"
-
-
-def test_the_pending_list_holds_only_untyped_functions():
-    still = {
-        (path.relative_to(PACKAGE).as_posix(), name) for path in _modules() for name in untyped_public_functions(path)
-    }
-    typed_now = sorted(PENDING - still)
-    assert not typed_now, f"typed (or gone) now, remove from PENDING: {typed_now}"
