@@ -420,3 +420,30 @@ def test_no_claim_text_prints_nan():
     for r in rows:
         for k in ("claim", "rule", "value", "scope"):
             assert "nan" not in r[k].lower().replace("nanometre", ""), (r["id"], k, r[k])
+
+
+def test_the_kinematic_bound_of_the_seed_and_the_rows_that_sit_on_it():
+    """No flight is shorter than the furthest-turning joint at full rate: the seed's th12
+    turns from -25 to -125 deg (docs/model.md), so at u_max = 6 rad/s the bound is
+    100 deg / 6 rad/s = 0.2908882 s. The fig5 text names exactly the P0 whose T_min is it."""
+    import math
+
+    from reports.paper.figures_window import _kinematic_text, kinematic_min_time
+
+    sc = hopmodel.paper_scenario("seed")
+    row = {
+        f"{end}_{j}_deg": math.degrees(v)
+        for end, x in (("x0", sc.x0), ("xT", sc.xT))
+        for j, v in zip(("th1", "th12", "th23"), x)
+    }
+    bound = math.radians(100.0) / 6.0
+    assert kinematic_min_time(pd.Series({**row, "u_max": sc.u_max})) == pytest.approx(bound, rel=1e-12)
+    rows = pd.DataFrame(
+        [
+            {**row, "u_max": 6.0, "_P0": p, "T_min": t}
+            for p, t in ((0.13, 0.2985), (0.14, bound), (0.15, bound * (1 + 1e-9)))
+        ]
+    )
+    text = _kinematic_text(rows, pd.Series([True, True, True]))
+    assert "P0 = 0.14, 0.15 T_min is the kinematic bound 0.2908882 s" in text
+    assert _kinematic_text(rows.iloc[:1], pd.Series([True])) == ""

@@ -146,6 +146,7 @@ def fig5_section(st: Study, figdir: Path) -> Section:
         )
     )
     sec.paragraphs.append(_exact_text(rows, ok, exact))
+    sec.paragraphs += [t for t in [_kinematic_text(rows, ok)] if t]
     if exact.any():
         sw = rows[exact]
         sec.tables.append(
@@ -195,6 +196,37 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
             + "."
         )
     return text
+
+
+#: A T_min this close to the kinematic bound (relative) is that bound.
+KINEMATIC_REL = 1e-6
+
+
+def kinematic_min_time(r: pd.Series) -> float:
+    """The shortest flight any control allows, s: the joint that moves furthest at its full
+    rate the whole flight, ``max(|dth12|, |dth23|) / u_max``.
+
+    The model's joint equations are ``dth12/dt = u1`` and ``dth23/dt = u2`` with
+    ``|u_i| <= u_max`` (docs/model.md), so no flight is shorter, whatever P0 is."""
+    turn = max(abs(num(r[f"xT_{j}_deg"]) - num(r[f"x0_{j}_deg"])) for j in ("th12", "th23"))
+    return math.radians(turn) / num(r["u_max"])
+
+
+def _kinematic_text(rows: pd.DataFrame, ok: pd.Series) -> str:
+    """The P0 values whose T_min is the kinematic bound, said as such (a plateau of equal
+    T_min there is physics, not a solver artefact); "" where none is."""
+    at = [
+        (r["_P0"], kinematic_min_time(r))
+        for o, (_, r) in zip(ok, rows.iterrows())
+        if o and abs(num(r["T_min"]) - kinematic_min_time(r)) <= KINEMATIC_REL * kinematic_min_time(r)
+    ]
+    if not at:
+        return ""
+    return (
+        f"At P0 = {', '.join(sig_digits(p) for p, _ in at)} T_min is the kinematic bound "
+        f"{seven_digits(at[0][1])} s: the joint that turns furthest moves at its full rate for the whole flight "
+        "(dth12/dt = u1, dth23/dt = u2, |u| ≤ u_max), so no control gives a shorter flight, whatever the momentum."
+    )
 
 
 def _window_state(r) -> str:
