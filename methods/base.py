@@ -91,6 +91,20 @@ class Method:
             del cls.order
 
     def __init__(self, **options):
+        # A former name is mapped to its new one (with a FutureWarning) before any check or solve.
+        for old, new in self.renamed_options.items():
+            if old in options:
+                if new in options:
+                    raise ValueError(
+                        f"options `{old}` and `{new}` are both given: `{old}` is the former name of `{new}`, "
+                        f"give `{new}` only"
+                    )
+                warnings.warn(
+                    f"option `{old}` of method {self.name!r} is renamed `{new}`; `{old}` will be removed",
+                    FutureWarning,
+                    stacklevel=3,
+                )
+                options[new] = options.pop(old)
         unknown = sorted(set(options) - set(self.options))
         if unknown:
             raise ValueError(

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
@@ -166,21 +165,6 @@ class Indirect(Method):
     _cache: ClassVar[LRUCache] = LRUCache(32)
 
     def __init__(self, **options: Any) -> None:
-        # A former name is mapped to its new one (with a FutureWarning) before any check or solve.
-        for old, new in self.renamed_options.items():
-            if old in options:
-                if new in options:
-                    raise ValueError(
-                        f"options `{old}` and `{new}` are both given: `{old}` is the former name of `{new}`, "
-                        f"give `{new}` only"
-                    )
-                warnings.warn(
-                    f"option `{old}` of method 'indirect' is renamed `{new}` (the warm start's `{old}`); "
-                    f"`{old}` will be removed",
-                    FutureWarning,
-                    stacklevel=2,
-                )
-                options[new] = options.pop(old)
         super().__init__(**options)
         from .. import get_method  # lazily: methods/__init__ imports this module
 
