@@ -248,20 +248,7 @@ def load_study(name_or_path: str | Path, max_cases: int | None = None, max_memor
         kind = g.get("kind", "solve")
         if kind not in KINDS:
             raise _err(path, f"{gkey}.kind", f"one of {list(KINDS)}", kind)
-        for k in (
-            "T_cap",
-            "margin",
-            "global_search",
-            "exact_method",
-            "screen",
-            "best_optimum",
-            "best_optimum_starts",
-            "samples",
-            "seed",
-            "blocks",
-            "errors",
-            "controllers",
-        ):
+        for k in sorted(set().union(*_KIND_KEYS.values())):
             if k in g and k not in _KIND_KEYS[kind]:
                 raise _err(path, f"{gkey}.{k}", f"no `{k}` for kind {kind!r}")
         kind_args = {}
