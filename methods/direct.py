@@ -25,7 +25,8 @@ from .mesh import REFINE_MARGIN, Mesh
 from .nlp import NLPBuilder, _Built
 from .ocp import OCP
 from .options import COMMON_OPTIONS, MESH_STEERING, Option
-from .refinement import HRule, MeshOutcome, PhRule, refine_adaptively
+from .mesh_outcome import MeshOutcome
+from .refinement import HRule, PhRule, refine_adaptively
 from .solution import Solution
 
 __all__ = ["DirectMethod"]

@@ -6,7 +6,7 @@ phase, makes each phase's guess, and solves the one NLP of :mod:`methods.phase_n
 once, or, with ``mesh="adaptive"``, refines each phase's mesh by its method's own
 refinement rule (:mod:`methods.refinement`: the ph rule with free knots, or the h
 rule), one joint NLP per pass, until every phase meets its tolerances and the
-solution verifies; the loop ends in a :class:`methods.refinement.MeshOutcome`.
+solution verifies; the loop ends in a :class:`methods.mesh_outcome.MeshOutcome`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .mesh import REFINE_MARGIN, Mesh
 from .ocp import OCP
 from .phase_nlp import _solve_once, _verify
 from .phases import MultiPhaseOCP, MultiPhaseSolution
-from .refinement import MESSAGES, MeshOutcome, MeshStep
+from .mesh_outcome import MeshOutcome, MeshStep, mesh_message
 from .solution import Solution
 
 __all__ = ["solve_phases"]
@@ -141,7 +141,7 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
     Sets in ``stats``: ``mesh`` (per phase, the final mesh as a dict, free knots where
     the NLP put them and re-bracketed around there, as for one phase; None for a phase
     without a mesh), ``mesh_outcome`` (the :class:`MeshOutcome` value),
-    ``mesh_status`` (its message from :data:`methods.refinement.MESSAGES`, formatted
+    ``mesh_status`` (its message from :data:`methods.mesh_outcome.MESSAGES`, formatted
     from the worst phase and naming it, :func:`_status`), ``mesh_converged`` (the
     outcome is converged), ``mesh_time_s``, and ``mesh_history``: one row per solve,
     ``{"iteration", "success", "phases", "verified", "verification"}`` where
@@ -182,19 +182,14 @@ def _solve_adaptive(mp: MultiPhaseOCP, methods, guesses, prior) -> MultiPhaseSol
             ph = sol.phases[i]
             est = rules[i].estimate(_for_estimate(mp, i, ph), meshes[i]) if sol.success else None
             ests[i] = est
-            steps[i] = MeshStep(
+            steps[i] = MeshStep.of(
                 it,
-                meshes[i].as_dict(),
-                meshes[i].segments,
-                meshes[i].total_nodes,
-                est.worst if est else math.nan,
-                [float(e) for e in est.errors] if est else [],
-                bool(sol.success),
+                meshes[i],
+                est,
+                sol.success,
                 sol.stats.get("iterations"),
                 solve_time + time.perf_counter() - t1,
-                est.residual if est else None,
-                [float(v) for v in ph.extras.get("knots", [])],
-                est.switches if est else [],
+                ph.extras.get("knots", []),
             )
         row = {"iteration": it, "success": bool(sol.success), "phases": steps}
         history.append(row)
@@ -305,15 +300,16 @@ def _for_estimate(mp: MultiPhaseOCP, i: int, ph: Solution) -> Solution:
 
 
 def _status(outcome, step, worst, adaptive, *, tol, target, why, status, next_nodes, node_limit) -> str:
-    """The outcome's message (:data:`methods.refinement.MESSAGES`) formatted from phase
+    """The outcome's message (:data:`methods.mesh_outcome.MESSAGES`) formatted from phase
     ``worst``'s last :class:`MeshStep`, its ``mesh_tol`` and its target, and naming that
     phase (the one over its node limit; else the one farthest from its target among
     those that missed it, or failed verification, or all)."""
-    tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
-    message = MESSAGES[outcome].format(
-        **{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
-        mesh_tol=tol,
-        tightened=tightened,
+    message = mesh_message(
+        outcome,
+        step,
+        tol=tol,
+        target=target,
+        why=why,
         status=status,
         next_nodes=next_nodes,
         node_limit=node_limit,

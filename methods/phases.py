@@ -276,9 +276,9 @@ class MultiPhaseSolution(Solution):
         and link. With ``mesh="adaptive"`` (each phase refined by its method's rule,
         :func:`methods.phase_solve._solve_adaptive`): ``mesh`` (one mesh dict per
         phase), ``mesh_history`` (one row per solve: ``iteration``, ``success``,
-        ``phases`` with one :class:`methods.refinement.MeshStep` dict per phase, None
+        ``phases`` with one :class:`methods.mesh_outcome.MeshStep` dict per phase, None
         for a fixed one, and ``verified`` and ``verification`` where the whole was
-        checked), ``mesh_outcome`` (a :class:`methods.refinement.MeshOutcome` value),
+        checked), ``mesh_outcome`` (a :class:`methods.mesh_outcome.MeshOutcome` value),
         ``mesh_status`` (its message, naming the worst phase), ``mesh_converged`` and
         ``mesh_time_s``.
     ocp : MultiPhaseOCP

@@ -21,7 +21,6 @@ Each pass of the loop ends in one of the :class:`MeshOutcome` values, whose mess
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 import time
 from typing import TYPE_CHECKING, Callable
@@ -29,43 +28,14 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual
+from .mesh_outcome import MeshOutcome, MeshStep, mesh_message
 from .switches import constraint_switches, saturated_arcs, state_arcs, switch_times
 
 if TYPE_CHECKING:
     from .solution import Solution
 
-__all__ = ["MeshOutcome", "MESSAGES", "MeshStep", "Estimate", "PhRule", "HRule", "refine_adaptively", "switch_times_of"]
+__all__ = ["Estimate", "PhRule", "HRule", "refine_adaptively", "switch_times_of"]
 
-
-class MeshOutcome(enum.Enum):
-    """How an adaptive mesh loop ended."""
-
-    CONVERGED = "converged"
-    UNVERIFIED_AT_LIMIT = "converged-unverified"
-    NLP_FAILED = "nlp-failed"
-    ITERATION_LIMIT = "iteration-limit"
-    STALLED = "stalled"
-    NODE_LIMIT = "node-limit"
-
-
-#: One message per outcome (``str.format`` fields from the last :class:`MeshStep` and
-#: the loop's target); ``stats["mesh_status"]`` is the formatted message.
-MESSAGES = {
-    MeshOutcome.CONVERGED: "converged: max error estimate {max_error:.2e} <= mesh_tol {mesh_tol:.0e}{tightened}, "
-    "switch residual {switch_residual:.1e}, verified, at iteration {iteration}",
-    MeshOutcome.UNVERIFIED_AT_LIMIT: "not verified: the mesh meets mesh_tol {mesh_tol:.0e}{tightened} (max error "
-    "estimate {max_error:.2e}) but its solution failed verification, and "
-    "max_mesh_iterations is spent, at iteration {iteration}",
-    MeshOutcome.NLP_FAILED: "stopped: the NLP failed on mesh iteration {iteration} ({status})",
-    MeshOutcome.ITERATION_LIMIT: "not converged after {iteration} refinements (max_mesh_iterations): max error "
-    "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}{tightened}), switch residual "
-    "{switch_residual:.1e}",
-    MeshOutcome.STALLED: "stalled at iteration {iteration}: the refinement returns the same mesh; max error "
-    "estimate {max_error:.2e} (mesh_tol {mesh_tol:.0e}), switch residual {switch_residual:.1e}",
-    MeshOutcome.NODE_LIMIT: "stopped at iteration {iteration}: the next mesh has {next_nodes} nodes, more than "
-    "mesh_max_total_nodes {node_limit}; max error estimate {max_error:.2e} (mesh_tol "
-    "{mesh_tol:.0e}{tightened}), switch residual {switch_residual:.1e}",
-}
 
 #: A free knot serves a switch when it lies within this fraction of its bracket's width
 #: from the switch's estimate (estimates from a costate are accurate to a small fraction
@@ -83,59 +53,6 @@ SAME_SWITCH = 1e-6
 #: Where a segment's estimate is this far below the target and another segment needs
 #: a re-solve anyway, its degree falls (a neighbour's mesh may be larger than needed).
 COARSEN_BELOW = 1e-3
-
-
-@dataclasses.dataclass
-class MeshStep:
-    """One solve of the adaptive loop: a row of ``stats["mesh_history"]``.
-
-    Attributes
-    ----------
-    iteration : int
-        0 for the first solve.
-    mesh : dict
-        The mesh solved (:meth:`Mesh.as_dict`; free knots at their brackets' estimates).
-    segments, total_nodes : int
-    max_error : float
-        Largest segment error estimate (dimensionless; NaN when the NLP failed).
-    errors : list of float
-        Per segment.
-    success : bool
-        The NLP converged.
-    ipopt_iterations : int or None
-    time_s : float
-        Wall time of the solve and its estimate, s.
-    switch_residual : float or None
-        Distance (fraction of t_f) from the worst-served switch to its knot: 0 when every
-        switch lies inside a free knot's bracket, which the NLP then places exactly.
-    knots : list of float
-        Where the NLP put the free knots (fractions of t_f).
-    switches : list of float
-        The switch times (s) the solve shows, from its start (a phase's, in a
-        multi-phase problem).
-    verified : bool or None
-        Set when the mesh met its tolerances and its solution was verified.
-    verification : str or None
-        That verification's message.
-    """
-
-    iteration: int
-    mesh: dict
-    segments: int
-    total_nodes: int
-    max_error: float
-    errors: list
-    success: bool
-    ipopt_iterations: int | None
-    time_s: float
-    switch_residual: float | None = None
-    knots: list = dataclasses.field(default_factory=list)
-    switches: list = dataclasses.field(default_factory=list)
-    verified: bool | None = None
-    verification: str | None = None
-
-    def as_dict(self) -> dict:
-        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
 
 
 @dataclasses.dataclass
@@ -410,19 +327,14 @@ def refine_adaptively(
         t0 = time.perf_counter()
         sol = solve_on(mesh, guess)
         est = rule.estimate(sol, mesh) if sol.success else None
-        step = MeshStep(
+        step = MeshStep.of(
             it,
-            mesh.as_dict(),
-            mesh.segments,
-            mesh.total_nodes,
-            est.worst if est else math.nan,
-            [float(e) for e in est.errors] if est else [],
-            bool(sol.success),
+            mesh,
+            est,
+            sol.success,
             sol.stats.get("iterations"),
             time.perf_counter() - t0,
-            est.residual if est else None,
-            [float(v) for v in sol.extras.get("knots", [])],
-            est.switches if est else [],
+            sol.extras.get("knots", []),
         )
         history.append(step)
         if est is None:
@@ -453,11 +365,12 @@ def refine_adaptively(
             break
         mesh, guess = nxt, make_guess(sol)
     final = est.solved if est is not None else mesh
-    tightened = f" (tightened to {target:.0e}: {why})" if target < tol else ""
-    status = MESSAGES[outcome].format(
-        **{**dataclasses.asdict(step), "switch_residual": step.switch_residual or 0.0},
-        mesh_tol=tol,
-        tightened=tightened,
+    status = mesh_message(
+        outcome,
+        step,
+        tol=tol,
+        target=target,
+        why=why,
         status=sol.status,
         next_nodes=next_nodes,
         node_limit=max_total_nodes,

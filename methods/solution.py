@@ -62,8 +62,8 @@ class Solution:
         each free knot where the NLP put it; ``nodes`` per segment; ``knots``, each
         interior break's bracket or None for a fixed one; ``bound_arcs`` and
         ``state_arcs``, the control and state arcs held on a bound), ``mesh_history``
-        (one :class:`methods.refinement.MeshStep` per solve, as a dict),
-        ``mesh_outcome`` (a :class:`methods.refinement.MeshOutcome` value),
+        (one :class:`methods.mesh_outcome.MeshStep` per solve, as a dict),
+        ``mesh_outcome`` (a :class:`methods.mesh_outcome.MeshOutcome` value),
         ``mesh_status`` (its message), ``mesh_converged`` (the outcome is
         "converged", which includes a verified solution: only such a mesh is handed
         to a sweep's neighbour) and ``mesh_time_s``.

@@ -12,7 +12,7 @@ import pytest
 from hopmodel import flight_ocp, paper_scenario
 import problems
 from methods import solve
-from methods.refinement import MESSAGES, MeshOutcome
+from methods.mesh_outcome import MESSAGES, MeshOutcome
 
 PSEUDOSPECTRAL = ["lgl", "lg", "lgr", "cgl"]
 

@@ -8,7 +8,7 @@ import pytest
 
 import problems
 from methods import OCP, MultiPhaseOCP, MultiPhaseSolution, solve
-from methods.refinement import MESSAGES, MeshOutcome
+from methods.mesh_outcome import MESSAGES, MeshOutcome
 
 DIRECT = ["lgl", "lg", "lgr", "cgl", "trapezoid", "hermite-simpson", "multiple-shooting"]
 
