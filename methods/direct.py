@@ -254,6 +254,7 @@ class DirectMethod(Method):
             integrator=o["verify_integrator"],
             own_costate=self.smooth_costate,
             free_knots=self._free_knots(),
+            cost_tol=o["mesh_cost_tol"],
         )
 
     def _free_knots(self) -> bool:

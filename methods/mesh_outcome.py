@@ -79,6 +79,9 @@ class MeshStep:
     switches : list of float
         The switch times (s) the solve shows, from its start (a phase's, in a
         multi-phase problem).
+    cost_error : float or None
+        The relative cost error estimate (:attr:`methods.refinement.Estimate.cost_error`;
+        None where it is not estimated).
     verified : bool or None
         Set when the mesh met its tolerances and its solution was verified.
     verification : str or None
@@ -97,6 +100,7 @@ class MeshStep:
     switch_residual: float | None = None
     knots: list = dataclasses.field(default_factory=list)
     switches: list = dataclasses.field(default_factory=list)
+    cost_error: float | None = None
     verified: bool | None = None
     verification: str | None = None
 
@@ -128,6 +132,7 @@ class MeshStep:
             est.residual if est else None,
             [float(v) for v in knots],
             est.switches if est else [],
+            est.cost_error if est else None,
         )
 
 

@@ -160,6 +160,15 @@ def mesh_options(min_nodes: int, default_nodes: int, nodes_doc: str) -> dict:
         "mesh_tol": Option.number(
             1e-7, "adaptive mesh: target of each segment's relative state error estimate", min=0, max=1, open=True
         ),
+        "mesh_cost_tol": Option(
+            1e-9,
+            (float, int, type(None)),
+            lambda v: v is None or 0 < v < 1,
+            "None or a number in (0, 1)",
+            "adaptive mesh, free knots, lgl and cgl: target of the relative cost error "
+            "estimate, the cost the control loses to the optimal one (methods.optimality); "
+            "None: the state errors alone decide",
+        ),
         "max_mesh_iterations": Option.integer(10, "adaptive mesh: refinements after the first solve, at most", min=0),
         "mesh_min_nodes": Option.integer(6, "adaptive mesh: nodes of a segment made by splitting", min=min_nodes),
         "mesh_max_nodes": Option.integer(
@@ -189,6 +198,7 @@ MESH_STEERING = frozenset(
     {
         "mesh",
         "mesh_tol",
+        "mesh_cost_tol",
         "max_mesh_iterations",
         "mesh_min_nodes",
         "mesh_max_nodes",

@@ -29,6 +29,7 @@ import numpy as np
 
 from .mesh import REFINE_MARGIN, Mesh, place_switches, refine, segment_errors, switch_residual
 from .mesh_outcome import MeshOutcome, MeshStep, mesh_message
+from .optimality import cost_shortfall
 from .switches import constraint_switches, saturated_arcs, state_arcs, switch_times
 
 if TYPE_CHECKING:
@@ -74,6 +75,10 @@ class Estimate:
     arcs : tuple
         The saturated control and state arcs it shows on ``solved``
         (:func:`methods.switches.saturated_arcs`, :func:`methods.switches.state_arcs`).
+    cost_errors : ndarray or None
+        Per segment, the cost the control loses to the optimal one
+        (:func:`methods.optimality.cost_shortfall`) over ``max(1, |cost|)``; None where
+        it cannot be estimated (path constraints) or the rule does not ask.
     """
 
     solved: Mesh
@@ -82,10 +87,16 @@ class Estimate:
     residual: float
     sol: object = None
     arcs: tuple = ()
+    cost_errors: np.ndarray | None = None
 
     @property
     def worst(self) -> float:
         return float(np.max(self.errors))
+
+    @property
+    def cost_error(self) -> float | None:
+        """The relative cost error estimate of the whole solve (None: not estimated)."""
+        return None if self.cost_errors is None else float(np.sum(self.cost_errors))
 
 
 def solved_mesh(mesh: Mesh, sol: Solution) -> Mesh:
@@ -122,13 +133,29 @@ class PhRule:
     free_knots : bool
         Put free knots at the switches (else breaks are placed by hand, as the h rule
         does).
+    cost_tol : float or None
+        Option ``mesh_cost_tol``: with free knots and without an own costate (LGL, CGL),
+        a mesh converges only when its relative cost error estimate
+        (:attr:`Estimate.cost_error`) is at most this, and a segment whose share of it
+        per unit of normalised time is above it is refined; None: the state errors
+        alone decide.
     """
 
     order = None
 
-    def __init__(self, *, min_nodes: int, max_nodes: int, integrator: str, own_costate: bool, free_knots: bool = True):
+    def __init__(
+        self,
+        *,
+        min_nodes: int,
+        max_nodes: int,
+        integrator: str,
+        own_costate: bool,
+        free_knots: bool = True,
+        cost_tol: float | None = None,
+    ):
         self.min_nodes, self.max_nodes = min_nodes, max_nodes
         self.integrator, self.own_costate, self.free_knots = integrator, own_costate, free_knots
+        self.cost_tol = cost_tol
         self._unserved = 0  # free-knot solves in a row that left a switch unserved
 
     def estimate(self, sol: Solution, mesh: Mesh) -> Estimate:
@@ -139,7 +166,11 @@ class PhRule:
         switches = sorted(ts - t0 for ts in switch_times(sol, own_costate=self.own_costate) + constraint_switches(sol))
         arcs = (saturated_arcs(sol, solved, self.own_costate), state_arcs(sol, solved)) if self.free_knots else ()
         residual = self._residual(solved, switches, sol.t_final - t0)
-        return Estimate(solved, self._scale(errors, solved), switches, residual, sol, arcs)
+        cost_errors = None
+        if self._judges_cost:
+            lost = cost_shortfall(sol, solved.breaks)
+            cost_errors = None if lost is None else lost / max(1.0, abs(float(sol.cost)))
+        return Estimate(solved, self._scale(errors, solved), switches, residual, sol, arcs, cost_errors)
 
     def _scale(self, errors, mesh):
         return errors
@@ -196,7 +227,21 @@ class PhRule:
             last = (s, j)
         return out
 
+    @property
+    def _judges_cost(self) -> bool:
+        # Only with free knots: a break placed by hand misses its junction by about the
+        # node spacing, and the cost error that leaves is not the polynomials' to remove.
+        # Only without an own costate: Gauss and Radau are adjoint-consistent, their cost
+        # errors about the squares of their state errors (seed-umax15, lgr: 7.5e-11 at a
+        # state estimate of 1.7e-8), so mesh_tol already bounds them.
+        return self.cost_tol is not None and self.free_knots and not self.own_costate
+
+    def _cost_met(self, est: Estimate) -> bool:
+        return not self._judges_cost or est.cost_error is None or est.cost_error <= self.cost_tol
+
     def converged(self, est: Estimate, target: float) -> bool:
+        if not self._cost_met(est):
+            return False
         # Without free knots a break misplaced by d costs about d^2 in the objective.
         if not self.free_knots:
             return est.worst <= target and est.residual <= math.sqrt(10 * target)
@@ -213,6 +258,10 @@ class PhRule:
         refine every segment, as if each estimate were ten times the target, since what
         failed is not in the estimates)."""
         mesh, errors = est.solved, np.asarray(est.errors, dtype=float)
+        if not self._cost_met(est):
+            # A segment whose share of the cost error, per unit of normalised time, is
+            # above mesh_cost_tol counts as above the target by as much.
+            errors = np.maximum(errors, target * est.cost_errors / (self.cost_tol * mesh.widths))
         if force:
             errors = np.maximum(errors, 10 * target)
         # (Coarsening goes with free knots: the placed-break loop is kept as it was.)
