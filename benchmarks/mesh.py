@@ -1,8 +1,11 @@
 """Adaptive against fixed meshes: the time to a verified answer within 1e-6 and 1e-8 of J*.
 
-Pseudospectral methods run the adaptive loop twice: with free knots at the switches
-(the default, "adaptive") and with breaks placed at the estimated switches by hand
-(``knots="fixed"``, the loop of hopstudy 0.4: "placed"), so the table compares them.
+Pseudospectral methods run the adaptive loop three times: from 4 x 10 nodes with the
+method's default knots ("adaptive": free knots at the switches for lg and lgr, placed
+breaks for lgl and cgl), with breaks placed at the estimated switches by hand
+(``knots="fixed"``, the loop of hopstudy 0.4: "placed"), and from the default mesh with
+``knots="free"`` ("free": free knots at the switches for every method), so the table
+compares them.
 
 For each method with a mesh, on both feasible paper scenarios, every configuration is
 solved from the straight-line guess with a cold build (the NLP cache is cleared before
@@ -46,6 +49,9 @@ def configurations(method: str, quick: bool) -> list[tuple[str, dict]]:
     out += [(f"adaptive {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t}) for t in tols]
     if method in PSEUDOSPECTRAL:
         out += [(f"placed {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t, "knots": "fixed"}) for t in tols]
+        # Free knots at the switches only, from the default mesh (one segment, so no
+        # break is free at the first solve): the way lgl and cgl get them.
+        out += [(f"free {t:.0e}", {"mesh": "adaptive", "mesh_tol": t, "knots": "free"}) for t in tols]
     return out
 
 
@@ -91,7 +97,7 @@ def main(argv=None) -> int:
                     f"{name:12s} {method:16s} {label:16s} verified={sol.verified!s:5s} err={err:.1e} {wall:6.2f} s",
                     flush=True,
                 )
-            for kind in ("fixed", "adaptive", "placed"):
+            for kind in ("fixed", "adaptive", "placed", "free"):
                 entry = {"scenario": name, "method": method, "mesh": kind}
                 for acc in ACCURACIES:
                     ok = [r for r in mine if r["mesh"].startswith(kind) and r["verified"] and r["cost_error"] <= acc]

@@ -262,16 +262,17 @@ def test_ipopt_floor_quick_writes_its_rows(tmp_path):
 
 
 def test_mesh_benchmark_quick_compares_fixed_and_adaptive(tmp_path):
-    """Fixed meshes, the adaptive loop with free knots, and the loop with breaks placed at
-    the switches (knots="fixed"), each adaptive arm verified."""
+    """Fixed meshes, the adaptive loop with the method's default knots (free for lgr), the
+    loop with breaks placed at the switches (knots="fixed") and with knots="free" from
+    the default mesh, each adaptive arm verified."""
     r = _run([str(BENCH / "mesh.py"), "--quick", "--methods", "lgr", "--out", str(tmp_path)], timeout=180)
     assert r.returncode == 0, r.stderr[-2000:]
     rows = _rows(tmp_path / "mesh.csv")
-    assert {row["mesh"].split()[0] for row in rows} == {"fixed", "adaptive", "placed"}
-    adaptive = [row for row in rows if row["mesh"].startswith(("adaptive", "placed"))]
+    assert {row["mesh"].split()[0] for row in rows} == {"fixed", "adaptive", "placed", "free"}
+    adaptive = [row for row in rows if row["mesh"].startswith(("adaptive", "placed", "free"))]
     assert all(row["verified"] == "True" for row in adaptive)
     fastest = _rows(tmp_path / "mesh_fastest.csv")
-    assert [row["mesh"] for row in fastest] == ["fixed", "adaptive", "placed"]
+    assert [row["mesh"] for row in fastest] == ["fixed", "adaptive", "placed", "free"]
     assert "none verified" not in fastest[1]["within 1e-06"]
 
 
