@@ -28,7 +28,7 @@ if TYPE_CHECKING:
 __all__ = ["cost_shortfall"]
 
 
-def cost_shortfall(sol: Solution, breaks: Sequence[float]) -> np.ndarray | None:
+def cost_shortfall(sol: Solution, breaks: Sequence[float], split: bool = False) -> np.ndarray | None:
     """Per segment, the cost the solve's control loses to the optimal one (cost units).
 
     Parameters
@@ -37,15 +37,21 @@ def cost_shortfall(sol: Solution, breaks: Sequence[float]) -> np.ndarray | None:
     breaks : sequence of float
         The segments' breaks, fractions of the solve's span ``[t_initial, t_final]``.
 
+    split : bool
+        Also tell where it comes from (below).
+
     Returns
     -------
-    ndarray, shape (len(breaks) - 1,), or None
+    ndarray, shape (len(breaks) - 1,), or (len(breaks) - 1, 2) with ``split``, or None
         ``1/2 integral of H_u^T H_uu^-1 H_u`` on each segment, by Gauss-Legendre
         quadrature with one point more than the segment has nodes, over the
         controls strictly inside their bounds and with ``H_uu > 0`` (a control on which
         ``H`` is linear, bang-bang or singular, has no such estimate and adds 0).
         None where no adjoint costate exists (path constraints, or the conditions do
-        not determine it: :func:`~methods.switches.adjoint_costate`).
+        not determine it: :func:`~methods.switches.adjoint_costate`). With ``split``,
+        column 0 is the part off the bounds (a polynomial short of the optimal control:
+        more nodes remove it) and column 1 the part on a bound the control should leave
+        (a junction in the wrong place: moving the knot removes it).
     """
     ocp = sol.ocp
     if ocp is None or ocp.n_u == 0 or ocp.functions().n_g or _on_a_state_bound(sol):
@@ -76,11 +82,14 @@ def cost_shortfall(sol: Solution, breaks: Sequence[float]) -> np.ndarray | None:
     # the step pointing back inside (a control held on a bound it should leave, as a
     # saturated arc fixed one segment too far does).
     at_lo, at_hi = u <= lo + ACTIVE_TOL * span, u >= hi - ACTIVE_TOL * span
-    inside = (Huu > 0) & ((~at_lo & ~at_hi) | (at_lo & (Hu < 0)) | (at_hi & (Hu > 0)))
-    density = 0.5 * np.sum(np.where(inside, Hu**2 / np.where(inside, Huu, 1.0), 0.0), axis=1)
-    if not np.all(np.isfinite(density)):
+    off = (Huu > 0) & ~at_lo & ~at_hi
+    held = (Huu > 0) & ((at_lo & (Hu < 0)) | (at_hi & (Hu > 0)))
+    loss = Hu**2 / np.where(Huu > 0, Huu, 1.0)
+    parts = [0.5 * np.sum(np.where(mask, loss, 0.0), axis=1) for mask in (off, held)]
+    if not all(np.all(np.isfinite(v)) for v in parts):
         return None
-    return np.bincount(seg, weights=wg * density, minlength=len(breaks) - 1)
+    out = np.column_stack([np.bincount(seg, weights=wg * v, minlength=len(breaks) - 1) for v in parts])
+    return out if split else out.sum(axis=1)
 
 
 def _on_a_state_bound(sol: Solution) -> bool:

@@ -75,10 +75,11 @@ class Estimate:
     arcs : tuple
         The saturated control and state arcs it shows on ``solved``
         (:func:`methods.switches.saturated_arcs`, :func:`methods.switches.state_arcs`).
-    cost_errors : ndarray or None
-        Per segment, the cost the control loses to the optimal one
-        (:func:`methods.optimality.cost_shortfall`) over ``max(1, |cost|)``; None where
-        it cannot be estimated (path constraints) or the rule does not ask.
+    cost_errors : ndarray, shape (segments, 2), or None
+        Per segment, the cost the control loses to the optimal one, off its bounds and
+        on a bound it should leave (:func:`methods.optimality.cost_shortfall` with
+        ``split``), over ``max(1, |cost|)``; None where it cannot be estimated (path
+        constraints, an active state bound) or the rule does not judge the cost.
     """
 
     solved: Mesh
@@ -97,6 +98,11 @@ class Estimate:
     def cost_error(self) -> float | None:
         """The relative cost error estimate of the whole solve (None: not estimated)."""
         return None if self.cost_errors is None else float(np.sum(self.cost_errors))
+
+    @property
+    def held_cost_error(self) -> float:
+        """The part of :attr:`cost_error` on bounds the control should leave (0: none)."""
+        return 0.0 if self.cost_errors is None else float(np.sum(self.cost_errors[:, 1]))
 
 
 def solved_mesh(mesh: Mesh, sol: Solution) -> Mesh:
@@ -168,7 +174,7 @@ class PhRule:
         residual = self._residual(solved, switches, sol.t_final - t0)
         cost_errors = None
         if self._judges_cost:
-            lost = cost_shortfall(sol, solved.breaks)
+            lost = cost_shortfall(sol, solved.breaks, split=True)
             cost_errors = None if lost is None else lost / max(1.0, abs(float(sol.cost)))
         return Estimate(solved, self._scale(errors, solved), switches, residual, sol, arcs, cost_errors)
 
@@ -261,7 +267,8 @@ class PhRule:
         if not self._cost_met(est):
             # A segment whose share of the cost error, per unit of normalised time, is
             # above mesh_cost_tol counts as above the target by as much.
-            errors = np.maximum(errors, target * est.cost_errors / (self.cost_tol * mesh.widths))
+            # (The part on a bound is a junction in the wrong place: the knot moves.)
+            errors = np.maximum(errors, target * est.cost_errors[:, 0] / (self.cost_tol * mesh.widths))
         if force:
             errors = np.maximum(errors, 10 * target)
         # (Coarsening goes with free knots: the placed-break loop is kept as it was.)
@@ -278,14 +285,20 @@ class PhRule:
                 refined = Mesh(refined.breaks, refined.nodes)
         if not self.free_knots:
             return place_switches(refined, est.switches, tf, default_nodes=self._split_nodes)
-        # Each switch's knot: where the NLP put it, unless none serves the switch or it
-        # pressed against its bracket (then at the switch). A knot no switch claims
-        # stays as a fixed break: free, it would be a flat direction of the NLP.
+        # Each switch's knot: where the NLP put it, unless none serves the switch, it
+        # pressed against its bracket, or the cost the solve loses on bounds its control
+        # should leave is above mesh_cost_tol (then at the switch: the NLP left a
+        # junction where the cost is flat to it). A knot no switch claims stays as a
+        # fixed break: free, it would be a flat direction of the NLP.
         wanted = []
+        misplaced = self._judges_cost and est.held_cost_error > self.cost_tol
         for ts, j in zip(est.switches, self._serving_knots(mesh, est.switches, tf)):
             s = ts / tf
-            if j is None or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j]) < 1e-6 * (
-                mesh.knots[j - 1][1] - mesh.knots[j - 1][0]
+            if (
+                j is None
+                or misplaced
+                or min(mesh.breaks[j] - mesh.knots[j - 1][0], mesh.knots[j - 1][1] - mesh.breaks[j])
+                < 1e-6 * (mesh.knots[j - 1][1] - mesh.knots[j - 1][0])
             ):
                 wanted.append(s)
             else:

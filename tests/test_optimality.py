@@ -29,7 +29,8 @@ def held_too_long(method, d):
 def test_the_cost_of_a_control_held_on_its_bound_too_long_is_estimated(method, d):
     """The excess over the closed-form optimum (5.8e-5 at d = 0.01, 1.7e-3 at 0.03) is
     estimated within 20 % (the estimate is second order in the control's error), and
-    at least 99 % of it lies on the arc held too long."""
+    at least 99 % of it lies on the arc held too long, in the part on a bound the
+    control should leave (``split``: what moving the junction removes)."""
     sol, breaks, J = held_too_long(method, d)
     assert sol.verified, sol.verification.message
     excess = sol.cost - J
@@ -37,7 +38,10 @@ def test_the_cost_of_a_control_held_on_its_bound_too_long_is_estimated(method, d
     lost = cost_shortfall(sol, breaks)
     assert lost.shape == (3,)
     assert lost.sum() == pytest.approx(excess, rel=0.2)
-    assert lost[0] >= 0.99 * lost.sum()
+    parts = cost_shortfall(sol, breaks, split=True)
+    assert parts.shape == (3, 2)
+    assert parts.sum(axis=1) == pytest.approx(lost, rel=1e-12, abs=1e-15)
+    assert parts[0, 1] >= 0.99 * lost.sum()
 
 
 def test_at_the_junctions_nothing_is_lost():
