@@ -173,13 +173,20 @@ class DirectMethod(Method):
     def adaptive(self) -> bool:
         return self.opts.get("mesh") == "adaptive"
 
-    def _on_mesh(self, mesh: Mesh) -> "DirectMethod":
-        """This method with the same options on a fixed ``mesh``."""
+    def _on_mesh(self, mesh: Mesh, cost_judged: bool = False) -> "DirectMethod":
+        """This method with the same options on a fixed ``mesh`` (``cost_judged``: the
+        adaptive rule judges the cost too, ``mesh_cost_tol``)."""
         opts = {k: v for k, v in self.opts.items() if v is not None}
         opts.update(nodes=list(mesh.nodes), segments=list(mesh.breaks), mesh="fixed")
         if "mesh_tol" in self.options:
-            # A mesh judged to mesh_tol needs an NLP solved more tightly than that.
+            # A mesh judged to mesh_tol needs an NLP solved more tightly than that; one
+            # whose cost is judged, more tightly than mesh_cost_tol too: the cost is flat
+            # to a free knot's place, and a looser solve leaves the knot where a control
+            # is held on a bound too long (bounded double integrator, lgl, at mesh_tol
+            # 1e-7: the knots 4e-4 off, the cost 1.8e-8 above J*).
             opts["tol"] = min(opts["tol"], opts["mesh_tol"] / REFINE_MARGIN)
+            if cost_judged:
+                opts["tol"] = min(opts["tol"], opts["mesh_cost_tol"] / REFINE_MARGIN)
         if "knots" in self.options:
             opts["knots"] = [None if k is None else list(k) for k in mesh.knots] or None
             opts["bound_arcs"] = [list(r) for r in mesh.bound_arcs] or None
@@ -211,8 +218,10 @@ class DirectMethod(Method):
             mesh = Mesh(tuple(float(v) for v in grid), (1,) * (grid.size - 1))
         totals = {"solve_time_s": 0.0, "build_time_s": 0.0, "iterations": 0}
 
+        rule = self._refinement_rule()
+
         def solve_on(m, g):
-            sol = self._on_mesh(m)._solve_nlp(ocp, g)
+            sol = self._on_mesh(m, rule.judges_cost)._solve_nlp(ocp, g)
             for k in totals:
                 totals[k] += max(0, sol.stats.get(k) or 0)
             return sol
@@ -220,7 +229,7 @@ class DirectMethod(Method):
         sol, outcome, status, history, final = refine_adaptively(
             solve_on,
             self._verify if o["verify"] else None,
-            self._refinement_rule(),
+            rule,
             mesh,
             guess,
             lambda s: Guess.from_user(ocp, s),

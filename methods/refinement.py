@@ -173,7 +173,7 @@ class PhRule:
         arcs = (saturated_arcs(sol, solved, self.own_costate), state_arcs(sol, solved)) if self.free_knots else ()
         residual = self._residual(solved, switches, sol.t_final - t0)
         cost_errors = None
-        if self._judges_cost:
+        if self.judges_cost:
             lost = cost_shortfall(sol, solved.breaks, split=True)
             cost_errors = None if lost is None else lost / max(1.0, abs(float(sol.cost)))
         return Estimate(solved, self._scale(errors, solved), switches, residual, sol, arcs, cost_errors)
@@ -234,7 +234,8 @@ class PhRule:
         return out
 
     @property
-    def _judges_cost(self) -> bool:
+    def judges_cost(self) -> bool:
+        """Whether this rule judges the cost as well as the states (``cost_tol``)."""
         # Only with free knots: a break placed by hand misses its junction by about the
         # node spacing, and the cost error that leaves is not the polynomials' to remove.
         # Only without an own costate: Gauss and Radau are adjoint-consistent, their cost
@@ -243,7 +244,7 @@ class PhRule:
         return self.cost_tol is not None and self.free_knots and not self.own_costate
 
     def _cost_met(self, est: Estimate) -> bool:
-        return not self._judges_cost or est.cost_error is None or est.cost_error <= self.cost_tol
+        return not self.judges_cost or est.cost_error is None or est.cost_error <= self.cost_tol
 
     def converged(self, est: Estimate, target: float) -> bool:
         if not self._cost_met(est):
@@ -291,7 +292,7 @@ class PhRule:
         # junction where the cost is flat to it). A knot no switch claims stays as a
         # fixed break: free, it would be a flat direction of the NLP.
         wanted = []
-        misplaced = self._judges_cost and est.held_cost_error > self.cost_tol
+        misplaced = self.judges_cost and est.held_cost_error > self.cost_tol
         for ts, j in zip(est.switches, self._serving_knots(mesh, est.switches, tf)):
             s = ts / tf
             if (

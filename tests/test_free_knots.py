@@ -119,16 +119,17 @@ def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax1
 def test_hopper_free_knots_lobatto_schemes(method, seed_umax15):
     """LGL and CGL with free knots reach the same switches, verified. Their controls
     converge more slowly with the degree than their states, so the rule judges the cost
-    as well (mesh_cost_tol, default 1e-9: methods.optimality), and they end within 1e-9
-    of the indirect cost: CGL in 3 solves, LGL in 6 (its third solve leaves a knot where
-    the cost is flat to it, and the next re-places it), on the AMD VM of 2026-12-24. On
-    the state errors alone (mesh_cost_tol=None) LGL stops 4.1e-8 above it after 3."""
+    as well (mesh_cost_tol, default 1e-9: methods.optimality), with each NLP solved to a
+    tenth of that, and they end within 1e-9 of the indirect cost in 3 solves (4 after
+    other solves of the same structure in the process: the MX graph is rebuilt as SX,
+    and the path follows the rounding), on the AMD VM of 2026-12-24. On the state
+    errors alone (mesh_cost_tol=None) LGL stops 4.1e-8 above it after 3."""
     ocp, J = seed_umax15
     sol = solve(ocp, method=method, mesh="adaptive", knots="free")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
     assert abs(sol.cost - J) / J < 1e-9
     assert sol.stats["mesh_history"][-1]["cost_error"] <= 1e-9
-    assert len(sol.stats["mesh_history"]) <= 6
+    assert len(sol.stats["mesh_history"]) <= 4
     if method == "lgl":
         states_only = solve(ocp, method=method, mesh="adaptive", knots="free", mesh_cost_tol=None)
         assert states_only.verified and (states_only.cost - J) / J > 1e-8

@@ -83,3 +83,20 @@ def test_the_adaptive_loop_records_the_estimate_and_the_option_is_checked():
     for bad in (0, 1.5, -1e-9, "tight"):
         with pytest.raises((ValueError, TypeError), match="mesh_cost_tol"):
             solve(ocp, method="lgl", mesh="adaptive", mesh_cost_tol=bad)
+
+
+@pytest.mark.parametrize("method", ["lgl", "cgl"])
+@pytest.mark.parametrize("name", ["bounded-double-integrator", "cart-pole"])
+def test_lobatto_free_knots_reach_the_optimum_at_the_default_mesh_tol(name, method):
+    """LGL and CGL, knots="free", default mesh_tol (1e-7): the bounded double integrator
+    (closed form) and Kelly's cart-pole swing-up (two transcriptions agreeing) within
+    1e-8 of J*, verified, in at most 4 solves. On the state errors alone the cart-pole
+    stops 9.5e-5 above its optimum, and with the cost judged but the NLP solved to
+    mesh_tol / 10 only, the bounded double integrator ends 1.8e-8 above J* after 7 (its
+    knots 4e-4 off the junctions, where the cost is flat to them); each NLP is now
+    solved to mesh_cost_tol / 10."""
+    p = problems.get(name)
+    sol = solve(p.ocp, method=method, mesh="adaptive", knots="free")
+    assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]
+    assert abs(sol.cost - p.optimum) / abs(p.optimum) < 1e-8
+    assert len(sol.stats["mesh_history"]) <= 4
