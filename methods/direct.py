@@ -267,14 +267,14 @@ class DirectMethod(Method):
         )
 
     def _free_knots(self) -> bool:
-        """Whether the adaptive loop puts free knots at the switches: on request
-        (``knots`` "free" or brackets), else (None) for the methods whose own costate
-        locates the switches (LG, LGR). LGL's and CGL's switch estimates come from the
-        adjoint costate and their costs converge more slowly with the degree; there free
-        knots settle late (seed-umax15 from 4 x 10 at mesh_tol 1e-8: 7 solves against
-        4), so their default places the breaks at the switches."""
-        knots = self.opts["knots"]
-        return knots != "fixed" and (knots is not None or self.smooth_costate)
+        """Whether the adaptive loop puts free knots at the switches: unless ``knots`` is
+        "fixed" (breaks placed at the estimated switches, the loop of hopstudy 0.4).
+        Placed breaks miss their junctions by about the node spacing, and the cost keeps
+        that error: from the default mesh, seed-umax15 with lgl 2.6e-7 and cgl 4.9e-8
+        above the indirect cost, minimum-time problems 3e-4 to 8e-4 above the minimum
+        time, all verified; with free knots and the cost judged (``mesh_cost_tol``)
+        -3.8e-11, -2.5e-10 and at most 1.7e-10."""
+        return self.opts["knots"] != "fixed"
 
     def _jit(self) -> dict:
         """CasADi's JIT options for ``compile=True`` (else ``{}``), given to the NLP's

@@ -118,8 +118,7 @@ class Pseudospectral(DirectMethod):
                     "`segments` within the midpoints to its neighbours (Ross and Fahroo's soft knots); a list "
                     "gives each break's bracket (fractions of the final time) or None for a fixed break. "
                     'Adaptive meshes: "free" puts free knots at the switches, "fixed" places breaks at the '
-                    "estimated switches; None: fixed on fixed meshes, and on adaptive ones free for lg and lgr, "
-                    "placed for lgl and cgl",
+                    "estimated switches; None: fixed on fixed meshes, free at the switches on adaptive ones",
                 ),
                 "bound_arcs": Option(
                     None,

@@ -385,7 +385,7 @@ def refine_adaptively(
         :class:`MeshStep` and the mesh that solution was solved on (free knots where
         the NLP put them).
     """
-    history, target, why, next_nodes = [], tol, "", None
+    history, target, why, next_nodes, last = [], tol, "", None, None
     for it in range(max_iterations + 1):
         t0 = time.perf_counter()
         sol = solve_on(mesh, guess)
@@ -401,8 +401,17 @@ def refine_adaptively(
         )
         history.append(step)
         if est is None:
+            if last is not None and mesh.free and rule.free_knots and it < max_iterations:
+                # Next to a feasibility limit an NLP with free knots can fail where breaks
+                # placed at the switches solve (the seed 1 % above its shortest flight,
+                # lgl: Infeasible_Problem_Detected at 666 nodes): from the last solve
+                # that succeeded, the breaks are placed from here on.
+                rule.free_knots = False
+                mesh, guess = rule.next_mesh(last, last.sol.t_final, target), make_guess(last.sol)
+                continue
             outcome = MeshOutcome.NLP_FAILED
             break
+        last = est
         failed_check = False
         if rule.converged(est, target):
             check = verify(sol) if verify is not None else None

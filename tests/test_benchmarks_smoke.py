@@ -22,8 +22,10 @@ pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = ROOT / "benchmarks"
-#: Whole-script limits (s): together about a minute on the 2-core machine.
-PEERS_BUDGET_S, PAPER_BUDGET_S, SUITES_BUDGET_S = 150, 90, 180
+#: Whole-script limits (s): together about a minute on the 2-core machine, idle. (An
+#: adaptive LGL tool of the peers run, six whole refinements with free knots, takes
+#: 20 s alone; beside the rest of the suite its subprocess needed more than 60.)
+PEERS_BUDGET_S, PAPER_BUDGET_S, SUITES_BUDGET_S = 240, 90, 180
 
 
 def _run(args, timeout):
@@ -48,7 +50,7 @@ def _bench_module(name: str):
 def test_peers_quick_writes_one_row_per_tool(tmp_path):
     from benchmarks.peers.settings import TOOLS
 
-    proc = _run(["-m", "benchmarks.peers", "--quick", "--timeout", "60", "--out", str(tmp_path)], PEERS_BUDGET_S)
+    proc = _run(["-m", "benchmarks.peers", "--quick", "--timeout", "120", "--out", str(tmp_path)], PEERS_BUDGET_S)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (tmp_path / "peers.md").is_file()
     rows = _rows(tmp_path / "peers.csv")

@@ -102,10 +102,12 @@ def seed_umax15():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["lg", "lgr"])
+@pytest.mark.parametrize("method", PSEUDOSPECTRAL)
 def test_hopper_default_adaptive_reaches_the_indirect_optimum(method, seed_umax15):
     """Default options: a free knot at each of the six switches, the saturated arcs
-    fixed to the bound, within 1e-9 of the indirect cost in at most 3 NLP solves."""
+    fixed to the bound, within 1e-9 of the indirect cost in at most 3 NLP solves (lgl
+    and cgl judge their cost as well: mesh_cost_tol; with breaks placed by hand, their
+    default until 2026-12-24, they stopped 2.6e-7 and 4.9e-8 above it)."""
     ocp, J = seed_umax15
     sol = solve(ocp, method=method, mesh="adaptive")
     assert sol.verified and sol.stats["mesh_outcome"] == "converged", sol.stats["mesh_status"]

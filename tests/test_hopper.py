@@ -17,12 +17,15 @@ from hopstudy.cli import main
 def umax15():
     # The bound saturates in six arcs; a fixed polynomial mesh overshoots it between
     # nodes and misses xT with the clipped control (tests/test_trust.py), so adaptive.
+    # Breaks placed at the switches (knots="fixed"), so that mesh_tol alone decides the
+    # mesh and the two tolerances give two meshes (with free knots the cost criterion,
+    # mesh_cost_tol, takes both to the same one).
     sc = paper_scenario("seed").replace(u_max=15)
     ocp = flight_ocp(sc)
     return (
         sc,
-        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive"),
-        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", mesh_tol=1e-9),
+        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", knots="fixed"),
+        solve(ocp, method="lgl", nodes=10, segments=4, mesh="adaptive", knots="fixed", mesh_tol=1e-9),
     )
 
 

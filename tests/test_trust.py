@@ -164,11 +164,17 @@ def test_adaptive_mesh_on_a_bang_bang_arc():
 def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification():
     """A mesh that meets mesh_tol is verified before the loop stops. On 2 x 3 LGL nodes
     the smooth problem's state estimates are 5e-12 (far within a loose mesh_tol of
-    1e-2) while its cost error is 7.5e-5 (above verify_tol, 1e-6): the loop refines
-    on, every segment at once since the estimates do not show what failed, and stops
-    verified within 1e-6 of J* = tanh(1)."""
+    1e-2) while its cost error is 7.5e-5 (above verify_tol, 1e-6): with breaks placed
+    by hand (knots="fixed", the state errors alone decide) the loop refines on, every
+    segment at once since the estimates do not show what failed, and stops verified
+    within 1e-6 of J* = tanh(1). With free knots the cost error estimate (1.8e-5, above
+    mesh_cost_tol) refines on before any verification."""
     ocp, known = smooth_problem()
-    sol = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3)
+    free = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3)
+    first = free.stats["mesh_history"][0]
+    assert first["max_error"] < 1e-2 and first["cost_error"] > 1e-9 and "verification" not in first
+    assert free.verified and abs(free.cost - known.cost) / known.cost < 1e-6
+    sol = solve(ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3, knots="fixed")
     history = sol.stats["mesh_history"]
     assert history[0]["max_error"] < 1e-2 and history[0]["verification"].startswith("failed: cost error")
     assert history[-1]["verification"] == "ok" and history[-1]["total_nodes"] > history[0]["total_nodes"]
@@ -176,7 +182,15 @@ def test_adaptive_mesh_refines_on_when_its_converged_solution_fails_verification
     assert sol.verified and abs(sol.cost - known.cost) / known.cost < 1e-6
     # Without verification the loop stops at the first mesh that meets mesh_tol.
     unchecked = solve(
-        ocp, method="lgl", nodes=3, segments=2, mesh="adaptive", mesh_tol=1e-2, mesh_min_nodes=3, verify=False
+        ocp,
+        method="lgl",
+        nodes=3,
+        segments=2,
+        mesh="adaptive",
+        mesh_tol=1e-2,
+        mesh_min_nodes=3,
+        knots="fixed",
+        verify=False,
     )
     assert len(unchecked.stats["mesh_history"]) == 1 and unchecked.verification is None
 
