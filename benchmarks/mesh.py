@@ -1,10 +1,9 @@
 """Adaptive against fixed meshes: the time to a verified answer within 1e-6 and 1e-8 of J*.
 
 Pseudospectral methods run the adaptive loop three times: from 4 x 10 nodes with the
-method's default knots ("adaptive": free knots at the switches for lg and lgr, placed
-breaks for lgl and cgl), with breaks placed at the estimated switches by hand
-(``knots="fixed"``, the loop of hopstudy 0.4: "placed"), and from the default mesh with
-``knots="free"`` ("free": free knots at the switches for every method), so the table
+default knots ("adaptive": free knots at the switches), from 4 x 10 nodes with breaks
+placed at the estimated switches by hand (``knots="fixed"``, the loop of hopstudy 0.4:
+"placed"), and from the default mesh with ``knots="free"`` ("free"), so the table
 compares them.
 
 For each method with a mesh, on both feasible paper scenarios, every configuration is
@@ -49,8 +48,8 @@ def configurations(method: str, quick: bool) -> list[tuple[str, dict]]:
     out += [(f"adaptive {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t}) for t in tols]
     if method in PSEUDOSPECTRAL:
         out += [(f"placed {t:.0e}", {**start, "mesh": "adaptive", "mesh_tol": t, "knots": "fixed"}) for t in tols]
-        # Free knots at the switches only, from the default mesh (one segment, so no
-        # break is free at the first solve): the way lgl and cgl get them.
+        # From the default mesh (one segment, so no break is free at the first solve):
+        # what solve(ocp, method=m, mesh="adaptive") does.
         out += [(f"free {t:.0e}", {"mesh": "adaptive", "mesh_tol": t, "knots": "free"}) for t in tols]
     return out
 

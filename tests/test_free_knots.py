@@ -122,9 +122,9 @@ def test_hopper_free_knots_lobatto_schemes(method, seed_umax15):
     """LGL and CGL with free knots reach the same switches, verified. Their controls
     converge more slowly with the degree than their states, so the rule judges the cost
     as well (mesh_cost_tol, default 1e-9: methods.optimality), with each NLP solved to a
-    tenth of that, and they end within 1e-9 of the indirect cost in 3 solves (4 after
-    other solves of the same structure in the process: the MX graph is rebuilt as SX,
-    and the path follows the rounding), on the AMD VM of 2026-12-24. On the state
+    tenth of that, and they end within 1e-9 of the indirect cost in 3 solves (4 in a
+    process that had solved other problems first: the path follows the rounding), on
+    the AMD VM of 2026-12-24. On the state
     errors alone (mesh_cost_tol=None) LGL stops 4.1e-8 above it after 3."""
     ocp, J = seed_umax15
     sol = solve(ocp, method=method, mesh="adaptive", knots="free")
