@@ -278,6 +278,17 @@ def test_mesh_benchmark_quick_compares_fixed_and_adaptive(tmp_path):
     assert "none verified" not in fastest[1]["within 1e-06"]
 
 
+def test_confirm_benchmark_quick_verifies_a_flight_just_above_the_candidate(tmp_path):
+    """fig5 at P0 = 0.01: the shortest converged minimum time (unverified) and LGR's
+    energy-optimal flight 0.1 % above it, verified, with its switches listed."""
+    r = _run([str(BENCH / "confirm.py"), "--quick", "--p0", "0.01", "--out", str(tmp_path)], timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (row,) = _rows(tmp_path / "confirm.csv")
+    assert row["method"] == "lgr free knots" and row["verified"] == "True"
+    assert float(row["T (s)"]) == pytest.approx(float(row["candidate (s)"]) * (1 + 1e-3), rel=1e-9)
+    assert len(row["switches (s)"].split(",")) >= 4
+
+
 def test_paper_search_cost_compares_the_shipped_study_with_its_local_search(tmp_path):
     # The script's local variant is the shipped study with only the search changed:
     # the same cases, every analysis from one start, no perturbed starts.

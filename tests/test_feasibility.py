@@ -457,3 +457,28 @@ def test_generic_validation(no_solve):
         )
     with pytest.raises(ValueError, match="`sense`"):
         feasibility.time_extremal_ocp(_double_integrator(), "longest", (0.1, 1.0))
+
+
+@pytest.mark.slow
+def test_window_confirms_the_shortest_flight_within_1e_6_of_the_converged_minimum_time():
+    # Issues 21 and 25: at P0 = 0.01 the minimum time does not verify on any mesh (the
+    # ankle rate stays off its bound on part of the flight: no bang-bang arc structure
+    # for free knots to place), so T_min is proved by an energy-optimal flight just above
+    # the shortest converged minimum time. It is tried first 1e-6 above it, on LGR's
+    # adaptive mesh, which verifies there (measured 2026-12-25: 1.0904690 s, 3 solves,
+    # 0.75-1.07 s; LGL's placed breaks verified only 0.1 % above, in 15-30 s).
+    w = flight_time_window(SEED.replace(P0=0.01), "lgl")
+    m = w.statuses["min"]
+    assert m["source"] == "energy"
+    assert m["candidate_t_final"] < w.T_min <= m["candidate_t_final"] * (1 + 1.0001e-6)
+    sol = w.solutions["min"]
+    assert sol.verified and sol.t_final == pytest.approx(w.T_min, rel=1e-12)
+    confirmed = [r for r in w.searches["min"] if r["verified"] and r["start"].startswith("lgr energy")]
+    assert confirmed and confirmed[-1]["t_final"] == pytest.approx(w.T_min, rel=1e-12)
+    # The rates reach and leave their bounds several times (each a switch, in (0, T_min)).
+    switches = [float(v) for v in m["switch_times"].split(",")]
+    assert len(switches) >= 4 and all(0.0 < v < w.T_min for v in switches)
+    # A second method, from the same start mesh, confirms the flight and its energy (from
+    # its default 42 nodes the first NLP is declared infeasible this close to T_min).
+    lg = solve(flight_ocp(SEED.replace(P0=0.01, T=w.T_min)), "lg", mesh="adaptive", nodes=10, segments=16, guess=sol)
+    assert lg.verified and lg.cost == pytest.approx(sol.cost, rel=1e-6)

@@ -147,18 +147,22 @@ def fig5_section(st: Study, figdir: Path) -> Section:
     )
     sec.paragraphs.append(_exact_text(rows, ok, exact))
     sec.paragraphs += [t for t in [_kinematic_text(rows, ok)] if t]
-    if exact.any():
-        sw = rows[exact]
+    listed = ok & rows.get("window_min_switch_times", pd.Series("", index=rows.index)).fillna("").astype(bool)
+    if listed.any():
+        sw = rows[listed]
         sec.tables.append(
             table_html(
                 pd.DataFrame(
                     {
                         "P0 (kg m^2/s)": sw["_P0"],
                         "T_min (s)": [seven_digits(v) for v in sw["T_min"]],
+                        "by": by[listed],
                         "switches (s)": [switches_text(v) for v in sw["window_min_switch_times"]],
                     }
                 ),
-                caption="The control switches of each verified minimum-time flight (where the NLP put the free knots)",
+                caption="The control switches of each verified shortest flight: where a joint rate reaches or "
+                'leaves its bound (by "min. time": where the NLP put the free knots; by "energy": the '
+                "switches of the confirming energy-optimal flight)",
                 table_id="tab-fig5-switches",
                 fold=2,
             )
@@ -195,6 +199,13 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
             + "; ".join(f"P0 = {', '.join(v)}: {k}" for k, v in why.items())
             + "."
         )
+        cand = pd.to_numeric(rest.get("window_min_candidate_t_final"), errors="coerce")
+        gap = (pd.to_numeric(rest["T_min"], errors="coerce") / cand - 1.0).dropna()
+        if len(gap):
+            text += (
+                f" Those flights lie at most {sig_digits(gap.max(), 2)} (relative) above the shortest converged "
+                "minimum time, which is itself no proof of a shorter flight."
+            )
     return text
 
 

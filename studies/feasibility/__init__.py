@@ -56,6 +56,7 @@ from .search import OTHER_DEFAULTS, SEGMENTED_DEFAULTS
 from .transforms import FORMULATIONS, min_max_control_ocp, solve_min_max, solve_time_extremal, time_extremal_ocp
 from .window import (
     CONFIRM_MARGINS,
+    FALLBACK_MARGINS,
     DEFAULT_T_CAP,
     DEFAULT_T_LO,
     EXACT_METHOD,
@@ -87,6 +88,7 @@ __all__ = [
     "GLOBAL_TIME_STARTS",
     "GLOBAL_BOUND_STARTS",
     "CONFIRM_MARGINS",
+    "FALLBACK_MARGINS",
     "MAX_DESCENTS",
     "DISTINCT_REL",
     "start_times",

@@ -41,6 +41,7 @@ __all__ = [
     "DEFAULT_T_CAP",
     "GLOBAL_TIME_STARTS",
     "CONFIRM_MARGINS",
+    "FALLBACK_MARGINS",
     "start_times",
     "EXACT_METHOD",
     "EXACT_OPTIONS",
@@ -53,9 +54,17 @@ DEFAULT_T_LO = 1e-3
 DEFAULT_T_CAP = 10.0
 #: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
 GLOBAL_TIME_STARTS = 2
-#: Relative steps above a converged, unverified minimum time at which an energy-optimal
-#: solve is tried as the proof of a feasible flight time (first verified one kept).
-CONFIRM_MARGINS = (1e-3, 1e-2)
+#: Relative steps above a converged, unverified minimum time (below a maximum time) at
+#: which an energy-optimal solve on the exact method's adaptive mesh is tried as the proof
+#: of a feasible flight time, smallest first (the first verified one is kept). From
+#: 1e-6, so that a confirmed extreme lies within 1e-6 of the converged one where the
+#: flight so close to it verifies (fig5, 2026-12-25: at P0 = 0.01, 0 and -0.01 on the
+#: first step, 0.75-1.8 s a solve on LGR, against 5.6-19 s on LGL's placed breaks).
+CONFIRM_MARGINS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
+#: The steps of the fallback confirmation on the analysis's own method (adaptive mesh,
+#: placed breaks: :func:`.search._energy_options`), tried only where no step of
+#: :data:`CONFIRM_MARGINS` verified on the exact method, or without one.
+FALLBACK_MARGINS = (1e-3, 1e-2)
 #: The method of the exact minimum-time solve (:func:`time_window`): LGR on an adaptive
 #: mesh with free knots at the switches. Measured on fig5 (2026-12-24): it verifies at
 #: every P0 from 0.02 to 0.15 (14 of 14), 0.3-5 s a solve, where LGL's minimum time on
@@ -100,8 +109,10 @@ class FlightTimeWindow:
         solve at ``T_min`` just above it did; ``candidate_t_final`` is its time) or
         ``"none"``; ``exact``: how the exact minimum-time solve ended (``"ok"`` when it
         verified, else its verification message or solver status; absent when it did
-        not run), and ``switch_times``: the switches of a minimum-time ``T_min``, s
-        (text, comma-separated).
+        not run), and ``switch_times``: the control switches of the verified solution
+        behind ``T_min``, s (text, comma-separated; empty on a fixed mesh). ``"max"``
+        likewise has ``source`` (``"maximum time"``, ``"energy"`` with
+        ``candidate_t_final`` and ``switch_times``, or ``"none"`` with ``reason``).
     u_max : float
         The control bound, rad/s.
     T_cap, T_lo : float
@@ -180,6 +191,48 @@ def _record(label, sol) -> dict:
 def _better(a: float, b: float | None) -> bool:
     """``a`` is a shorter flight than ``b`` (:func:`studies.optima.lower_optimum`); any number beats None."""
     return b is None or lower_optimum(a, b)
+
+
+def _switches(sol) -> str:
+    """The control switches of ``sol`` (:func:`methods.refinement.switch_times_of`), s, as
+    comma-separated text: where a rate reaches or leaves its bound."""
+    return ", ".join(f"{v:.9g}" for v in switch_times_of(sol))
+
+
+def _confirm(ocp, cand, sense, beats, name, opts, exact_method, exact_opts, searches, tried=None):
+    """A verified energy-optimal flight just inside the unverified extreme ``cand``.
+
+    Tries ``T = t_f (1 + m)`` for ``sense == "min"`` (``1 - m`` for ``"max"``) over
+    :data:`CONFIRM_MARGINS` on ``exact_method``'s adaptive mesh, then, where none
+    verified, over :data:`FALLBACK_MARGINS` on the analysis's own method; in each list
+    the steps grow, so the first ``T`` that ``beats(T)`` rejects ends it. Every solve is
+    appended to ``searches`` (and its message to ``tried``).
+
+    Returns
+    -------
+    (float, Solution) or None
+        The confirmed flight time, s, and its verified solution.
+    """
+    sign = 1.0 if sense == "min" else -1.0
+    plans = []
+    if exact_opts is not None:
+        # The analysis's start mesh where both are segmented: from 16 x 10 nodes LGR
+        # confirms fig5's flights in one to three solves.
+        start = {k: opts[k] for k in ("nodes", "segments")} if "segments" in opts else {}
+        plans.append((CONFIRM_MARGINS, exact_method, {**exact_opts, **start}))
+    plans.append((FALLBACK_MARGINS, name, _energy_options(name, opts)))
+    for margins, method, options in plans:
+        for m in margins:
+            T = cand.t_final * (1 + sign * m)
+            if not beats(T):
+                break
+            e = methods.solve(ocp.replace(t_final=T), method=method, guess=cand, **options)
+            searches.append(_record(f"{method} energy at T={T:.9g}", e))
+            if tried is not None:
+                tried.append(f"the {method} energy solve at T = {T:.9g} s: {_check(e)['message']}")
+            if e.verified:
+                return float(T), e
+    return None
 
 
 def time_window(
@@ -264,8 +317,6 @@ def time_window(
         if ex.verified and (T_min is None or ex.t_final <= T_min * (1 + 1e-9)):
             sol_min, T_min = ex, float(ex.t_final)
             statuses["min"].update(_check(ex), source="minimum time", attempts=len(mins) + 1)
-    if sol_min is not None and sol_min.ocp is not None and sol_min.ocp.running_cost is None:
-        statuses["min"]["switch_times"] = ", ".join(f"{v:.9g}" for v in switch_times_of(sol_min))
     # A converged but unverified minimum-time solution shorter than every verified one
     # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
     # above its time proves that flight time feasible.
@@ -273,16 +324,22 @@ def time_window(
     if conv:
         cand = min(conv, key=lambda s: s.t_final)
         if _better(cand.t_final, T_min):
-            for m in CONFIRM_MARGINS:
-                T = min(cand.t_final * (1 + m), T_cap)
-                if not _better(T, T_min):
-                    break
-                e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
-                searches["min"].append(_record(f"energy at T={T:.6g}", e))
-                if e.verified:
-                    sol_min, T_min = e, float(T)
-                    statuses["min"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
-                    break
+            found = _confirm(
+                ocp,
+                cand,
+                "min",
+                lambda T: T <= T_cap and _better(T, T_min),
+                name,
+                opts,
+                exact_method,
+                exact_opts,
+                searches["min"],
+            )
+            if found is not None:
+                T_min, sol_min = found
+                statuses["min"].update(_check(sol_min), source="energy", candidate_t_final=float(cand.t_final))
+    if sol_min is not None and sol_min.verified:
+        statuses["min"]["switch_times"] = _switches(sol_min)
 
     # Maximum time: from the shortest converged flight (verified or not), then, in the
     # global search and when the minimum-time search converged at all, from the
@@ -315,17 +372,27 @@ def time_window(
     cand = max(conv, key=lambda s: s.t_final, default=None)
     tried = []
     if cand is not None and (T_max is None or cand.t_final > T_max):
-        for m in CONFIRM_MARGINS:
-            T = cand.t_final * (1 - m)
-            if (T_max is not None and not T > T_max) or (T_min is not None and T < T_min):
-                break
-            e = methods.solve(ocp.replace(t_final=T), method=name, guess=cand, **_energy_options(name, opts))
-            searches["max"].append(_record(f"energy at T={T:.6g}", e))
-            tried.append(f"the energy solve at T = {T:.6g} s: {_check(e)['message']}")
-            if e.verified:
-                T_max, capped, solutions["max"] = float(T), False, e
-                statuses["max"].update(_check(e), source="energy", candidate_t_final=float(cand.t_final))
-                break
+        found = _confirm(
+            ocp,
+            cand,
+            "max",
+            lambda T: (T_max is None or T > T_max) and (T_min is None or T >= T_min),
+            name,
+            opts,
+            exact_method,
+            exact_opts,
+            searches["max"],
+            tried,
+        )
+        if found is not None:
+            T_max, solutions["max"] = found
+            capped = False
+            statuses["max"].update(
+                _check(solutions["max"]),
+                source="energy",
+                candidate_t_final=float(cand.t_final),
+                switch_times=_switches(solutions["max"]),
+            )
     if statuses["max"]["source"] == "none" and cand is not None:
         v = cand.verification
         why = (
