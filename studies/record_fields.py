@@ -131,12 +131,16 @@ def solution_fields(sol: Solution, prefix: str = "") -> dict:
         d["verification_message"] = d.pop("message")
     history = s.get("mesh_history")
     if history:  # an adaptive mesh: where it ended and why
+        last = history[-1]
+        # A multi-phase solve's row holds one row per adaptive phase: the worst error,
+        # and the nodes and segments of them all.
+        rows = [r for r in last["phases"] if r is not None] if "phases" in last else [last]
         d.update(
             mesh_status=s.get("mesh_status"),
             mesh_iterations=len(history),
-            mesh_max_error=history[-1]["max_error"],
-            mesh_total_nodes=history[-1]["total_nodes"],
-            mesh_segments=history[-1]["segments"],
+            mesh_max_error=max(r["max_error"] for r in rows),
+            mesh_total_nodes=sum(r["total_nodes"] for r in rows),
+            mesh_segments=sum(r["segments"] for r in rows),
         )
     return {prefix + k: val for k, val in d.items()}
 
@@ -195,7 +199,8 @@ def window_fields(res: FlightTimeWindow, distinct: Callable[[list], int]) -> dic
         sol = (res.solutions or {}).get(which)
         if sol is not None:
             row.update(solution_fields(sol, prefix=f"{which}_"))
-            if sol.ocp is not None and sol.ocp.running_cost is None:
+            last = sol.ocp.phases[-1] if hasattr(sol.ocp, "phases") else sol.ocp  # a solve on arcs: phases
+            if last is not None and last.running_cost is None:
                 # A minimum- or maximum-time solve: its objective is the flight time (+-T,
                 # in t_final), not an energy; the cost columns hold energies (rad^2/s) only.
                 row.update({f"{which}_{k}": math.nan for k in ("cost", "cost_reintegrated", "cost_error")})

@@ -243,7 +243,8 @@ BOUND = {
 #: (s), the analysis's record (``window_*``, :class:`studies.feasibility.FlightTimeWindow`;
 #: ``window_min_*``, ``window_max_*``, ``window_cap_*`` the solves behind each figure;
 #: ``window_max_reason`` says why a missing ``T_max`` is missing; ``window_min_exact`` how
-#: the exact minimum-time solve ended, ``window_min_switch_times`` and
+#: the exact minimum-time solve ended, ``window_min_arcs`` the arcs of a minimum time
+#: solved on its arcs (:mod:`studies.feasibility.arcs`), ``window_min_switch_times`` and
 #: ``window_max_switch_times`` the control switches of the verified solutions behind
 #: ``T_min`` and an energy-confirmed ``T_max`` in s, comma-separated), and the minimum- and
 #: maximum-time solutions' figures and searches (``min_*``, ``max_*``; their
@@ -265,6 +266,7 @@ WINDOW = {
     "window_min_candidate_t_final": FLOAT,
     "window_min_exact": TEXT,
     "window_min_switch_times": TEXT,
+    "window_min_arcs": TEXT,
     "window_max_source": TEXT,
     "window_max_candidate_t_final": FLOAT,
     "window_max_reason": TEXT,

@@ -314,20 +314,27 @@ def test_window_global_search_finds_the_shorter_flight_at_negative_momentum():
     # Issue 11: at P0 = -0.01 the local search (from the scenario's T = 0.5 s) verifies
     # a local minimum of 2.98 s. Started from longer flights IPOPT converges to about
     # 2.796 s, which does not verify on 10 x 16 nodes (bang-bang switches inside
-    # segments), and the energy-optimal flight just above it verifies: a shorter
-    # feasible flight time, found with the study's options (the defaults).
+    # segments). Which flight of about 2.79 s IPOPT reaches depends on what the process
+    # solved before (the NLP's MX or SX graph, symbolic="auto"): 2.79298 s after the local
+    # search, 2.79603 s alone (measured 2026-12-25). Then either its arcs verify (issue 25:
+    # one phase per arc, the ankle rate off its bounds on some; 2.78726 s from 2.79603 s),
+    # or an energy-optimal flight 1e-6 above it does.
     sc = SEED.replace(P0=-0.01)
     local = flight_time_window(sc, "lgl", global_search=False)
     # The local search's answer depends on where IPOPT lands from T = 0.5 s; the global
     # search is never worse than it.
     assert local.T_min is not None
     w = flight_time_window(sc, "lgl")
-    assert w.T_min <= local.T_min
+    assert w.T_min <= local.T_min * (1 + 1e-6)
     assert 2.75 < w.T_min < 2.86
     sol = w.solutions["min"]
     assert sol.verified and sol.t_final == pytest.approx(w.T_min, rel=1e-12)
-    assert w.statuses["min"]["source"] == "energy"
-    assert w.statuses["min"]["candidate_t_final"] < w.T_min
+    m = w.statuses["min"]
+    shortest = min(r["t_final"] for r in w.searches["min"] if r["start"].startswith("T=") and r["success"])
+    if m["source"] == "energy":
+        assert m["candidate_t_final"] == pytest.approx(shortest) and w.T_min <= shortest * (1 + 1.0001e-6)
+    else:
+        assert m["source"] == "minimum time" and "arcs" in m and w.T_min < shortest
     assert w.T_max_capped and w.T_max == 10.0
 
 
@@ -460,25 +467,24 @@ def test_generic_validation(no_solve):
 
 
 @pytest.mark.slow
-def test_window_confirms_the_shortest_flight_within_1e_6_of_the_converged_minimum_time():
-    # Issues 21 and 25: at P0 = 0.01 the minimum time does not verify on any mesh (the
-    # ankle rate stays off its bound on part of the flight: no bang-bang arc structure
-    # for free knots to place), so T_min is proved by an energy-optimal flight just above
-    # the shortest converged minimum time. It is tried first 1e-6 above it, on LGR's
-    # adaptive mesh, which verifies there (measured 2026-12-25: 1.0904690 s, 3 solves,
-    # 0.75-1.07 s; LGL's placed breaks verified only 0.1 % above, in 15-30 s).
-    w = flight_time_window(SEED.replace(P0=0.01), "lgl")
-    m = w.statuses["min"]
-    assert m["source"] == "energy"
-    assert m["candidate_t_final"] < w.T_min <= m["candidate_t_final"] * (1 + 1.0001e-6)
-    sol = w.solutions["min"]
-    assert sol.verified and sol.t_final == pytest.approx(w.T_min, rel=1e-12)
-    confirmed = [r for r in w.searches["min"] if r["verified"] and r["start"].startswith("lgr energy")]
-    assert confirmed and confirmed[-1]["t_final"] == pytest.approx(w.T_min, rel=1e-12)
-    # The rates reach and leave their bounds several times (each a switch, in (0, T_min)).
+def test_window_confirms_the_longest_flight_within_1e_6_of_the_converged_maximum_time():
+    # Issues 21 and 25: at P0 = 0.04 the maximum-time solve converges at 1.754134 s on LGL's
+    # 16 x 10 nodes but does not verify (its bang-bang rates overshoot between nodes), and
+    # on its arcs it does not verify either (not tried by the window: P0 = 0.04 and 0.1
+    # measured). T_max is proved by an energy-optimal flight just below it, tried first
+    # 1e-6 below, on LGR's adaptive mesh, which verifies there (measured 2026-12-25:
+    # 1.7541323 s in 1.4 s; LGL's placed breaks verified 0.1 % below, in 13 s).
+    w = flight_time_window(SEED.replace(P0=0.04), "lgl")
+    m = w.statuses["max"]
+    assert m["source"] == "energy" and not w.T_max_capped
+    assert m["candidate_t_final"] * (1 - 1.0001e-6) <= w.T_max < m["candidate_t_final"]
+    sol = w.solutions["max"]
+    assert sol.verified and sol.t_final == pytest.approx(w.T_max, rel=1e-12)
+    confirmed = [r for r in w.searches["max"] if r["verified"] and r["start"].startswith("lgr energy")]
+    assert confirmed and confirmed[-1]["t_final"] == pytest.approx(w.T_max, rel=1e-12)
+    # The rates reach and leave their bounds several times (each a switch, in (0, T_max)).
     switches = [float(v) for v in m["switch_times"].split(",")]
-    assert len(switches) >= 4 and all(0.0 < v < w.T_min for v in switches)
-    # A second method, from the same start mesh, confirms the flight and its energy (from
-    # its default 42 nodes the first NLP is declared infeasible this close to T_min).
-    lg = solve(flight_ocp(SEED.replace(P0=0.01, T=w.T_min)), "lg", mesh="adaptive", nodes=10, segments=16, guess=sol)
+    assert len(switches) >= 4 and all(0.0 < v < w.T_max for v in switches)
+    # A second method, from the same start mesh, confirms the flight and its energy.
+    lg = solve(flight_ocp(SEED.replace(P0=0.04, T=w.T_max)), "lg", mesh="adaptive", nodes=10, segments=16, guess=sol)
     assert lg.verified and lg.cost == pytest.approx(sol.cost, rel=1e-6)

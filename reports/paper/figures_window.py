@@ -161,8 +161,9 @@ def fig5_section(st: Study, figdir: Path) -> Section:
                     }
                 ),
                 caption="The control switches of each verified shortest flight: where a joint rate reaches or "
-                'leaves its bound (by "min. time": where the NLP put the free knots; by "energy": the '
-                "switches of the confirming energy-optimal flight)",
+                'leaves its bound (by "min. time": where the NLP put the free knots, or the junctions of the '
+                'phases where the minimum time was solved on its arcs; by "energy": the switches of the '
+                "confirming energy-optimal flight)",
                 table_id="tab-fig5-switches",
                 fold=2,
             )
@@ -181,11 +182,22 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
     """How each feasible T_min was found: a verified minimum-time flight, or the energy
     confirmation where the exact solve did not verify (with what it said)."""
     n_ok, n_exact = int(ok.sum()), int(exact.sum())
+    arcs = exact & rows.get("window_min_arcs", pd.Series("", index=rows.index)).fillna("").astype(bool)
     text = (
         f"T_min is a verified minimum-time flight at {n_exact} of the {n_ok} feasible P0 values: the "
         "minimum-time problem solved on an adaptive mesh with a free knot at each switch, so that the NLP "
         "places the junctions, and re-integrated with its own control."
     )
+    if arcs.any():
+        text += (
+            f" At P0 = {', '.join(sig_digits(v) for v in rows.loc[arcs, '_P0'])} free knots did not verify (a rate "
+            "off both bounds on part of the flight, which one mesh cannot represent), and the minimum time was "
+            "solved on its arcs instead: one phase of free duration per arc, each rate fixed on its bound or "
+            "free between them (the arcs, a phase each, one symbol a rate, u1 then u2: + on the upper "
+            "bound, - on the lower, 0 between them: "
+            + "; ".join(str(v) for v in rows.loc[arcs, "window_min_arcs"])
+            + ")."
+        )
     rest = rows[ok & ~exact]
     if len(rest):
         why = {}

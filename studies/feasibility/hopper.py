@@ -185,7 +185,11 @@ def flight_time_window(
     ``exact_method`` (:data:`EXACT_OPTIONS`), which puts a free knot at each switch, so
     that the NLP locates the junctions; a verified result is ``T_min`` to the mesh
     tolerance (``statuses["min"]["exact"]`` says how it ended, ``switch_times`` lists
-    the switches in s). Where it does not verify, a converged minimum-time solution
+    the switches in s). Where it does not verify, the minimum time on the arcs that the
+    shortest converged flight shows (:func:`.arcs.solve_on_arcs`: one phase of free
+    duration per arc, each control fixed on its bound or free between them, on LG) is
+    tried next; verified, it is ``T_min`` (``statuses["min"]["arcs"]`` gives the arcs,
+    ``switch_times`` the junctions). Where that does not verify either, a converged minimum-time solution
     that is shorter than every verified one (its switches fall between fixed nodes;
     measured at P0 = -0.01: 2.796 s, terminal error 2.4e-5 rad on 10 x 16 nodes) is no
     figure; the energy-optimal problem at a fixed ``T`` just above it is solved from

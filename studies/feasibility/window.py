@@ -32,6 +32,7 @@ from .search import (
     _search_count,
     _seed,
 )
+from .arcs import ARC_METHOD, solve_on_arcs
 from .transforms import solve_time_extremal, time_extremal_ocp
 
 __all__ = [
@@ -104,7 +105,8 @@ class FlightTimeWindow:
         ``"min"``, ``"max"`` (and ``"cap"`` when the cap check ran): ``success``,
         ``verified``, ``status``, ``message``, ``t_final`` of the solve behind each
         figure, and ``attempts`` (starts tried); ``"min"`` also ``source``:
-        ``"minimum time"`` (the minimum-time solution verified), ``"energy"`` (the
+        ``"minimum time"`` (the minimum-time solution verified; ``arcs``, when it was
+        solved on its arcs, :mod:`.arcs`, gives their structure), ``"energy"`` (the
         shortest converged minimum-time solution did not verify, an energy-optimal
         solve at ``T_min`` just above it did; ``candidate_t_final`` is its time) or
         ``"none"``; ``exact``: how the exact minimum-time solve ended (``"ok"`` when it
@@ -194,9 +196,19 @@ def _better(a: float, b: float | None) -> bool:
 
 
 def _switches(sol) -> str:
-    """The control switches of ``sol`` (:func:`methods.refinement.switch_times_of`), s, as
-    comma-separated text: where a rate reaches or leaves its bound."""
-    return ", ".join(f"{v:.9g}" for v in switch_times_of(sol))
+    """The control switches of ``sol``, s, as comma-separated text: where a rate reaches or
+    leaves its bound (:func:`methods.refinement.switch_times_of`), or on arcs the
+    junctions the NLP placed (the phase boundaries, a phase shorter than 1e-6 of the
+    flight dropped: it collapsed onto its duration's lower bound)."""
+    times = getattr(sol, "phase_times", None)
+    if times is not None:
+        inner = [float(v) for v in times[1:-1]]
+        tf = float(sol.t_final)
+        keep = [v for k, v in enumerate(inner) if k == 0 or v - inner[k - 1] > 1e-6 * tf]
+        values = [v for v in keep if 1e-6 * tf < v < tf * (1 - 1e-6)]
+    else:
+        values = switch_times_of(sol)
+    return ", ".join(f"{v:.9g}" for v in values)
 
 
 def _confirm(ocp, cand, sense, beats, name, opts, exact_method, exact_opts, searches, tried=None):
@@ -317,6 +329,25 @@ def time_window(
         if ex.verified and (T_min is None or ex.t_final <= T_min * (1 + 1e-9)):
             sol_min, T_min = ex, float(ex.t_final)
             statuses["min"].update(_check(ex), source="minimum time", attempts=len(mins) + 1)
+        # Where free knots do not verify (an arc off both bounds: its control chatters
+        # between nodes), the minimum time on the arcs the converged flights show, one
+        # phase of free duration per arc (:mod:`.arcs`): from the shortest flight of the
+        # search (its arcs clean on 16 segments), adaptive meshes included where fixed ones
+        # do not verify; then from the exact solve's (its chattering arcs), fixed only.
+        if not ex.verified:
+            for src, adaptive in [(shortest, True)] + ([(ex, False)] if ex.success else []):
+                found = solve_on_arcs(ocp, "min", src, T_cap, adaptive=adaptive)
+                if found is None:
+                    continue
+                arc_sol, structure = found
+                searches["min"].append(_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
+                if arc_sol.verified:
+                    if T_min is None or arc_sol.t_final <= T_min * (1 + 1e-9):
+                        sol_min, T_min = arc_sol, float(arc_sol.t_final)
+                        statuses["min"].update(
+                            _check(arc_sol), source="minimum time", arcs=structure.text(), attempts=len(mins) + 2
+                        )
+                    break
     # A converged but unverified minimum-time solution shorter than every verified one
     # (bang-bang controls between fixed nodes): a verified energy-optimal solve just
     # above its time proves that flight time feasible.
