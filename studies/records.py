@@ -232,7 +232,7 @@ BOUND = {
     **{
         f"bound_{side}_{k}": t
         for side in ("above", "below")
-        for k, t in {"u_max": FLOAT, "start": TEXT, "starts": INT, **_CHECK}.items()
+        for k, t in {"u_max": FLOAT, "start": TEXT, "starts": INT, "method": TEXT, **_CHECK}.items()
     },
     **SOLUTION,
     **_SEARCH,

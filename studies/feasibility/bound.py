@@ -31,6 +31,7 @@ from .search import (
     _seed,
 )
 from .transforms import FORMULATIONS, _vectorised, solve_min_max
+from .window import EXACT_METHOD, confirm_options, exact_options
 
 __all__ = ["MinControlBound", "control_bound", "DEFAULT_MARGIN", "GLOBAL_BOUND_STARTS", "MAX_DESCENTS"]
 
@@ -63,7 +64,9 @@ class MinControlBound:
         ``"margin"`` (relative), and ``"above"`` / ``"below"``: the energy-optimal problem
         (``hopmodel.flight_ocp``) at ``u_max * (1 + margin)`` (expected feasible) and
         ``u_max * (1 - margin)`` (expected infeasible), each a dict with ``u_max``
-        (rad/s), ``success``, ``verified``, ``status``, ``message``, ``cost``
+        (rad/s), ``method`` (the method that decided it: above, the exact method's
+        adaptive mesh, :data:`.window.EXACT_METHOD`, unless only the analysis's own
+        verified), ``success``, ``verified``, ``status``, ``message``, ``cost``
         (rad^2/s) and ``solution``. Both None when ``u_max`` is None.
     status : str
         The min-max solve's solver status.
@@ -293,9 +296,26 @@ def _bracket(ocp, name, opts, sol, u_max, margin, formulation, others, rng, n_ra
                 for k, m in enumerate(others)
             ]
             starts += [(f"random-{k + 1}", lambda: perturbed_guess(bounded["below"], rng)) for k in range(n_random)]
+        # Feasible above is proved by any verified flight: first on the exact method's
+        # adaptive mesh (LGR, free knots: 0.5-1.5 s where LGL's placed breaks take 5-7 s
+        # on seed-p0), then on the analysis's own. The infeasible side stays the
+        # analysis's own evidence.
+        plans = [(name, _energy_options(name, opts))]
+        if side == "above":
+            plans.insert(0, (EXACT_METHOD, confirm_options(exact_options(EXACT_METHOD, opts), opts)))
         for k, (label, make) in enumerate(starts):
-            e_sol = methods.solve(bounded[side], method=name, guess=make(), **_energy_options(name, opts))
-            evidence[side] = {"u_max": b, "start": label, "starts": k + 1, **_check(e_sol), "solution": e_sol}
+            for method, options in plans:
+                e_sol = methods.solve(bounded[side], method=method, guess=make(), **options)
+                if e_sol.verified:
+                    break
+            evidence[side] = {
+                "u_max": b,
+                "start": label,
+                "starts": k + 1,
+                "method": method,
+                **_check(e_sol),
+                "solution": e_sol,
+            }
             if e_sol.success:
                 break
     return evidence

@@ -95,7 +95,9 @@ def min_control_bound(
     13.456 rad/s. Its optimal controls are bang-bang on the seed (both joints
     saturated, with switches); ``s*`` is what is reported. The evidence then solves
     the energy-optimal problem at ``s* (1 +- margin)``, each started from the min-max
-    trajectory: feasible just above, infeasible just below (with ``multistart``, the
+    trajectory: feasible just above (solved first on :data:`EXACT_METHOD`'s adaptive
+    mesh, then on ``method``'s own where that does not verify), infeasible just below
+    (on ``method``'s own; with ``multistart``, the
     one below is also started from every other min-max solution of the search and
     from ``multistart`` perturbed starts). A flight that verifies below the bound
     lowers it: the min-max problem is solved again from that flight and bracketed

@@ -47,6 +47,7 @@ __all__ = [
     "EXACT_METHOD",
     "EXACT_OPTIONS",
     "exact_options",
+    "confirm_options",
 ]
 
 #: Lower bound of a free flight time in s (see :func:`flight_time_window`).
@@ -185,6 +186,14 @@ def exact_options(exact_method: str | None, opts: dict) -> dict | None:
     return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt") if k in opts}}
 
 
+def confirm_options(exact_opts: dict, opts: dict) -> dict:
+    """The options of an energy-optimal solve on the exact method's adaptive mesh that
+    confirms a flight (:func:`time_window`, :func:`.bound.control_bound`): ``exact_opts``
+    from the analysis's start mesh where the analysis's method is segmented (from 16 x 10
+    nodes LGR confirms fig5's flights in one to three solves)."""
+    return {**exact_opts, **({k: opts[k] for k in ("nodes", "segments")} if "segments" in opts else {})}
+
+
 def _record(label, sol) -> dict:
     """One start's outcome, for ``FlightTimeWindow.searches``."""
     return {"start": label, **_check(sol)}
@@ -228,10 +237,7 @@ def _confirm(ocp, cand, sense, beats, name, opts, exact_method, exact_opts, sear
     sign = 1.0 if sense == "min" else -1.0
     plans = []
     if exact_opts is not None:
-        # The analysis's start mesh where both are segmented: from 16 x 10 nodes LGR
-        # confirms fig5's flights in one to three solves.
-        start = {k: opts[k] for k in ("nodes", "segments")} if "segments" in opts else {}
-        plans.append((CONFIRM_MARGINS, exact_method, {**exact_opts, **start}))
+        plans.append((CONFIRM_MARGINS, exact_method, confirm_options(exact_opts, opts)))
     plans.append((FALLBACK_MARGINS, name, _energy_options(name, opts)))
     for margins, method, options in plans:
         for m in margins:
