@@ -47,8 +47,11 @@ SMEARED_NODES = 2
 #: uncollocated end lets the interior arc drift, and its solutions miss the landing by
 #: 4e-2 to 1.5e-1 rad on fixed meshes.
 ARC_METHOD = "lg"
-#: Its options: 10 nodes a phase, fixed (one polynomial an arc).
-ARC_OPTIONS = {"nodes": 10}
+#: Its options: 10 nodes a phase, fixed (one polynomial an arc), and at most 150 IPOPT
+#: iterations a solve, as the exact solve (:data:`.window.EXACT_OPTIONS`): a structure
+#: that verifies does so well within them (fig5, 2026-12-25), while one that does not
+#: ran on for 11 s (P0 = -0.01, against 4.9 s capped) and a whole window for 129 s.
+ARC_OPTIONS = {"nodes": 10, "max_iter": 150}
 #: The options of a second, adaptive attempt where no fixed mesh verifies, capped: at
 #: fig5's P0 = -0.01 the fixed meshes miss the landing by 1e-2 rad (10 and 20 nodes a
 #: phase), while two refinements verify 2.787259 s in 16 s (four: 2.787256 s in 120 s).
