@@ -194,8 +194,10 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
             "off both bounds on part of the flight, which one mesh cannot represent), and the minimum time was "
             "solved on its arcs instead: one phase of free duration per arc, each rate fixed on its bound or "
             "free between them (the arcs, a phase each, one symbol a rate, u1 then u2: + on the upper "
-            "bound, - on the lower, 0 between them: "
-            + "; ".join(str(v) for v in rows.loc[arcs, "window_min_arcs"])
+            "bound, - on the lower, 0 between them; "
+            + "; ".join(
+                f"P0 = {sig_digits(p0)}: {a}" for p0, a in zip(rows.loc[arcs, "_P0"], rows.loc[arcs, "window_min_arcs"])
+            )
             + ")."
         )
     rest = rows[ok & ~exact]
@@ -206,10 +208,9 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
             reason = str(r.get("window_min_exact") or "the exact solve did not run").split(";")[0]
             why.setdefault(reason, []).append(sig_digits(r["_P0"]))
         text += (
-            " At the others the exact solve did not verify, and T_min is the verified energy-optimal flight "
-            "just above the shortest unverified minimum time (an upper bound): "
-            + "; ".join(f"P0 = {', '.join(v)}: {k}" for k, v in why.items())
-            + "."
+            " At the remaining P0 no minimum-time solve verified, and T_min is the verified "
+            "energy-optimal flight just above the shortest unverified minimum time (an upper bound); the exact "
+            "solve ended: " + "; ".join(f"P0 = {', '.join(v)}: {k}" for k, v in why.items()) + "."
         )
         cand = pd.to_numeric(rest.get("window_min_candidate_t_final"), errors="coerce")
         gap = (pd.to_numeric(rest["T_min"], errors="coerce") / cand - 1.0).dropna()
