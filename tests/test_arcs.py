@@ -14,6 +14,7 @@ from methods import OCP
 from studies.feasibility import flight_time_window
 from studies.feasibility.arcs import arc_structure, solve_on_arcs
 from studies.feasibility.transforms import solve_time_extremal
+from tests.test_feasibility import _di_moving
 
 
 def _history(tau, u):
@@ -44,28 +45,11 @@ def test_arc_structure_reads_a_short_interior_run_as_a_switch_or_as_an_arc():
     assert arc_structure(_history(tau, 0.1 * u[:, None]), ([-1.0], [1.0])) is None
 
 
-def _di_dynamics(t, x, u):
-    return ca.vertcat(x[1], u[0])
-
-
-def _energy(t, x, u):
-    return u[0] ** 2
-
-
 def test_minimum_time_on_arcs_places_the_switch_of_the_double_integrator():
     # x'' = u, |u| <= 1, from (0, 0.5) to rest at 1: u = +1 until t1 = (sqrt(4.5) - 1) / 2,
     # then -1; T_min = sqrt(4.5) - 0.5. The switch falls between the 16 segments' breaks, so
     # LGL's minimum time does not verify; on its two arcs the NLP places it.
-    ocp = OCP(
-        n_x=2,
-        n_u=1,
-        dynamics=_di_dynamics,
-        running_cost=_energy,
-        t_final=1.0,
-        x_initial=[0.0, 0.5],
-        x_final=[1.0, 0.0],
-        u_bounds=([-1.0], [1.0]),
-    )
+    ocp = _di_moving()
     T_star, t1 = math.sqrt(4.5) - 0.5, (math.sqrt(4.5) - 1.0) / 2.0
     start = solve_time_extremal(ocp, "min", (1e-3, 10.0), "lgl", nodes=10, segments=16)
     assert start.success and not start.verified

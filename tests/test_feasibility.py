@@ -48,6 +48,22 @@ def _energy(t, x, u):
     return u[0] ** 2
 
 
+def _di_moving():
+    """x'' = u, |u| <= 1, from (0, 0.5) to rest at 1 in 1 s (energy-optimal): its minimum
+    time sqrt(4.5) - 0.5 has one switch, at (sqrt(4.5) - 1) / 2."""
+    return OCP(
+        n_x=2,
+        n_u=1,
+        dynamics=_di_dynamics,
+        running_cost=_energy,
+        t_final=1.0,
+        x_initial=[0.0, 0.5],
+        x_final=[1.0, 0.0],
+        u_bounds=([-1.0], [1.0]),
+        name="di-moving",
+    )
+
+
 def _double_integrator(T=1.0, d=1.0, u_max=math.inf):
     return OCP(
         n_x=2,
@@ -130,17 +146,7 @@ def test_time_window_minimum_time_is_exact_where_the_switch_falls_between_breaks
     # T_min = sqrt(4.5) - 0.5 = 1.62132 s. The switch (at 0.346 T) falls between the
     # 16 segments' breaks, so LGL's minimum time does not verify; the exact solve (LGR,
     # free knots) places it.
-    ocp = OCP(
-        n_x=2,
-        n_u=1,
-        dynamics=_di_dynamics,
-        running_cost=_energy,
-        t_final=1.0,
-        x_initial=[0.0, 0.5],
-        x_final=[1.0, 0.0],
-        u_bounds=([-1.0], [1.0]),
-        name="di-moving",
-    )
+    ocp = _di_moving()
     T_star, t1 = math.sqrt(4.5) - 0.5, (math.sqrt(4.5) - 1.0) / 2.0
     w = time_window(ocp, "lgl", T_cap=10.0)
     m = w.statuses["min"]
