@@ -197,8 +197,8 @@ def arc_ocp(ocp: OCP, sense: str, structure: ArcStructure, t_final: float, t_cap
     n = structure.n_phases
     phases = []
     for i, signs in enumerate(structure.signs):
-        ub_lo = [lo[j] if s == 0 else (hi[j] if s > 0 else lo[j]) for j, s in enumerate(signs)]
-        ub_hi = [hi[j] if s == 0 else (hi[j] if s > 0 else lo[j]) for j, s in enumerate(signs)]
+        ub_lo = [hi[j] if s > 0 else lo[j] for j, s in enumerate(signs)]
+        ub_hi = [lo[j] if s < 0 else hi[j] for j, s in enumerate(signs)]
         last = i == n - 1
         duration = (structure.edges[i + 1] - structure.edges[i]) * t_final
         phases.append(

@@ -200,7 +200,7 @@ def flight_time_window(
     :data:`FALLBACK_MARGINS` on ``method``'s own; the first verified solution proves that
     ``T`` feasible: it is then ``T_min`` (``statuses["min"]["source"] == "energy"``),
     an upper bound on the true shortest time, within the step that verified of the
-    unverified optimum (1e-6 on fig5 at P0 = -0.01, 0 and 0.01). The maximum-time problem
+    unverified optimum (1e-6 on fig5 at P0 = -0.01). The maximum-time problem
     starts from the shortest converged flight and, unless that reached ``T_cap``, from
     the straight line at ``T_cap``; the longest verified time is kept. A converged,
     unverified maximum time longer than that (measured at P0 = 0.14, u_max = 6:

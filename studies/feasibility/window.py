@@ -60,8 +60,9 @@ GLOBAL_TIME_STARTS = 2
 #: which an energy-optimal solve on the exact method's adaptive mesh is tried as the proof
 #: of a feasible flight time, smallest first (the first verified one is kept). From
 #: 1e-6, so that a confirmed extreme lies within 1e-6 of the converged one where the
-#: flight so close to it verifies (fig5, 2026-12-25: at P0 = 0.01, 0 and -0.01 on the
-#: first step, 0.75-1.8 s a solve on LGR, against 5.6-19 s on LGL's placed breaks).
+#: flight so close to it verifies (fig5, 2026-12-25, before the arcs of :mod:`.arcs`:
+#: at P0 = 0.01, 0 and -0.01 on the first step, 0.75-2 s a solve on LGR, against 5-19 s
+#: on LGL's placed breaks, benchmarks/confirm.py).
 CONFIRM_MARGINS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 #: The steps of the fallback confirmation on the analysis's own method (adaptive mesh,
 #: placed breaks: :func:`.search._energy_options`), tried only where no step of
