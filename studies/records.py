@@ -243,10 +243,10 @@ BOUND = {
 #: (s), the analysis's record (``window_*``, :class:`studies.feasibility.FlightTimeWindow`;
 #: ``window_min_*``, ``window_max_*``, ``window_cap_*`` the solves behind each figure;
 #: ``window_max_reason`` says why a missing ``T_max`` is missing; ``window_min_exact`` how
-#: the exact minimum-time solve ended, ``window_min_arcs`` the arcs of a minimum time
-#: solved on its arcs (:mod:`studies.feasibility.arcs`), ``window_min_switch_times`` and
-#: ``window_max_switch_times`` the control switches of the verified solutions behind
-#: ``T_min`` and an energy-confirmed ``T_max`` in s, comma-separated), and the minimum- and
+#: the exact minimum-time solve ended, ``window_min_arcs`` and ``window_max_arcs`` the arcs
+#: of a minimum or maximum time solved on its arcs (:mod:`studies.feasibility.arcs`),
+#: ``window_min_switch_times`` and ``window_max_switch_times`` the control switches of the
+#: verified solutions behind ``T_min`` and ``T_max`` in s, comma-separated), and the minimum- and
 #: maximum-time solutions' figures and searches (``min_*``, ``max_*``; their
 #: ``start_t_finals`` in s). The ``*_cost`` columns are energies J (rad^2/s) of the
 #: energy solves that confirm an extreme, NaN for a time-extremal solve (its flight
@@ -271,6 +271,7 @@ WINDOW = {
     "window_max_candidate_t_final": FLOAT,
     "window_max_reason": TEXT,
     "window_max_switch_times": TEXT,
+    "window_max_arcs": TEXT,
     **{f"window_cap_{k}": t for k, t in {"T": FLOAT, **_CHECK}.items()},
     **{
         f"{w}_{k}": t

@@ -12,7 +12,7 @@ import pytest
 from hopmodel import flight_ocp, paper_scenario
 from methods import OCP
 from studies.feasibility import flight_time_window
-from studies.feasibility.arcs import arc_structure, solve_on_arcs
+from studies.feasibility.arcs import ARC_ADAPTIVE_MAX_OPTIONS, PREFER, arc_structure, solve_on_arcs
 from studies.feasibility.transforms import solve_time_extremal
 from tests.test_feasibility import _di_moving
 
@@ -105,3 +105,30 @@ def test_fig5_shortest_flight_at_p0_001_is_a_verified_minimum_time_on_its_arcs()
     finer = solve_on_arcs(flight_ocp(paper_scenario("seed").replace(P0=0.01)), "min", sol, 10.0, nodes=20)
     assert finer is not None and finer[0].verified
     assert finer[0].t_final == pytest.approx(w.T_min, rel=1e-8)
+
+
+def test_solve_on_arcs_rejects_an_unknown_reading_before_any_solve(monkeypatch):
+    import methods
+
+    ocp = _di_moving()
+    start = solve_time_extremal(ocp, "min", (1e-3, 10.0), "lgl", nodes=10, segments=16)
+    monkeypatch.setattr(methods, "solve", lambda *a, **k: pytest.fail("solved"))
+    with pytest.raises(ValueError, match="`prefer`"):
+        solve_on_arcs(ocp, "min", start, 10.0, prefer="most")
+
+
+@pytest.mark.slow
+def test_fig5_longest_flight_at_p0_01_is_the_same_on_both_readings_of_its_arcs():
+    # Issue 25: at P0 = 0.1 the maximum time on LGL's 16 x 10 nodes converges at
+    # 0.4704559 s but does not verify, nor on its arcs on fixed meshes (a bang-bang phase
+    # misses the landing by 1e-2 rad). On adaptive meshes both readings of its structure
+    # verify: two NLPs with different phases, whose final times agree (measured
+    # 2026-12-25: 0.470458245 s and 0.470458235 s), longer than the fixed mesh's.
+    ocp = flight_ocp(paper_scenario("seed").replace(P0=0.1))
+    start = solve_time_extremal(ocp, "max", (1e-3, 10.0), "lgl", nodes=10, segments=16)
+    assert start.success and not start.verified
+    found = [solve_on_arcs(ocp, "max", start, 10.0, adaptive=ARC_ADAPTIVE_MAX_OPTIONS, prefer=p) for p in PREFER]
+    (a, sa), (b, sb) = found
+    assert a.verified and b.verified and sa.n_phases != sb.n_phases
+    assert a.t_final == pytest.approx(b.t_final, rel=1e-7)
+    assert a.t_final > start.t_final

@@ -320,15 +320,14 @@ def test_window_global_search_finds_the_shorter_flight_at_negative_momentum():
     # Issue 11: at P0 = -0.01 the local search (from the scenario's T = 0.5 s) verifies
     # a local minimum of 2.98 s. Started from longer flights IPOPT converges to about
     # 2.796 s, which does not verify on 10 x 16 nodes (bang-bang switches inside
-    # segments). Which flight of about 2.79 s IPOPT reaches depends on what the process
-    # solved before (the NLP's MX or SX graph, symbolic="auto"): 2.79298 s after the local
-    # search, 2.79603 s alone (measured 2026-12-25). Then either its arcs verify (issue 25:
-    # one phase per arc, the ankle rate off its bounds on some; 2.78726 s from 2.79603 s),
-    # or an energy-optimal flight 1e-6 above it does.
+    # segments); on its arcs (one phase per arc, the ankle rate off its bounds on some)
+    # the minimum time verifies, shorter (issue 25: 2.78726 s, measured 2026-12-25).
+    # Issue 25: which flight IPOPT reached depended on what the process had solved
+    # before (symbolic="auto" switches a graph from MX to SX on its third solve); the
+    # window builds MX throughout, so a window after the local search and one after
+    # the cache is cleared give the same answer.
     sc = SEED.replace(P0=-0.01)
     local = flight_time_window(sc, "lgl", global_search=False)
-    # The local search's answer depends on where IPOPT lands from T = 0.5 s; the global
-    # search is never worse than it.
     assert local.T_min is not None
     w = flight_time_window(sc, "lgl")
     assert w.T_min <= local.T_min * (1 + 1e-6)
@@ -337,29 +336,42 @@ def test_window_global_search_finds_the_shorter_flight_at_negative_momentum():
     assert sol.verified and sol.t_final == pytest.approx(w.T_min, rel=1e-12)
     m = w.statuses["min"]
     shortest = min(r["t_final"] for r in w.searches["min"] if r["start"].startswith("T=") and r["success"])
-    if m["source"] == "energy":
-        assert m["candidate_t_final"] == pytest.approx(shortest) and w.T_min <= shortest * (1 + 1.0001e-6)
-    else:
-        assert m["source"] == "minimum time" and "arcs" in m and w.T_min < shortest
+    assert m["source"] == "minimum time" and m["arcs"] and w.T_min < shortest
+    switches = [float(v) for v in m["switch_times"].split(",")]
+    assert switches == sorted(switches) and all(0.0 < v < w.T_min for v in switches)
     assert w.T_max_capped and w.T_max == 10.0
+    methods.clear_build_cache()
+    again = flight_time_window(sc, "lgl")
+    assert again.T_min == pytest.approx(w.T_min, rel=1e-9) and again.statuses["min"]["arcs"] == m["arcs"]
 
 
-def test_window_longest_flight_confirmed_below_an_unverified_maximum():
+def test_window_longest_flight_is_a_verified_maximum_time_on_its_arcs():
     # Issue 25: at P0 = 0.14 the maximum-time solve converges at 0.3229 s, but its
     # bang-bang controls overshoot the bound between nodes (0.41 rad/s) and the
-    # re-integration misses the landing (2.9e-3 rad): no T_max. The energy-optimal flight
-    # just below it verifies, so T_max is that time, a verified lower bound.
+    # re-integration misses the landing (2.9e-3 rad). On the arcs it shows, one phase of
+    # free duration each, the maximum time verifies, and it is longer (measured
+    # 2026-12-25: 0.32294204 s against 0.32293954 s).
     w = flight_time_window(SEED.replace(P0=0.14), "lgl")
     st = w.statuses["max"]
-    assert st["source"] == "energy" and w.T_max is not None and not w.T_max_capped
-    assert w.T_min < w.T_max < st["candidate_t_final"] <= w.T_max * (1 + 1.01e-3)
+    fixed = w.solutions["max_time"]
+    assert fixed.success and not fixed.verified
+    assert st["source"] == "maximum time" and st["arcs"] and not w.T_max_capped
+    assert w.T_min < fixed.t_final < w.T_max
     sol = w.solutions["max"]
     assert sol.verified and sol.t_final == pytest.approx(w.T_max, rel=1e-12)
+    switches = [float(v) for v in st["switch_times"].split(",")]
+    assert len(switches) >= 3 and all(0.0 < v < w.T_max for v in switches)
+    # A second method proves a flight 1e-5 shorter feasible: the energy-optimal problem
+    # on Gauss-Radau's adaptive mesh from the window's 16 x 10 nodes, from the arcs' flight
+    # (measured 2026-12-25: 0.5 s; 1e-6 shorter it verifies too, in 26 s).
+    near = flight_ocp(SEED.replace(P0=0.14, T=w.T_max * (1 - 1e-5)))
+    assert solve(near, "lgr", mesh="adaptive", nodes=10, segments=16, guess=sol).verified
     from studies.case import distinct_optima
     from studies.record_fields import window_fields
 
     row = window_fields(w, distinct_optima)  # a time-extremal objective is no energy
-    assert math.isnan(row["min_cost"]) and row["max_cost"] == pytest.approx(sol.cost)
+    assert math.isnan(row["min_cost"]) and math.isnan(row["max_cost"])
+    assert row["window_max_arcs"] == st["arcs"] and row["T_max"] == w.T_max
 
 
 def test_window_minimum_time_is_a_verified_minimum_time_flight_that_a_second_method_confirms():
@@ -473,13 +485,17 @@ def test_generic_validation(no_solve):
 
 
 @pytest.mark.slow
-def test_window_confirms_the_longest_flight_within_1e_6_of_the_converged_maximum_time():
-    # Issues 21 and 25: at P0 = 0.04 the maximum-time solve converges at 1.754134 s on LGL's
-    # 16 x 10 nodes but does not verify (its bang-bang rates overshoot between nodes), and
-    # on its arcs it does not verify either (not tried by the window: P0 = 0.04 and 0.1
-    # measured). T_max is proved by an energy-optimal flight just below it, tried first
-    # 1e-6 below, on LGR's adaptive mesh, which verifies there (measured 2026-12-25:
-    # 1.7541323 s in 1.4 s; LGL's placed breaks verified 0.1 % below, in 13 s).
+def test_window_confirms_the_longest_flight_within_1e_6_of_the_converged_maximum_time(monkeypatch):
+    # Issues 21 and 25: where no maximum time verifies, on the fixed mesh or on its arcs
+    # (the arcs are switched off here to reach that path), the longest flight is proved
+    # by an energy-optimal flight just below the longest converged maximum time. At
+    # P0 = 0.04 it converges at 1.754134 s on LGL's 16 x 10 nodes but does not verify
+    # (its bang-bang rates overshoot between nodes); the energy flight 1e-6 below it, on
+    # LGR's adaptive mesh, verifies (measured 2026-12-25: 1.7541323 s in 1.4 s; LGL's
+    # placed breaks verified 0.1 % below, in 13 s).
+    from studies.feasibility import window
+
+    monkeypatch.setattr(window, "solve_on_arcs", lambda *a, **k: None)
     w = flight_time_window(SEED.replace(P0=0.04), "lgl")
     m = w.statuses["max"]
     assert m["source"] == "energy" and not w.T_max_capped

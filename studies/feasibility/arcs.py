@@ -34,6 +34,7 @@ __all__ = [
     "ARC_METHOD",
     "ARC_OPTIONS",
     "ARC_ADAPTIVE_OPTIONS",
+    "ARC_ADAPTIVE_MAX_OPTIONS",
     "BOUND_TOL",
 ]
 
@@ -56,6 +57,12 @@ ARC_OPTIONS = {"nodes": 10, "max_iter": 150}
 #: fig5's P0 = -0.01 the fixed meshes miss the landing by 1e-2 rad (10 and 20 nodes a
 #: phase), while two refinements verify 2.787259 s in 16 s (four: 2.787256 s in 120 s).
 ARC_ADAPTIVE_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 2, "mesh_max_total_nodes": 300}
+#: The adaptive attempt of a maximum time on arcs (:func:`.window.time_window`): at fig5's
+#: P0 = 0.04 and 0.1 (2026-12-25) two refinements do not verify, five verify (12 and 7 s
+#: on the reading of fewer arcs; both readings give the same final time to 2e-8).
+ARC_ADAPTIVE_MAX_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 5, "mesh_max_total_nodes": 800}
+#: Values of :func:`solve_on_arcs`'s ``prefer``.
+PREFER = ("more", "fewer")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -236,14 +243,21 @@ def _guesses(mp: MultiPhaseOCP, sol: Solution, structure: ArcStructure) -> list[
 
 
 def solve_on_arcs(
-    ocp: OCP, sense: str, sol: Solution, t_cap: float, method: str = ARC_METHOD, adaptive: bool = False, **options
+    ocp: OCP,
+    sense: str,
+    sol: Solution,
+    t_cap: float,
+    method: str = ARC_METHOD,
+    adaptive: dict | None = None,
+    prefer: str = "more",
+    **options,
 ):
     """The time-extremal problem of ``ocp`` on the arcs of ``sol``, solved from it.
 
     Both readings of the structure (:func:`arc_structure`'s ``smeared``) are tried where
     they differ, on a fixed mesh (``options``, default :data:`ARC_OPTIONS`); with
-    ``adaptive``, where neither verifies, the reading of more arcs once more on an
-    adaptive mesh (:data:`ARC_ADAPTIVE_OPTIONS`). The first
+    ``adaptive``, where neither verifies, each once more on an adaptive mesh (for
+    example :data:`ARC_ADAPTIVE_OPTIONS`), the one ``prefer`` names first. The first
     verified solution is returned (among the fixed ones, the better final time), else the
     last one solved.
 
@@ -258,8 +272,15 @@ def solve_on_arcs(
         Upper bound of each phase's duration, s.
     method : str
         A direct method (default :data:`ARC_METHOD`).
-    adaptive : bool
-        Try the adaptive meshes where no fixed one verifies (default False).
+    adaptive : dict, optional
+        The options, over ``options``, of the adaptive attempt where no fixed mesh
+        verifies (default None: none).
+    prefer : {"more", "fewer"}
+        The reading the adaptive attempt takes first: of more arcs (default: room for an
+        interior arc that the other reading takes for a switch; fig5's minimum time at
+        P0 = -0.01 verifies only so) or of fewer (fewer phases to refine: fig5's maximum
+        times at P0 = 0.04 to 0.1 verify 1.5-4.6x faster so, 2026-12-25; at 0.05 only
+        the other reading verifies).
     **options
         The method's options (default :data:`ARC_OPTIONS`).
 
@@ -268,6 +289,8 @@ def solve_on_arcs(
     (methods.MultiPhaseSolution, ArcStructure) or None
         None when ``sol`` shows no arc structure.
     """
+    if prefer not in PREFER:
+        raise ValueError(f"`prefer` must be one of {PREFER}, got {prefer!r}")
     options = {**ARC_OPTIONS, **options}
     readings = []
     for smeared in (True, False):
@@ -275,11 +298,11 @@ def solve_on_arcs(
         if st is not None and not any(st.signs == r.signs for r in readings):
             readings.append(st)
     best = None
-    stages = [options] + ([{**options, **ARC_ADAPTIVE_OPTIONS}] if adaptive else [])
+    stages = [options] + ([{**options, **adaptive}] if adaptive is not None else [])
     for stage in stages:
-        # The adaptive stage, at 10-20 s a try, tries only the reading of more arcs (room
-        # for an interior arc the smeared reading takes for a switch).
-        for st in readings if stage is options else sorted(readings, key=lambda r: -r.n_phases)[:1]:
+        # The adaptive stage, at 4-20 s a try, takes the preferred reading first.
+        sign = -1 if prefer == "more" else 1
+        for st in readings if stage is options else sorted(readings, key=lambda r: sign * r.n_phases):
             mp = arc_ocp(ocp, sense, st, float(sol.t_final), t_cap)
             try:
                 res = methods.solve(mp, method=method, guess=_guesses(mp, sol, st), **stage)

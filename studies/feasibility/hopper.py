@@ -159,7 +159,10 @@ def flight_time_window(
         ``"lgr"``; see Notes), a direct method with an adaptive mesh; None skips it.
     **options
         Further method options, passed to every solve of ``method`` unchanged (the
-        exact solve takes ``tol``, ``verify_tol`` and ``ipopt`` from them).
+        exact solve takes ``tol``, ``verify_tol``, ``ipopt`` and ``symbolic`` from
+        them; ``symbolic`` defaults to :data:`.window.WINDOW_SYMBOLIC`, ``"mx"``, for
+        every solve of the window, so that its result does not depend on the solves
+        before it in the process).
 
     Returns
     -------
@@ -202,11 +205,15 @@ def flight_time_window(
     an upper bound on the true shortest time, within the step that verified of the
     unverified optimum (1e-6 on fig5 at P0 = -0.01). The maximum-time problem
     starts from the shortest converged flight and, unless that reached ``T_cap``, from
-    the straight line at ``T_cap``; the longest verified time is kept. A converged,
-    unverified maximum time longer than that (measured at P0 = 0.14, u_max = 6:
-    0.3229 s, control overshoot 0.41 rad/s between nodes, terminal error 2.9e-3 rad) is
-    confirmed the same way, by an energy solve just below it (``source`` "energy", a
-    lower bound on the longest time); where nothing verifies, ``statuses["max"]["reason"]``
+    the straight line at ``T_cap``; the longest verified time is kept. The longest
+    converged one below the cap is then solved on its arcs, as the minimum time
+    (:func:`.arcs.solve_on_arcs`, with an adaptive attempt of
+    :data:`.arcs.ARC_ADAPTIVE_MAX_OPTIONS`); verified and longer, it is ``T_max``
+    (``statuses["max"]["arcs"]``, ``switch_times``). A converged, unverified maximum time
+    longer than every verified one (measured at P0 = 0.14, u_max = 6: 0.3229 s, control
+    overshoot 0.41 rad/s between nodes, terminal error 2.9e-3 rad) is confirmed the same
+    way as the minimum, by an energy solve just below it (``source`` "energy", a lower
+    bound on the longest time); where nothing verifies, ``statuses["max"]["reason"]``
     says why. The local
     search (``global_search=False``) starts the minimum time at the scenario's ``T``
     and, if that does not verify, at the middle of the bounds, and the maximum time

@@ -32,7 +32,7 @@ from .search import (
     _search_count,
     _seed,
 )
-from .arcs import ARC_METHOD, solve_on_arcs
+from .arcs import ARC_ADAPTIVE_MAX_OPTIONS, ARC_ADAPTIVE_OPTIONS, ARC_METHOD, solve_on_arcs
 from .transforms import solve_time_extremal, time_extremal_ocp
 
 __all__ = [
@@ -48,6 +48,7 @@ __all__ = [
     "EXACT_OPTIONS",
     "exact_options",
     "confirm_options",
+    "WINDOW_SYMBOLIC",
 ]
 
 #: Lower bound of a free flight time in s (see :func:`flight_time_window`).
@@ -81,6 +82,15 @@ EXACT_METHOD = "lgr"
 #: possibly a singular arc, with 12 to 146 switches estimated),
 #: the meshes grew to 3,600 nodes and one window took 229 s without the caps.
 EXACT_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 10, "max_iter": 150, "mesh_max_total_nodes": 400}
+#: The NLP graph of every solve of a window unless the caller sets ``symbolic``: one
+#: type, so that a window's result does not depend on the solves before it in the
+#: process. ``"auto"`` rebuilds a structure as SX on its third solve, and the rounding
+#: of the two graphs differs enough to change fig5's window at P0 = -0.01 (2026-12-25):
+#: in a fresh process the minimum time verified on its arcs (2.787259 s), after three
+#: other windows the search converged to another flight and only the energy
+#: confirmation verified (2.792983 s). With MX throughout both runs give 2.787259 s; with
+#: SX throughout both give 2.792983 s. MX costs fig5's 31 windows 136 s against 108 s.
+WINDOW_SYMBOLIC = "mx"
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -115,8 +125,9 @@ class FlightTimeWindow:
         verified, else its verification message or solver status; absent when it did
         not run), and ``switch_times``: the control switches of the verified solution
         behind ``T_min``, s (text, comma-separated; empty on a fixed mesh). ``"max"``
-        likewise has ``source`` (``"maximum time"``, ``"energy"`` with
-        ``candidate_t_final`` and ``switch_times``, or ``"none"`` with ``reason``).
+        likewise has ``source`` (``"maximum time"``, with ``arcs`` and ``switch_times``
+        when solved on its arcs; ``"energy"`` with ``candidate_t_final`` and
+        ``switch_times``; or ``"none"`` with ``reason``).
     u_max : float
         The control bound, rad/s.
     T_cap, T_lo : float
@@ -178,13 +189,14 @@ def start_times(T_lo: float, T_cap: float, n: int) -> list[float]:
 
 def exact_options(exact_method: str | None, opts: dict) -> dict | None:
     """The options of the exact minimum-time solve: :data:`EXACT_OPTIONS` and the
-    analysis's own tolerances (``tol``, ``verify_tol``, ``ipopt``); None for none."""
+    analysis's own tolerances (``tol``, ``verify_tol``, ``ipopt``) and NLP graph
+    (``symbolic``); None for none."""
     if exact_method is None:
         return None
     cls = methods.get_method(exact_method)  # ValueError listing the methods for an unknown name
     if not issubclass(cls, methods.DirectMethod) or "mesh" not in cls.options:
         raise ValueError(f"`exact_method` must be a direct method with an adaptive mesh, got {cls.name!r}")
-    return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt") if k in opts}}
+    return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt", "symbolic") if k in opts}}
 
 
 def confirm_options(exact_opts: dict, opts: dict) -> dict:
@@ -288,7 +300,7 @@ def time_window(
         raise ValueError(f"`T_lo` must be < `T_cap`, got T_lo={T_lo}, T_cap={T_cap}")
     n_spread, n_random = _search_count(global_search, GLOBAL_TIME_STARTS), _multistart_count(multistart)
     rng = np.random.default_rng(_seed(seed))
-    name, opts = _resolve_options(method, nodes, options)
+    name, opts = _resolve_options(method, nodes, {"symbolic": WINDOW_SYMBOLIC, **options})
     exact_opts = exact_options(exact_method, opts)
     bounds = (T_lo, T_cap)
     searches: dict[str, list] = {"min": [], "max": []}
@@ -342,8 +354,8 @@ def time_window(
         # search (its arcs clean on 16 segments), adaptive meshes included where fixed ones
         # do not verify; then from the exact solve's (its chattering arcs), fixed only.
         if not ex.verified:
-            for src, adaptive in [(shortest, True)] + ([(ex, False)] if ex.success else []):
-                found = solve_on_arcs(ocp, "min", src, T_cap, adaptive=adaptive)
+            for src, adaptive in [(shortest, ARC_ADAPTIVE_OPTIONS)] + ([(ex, None)] if ex.success else []):
+                found = solve_on_arcs(ocp, "min", src, T_cap, adaptive=adaptive, symbolic=opts["symbolic"])
                 if found is None:
                     continue
                 arc_sol, structure = found
@@ -402,6 +414,29 @@ def time_window(
         "source": "maximum time" if sol_max is not None else "none",
     }
     solutions["max"] = solutions["max_time"] = sol_max if sol_max is not None else maxs[0]
+    # The exact maximum time, on the arcs of the longest converged flight below the cap
+    # (:mod:`.arcs`; on the fixed mesh its bang-bang controls overshoot the bound between
+    # nodes, and a single mesh with free knots misses the landing where an arc lies off
+    # both bounds): verified, longer than every verified flight and within the cap (the
+    # phases' durations are bounded one by one), it is T_max.
+    below = [s for s in maxs if s.success and s.t_final < T_cap * (1 - 1e-6)]
+    longest = max(below, key=lambda s: s.t_final, default=None)
+    if exact_opts is not None and longest is not None and not capped:
+        found = solve_on_arcs(
+            ocp, "max", longest, T_cap, adaptive=ARC_ADAPTIVE_MAX_OPTIONS, prefer="fewer", symbolic=opts["symbolic"]
+        )
+        if found is not None:
+            arc_sol, structure = found
+            searches["max"].append(_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
+            if arc_sol.verified and (T_max is None or arc_sol.t_final > T_max) and arc_sol.t_final <= T_cap:
+                T_max, capped, solutions["max"] = float(arc_sol.t_final), False, arc_sol
+                statuses["max"].update(
+                    _check(arc_sol),
+                    source="maximum time",
+                    arcs=structure.text(),
+                    switch_times=_switches(arc_sol),
+                    attempts=len(maxs) + 1,
+                )
     # As for the minimum: a converged, unverified maximum-time solution longer than every
     # verified one (its bang-bang controls overshoot the bound between fixed nodes, so
     # the re-integration misses the landing posture) is confirmed by a verified
