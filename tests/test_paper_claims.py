@@ -447,3 +447,29 @@ def test_the_kinematic_bound_of_the_seed_and_the_rows_that_sit_on_it():
     text = _kinematic_text(rows, pd.Series([True, True, True]))
     assert "P0 = 0.14, 0.15 T_min is the kinematic bound 0.2908882 s" in text
     assert _kinematic_text(rows.iloc[:1], pd.Series([True])) == ""
+
+
+def test_fig5_text_says_how_each_longest_flight_was_found():
+    """Issue 25: a T_max solved on its arcs is named with its arcs; one confirmed by an
+    energy flight below an unverified maximum time is called a lower bound, with its
+    largest gap to that maximum."""
+    import math
+
+    from reports.paper.figures_window import _max_text
+
+    rows = pd.DataFrame(
+        {
+            "_P0": [0.03, 0.04, 0.05],
+            "T_max": [4.2999957, 1.7566857, 1.0359230],
+            "window_max_source": ["energy", "maximum time", "maximum time"],
+            "window_max_candidate_t_final": [4.3, math.nan, math.nan],
+            "window_max_arcs": ["", "-+ | -0 | --", "-- | 0- | --"],
+        }
+    )
+    text = _max_text(rows, pd.Series([True, True, True]))
+    assert "below the cap at 3 P0 values, and is a verified maximum-time flight at 2 of them" in text
+    assert "P0 = 0.04: -+ | -0 | --; P0 = 0.05: -- | 0- | --" in text
+    assert "At P0 = 0.03 no maximum-time solve verified" in text and "lower bound" in text
+    assert "at most 1e-06 (relative) below it" in text
+    only = _max_text(rows.iloc[1:], pd.Series([True, True], index=rows.index[1:]))
+    assert "lower bound" not in only and "nan" not in only

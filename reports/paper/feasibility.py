@@ -14,7 +14,7 @@ from .study import Study, num
 from .text import (
     cap_text,
     mesh_text,
-    min_by,
+    extreme_by,
     missing_text,
     row_class,
     seed_words,
@@ -114,7 +114,7 @@ def feasibility_section(st: Study, claim_rows: list[dict]) -> Section:
                 "method": rows["method"],
                 "mesh": [mesh_text(r, "window_") for _, r in rows.iterrows()],
                 "T_min (s)": [seven_digits(v) for v in rows["T_min"]],
-                "T_min by": min_by(rows),
+                "T_min by": extreme_by(rows),
                 "switches (s)": [
                     switches_text(v) for v in rows.get("window_min_switch_times", pd.Series("", index=rows.index))
                 ],

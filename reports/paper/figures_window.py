@@ -18,7 +18,7 @@ from .study import Study, num, p0_value
 from .text import (
     branch_text,
     cap_text,
-    min_by,
+    extreme_by,
     missing_text,
     seven_digits,
     sig_digits,
@@ -33,6 +33,8 @@ import matplotlib.pyplot as plt  # noqa: E402,I001
 __all__ = ["fig5_section"]
 
 _FAILED_COLOUR = "tab:red"
+#: How the texts write an arc structure (:meth:`studies.feasibility.arcs.ArcStructure.text`).
+_ARC_NOTATION = "a phase each, one symbol a rate, u1 then u2: + on the upper bound, - on the lower, 0 between them"
 
 
 def fig5_section(st: Study, figdir: Path) -> Section:
@@ -120,8 +122,9 @@ def fig5_section(st: Study, figdir: Path) -> Section:
     )
     # Three blocks side by side: a P0 a line, read down each block (the solver statuses
     # of each case are in NAME_cases.csv).
-    by = min_by(rows)
+    by = extreme_by(rows)
     exact = ok & (by == "min. time")
+    finite = ok & ~capped & pd.to_numeric(rows["T_max"], errors="coerce").notna()
     df = pd.DataFrame(
         {
             "P0 (kg m^2/s)": rows["_P0"],
@@ -130,6 +133,7 @@ def fig5_section(st: Study, figdir: Path) -> Section:
             "T_max": [
                 cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
             ],
+            "T_max by": extreme_by(rows, "max").where(finite, ""),
             "window": ["feasible" if o else _window_state(r) for o, (_, r) in zip(ok, rows.iterrows())],
         }
     )
@@ -139,7 +143,9 @@ def fig5_section(st: Study, figdir: Path) -> Section:
             caption="Flight-time window per P0 (empty: no feasible flight time; the "
             f"solvers' statuses are in {st.result.study.name}_cases.csv). T_min by "
             '"min. time": a verified minimum-time flight; by "energy": a verified '
-            "energy-optimal flight just above an unverified minimum time, an upper bound",
+            "energy-optimal flight just above an unverified minimum time, an upper bound. "
+            'T_max by "max. time": a verified maximum-time flight; by "energy": a verified '
+            "energy-optimal flight just below an unverified maximum time, a lower bound",
             table_id="tab-fig5",
             row_classes=["" if o else "failed" for o in ok],
             fold=3,
@@ -168,6 +174,27 @@ def fig5_section(st: Study, figdir: Path) -> Section:
                 fold=2,
             )
         )
+    sec.paragraphs.append(_max_text(rows, finite))
+    listed = finite & rows.get("window_max_switch_times", pd.Series("", index=rows.index)).fillna("").astype(bool)
+    if listed.any():
+        sw = rows[listed]
+        sec.tables.append(
+            table_html(
+                pd.DataFrame(
+                    {
+                        "P0 (kg m^2/s)": sw["_P0"],
+                        "T_max (s)": [seven_digits(v) for v in sw["T_max"]],
+                        "by": extreme_by(rows, "max")[listed],
+                        "switches (s)": [switches_text(v) for v in sw["window_max_switch_times"]],
+                    }
+                ),
+                caption='The control switches of each verified longest flight below the cap (by "max. time": the '
+                'junctions of the phases of the maximum time solved on its arcs; by "energy": the switches of '
+                "the confirming energy-optimal flight)",
+                table_id="tab-fig5-max-switches",
+                fold=2,
+            )
+        )
     sec.paragraphs.append(
         f"{int(ok.sum())} of {len(rows)} P0 values have a feasible flight; {int(capped[ok].sum())} of those reach "
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
@@ -193,8 +220,7 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
             f" At P0 = {', '.join(sig_digits(v) for v in rows.loc[arcs, '_P0'])} free knots did not verify (a rate "
             "off both bounds on part of the flight, which one mesh cannot represent), and the minimum time was "
             "solved on its arcs instead: one phase of free duration per arc, each rate fixed on its bound or "
-            "free between them (the arcs, a phase each, one symbol a rate, u1 then u2: + on the upper "
-            "bound, - on the lower, 0 between them; "
+            f"free between them (the arcs, {_ARC_NOTATION}; "
             + "; ".join(
                 f"P0 = {sig_digits(p0)}: {a}" for p0, a in zip(rows.loc[arcs, "_P0"], rows.loc[arcs, "window_min_arcs"])
             )
@@ -219,6 +245,42 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
                 f" Those flights lie at most {sig_digits(gap.max(), 2)} (relative) above the shortest converged "
                 "minimum time, which is itself no proof of a shorter flight."
             )
+    return text
+
+
+def _max_text(rows: pd.DataFrame, finite: pd.Series) -> str:
+    """How each T_max below the cap was found: a verified maximum-time flight on its arcs,
+    or the energy confirmation below an unverified maximum time."""
+    by = extreme_by(rows, "max")
+    exact = finite & (by == "max. time")
+    arcs = exact & rows.get("window_max_arcs", pd.Series("", index=rows.index)).fillna("").astype(bool)
+    text = (
+        f"T_max lies below the cap at {int(finite.sum())} P0 values, and is a verified maximum-time flight at "
+        f"{int(exact.sum())} of them"
+    )
+    if arcs.any():
+        text += (
+            ": the maximum-time problem solved on the arcs of the longest converged flight, one phase of free "
+            "duration per arc, each rate fixed on its bound or free between them, so that the NLP places "
+            f"the junctions (the arcs, {_ARC_NOTATION}; "
+            + "; ".join(
+                f"P0 = {sig_digits(p0)}: {a}" for p0, a in zip(rows.loc[arcs, "_P0"], rows.loc[arcs, "window_max_arcs"])
+            )
+            + ")"
+        )
+    text += "."
+    rest = rows[finite & (by == "energy")]
+    if len(rest):
+        cand = pd.to_numeric(rest.get("window_max_candidate_t_final"), errors="coerce")
+        gap = (1.0 - pd.to_numeric(rest["T_max"], errors="coerce") / cand).dropna()
+        text += (
+            f" At P0 = {', '.join(sig_digits(v) for v in rest['_P0'])} no maximum-time solve verified (on the "
+            "fixed mesh its bang-bang rates overshoot the bound between nodes; on its arcs it missed the "
+            "landing), and T_max is the verified energy-optimal flight just below the longest unverified "
+            "maximum time, a lower bound on the longest flight"
+            + (f", at most {sig_digits(gap.max(), 2)} (relative) below it" if len(gap) else "")
+            + "."
+        )
     return text
 
 

@@ -19,7 +19,7 @@ from .study import converged_unverified, num
 __all__ = [
     "sig_digits",
     "seven_digits",
-    "min_by",
+    "extreme_by",
     "switches_text",
     "umax_text",
     "state_text",
@@ -62,11 +62,13 @@ def seven_digits(v: object) -> str:
     return f"{v:.7g}" if math.isfinite(v) else "–"
 
 
-def min_by(rows: pd.DataFrame) -> pd.Series:
-    """How each window's T_min was found, as the tables say it: "min. time" (a verified
-    minimum-time flight), "energy" (the confirmation above an unverified one) or ""."""
-    source = rows["window_min_source"] if "window_min_source" in rows else pd.Series("", index=rows.index)
-    return source.map({"minimum time": "min. time", "energy": "energy"}).fillna("")
+def extreme_by(rows: pd.DataFrame, which: str = "min") -> pd.Series:
+    """How each window's T_min (``which="min"``) or T_max (``"max"``) was found, as the
+    tables say it: "min. time" or "max. time" (a verified time-extremal flight), "energy"
+    (the confirmation inside an unverified extreme) or ""."""
+    col = f"window_{which}_source"
+    source = rows[col] if col in rows else pd.Series("", index=rows.index)
+    return source.map({"minimum time": "min. time", "maximum time": "max. time", "energy": "energy"}).fillna("")
 
 
 def switches_text(v: object) -> str:
