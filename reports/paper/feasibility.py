@@ -121,6 +121,7 @@ def feasibility_section(st: Study, claim_rows: list[dict]) -> Section:
                 "T_max": [
                     cap_text(r.get("T_max"), r.get("T_max_capped"), r.get("window_T_cap")) for _, r in rows.iterrows()
                 ],
+                "T_max by": extreme_by(rows, "max").where(~flag(rows["T_max_capped"]), ""),
                 "state": [state_text(r) for _, r in rows.iterrows()],
                 "min-time solve": rows["window_min_status"],
                 "max-time solve": rows["window_max_status"],
@@ -133,7 +134,7 @@ def feasibility_section(st: Study, claim_rows: list[dict]) -> Section:
                 caption="Feasible flight-time window at the seed's u_max (T_min by "
                 '"min. time": a verified minimum-time flight, its switches listed; by '
                 '"energy": a verified energy-optimal flight just above an unverified '
-                "minimum time)",
+                'minimum time; T_max by "max. time" or "energy" likewise, below the cap)',
                 table_id="tab-seed-window",
                 row_classes=[row_class(r) for _, r in rows.iterrows()],
             )
