@@ -88,7 +88,8 @@ EXACT_OPTIONS = {"mesh": "adaptive", "max_mesh_iterations": 10, "max_iter": 150,
 #: of the two graphs differs enough to change fig5's window at P0 = -0.01 (2026-12-25):
 #: in a fresh process the minimum time verified on its arcs (2.787259 s), after three
 #: other windows the search converged to another flight and only the energy
-#: confirmation verified (2.792983 s). With MX throughout both runs give 2.787259 s; with
+#: confirmation verified (2.792983 s). With MX throughout both runs give 2.787259 s (at
+#: P0 = -0.01 exactly; fig5's linspace point -0.009999999999999981 gives 2.792983 s); with
 #: SX throughout both give 2.792983 s. MX costs fig5's 31 windows 136 s against 108 s.
 WINDOW_SYMBOLIC = "mx"
 
