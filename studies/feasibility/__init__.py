@@ -54,9 +54,8 @@ from .bound import DEFAULT_MARGIN, GLOBAL_BOUND_STARTS, MAX_DESCENTS, MinControl
 from .hopper import flight_time_window, min_control_bound
 from .search import OTHER_DEFAULTS, SEGMENTED_DEFAULTS
 from .transforms import FORMULATIONS, min_max_control_ocp, solve_min_max, solve_time_extremal, time_extremal_ocp
+from .confirm import CONFIRM_MARGINS, FALLBACK_MARGINS
 from .window import (
-    CONFIRM_MARGINS,
-    FALLBACK_MARGINS,
     DEFAULT_T_CAP,
     DEFAULT_T_LO,
     EXACT_METHOD,

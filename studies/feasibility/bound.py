@@ -31,7 +31,8 @@ from .search import (
     _seed,
 )
 from .transforms import FORMULATIONS, _vectorised, solve_min_max
-from .window import EXACT_METHOD, confirm_options, exact_options
+from .confirm import confirm_options
+from .window import EXACT_METHOD, exact_options
 
 __all__ = ["MinControlBound", "control_bound", "DEFAULT_MARGIN", "GLOBAL_BOUND_STARTS", "MAX_DESCENTS"]
 

@@ -198,9 +198,9 @@ def flight_time_window(
     that is shorter than every verified one (its switches fall between fixed nodes;
     measured at P0 = -0.01: 2.796 s, terminal error 2.4e-5 rad on 10 x 16 nodes) is no
     figure; the energy-optimal problem at a fixed ``T`` just above it is solved from
-    it, at the relative steps :data:`CONFIRM_MARGINS` (1e-6 to 1e-2) on
+    it, at the relative steps :data:`.confirm.CONFIRM_MARGINS` (1e-6 to 1e-2) on
     ``exact_method``'s adaptive mesh and, where none verifies, at
-    :data:`FALLBACK_MARGINS` on ``method``'s own; the first verified solution proves that
+    :data:`.confirm.FALLBACK_MARGINS` on ``method``'s own; the first verified solution proves that
     ``T`` feasible: it is then ``T_min`` (``statuses["min"]["source"] == "energy"``),
     an upper bound on the true shortest time, within the step that verified of the
     unverified optimum (1e-6 on fig5 at P0 = -0.01). The maximum-time problem

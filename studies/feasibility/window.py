@@ -1,9 +1,9 @@
 """The search for the shortest and the longest final time at which an OCP is feasible.
 
 :func:`time_window` solves the time-extremal problems (:func:`.transforms.time_extremal_ocp`)
-from several start times, then the exact minimum time on an adaptive mesh, and
-confirms unverified extremes by energy-optimal solves; :class:`FlightTimeWindow` is its
-result.
+from several start times, then the exact minimum time on an adaptive mesh and both
+extremes on their arcs (:mod:`.arcs`), and confirms unverified extremes by energy-optimal
+solves (:mod:`.confirm`); :class:`FlightTimeWindow` is its result.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from .search import (
     _seed,
 )
 from .arcs import ARC_ADAPTIVE_MAX_OPTIONS, ARC_ADAPTIVE_OPTIONS, ARC_METHOD, solve_on_arcs
+from .confirm import confirm_extreme, search_record
 from .transforms import solve_time_extremal, time_extremal_ocp
 
 __all__ = [
@@ -41,13 +42,10 @@ __all__ = [
     "DEFAULT_T_LO",
     "DEFAULT_T_CAP",
     "GLOBAL_TIME_STARTS",
-    "CONFIRM_MARGINS",
-    "FALLBACK_MARGINS",
     "start_times",
     "EXACT_METHOD",
     "EXACT_OPTIONS",
     "exact_options",
-    "confirm_options",
     "WINDOW_SYMBOLIC",
 ]
 
@@ -57,18 +55,6 @@ DEFAULT_T_LO = 1e-3
 DEFAULT_T_CAP = 10.0
 #: Start flight times of the window's global search (``global_search=True``, :func:`start_times`).
 GLOBAL_TIME_STARTS = 2
-#: Relative steps above a converged, unverified minimum time (below a maximum time) at
-#: which an energy-optimal solve on the exact method's adaptive mesh is tried as the proof
-#: of a feasible flight time, smallest first (the first verified one is kept). From
-#: 1e-6, so that a confirmed extreme lies within 1e-6 of the converged one where the
-#: flight so close to it verifies (fig5, 2026-12-25, before the arcs of :mod:`.arcs`:
-#: at P0 = 0.01, 0 and -0.01 on the first step, 0.75-2 s a solve on LGR, against 5-19 s
-#: on LGL's placed breaks, benchmarks/confirm.py).
-CONFIRM_MARGINS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
-#: The steps of the fallback confirmation on the analysis's own method (adaptive mesh,
-#: placed breaks: :func:`.search._energy_options`), tried only where no step of
-#: :data:`CONFIRM_MARGINS` verified on the exact method, or without one.
-FALLBACK_MARGINS = (1e-3, 1e-2)
 #: The method of the exact minimum-time solve (:func:`time_window`): LGR on an adaptive
 #: mesh with free knots at the switches. Measured on fig5 (2026-12-24): it verifies at
 #: every P0 from 0.02 to 0.15 (14 of 14), 0.3-5 s a solve, where LGL's minimum time on
@@ -200,19 +186,6 @@ def exact_options(exact_method: str | None, opts: dict) -> dict | None:
     return {**EXACT_OPTIONS, **{k: opts[k] for k in ("tol", "verify_tol", "ipopt", "symbolic") if k in opts}}
 
 
-def confirm_options(exact_opts: dict, opts: dict) -> dict:
-    """The options of an energy-optimal solve on the exact method's adaptive mesh that
-    confirms a flight (:func:`time_window`, :func:`.bound.control_bound`): ``exact_opts``
-    from the analysis's start mesh where the analysis's method is segmented (from 16 x 10
-    nodes LGR confirms fig5's flights in one to three solves)."""
-    return {**exact_opts, **({k: opts[k] for k in ("nodes", "segments")} if "segments" in opts else {})}
-
-
-def _record(label, sol) -> dict:
-    """One start's outcome, for ``FlightTimeWindow.searches``."""
-    return {"start": label, **_check(sol)}
-
-
 def _better(a: float, b: float | None) -> bool:
     """``a`` is a shorter flight than ``b`` (:func:`studies.optima.lower_optimum`); any number beats None."""
     return b is None or lower_optimum(a, b)
@@ -232,39 +205,6 @@ def _switches(sol) -> str:
     else:
         values = switch_times_of(sol)
     return ", ".join(f"{v:.9g}" for v in values)
-
-
-def _confirm(ocp, cand, sense, beats, name, opts, exact_method, exact_opts, searches, tried=None):
-    """A verified energy-optimal flight just inside the unverified extreme ``cand``.
-
-    Tries ``T = t_f (1 + m)`` for ``sense == "min"`` (``1 - m`` for ``"max"``) over
-    :data:`CONFIRM_MARGINS` on ``exact_method``'s adaptive mesh, then, where none
-    verified, over :data:`FALLBACK_MARGINS` on the analysis's own method; in each list
-    the steps grow, so the first ``T`` that ``beats(T)`` rejects ends it. Every solve is
-    appended to ``searches`` (and its message to ``tried``).
-
-    Returns
-    -------
-    (float, Solution) or None
-        The confirmed flight time, s, and its verified solution.
-    """
-    sign = 1.0 if sense == "min" else -1.0
-    plans = []
-    if exact_opts is not None:
-        plans.append((CONFIRM_MARGINS, exact_method, confirm_options(exact_opts, opts)))
-    plans.append((FALLBACK_MARGINS, name, _energy_options(name, opts)))
-    for margins, method, options in plans:
-        for m in margins:
-            T = cand.t_final * (1 + sign * m)
-            if not beats(T):
-                break
-            e = methods.solve(ocp.replace(t_final=T), method=method, guess=cand, **options)
-            searches.append(_record(f"{method} energy at T={T:.9g}", e))
-            if tried is not None:
-                tried.append(f"the {method} energy solve at T = {T:.9g} s: {_check(e)['message']}")
-            if e.verified:
-                return float(T), e
-    return None
 
 
 def time_window(
@@ -317,7 +257,7 @@ def time_window(
     for T0 in own + spread:
         sol = solve_time_extremal(ocp.replace(t_final=T0), "min", bounds, name, **opts)
         mins.append(sol)
-        searches["min"].append(_record(f"T={T0:.6g}", sol))
+        searches["min"].append(search_record(f"T={T0:.6g}", sol))
         if not n_spread and sol.verified:
             break
     for k in range(n_random):
@@ -326,7 +266,7 @@ def time_window(
         prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=T0)
         sol = methods.solve(prob, method=name, guess=guess, **opts)
         mins.append(sol)
-        searches["min"].append(_record(f"random-{k + 1} T={T0:.6g}", sol))
+        searches["min"].append(search_record(f"random-{k + 1} T={T0:.6g}", sol))
     sol_min = _best(mins, key=lambda s: s.t_final)
     T_min = float(sol_min.t_final) if sol_min is not None else None
     statuses = {
@@ -344,7 +284,7 @@ def time_window(
     if exact_opts is not None and shortest is not None:
         prob = time_extremal_ocp(ocp, "min", bounds, t_final_guess=float(shortest.t_final))
         ex = methods.solve(prob, method=exact_method, guess=shortest, **exact_opts)
-        searches["min"].append(_record(f"{exact_method} adaptive from T={shortest.t_final:.6g}", ex))
+        searches["min"].append(search_record(f"{exact_method} adaptive from T={shortest.t_final:.6g}", ex))
         statuses["min"]["exact"] = _check(ex)["message"] if ex.success else f"not converged: {ex.status}"
         if ex.verified and (T_min is None or ex.t_final <= T_min * (1 + 1e-9)):
             sol_min, T_min = ex, float(ex.t_final)
@@ -360,7 +300,7 @@ def time_window(
                 if found is None:
                     continue
                 arc_sol, structure = found
-                searches["min"].append(_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
+                searches["min"].append(search_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
                 if arc_sol.verified:
                     if T_min is None or arc_sol.t_final <= T_min * (1 + 1e-9):
                         sol_min, T_min = arc_sol, float(arc_sol.t_final)
@@ -375,7 +315,7 @@ def time_window(
     if conv:
         cand = min(conv, key=lambda s: s.t_final)
         if _better(cand.t_final, T_min):
-            found = _confirm(
+            found = confirm_extreme(
                 ocp,
                 cand,
                 "min",
@@ -398,10 +338,10 @@ def time_window(
     # converged flight at the cap is proved or disproved by the cap check below.)
     first = min((s for s in mins if s.success), key=lambda s: s.t_final, default=None)
     maxs = [solve_time_extremal(ocp, "max", bounds, name, start=first, **opts)]
-    searches["max"].append(_record("shortest flight", maxs[0]))
+    searches["max"].append(search_record("shortest flight", maxs[0]))
     if n_spread and first is not None and not (maxs[0].success and maxs[0].t_final >= T_cap * (1 - 1e-6)):
         maxs.append(solve_time_extremal(ocp.replace(t_final=T_cap), "max", bounds, name, **opts))
-        searches["max"].append(_record(f"T={T_cap:.6g}", maxs[-1]))
+        searches["max"].append(search_record(f"T={T_cap:.6g}", maxs[-1]))
     sol_max = _best(maxs, key=lambda s: -s.t_final)
     T_max, capped = None, False
     solutions = {"min": sol_min if sol_min is not None else mins[0]}
@@ -428,7 +368,7 @@ def time_window(
         )
         if found is not None:
             arc_sol, structure = found
-            searches["max"].append(_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
+            searches["max"].append(search_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
             if arc_sol.verified and (T_max is None or arc_sol.t_final > T_max) and arc_sol.t_final <= T_cap:
                 T_max, capped, solutions["max"] = float(arc_sol.t_final), False, arc_sol
                 statuses["max"].update(
@@ -446,7 +386,7 @@ def time_window(
     cand = max(conv, key=lambda s: s.t_final, default=None)
     tried = []
     if cand is not None and (T_max is None or cand.t_final > T_max):
-        found = _confirm(
+        found = confirm_extreme(
             ocp,
             cand,
             "max",
@@ -493,7 +433,7 @@ def time_window(
     if cand is not None and not capped and cand.t_final >= T_cap * (1 - 1e-6):
         cap = methods.solve(ocp.replace(t_final=T_cap), method=name, guess=cand, **_energy_options(name, opts))
         statuses["cap"] = {"T": T_cap, **_check(cap)}
-        searches["max"].append(_record(f"energy at T={T_cap:.6g}", cap))
+        searches["max"].append(search_record(f"energy at T={T_cap:.6g}", cap))
         if cap.verified:
             T_max, capped = T_cap, True
             solutions["max"] = cap
