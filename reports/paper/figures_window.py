@@ -153,48 +153,26 @@ def fig5_section(st: Study, figdir: Path) -> Section:
     )
     sec.paragraphs.append(_exact_text(rows, ok, exact))
     sec.paragraphs += [t for t in [_kinematic_text(rows, ok)] if t]
-    listed = ok & rows.get("window_min_switch_times", pd.Series("", index=rows.index)).fillna("").astype(bool)
-    if listed.any():
-        sw = rows[listed]
-        sec.tables.append(
-            table_html(
-                pd.DataFrame(
-                    {
-                        "P0 (kg m^2/s)": sw["_P0"],
-                        "T_min (s)": [seven_digits(v) for v in sw["T_min"]],
-                        "by": by[listed],
-                        "switches (s)": [switches_text(v) for v in sw["window_min_switch_times"]],
-                    }
-                ),
-                caption="The control switches of each verified shortest flight: where a joint rate reaches or "
-                'leaves its bound (by "min. time": where the NLP put the free knots, or the junctions of the '
-                'phases where the minimum time was solved on its arcs; by "energy": the switches of the '
-                "confirming energy-optimal flight)",
-                table_id="tab-fig5-switches",
-                fold=2,
-            )
-        )
+    sec.tables += _switch_table(
+        rows,
+        "min",
+        ok,
+        "The control switches of each verified shortest flight: where a joint rate reaches or "
+        'leaves its bound (by "min. time": where the NLP put the free knots, or the junctions of the '
+        'phases where the minimum time was solved on its arcs; by "energy": the switches of the '
+        "confirming energy-optimal flight)",
+        "tab-fig5-switches",
+    )
     sec.paragraphs.append(_max_text(rows, finite))
-    listed = finite & rows.get("window_max_switch_times", pd.Series("", index=rows.index)).fillna("").astype(bool)
-    if listed.any():
-        sw = rows[listed]
-        sec.tables.append(
-            table_html(
-                pd.DataFrame(
-                    {
-                        "P0 (kg m^2/s)": sw["_P0"],
-                        "T_max (s)": [seven_digits(v) for v in sw["T_max"]],
-                        "by": extreme_by(rows, "max")[listed],
-                        "switches (s)": [switches_text(v) for v in sw["window_max_switch_times"]],
-                    }
-                ),
-                caption='The control switches of each verified longest flight below the cap (by "max. time": the '
-                'junctions of the phases of the maximum time solved on its arcs; by "energy": the switches of '
-                "the confirming energy-optimal flight)",
-                table_id="tab-fig5-max-switches",
-                fold=2,
-            )
-        )
+    sec.tables += _switch_table(
+        rows,
+        "max",
+        finite,
+        'The control switches of each verified longest flight below the cap (by "max. time": the '
+        'junctions of the phases of the maximum time solved on its arcs; by "energy": the switches of '
+        "the confirming energy-optimal flight)",
+        "tab-fig5-max-switches",
+    )
     sec.paragraphs.append(
         f"{int(ok.sum())} of {len(rows)} P0 values have a feasible flight; {int(capped[ok].sum())} of those reach "
         f"the {cap:g} s cap. The model has no joint-angle limits, so a long flight stays feasible by winding the "
@@ -246,6 +224,25 @@ def _exact_text(rows: pd.DataFrame, ok: pd.Series, exact: pd.Series) -> str:
                 "minimum time, which is itself no proof of a shorter flight."
             )
     return text
+
+
+def _switch_table(rows: pd.DataFrame, which: str, keep: pd.Series, caption: str, table_id: str) -> list:
+    """The switch times of the kept rows' verified T_min (``which="min"``) or T_max
+    (``"max"``) as a one-table list; empty where no kept row lists any."""
+    col = f"window_{which}_switch_times"
+    listed = keep & rows.get(col, pd.Series("", index=rows.index)).fillna("").astype(bool)
+    if not listed.any():
+        return []
+    sw, T = rows[listed], f"T_{which}"
+    df = pd.DataFrame(
+        {
+            "P0 (kg m^2/s)": sw["_P0"],
+            f"{T} (s)": [seven_digits(v) for v in sw[T]],
+            "by": extreme_by(rows, which)[listed],
+            "switches (s)": [switches_text(v) for v in sw[col]],
+        }
+    )
+    return [table_html(df, caption=caption, table_id=table_id, fold=2)]
 
 
 def _max_text(rows: pd.DataFrame, finite: pd.Series) -> str:
