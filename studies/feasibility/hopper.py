@@ -156,7 +156,7 @@ def flight_time_window(
         Seed of the perturbed starts (default 0).
     exact_method : str or None
         The method of the exact minimum-time solve (default :data:`EXACT_METHOD`,
-        ``"lgr"``; see Notes), a direct method with an adaptive mesh; None skips it.
+        ``"lgr"``; see Notes), a direct method with an adaptive mesh; None skips it and the solves on arcs.
     **options
         Further method options, passed to every solve of ``method`` unchanged (the
         exact solve takes ``tol``, ``verify_tol``, ``ipopt`` and ``symbolic`` from
