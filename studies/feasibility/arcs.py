@@ -36,6 +36,7 @@ __all__ = [
     "ARC_ADAPTIVE_OPTIONS",
     "ARC_ADAPTIVE_MAX_OPTIONS",
     "BOUND_TOL",
+    "PREFER",
 ]
 
 #: A control within this share of its bound range of a bound is on it.
@@ -299,10 +300,10 @@ def solve_on_arcs(
             readings.append(st)
     best = None
     stages = [options] + ([{**options, **adaptive}] if adaptive is not None else [])
+    # The adaptive stage, at 4-20 s a try, takes the preferred reading first.
+    preferred = sorted(readings, key=lambda r: -r.n_phases if prefer == "more" else r.n_phases)
     for stage in stages:
-        # The adaptive stage, at 4-20 s a try, takes the preferred reading first.
-        sign = -1 if prefer == "more" else 1
-        for st in readings if stage is options else sorted(readings, key=lambda r: sign * r.n_phases):
+        for st in readings if stage is options else preferred:
             mp = arc_ocp(ocp, sense, st, float(sol.t_final), t_cap)
             try:
                 res = methods.solve(mp, method=method, guess=_guesses(mp, sol, st), **stage)

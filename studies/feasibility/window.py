@@ -370,7 +370,7 @@ def time_window(
             arc_sol, structure = found
             searches["max"].append(search_record(f"{ARC_METHOD} on arcs {structure.text()}", arc_sol))
             if arc_sol.verified and (T_max is None or arc_sol.t_final > T_max) and arc_sol.t_final <= T_cap:
-                T_max, capped, solutions["max"] = float(arc_sol.t_final), False, arc_sol
+                T_max, solutions["max"] = float(arc_sol.t_final), arc_sol
                 statuses["max"].update(
                     _check(arc_sol),
                     source="maximum time",
